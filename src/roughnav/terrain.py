@@ -1,0 +1,380 @@
+"""Terrain: an elevation grid with its geometry.
+
+This module is the one place that converts between grid indices and world
+coordinates. Conventions (see DESIGN.md):
+
+* ``elevation[i, j]``: row ``i`` is y, column ``j`` is x.
+* The centre of cell ``(i, j)`` is ``(x0 + j*res, y0 + i*res)`` where
+  ``origin = (x0, y0)`` is the world position of the centre of cell ``(0, 0)``.
+* Between cell centres the surface is bilinear; outside the grid it is
+  unknown. NaN marks unknown terrain; any bilinear query that touches an
+  unknown cell is unknown (NaN).
+
+References
+----------
+Paper §2.1: "The terrain is described by surface patches defined from an
+elevation map in z associated with a regular grid in (x, y)."
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from os import PathLike
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["Terrain"]
+
+
+@dataclass(frozen=True, eq=False)
+class Terrain:
+    """An immutable elevation grid.
+
+    Parameters
+    ----------
+    elevation : ndarray of shape (H, W)
+        Terrain height [m]; NaN marks unknown terrain. Copied to a read-only
+        float64 array.
+    resolution : float
+        Cell size [m], the same along x and y.
+    origin : tuple of float
+        World position ``(x, y)`` [m] of the centre of cell ``(0, 0)``.
+    crs : str or None
+        Coordinate reference system, e.g. ``"EPSG:32631"``, when known.
+
+    Raises
+    ------
+    ValueError
+        If the elevation is not a 2-D array of at least 2x2 cells, or the
+        resolution is not a positive finite number.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = Terrain(np.zeros((3, 4)), 0.5, origin=(10.0, 20.0))
+    >>> t.index_to_world(2, 3)
+    (11.5, 21.0)
+    >>> float(t.height(10.25, 20.0))
+    0.0
+    """
+
+    elevation: NDArray[np.float64]
+    resolution: float
+    origin: tuple[float, float] = (0.0, 0.0)
+    crs: str | None = None
+    _known: NDArray[np.bool_] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        z = np.array(self.elevation, dtype=np.float64, copy=True)
+        if z.ndim != 2:
+            raise ValueError(f"elevation must be a 2-D array, got shape {z.shape}")
+        if z.shape[0] < 2 or z.shape[1] < 2:
+            raise ValueError(f"elevation must have at least 2x2 cells, got shape {z.shape}")
+        z[np.isinf(z)] = np.nan
+        z.setflags(write=False)
+        res = float(self.resolution)
+        if not np.isfinite(res) or res <= 0.0:
+            raise ValueError(f"resolution must be a positive finite number of metres, got {self.resolution!r}")
+        try:
+            ox, oy = (float(v) for v in self.origin)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"origin must be a pair of numbers (x, y) in metres, got {self.origin!r}") from exc
+        if not (np.isfinite(ox) and np.isfinite(oy)):
+            raise ValueError(f"origin must be finite, got {self.origin!r}")
+        known = np.isfinite(z)
+        known.setflags(write=False)
+        object.__setattr__(self, "elevation", z)
+        object.__setattr__(self, "resolution", res)
+        object.__setattr__(self, "origin", (ox, oy))
+        object.__setattr__(self, "crs", None if self.crs is None else str(self.crs))
+        object.__setattr__(self, "_known", known)
+
+    # ------------------------------------------------------------------ geometry
+    @property
+    def shape(self) -> tuple[int, int]:
+        """Grid shape ``(H, W)`` (rows along y, columns along x)."""
+        return self.elevation.shape  # type: ignore[return-value]
+
+    @property
+    def known(self) -> NDArray[np.bool_]:
+        """Boolean mask of known cells, shape (H, W) (read-only)."""
+        return self._known
+
+    @property
+    def x(self) -> NDArray[np.float64]:
+        """World x [m] of each column's cell centre, shape (W,)."""
+        return self.origin[0] + self.resolution * np.arange(self.shape[1])
+
+    @property
+    def y(self) -> NDArray[np.float64]:
+        """World y [m] of each row's cell centre, shape (H,)."""
+        return self.origin[1] + self.resolution * np.arange(self.shape[0])
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """``(xmin, xmax, ymin, ymax)`` [m] of the cell centres."""
+        h, w = self.shape
+        x0, y0 = self.origin
+        return (x0, x0 + (w - 1) * self.resolution, y0, y0 + (h - 1) * self.resolution)
+
+    @property
+    def size(self) -> tuple[float, float]:
+        """Width and height ``(Lx, Ly)`` [m] spanned by the cell centres."""
+        xmin, xmax, ymin, ymax = self.extent
+        return (xmax - xmin, ymax - ymin)
+
+    def index_to_world(self, row: ArrayLike, col: ArrayLike) -> tuple[Any, Any]:
+        """World coordinates of cell centres.
+
+        Parameters
+        ----------
+        row, col : array_like
+            Row (y) and column (x) indices; fractional values are allowed.
+
+        Returns
+        -------
+        x, y : float or ndarray
+            World coordinates [m], broadcast over the inputs.
+        """
+        r = np.asarray(row, dtype=np.float64)
+        c = np.asarray(col, dtype=np.float64)
+        x = self.origin[0] + c * self.resolution
+        y = self.origin[1] + r * self.resolution
+        if x.ndim == 0 and y.ndim == 0:
+            return float(x), float(y)
+        return x, y
+
+    def world_to_index(self, x: ArrayLike, y: ArrayLike) -> tuple[Any, Any]:
+        """Fractional grid indices of world points.
+
+        Parameters
+        ----------
+        x, y : array_like
+            World coordinates [m].
+
+        Returns
+        -------
+        row, col : float or ndarray
+            Fractional row (y) and column (x) indices.
+        """
+        xa = np.asarray(x, dtype=np.float64)
+        ya = np.asarray(y, dtype=np.float64)
+        col = (xa - self.origin[0]) / self.resolution
+        row = (ya - self.origin[1]) / self.resolution
+        if col.ndim == 0 and row.ndim == 0:
+            return float(row), float(col)
+        return row, col
+
+    def nearest_cell(self, x: ArrayLike, y: ArrayLike) -> tuple[Any, Any]:
+        """Index of the cell whose centre is nearest to each world point.
+
+        Points outside the grid give indices outside ``[0, H) x [0, W)``; use
+        :meth:`contains` to test for that.
+
+        Parameters
+        ----------
+        x, y : array_like
+            World coordinates [m].
+
+        Returns
+        -------
+        row, col : int or ndarray of int
+        """
+        r, c = self.world_to_index(x, y)
+        ri = np.floor(np.asarray(r) + 0.5).astype(np.int64)
+        ci = np.floor(np.asarray(c) + 0.5).astype(np.int64)
+        if ri.ndim == 0:
+            return int(ri), int(ci)
+        return ri, ci
+
+    def contains(self, x: ArrayLike, y: ArrayLike) -> Any:
+        """Whether world points lie within the span of the cell centres.
+
+        Parameters
+        ----------
+        x, y : array_like
+            World coordinates [m].
+
+        Returns
+        -------
+        bool or ndarray of bool
+        """
+        r, c = self.world_to_index(x, y)
+        h, w = self.shape
+        r = np.asarray(r)
+        c = np.asarray(c)
+        inside = (r >= 0) & (r <= h - 1) & (c >= 0) & (c <= w - 1)
+        return bool(inside) if inside.ndim == 0 else inside
+
+    def height(self, x: ArrayLike, y: ArrayLike) -> Any:
+        """Bilinear terrain height at world points.
+
+        Parameters
+        ----------
+        x, y : array_like
+            World coordinates [m]; broadcast together.
+
+        Returns
+        -------
+        float or ndarray
+            Height [m]; NaN outside the grid or where any of the four
+            surrounding cells is unknown.
+        """
+        r, c = self.world_to_index(x, y)
+        r, c = np.broadcast_arrays(np.asarray(r, dtype=np.float64), np.asarray(c, dtype=np.float64))
+        out = _bilinear(self.elevation, r, c)
+        return float(out) if out.ndim == 0 else out
+
+    # ------------------------------------------------------------------ derived maps
+    def resample(self, resolution: float) -> "Terrain":
+        """Bilinear resampling to another cell size.
+
+        The new grid starts at the same origin and covers the span of the old
+        cell centres. A new cell is unknown where any of the old cells it
+        interpolates from is unknown.
+
+        Parameters
+        ----------
+        resolution : float
+            New cell size [m].
+
+        Returns
+        -------
+        Terrain
+        """
+        res = float(resolution)
+        if not np.isfinite(res) or res <= 0.0:
+            raise ValueError(f"resample resolution must be a positive number of metres, got {resolution!r}")
+        lx, ly = self.size
+        w = int(np.floor(lx / res + 1e-9)) + 1
+        h = int(np.floor(ly / res + 1e-9)) + 1
+        if w < 2 or h < 2:
+            raise ValueError(
+                f"resample resolution {res} m leaves fewer than 2x2 cells on a {lx:g} m x {ly:g} m map"
+            )
+        f = res / self.resolution
+        rows = np.arange(h) * f
+        cols = np.arange(w) * f
+        rr, cc = np.meshgrid(rows, cols, indexing="ij")
+        z = _bilinear(self.elevation, rr, cc)
+        return Terrain(z, res, self.origin, self.crs)
+
+    def crop(self, xmin: float, xmax: float, ymin: float, ymax: float) -> "Terrain":
+        """The sub-grid of the cells whose centres lie in a world rectangle.
+
+        Parameters
+        ----------
+        xmin, xmax, ymin, ymax : float
+            Bounds of the rectangle [m] (inclusive).
+
+        Returns
+        -------
+        Terrain
+        """
+        r0, c0 = self.world_to_index(xmin, ymin)
+        r1, c1 = self.world_to_index(xmax, ymax)
+        eps = 1e-9
+        c0i, c1i = max(int(np.ceil(c0 - eps)), 0), min(int(np.floor(c1 + eps)), self.shape[1] - 1)
+        r0i, r1i = max(int(np.ceil(r0 - eps)), 0), min(int(np.floor(r1 + eps)), self.shape[0] - 1)
+        if c1i - c0i < 1 or r1i - r0i < 1:
+            raise ValueError(
+                f"crop x=[{xmin}, {xmax}] y=[{ymin}, {ymax}] m keeps fewer than 2x2 cells of the map "
+                f"(extent {self.extent})"
+            )
+        return self.crop_index(r0i, r1i + 1, c0i, c1i + 1)
+
+    def crop_index(self, row0: int, row1: int, col0: int, col1: int) -> "Terrain":
+        """The sub-grid ``elevation[row0:row1, col0:col1]`` with its origin.
+
+        Parameters
+        ----------
+        row0, row1, col0, col1 : int
+            Half-open index ranges.
+
+        Returns
+        -------
+        Terrain
+        """
+        x, y = self.index_to_world(row0, col0)
+        return Terrain(self.elevation[row0:row1, col0:col1], self.resolution, (x, y), self.crs)
+
+    def with_elevation(self, elevation: ArrayLike) -> "Terrain":
+        """A terrain with the same geometry and another elevation array."""
+        z = np.asarray(elevation, dtype=np.float64)
+        if z.shape != self.shape:
+            raise ValueError(f"elevation shape {z.shape} differs from the terrain's {self.shape}")
+        return Terrain(z, self.resolution, self.origin, self.crs)
+
+    # ------------------------------------------------------------------ files
+    @classmethod
+    def load(
+        cls,
+        path: str | PathLike[str],
+        *,
+        resolution: float | None = None,
+        z_scale: float = 1.0,
+    ) -> "Terrain":
+        """Read an elevation file.
+
+        Supported: ``.npy``; ``.npz`` (keys ``elevation``, optional
+        ``resolution``, ``origin``, ``crs``); ESRI ASCII grid ``.asc``;
+        GeoTIFF ``.tif``/``.tiff``; 8/16-bit ``.png`` and ``.pgm`` heightmaps.
+        See :mod:`roughnav.rasterio_` for the details of each format.
+
+        Parameters
+        ----------
+        path : path-like
+            The file.
+        resolution : float, optional
+            Cell size [m]. Required for formats that carry none (``.npy``,
+            PNG, PGM); for the others it must agree with the file's.
+        z_scale : float
+            Metres per stored unit (for heightmaps: per grey level).
+
+        Returns
+        -------
+        Terrain
+
+        Raises
+        ------
+        ValueError
+            Naming the file, when it cannot be read, has no or a
+            contradictory resolution, non-square cells or non-2-D data.
+        """
+        from .rasters import read_raster
+
+        return read_raster(path, resolution=resolution, z_scale=z_scale)
+
+    def save(self, path: str | PathLike[str]) -> None:
+        """Write the terrain as ``.npz`` (elevation, resolution, origin, crs).
+
+        Parameters
+        ----------
+        path : path-like
+            Destination file; written atomically.
+        """
+        from .rasters import write_npz
+
+        write_npz(self, path)
+
+
+def _bilinear(z: NDArray[np.float64], r: NDArray[np.float64], c: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Bilinear interpolation of ``z`` at fractional indices (NaN outside)."""
+    h, w = z.shape
+    r = np.asarray(r, dtype=np.float64)
+    c = np.asarray(c, dtype=np.float64)
+    inside = (r >= 0) & (r <= h - 1) & (c >= 0) & (c <= w - 1)
+    rc = np.where(inside, r, 0.0)
+    cc = np.where(inside, c, 0.0)
+    r0 = np.minimum(np.floor(rc).astype(np.int64), h - 2)
+    c0 = np.minimum(np.floor(cc).astype(np.int64), w - 2)
+    fr = rc - r0
+    fc = cc - c0
+    z00 = z[r0, c0]
+    z01 = z[r0, c0 + 1]
+    z10 = z[r0 + 1, c0]
+    z11 = z[r0 + 1, c0 + 1]
+    out = (z00 * (1 - fr) * (1 - fc) + z01 * (1 - fr) * fc + z10 * fr * (1 - fc) + z11 * fr * fc)
+    return np.where(inside, out, np.nan)
