@@ -321,7 +321,7 @@ class Terrain:
         Supported: ``.npy``; ``.npz`` (keys ``elevation``, optional
         ``resolution``, ``origin``, ``crs``); ESRI ASCII grid ``.asc``;
         GeoTIFF ``.tif``/``.tiff``; 8/16-bit ``.png`` and ``.pgm`` heightmaps.
-        See :mod:`roughnav.rasterio_` for the details of each format.
+        See :mod:`roughnav.rasters` for the details of each format.
 
         Parameters
         ----------
