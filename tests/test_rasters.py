@@ -494,3 +494,67 @@ def test_read_raster_is_terrain_load(tmp_path):
     p = tmp_path / "a.npz"
     write_npz(t, p)
     _same(read_raster(p), Terrain.load(p))
+
+
+def test_asc_data_row_may_start_with_nan(tmp_path):
+    p = tmp_path / "nan.asc"
+    p.write_text("ncols 2\nnrows 2\nxllcenter 0\nyllcenter 0\ncellsize 1\nnan 5\n1 2\n")
+    np.testing.assert_array_equal(Terrain.load(p).elevation, [[1, 2], [np.nan, 5]])
+
+
+def test_write_replaces_existing_file_atomically(tmp_path):
+    p = tmp_path / "a.tif"
+    p.write_bytes(b"old content")
+    t = _terrain()
+    write_geotiff(t, p)
+    _same(t, Terrain.load(p))
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["a.tif"]
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    h=st.integers(1, 9),
+    w=st.integers(1, 9),
+    bit_depth=st.sampled_from([8, 16]),
+    alpha=st.booleans(),
+    seed=st.integers(0, 2**31),
+)
+def test_png_decoder_matches_reference_encoder(tmp_path_factory, h, w, bit_depth, alpha, seed):
+    rng = np.random.default_rng(seed)
+    h, w = h + 1, w + 1
+    levels = rng.integers(0, 1 << bit_depth, size=(h, w))
+    filters = rng.integers(0, 5, size=h)
+    if alpha:
+        a = np.where(rng.random((h, w)) < 0.2, 0, (1 << bit_depth) - 1)
+        blob = _png_bytes(np.stack([levels, a], axis=-1), bit_depth, filters, colour_type=4)
+    else:
+        blob = _png_bytes(levels, bit_depth, filters)
+    p = tmp_path_factory.mktemp("png") / "r.png"
+    p.write_bytes(blob)
+    expected = levels.astype(np.float64)
+    if alpha:
+        expected[a == 0] = np.nan
+    np.testing.assert_array_equal(Terrain.load(p, resolution=1.0).elevation, expected[::-1])
+
+
+def test_npz_that_is_really_npy_or_holds_objects(tmp_path):
+    p = tmp_path / "x.npz"
+    with open(p, "wb") as f:
+        np.save(f, np.ones((3, 3)))
+    with pytest.raises(ValueError, match=_esc(p) + ".*expected an .npz archive"):
+        Terrain.load(p, resolution=1.0)
+    np.savez(p, elevation=np.array([[None, 1], [2, 3]], dtype=object), resolution=1.0)
+    with pytest.raises(ValueError, match=_esc(p) + ".*pickled objects are refused"):
+        Terrain.load(p)
+
+
+def test_south_up_geotiff_keeps_row_order(tmp_path):
+    # negative y scale: raster rows run towards +y; pixel (r, c) centre at (10 + c + 0.5, 20 + r + 0.5)
+    p = tmp_path / "south.tif"
+    data = np.arange(6, dtype=np.float32).reshape(2, 3)
+    tifffile.imwrite(
+        p, data, extratags=[(33550, "d", 3, (1.0, -1.0, 0.0), True), (33922, "d", 6, (0, 0, 0, 10, 20, 0), True)]
+    )
+    t = Terrain.load(p)
+    assert t.origin == (10.5, 20.5)
+    np.testing.assert_array_equal(t.elevation, data)

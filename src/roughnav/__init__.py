@@ -8,6 +8,7 @@ with an exact search mode, a physics cross-check and an execution simulator.
 
 from .terrain import Terrain
 from .synthetic import Hill, Rock, Step, SyntheticTerrain, fractal_surface, synthetic_terrain
+from .rasters import read_raster, write_asc, write_geotiff, write_npy, write_npz, write_pgm, write_png_heightmap
 
 __version__ = "0.1.0"
 
@@ -19,4 +20,11 @@ __all__ = [
     "SyntheticTerrain",
     "fractal_surface",
     "synthetic_terrain",
+    "read_raster",
+    "write_asc",
+    "write_geotiff",
+    "write_npy",
+    "write_npz",
+    "write_pgm",
+    "write_png_heightmap",
 ]

@@ -221,25 +221,31 @@ def _numeric_2d(p: Path, a: Any, what: str) -> NDArray[Any]:
 
 def _read_npz(p: Path) -> _Raw:
     try:
-        with np.load(p, allow_pickle=False) as f:
-            if not isinstance(f, np.lib.npyio.NpzFile):
-                raise ValueError("not an .npz archive")
-            keys = set(f.files)
-            if "elevation" not in keys:
-                raise ValueError(
-                    f"{p}: .npz archive has no 'elevation' array (found keys {sorted(keys)}); "
-                    "expected keys elevation, optional resolution, origin, crs"
-                )
-            z = f["elevation"]
-            res = f["resolution"] if "resolution" in keys else None
-            origin = f["origin"] if "origin" in keys else None
-            crs = f["crs"] if "crs" in keys else None
+        f = np.load(p, allow_pickle=False)
+    except (ValueError, OSError, EOFError, zlib.error, zipfile.BadZipFile) as exc:
+        raise ValueError(f"{p}: not a readable .npz archive of numeric arrays: {exc}") from exc
+    if not isinstance(f, np.lib.npyio.NpzFile):
+        raise ValueError(f"{p}: expected an .npz archive (keys elevation, optional resolution, origin, crs), "
+                         "found a single .npy array")
+    try:
+        keys = set(f.files)
+        if "elevation" not in keys:
+            raise ValueError(
+                f"{p}: .npz archive has no 'elevation' array (found keys {sorted(keys)}); "
+                "expected keys elevation, optional resolution, origin, crs"
+            )
+        z = f["elevation"]
+        res = f["resolution"] if "resolution" in keys else None
+        origin = f["origin"] if "origin" in keys else None
+        crs = f["crs"] if "crs" in keys else None
     except ValueError as exc:
         if str(exc).startswith(str(p)):
             raise
-        raise ValueError(f"{p}: not a readable .npz archive of numeric arrays: {exc}") from exc
+        raise ValueError(f"{p}: .npz archive holds an unreadable array (pickled objects are refused): {exc}") from exc
     except (OSError, EOFError, KeyError, zlib.error, zipfile.BadZipFile) as exc:
-        raise ValueError(f"{p}: not a readable .npz archive: {exc}") from exc
+        raise ValueError(f"{p}: corrupt .npz archive: {exc}") from exc
+    finally:
+        f.close()
     z = _numeric_2d(p, z, "'elevation' array")
     file_res = None
     if res is not None:
@@ -281,6 +287,8 @@ def _read_asc(p: Path) -> _Raw:
         if m is None:
             break
         key = m.group(1).lower()
+        if key in ("nan", "inf", "infinity"):  # a data row of two values, not a header line
+            break
         if key not in _ASC_KEYS:
             raise ValueError(
                 f"{p}: unknown ESRI ASCII grid header key {m.group(1)!r}; expected "
