@@ -221,7 +221,8 @@ def _numeric_2d(p: Path, a: Any, what: str) -> NDArray[Any]:
 
 def _read_npz(p: Path) -> _Raw:
     try:
-        f = np.load(p, allow_pickle=False)
+        # numpy leaks the handle of a path it fails to open as a zip; pass our own
+        f = np.load(io.BytesIO(_read_bytes(p)), allow_pickle=False)
     except (ValueError, OSError, EOFError, zlib.error, zipfile.BadZipFile) as exc:
         raise ValueError(f"{p}: not a readable .npz archive of numeric arrays: {exc}") from exc
     if not isinstance(f, np.lib.npyio.NpzFile):
