@@ -1,0 +1,963 @@
+"""Path planning: the uncertainty-aware wavefront propagation (paper §3.2).
+
+A best-first wavefront grows from the start over the 8-connected grid,
+ordered by the potential Π (the integral of the cost along the path). Each
+search label carries Π and the position uncertainty I; the step model is in
+:mod:`roughnav.uncertainty`. Two modes:
+
+``"paper"``
+    One node per cell (paper §3.2.2). An arrival replaces the cell's node
+    when it has a lower uncertainty than the node (after a localization:
+    without one, I − k·Π is constant along a path, so a lower I means a
+    cheaper path), or the same uncertainty at a lower potential (the usual
+    Dijkstra relaxation). A goal arrival with ``I > I_goal_max`` does not
+    stop the propagation.
+``"exact"``
+    Pareto labels per cell: a new label is pruned only when a label of the
+    same cell has both Π and I no larger (within the relative ``epsilon``);
+    labels it dominates are discarded. Γ(P, I) and the update of I are
+    monotone in I, so dominance is kept along extensions and the first goal
+    label popped with ``I <= I_goal_max`` is the minimum-Π grid path meeting
+    both bounds. ``heuristic=True`` orders the queue by
+    ``Π + octile distance × min finite Γ × resolution`` (admissible and
+    consistent: same result, fewer expansions).
+
+The search runs in one compiled (numba) kernel: labels live in growable
+arrays (Π, I, cell, parent), the queue is a binary heap over label indices
+and each cell's Pareto set is a linked list threaded through the labels.
+
+References
+----------
+Paper §3.1.3 (uncertainty), §3.2 (propagation), §3.3 (example).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Literal, Sequence
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import NoPathError
+from .uncertainty import UncertaintyParams, _drift_nb, _localize_nb, localization_factor
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .terrain import Terrain
+
+__all__ = [
+    "Path",
+    "PathEvaluation",
+    "Portion",
+    "Wavefront",
+    "evaluate_path",
+    "plan_path",
+    "propagate",
+    "NoPathError",
+]
+
+Reason = Literal["blocked", "uncertainty", "budget"]
+
+_SQRT2 = math.sqrt(2.0)
+_MODES = {"exact": 0, "paper": 1}
+
+
+# ---------------------------------------------------------------------- results
+
+
+@dataclass(frozen=True)
+class Portion:
+    """A maximal run of path cells with the same set of visible landmarks.
+
+    Attributes
+    ----------
+    start, end : int
+        Half-open index range into the path's cells: ``cells[start:end]``.
+    landmarks : frozenset of str
+        Names of the landmarks the robot localizes on along the run; empty:
+        dead reckoning.
+    """
+
+    start: int
+    end: int
+    landmarks: frozenset[str]
+
+    @property
+    def dead_reckoning(self) -> bool:
+        """True when no landmark is visible along the portion."""
+        return not self.landmarks
+
+
+@dataclass(frozen=True, eq=False)
+class Path:
+    """A planned path on the grid, from the start cell to the goal cell.
+
+    Attributes
+    ----------
+    cells : ndarray of int of shape (N, 2)
+        ``(row, col)`` of each cell; consecutive cells are 8-neighbours.
+    x, y : ndarray of shape (N,)
+        World coordinates of the cell centres [m].
+    gamma : ndarray of shape (N,)
+        Cost Γ(P, I) paid on entering each cell (dilated by the uncertainty
+        of the previous cell); ``gamma[0]`` is Γ(start, I_initial) [-].
+    potential : ndarray of shape (N,)
+        Potential Π [m], 0 at the start.
+    uncertainty : ndarray of shape (N,)
+        Uncertainty radius I [m] after each cell's localization.
+    landmarks : tuple of tuple of str
+        Names of the landmarks visible at each cell, in landmark order
+        (localized on at every cell but the start, whose uncertainty is
+        ``UncertaintyParams.initial``).
+    portions : tuple of Portion
+        Maximal runs of cells with the same landmark set, in path order.
+    total_potential : float
+        Π at the goal [m].
+    goal_uncertainty : float
+        I at the goal [m].
+    resolution : float
+        Cell size [m].
+    """
+
+    cells: NDArray[np.int64]
+    x: NDArray[np.float64]
+    y: NDArray[np.float64]
+    gamma: NDArray[np.float64]
+    potential: NDArray[np.float64]
+    uncertainty: NDArray[np.float64]
+    landmarks: tuple[tuple[str, ...], ...]
+    portions: tuple[Portion, ...]
+    total_potential: float
+    goal_uncertainty: float
+    resolution: float
+
+    def __len__(self) -> int:
+        return int(self.cells.shape[0])
+
+    @property
+    def length(self) -> float:
+        """Path length along the cell centres [m]."""
+        return float(np.hypot(np.diff(self.x), np.diff(self.y)).sum())
+
+
+@dataclass(frozen=True, eq=False)
+class Wavefront:
+    """What the propagation reached, and the path when it found one.
+
+    Attributes
+    ----------
+    potential : ndarray of shape (H, W)
+        Π [m] of the cell's lowest-potential label (on path cells: of the
+        label the path uses); ``inf`` where not reached.
+    uncertainty : ndarray of shape (H, W)
+        I [m] of that same label; NaN where not reached.
+    min_uncertainty : ndarray of shape (H, W)
+        Lowest I [m] of any label created at the cell; NaN where not reached.
+    reached : ndarray of bool of shape (H, W)
+        Cells where at least one label was created.
+    expanded : int
+        Labels expanded (popped and not discarded).
+    labels : int
+        Labels created.
+    path : Path or None
+        The solution, when found.
+    reason : {None, "blocked", "uncertainty", "budget"}
+        Why no path was found: ``"blocked"``: the goal is not connected to the
+        start through finite-cost cells at all; ``"uncertainty"``: it is, but
+        no route meets ``I_max`` and ``I_goal_max``; ``"budget"``: the label
+        budget ran out first.
+    best_goal_uncertainty : float
+        Lowest I [m] of any label created at the goal (``inf`` when none,
+        i.e. the wavefront never reached it within ``I_max``).
+    mode : str
+        ``"exact"`` or ``"paper"``.
+    """
+
+    potential: NDArray[np.float64]
+    uncertainty: NDArray[np.float64]
+    min_uncertainty: NDArray[np.float64]
+    reached: NDArray[np.bool_]
+    expanded: int
+    labels: int
+    path: Path | None
+    reason: Reason | None
+    best_goal_uncertainty: float
+    mode: str
+
+
+@dataclass(frozen=True, eq=False)
+class PathEvaluation:
+    """Γ, Π and I re-derived along a cell sequence (see :func:`evaluate_path`).
+
+    Attributes
+    ----------
+    gamma, potential, uncertainty : ndarray of shape (N,)
+        As in :class:`Path`.
+    valid : bool
+        Consecutive cells are 8-neighbours, every Γ is finite and every I is
+        within ``I_max``.
+    """
+
+    gamma: NDArray[np.float64]
+    potential: NDArray[np.float64]
+    uncertainty: NDArray[np.float64]
+    valid: bool
+
+
+# ---------------------------------------------------------------------- compiled kernel
+
+
+@njit(cache=True, inline="always")
+def _layer(radii: NDArray[np.float64], unc: float) -> int:
+    """Index of the smallest dilation radius >= ``unc``; -1 beyond the last."""
+    r = radii.shape[0]
+    kk = 0
+    while kk < r and radii[kk] < unc:
+        kk += 1
+    return kk if kk < r else -1
+
+
+@njit(cache=True)
+def _grow_f8(a: NDArray[np.float64], n: int) -> NDArray[np.float64]:
+    b = np.empty(n, dtype=np.float64)
+    b[: a.shape[0]] = a
+    return b
+
+
+@njit(cache=True)
+def _grow_i4(a: NDArray[np.int32], n: int) -> NDArray[np.int32]:
+    b = np.empty(n, dtype=np.int32)
+    b[: a.shape[0]] = a
+    return b
+
+
+@njit(cache=True)
+def _grow_u1(a: NDArray[np.uint8], n: int) -> NDArray[np.uint8]:
+    b = np.empty(n, dtype=np.uint8)
+    b[: a.shape[0]] = a
+    return b
+
+
+@njit(cache=True, inline="always")
+def _heap_push(hk: NDArray[np.float64], hv: NDArray[np.int32], size: int, key: float, val: int) -> None:
+    # sift up from the new leaf (the caller made room for it)
+    i = size
+    while i > 0:
+        p = (i - 1) >> 1
+        if hk[p] <= key:
+            break
+        hk[i] = hk[p]
+        hv[i] = hv[p]
+        i = p
+    hk[i] = key
+    hv[i] = val
+
+
+@njit(cache=True, inline="always")
+def _heap_pop(hk: NDArray[np.float64], hv: NDArray[np.int32], size: int) -> int:
+    # remove the root; ``size`` is the size before the pop
+    top = hv[0]
+    size -= 1
+    key = hk[size]
+    val = hv[size]
+    i = 0
+    while True:
+        c = 2 * i + 1
+        if c >= size:
+            break
+        if c + 1 < size and hk[c + 1] < hk[c]:
+            c += 1
+        if hk[c] >= key:
+            break
+        hk[i] = hk[c]
+        hv[i] = hv[c]
+        i = c
+    hk[i] = key
+    hv[i] = val
+    return top
+
+
+@njit(cache=True)
+def _propagate_kernel(
+    stack: NDArray[np.float64],
+    radii: NDArray[np.float64],
+    factor: NDArray[np.float64],
+    localized: NDArray[np.uint8],
+    h: int,
+    w: int,
+    resolution: float,
+    start: int,
+    goal: int,
+    k: float,
+    i_initial: float,
+    i_max: float,
+    i_goal_max: float,
+    i_floor: float,
+    eps: float,
+    mode: int,
+    h_scale: float,
+    max_labels: int,
+):
+    n = h * w
+    cap = max(1024, n + n // 2)
+    lab_pi = np.empty(cap, dtype=np.float64)
+    lab_i = np.empty(cap, dtype=np.float64)
+    lab_cell = np.empty(cap, dtype=np.int32)
+    lab_parent = np.empty(cap, dtype=np.int32)
+    lab_next = np.empty(cap, dtype=np.int32)
+    lab_alive = np.empty(cap, dtype=np.uint8)
+    hcap = cap
+    hk = np.empty(hcap, dtype=np.float64)
+    hv = np.empty(hcap, dtype=np.int32)
+    head = np.full(n, -1, dtype=np.int32)  # exact: Pareto list head; paper: the cell's node
+    low = np.full(n, -1, dtype=np.int32)  # lowest-Π label created at each cell
+    min_i = np.full(n, np.inf)
+
+    dr = np.array([-1, -1, -1, 0, 0, 1, 1, 1])
+    dc = np.array([-1, 0, 1, -1, 1, -1, 0, 1])
+    dd = np.empty(8)
+    for q in range(8):
+        dd[q] = resolution * (1.4142135623730951 if dr[q] != 0 and dc[q] != 0 else 1.0)
+    gr = goal // w
+    gc = goal - gr * w
+    sqrt2m1 = 1.4142135623730951 - 1.0
+
+    # 1) the start label
+    lab_pi[0] = 0.0
+    lab_i[0] = i_initial
+    lab_cell[0] = start
+    lab_parent[0] = -1
+    lab_next[0] = -1
+    lab_alive[0] = 1
+    head[start] = 0
+    low[start] = 0
+    min_i[start] = i_initial
+    nl = 1
+    sr = start // w
+    sc = start - sr * w
+    ar = abs(sr - gr)
+    ac = abs(sc - gc)
+    h0 = h_scale * (max(ar, ac) + sqrt2m1 * min(ar, ac))
+    hk[0] = h0
+    hv[0] = 0
+    hsize = 1
+    expanded = 0
+    found = -1
+    status = 1  # 0 found, 1 exhausted, 2 budget
+
+    while hsize > 0:
+        # 2) pop the best label; skip discarded ones
+        a = _heap_pop(hk, hv, hsize)
+        hsize -= 1
+        if lab_alive[a] == 0:
+            continue
+        expanded += 1
+        ca = lab_cell[a]
+        ia = lab_i[a]
+        pa = lab_pi[a]
+        if ca == goal and ia <= i_goal_max:
+            found = a
+            status = 0
+            break
+        kk = _layer(radii, ia)
+        if kk < 0:
+            continue
+        base = kk * n
+        ra = ca // w
+        cca = ca - ra * w
+        # 3) expand to the 8 neighbours
+        for q in range(8):
+            rb = ra + dr[q]
+            cb = cca + dc[q]
+            if rb < 0 or rb >= h or cb < 0 or cb >= w:
+                continue
+            b = rb * w + cb
+            g = stack[base + b]
+            if not g < np.inf:
+                continue
+            d = dd[q]
+            ib = _localize_nb(_drift_nb(ia, d, g, k), factor[b], localized[b] != 0, i_floor)
+            if ib > i_max:
+                continue
+            pb = pa + d * g
+            # 4) dominance against the labels already at b
+            if mode == 0:
+                prune = False
+                prev = -1
+                l = head[b]
+                while l >= 0:
+                    nxt = lab_next[l]
+                    pl = lab_pi[l]
+                    il = lab_i[l]
+                    if pl <= pb + eps * pb and il <= ib + eps * ib:
+                        prune = True
+                        break
+                    if pb <= pl and ib <= il:
+                        # the new label dominates l: discard and unlink it
+                        lab_alive[l] = 0
+                        if prev < 0:
+                            head[b] = nxt
+                        else:
+                            lab_next[prev] = nxt
+                    else:
+                        prev = l
+                    l = nxt
+                if prune:
+                    continue
+            else:
+                cur = head[b]
+                if cur >= 0:
+                    ic = lab_i[cur]
+                    if not (ib < ic - eps * ic or (ib <= ic and pb < lab_pi[cur] - eps * lab_pi[cur])):
+                        continue
+                    lab_alive[cur] = 0
+            # 5) create the label
+            if nl >= max_labels:
+                status = 2
+                break
+            if nl == cap:
+                cap2 = cap * 2
+                lab_pi = _grow_f8(lab_pi, cap2)
+                lab_i = _grow_f8(lab_i, cap2)
+                lab_cell = _grow_i4(lab_cell, cap2)
+                lab_parent = _grow_i4(lab_parent, cap2)
+                lab_next = _grow_i4(lab_next, cap2)
+                lab_alive = _grow_u1(lab_alive, cap2)
+                cap = cap2
+            lab_pi[nl] = pb
+            lab_i[nl] = ib
+            lab_cell[nl] = b
+            lab_parent[nl] = a
+            lab_alive[nl] = 1
+            if mode == 0:
+                lab_next[nl] = head[b]
+            else:
+                lab_next[nl] = -1
+            head[b] = nl
+            lo = low[b]
+            if lo < 0 or pb < lab_pi[lo]:
+                low[b] = nl
+            if ib < min_i[b]:
+                min_i[b] = ib
+            if h_scale > 0.0:
+                ar = abs(rb - gr)
+                ac = abs(cb - gc)
+                key = pb + h_scale * (max(ar, ac) + sqrt2m1 * min(ar, ac))
+            else:
+                key = pb
+            if hsize == hcap:
+                hcap2 = hcap * 2
+                hk = _grow_f8(hk, hcap2)
+                hv = _grow_i4(hv, hcap2)
+                hcap = hcap2
+            _heap_push(hk, hv, hsize, key, nl)
+            hsize += 1
+            nl += 1
+        if status == 2:
+            break
+
+    # 6) chain the solution back to the start
+    if found >= 0:
+        m = 0
+        l = found
+        while l >= 0:
+            m += 1
+            l = lab_parent[l]
+        chain = np.empty(m, dtype=np.int64)
+        l = found
+        for j in range(m - 1, -1, -1):
+            chain[j] = l
+            l = lab_parent[l]
+    else:
+        chain = np.empty(0, dtype=np.int64)
+    return (
+        status,
+        expanded,
+        nl,
+        chain,
+        lab_pi[chain],
+        lab_i[chain],
+        lab_cell[chain].astype(np.int64),
+        low,
+        lab_pi,
+        lab_i,
+        min_i,
+        lab_cell,
+        lab_alive,
+    )
+
+
+@njit(cache=True)
+def _low_maps(low: NDArray[np.int32], lab_pi: NDArray[np.float64], lab_i: NDArray[np.float64]):
+    n = low.shape[0]
+    pot = np.full(n, np.inf)
+    unc = np.full(n, np.nan)
+    for c in range(n):
+        l = low[c]
+        if l >= 0:
+            pot[c] = lab_pi[l]
+            unc[c] = lab_i[l]
+    return pot, unc
+
+
+@njit(cache=True)
+def _path_gamma(stack: NDArray[np.float64], radii: NDArray[np.float64], n: int, cells: NDArray[np.int64],
+                unc: NDArray[np.float64], i_initial: float) -> NDArray[np.float64]:
+    """Γ paid on entering each path cell: Γ(cell_j, I_{j-1})."""
+    m = cells.shape[0]
+    out = np.empty(m)
+    for j in range(m):
+        prev = i_initial if j == 0 else unc[j - 1]
+        kk = _layer(radii, prev)
+        out[j] = np.inf if kk < 0 else stack[kk * n + cells[j]]
+    return out
+
+
+@njit(cache=True)
+def _evaluate_kernel(stack, radii, n, w, cells, resolution, factor, localized, k, i_initial, i_floor):
+    """The step model applied along a given cell sequence (no search)."""
+    m = cells.shape[0]
+    gam = np.empty(m)
+    pot = np.empty(m)
+    unc = np.empty(m)
+    kk = _layer(radii, i_initial)
+    gam[0] = np.inf if kk < 0 else stack[kk * n + cells[0]]
+    pot[0] = 0.0
+    unc[0] = i_initial
+    neighbours = True
+    for j in range(1, m):
+        a = cells[j - 1]
+        b = cells[j]
+        dr = abs(b // w - a // w)
+        dc = abs(b % w - a % w)
+        if max(dr, dc) != 1:
+            neighbours = False
+        d = resolution * (1.4142135623730951 if (dr == 1 and dc == 1) else 1.0)
+        kk = _layer(radii, unc[j - 1])
+        g = np.inf if kk < 0 else stack[kk * n + b]
+        gam[j] = g
+        pot[j] = pot[j - 1] + d * g
+        unc[j] = _localize_nb(_drift_nb(unc[j - 1], d, g, k), factor[b], localized[b] != 0, i_floor)
+    return gam, pot, unc, neighbours
+
+
+# ---------------------------------------------------------------------- helpers
+
+
+def _dilation(cost: NDArray[np.float64], resolution: float, uncertainty: UncertaintyParams, dilated: Any
+              ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(radii, flattened stack) of Γ(P, I); one layer of radius inf without dilation."""
+    if not uncertainty.dilate_cost:
+        return np.array([np.inf]), np.ascontiguousarray(cost, dtype=np.float64).reshape(-1)
+    if dilated is None:
+        from .costmap import dilate_cost  # the dilated cost is the cost map's business
+
+        if not math.isfinite(uncertainty.max):
+            raise ValueError("a dilated cost needs a finite UncertaintyParams.max (or dilate_cost=False)")
+        dilated = dilate_cost(cost, resolution, uncertainty.max)
+    radii = np.ascontiguousarray(dilated.radii, dtype=np.float64)
+    stack = np.ascontiguousarray(dilated.stack, dtype=np.float64)
+    if stack.ndim != 3 or stack.shape[1:] != cost.shape or stack.shape[0] != radii.shape[0]:
+        raise ValueError(
+            f"dilated cost stack of shape {stack.shape} and radii {radii.shape} do not match the cost {cost.shape}"
+        )
+    return radii, stack.reshape(-1)
+
+
+def _factor_maps(distances: ArrayLike | None, d_max: float | None, shape: tuple[int, int]
+                 ) -> tuple[NDArray[np.float64], NDArray[np.uint8], NDArray[np.float64] | None]:
+    if distances is None:
+        f, loc = localization_factor(None, 1.0, shape)
+        return f.reshape(-1), loc.reshape(-1).astype(np.uint8), None
+    d = np.asarray(distances, dtype=np.float64)
+    if d.ndim == 2:
+        d = d[None]
+    if d.ndim != 3 or d.shape[1:] != shape:
+        raise ValueError(f"distances must have shape (n_landmarks, {shape[0]}, {shape[1]}), got {d.shape}")
+    if d.shape[0] > 0 and d_max is None:
+        raise ValueError("d_max (the landmark detection range [m]) is required with distances")
+    f, loc = localization_factor(d, 1.0 if d_max is None else float(d_max), shape)
+    return f.reshape(-1), loc.reshape(-1).astype(np.uint8), d
+
+
+def _connected(cost: NDArray[np.float64], start: tuple[int, int], goal: tuple[int, int]) -> bool:
+    """Whether start and goal are 8-connected through finite-cost cells."""
+    from scipy import ndimage
+
+    lab, _ = ndimage.label(np.isfinite(cost), structure=np.ones((3, 3), dtype=bool))
+    return bool(lab[start] != 0 and lab[start] == lab[goal])
+
+
+def _landmark_sets(d: NDArray[np.float64] | None, flat_cells: NDArray[np.int64], names: Sequence[str]
+                   ) -> tuple[tuple[tuple[str, ...], ...], tuple[Portion, ...]]:
+    """Landmarks visible at each path cell and the maximal runs of equal sets."""
+    m = flat_cells.shape[0]
+    if d is None or d.shape[0] == 0:
+        return ((),) * m, (Portion(0, m, frozenset()),)
+    vis = np.isfinite(d.reshape(d.shape[0], -1)[:, flat_cells]).T  # (m, n_landmarks)
+    uniq, inv = np.unique(vis, axis=0, return_inverse=True)
+    inv = np.asarray(inv).reshape(-1)
+    sets = [tuple(name for name, v in zip(names, row) if v) for row in uniq]  # one per distinct set
+    table = np.empty(len(sets), dtype=object)
+    table[:] = sets
+    per_cell = tuple(table[inv])
+    change = np.flatnonzero(np.diff(inv)) + 1
+    starts = np.concatenate(([0], change))
+    ends = np.concatenate((change, [m]))
+    portions = tuple(Portion(int(s), int(e), frozenset(sets[inv[s]])) for s, e in zip(starts, ends))
+    return per_cell, portions
+
+
+def _as_cell(p: Sequence[int], shape: tuple[int, int], what: str) -> tuple[int, int]:
+    if len(p) != 2:
+        raise ValueError(f"{what} must be a (row, col) pair, got {p!r}")
+    r, c = int(p[0]), int(p[1])
+    if not (0 <= r < shape[0] and 0 <= c < shape[1]):
+        raise ValueError(f"{what} cell {(r, c)} is outside the {shape[0]}x{shape[1]} grid")
+    return r, c
+
+
+# ---------------------------------------------------------------------- public API
+
+
+def propagate(
+    cost: ArrayLike,
+    resolution: float,
+    start: Sequence[int],
+    goal: Sequence[int],
+    *,
+    distances: ArrayLike | None = None,
+    d_max: float | None = None,
+    uncertainty: UncertaintyParams = UncertaintyParams(),
+    mode: str = "exact",
+    heuristic: bool = False,
+    max_labels: int | None = None,
+    dilated: Any = None,
+    origin: tuple[float, float] = (0.0, 0.0),
+    landmark_names: Sequence[str] | None = None,
+) -> Wavefront:
+    """Uncertainty-aware wavefront propagation on a cost grid.
+
+    Parameters
+    ----------
+    cost : array_like of shape (H, W)
+        Cost Γ per cell (>= 1 where traversable, ``inf`` forbidden).
+    resolution : float
+        Cell size [m].
+    start, goal : (row, col)
+        Start and goal cells.
+    distances : array_like of shape (n, H, W), optional
+        Sensor–landmark distance [m] of each landmark at each cell, NaN where
+        that landmark is not visible.
+    d_max : float, optional
+        Landmark detection range D_max [m] used in the localization factor;
+        required with ``distances``.
+    uncertainty : UncertaintyParams
+        Drift, bounds and dilation.
+    mode : {"exact", "paper"}
+        Pareto labels per cell (optimal) or the paper's one node per cell.
+    heuristic : bool
+        Order the queue by Π + octile distance × min finite Γ × resolution.
+    max_labels : int, optional
+        Budget on the number of labels created; when exceeded the search
+        stops with ``reason="budget"``.
+    dilated : object, optional
+        A prebuilt dilated cost (``radii`` (R,) ascending [m] and ``stack``
+        (R, H, W), as returned by :func:`roughnav.costmap.dilate_cost`) for
+        ``cost``; built from ``cost`` when omitted and
+        ``uncertainty.dilate_cost`` is True. ``Γ(P, I)`` is the layer of the
+        smallest radius >= I (I beyond the last radius: forbidden).
+    origin : (x, y)
+        World position of cell (0, 0) [m], for the path's x and y.
+    landmark_names : sequence of str, optional
+        Names of the landmarks of ``distances`` (default ``"L0"``, ``"L1"``...).
+
+    Returns
+    -------
+    Wavefront
+        With ``path`` set when the goal was reached within the bounds.
+
+    Raises
+    ------
+    ValueError
+        On bad shapes, a start or goal outside the grid or on a forbidden cell,
+        or an unknown mode.
+
+    References
+    ----------
+    Paper §3.2 (propagation), §3.2.2 (localization on landmarks).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> wf = propagate(np.ones((5, 5)), 1.0, (0, 0), (4, 4),
+    ...                uncertainty=UncertaintyParams(k=0.0, max=1.0, goal_max=1.0, dilate_cost=False))
+    >>> round(wf.path.total_potential, 6), len(wf.path)
+    (5.656854, 5)
+    """
+    c = np.ascontiguousarray(cost, dtype=np.float64)
+    if c.ndim != 2:
+        raise ValueError(f"cost must be a 2-D array, got shape {c.shape}")
+    res = float(resolution)
+    if not (math.isfinite(res) and res > 0):
+        raise ValueError(f"resolution must be a positive number of metres, got {resolution!r}")
+    if mode not in _MODES:
+        raise ValueError(f"mode must be one of {sorted(_MODES)}, got {mode!r}")
+    if np.any(np.isnan(c)) or np.any(c[np.isfinite(c)] < 0):
+        raise ValueError("cost must be >= 0 where finite and never NaN (use inf for forbidden cells)")
+    shape = (int(c.shape[0]), int(c.shape[1]))
+    s = _as_cell(start, shape, "start")
+    g = _as_cell(goal, shape, "goal")
+    if not np.isfinite(c[s]):
+        raise ValueError(f"start cell {s} is on a forbidden (infinite-cost) cell")
+    if not np.isfinite(c[g]):
+        raise ValueError(f"goal cell {g} is on a forbidden (infinite-cost) cell")
+    radii, stack = _dilation(c, res, uncertainty, dilated)
+    factor, localized, d = _factor_maps(distances, d_max, shape)
+    n_lm = 0 if d is None else d.shape[0]
+    names = tuple(landmark_names) if landmark_names is not None else tuple(f"L{i}" for i in range(n_lm))
+    if len(names) != n_lm:
+        raise ValueError(f"{len(names)} landmark names for {n_lm} distance layers")
+    if heuristic:
+        finite = c[np.isfinite(c)]
+        h_scale = float(finite.min()) * res if finite.size else 0.0
+    else:
+        h_scale = 0.0
+    budget = np.iinfo(np.int32).max - 1 if max_labels is None else int(max_labels)
+    if budget < 1:
+        raise ValueError(f"max_labels must be >= 1, got {max_labels}")
+    u = uncertainty
+    status, expanded, nl, chain, ch_pi, ch_i, ch_cell, low, lab_pi, lab_i, min_i, _, _ = _propagate_kernel(
+        stack, radii, factor, localized, shape[0], shape[1], res,
+        s[0] * shape[1] + s[1], g[0] * shape[1] + g[1],
+        u.k, u.initial, u.max, u.goal_max, u.floor, u.epsilon, _MODES[mode], h_scale, budget,
+    )
+    pot, unc = _low_maps(low, lab_pi, lab_i)
+    best_goal = float(min_i[g[0] * shape[1] + g[1]])
+    path = None
+    reason: Reason | None = None
+    if status == 0:
+        gam = _path_gamma(stack, radii, shape[0] * shape[1], ch_cell, ch_i, u.initial)
+        pot[ch_cell] = ch_pi
+        unc[ch_cell] = ch_i
+        path = _make_path(ch_cell, gam, ch_pi, ch_i, shape, res, origin, d, names)
+    elif status == 2:
+        reason = "budget"
+    else:
+        reason = "uncertainty" if _connected(c, s, g) else "blocked"
+    reached = np.isfinite(pot)
+    min_i = np.where(np.isfinite(min_i), min_i, np.nan)
+    return Wavefront(
+        potential=pot.reshape(shape),
+        uncertainty=unc.reshape(shape),
+        min_uncertainty=min_i.reshape(shape),
+        reached=reached.reshape(shape),
+        expanded=int(expanded),
+        labels=int(nl),
+        path=path,
+        reason=reason,
+        best_goal_uncertainty=best_goal,
+        mode=mode,
+    )
+
+
+def _make_path(flat: NDArray[np.int64], gam: NDArray[np.float64], pot: NDArray[np.float64],
+               unc: NDArray[np.float64], shape: tuple[int, int], res: float, origin: tuple[float, float],
+               d: NDArray[np.float64] | None, names: Sequence[str]) -> Path:
+    rows, cols = np.divmod(flat, shape[1])
+    cells = np.stack([rows, cols], axis=1).astype(np.int64)
+    per_cell, portions = _landmark_sets(d, flat, names)
+    return Path(
+        cells=cells,
+        x=origin[0] + cols * res,
+        y=origin[1] + rows * res,
+        gamma=gam,
+        potential=np.asarray(pot, dtype=np.float64),
+        uncertainty=np.asarray(unc, dtype=np.float64),
+        landmarks=per_cell,
+        portions=portions,
+        total_potential=float(pot[-1]),
+        goal_uncertainty=float(unc[-1]),
+        resolution=res,
+    )
+
+
+def evaluate_path(
+    cells: ArrayLike,
+    cost: ArrayLike,
+    resolution: float,
+    distances: ArrayLike | None,
+    d_max: float | None,
+    uncertainty: UncertaintyParams,
+    *,
+    dilated: Any = None,
+) -> PathEvaluation:
+    """Re-derive Γ, Π and I along a cell sequence from the model alone.
+
+    No search: the step model of :mod:`roughnav.uncertainty` is applied
+    from the first cell (``I = initial``, ``Π = 0``) to the last.
+
+    Parameters
+    ----------
+    cells : array_like of int of shape (N, 2)
+        ``(row, col)`` of each cell.
+    cost : array_like of shape (H, W)
+        Cost Γ (``inf`` forbidden).
+    resolution : float
+        Cell size [m].
+    distances : array_like of shape (n, H, W) or None
+        Sensor–landmark distances [m], NaN where not visible.
+    d_max : float or None
+        Detection range [m] (required with distances).
+    uncertainty : UncertaintyParams
+    dilated : object, optional
+        Prebuilt dilated cost, as in :func:`propagate`.
+
+    Returns
+    -------
+    PathEvaluation
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ev = evaluate_path([(0, 0), (1, 1)], np.full((2, 2), 2.0), 1.0, None, None,
+    ...                    UncertaintyParams(k=0.1, initial=0.0, dilate_cost=False))
+    >>> round(float(ev.potential[-1]), 6), round(float(ev.uncertainty[-1]), 6)
+    (2.828427, 0.282843)
+    """
+    c = np.ascontiguousarray(cost, dtype=np.float64)
+    shape = (int(c.shape[0]), int(c.shape[1]))
+    cl = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    if cl.shape[0] == 0:
+        raise ValueError("evaluate_path needs at least one cell")
+    if np.any((cl < 0) | (cl >= np.array(shape))):
+        raise ValueError(f"cells outside the {shape[0]}x{shape[1]} grid")
+    radii, stack = _dilation(c, float(resolution), uncertainty, dilated)
+    factor, localized, _ = _factor_maps(distances, d_max, shape)
+    flat = cl[:, 0] * shape[1] + cl[:, 1]
+    u = uncertainty
+    gam, pot, unc, neighbours = _evaluate_kernel(
+        stack, radii, shape[0] * shape[1], shape[1], flat, float(resolution), factor, localized,
+        u.k, u.initial, u.floor,
+    )
+    valid = bool(neighbours and np.all(np.isfinite(gam[1:])) and np.all(unc <= u.max))
+    return PathEvaluation(gamma=gam, potential=pot, uncertainty=unc, valid=valid)
+
+
+def plan_path(
+    terrain: "Terrain",
+    start_xy: Sequence[float],
+    goal_xy: Sequence[float],
+    landmarks: Sequence[Any] = (),
+    *,
+    cost: Any = None,
+    sensor: Any = None,
+    uncertainty: UncertaintyParams = UncertaintyParams(),
+    mode: str = "exact",
+    heuristic: bool = True,
+    costmap: Any = None,
+    regions: Sequence[Any] | None = None,
+    max_labels: int | None = None,
+) -> Path:
+    """Plan a path on a terrain from a start to a goal position.
+
+    The cost map and the landmarks' visibility regions are computed (unless
+    given), then :func:`propagate` runs between the cells nearest to the
+    start and the goal.
+
+    Parameters
+    ----------
+    terrain : Terrain
+        The elevation map.
+    start_xy, goal_xy : sequence of float
+        World positions ``(x, y)`` [m]; a trailing heading is ignored.
+    landmarks : sequence of Landmark
+        Landmarks the robot can localize on (empty: dead reckoning only).
+    cost : CostParams, optional
+        Cost map parameters (default ``CostParams()``).
+    sensor : SensorParams, optional
+        Landmark sensor (default ``SensorParams()``); ``d_max`` is the
+        detection range of the localization factor.
+    uncertainty : UncertaintyParams
+    mode : {"exact", "paper"}
+    heuristic : bool
+        A* ordering (same result in ``exact`` mode, fewer expansions).
+    costmap : CostMap, optional
+        A precomputed cost map of ``terrain`` (then ``cost`` is not used).
+    regions : sequence of VisibilityRegion, optional
+        Precomputed visibility regions of ``landmarks`` (same order).
+    max_labels : int, optional
+        Label budget of the search.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ValueError
+        If the start or the goal is outside the map or on a forbidden cell
+        (the message says which).
+    NoPathError
+        With ``reason`` ``"blocked"``, ``"uncertainty"`` or ``"budget"``,
+        ``best_goal_uncertainty``, ``expanded`` and the ``wavefront``.
+
+    References
+    ----------
+    Paper §3 (path planning).
+    """
+    from .costmap import CostParams, cost_map
+    from .visibility import SensorParams, distance_stack, visibility_regions
+
+    sensor = SensorParams() if sensor is None else sensor
+    if costmap is None:
+        costmap = cost_map(terrain, CostParams() if cost is None else cost)
+    cells = []
+    for what, p in (("start", start_xy), ("goal", goal_xy)):
+        x, y = float(p[0]), float(p[1])
+        if not terrain.contains(x, y):
+            raise ValueError(f"{what} ({x:g}, {y:g}) m is outside the map (extent {terrain.extent})")
+        r, cidx = terrain.nearest_cell(x, y)
+        if not np.isfinite(costmap.cost[r, cidx]):
+            raise ValueError(
+                f"{what} ({x:g}, {y:g}) m lies on a forbidden cell {(r, cidx)} of the cost map "
+                "(too steep, too rough or unknown terrain nearby)"
+            )
+        cells.append((r, cidx))
+    landmarks = tuple(landmarks)
+    if regions is None:
+        regions = visibility_regions(terrain, costmap, landmarks, sensor) if landmarks else ()
+    regions = tuple(regions)
+    if len(regions) != len(landmarks) and landmarks:
+        raise ValueError(f"{len(regions)} visibility regions for {len(landmarks)} landmarks")
+    names = []
+    for i, reg in enumerate(regions):
+        lm = landmarks[i] if landmarks else getattr(reg, "landmark", None)
+        name = getattr(lm, "name", "") if lm is not None else ""
+        names.append(name or f"L{i}")
+    distances = distance_stack(regions) if regions else None
+    wf = propagate(
+        costmap.cost, terrain.resolution, cells[0], cells[1],
+        distances=distances, d_max=sensor.d_max, uncertainty=uncertainty, mode=mode,
+        heuristic=heuristic, max_labels=max_labels, origin=terrain.origin, landmark_names=names,
+    )
+    if wf.path is None:
+        msg = {
+            "blocked": "the goal is not connected to the start through traversable cells",
+            "uncertainty": (
+                f"no route reaches the goal within I_max = {uncertainty.max:g} m and "
+                f"I_goal_max = {uncertainty.goal_max:g} m (best uncertainty at the goal: "
+                f"{wf.best_goal_uncertainty:g} m)"
+            ),
+            "budget": f"the search exhausted its budget of {max_labels} labels",
+        }[wf.reason or "uncertainty"]
+        raise NoPathError(
+            f"no path from {tuple(start_xy[:2])} to {tuple(goal_xy[:2])}: {msg}",
+            reason=wf.reason or "uncertainty",
+            best_goal_uncertainty=wf.best_goal_uncertainty,
+            expanded=wf.expanded,
+            wavefront=wf,
+        )
+    return wf.path
