@@ -7,6 +7,7 @@ with an exact search mode, a physics cross-check and an execution simulator.
 """
 
 from .terrain import Terrain
+from .costmap import CostMap, CostParams, DilatedCost, cost_map, dilate_cost
 from .synthetic import Hill, Rock, Step, SyntheticTerrain, fractal_surface, synthetic_terrain
 from .rasters import read_raster, write_asc, write_geotiff, write_npy, write_npz, write_pgm, write_png_heightmap
 
@@ -14,6 +15,11 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Terrain",
+    "CostParams",
+    "CostMap",
+    "cost_map",
+    "DilatedCost",
+    "dilate_cost",
     "Hill",
     "Rock",
     "Step",

@@ -1,0 +1,626 @@
+"""Cost map of the terrain for the rover, and the dilated cost Γ(P, I).
+
+For every cell P, a least-squares plane is fitted to the cells whose centres
+lie within the disc CD of radius ``r_cd`` around P (paper §3.1.1). The
+plane gives the slope σ, the unit normal and the ground height at P; the
+largest absolute residual of the disc's cells to the plane is the roughness
+ρ (its root mean square is kept as a second layer). The cost is
+
+    Γ = 1 + w_s·σ/σ_max + w_r·ρ/ρ_max,
+
+and Γ = inf (forbidden) where σ > σ_max, ρ > ρ_max, any cell of the disc is
+unknown, or the disc leaves the map.
+
+The dilated cost Γ(P, I) — the largest Γ over the cells within distance I of
+P (paper §3.1.3) — is precomputed for a ladder of radii by
+:func:`dilate_cost` so that the path planner reads it in O(1).
+
+Implementation
+--------------
+* The first moments of the elevation over the disc (Σz, Σz·u, Σz·v, with
+  u, v the offsets from P) come from FFT correlations of the elevation with
+  the disc kernels (unknown cells set to 0). The elevation is first shifted
+  by the mean of the known cells, so the sums stay small.
+* The moments of the mask (Σ1, Σu, Σv, Σu², Σuv, Σv²) are constants for a
+  cell whose disc lies wholly inside the map on known terrain; elsewhere a
+  compiled kernel counts them cell by cell. Offsets are whole cell numbers
+  centred on P, so these sums are exact.
+* A compiled kernel solves the 3x3 normal equations at every cell, then
+  takes a second pass over the disc for the residuals (largest absolute value
+  and root mean square). The second pass uses the fitted plane, so the RMS
+  is free of the cancellation that Σz² − (fit)² would suffer.
+
+References
+----------
+Paper §3.1.1 (cost bitmap: slope and roughness over the circular domain CD),
+§3.1.3 (cost under position uncertainty: the maximum over a disc of radius I).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.fft
+from numba import njit, prange
+from numpy.typing import ArrayLike, NDArray
+
+from .terrain import Terrain
+
+__all__ = ["CostParams", "CostMap", "cost_map", "DilatedCost", "dilate_cost", "disc_offsets"]
+
+# Relative tolerance on the squared radius when deciding which cell centres
+# lie within a disc: a centre at exactly r (up to rounding of r / resolution)
+# counts as inside.
+_RADIUS_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class CostParams:
+    """Parameters of the cost map.
+
+    Parameters
+    ----------
+    r_cd : float
+        Radius of the disc CD over which the plane is fitted [m]. The default
+        0.8 m is about the bounding radius of the LAMA rover (three axles,
+        about 1.5 m long and 1 m wide), so the disc is the ground the
+        chassis covers.
+    slope_max : float
+        Largest admissible slope σ_max [rad] (default 20°).
+    roughness_max : float
+        Largest admissible roughness ρ_max [m] (largest absolute residual to
+        the fitted plane; default 0.25 m, about the LAMA wheel radius).
+    w_slope, w_roughness : float
+        Weights w_s, w_r of the slope and roughness terms of the cost.
+
+    Raises
+    ------
+    ValueError
+        If a field is not a positive finite number.
+
+    Examples
+    --------
+    >>> p = CostParams(r_cd=0.5)
+    >>> round(math.degrees(p.slope_max))
+    20
+    """
+
+    r_cd: float = 0.8
+    slope_max: float = math.radians(20.0)
+    roughness_max: float = 0.25
+    w_slope: float = 1.0
+    w_roughness: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("r_cd", "slope_max", "roughness_max", "w_slope", "w_roughness"):
+            value = getattr(self, name)
+            try:
+                v = float(value)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"CostParams.{name} must be a positive finite number, got {value!r}") from exc
+            if not math.isfinite(v) or v <= 0.0:
+                raise ValueError(f"CostParams.{name} must be a positive finite number, got {value!r}")
+            object.__setattr__(self, name, v)
+        if self.slope_max >= math.pi / 2:
+            raise ValueError(f"CostParams.slope_max must be below pi/2 rad, got {self.slope_max!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class CostMap:
+    """The cost map of a terrain and the layers it is made of.
+
+    All layers have the grid's shape (H, W) and are read-only. Where the
+    plane cannot be fitted (fewer than three known cells in the disc, or all
+    of them on one line) the layers are NaN and the cost is inf.
+
+    Attributes
+    ----------
+    slope : ndarray of shape (H, W)
+        Tilt σ of the fitted plane [rad].
+    roughness : ndarray of shape (H, W)
+        Largest absolute residual of the disc's known cells to the fitted
+        plane [m].
+    roughness_rms : ndarray of shape (H, W)
+        Root mean square of those residuals [m].
+    cost : ndarray of shape (H, W)
+        Γ = 1 + w_s·σ/σ_max + w_r·ρ/ρ_max (>= 1); inf where σ > σ_max,
+        ρ > ρ_max, any cell of the disc is unknown, or the disc leaves the
+        map (a disc that leaves the map is treated as touching unknown
+        terrain: the rover would stand partly on ground the map says
+        nothing about).
+    normal : ndarray of shape (H, W, 3)
+        Unit normal (n_x, n_y, n_z) of the fitted plane, n_z > 0.
+    plane_height : ndarray of shape (H, W)
+        Height of the fitted plane at the cell centre [m].
+    params : CostParams
+        The parameters used.
+    resolution : float
+        Cell size [m].
+    origin : tuple of float
+        World position (x, y) [m] of the centre of cell (0, 0).
+    """
+
+    slope: NDArray[np.float64]
+    roughness: NDArray[np.float64]
+    roughness_rms: NDArray[np.float64]
+    cost: NDArray[np.float64]
+    normal: NDArray[np.float64]
+    plane_height: NDArray[np.float64]
+    params: CostParams
+    resolution: float
+    origin: tuple[float, float]
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """Grid shape (H, W)."""
+        return self.cost.shape  # type: ignore[return-value]
+
+    @property
+    def traversable(self) -> NDArray[np.bool_]:
+        """Boolean mask (H, W) of the cells whose cost is finite."""
+        return np.isfinite(self.cost)
+
+
+def disc_offsets(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Offsets (di, dj) of the cell centres within a disc.
+
+    Parameters
+    ----------
+    radius_cells : float
+        Radius of the disc in cells (radius [m] / resolution [m]). A centre
+        at exactly that distance, up to a relative 1e-9 on the squared
+        radius, is inside.
+
+    Returns
+    -------
+    di, dj : ndarray of int64
+        Row and column offsets, in row-major order.
+
+    Examples
+    --------
+    >>> di, dj = disc_offsets(1.0)
+    >>> len(di)
+    5
+    """
+    r2 = float(radius_cells) ** 2 * (1.0 + _RADIUS_TOL)
+    if not np.isfinite(r2) or radius_cells < 0:
+        raise ValueError(f"disc radius must be a non-negative finite number of cells, got {radius_cells!r}")
+    rmax = int(math.floor(math.sqrt(r2)))
+    di, dj = np.mgrid[-rmax : rmax + 1, -rmax : rmax + 1]
+    inside = di * di + dj * dj <= r2
+    return di[inside].astype(np.int64), dj[inside].astype(np.int64)
+
+
+def cost_map(terrain: Terrain, params: CostParams = CostParams()) -> CostMap:
+    """Compute the cost map of a terrain.
+
+    Parameters
+    ----------
+    terrain : Terrain
+        Elevation grid; NaN cells are unknown.
+    params : CostParams
+        Disc radius, limits and weights.
+
+    Returns
+    -------
+    CostMap
+        Slope [rad], roughness [m], roughness RMS [m], cost Γ, plane normal
+        and plane height [m] per cell.
+
+    Raises
+    ------
+    ValueError
+        If the disc CD holds fewer than the 5 cells of a radius of one cell
+        (``r_cd`` below the resolution), so that no plane can be fitted.
+
+    References
+    ----------
+    Paper §3.1.1.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = 0.1 * np.arange(40)
+    >>> t = Terrain(0.1 * x[None, :] * np.ones((40, 1)), 0.1)
+    >>> cm = cost_map(t, CostParams(r_cd=0.5))
+    >>> round(float(np.degrees(cm.slope[20, 20])), 6)
+    5.710593
+    >>> bool(np.isinf(cm.cost[0, 0])), bool(np.isfinite(cm.cost[20, 20]))
+    (True, True)
+    """
+    if not isinstance(terrain, Terrain):
+        raise TypeError(f"cost_map expects a Terrain, got {type(terrain).__name__}")
+    if not isinstance(params, CostParams):
+        raise TypeError(f"cost_map expects CostParams, got {type(params).__name__}")
+    res = terrain.resolution
+    rho = params.r_cd / res
+    di, dj = disc_offsets(rho)
+    if len(di) < 5:
+        raise ValueError(
+            f"CostParams.r_cd = {params.r_cd} m is below the resolution {res} m: "
+            "the disc CD must span at least one cell each side to fit a plane"
+        )
+    rmax = int(np.max(di))
+    h, w = terrain.shape
+    z = terrain.elevation
+    known = terrain.known
+    n_known = int(np.count_nonzero(known))
+
+    # 1) centre the elevation on the mean of the known cells (unknown -> 0)
+    zref = float(np.mean(z[known])) if n_known else 0.0
+    zc = np.where(known, z - zref, 0.0)
+
+    # 2) first moments of the elevation by FFT correlation with the disc kernels
+    hp = scipy.fft.next_fast_len(h + rmax, real=True)
+    wp = scipy.fft.next_fast_len(w + rmax, real=True)
+    kernels = np.zeros((3, hp, wp))
+    rows, cols = (-di) % hp, (-dj) % wp
+    kernels[0, rows, cols] = 1.0
+    kernels[1, rows, cols] = dj
+    kernels[2, rows, cols] = di
+    spec_k = scipy.fft.rfft2(kernels, s=(hp, wp), axes=(1, 2))
+    spec_z = scipy.fft.rfft2(zc, s=(hp, wp))
+    moments = scipy.fft.irfft2(spec_k * spec_z[None], s=(hp, wp), axes=(1, 2))[:, :h, :w]
+
+    # 3) cells whose whole disc is known and inside the map
+    complete = np.zeros((h, w), dtype=np.bool_)
+    if h > 2 * rmax and w > 2 * rmax:
+        if n_known == h * w:
+            complete[rmax : h - rmax, rmax : w - rmax] = True
+        else:
+            spec_m = scipy.fft.rfft2(known.astype(np.float64), s=(hp, wp))
+            count = scipy.fft.irfft2(spec_k[0] * spec_m, s=(hp, wp))[:h, :w]
+            complete = np.rint(count) == len(di)
+
+    # 4) plane fit and residuals, cell by cell in a compiled kernel
+    slope, rough, rms, cost, normal, height = _fit_planes(
+        zc,
+        known,
+        complete,
+        np.ascontiguousarray(moments[0]),
+        np.ascontiguousarray(moments[1]),
+        np.ascontiguousarray(moments[2]),
+        di,
+        dj,
+        res,
+        zref,
+        params.slope_max,
+        params.roughness_max,
+        params.w_slope,
+        params.w_roughness,
+    )
+    for a in (slope, rough, rms, cost, normal, height):
+        a.setflags(write=False)
+    return CostMap(
+        slope=slope,
+        roughness=rough,
+        roughness_rms=rms,
+        cost=cost,
+        normal=normal,
+        plane_height=height,
+        params=params,
+        resolution=res,
+        origin=terrain.origin,
+    )
+
+
+@njit(cache=True, parallel=True)
+def _fit_planes(zc, known, complete, sz_all, szu_all, szv_all, di, dj, res, zref, smax, rmax_, ws, wr):  # pragma: no cover - compiled
+    h, w = zc.shape
+    n = di.shape[0]
+    slope = np.full((h, w), np.nan)
+    rough = np.full((h, w), np.nan)
+    rms = np.full((h, w), np.nan)
+    cost = np.full((h, w), np.inf)
+    normal = np.full((h, w, 3), np.nan)
+    height = np.full((h, w), np.nan)
+    suu_full = 0.0
+    svv_full = 0.0
+    for k in range(n):
+        suu_full += dj[k] * dj[k]
+        svv_full += di[k] * di[k]
+    for i in prange(h):
+        for j in range(w):
+            full = complete[i, j]
+            # 1) moments of the mask over the disc
+            if full:
+                s0 = float(n)
+                su = 0.0
+                sv = 0.0
+                suu = suu_full
+                suv = 0.0
+                svv = svv_full
+            else:
+                s0 = 0.0
+                su = 0.0
+                sv = 0.0
+                suu = 0.0
+                suv = 0.0
+                svv = 0.0
+                for k in range(n):
+                    ii = i + di[k]
+                    jj = j + dj[k]
+                    if ii < 0 or ii >= h or jj < 0 or jj >= w or not known[ii, jj]:
+                        continue
+                    u = float(dj[k])
+                    v = float(di[k])
+                    s0 += 1.0
+                    su += u
+                    sv += v
+                    suu += u * u
+                    suv += u * v
+                    svv += v * v
+            if s0 < 3.0:
+                continue
+            # 2) normal equations, reduced on the mean (Schur complement)
+            cuu = suu - su * su / s0
+            cuv = suv - su * sv / s0
+            cvv = svv - sv * sv / s0
+            det = cuu * cvv - cuv * cuv
+            if not (det > 1e-12 * cuu * cvv) or cuu <= 0.0 or cvv <= 0.0:
+                continue  # known cells all on one line
+            sz = sz_all[i, j]
+            czu = szu_all[i, j] - su * sz / s0
+            czv = szv_all[i, j] - sv * sz / s0
+            b = (cvv * czu - cuv * czv) / det  # dz per cell along x
+            c = (cuu * czv - cuv * czu) / det  # dz per cell along y
+            a = (sz - b * su - c * sv) / s0
+            # 3) residuals of the disc's cells to the plane
+            rmax_abs = 0.0
+            ssq = 0.0
+            if full:
+                for k in range(n):
+                    r = zc[i + di[k], j + dj[k]] - (a + b * dj[k] + c * di[k])
+                    ssq += r * r
+                    if abs(r) > rmax_abs:
+                        rmax_abs = abs(r)
+            else:
+                for k in range(n):
+                    ii = i + di[k]
+                    jj = j + dj[k]
+                    if ii < 0 or ii >= h or jj < 0 or jj >= w or not known[ii, jj]:
+                        continue
+                    r = zc[ii, jj] - (a + b * dj[k] + c * di[k])
+                    ssq += r * r
+                    if abs(r) > rmax_abs:
+                        rmax_abs = abs(r)
+            # 4) layers
+            gx = b / res
+            gy = c / res
+            g2 = gx * gx + gy * gy
+            s = math.atan(math.sqrt(g2))
+            inv = 1.0 / math.sqrt(1.0 + g2)
+            slope[i, j] = s
+            rough[i, j] = rmax_abs
+            rms[i, j] = math.sqrt(ssq / s0)
+            normal[i, j, 0] = -gx * inv
+            normal[i, j, 1] = -gy * inv
+            normal[i, j, 2] = inv
+            height[i, j] = a + zref
+            if full and s <= smax and rmax_abs <= rmax_:
+                cost[i, j] = 1.0 + ws * s / smax + wr * rmax_abs / rmax_
+    return slope, rough, rms, cost, normal, height
+
+
+# ---------------------------------------------------------------------------- dilated cost
+
+#: Default largest number of radii of a :class:`DilatedCost`.
+DEFAULT_MAX_LEVELS = 64
+
+
+@dataclass(frozen=True, eq=False)
+class DilatedCost:
+    """The dilated cost Γ(P, I) for a ladder of radii.
+
+    ``stack[k, i, j]`` is the largest cost over the cells whose centres lie
+    within ``radii[k]`` of cell (i, j) (cells outside the map are ignored).
+    A query for an uncertainty radius I uses the smallest level whose radius
+    is at least I, so the answer is never below the exact Γ(P, I).
+
+    Both arrays are plain C-contiguous float64 (read-only), so a compiled
+    kernel can take them directly: ``k = searchsorted(radii, I)``, then
+    ``stack[k, i, j]`` (inf when ``k == len(radii)``).
+
+    Attributes
+    ----------
+    radii : ndarray of shape (R,)
+        Ascending radii [m]; ``radii[0] == 0``.
+    stack : ndarray of shape (R, H, W)
+        ``stack[k]``: the cost map max-filtered over the disc of radius
+        ``radii[k]``; ``stack[0]`` is the cost map itself. Memory:
+        R·H·W·8 bytes.
+    resolution : float
+        Cell size [m].
+    """
+
+    radii: NDArray[np.float64]
+    stack: NDArray[np.float64]
+    resolution: float
+
+    @property
+    def max_radius(self) -> float:
+        """Largest radius answered with a finite level [m]."""
+        return float(self.radii[-1])
+
+    @property
+    def nbytes(self) -> int:
+        """Memory held by the stack [bytes]."""
+        return int(self.stack.nbytes)
+
+    def level(self, radius: ArrayLike) -> NDArray[np.int64] | int:
+        """Index of the smallest level whose radius is at least ``radius``.
+
+        Parameters
+        ----------
+        radius : float or array_like
+            Uncertainty radius I [m].
+
+        Returns
+        -------
+        int or ndarray of int
+            Level index; ``len(radii)`` where I exceeds the largest radius.
+        """
+        k = np.searchsorted(self.radii, np.asarray(radius, dtype=np.float64), side="left")
+        return int(k) if np.ndim(k) == 0 else k
+
+    def at(self, row: ArrayLike, col: ArrayLike, radius: ArrayLike) -> NDArray[np.float64] | float:
+        """Dilated cost Γ(P, I) at cells, rounded up to the next level.
+
+        Parameters
+        ----------
+        row, col : int or array_like of int
+            Cell indices (broadcast with ``radius``).
+        radius : float or array_like
+            Uncertainty radius I [m].
+
+        Returns
+        -------
+        float or ndarray
+            Γ(P, I'), I' the smallest level radius >= I; inf where I is above
+            the largest radius.
+        """
+        r = np.asarray(row, dtype=np.int64)
+        c = np.asarray(col, dtype=np.int64)
+        k = np.searchsorted(self.radii, np.asarray(radius, dtype=np.float64), side="left")
+        r, c, k = np.broadcast_arrays(r, c, k)
+        n = len(self.radii)
+        out = np.where(k < n, self.stack[np.minimum(k, n - 1), r, c], np.inf)
+        return float(out) if out.ndim == 0 else out
+
+
+def dilate_cost(
+    costmap_or_cost_array: CostMap | ArrayLike,
+    resolution: float | None,
+    max_radius: float,
+    *,
+    step: float | None = None,
+    max_levels: int = DEFAULT_MAX_LEVELS,
+) -> DilatedCost:
+    """Precompute the dilated cost Γ(P, I) for radii 0 .. ``max_radius``.
+
+    Parameters
+    ----------
+    costmap_or_cost_array : CostMap or array_like of shape (H, W)
+        The cost map (its ``cost`` layer is used) or a cost array (inf =
+        forbidden, no NaN).
+    resolution : float or None
+        Cell size [m]; None takes the CostMap's.
+    max_radius : float
+        Largest uncertainty radius to answer [m] (the path planner's I_max).
+    step : float, optional
+        Spacing of the radii [m]. Default: the resolution (one level per
+        cell of radius), widened to ``max_radius / (max_levels - 1)`` when
+        that would exceed ``max_levels`` levels.
+    max_levels : int
+        Largest number of levels R when ``step`` is not given (default 64).
+        The stack takes R·H·W·8 bytes: 64 levels of a 1024 x 1024 map are
+        512 MiB, of the 300 x 300 built-in example 44 MiB.
+
+    Returns
+    -------
+    DilatedCost
+        radii = 0, step, 2·step, ... up to the first >= ``max_radius``.
+
+    Raises
+    ------
+    ValueError
+        On a bad array, a non-positive resolution or step, a negative
+        ``max_radius``, or a resolution that contradicts the CostMap's.
+
+    References
+    ----------
+    Paper §3.1.3: "Cost value Γ_P at P with uncertainty I is the maximal
+    value of the cost bitmap on the domain centered at P and with a radius I".
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> cost = np.ones((5, 5)); cost[2, 4] = 3.0
+    >>> d = dilate_cost(cost, 1.0, 2.0)
+    >>> d.radii.tolist()
+    [0.0, 1.0, 2.0]
+    >>> float(d.at(2, 2, 1.5)), float(d.at(2, 2, 2.5))
+    (3.0, inf)
+    """
+    if isinstance(costmap_or_cost_array, CostMap):
+        cm = costmap_or_cost_array
+        if resolution is not None and not math.isclose(float(resolution), cm.resolution, rel_tol=1e-12):
+            raise ValueError(f"resolution {resolution} m contradicts the CostMap's {cm.resolution} m")
+        resolution = cm.resolution
+        cost = np.asarray(cm.cost, dtype=np.float64)
+    else:
+        cost = np.asarray(costmap_or_cost_array, dtype=np.float64)
+        if resolution is None:
+            raise ValueError("dilate_cost needs a resolution [m] for a plain cost array")
+    if cost.ndim != 2:
+        raise ValueError(f"cost must be a 2-D array, got shape {cost.shape}")
+    if np.isnan(cost).any():
+        raise ValueError("cost must not contain NaN (use inf for forbidden cells)")
+    res = float(resolution)
+    if not math.isfinite(res) or res <= 0.0:
+        raise ValueError(f"resolution must be a positive finite number of metres, got {resolution!r}")
+    imax = float(max_radius)
+    if not math.isfinite(imax) or imax < 0.0:
+        raise ValueError(f"max_radius must be a non-negative finite number of metres, got {max_radius!r}")
+    if step is None:
+        if int(max_levels) < 2:
+            raise ValueError(f"max_levels must be at least 2, got {max_levels!r}")
+        step_ = res
+        if imax / step_ > max_levels - 1:
+            step_ = imax / (max_levels - 1)
+    else:
+        step_ = float(step)
+        if not math.isfinite(step_) or step_ <= 0.0:
+            raise ValueError(f"step must be a positive finite number of metres, got {step!r}")
+    nlev = int(math.ceil(imax / step_ - 1e-9)) + 1
+    radii = step_ * np.arange(nlev, dtype=np.float64)
+    if radii[-1] < imax:  # ceil() above forgave a rounding error, or imax is below one step
+        if nlev == 1:
+            radii = np.array([0.0, imax])
+        else:
+            radii[-1] = imax
+    stack = _dilate_stack(np.ascontiguousarray(cost), radii / res)
+    radii.setflags(write=False)
+    stack.setflags(write=False)
+    return DilatedCost(radii=radii, stack=stack, resolution=res)
+
+
+def _half_widths(rho: NDArray[np.float64]) -> NDArray[np.int64]:
+    """hw[k, di + D]: half-width of row di of the disc of radius rho[k] cells (-1: row outside)."""
+    r2 = rho**2 * (1.0 + _RADIUS_TOL)
+    dmax = int(math.floor(math.sqrt(r2[-1])))
+    d = np.arange(-dmax, dmax + 1)
+    rem = r2[:, None] - (d * d)[None, :]
+    hw = np.where(rem >= 0, np.floor(np.sqrt(np.maximum(rem, 0.0))), -1).astype(np.int64)
+    return hw
+
+
+def _dilate_stack(cost: NDArray[np.float64], rho: NDArray[np.float64]) -> NDArray[np.float64]:
+    """stack[k] = max of ``cost`` over the disc of radius rho[k] cells (whole-array operations)."""
+    h, w = cost.shape
+    nlev = len(rho)
+    hw = _half_widths(rho)
+    dmax = (hw.shape[1] - 1) // 2
+    stack = np.full((nlev, h, w), -np.inf)
+    stack[0] = cost
+    row_max = cost.copy()  # max over the row segment of half-width wd
+    for wd in range(0, int(hw.max()) + 1):
+        if wd > 0 and wd < w:
+            np.maximum(row_max[:, wd:], cost[:, :-wd], out=row_max[:, wd:])
+            np.maximum(row_max[:, :-wd], cost[:, wd:], out=row_max[:, :-wd])
+        for k in range(1, nlev):
+            for t in np.nonzero(hw[k] == wd)[0]:
+                if hw[k - 1, t] == wd:
+                    continue  # this row segment is already in the previous level
+                dd = int(t) - dmax
+                if dd >= h or -dd >= h:
+                    continue
+                if dd >= 0:
+                    np.maximum(stack[k, : h - dd], row_max[dd:], out=stack[k, : h - dd])
+                else:
+                    np.maximum(stack[k, -dd:], row_max[: h + dd], out=stack[k, -dd:])
+    for k in range(1, nlev):
+        np.maximum(stack[k], stack[k - 1], out=stack[k])
+    return stack
