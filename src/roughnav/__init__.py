@@ -9,6 +9,7 @@ with an exact search mode, a physics cross-check and an execution simulator.
 from .terrain import Terrain
 from .costmap import CostMap, CostParams, DilatedCost, cost_map, dilate_cost
 from .synthetic import Hill, Rock, Step, SyntheticTerrain, fractal_surface, synthetic_terrain
+from .visibility import Landmark, SensorParams, VisibilityRegion, distance_stack, line_of_sight, sensor_positions, visibility_region, visibility_regions
 from .rasters import read_raster, write_asc, write_geotiff, write_npy, write_npz, write_pgm, write_png_heightmap
 
 __version__ = "0.1.0"
@@ -26,6 +27,14 @@ __all__ = [
     "SyntheticTerrain",
     "fractal_surface",
     "synthetic_terrain",
+    "Landmark",
+    "SensorParams",
+    "VisibilityRegion",
+    "sensor_positions",
+    "line_of_sight",
+    "visibility_region",
+    "visibility_regions",
+    "distance_stack",
     "read_raster",
     "write_asc",
     "write_geotiff",

@@ -1,0 +1,368 @@
+"""Landmark visibility regions and line of sight (paper §3.1.2)."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from conftest import plane
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from roughnav import Hill, Terrain, synthetic_terrain
+from roughnav.visibility import (
+    Landmark,
+    SensorParams,
+    distance_stack,
+    line_of_sight,
+    sensor_positions,
+    visibility_region,
+    visibility_regions,
+)
+
+METHODS = ("exact", "sweep")
+
+
+# ---------------------------------------------------------------------- helpers
+def vertical_planes(terrain: Terrain) -> SimpleNamespace:
+    """Cost-map stand-in: vertical normals, fitted plane height = terrain height."""
+    h, w = terrain.shape
+    return SimpleNamespace(normal=np.broadcast_to([0.0, 0.0, 1.0], (h, w, 3)).copy(), plane_height=terrain.elevation)
+
+
+def gradient_planes(terrain: Terrain) -> SimpleNamespace:
+    """Cost-map stand-in: normals from the central-difference gradient (tilted sensors)."""
+    z = terrain.elevation
+    gy, gx = np.gradient(z, terrain.resolution)
+    n = np.stack([-gx, -gy, np.ones_like(z)], axis=-1)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    return SimpleNamespace(normal=n, plane_height=z)
+
+
+def samples(s, l, margin, step):
+    """The sample points of the segment s -> l (the documented sampling rule), plain numpy."""
+    d = float(np.linalg.norm(l - s))
+    t_end = 1.0 - margin / d
+    n = max(1, math.ceil(float(np.linalg.norm((l - s)[:2])) * t_end / step))
+    t = t_end * np.arange(n) / n
+    return s + t[:, None] * (l - s)
+
+
+def clearance(terrain, s, l, margin):
+    """Smallest height of the sampled segment above the bilinear surface [m] and where it occurs."""
+    p = samples(s, l, margin, terrain.resolution / 2)
+    c = p[:, 2] - terrain.height(p[:, 0], p[:, 1])
+    k = int(np.argmin(c))
+    return float(c[k]), p[k]
+
+
+# ---------------------------------------------------------------------- parameters and landmarks
+def test_sensor_params_validation():
+    with pytest.raises(ValueError, match="d_min < d_max"):
+        SensorParams(d_min=5.0, d_max=5.0)
+    with pytest.raises(ValueError, match="h_s"):
+        SensorParams(h_s=-1.0)
+    with pytest.raises(ValueError, match="margin"):
+        SensorParams(margin=float("nan"))
+
+
+def test_landmark_position():
+    t = plane(gx=0.1, gy=0.0, z0=1.0)
+    assert Landmark(2.0, 3.0, height=0.5).position(t) == pytest.approx((2.0, 3.0, 1.0 + 0.2 + 0.5), abs=1e-12)
+    assert Landmark(2.0, 3.0, z=7.0).position(t) == (2.0, 3.0, 7.0)
+    with pytest.raises(ValueError, match="'far'.*off the map"):
+        Landmark(100.0, 3.0, name="far").position(t)
+    z = t.elevation.copy()
+    z[30, 20] = np.nan
+    with pytest.raises(ValueError, match="'hole'.*unknown"):
+        Landmark(2.0, 3.0, name="hole").position(t.with_elevation(z))
+
+
+def test_region_rejects_bad_input():
+    t = plane()
+    with pytest.raises(ValueError, match="method"):
+        visibility_region(t, vertical_planes(t), Landmark(3.0, 3.0), method="fast")
+    with pytest.raises(ValueError, match="off the map"):
+        visibility_region(t, vertical_planes(t), Landmark(30.0, 3.0, z=1.0))
+    with pytest.raises(ValueError, match="do not match"):
+        visibility_region(t, vertical_planes(plane(shape=(10, 10))), Landmark(0.5, 0.5))
+
+
+def test_sensor_positions_on_tilted_plane():
+    g = 0.3
+    t = plane(gx=g)
+    s = sensor_positions(t, gradient_planes(t), SensorParams(h_s=1.5))
+    n = np.array([-g, 0.0, 1.0]) / math.hypot(g, 1.0)
+    x, y = t.index_to_world(10, 20)
+    np.testing.assert_allclose(s[10, 20], np.array([x, y, g * x]) + 1.5 * n, atol=1e-12)
+
+
+# ---------------------------------------------------------------------- line of sight
+def test_line_of_sight_basics():
+    t = Terrain(np.zeros((60, 60)), 0.1)
+    target = np.array([3.0, 3.0, 0.0])
+    pts = np.array([
+        [0.5, 0.5, 1.0],   # above flat ground: clear
+        [0.5, 0.5, -0.1],  # below the ground: blocked
+        [-1.0, 3.0, 1.0],  # starts off the map: blocked
+        [np.nan, 1.0, 1.0],
+    ])
+    assert line_of_sight(t, pts, target, margin=0.1).tolist() == [True, False, False, False]
+    # the target sits on the ground: without a margin the grazing end still clears (target not tested)
+    assert bool(line_of_sight(t, [1.0, 1.0, 1.0], target))
+    # shape (..., 3) -> (...)
+    assert line_of_sight(t, np.tile(pts[0], (2, 3, 1)), target).shape == (2, 3)
+    # unknown terrain under the segment blocks
+    z = np.zeros((60, 60))
+    z[20, 20] = np.nan
+    tn = t.with_elevation(z)
+    assert not bool(line_of_sight(tn, [1.0, 1.0, 1.0], target))
+    assert bool(line_of_sight(tn, [1.0, 5.0, 1.0], target))
+
+
+def test_line_of_sight_margin_and_hill():
+    t = Terrain(np.where(np.arange(60)[None, :] >= 40, 0.5, 0.0) * np.ones((60, 1)), 0.1)
+    # a 0.5 m step; a landmark just behind its edge at ground level
+    target = np.array([4.2, 3.0, 0.5])
+    low = np.array([1.0, 3.0, 0.3])
+    assert not bool(line_of_sight(t, low, target, margin=0.0))
+    # with a margin longer than the part of the segment inside the step, the step no longer hides it
+    assert bool(line_of_sight(t, low, target, margin=0.4))
+    high = np.array([1.0, 3.0, 3.0])
+    assert bool(line_of_sight(t, high, target, margin=0.0))
+
+
+# ---------------------------------------------------------------------- regions on analytic terrains
+@pytest.mark.parametrize("method", METHODS)
+def test_flat_ground_region_is_the_annulus(method):
+    t = Terrain(np.zeros((121, 121)), 0.1)
+    sensor = SensorParams(h_s=1.0, d_min=1.5, d_max=4.0, margin=0.3)
+    lm = Landmark(6.03, 5.97, name="L")
+    r = visibility_region(t, vertical_planes(t), lm, sensor, method)
+    y, x = np.mgrid[0:121, 0:121] * 0.1
+    d = np.sqrt((x - 6.03) ** 2 + (y - 5.97) ** 2 + 1.0)
+    expected = (d >= 1.5) & (d <= 4.0)
+    assert np.array_equal(r.mask, expected)
+    np.testing.assert_allclose(r.distance[expected], d[expected], atol=1e-12)
+    assert np.all(np.isnan(r.distance[~expected]))
+    assert r.method == method and r.landmark is lm
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_tilted_plane_region_is_the_annulus(method):
+    # on a plane every segment from a sensor above it to a point on it clears it
+    t = plane(shape=(121, 121), gx=0.15, gy=-0.1, z0=2.0)
+    cm = gradient_planes(t)
+    sensor = SensorParams(h_s=0.8, d_min=1.0, d_max=5.0, margin=0.2)
+    lm = Landmark(6.0, 6.0)
+    r = visibility_region(t, cm, lm, sensor, method)
+    d = np.linalg.norm(sensor_positions(t, cm, sensor) - np.array(lm.position(t)), axis=-1)
+    assert np.array_equal(r.mask, (d >= 1.0) & (d <= 5.0))
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_wall_shadow_matches_geometry(method):
+    # flat ground with a wall of height hw over columns ja..jb, spanning the map in y;
+    # the landmark stands above the ground on the near side, the sensor is lower than the wall top.
+    res, hw, zl, hs = 0.1, 1.0, 2.0, 0.5
+    h, w = 81, 161
+    ja, jb = 60, 64
+    z = np.zeros((h, w))
+    z[:, ja : jb + 1] = hw
+    t = Terrain(z, res)
+    xl, yl = 3.02, 4.0
+    sensor = SensorParams(h_s=hs, d_min=0.5, d_max=20.0, margin=0.3)
+    r = visibility_region(t, vertical_planes(t), Landmark(xl, yl, z=zl), sensor, method)
+    x = res * np.arange(w)
+    xb = jb * res
+    # behind the wall the segment is lowest over the wall's far edge xb (the surface is
+    # piecewise linear in x, the segment linear): blocked iff its height there is <= hw
+    u = (xb - xl) / (x - xl)
+    z_at_edge = zl + u * (hs - zl)
+    shadow = z_at_edge <= hw
+    behind = x >= xb + res  # sensors on flat ground beyond the wall's falling edge
+    # samples are at most res/2 apart: lines grazing the edge within that are undecided
+    slope = np.abs((hs - zl) / (x - xl))
+    clear_cut = np.abs(z_at_edge - hw) > slope * res
+    cols = behind & clear_cut
+    assert np.count_nonzero(shadow & cols) > 10 and np.count_nonzero(~shadow & cols) > 10
+    got = r.mask[:, cols]
+    np.testing.assert_array_equal(got, np.broadcast_to(~shadow[cols], got.shape))
+    # in front of the wall nothing hides the landmark
+    front = x <= (ja - 1) * res
+    y = res * np.arange(h)
+    d = np.sqrt((x[None, :] - xl) ** 2 + (y[:, None] - yl) ** 2 + (zl - hs) ** 2)
+    np.testing.assert_array_equal(r.mask[:, front], (d >= 0.5)[:, front])
+
+
+# ---------------------------------------------------------------------- exact against a brute-force reference
+def brute_force_region(terrain, normal, plane_height, landmark_xyz, h_s, d_min, d_max, margin):
+    """Plain-Python reference: every cell, every sample, bilinear surface by hand."""
+    z = terrain.elevation
+    h, w = z.shape
+    res = terrain.resolution
+    x0, y0 = terrain.origin
+    lx, ly, lz = landmark_xyz
+
+    def surface(x, y):
+        r = (y - y0) / res
+        c = (x - x0) / res
+        if not (0 <= r <= h - 1 and 0 <= c <= w - 1):
+            return float("nan")
+        r0 = min(int(r), h - 2)
+        c0 = min(int(c), w - 2)
+        fr, fc = r - r0, c - c0
+        return (z[r0, c0] * (1 - fr) * (1 - fc) + z[r0, c0 + 1] * (1 - fr) * fc
+                + z[r0 + 1, c0] * fr * (1 - fc) + z[r0 + 1, c0 + 1] * fr * fc)
+
+    mask = np.zeros((h, w), dtype=bool)
+    for i in range(h):
+        for j in range(w):
+            nx, ny, nz = normal[i, j]
+            sx = x0 + j * res + h_s * nx
+            sy = y0 + i * res + h_s * ny
+            sz = plane_height[i, j] + h_s * nz
+            dx, dy, dz = lx - sx, ly - sy, lz - sz
+            d = math.sqrt(dx * dx + dy * dy + dz * dz)
+            if not (d_min <= d <= d_max):
+                continue
+            if d <= margin:
+                mask[i, j] = True
+                continue
+            t_end = 1 - margin / d
+            n = max(1, math.ceil(math.sqrt(dx * dx + dy * dy) * t_end / (res / 2)))
+            visible = True
+            for k in range(n):
+                t = t_end * k / n
+                if not (sz + t * dz > surface(sx + t * dx, sy + t * dy)):
+                    visible = False
+                    break
+            mask[i, j] = visible
+    return mask
+
+
+@settings(max_examples=8, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_exact_matches_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    t = synthetic_terrain((24, 28), 0.1, seed=seed, roughness=0.15, rocks=2).terrain
+    z = t.elevation.copy()
+    z[rng.integers(0, 24, 3), rng.integers(0, 28, 3)] = np.nan  # unknown cells block
+    t = t.with_elevation(z)
+    cm = gradient_planes(t)
+    sensor = SensorParams(h_s=float(rng.uniform(0.2, 0.8)), d_min=0.3, d_max=float(rng.uniform(1.0, 2.5)),
+                          margin=float(rng.uniform(0.0, 0.3)))
+    lm = Landmark(float(rng.uniform(0.3, 2.4)), float(rng.uniform(0.3, 2.0)), z=float(rng.uniform(0.0, 0.6)))
+    r = visibility_region(t, cm, lm, sensor, "exact")
+    ref = brute_force_region(t, cm.normal, cm.plane_height, lm.position(t), sensor.h_s, sensor.d_min, sensor.d_max,
+                             sensor.margin)
+    assert np.array_equal(r.mask, ref)
+    assert np.array_equal(np.isfinite(r.distance), ref)
+
+
+# ---------------------------------------------------------------------- sweep against exact
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_sweep_agrees_with_exact_except_grazing(seed):
+    hills = (Hill(8.0, 9.0, 1.5, 2.5), Hill(17.0, 15.0, 1.0, 1.5))
+    t = synthetic_terrain((240, 240), 0.1, seed=seed, roughness=0.08, hills=hills, rocks=20).terrain
+    cm = gradient_planes(t)
+    sensor = SensorParams(h_s=1.2, d_min=1.0, d_max=10.0, margin=0.3)
+    lm = Landmark(12.13, 11.87, name="L", height=0.5)
+    ex = visibility_region(t, cm, lm, sensor, "exact")
+    sw = visibility_region(t, cm, lm, sensor, "sweep")
+    s = sensor_positions(t, cm, sensor)
+    lxyz = np.array(lm.position(t))
+    d = np.linalg.norm(s - lxyz, axis=-1)
+    in_range = (d >= sensor.d_min) & (d <= sensor.d_max)
+    assert not np.any(sw.mask & ~in_range)
+    assert 0.2 < np.count_nonzero(ex.mask) / np.count_nonzero(in_range) < 0.99  # terrain hides part of it
+    differ = np.argwhere(ex.mask != sw.mask)
+    assert len(differ) <= 0.005 * np.count_nonzero(in_range)
+    # grazing: the exact segment's clearance at its critical sample is within one cell's height
+    # error, the height range of the 3x3 cells around that sample
+    z = t.elevation
+    for i, j in differ:
+        c, p = clearance(t, s[i, j], lxyz, sensor.margin)
+        ri, ci = t.nearest_cell(p[0], p[1])
+        patch = z[max(ri - 1, 0) : ri + 2, max(ci - 1, 0) : ci + 2]
+        assert abs(c) <= np.nanmax(patch) - np.nanmin(patch), (i, j, c)
+    both = ex.mask & sw.mask
+    np.testing.assert_array_equal(ex.distance[both], sw.distance[both])
+
+
+def test_sweep_unknown_terrain_blocks():
+    z = np.zeros((101, 101))
+    z[40:45, 60:63] = np.nan
+    t = Terrain(z, 0.1)
+    cm = vertical_planes(t)
+    sensor = SensorParams(h_s=1.0, d_min=0.5, d_max=6.0)
+    lm = Landmark(5.0, 5.0, z=1.0)
+    for method in METHODS:
+        r = visibility_region(t, cm, lm, sensor, method)
+        # a sensor straight behind the hole (same ray from L) is blocked; one on the other side sees L
+        assert not r.mask[26, 83] and not r.mask[42, 61]
+        assert r.mask[58, 10]
+
+
+# ---------------------------------------------------------------------- several landmarks
+def test_regions_and_distance_stack():
+    t = Terrain(np.zeros((60, 80)), 0.1)
+    lms = (Landmark(2.0, 3.0, name="a"), Landmark(5.0, 3.0, name="b"))
+    regs = visibility_regions(t, vertical_planes(t), lms, SensorParams(h_s=0.5, d_min=0.5, d_max=2.0))
+    assert [r.landmark.name for r in regs] == ["a", "b"]
+    stack = distance_stack(regs)
+    assert stack.shape == (2, 60, 80)
+    np.testing.assert_array_equal(stack[1], regs[1].distance)
+    assert distance_stack((), shape=(60, 80)).shape == (0, 60, 80)
+    with pytest.raises(ValueError):
+        distance_stack(())
+
+
+# ---------------------------------------------------------------------- the real cost map
+def test_region_on_fitted_planes():
+    costmap = pytest.importorskip("roughnav.costmap")
+    t = synthetic_terrain((120, 120), 0.1, seed=4, roughness=0.05, hills=(Hill(6.0, 6.0, 1.0, 2.0),)).terrain
+    cm = costmap.cost_map(t, costmap.CostParams(r_cd=0.3))
+    sensor = SensorParams(h_s=1.0, d_min=1.0, d_max=5.0)
+    ex = visibility_region(t, cm, Landmark(3.0, 3.0, height=0.3), sensor, "exact")
+    sw = visibility_region(t, cm, Landmark(3.0, 3.0, height=0.3), sensor, "sweep")
+    assert np.count_nonzero(ex.mask) > 1000
+    assert np.count_nonzero(ex.mask != sw.mask) <= 0.005 * np.count_nonzero(ex.mask)
+    # cells whose fitted plane is unknown (near the border) are never in a region
+    assert not np.any(ex.mask & ~np.isfinite(cm.plane_height))
+
+
+# ---------------------------------------------------------------------- GDAL cross-check
+def test_agrees_with_gdal_viewshed():
+    gdal = pytest.importorskip("osgeo.gdal")
+    t = synthetic_terrain((200, 200), 0.1, seed=7, roughness=0.08, hills=(Hill(6.0, 12.0, 1.5, 2.0),),
+                          rocks=15).terrain
+    res = t.resolution
+    h, w = t.shape
+    li, lj, hl, hs, radius = 95, 104, 0.8, 1.0, 9.0
+    xl, yl = t.index_to_world(li, lj)
+    sensor = SensorParams(h_s=hs, d_min=0.01, d_max=1e6, margin=0.0)
+    r = visibility_region(t, vertical_planes(t), Landmark(xl, yl, height=hl), sensor, "sweep")
+    # by reciprocity: GDAL's observer is the landmark (hl above its cell), its target our sensor (hs above ground)
+    gdal.UseExceptions()
+    src = gdal.GetDriverByName("MEM").Create("", w, h, 1, gdal.GDT_Float64)
+    src.SetGeoTransform((t.origin[0] - res / 2, res, 0.0, t.origin[1] + (h - 0.5) * res, 0.0, -res))
+    src.GetRasterBand(1).WriteArray(t.elevation[::-1])
+    out = gdal.ViewshedGenerate(src.GetRasterBand(1), "MEM", "", [], xl, yl, hl, hs, 255, 0, 2, 3, 0.0,
+                                gdal.GVM_Edge, radius)
+    # GDAL writes the window of the radius only; place it on our grid (row 0 = north there)
+    gt = out.GetGeoTransform()
+    j0 = round((gt[0] - (t.origin[0] - res / 2)) / res)
+    i_top = round((t.origin[1] + (h - 0.5) * res - gt[3]) / res)
+    win = out.GetRasterBand(1).ReadAsArray()
+    full = np.zeros((h, w), dtype=bool)
+    full[i_top : i_top + win.shape[0], j0 : j0 + win.shape[1]] = win == 255
+    g = full[::-1]
+    y, x = np.mgrid[0:h, 0:w] * res
+    rho = np.hypot(x - xl, y - yl)
+    ring = (rho >= 2 * res) & (rho <= radius - res)
+    agree = np.count_nonzero(g[ring] == r.mask[ring]) / np.count_nonzero(ring)
+    assert 0.1 < np.count_nonzero(g[ring]) / np.count_nonzero(ring) < 0.99
+    assert agree >= 0.99, agree
