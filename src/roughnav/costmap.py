@@ -55,6 +55,9 @@ __all__ = ["CostParams", "CostMap", "cost_map", "DilatedCost", "dilate_cost", "d
 # counts as inside.
 _RADIUS_TOL = 1e-9
 
+# Threads of the FFTs (the machine this runs on is assumed small and shared).
+_FFT_WORKERS = 2
+
 
 @dataclass(frozen=True)
 class CostParams:
@@ -243,6 +246,8 @@ def cost_map(terrain: Terrain, params: CostParams = CostParams()) -> CostMap:
             "the disc CD must span at least one cell each side to fit a plane"
         )
     rmax = int(np.max(di))
+    run_di = np.arange(-rmax, rmax + 1, dtype=np.int64)
+    run_hw = np.array([np.max(np.abs(dj[di == d])) for d in run_di], dtype=np.int64)
     h, w = terrain.shape
     z = terrain.elevation
     known = terrain.known
@@ -260,9 +265,9 @@ def cost_map(terrain: Terrain, params: CostParams = CostParams()) -> CostMap:
     kernels[0, rows, cols] = 1.0
     kernels[1, rows, cols] = dj
     kernels[2, rows, cols] = di
-    spec_k = scipy.fft.rfft2(kernels, s=(hp, wp), axes=(1, 2))
-    spec_z = scipy.fft.rfft2(zc, s=(hp, wp))
-    moments = scipy.fft.irfft2(spec_k * spec_z[None], s=(hp, wp), axes=(1, 2))[:, :h, :w]
+    spec_k = scipy.fft.rfft2(kernels, s=(hp, wp), axes=(1, 2), workers=_FFT_WORKERS)
+    spec_z = scipy.fft.rfft2(zc, s=(hp, wp), workers=_FFT_WORKERS)
+    moments = scipy.fft.irfft2(spec_k * spec_z[None], s=(hp, wp), axes=(1, 2), workers=_FFT_WORKERS)[:, :h, :w]
 
     # 3) cells whose whole disc is known and inside the map
     complete = np.zeros((h, w), dtype=np.bool_)
@@ -270,8 +275,8 @@ def cost_map(terrain: Terrain, params: CostParams = CostParams()) -> CostMap:
         if n_known == h * w:
             complete[rmax : h - rmax, rmax : w - rmax] = True
         else:
-            spec_m = scipy.fft.rfft2(known.astype(np.float64), s=(hp, wp))
-            count = scipy.fft.irfft2(spec_k[0] * spec_m, s=(hp, wp))[:h, :w]
+            spec_m = scipy.fft.rfft2(known.astype(np.float64), s=(hp, wp), workers=_FFT_WORKERS)
+            count = scipy.fft.irfft2(spec_k[0] * spec_m, s=(hp, wp), workers=_FFT_WORKERS)[:h, :w]
             complete = np.rint(count) == len(di)
 
     # 4) plane fit and residuals, cell by cell in a compiled kernel
@@ -284,6 +289,8 @@ def cost_map(terrain: Terrain, params: CostParams = CostParams()) -> CostMap:
         np.ascontiguousarray(moments[2]),
         di,
         dj,
+        run_di,
+        run_hw,
         res,
         zref,
         params.slope_max,
@@ -306,10 +313,42 @@ def cost_map(terrain: Terrain, params: CostParams = CostParams()) -> CostMap:
     )
 
 
+@njit(cache=True, fastmath=True)
+def _residuals_row(zc, i, a, b, c, run_di, run_hw, j0, j1, mx, ssq, base):  # pragma: no cover - compiled
+    """Largest |residual| and sum of squares for cells (i, j0..j1-1), discs inside the map.
+
+    The disc is walked as horizontal runs (row offset d, half-width hw), the
+    cells of the row in the innermost loop so that it runs over contiguous
+    memory in SIMD lanes (slices let the compiler see that nothing aliases).
+    """
+    n = j1 - j0
+    m = mx[j0:j1]
+    q = ssq[j0:j1]
+    bs = base[j0:j1]
+    bb = b[j0:j1]
+    aa = a[j0:j1]
+    cc = c[j0:j1]
+    for k in range(n):
+        m[k] = 0.0
+        q[k] = 0.0
+    for t in range(run_di.shape[0]):
+        d = run_di[t]
+        hw = run_hw[t]
+        for k in range(n):
+            bs[k] = aa[k] + cc[k] * d
+        for e in range(-hw, hw + 1):
+            zs = zc[i + d, j0 + e : j1 + e]
+            for k in range(n):
+                r = zs[k] - bs[k] - bb[k] * e
+                q[k] += r * r
+                m[k] = max(m[k], abs(r))
+
+
 @njit(cache=True, parallel=True)
-def _fit_planes(zc, known, complete, sz_all, szu_all, szv_all, di, dj, res, zref, smax, rmax_, ws, wr):  # pragma: no cover - compiled
+def _fit_planes(zc, known, complete, sz_all, szu_all, szv_all, di, dj, run_di, run_hw, res, zref, smax, rmax_, ws, wr):  # pragma: no cover - compiled
     h, w = zc.shape
     n = di.shape[0]
+    rr = run_di.shape[0] // 2  # the disc spans rows -rr..rr
     slope = np.full((h, w), np.nan)
     rough = np.full((h, w), np.nan)
     rms = np.full((h, w), np.nan)
@@ -322,10 +361,17 @@ def _fit_planes(zc, known, complete, sz_all, szu_all, szv_all, di, dj, res, zref
         suu_full += dj[k] * dj[k]
         svv_full += di[k] * di[k]
     for i in prange(h):
+        a = np.zeros(w)
+        b = np.zeros(w)
+        c = np.zeros(w)
+        s0s = np.zeros(w)
+        valid = np.zeros(w, dtype=np.bool_)
+        mx = np.zeros(w)
+        ssq = np.zeros(w)
+        base = np.empty(w)
         for j in range(w):
-            full = complete[i, j]
             # 1) moments of the mask over the disc
-            if full:
+            if complete[i, j]:
                 s0 = float(n)
                 su = 0.0
                 sv = 0.0
@@ -364,43 +410,52 @@ def _fit_planes(zc, known, complete, sz_all, szu_all, szv_all, di, dj, res, zref
             sz = sz_all[i, j]
             czu = szu_all[i, j] - su * sz / s0
             czv = szv_all[i, j] - sv * sz / s0
-            b = (cvv * czu - cuv * czv) / det  # dz per cell along x
-            c = (cuu * czv - cuv * czu) / det  # dz per cell along y
-            a = (sz - b * su - c * sv) / s0
-            # 3) residuals of the disc's cells to the plane
-            rmax_abs = 0.0
-            ssq = 0.0
-            if full:
-                for k in range(n):
-                    r = zc[i + di[k], j + dj[k]] - (a + b * dj[k] + c * di[k])
-                    ssq += r * r
-                    if abs(r) > rmax_abs:
-                        rmax_abs = abs(r)
-            else:
+            bj = (cvv * czu - cuv * czv) / det  # dz per cell along x
+            cj = (cuu * czv - cuv * czu) / det  # dz per cell along y
+            a[j] = (sz - bj * su - cj * sv) / s0
+            b[j] = bj
+            c[j] = cj
+            s0s[j] = s0
+            valid[j] = True
+        # 3) residuals of the disc's cells to the plane: whole rows where the discs fit in the map ...
+        j0 = rr
+        j1 = w - rr
+        if rr <= i < h - rr and j1 > j0:
+            _residuals_row(zc, i, a, b, c, run_di, run_hw, j0, j1, mx, ssq, base)
+        for j in range(w):
+            if not valid[j]:
+                continue
+            full = complete[i, j]
+            if not full:
+                # ... and cell by cell, skipping unknown cells, elsewhere
+                m = 0.0
+                q = 0.0
                 for k in range(n):
                     ii = i + di[k]
                     jj = j + dj[k]
                     if ii < 0 or ii >= h or jj < 0 or jj >= w or not known[ii, jj]:
                         continue
-                    r = zc[ii, jj] - (a + b * dj[k] + c * di[k])
-                    ssq += r * r
-                    if abs(r) > rmax_abs:
-                        rmax_abs = abs(r)
+                    r = zc[ii, jj] - (a[j] + b[j] * dj[k] + c[j] * di[k])
+                    q += r * r
+                    if abs(r) > m:
+                        m = abs(r)
+                mx[j] = m
+                ssq[j] = q
             # 4) layers
-            gx = b / res
-            gy = c / res
+            gx = b[j] / res
+            gy = c[j] / res
             g2 = gx * gx + gy * gy
             s = math.atan(math.sqrt(g2))
             inv = 1.0 / math.sqrt(1.0 + g2)
             slope[i, j] = s
-            rough[i, j] = rmax_abs
-            rms[i, j] = math.sqrt(ssq / s0)
+            rough[i, j] = mx[j]
+            rms[i, j] = math.sqrt(ssq[j] / s0s[j])
             normal[i, j, 0] = -gx * inv
             normal[i, j, 1] = -gy * inv
             normal[i, j, 2] = inv
-            height[i, j] = a + zref
-            if full and s <= smax and rmax_abs <= rmax_:
-                cost[i, j] = 1.0 + ws * s / smax + wr * rmax_abs / rmax_
+            height[i, j] = a[j] + zref
+            if full and s <= smax and mx[j] <= rmax_:
+                cost[i, j] = 1.0 + ws * s / smax + wr * mx[j] / rmax_
     return slope, rough, rms, cost, normal, height
 
 
