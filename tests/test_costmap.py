@@ -300,3 +300,30 @@ def test_dilated_cost_from_costmap_and_validation():
         dilate_cost(cm, None, 1.0, step=0.0)
     with pytest.raises(ValueError, match="2-D"):
         dilate_cost(np.ones(5), 0.1, 0.5)
+
+
+# ---------------------------------------------------------------------------- figures
+
+
+def test_terrain_and_cost_map_figures_are_written(tmp_path):
+    from roughnav.plotting import draw_terrain, hillshade, plot_cost_map, plot_terrain
+
+    t = gaussian_hill((40, 50), 0.1, height=0.8, sigma=0.8)
+    z = t.elevation.copy()
+    z[5:8, 5:9] = np.nan
+    t = t.with_elevation(z)
+    cm = cost_map(t, CostParams(r_cd=0.3))
+    plot_terrain(t, tmp_path / "terrain.png", title="hill")
+    plot_cost_map(cm, t, tmp_path / "cost.png")
+    for name in ("terrain.png", "cost.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    hs = hillshade(plane((10, 10), 0.1).elevation, 0.1)
+    np.testing.assert_allclose(hs, math.sin(math.radians(45)), atol=1e-12)  # flat ground: sin(altitude)
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots()
+    sm = draw_terrain(ax, t)
+    assert sm.norm.vmin == pytest.approx(np.nanmin(z)) and ax.get_xlim()[0] == pytest.approx(-0.05)
+    plt.close(fig)
+    with pytest.raises(ValueError, match="grid"):
+        plot_cost_map(cm, plane((10, 10), 0.1), tmp_path / "bad.png")

@@ -7,4 +7,6 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-__all__: list[str] = []
+from .terrain import draw_terrain, hillshade, plot_cost_map, plot_terrain, terrain_extent  # noqa: E402
+
+__all__: list[str] = ["hillshade", "terrain_extent", "draw_terrain", "plot_terrain", "plot_cost_map"]
