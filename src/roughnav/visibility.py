@@ -341,14 +341,71 @@ def _lerp_horizon(fa, fb, u):  # pragma: no cover - compiled
     return fa + u * (fb - fa)
 
 
+@njit(cache=True, inline="always")
+def _horizon_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, m2):  # pragma: no cover - compiled
+    """Set F of cell (ic + di, jc + dj) from two cells of the previous ring (see _horizon_field)."""
+    k = max(abs(di), abs(dj))
+    er = di - lr
+    ec = dj - lc
+    if er * er + ec * ec <= m2:
+        f[kmax + di, kmax + dj] = -np.inf
+        return
+    zc = z[ic + di, jc + dj]
+    if not math.isfinite(zc):
+        return  # unknown terrain: F stays +inf
+    mk = k - 1
+    # a) where the segment c -> L enters the square of half-size k - 1 (the previous ring)
+    tr = 0.0
+    if di > mk:
+        tr = (di - mk) / er
+    elif di < -mk:
+        tr = (di + mk) / er
+    tc = 0.0
+    if dj > mk:
+        tc = (dj - mk) / ec
+    elif dj < -mk:
+        tc = (dj + mk) / ec
+    # b) F at that point Q, linear between the two ring cells on either side of it
+    if mk == 0:
+        fq = f[kmax, kmax]
+        t = max(tr, tc)
+    elif tr >= tc:
+        t = tr
+        qc = dj - t * ec
+        qr = mk if di > 0 else -mk
+        c0 = int(math.floor(qc))
+        if c0 >= mk:
+            c0 = mk - 1
+        fq = _lerp_horizon(f[kmax + qr, kmax + c0], f[kmax + qr, kmax + c0 + 1], qc - c0)
+    else:
+        t = tc
+        qr = di - t * er
+        qc = mk if dj > 0 else -mk
+        r0 = int(math.floor(qr))
+        if r0 >= mk:
+            r0 = mk - 1
+        fq = _lerp_horizon(f[kmax + r0, kmax + qc], f[kmax + r0 + 1, kmax + qc], qr - r0)
+    # c) extend the line L -> (Q, F(Q)) to c; the terrain of c occludes the cells beyond
+    if fq == -np.inf:
+        fc = zc
+    elif fq == np.inf:
+        fc = np.inf
+    else:
+        hc = zl + (fq - zl) / (1.0 - t)
+        fc = hc if hc > zc else zc
+    f[kmax + di, kmax + dj] = fc
+
+
 @njit(cache=True)
-def _horizon_field(z, rl, cl, zl, margin_cells, kmax):  # pragma: no cover - compiled
+def _horizon_field(z, rl, cl, zl, margin_cells, kmax, radius):  # pragma: no cover - compiled
     """Horizon-height field F around the landmark at fractional index (rl, cl), height zl.
 
-    Returns F over the window of half-size ``kmax`` around the nearest cell
-    (ic, jc) and that cell: ``F[kmax + di, kmax + dj]`` belongs to cell
-    ``(ic + di, jc + dj)``. F = -inf within the margin disc (no occlusion),
-    +inf where the terrain blocks every height (unknown) or off the map.
+    F is computed over the disc of ``radius`` cells around L, inside the
+    window of half-size ``kmax`` around L's nearest cell (ic, jc):
+    ``F[kmax + di, kmax + dj]`` belongs to cell ``(ic + di, jc + dj)``.
+    F = -inf within the margin disc (no occlusion), +inf where the terrain
+    is unknown or hidden behind unknown terrain, and outside the disc or
+    the map. Returns ``(F, ic, jc)``.
     """
     h, w = z.shape
     ic = int(math.floor(rl + 0.5))
@@ -358,89 +415,40 @@ def _horizon_field(z, rl, cl, zl, margin_cells, kmax):  # pragma: no cover - com
     n = 2 * kmax + 1
     f = np.full((n, n), np.inf)
     m2 = margin_cells * margin_cells
+    r2 = radius * radius
     # 1) the centre cell: inside the margin, or the terrain itself
     if lr * lr + lc * lc <= m2:
         f[kmax, kmax] = -np.inf
     else:
         zc = z[ic, jc]
         f[kmax, kmax] = zc if math.isfinite(zc) else np.inf
-    # 2) rings k = 1 .. kmax outward; each cell reads two cells of ring k - 1
+    # 2) rings k = 1 .. kmax outward, each side clipped to the disc and the map
     for k in range(1, kmax + 1):
-        mk = k - 1
         for side in range(4):
-            # side 0: di = -k, 1: di = +k (dj = -k..k); 2: dj = -k, 3: dj = +k (di = -k+1..k-1)
-            if side < 2:
-                lo = -k
-                hi = k
-            else:
-                lo = -k + 1
-                hi = k - 1
-            for s in range(lo, hi + 1):
-                if side == 0:
-                    di = -k
-                    dj = s
-                elif side == 1:
-                    di = k
-                    dj = s
-                elif side == 2:
-                    di = s
-                    dj = -k
-                else:
-                    di = s
-                    dj = k
-                i = ic + di
-                j = jc + dj
-                if i < 0 or i >= h or j < 0 or j >= w:
+            if side < 2:  # rows di = -k, +k; dj = -k .. k
+                di = -k if side == 0 else k
+                if ic + di < 0 or ic + di >= h:
                     continue
-                er = di - lr
-                ec = dj - lc
-                if er * er + ec * ec <= m2:
-                    f[kmax + di, kmax + dj] = -np.inf
+                rem = r2 - (di - lr) ** 2
+                if rem < 0.0:
                     continue
-                zc = z[i, j]
-                if not math.isfinite(zc):
-                    continue  # unknown: +inf
-                # entry of the segment c -> L into the square of half-size mk
-                tr = 0.0
-                if di > mk:
-                    tr = (di - mk) / (di - lr)
-                elif di < -mk:
-                    tr = (di + mk) / (di - lr)
-                tc = 0.0
-                if dj > mk:
-                    tc = (dj - mk) / (dj - lc)
-                elif dj < -mk:
-                    tc = (dj + mk) / (dj - lc)
-                if mk == 0:
-                    fq = f[kmax, kmax]
-                    t = max(tr, tc)
-                elif tr >= tc:
-                    t = tr
-                    qc = dj + t * (lc - dj)
-                    qr = mk if di > 0 else -mk
-                    c0 = int(math.floor(qc))
-                    if c0 >= mk:
-                        c0 = mk - 1
-                    u = qc - c0
-                    fq = _lerp_horizon(f[kmax + qr, kmax + c0], f[kmax + qr, kmax + c0 + 1], u)
-                else:
-                    t = tc
-                    qr = di + t * (lr - di)
-                    qc = mk if dj > 0 else -mk
-                    r0 = int(math.floor(qr))
-                    if r0 >= mk:
-                        r0 = mk - 1
-                    u = qr - r0
-                    fq = _lerp_horizon(f[kmax + r0, kmax + qc], f[kmax + r0 + 1, kmax + qc], u)
-                # 3) extend the line L -> (Q, F(Q)) to c; the terrain of c occludes further cells
-                if fq == -np.inf:
-                    fc = zc
-                elif fq == np.inf:
-                    fc = np.inf
-                else:
-                    hc = zl + (fq - zl) / (1.0 - t)
-                    fc = hc if hc > zc else zc
-                f[kmax + di, kmax + dj] = fc
+                half = math.sqrt(rem)
+                lo = max(-k, -jc, int(math.ceil(lc - half)))
+                hi = min(k, w - 1 - jc, int(math.floor(lc + half)))
+                for dj in range(lo, hi + 1):
+                    _horizon_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, m2)
+            else:  # columns dj = -k, +k; di = -k+1 .. k-1
+                dj = -k if side == 2 else k
+                if jc + dj < 0 or jc + dj >= w:
+                    continue
+                rem = r2 - (dj - lc) ** 2
+                if rem < 0.0:
+                    continue
+                half = math.sqrt(rem)
+                lo = max(-k + 1, -ic, int(math.ceil(lr - half)))
+                hi = min(k - 1, h - 1 - ic, int(math.floor(lr + half)))
+                for di in range(lo, hi + 1):
+                    _horizon_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, m2)
     return f, ic, jc
 
 
@@ -449,23 +457,26 @@ def _region_sweep(z, x0, y0, res, normal, ph, h_s, lx, ly, lz, d_min, d_max, mar
     h, w = z.shape
     rl = (ly - y0) / res
     cl = (lx - x0) / res
-    kmax = int(math.ceil((d_max + h_s) / res)) + 2
+    # F is needed at sensor positions (within d_max of L horizontally) and their 4 cells;
+    # 3 cells of slack keep the +inf outside F's disc from reaching them
     ic = int(math.floor(rl + 0.5))
     jc = int(math.floor(cl + 0.5))
-    kmax = min(kmax, max(ic, h - 1 - ic, jc, w - 1 - jc))  # no ring beyond the map
-    f, ic, jc = _horizon_field(z, rl, cl, lz, margin / res, kmax)
+    radius = d_max / res + 3.0
+    kmax = min(int(math.ceil(radius)), max(ic, h - 1 - ic, jc, w - 1 - jc))  # no ring beyond the map
+    f, ic, jc = _horizon_field(z, rl, cl, lz, margin / res, kmax, radius)
+    # the cells whose sensor may be in range: centre within d_max + h_s of L
     reach = (d_max + h_s) / res
-    reach2 = reach * reach
-    for di in range(-kmax, kmax + 1):
+    kr = int(math.ceil(reach))
+    for di in range(max(-kr, -ic), min(kr, h - 1 - ic) + 1):
         i = ic + di
-        if i < 0 or i >= h:
+        rem = reach * reach - (di - (rl - ic)) ** 2
+        if rem < 0.0:
             continue
-        for dj in range(-kmax, kmax + 1):
+        half = math.sqrt(rem)
+        lo = max(-jc, int(math.ceil(cl - jc - half)))
+        hi = min(w - 1 - jc, int(math.floor(cl - jc + half)))
+        for dj in range(lo, hi + 1):
             j = jc + dj
-            if j < 0 or j >= w:
-                continue
-            if (di - (rl - ic)) ** 2 + (dj - (cl - jc)) ** 2 > reach2:
-                continue
             p = ph[i, j]
             nz = normal[i, j, 2]
             if not (math.isfinite(p) and math.isfinite(nz)):
@@ -487,6 +498,8 @@ def _region_sweep(z, x0, y0, res, normal, ph, h_s, lx, ly, lz, d_min, d_max, mar
                 continue
             r0 = min(int(rs), h - 2)
             c0 = min(int(cs), w - 2)
+            if abs(r0 - ic) >= kmax or abs(c0 - jc) >= kmax:
+                continue  # beyond F's window (only when the map is smaller than the range)
             fr = rs - r0
             fc = cs - c0
             acc = 0.0

@@ -1,0 +1,123 @@
+"""One landmark visibility region, both methods, beside GDAL and xarray-spatial viewsheds.
+
+A region with ``d_max`` = 150 cells (15 m at 0.1 m) on synthetic terrains
+of 256², 512² and 1024² cells, the landmark at the map centre. In the same
+process, interleaved:
+
+* ``gdal.ViewshedGenerate`` from the landmark with the same radius
+  (``maxDistance``), observer height = the landmark's height above the
+  ground, target height = the mast ``h_s`` (by reciprocity the question our
+  region answers), into GDAL's in-memory driver. Skipped when the GDAL
+  Python bindings do not import.
+* xarray-spatial ``viewshed`` on the same grid: it has no radius parameter,
+  so it computes the whole grid (the table says so).
+
+The issue's target: ``sweep`` on 1024² within 3x of GDAL (goal 2x). The cost
+map (the fitted planes that place the sensors) is computed once outside the
+timing; it is an input of the region.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _timing import interleaved, table  # noqa: E402
+
+from roughnav import CostParams, Landmark, SensorParams, cost_map, synthetic_terrain, visibility_region  # noqa: E402
+
+RES = 0.1
+D_MAX_CELLS = 150
+H_S = 1.2
+LANDMARK_HEIGHT = 0.5
+
+
+def _terrain(n: int):
+    return synthetic_terrain((n, n), RES, seed=n, roughness=0.05, rocks=n // 8).terrain
+
+
+def _gdal_case(terrain, xl: float, yl: float, radius: float):
+    """A callable running GDAL's viewshed from (xl, yl), or None when GDAL is missing."""
+    try:
+        from osgeo import gdal
+    except ImportError:
+        return None
+    gdal.UseExceptions()
+    h, w = terrain.shape
+    res = terrain.resolution
+    src = gdal.GetDriverByName("MEM").Create("", w, h, 1, gdal.GDT_Float64)
+    src.SetGeoTransform((terrain.origin[0] - res / 2, res, 0.0, terrain.origin[1] + (h - 0.5) * res, 0.0, -res))
+    band = src.GetRasterBand(1)
+    band.WriteArray(terrain.elevation[::-1])
+
+    def run():
+        out = gdal.ViewshedGenerate(band, "MEM", "", [], xl, yl, LANDMARK_HEIGHT, H_S, 255, 0, 2, 3, 0.0,
+                                    gdal.GVM_Edge, radius)
+        return out.GetRasterBand(1).ReadAsArray()
+
+    run.keep = src  # keep the dataset alive with the band
+    return run
+
+
+def _xrspatial_case(terrain, xl: float, yl: float):
+    try:
+        import xarray as xr
+        from xrspatial import viewshed
+    except ImportError:
+        return None
+    h, w = terrain.shape
+    da = xr.DataArray(terrain.elevation, dims=("y", "x"), coords={"y": terrain.y, "x": terrain.x})
+    return lambda: viewshed(da, x=xl, y=yl, observer_elev=LANDMARK_HEIGHT, target_elev=H_S)
+
+
+def main(quick: bool = False) -> str:
+    sizes = [256] if quick else [256, 512, 1024]
+    repeats = 2 if quick else 7
+    sensor = SensorParams(h_s=H_S, d_min=1.0, d_max=D_MAX_CELLS * RES, margin=0.3)
+    rows = []
+    rows_xrs = []
+    for n in sizes:
+        t = _terrain(n)
+        cm = cost_map(t, CostParams(r_cd=0.8))
+        c = (n // 2) * RES
+        lm = Landmark(c, c, name="centre", height=LANDMARK_HEIGHT)
+        cases = {
+            "sweep": lambda: visibility_region(t, cm, lm, sensor, "sweep"),
+            "exact": lambda: visibility_region(t, cm, lm, sensor, "exact"),
+        }
+        gd = _gdal_case(t, c, c, sensor.d_max)
+        if gd is not None:
+            cases["gdal"] = gd
+        times = interleaved(cases, repeats=repeats)
+        row = {"grid": f"{n}²", "sweep [s]": times["sweep"], "exact [s]": times["exact"]}
+        if gd is not None:
+            row["GDAL ViewshedGenerate [s]"] = times["gdal"]
+            row["sweep / GDAL"] = times["sweep"] / times["gdal"]
+            row["exact / GDAL"] = times["exact"] / times["gdal"]
+        else:
+            row["GDAL ViewshedGenerate [s]"] = "not installed"
+        rows.append(row)
+        xr_case = _xrspatial_case(t, c, c)
+        if xr_case is not None and (not quick or n <= 256):
+            tx = interleaved({"sweep": cases["sweep"], "xrs": xr_case}, repeats=1 if n >= 1024 else max(1, repeats // 2))
+            rows_xrs.append({"grid": f"{n}²", "xarray-spatial viewshed [s] (whole grid, no radius)": tx["xrs"],
+                             "sweep [s]": tx["sweep"], "sweep / xarray-spatial": tx["sweep"] / tx["xrs"]})
+    out = table(
+        f"Visibility region (d_max = {D_MAX_CELLS} cells) vs GDAL ViewshedGenerate (same radius), median of interleaved runs",
+        rows,
+        ["grid", "sweep [s]", "exact [s]", "GDAL ViewshedGenerate [s]", "sweep / GDAL", "exact / GDAL"],
+    )
+    if rows_xrs:
+        out += "\n" + table(
+            "Visibility region (sweep) vs xarray-spatial viewshed (which has no radius: it computes the whole grid)",
+            rows_xrs,
+            ["grid", "xarray-spatial viewshed [s] (whole grid, no radius)", "sweep [s]", "sweep / xarray-spatial"],
+        )
+    return out
+
+
+if __name__ == "__main__":
+    print(main("--quick" in sys.argv))
