@@ -653,29 +653,93 @@ def _half_widths(rho: NDArray[np.float64]) -> NDArray[np.int64]:
 
 
 def _dilate_stack(cost: NDArray[np.float64], rho: NDArray[np.float64]) -> NDArray[np.float64]:
-    """stack[k] = max of ``cost`` over the disc of radius rho[k] cells (whole-array operations)."""
+    """stack[k] = max of ``cost`` over the disc of radius rho[k] cells (cells outside the map ignored)."""
     h, w = cost.shape
-    nlev = len(rho)
     hw = _half_widths(rho)
-    dmax = (hw.shape[1] - 1) // 2
-    stack = np.full((nlev, h, w), -np.inf)
-    stack[0] = cost
-    row_max = cost.copy()  # max over the row segment of half-width wd
-    for wd in range(0, int(hw.max()) + 1):
-        if wd > 0 and wd < w:
-            np.maximum(row_max[:, wd:], cost[:, :-wd], out=row_max[:, wd:])
-            np.maximum(row_max[:, :-wd], cost[:, wd:], out=row_max[:, :-wd])
-        for k in range(1, nlev):
-            for t in np.nonzero(hw[k] == wd)[0]:
-                if hw[k - 1, t] == wd:
-                    continue  # this row segment is already in the previous level
-                dd = int(t) - dmax
-                if dd >= h or -dd >= h:
-                    continue
-                if dd >= 0:
-                    np.maximum(stack[k, : h - dd], row_max[dd:], out=stack[k, : h - dd])
-                else:
-                    np.maximum(stack[k, -dd:], row_max[: h + dd], out=stack[k, -dd:])
-    for k in range(1, nlev):
-        np.maximum(stack[k], stack[k - 1], out=stack[k])
+    dd = (hw.shape[1] - 1) // 2
+    # tiles of 32 rows, as wide as lets their row maxima (R x (32 + 2D) x cols) fit in ~2 MiB of cache
+    tile_rows = 32
+    per_col = (int(hw.max()) + 1) * (tile_rows + 2 * dd) * 8
+    tile_cols = int(min(w, max(32, (2 << 20) // per_col)))
+    return _dilate_kernel(cost, hw, tile_rows, tile_cols)
+
+
+@njit(cache=True, parallel=True, fastmath={"nnan", "nsz"})
+def _dilate_kernel(cost, hw, tile_rows, tile_cols):  # pragma: no cover - compiled
+    """stack[k] = max of ``cost`` over the disc whose row d has half-width hw[k, d + D].
+
+    The grid is cut into tiles handled in parallel. For its rows plus D above
+    and below, a tile first builds the row maxima of every half-width 0..D
+    (incrementally: half-width q is half-width q-1 and two more cells); each
+    level is then the previous level and the rows of the disc whose
+    half-width grew. Tiles are small enough for those row maxima to stay in
+    the core's cache. ``fastmath`` only assumes no NaN (checked by the
+    caller); inf is a regular value here.
+    """
+    h, w = cost.shape
+    nlev = hw.shape[0]
+    nt = hw.shape[1]
+    dd = (nt - 1) // 2
+    wmax = 0
+    for k in range(nlev):
+        for t in range(nt):
+            if hw[k, t] > wmax:
+                wmax = hw[k, t]
+    stack = np.empty((nlev, h, w))
+    nti = (h + tile_rows - 1) // tile_rows
+    ntj = (w + tile_cols - 1) // tile_cols
+    for tile in prange(nti * ntj):
+        i0 = (tile // ntj) * tile_rows
+        i1 = min(h, i0 + tile_rows)
+        j0 = (tile % ntj) * tile_cols
+        j1 = min(w, j0 + tile_cols)
+        nj = j1 - j0
+        r0 = max(0, i0 - dd)
+        r1 = min(h, i1 + dd)
+        rm = np.empty((wmax + 1, r1 - r0, nj))
+        # 1) row maxima of half-width 0..wmax, rows r0..r1-1, columns j0..j1-1
+        for r in range(r1 - r0):
+            src = cost[r0 + r]
+            for j in range(nj):
+                rm[0, r, j] = src[j0 + j]
+            for q in range(1, wmax + 1):
+                prev = rm[q - 1, r]
+                cur = rm[q, r]
+                lo = min(nj, max(0, q - j0))  # cells with j0 + j - q >= 0 from here
+                hi = max(lo, min(nj, w - q - j0))  # cells with j0 + j + q < w up to here
+                for j in range(lo):
+                    v = prev[j]
+                    if j0 + j + q < w:
+                        v = max(v, src[j0 + j + q])
+                    cur[j] = v
+                left = src[j0 + lo - q : j0 + hi - q]
+                right = src[j0 + lo + q : j0 + hi + q]
+                pv = prev[lo:hi]
+                cv = cur[lo:hi]
+                for j in range(hi - lo):
+                    cv[j] = max(pv[j], max(left[j], right[j]))
+                for j in range(hi, nj):
+                    v = max(prev[j], src[j0 + j - q])
+                    cur[j] = v
+        # 2) each level from the previous one and the rows whose half-width grew
+        for i in range(i0, i1):
+            out0 = stack[0, i, j0:j1]
+            src = cost[i, j0:j1]
+            for j in range(nj):
+                out0[j] = src[j]
+            for k in range(1, nlev):
+                out = stack[k, i, j0:j1]
+                below = stack[k - 1, i, j0:j1]
+                for j in range(nj):
+                    out[j] = below[j]
+                for t in range(nt):
+                    q = hw[k, t]
+                    if q < 0 or q == hw[k - 1, t]:
+                        continue
+                    r = i + t - dd
+                    if r < 0 or r >= h:
+                        continue
+                    row = rm[q, r - r0]
+                    for j in range(nj):
+                        out[j] = max(out[j], row[j])
     return stack
