@@ -6,12 +6,20 @@ search label carries Π and the position uncertainty I; the step model is in
 :mod:`roughnav.uncertainty`. Two modes:
 
 ``"paper"``
-    One node per cell (paper §3.2.2). An arrival replaces the cell's node
-    when it has a lower uncertainty than the node (after a localization:
-    without one, I − k·Π is constant along a path, so a lower I means a
-    cheaper path), or the same uncertainty at a lower potential (the usual
-    Dijkstra relaxation). A goal arrival with ``I > I_goal_max`` does not
-    stop the propagation.
+    One node per cell (paper §3.2.2). Each visibility region reached starts
+    a new wavefront that overlaps the previous ones: a label belongs to the
+    wavefront of its last localization (identified by the set of landmarks
+    seen there; none: the initial dead-reckoning wavefront). An arrival at a
+    cell that already has a node replaces it only (a) "after a
+    localization", with a lower uncertainty: the cell lies in a visibility
+    region, or is the goal, or the arrival belongs to another wavefront than
+    the node; or (b) while the node is still waiting in the queue, when the
+    arrival is cheaper at no higher uncertainty (the sorted wavefront list
+    of §3.2.1; without landmarks this mode is Dijkstra's algorithm). A goal
+    arrival with ``I > I_goal_max`` does not stop the propagation. Within
+    one wavefront, outside the regions, the first node of a cell stays, so
+    a better fix on the same landmarks that arrives later cannot pass: this
+    mode can miss paths that ``"exact"`` finds.
 ``"exact"``
     Pareto labels per cell: a new label is pruned only when a label of the
     same cell has both Π and I no larger (within the relative ``epsilon``);
@@ -285,6 +293,7 @@ def _propagate_kernel(
     radii: NDArray[np.float64],
     factor: NDArray[np.float64],
     localized: NDArray[np.uint8],
+    region: NDArray[np.int32],
     h: int,
     w: int,
     resolution: float,
@@ -308,6 +317,7 @@ def _propagate_kernel(
     lab_parent = np.empty(cap, dtype=np.int32)
     lab_next = np.empty(cap, dtype=np.int32)
     lab_alive = np.empty(cap, dtype=np.uint8)
+    lab_wave = np.empty(cap if mode == 1 else 1, dtype=np.int32)  # paper: landmark set of the last fix
     hcap = cap
     hk = np.empty(hcap, dtype=np.float64)
     hv = np.empty(hcap, dtype=np.int32)
@@ -331,6 +341,7 @@ def _propagate_kernel(
     lab_parent[0] = -1
     lab_next[0] = -1
     lab_alive[0] = 1
+    lab_wave[0] = 0
     head[start] = 0
     low[start] = 0
     min_i[start] = i_initial
@@ -353,6 +364,7 @@ def _propagate_kernel(
         hsize -= 1
         if lab_alive[a] == 0:
             continue
+        lab_alive[a] = 2  # expanded
         expanded += 1
         ca = lab_cell[a]
         ia = lab_i[a]
@@ -407,10 +419,13 @@ def _propagate_kernel(
                 if prune:
                     continue
             else:
+                wave = region[b] if localized[b] != 0 else lab_wave[a]
                 cur = head[b]
                 if cur >= 0:
                     ic = lab_i[cur]
-                    if not (ib < ic - eps * ic or (ib <= ic and pb < lab_pi[cur] - eps * lab_pi[cur])):
+                    lower_i = ib < ic - eps * ic and (localized[b] != 0 or b == goal or wave != lab_wave[cur])
+                    cheaper = lab_alive[cur] == 1 and ib <= ic and pb < lab_pi[cur] - eps * lab_pi[cur]
+                    if not (lower_i or cheaper):
                         continue
                     lab_alive[cur] = 0
             # 5) create the label
@@ -425,6 +440,8 @@ def _propagate_kernel(
                 lab_parent = _grow_i4(lab_parent, cap2)
                 lab_next = _grow_i4(lab_next, cap2)
                 lab_alive = _grow_u1(lab_alive, cap2)
+                if mode == 1:
+                    lab_wave = _grow_i4(lab_wave, cap2)
                 cap = cap2
             lab_pi[nl] = pb
             lab_i[nl] = ib
@@ -435,6 +452,7 @@ def _propagate_kernel(
                 lab_next[nl] = head[b]
             else:
                 lab_next[nl] = -1
+                lab_wave[nl] = wave
             head[b] = nl
             lo = low[b]
             if lo < 0 or pb < lab_pi[lo]:
@@ -582,6 +600,22 @@ def _factor_maps(distances: ArrayLike | None, d_max: float | None, shape: tuple[
     return f.reshape(-1), loc.reshape(-1).astype(np.uint8), d
 
 
+def _region_ids(d: NDArray[np.float64] | None, shape: tuple[int, int]) -> NDArray[np.int32]:
+    """Per cell, a number for the set of landmarks visible there (0: none)."""
+    n = shape[0] * shape[1]
+    if d is None or d.shape[0] == 0:
+        return np.zeros(n, dtype=np.int32)
+    packed = np.packbits(np.isfinite(d.reshape(d.shape[0], -1)), axis=0)  # (ceil(n/8), cells)
+    _, ids = np.unique(packed.T, axis=0, return_inverse=True)
+    ids = np.asarray(ids, dtype=np.int32).reshape(-1)
+    none = ids[np.flatnonzero(~packed.any(axis=0))[:1]]
+    if none.size:  # renumber so that 0 means "no landmark"
+        ids = np.where(ids == none[0], -1, ids) + 1
+    else:
+        ids = ids + 1
+    return ids.astype(np.int32)
+
+
 def _connected(cost: NDArray[np.float64], start: tuple[int, int], goal: tuple[int, int]) -> bool:
     """Whether start and goal are 8-connected through finite-cost cells."""
     from scipy import ndimage
@@ -716,6 +750,7 @@ def propagate(
         raise ValueError(f"goal cell {g} is on a forbidden (infinite-cost) cell")
     radii, stack = _dilation(c, res, uncertainty, dilated)
     factor, localized, d = _factor_maps(distances, d_max, shape)
+    region = _region_ids(d, shape) if mode == "paper" else np.zeros(1, dtype=np.int32)
     n_lm = 0 if d is None else d.shape[0]
     names = tuple(landmark_names) if landmark_names is not None else tuple(f"L{i}" for i in range(n_lm))
     if len(names) != n_lm:
@@ -730,7 +765,7 @@ def propagate(
         raise ValueError(f"max_labels must be >= 1, got {max_labels}")
     u = uncertainty
     status, expanded, nl, chain, ch_pi, ch_i, ch_cell, low, lab_pi, lab_i, min_i, _, _ = _propagate_kernel(
-        stack, radii, factor, localized, shape[0], shape[1], res,
+        stack, radii, factor, localized, region, shape[0], shape[1], res,
         s[0] * shape[1] + s[1], g[0] * shape[1] + g[1],
         u.k, u.initial, u.max, u.goal_max, u.floor, u.epsilon, _MODES[mode], h_scale, budget,
     )

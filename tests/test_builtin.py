@@ -1,0 +1,79 @@
+"""Tests of the built-in examples, and the paper's Fig. 6 situation on ``two_landmarks``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from roughnav.builtin import BUILTIN_NAMES, BuiltinExample, builtin, two_landmarks
+from roughnav.costmap import cost_map
+from roughnav.errors import NoPathError
+from roughnav.pathplan import evaluate_path, plan_path
+from roughnav.visibility import distance_stack, visibility_regions
+
+
+@pytest.fixture(scope="module")
+def example():
+    ex = two_landmarks()
+    cm = cost_map(ex.terrain, ex.cost)
+    regions = visibility_regions(ex.terrain, cm, ex.landmarks, ex.sensor)
+    return ex, cm, regions
+
+
+def test_dispatch_and_determinism():
+    assert "two_landmarks" in BUILTIN_NAMES
+    a, b = builtin("two_landmarks"), two_landmarks()
+    assert isinstance(a, BuiltinExample)
+    assert np.array_equal(a.terrain.elevation, b.terrain.elevation) and a.landmarks == b.landmarks
+    with pytest.raises(ValueError, match="two_landmarks"):
+        builtin("nope")
+
+
+def test_example_geometry(example):
+    ex, cm, regions = example
+    assert ex.terrain.shape == (300, 300) and ex.terrain.resolution == pytest.approx(0.1)
+    assert len(ex.landmarks) == 2 and all(lm.name for lm in ex.landmarks)
+    # traversable in wide areas (the trajectory planner must be able to follow)
+    assert np.isfinite(cm.cost).mean() > 0.7
+    for q in (ex.start, ex.goal):
+        r, c = ex.terrain.nearest_cell(q[0], q[1])
+        assert np.isfinite(cm.cost[r, c])
+    assert all(reg.mask.sum() > 1000 for reg in regions)
+
+
+def test_fig6_landmarks_make_the_goal_reachable(example):
+    ex, cm, regions = example
+    kw = dict(cost=ex.cost, sensor=ex.sensor, uncertainty=ex.uncertainty, costmap=cm)
+    # landmark-blind: the uncertainty bound stops the wavefront before the goal (paper Fig. 6-b)
+    for mode in ("exact", "paper"):
+        with pytest.raises(NoPathError) as err:
+            plan_path(ex.terrain, ex.start, ex.goal, (), mode=mode, **kw)
+        assert err.value.reason == "uncertainty"
+        assert not err.value.wavefront.reached[ex.terrain.nearest_cell(*ex.goal[:2])]
+    # landmark-aware: success (Fig. 6-c, 6-d)
+    p = plan_path(ex.terrain, ex.start, ex.goal, ex.landmarks, regions=regions, **kw)
+    try:
+        pp = plan_path(ex.terrain, ex.start, ex.goal, ex.landmarks, mode="paper", regions=regions, **kw)
+    except NoPathError as err:
+        # one node per cell: the weak fixes at the edge of a region hold the cells beyond it
+        assert err.reason == "uncertainty"
+        paths = [p]
+    else:
+        assert pp.total_potential >= p.total_potential * (1 - 1e-12)
+        paths = [p, pp]
+    for p in paths:
+        assert p.goal_uncertainty <= ex.uncertainty.goal_max
+        assert np.all(p.uncertainty <= ex.uncertainty.max)
+        names = [sorted(q.landmarks) for q in p.portions]
+        # dead reckoning / landmark alternate, starting and ending in dead reckoning, both landmarks used
+        assert names[0] == [] and names[-1] == []
+        assert all(bool(a) != bool(b) for a, b in zip(names, names[1:]))
+        assert {n for s in names for n in s} == {lm.name for lm in ex.landmarks}
+        # the path enters each visibility region
+        for reg in regions:
+            assert reg.mask[p.cells[:, 0], p.cells[:, 1]].any()
+        ev = evaluate_path(p.cells, cm.cost, ex.terrain.resolution, distance_stack(regions), ex.sensor.d_max,
+                           ex.uncertainty)
+        assert ev.valid
+        np.testing.assert_allclose(ev.potential, p.potential, rtol=1e-9)
+        np.testing.assert_allclose(ev.uncertainty, p.uncertainty, rtol=1e-9)
