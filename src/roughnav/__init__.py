@@ -7,15 +7,27 @@ with an exact search mode, a physics cross-check and an execution simulator.
 """
 
 from .terrain import Terrain
+from .robot import Robot
+from .placement import Placement, PlacementParams, Reason, is_valid, place
 from .costmap import CostMap, CostParams, DilatedCost, cost_map, dilate_cost
 from .synthetic import Hill, Rock, Step, SyntheticTerrain, fractal_surface, synthetic_terrain
 from .visibility import Landmark, SensorParams, VisibilityRegion, distance_stack, line_of_sight, sensor_positions, visibility_region, visibility_regions
+from .errors import NoPathError
+from .uncertainty import UncertaintyParams, drift, localization_factor, localize
+from .pathplan import Path, PathEvaluation, Portion, Wavefront, evaluate_path, plan_path, propagate
+from .builtin import BUILTIN_NAMES, BuiltinExample, builtin, two_landmarks
 from .rasters import read_raster, write_asc, write_geotiff, write_npy, write_npz, write_pgm, write_png_heightmap
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Terrain",
+    "Robot",
+    "Placement",
+    "PlacementParams",
+    "Reason",
+    "place",
+    "is_valid",
     "CostParams",
     "CostMap",
     "cost_map",
@@ -42,4 +54,20 @@ __all__ = [
     "write_npz",
     "write_pgm",
     "write_png_heightmap",
+    "NoPathError",
+    "UncertaintyParams",
+    "drift",
+    "localization_factor",
+    "localize",
+    "Path",
+    "PathEvaluation",
+    "Portion",
+    "Wavefront",
+    "evaluate_path",
+    "plan_path",
+    "propagate",
+    "BUILTIN_NAMES",
+    "BuiltinExample",
+    "builtin",
+    "two_landmarks",
 ]
