@@ -327,3 +327,32 @@ def test_terrain_and_cost_map_figures_are_written(tmp_path):
     plt.close(fig)
     with pytest.raises(ValueError, match="grid"):
         plot_cost_map(cm, plane((10, 10), 0.1), tmp_path / "bad.png")
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    seed=st.integers(0, 1000),
+    offset=st.floats(-5000.0, 5000.0),
+    gx=st.floats(-0.3, 0.3),
+    gy=st.floats(-0.3, 0.3),
+)
+def test_adding_a_plane_tilts_the_fit_and_keeps_the_roughness(seed, offset, gx, gy):
+    base = Terrain(fractal_surface((40, 48), 0.1, amplitude=0.1, seed=seed), 0.1)
+    x, y = np.meshgrid(base.x, base.y)
+    tilted = base.with_elevation(base.elevation + offset + gx * x + gy * y)
+    p = CostParams(r_cd=0.4)
+    a, b = cost_map(base, p), cost_map(tilted, p)
+    np.testing.assert_allclose(b.roughness, a.roughness, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.roughness_rms, a.roughness_rms, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.plane_height, a.plane_height + offset + gx * x + gy * y, rtol=0, atol=1e-8)
+    # the plane's gradient is the fitted one plus (gx, gy): compare through the normals
+    ga = -a.normal[..., :2] / a.normal[..., 2:]
+    gb = -b.normal[..., :2] / b.normal[..., 2:]
+    np.testing.assert_allclose(gb - ga, np.broadcast_to([gx, gy], ga.shape), rtol=0, atol=1e-9)
+
+
+def test_dilated_cost_rejects_inconsistent_arrays():
+    with pytest.raises(ValueError, match="radii"):
+        DilatedCost(np.array([0.5, 1.0]), np.ones((2, 3, 3)), 0.1)
+    with pytest.raises(ValueError, match="stack"):
+        DilatedCost(np.array([0.0, 1.0]), np.ones((3, 3, 3)), 0.1)

@@ -494,6 +494,17 @@ class DilatedCost:
     stack: NDArray[np.float64]
     resolution: float
 
+    def __post_init__(self) -> None:
+        radii = np.ascontiguousarray(self.radii, dtype=np.float64)
+        stack = np.ascontiguousarray(self.stack, dtype=np.float64)
+        if radii.ndim != 1 or len(radii) == 0 or radii[0] != 0.0 or np.any(np.diff(radii) <= 0):
+            raise ValueError(f"DilatedCost.radii must be ascending from 0.0, got {radii!r}")
+        if stack.ndim != 3 or stack.shape[0] != len(radii):
+            raise ValueError(f"DilatedCost.stack must have shape (R, H, W) with R = {len(radii)}, got {stack.shape}")
+        object.__setattr__(self, "radii", radii)
+        object.__setattr__(self, "stack", stack)
+        object.__setattr__(self, "resolution", float(self.resolution))
+
     @property
     def max_radius(self) -> float:
         """Largest radius answered with a finite level [m]."""
