@@ -77,3 +77,22 @@ def test_fig6_landmarks_make_the_goal_reachable(example):
         assert ev.valid
         np.testing.assert_allclose(ev.potential, p.potential, rtol=1e-9)
         np.testing.assert_allclose(ev.uncertainty, p.uncertainty, rtol=1e-9)
+
+
+def test_path_figures_are_written(example, tmp_path):
+    from roughnav.plotting import plot_path, plot_path_uncertainty, plot_wavefronts
+    from roughnav.pathplan import propagate
+
+    ex, cm, regions = example
+    start, goal = ex.terrain.nearest_cell(*ex.start[:2]), ex.terrain.nearest_cell(*ex.goal[:2])
+    kw = dict(uncertainty=ex.uncertainty, heuristic=True, origin=ex.terrain.origin)
+    blind = propagate(cm.cost, ex.terrain.resolution, start, goal, **kw)
+    aware = propagate(cm.cost, ex.terrain.resolution, start, goal, distances=distance_stack(regions),
+                      d_max=ex.sensor.d_max, landmark_names=[lm.name for lm in ex.landmarks], **kw)
+    assert blind.path is None and aware.path is not None
+    plot_wavefronts(blind, aware, ex.terrain, tmp_path / "wf.png", regions=regions, start=ex.start, goal=ex.goal,
+                    uncertainty=ex.uncertainty)
+    plot_path(aware.path, ex.terrain, regions, tmp_path / "path.png")
+    plot_path_uncertainty(aware.path, ex.uncertainty, tmp_path / "unc.png")
+    for name in ("wf.png", "path.png", "unc.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
