@@ -92,6 +92,15 @@ class LatticeParams:
         end of the last portion from states near it.
     final_shot_radius : float
         Distance [m] from the goal within which the final shot is tried.
+    bounds_precheck : bool
+        Whether arc samples go through the conservative
+        :func:`~roughnav.placement.placement_bounds` before the exact
+        placement (only the undecided ones are placed).
+    search_threads : int
+        numba threads used by the placements of the search (0: numba's
+        current setting). The search places a few hundred samples per call;
+        on two shared cores the launch of a parallel kernel costs more than
+        it saves, so one thread is the default.
     max_expansions : int
         Expansion budget per portion (each attempt).
     time_budget : float
@@ -129,6 +138,8 @@ class LatticeParams:
     batch: int = 4
     final_shot: bool = True
     final_shot_radius: float = 2.0
+    bounds_precheck: bool = True
+    search_threads: int = 1
     max_expansions: int = 20000
     time_budget: float = 10.0
 
@@ -154,6 +165,8 @@ class LatticeParams:
             raise ValueError(f"LatticeParams.heading_bins must be an integer >= 4, got {self.heading_bins!r}")
         if int(self.batch) != self.batch or self.batch < 1:
             raise ValueError(f"LatticeParams.batch must be an integer >= 1, got {self.batch!r}")
+        if int(self.search_threads) != self.search_threads or self.search_threads < 0:
+            raise ValueError(f"LatticeParams.search_threads must be an integer >= 0, got {self.search_threads!r}")
         if int(self.max_expansions) != self.max_expansions or self.max_expansions < 1:
             raise ValueError(f"LatticeParams.max_expansions must be an integer >= 1, got {self.max_expansions!r}")
         for name in ("portion_tolerance", "goal_tolerance"):
