@@ -117,17 +117,19 @@ def _cmd_demo(args: argparse.Namespace, progress: _Progress) -> int:
     t0 = time.perf_counter()
     aware_error: NoPathError | None = None
     path = None
+    aware = None
     try:
         path = plan_path(terrain, ex.start, ex.goal, ex.landmarks, costmap=cmap, regions=regions,
                          sensor=ex.sensor, uncertainty=ex.uncertainty)
     except NoPathError as exc:
         aware_error = exc
     t_aware = time.perf_counter() - t0
+    aware = _aware_wavefront(terrain, cmap, regions, ex)
 
     progress.stage("figures")
     _figure(out, "terrain.png", written, lambda p: plotting.plot_terrain(terrain, p, title="Built-in example: terrain"))
     _figure(out, "costmap.png", written, lambda p: plotting.plot_cost_map(cmap, terrain, p))
-    for name, draw in _optional_path_figures(plotting, terrain, cmap, regions, ex, blind_error, path, aware_error):
+    for name, draw in _optional_path_figures(plotting, terrain, cmap, regions, ex, blind_error, path, aware):
         _figure(out, name, written, draw)
 
     lines = [
@@ -160,12 +162,33 @@ def _cmd_demo(args: argparse.Namespace, progress: _Progress) -> int:
     return EXIT_OK if path is not None else EXIT_NO_PATH
 
 
+def _aware_wavefront(terrain: Any, cmap: Any, regions: Any, ex: Any) -> Any:
+    """The landmark-aware wavefront of the built-in example (for paper Fig. 6-c)."""
+    from .pathplan import propagate
+    from .visibility import distance_stack
+
+    cells = [terrain.nearest_cell(q[0], q[1]) for q in (ex.start, ex.goal)]
+    return propagate(cmap.cost, terrain.resolution, cells[0], cells[1], distances=distance_stack(regions),
+                     d_max=ex.sensor.d_max, uncertainty=ex.uncertainty, mode="exact", heuristic=True,
+                     origin=terrain.origin, landmark_names=[lm.name for lm in ex.landmarks])
+
+
 def _optional_path_figures(plotting: Any, terrain: Any, cmap: Any, regions: Any, ex: Any, blind_error: Any,
-                           path: Any, aware_error: Any) -> list[tuple[str, Callable[[FsPath], None]]]:
-    """The visibility, wavefront and path figures, as far as the plotting package has them."""
+                           path: Any, aware: Any) -> list[tuple[str, Callable[[FsPath], None]]]:
+    """The visibility, wavefront and path figures (paper Figs. 4, 6 and 8), as far as the plotting package has them."""
     figs: list[tuple[str, Callable[[FsPath], None]]] = []
     if hasattr(plotting, "plot_visibility_regions"):
         figs.append(("visibility.png", lambda p: plotting.plot_visibility_regions(terrain, regions, p)))
+    blind_wf = getattr(blind_error, "wavefront", None)
+    if blind_wf is not None and aware is not None and hasattr(plotting, "plot_wavefronts"):
+        figs.append(("wavefronts.png", lambda p: plotting.plot_wavefronts(
+            blind_wf, aware, terrain, p, regions=regions, start=ex.start, goal=ex.goal, uncertainty=ex.uncertainty)))
+    if path is not None and hasattr(plotting, "plot_path"):
+        figs.append(("path.png", lambda p: plotting.plot_path(path, terrain, regions, p, start=ex.start, goal=ex.goal)))
+    if path is not None and hasattr(plotting, "plot_path_uncertainty"):
+        names = [r.landmark.name for r in regions]
+        figs.append(("path_uncertainty.png", lambda p: plotting.plot_path_uncertainty(
+            path, ex.uncertainty, p, landmark_names=names)))
     return figs
 
 
