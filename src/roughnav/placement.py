@@ -1,0 +1,871 @@
+"""Placement of the articulated chassis on the terrain, with validity and reasons.
+
+``place(robot, terrain, x, y, theta)`` computes, for every configuration
+``q = (x, y, theta)`` of a broadcast array, where the six wheels touch the
+terrain, the heights and rolls of the three axles, the pitches of the two
+links, the body attitude, the joint angles, the sensor pose, the tip-over
+margin and the body clearance, and whether the configuration is valid (with
+every reason when it is not).
+
+Model
+-----
+``(x, y)`` is the horizontal position of the middle axle centre and
+``theta`` the heading (from +x, counter-clockwise). The heading frame has
+``f = (cos theta, sin theta, 0)`` forward, ``l = (-sin theta, cos theta, 0)``
+left and ``up = (0, 0, 1)``.
+
+Attitudes are yaw-pitch-roll (Z-Y-X) Euler angles of a right-handed frame
+(x forward, y left, z up) as in ROS REP 103: **pitch > 0 is nose down**,
+**roll > 0 is left side up**. An axle's frame has the pitch of the link that
+carries it (the body's for the middle axle) and its own roll.
+
+1. A wheel is a disc of radius ``R`` in the vertical plane of the heading. It
+   rests on the highest terrain under it: its centre height is
+   ``max_s h(X + s f) + sqrt(R^2 - s^2)`` over ``s`` in ``[-R, R]``, sampled
+   at most ``res / 2`` apart; the contact is the maximising sample.
+2. An axle's centre is the mean of its two wheel centres; its roll ``r``
+   follows from the height difference of its left and right wheel centres,
+   ``z_L - z_R = track cos(p) sin(r)``, ``p`` the axle's pitch.
+3. A link's pitch follows from its two axle heights:
+   ``sin(-p_front) = (z_front - z_middle) / front_spacing``.
+4. The horizontal positions depend on the pitches and rolls (links shorten
+   horizontally when they pitch, axles narrow when they roll), so steps 1-3
+   are iterated: the middle axle first, then the front and rear ones relative
+   to it, as LAAS placed LAMA; starting from a level chassis.
+
+The body frame is the middle axle's: heading ``theta``, pitch the mean of the
+two link pitches, roll the middle axle's. Both links roll with the middle
+axle (they hang on it through the pitch joint); the outer axles roll
+relative to their links. Joint angles: ``roll_joints = (roll_front -
+roll_middle, roll_rear - roll_middle)``, ``pitch_joint = pitch_front_link -
+pitch_rear_link``.
+
+Validity
+--------
+* ``UNKNOWN_TERRAIN`` / ``OUT_OF_MAP``: a sample under a wheel or a body is
+  unknown (NaN) / outside the grid.
+* ``ROLL_JOINT_LIMIT``, ``PITCH_JOINT_LIMIT``: ``|roll_joints|`` or
+  ``|pitch_joint|`` beyond the robot's limit.
+* ``TILT``: the body's up axis further than ``tilt_limit`` from the vertical.
+* ``STABILITY``: the force-angle margin (Papadopoulos & Rey) of the mass
+  centre about the edges of the support polygon (horizontal convex hull of the
+  six contacts) is below ``min_tipover_margin``.
+* ``BODY_COLLISION``: the terrain under a link's body footprint (sampled at
+  most ``res`` apart) rises above its underside.
+
+References
+----------
+Paper §2.1, §4 and its ref. [9] (LAAS placement of LAMA); E. Papadopoulos and
+D. Rey, "A new measure of tipover stability margin for mobile manipulators",
+ICRA 1996; JPL's Approximate Clearance Evaluation (Mars 2020) for
+:func:`placement_bounds`.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .robot import Robot
+from .terrain import Terrain
+
+__all__ = ["Reason", "PlacementParams", "Placement", "place", "is_valid"]
+
+
+class Reason(enum.IntFlag):
+    """Why a placement is invalid (flags combine; ``NONE``: valid)."""
+
+    NONE = 0
+    UNKNOWN_TERRAIN = 1
+    OUT_OF_MAP = 2
+    ROLL_JOINT_LIMIT = 4
+    PITCH_JOINT_LIMIT = 8
+    TILT = 16
+    STABILITY = 32
+    BODY_COLLISION = 64
+
+
+@dataclass(frozen=True)
+class PlacementParams:
+    """Numerical knobs of the placement.
+
+    Parameters
+    ----------
+    max_iterations : int
+        Most fixed-point iterations on the horizontal axle positions.
+    tolerance : float
+        The iteration stops when no pitch or roll changes by more than this
+        [rad].
+    wheel_spacing : float
+        Distance between samples along a wheel's footprint, as a fraction of
+        the terrain resolution (at most 0.5).
+    """
+
+    max_iterations: int = 4
+    tolerance: float = 1e-7
+    wheel_spacing: float = 0.5
+
+    def __post_init__(self) -> None:
+        if int(self.max_iterations) < 1:
+            raise ValueError(f"max_iterations must be at least 1, got {self.max_iterations!r}")
+        if not self.tolerance >= 0.0:
+            raise ValueError(f"tolerance must be a non-negative angle in radians, got {self.tolerance!r}")
+        if not 0.0 < self.wheel_spacing <= 0.5:
+            raise ValueError(f"wheel_spacing must lie in (0, 0.5] (fraction of the resolution), got {self.wheel_spacing!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class Placement:
+    """Placements of the chassis for a broadcast array of configurations.
+
+    ``...`` below is the broadcast shape of ``(x, y, theta)``. Wheels are
+    ordered front-left, front-right, middle-left, middle-right, rear-left,
+    rear-right; axles front, middle, rear; links front (middle to front
+    axle), rear (rear to middle axle). Angles follow REP 103 (pitch > 0 nose
+    down, roll > 0 left side up). Where a wheel has no known terrain under it
+    the geometric fields are NaN.
+
+    Attributes
+    ----------
+    x, y, theta : ndarray of shape (...)
+        The configurations [m, m, rad].
+    contacts : ndarray of shape (..., 6, 3)
+        Wheel contact points in the world [m].
+    wheel_centres : ndarray of shape (..., 6, 3)
+        Wheel centres in the world [m].
+    axle_z : ndarray of shape (..., 3)
+        Axle centre heights [m].
+    axle_roll : ndarray of shape (..., 3)
+        Axle rolls [rad].
+    link_pitch : ndarray of shape (..., 2)
+        Link pitches [rad].
+    z, roll, pitch, yaw : ndarray of shape (...)
+        Body (middle axle frame) height [m] and attitude [rad];
+        ``yaw == theta``.
+    roll_joints : ndarray of shape (..., 2)
+        Front and rear roll joint angles, relative to the middle axle [rad].
+    pitch_joint : ndarray of shape (...)
+        Front link pitch minus rear link pitch [rad].
+    tilt : ndarray of shape (...)
+        Angle of the body's up axis from the vertical [rad].
+    mass_centre : ndarray of shape (..., 3)
+        Mass centre in the world [m].
+    sensor : ndarray of shape (..., 3)
+        Sensor head position in the world [m].
+    sensor_axes : ndarray of shape (..., 3, 3)
+        Body axes in the world: ``sensor_axes[..., 0, :]`` forward,
+        ``[..., 1, :]`` left, ``[..., 2, :]`` up (unit vectors).
+    tipover_margin : ndarray of shape (...)
+        Smallest force-angle margin over the support polygon's edges [rad];
+        negative when the mass centre is outside.
+    clearance : ndarray of shape (...)
+        Smallest vertical distance from a body underside down to the terrain
+        [m]; negative in collision.
+    valid : ndarray of bool, shape (...)
+    reason : ndarray of int, shape (...)
+        :class:`Reason` flags of every failed constraint (0 when valid).
+    """
+
+    x: NDArray[np.float64]
+    y: NDArray[np.float64]
+    theta: NDArray[np.float64]
+    contacts: NDArray[np.float64]
+    wheel_centres: NDArray[np.float64]
+    axle_z: NDArray[np.float64]
+    axle_roll: NDArray[np.float64]
+    link_pitch: NDArray[np.float64]
+    z: NDArray[np.float64]
+    roll: NDArray[np.float64]
+    pitch: NDArray[np.float64]
+    yaw: NDArray[np.float64]
+    roll_joints: NDArray[np.float64]
+    pitch_joint: NDArray[np.float64]
+    tilt: NDArray[np.float64]
+    mass_centre: NDArray[np.float64]
+    sensor: NDArray[np.float64]
+    sensor_axes: NDArray[np.float64]
+    tipover_margin: NDArray[np.float64]
+    clearance: NDArray[np.float64]
+    valid: NDArray[np.bool_]
+    reason: NDArray[np.int64]
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Broadcast shape of the configurations."""
+        return self.x.shape
+
+    def reasons(self, index: tuple[int, ...] | int = ()) -> Reason:
+        """The :class:`Reason` flags of one configuration (``()`` for 0-d)."""
+        return Reason(int(np.asarray(self.reason)[index]))
+
+
+# --------------------------------------------------------------------------- geometry vector
+# Robot numbers handed to the kernels, in this order.
+_G_R, _G_HW, _G_LF, _G_LR, _G_BL, _G_BW, _G_BC, _G_MH, _G_MO, _G_ML, _G_SX, _G_SY, _G_SH = range(13)
+_G_RJ, _G_PJ, _G_TL, _G_MM = range(13, 17)
+
+
+def _geometry(robot: Robot) -> NDArray[np.float64]:
+    return np.array([
+        robot.wheel_radius, robot.track / 2, robot.front_spacing, robot.rear_spacing,
+        robot.body_length, robot.body_width, robot.body_clearance,
+        robot.mass_height, robot.mass_offset, robot.mass_lateral,
+        robot.sensor_x, robot.sensor_y, robot.sensor_height,
+        robot.roll_joint_limit, robot.pitch_joint_limit, robot.tilt_limit, robot.min_tipover_margin,
+    ], dtype=np.float64)
+
+
+def _samples(robot: Robot, terrain: Terrain, params: PlacementParams):
+    """Sample offsets along a wheel footprint and the disc's rise above each."""
+    r = robot.wheel_radius
+    n = max(int(math.ceil(2 * r / (params.wheel_spacing * terrain.resolution) - 1e-9)) + 1, 3)
+    s = np.linspace(-r, r, n)
+    rise = np.sqrt(np.maximum(r * r - s * s, 0.0))
+    return s, rise
+
+
+# --------------------------------------------------------------------------- kernels
+@nb.njit(cache=True, inline="always")
+def _height(z, x0, y0, inv_res, px, py):
+    """Bilinear height and status (0 known, 1 unknown, 2 outside) at a world point."""
+    h, w = z.shape
+    c = (px - x0) * inv_res
+    r = (py - y0) * inv_res
+    if not (r >= 0.0 and r <= h - 1 and c >= 0.0 and c <= w - 1):
+        return np.nan, 2
+    r0 = min(int(r), h - 2)
+    c0 = min(int(c), w - 2)
+    fr = r - r0
+    fc = c - c0
+    v = (z[r0, c0] * (1 - fr) * (1 - fc) + z[r0, c0 + 1] * (1 - fr) * fc
+         + z[r0 + 1, c0] * fr * (1 - fc) + z[r0 + 1, c0 + 1] * fr * fc)
+    if v != v:
+        return np.nan, 1
+    return v, 0
+
+
+@nb.njit(cache=True, inline="always")
+def _wheel(z, x0, y0, inv_res, wx, wy, fx, fy, soff, srise):
+    """Centre height of a wheel disc at horizontal (wx, wy), its contact offset and height, status bits.
+
+    The disc rests on the highest of the samples along its footprint. Then the
+    disc's tangency point with the chord from the best sample to a neighbour,
+    when it falls between them, is tried on the terrain itself and kept when
+    it lifts the disc (on a plane it is the exact contact).
+    """
+    best = -np.inf
+    bs = 0.0
+    bh = np.nan
+    status = 0
+    jb = -1
+    hl = np.nan  # heights of the samples either side of the best one
+    hr = np.nan
+    hprev = np.nan
+    n = soff.shape[0]
+    for j in range(n):
+        hv, st = _height(z, x0, y0, inv_res, wx + soff[j] * fx, wy + soff[j] * fy)
+        if j == jb + 1:
+            hr = hv
+        if st == 0:
+            v = hv + srise[j]
+            if v > best:
+                best = v
+                bs = soff[j]
+                bh = hv
+                jb = j
+                hl = hprev
+                hr = np.nan
+        else:
+            status |= st
+        hprev = hv
+    if jb < 0:
+        return np.nan, 0.0, np.nan, status
+    radius = -soff[0]
+    # the chord's tangency point: try the interval before the best sample, then the one after
+    for side in range(2):
+        if side == 0:
+            if jb == 0 or hl != hl:
+                continue
+            sa = soff[jb - 1]
+            ha = hl
+            sb = soff[jb]
+            hb = bh
+        else:
+            if jb == n - 1 or hr != hr:
+                continue
+            sa = soff[jb]
+            ha = bh
+            sb = soff[jb + 1]
+            hb = hr
+        m = (hb - ha) / (sb - sa)
+        s_t = radius * m / math.sqrt(1.0 + m * m)
+        if sa < s_t < sb:
+            ht, st = _height(z, x0, y0, inv_res, wx + s_t * fx, wy + s_t * fy)
+            if st == 0:
+                v = ht + math.sqrt(max(radius * radius - s_t * s_t, 0.0))
+                if v > best:
+                    best = v
+                    bs = s_t
+                    bh = ht
+            break
+    return best, bs, bh, status
+
+
+@nb.njit(cache=True, inline="always")
+def _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, dlong, p, r, hw, soff, srise):
+    """Evaluate the two wheels of an axle whose centre is ``dlong`` ahead of (x, y), pitch p, roll r."""
+    along = hw * math.sin(p) * math.sin(r)
+    across = hw * math.cos(r)
+    ax = x + dlong * fx
+    ay = y + dlong * fy
+    lxw = ax + along * fx + across * lx
+    lyw = ay + along * fy + across * ly
+    rxw = ax - along * fx - across * lx
+    ryw = ay - along * fy - across * ly
+    zl, sl, hl, stl = _wheel(z, x0, y0, inv_res, lxw, lyw, fx, fy, soff, srise)
+    zr, sr, hr, str_ = _wheel(z, x0, y0, inv_res, rxw, ryw, fx, fy, soff, srise)
+    return lxw, lyw, zl, sl, hl, rxw, ryw, zr, sr, hr, stl | str_
+
+
+@nb.njit(cache=True, inline="always")
+def _roll(dz, track, p_new, p_old, r_old):
+    """Axle roll from the height difference ``dz`` of its wheels, evaluated at pitch p_old, roll r_old.
+
+    The wheels stood ``track (sin p_old sin r_old, cos r_old)`` apart (forward, left); the
+    lateral slope that explains ``dz`` on a plane whose forward slope is ``-tan(p_new)``
+    gives the roll ``atan(cos(p_new) * slope)``.
+    """
+    slope = (dz / track + math.tan(p_new) * math.sin(p_old) * math.sin(r_old)) / math.cos(r_old)
+    return math.atan(math.cos(p_new) * slope)
+
+
+@nb.njit(cache=True, inline="always")
+def _cross(hull, i, k, q):
+    """z of (P_k - P_i) x (P_q - P_i), horizontal: > 0 when q is left of i -> k."""
+    return ((hull[k, 0] - hull[i, 0]) * (hull[q, 1] - hull[i, 1])
+            - (hull[k, 1] - hull[i, 1]) * (hull[q, 0] - hull[i, 0]))
+
+
+@nb.njit(cache=True, inline="always")
+def _edge_margin(hull, i, k, gx, gy, gz):
+    """Force-angle margin of the mass centre about the tip-over axis P_i -> P_k (inside on its left)."""
+    ax = hull[k, 0] - hull[i, 0]
+    ay = hull[k, 1] - hull[i, 1]
+    az = hull[k, 2] - hull[i, 2]
+    n = math.sqrt(ax * ax + ay * ay + az * az)
+    a0 = ax / n
+    a1 = ay / n
+    a2 = az / n
+    vx = gx - hull[i, 0]
+    vy = gy - hull[i, 1]
+    vz = gz - hull[i, 2]
+    # inward horizontal normal (left of the axis) and the up direction perpendicular to the axis
+    hn = math.sqrt(a0 * a0 + a1 * a1)
+    din = (-a1 * vx + a0 * vy) / hn
+    dup = (-a2 * a0 * vx - a2 * a1 * vy + (1.0 - a2 * a2) * vz) / hn
+    return math.atan2(din, dup)
+
+
+@nb.njit(cache=True)
+def _margin(hull, gx, gy, gz):
+    """Smallest force-angle margin over the edges of the horizontal convex hull of six contacts.
+
+    Rows of ``hull``: FL, FR, ML, MR, RL, RR. The usual hull runs counter-clockwise
+    FR, FL, (ML), RL, RR, (MR), the middle contacts only where they bulge out; when
+    that polygon is not convex every pair is tested.
+    """
+    order = np.empty(6, dtype=np.int64)
+    n = 0
+    order[n] = 1
+    n += 1
+    order[n] = 0
+    n += 1
+    if _cross(hull, 0, 4, 2) < 0.0:
+        order[n] = 2
+        n += 1
+    order[n] = 4
+    n += 1
+    order[n] = 5
+    n += 1
+    if _cross(hull, 5, 1, 3) < 0.0:
+        order[n] = 3
+        n += 1
+    convex = True
+    for a in range(n):
+        i = order[a]
+        k = order[(a + 1) % n]
+        q = order[(a + 2) % n]
+        d2 = (hull[k, 0] - hull[i, 0]) ** 2 + (hull[k, 1] - hull[i, 1]) ** 2
+        if d2 < 1e-18 or _cross(hull, i, k, q) < -1e-12:
+            convex = False
+            break
+    margin = np.inf
+    if convex:
+        for a in range(n):
+            m = _edge_margin(hull, order[a], order[(a + 1) % n], gx, gy, gz)
+            if m < margin:
+                margin = m
+        return margin
+    for i in range(6):
+        for k in range(6):
+            if k == i:
+                continue
+            hl = math.sqrt((hull[k, 0] - hull[i, 0]) ** 2 + (hull[k, 1] - hull[i, 1]) ** 2)
+            if hl < 1e-9:
+                continue
+            edge = True
+            for q in range(6):
+                if q != i and q != k and _cross(hull, i, k, q) < -1e-12 * hl:
+                    edge = False
+                    break
+            if edge:
+                m = _edge_margin(hull, i, k, gx, gy, gz)
+                if m < margin:
+                    margin = m
+    return margin
+
+
+@nb.njit(cache=True)
+def _body_clearance(z, x0, y0, inv_res, cx, cy, cz, fx, fy, lx, ly, xl0, xl2, yl0, yl1, yl2, hbl, hbw):
+    """Smallest height of a link's underside above the terrain, and status bits.
+
+    The underside is the parallelogram ``C + s x_l + t y_l``, ``|s| <= hbl``,
+    ``|t| <= hbw`` (``C = (cx, cy, cz)`` in the world, the axes in the heading
+    frame); tested at the grid nodes inside its horizontal projection and at its
+    centre and corners.
+    """
+    hgt, wid = z.shape
+    res = 1.0 / inv_res
+    best = np.inf
+    status = 0
+    # centre and corners (bilinear), which also tell whether the footprint leaves the map
+    for a in range(5):
+        if a == 0:
+            s = 0.0
+            t = 0.0
+        else:
+            s = hbl if (a == 1 or a == 2) else -hbl
+            t = hbw if (a == 1 or a == 3) else -hbw
+        pf = s * xl0 + t * yl0
+        plat = t * yl1
+        hv, st = _height(z, x0, y0, inv_res, cx + pf * fx + plat * lx, cy + pf * fy + plat * ly)
+        if st == 0:
+            d = cz + s * xl2 + t * yl2 - hv
+            if d < best:
+                best = d
+        else:
+            status |= st
+    # grid nodes inside the footprint: invert P - C = s x_l + t y_l in the heading frame
+    ex = hbl * abs(xl0 * fx) + hbw * abs(yl0 * fx + yl1 * lx)
+    ey = hbl * abs(xl0 * fy) + hbw * abs(yl0 * fy + yl1 * ly)
+    c0 = max(int(math.ceil((cx - ex - x0) * inv_res)), 0)
+    c1 = min(int(math.floor((cx + ex - x0) * inv_res)), wid - 1)
+    r0 = max(int(math.ceil((cy - ey - y0) * inv_res)), 0)
+    r1 = min(int(math.floor((cy + ey - y0) * inv_res)), hgt - 1)
+    iy = 1.0 / yl1
+    ix = 1.0 / xl0
+    for r in range(r0, r1 + 1):
+        py = y0 + r * res - cy
+        for c in range(c0, c1 + 1):
+            px = x0 + c * res - cx
+            pf = px * fx + py * fy
+            plat = px * lx + py * ly
+            t = plat * iy
+            if abs(t) > hbw:
+                continue
+            s = (pf - t * yl0) * ix
+            if abs(s) > hbl:
+                continue
+            hv = z[r, c]
+            if hv != hv:
+                status |= 1
+                continue
+            d = cz + s * xl2 + t * yl2 - hv
+            if d < best:
+                best = d
+    return best, status
+
+
+@nb.njit(cache=True)
+def _place_one(z, x0, y0, inv_res, g, soff, srise, x, y, th, max_iter, tol, early,
+               contacts, centres, axle_z, axle_roll, link_pitch, body, joints, sensor, axes, com, scal, hull, j):
+    """Place one configuration; write the results at index ``j`` of the output arrays.
+
+    ``body[j] = (z, roll, pitch)``, ``joints[j] = (roll_front, roll_rear, pitch)``,
+    ``scal[j] = (tilt, margin, clearance, reason)``.
+    """
+    R = g[_G_R]
+    hw = g[_G_HW]
+    lf = g[_G_LF]
+    lr = g[_G_LR]
+    fx = math.cos(th)
+    fy = math.sin(th)
+    lx = -fy
+    ly = fx
+    ef = 0.0  # link elevations (= -pitch), front and rear
+    er = 0.0
+    r0 = 0.0  # axle rolls: front, middle, rear
+    r1 = 0.0
+    r2 = 0.0
+    status = 0
+    bad = False
+    for _ in range(max_iter):
+        # 1) middle axle, pitched like the body
+        pm = -0.5 * (ef + er)
+        m = _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, 0.0, pm, r1, hw, soff, srise)
+        # 2) front and rear axles, relative to it
+        fa = _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, lf * math.cos(ef), -ef, r0, hw, soff, srise)
+        ra = _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, -lr * math.cos(er), -er, r2, hw, soff, srise)
+        status = m[10] | fa[10] | ra[10]
+        zm = 0.5 * (m[2] + m[7])
+        zf = 0.5 * (fa[2] + fa[7])
+        zr = 0.5 * (ra[2] + ra[7])
+        if not (zm == zm and zf == zf and zr == zr):
+            bad = True
+            break
+        # 3) link elevations from the axle heights over the horizontal spacings just used, then
+        #    rolls from the wheel pairs; both updates are exact on a plane and their fixed point
+        #    is sin(e) = dz / spacing, sin(r) = dz / (track cos(p))
+        nef = math.atan2(zf - zm, lf * math.cos(ef))
+        ner = math.atan2(zm - zr, lr * math.cos(er))
+        n1 = _roll(m[2] - m[7], 2 * hw, -0.5 * (nef + ner), pm, r1)
+        n0 = _roll(fa[2] - fa[7], 2 * hw, -nef, -ef, r0)
+        n2 = _roll(ra[2] - ra[7], 2 * hw, -ner, -er, r2)
+        change = max(abs(n0 - r0), abs(n1 - r1), abs(n2 - r2), abs(nef - ef), abs(ner - er))
+        r0 = n0
+        r1 = n1
+        r2 = n2
+        ef = nef
+        er = ner
+        if change <= tol:
+            break
+
+    reason = 0
+    if status & 1:
+        reason |= 1
+    if status & 2:
+        reason |= 2
+    if bad:
+        for k in range(6):
+            for c in range(3):
+                contacts[j, k, c] = np.nan
+                centres[j, k, c] = np.nan
+        for c in range(3):
+            axle_z[j, c] = np.nan
+            axle_roll[j, c] = np.nan
+            body[j, c] = np.nan
+            joints[j, c] = np.nan
+            sensor[j, c] = np.nan
+            com[j, c] = np.nan
+            for d in range(3):
+                axes[j, c, d] = np.nan
+        link_pitch[j, 0] = np.nan
+        link_pitch[j, 1] = np.nan
+        scal[j, 0] = np.nan
+        scal[j, 1] = np.nan
+        scal[j, 2] = np.nan
+        scal[j, 3] = reason
+        return
+
+    # 4) outputs of the last evaluation
+    wh = (fa, m, ra)
+    for a in range(3):
+        e = wh[a]
+        centres[j, 2 * a, 0] = e[0]
+        centres[j, 2 * a, 1] = e[1]
+        centres[j, 2 * a, 2] = e[2]
+        contacts[j, 2 * a, 0] = e[0] + e[3] * fx
+        contacts[j, 2 * a, 1] = e[1] + e[3] * fy
+        contacts[j, 2 * a, 2] = e[4]
+        centres[j, 2 * a + 1, 0] = e[5]
+        centres[j, 2 * a + 1, 1] = e[6]
+        centres[j, 2 * a + 1, 2] = e[7]
+        contacts[j, 2 * a + 1, 0] = e[5] + e[8] * fx
+        contacts[j, 2 * a + 1, 1] = e[6] + e[8] * fy
+        contacts[j, 2 * a + 1, 2] = e[9]
+    axle_z[j, 0] = zf
+    axle_z[j, 1] = zm
+    axle_z[j, 2] = zr
+    axle_roll[j, 0] = r0
+    axle_roll[j, 1] = r1
+    axle_roll[j, 2] = r2
+    link_pitch[j, 0] = -ef
+    link_pitch[j, 1] = -er
+    pm = -0.5 * (ef + er)
+    body[j, 0] = zm
+    body[j, 1] = r1
+    body[j, 2] = pm
+    joints[j, 0] = r0 - r1
+    joints[j, 1] = r2 - r1
+    joints[j, 2] = er - ef
+
+    # body axes in the heading frame (f, l, up), then in the world
+    cp = math.cos(pm)
+    sp = math.sin(pm)
+    cr = math.cos(r1)
+    sr = math.sin(r1)
+    xb0, xb1, xb2 = cp, 0.0, -sp
+    yb0, yb1, yb2 = sp * sr, cr, cp * sr
+    zb0, zb1, zb2 = cr * sp, -sr, cp * cr
+    axes[j, 0, 0] = xb0 * fx + xb1 * lx
+    axes[j, 0, 1] = xb0 * fy + xb1 * ly
+    axes[j, 0, 2] = xb2
+    axes[j, 1, 0] = yb0 * fx + yb1 * lx
+    axes[j, 1, 1] = yb0 * fy + yb1 * ly
+    axes[j, 1, 2] = yb2
+    axes[j, 2, 0] = zb0 * fx + zb1 * lx
+    axes[j, 2, 1] = zb0 * fy + zb1 * ly
+    axes[j, 2, 2] = zb2
+    for c in range(3):
+        com[j, c] = g[_G_MO] * axes[j, 0, c] + g[_G_ML] * axes[j, 1, c] + g[_G_MH] * axes[j, 2, c]
+        sensor[j, c] = g[_G_SX] * axes[j, 0, c] + g[_G_SY] * axes[j, 1, c] + g[_G_SH] * axes[j, 2, c]
+    com[j, 0] += x
+    com[j, 1] += y
+    com[j, 2] += zm
+    sensor[j, 0] += x
+    sensor[j, 1] += y
+    sensor[j, 2] += zm
+    tilt = math.acos(min(1.0, max(-1.0, cp * cr)))
+
+    # 5) joint limits and tilt; with ``early`` a failed configuration skips the rest
+    if abs(r0 - r1) > g[_G_RJ] or abs(r2 - r1) > g[_G_RJ]:
+        reason |= 4
+    if abs(er - ef) > g[_G_PJ]:
+        reason |= 8
+    if tilt > g[_G_TL]:
+        reason |= 16
+    if early and reason != 0:
+        scal[j, 0] = tilt
+        scal[j, 1] = np.nan
+        scal[j, 2] = np.nan
+        scal[j, 3] = reason
+        return
+
+    # 6) force-angle margin about the edges of the horizontal hull of the contacts
+    gx = com[j, 0]
+    gy = com[j, 1]
+    gz = com[j, 2]
+    for i in range(6):
+        hull[i, 0] = contacts[j, i, 0]
+        hull[i, 1] = contacts[j, i, 1]
+        hull[i, 2] = contacts[j, i, 2]
+    margin = _margin(hull, gx, gy, gz)
+    if early and margin < g[_G_MM]:
+        scal[j, 0] = tilt
+        scal[j, 1] = margin
+        scal[j, 2] = np.nan
+        scal[j, 3] = reason | 32
+        return
+
+    # 7) body clearance under both links (they roll with the middle axle): the terrain's grid
+    #    nodes inside each footprint, plus its centre and corners, against the underside
+    clear = np.inf
+    bc = g[_G_BC]
+    hbl = 0.5 * g[_G_BL]
+    hbw = 0.5 * g[_G_BW]
+    for link in range(2):
+        e = ef if link == 0 else er
+        sign = 1.0 if link == 0 else -1.0
+        length = lf if link == 0 else lr
+        ce = math.cos(e)
+        se = math.sin(e)
+        pl = -e
+        cpl = math.cos(pl)
+        spl = math.sin(pl)
+        # link axes in the heading frame
+        xl0, xl2 = ce, se
+        yl0, yl1, yl2 = spl * sr, cr, cpl * sr
+        zl0, zl1, zl2 = cr * spl, -sr, cpl * cr
+        mf = sign * 0.5 * length * ce + bc * zl0  # underside centre, heading frame
+        ml = bc * zl1
+        mz = zm + sign * 0.5 * length * se + bc * zl2
+        cx = x + mf * fx + ml * lx
+        cy = y + mf * fy + ml * ly
+        r_, st_ = _body_clearance(z, x0, y0, inv_res, cx, cy, mz, fx, fy, lx, ly,
+                                  xl0, xl2, yl0, yl1, yl2, hbl, hbw)
+        reason |= st_
+        if r_ < clear:
+            clear = r_
+
+    # 8) constraints
+    if margin < g[_G_MM]:
+        reason |= 32
+    if clear < 0.0:
+        reason |= 64
+    scal[j, 0] = tilt
+    scal[j, 1] = margin
+    scal[j, 2] = clear if clear != np.inf else np.nan
+    scal[j, 3] = reason
+
+
+@nb.njit(cache=True, parallel=True)
+def _place_kernel(z, x0, y0, inv_res, g, soff, srise, xs, ys, ths, max_iter, tol, full,
+                  contacts, centres, axle_z, axle_roll, link_pitch, body, joints, sensor, axes, com, scal,
+                  reason_out):
+    n = xs.shape[0]
+    nchunk = min(n, 256)
+    for c in nb.prange(nchunk):
+        start = c * n // nchunk
+        stop = (c + 1) * n // nchunk
+        hull = np.empty((6, 3))
+        if full:
+            for i in range(start, stop):
+                _place_one(z, x0, y0, inv_res, g, soff, srise, xs[i], ys[i], ths[i], max_iter, tol, False,
+                           contacts, centres, axle_z, axle_roll, link_pitch, body, joints, sensor, axes, com,
+                           scal, hull, i)
+                reason_out[i] = np.int64(scal[i, 3])
+        else:
+            s_contacts = np.empty((1, 6, 3))
+            s_centres = np.empty((1, 6, 3))
+            s_axle_z = np.empty((1, 3))
+            s_axle_roll = np.empty((1, 3))
+            s_link = np.empty((1, 2))
+            s_body = np.empty((1, 3))
+            s_joints = np.empty((1, 3))
+            s_sensor = np.empty((1, 3))
+            s_axes = np.empty((1, 3, 3))
+            s_com = np.empty((1, 3))
+            for i in range(start, stop):
+                _place_one(z, x0, y0, inv_res, g, soff, srise, xs[i], ys[i], ths[i], max_iter, tol, True,
+                           s_contacts, s_centres, s_axle_z, s_axle_roll, s_link, s_body, s_joints, s_sensor,
+                           s_axes, s_com, scal[i:i + 1], hull, 0)
+                reason_out[i] = np.int64(scal[i, 3])
+
+
+def _flat_configs(x: ArrayLike, y: ArrayLike, theta: ArrayLike):
+    xa, ya, ta = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64),
+                                     np.asarray(theta, dtype=np.float64))
+    shape = xa.shape
+    return (shape, np.ascontiguousarray(xa).ravel(), np.ascontiguousarray(ya).ravel(),
+            np.ascontiguousarray(ta).ravel(), xa, ya, ta)
+
+
+def _kernel_terrain(terrain: Terrain):
+    z = np.ascontiguousarray(terrain.elevation, dtype=np.float64)
+    return z, float(terrain.origin[0]), float(terrain.origin[1]), 1.0 / terrain.resolution
+
+
+def place(robot: Robot, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: ArrayLike,
+          params: PlacementParams = PlacementParams()) -> Placement:
+    """Place the chassis at configurations ``(x, y, theta)`` and check its validity.
+
+    Parameters
+    ----------
+    robot : Robot
+        The chassis.
+    terrain : Terrain
+        The elevation grid.
+    x, y : array_like
+        Horizontal position of the middle axle centre [m]; broadcast with
+        ``theta``.
+    theta : array_like
+        Heading [rad] from +x, counter-clockwise.
+    params : PlacementParams
+        Iteration and sampling knobs.
+
+    Returns
+    -------
+    Placement
+        Arrays of the broadcast shape (scalars give 0-d arrays); see the
+        module docstring for the model and :class:`Placement` for the fields.
+
+    References
+    ----------
+    Paper §2.1 (placement ``r(q)`` of the articulations), §4 (Fig. 7).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from roughnav import Terrain, Robot
+    >>> t = Terrain(np.zeros((40, 40)), 0.1)
+    >>> p = place(Robot(), t, 2.0, 2.0, 0.0)
+    >>> bool(p.valid), float(p.z), abs(float(p.pitch))
+    (True, 0.2, 0.0)
+    """
+    shape, xs, ys, ts, xa, ya, ta = _flat_configs(x, y, theta)
+    n = xs.shape[0]
+    z, x0, y0, inv_res = _kernel_terrain(terrain)
+    g = _geometry(robot)
+    soff, srise = _samples(robot, terrain, params)
+    contacts = np.empty((n, 6, 3))
+    centres = np.empty((n, 6, 3))
+    axle_z = np.empty((n, 3))
+    axle_roll = np.empty((n, 3))
+    link_pitch = np.empty((n, 2))
+    body = np.empty((n, 3))
+    joints = np.empty((n, 3))
+    sensor = np.empty((n, 3))
+    axes = np.empty((n, 3, 3))
+    com = np.empty((n, 3))
+    scal = np.empty((n, 4))
+    reason = np.empty(n, dtype=np.int64)
+    if n:
+        _place_kernel(z, x0, y0, inv_res, g, soff, srise, xs, ys, ts, int(params.max_iterations),
+                      float(params.tolerance), True, contacts, centres, axle_z, axle_roll, link_pitch, body,
+                      joints, sensor, axes, com, scal, reason)
+
+    def s(a: NDArray, tail: tuple[int, ...] = ()) -> NDArray:
+        return a.reshape(shape + tail)
+
+    return Placement(
+        x=xa.copy(), y=ya.copy(), theta=ta.copy(),
+        contacts=s(contacts, (6, 3)), wheel_centres=s(centres, (6, 3)),
+        axle_z=s(axle_z, (3,)), axle_roll=s(axle_roll, (3,)), link_pitch=s(link_pitch, (2,)),
+        z=s(body[:, 0].copy()), roll=s(body[:, 1].copy()), pitch=s(body[:, 2].copy()), yaw=ta.copy(),
+        roll_joints=s(joints[:, :2].copy(), (2,)), pitch_joint=s(joints[:, 2].copy()),
+        tilt=s(scal[:, 0].copy()), mass_centre=s(com, (3,)), sensor=s(sensor, (3,)),
+        sensor_axes=s(axes, (3, 3)), tipover_margin=s(scal[:, 1].copy()), clearance=s(scal[:, 2].copy()),
+        valid=s(reason == 0), reason=s(reason),
+    )
+
+
+def _verdicts(robot: Robot, terrain: Terrain, xs, ys, ts, params: PlacementParams):
+    """Reason flags only (no geometry kept) for flat configuration arrays."""
+    n = xs.shape[0]
+    z, x0, y0, inv_res = _kernel_terrain(terrain)
+    g = _geometry(robot)
+    soff, srise = _samples(robot, terrain, params)
+    scal = np.empty((n, 4))
+    reason = np.empty(n, dtype=np.int64)
+    d3 = np.empty((1, 6, 3))
+    d1 = np.empty((1, 3))
+    if n:
+        _place_kernel(z, x0, y0, inv_res, g, soff, srise, xs, ys, ts, int(params.max_iterations),
+                      float(params.tolerance), False, d3, d3, d1, d1, np.empty((1, 2)), d1, d1, d1,
+                      np.empty((1, 3, 3)), d1, scal, reason)
+    return reason, scal
+
+
+def is_valid(robot: Robot, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: ArrayLike,
+             params: PlacementParams = PlacementParams()) -> NDArray[np.bool_]:
+    """Whether the chassis is validly placed at each configuration (same verdict as :func:`place`).
+
+    Keeps no geometry and stops at the first failed constraint, so it is
+    faster than :func:`place` when only the verdict matters.
+
+    Parameters
+    ----------
+    robot, terrain, x, y, theta, params
+        As for :func:`place`.
+
+    Returns
+    -------
+    ndarray of bool
+        Of the broadcast shape of ``(x, y, theta)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from roughnav import Terrain, Robot
+    >>> t = Terrain(np.zeros((40, 40)), 0.1)
+    >>> is_valid(Robot(), t, [2.0, 0.1], 2.0, 0.0).tolist()
+    [True, False]
+    """
+    shape, xs, ys, ts, *_ = _flat_configs(x, y, theta)
+    reason, _ = _verdicts(robot, terrain, xs, ys, ts, params)
+    return (reason == 0).reshape(shape)
