@@ -22,13 +22,19 @@ Implementation
   the disc kernels (unknown cells set to 0). The elevation is first shifted
   by the mean of the known cells, so the sums stay small.
 * The moments of the mask (Σ1, Σu, Σv, Σu², Σuv, Σv²) are constants for a
-  cell whose disc lies wholly inside the map on known terrain; elsewhere a
-  compiled kernel counts them cell by cell. Offsets are whole cell numbers
-  centred on P, so these sums are exact.
+  cell whose disc lies wholly inside the map on known terrain. On a map with
+  unknown cells a compiled kernel forms them from prefix sums of the mask
+  along each row run of the disc. Offsets are whole cell numbers centred on
+  P, so these sums are whole numbers, exact in float64.
 * A compiled kernel solves the 3x3 normal equations at every cell, then
   takes a second pass over the disc for the residuals (largest absolute value
-  and root mean square). The second pass uses the fitted plane, so the RMS
-  is free of the cancellation that Σz² − (fit)² would suffer.
+  and root mean square), walking the disc as row runs with the cells of a
+  grid row in the innermost loop (SIMD). The second pass uses the fitted
+  plane, so the RMS is free of the cancellation that Σz² − (fit)² would
+  suffer; that is why the RMS is not formed from second moments of z.
+* Speed: on a 1024² map at r_cd = 8 cells the cost map takes about half the
+  time of skimage's ``MCP_Geometric.find_costs`` on the same grid
+  (``benchmarks/bench_costmap.py``).
 
 References
 ----------
@@ -260,33 +266,30 @@ def cost_map(terrain: Terrain, params: CostParams = CostParams()) -> CostMap:
     # 2) first moments of the elevation by FFT correlation with the disc kernels
     hp = scipy.fft.next_fast_len(h + rmax, real=True)
     wp = scipy.fft.next_fast_len(w + rmax, real=True)
-    kernels = np.zeros((3, hp, wp))
-    rows, cols = (-di) % hp, (-dj) % wp
-    kernels[0, rows, cols] = 1.0
-    kernels[1, rows, cols] = dj
-    kernels[2, rows, cols] = di
-    spec_k = scipy.fft.rfft2(kernels, s=(hp, wp), axes=(1, 2), workers=_FFT_WORKERS)
+    all_known = n_known == h * w
+    weights = [np.ones(len(di)), dj.astype(np.float64), di.astype(np.float64)]
+    spec_k = _kernel_spectra(di, dj, weights, hp, wp)
     spec_z = scipy.fft.rfft2(zc, s=(hp, wp), workers=_FFT_WORKERS)
-    moments = scipy.fft.irfft2(spec_k * spec_z[None], s=(hp, wp), axes=(1, 2), workers=_FFT_WORKERS)[:, :h, :w]
+    moments = scipy.fft.irfft2(spec_k * spec_z[None], s=(hp, wp), axes=(1, 2), workers=_FFT_WORKERS)
+    moments = np.ascontiguousarray(moments[:, :h, :w])
 
-    # 3) cells whose whole disc is known and inside the map
+    # 3) on a fully known map, the cells whose disc lies inside the map have constant
+    #    mask moments; otherwise the kernel counts them (exact integer sums)
     complete = np.zeros((h, w), dtype=np.bool_)
-    if h > 2 * rmax and w > 2 * rmax:
-        if n_known == h * w:
+    if all_known:
+        if h > 2 * rmax and w > 2 * rmax:
             complete[rmax : h - rmax, rmax : w - rmax] = True
-        else:
-            spec_m = scipy.fft.rfft2(known.astype(np.float64), s=(hp, wp), workers=_FFT_WORKERS)
-            count = scipy.fft.irfft2(spec_k[0] * spec_m, s=(hp, wp), workers=_FFT_WORKERS)[:h, :w]
-            complete = np.rint(count) == len(di)
+        mask = np.zeros((0, 0))
+    else:
+        mask = known.astype(np.float64)
 
     # 4) plane fit and residuals, cell by cell in a compiled kernel
     slope, rough, rms, cost, normal, height = _fit_planes(
         zc,
         known,
+        mask,
         complete,
-        np.ascontiguousarray(moments[0]),
-        np.ascontiguousarray(moments[1]),
-        np.ascontiguousarray(moments[2]),
+        moments,
         di,
         dj,
         run_di,
@@ -311,6 +314,20 @@ def cost_map(terrain: Terrain, params: CostParams = CostParams()) -> CostMap:
         resolution=res,
         origin=terrain.origin,
     )
+
+
+def _kernel_spectra(di, dj, weights, hp: int, wp: int) -> NDArray[np.complex128]:
+    """Real FFTs of the disc kernels, laid out so that a product with a grid's FFT correlates.
+
+    Kernel m holds ``weights[m][k]`` at offset (-di[k], -dj[k]) (mod the FFT
+    size): the inverse FFT of its product with the FFT of a grid g is then
+    ``sum_k weights[m][k] * g[i + di[k], j + dj[k]]``, zero outside the grid.
+    """
+    kernels = np.zeros((len(weights), hp, wp))
+    rows, cols = (-di) % hp, (-dj) % wp
+    for m, wk in enumerate(weights):
+        kernels[m, rows, cols] = wk
+    return scipy.fft.rfft2(kernels, s=(hp, wp), axes=(1, 2), workers=_FFT_WORKERS)
 
 
 @njit(cache=True, fastmath=True)
@@ -344,11 +361,87 @@ def _residuals_row(zc, i, a, b, c, run_di, run_hw, j0, j1, mx, ssq, base):  # pr
                 m[k] = max(m[k], abs(r))
 
 
+@njit(cache=True, fastmath=True)
+def _residuals_row_masked(zc, mask, i, a, b, c, run_di, run_hw, j0, j1, mx, ssq, base):  # pragma: no cover - compiled
+    """As :func:`_residuals_row`, unknown cells (mask 0) left out of the disc."""
+    n = j1 - j0
+    m = mx[j0:j1]
+    q = ssq[j0:j1]
+    bs = base[j0:j1]
+    bb = b[j0:j1]
+    aa = a[j0:j1]
+    cc = c[j0:j1]
+    for k in range(n):
+        m[k] = 0.0
+        q[k] = 0.0
+    for t in range(run_di.shape[0]):
+        d = run_di[t]
+        hw = run_hw[t]
+        for k in range(n):
+            bs[k] = aa[k] + cc[k] * d
+        for e in range(-hw, hw + 1):
+            zs = zc[i + d, j0 + e : j1 + e]
+            ms = mask[i + d, j0 + e : j1 + e]
+            for k in range(n):
+                r = (zs[k] - bs[k] - bb[k] * e) * ms[k]
+                q[k] += r * r
+                m[k] = max(m[k], abs(r))
+
+
+@njit(cache=True)
+def _mask_moments_row(mask, i, run_di, run_hw, s0, su, sv, suu, suv, svv):  # pragma: no cover - compiled
+    """Moments (Σ1, Σu, Σv, Σu², Σuv, Σv²) of the known cells in the disc of each cell of row i.
+
+    Each row run of the disc is a difference of prefix sums of the mask row
+    (Σm, Σm·j, Σm·j²); every term is a whole number far below 2**53, so the
+    moments are exact. Cells outside the map count as unknown.
+    """
+    h, w = mask.shape
+    p0 = np.zeros(w + 1)
+    p1 = np.zeros(w + 1)
+    p2 = np.zeros(w + 1)
+    for t in range(run_di.shape[0]):
+        d = run_di[t]
+        hw = run_hw[t]
+        r = i + d
+        if r < 0 or r >= h:
+            continue
+        row = mask[r]
+        for j in range(w):
+            mj = row[j]
+            p0[j + 1] = p0[j] + mj
+            p1[j + 1] = p1[j] + mj * j
+            p2[j + 1] = p2[j] + mj * j * j
+        fd = float(d)
+        for j in range(w):
+            lo = max(0, j - hw)
+            hi = min(w, j + hw + 1)
+            c0 = p0[hi] - p0[lo]
+            c1 = p1[hi] - p1[lo]
+            c2 = p2[hi] - p2[lo]
+            fj = float(j)
+            ru = c1 - fj * c0
+            ruu = c2 - 2.0 * fj * c1 + fj * fj * c0
+            s0[j] += c0
+            su[j] += ru
+            sv[j] += fd * c0
+            suu[j] += ruu
+            suv[j] += fd * ru
+            svv[j] += fd * fd * c0
+
+
 @njit(cache=True, parallel=True)
-def _fit_planes(zc, known, complete, sz_all, szu_all, szv_all, di, dj, run_di, run_hw, res, zref, smax, rmax_, ws, wr):  # pragma: no cover - compiled
+def _fit_planes(zc, known, mask, complete, zmom, di, dj, run_di, run_hw, res, zref, smax, rmax_, ws, wr):  # pragma: no cover - compiled
+    """Plane fit, residuals and layers of every cell.
+
+    ``zmom``: (Σz, Σz·u, Σz·v) per cell. ``mask``: known cells as 1.0 / 0.0,
+    or an empty array when every cell is known (the mask moments are then
+    constants away from the map border and counted cell by cell near it).
+    """
     h, w = zc.shape
     n = di.shape[0]
-    rr = run_di.shape[0] // 2  # the disc spans rows -rr..rr
+    rr = run_di.shape[0] // 2  # the disc spans rows and columns -rr..rr
+    masked = mask.shape[0] > 0
     slope = np.full((h, w), np.nan)
     rough = np.full((h, w), np.nan)
     rms = np.full((h, w), np.nan)
@@ -369,9 +462,27 @@ def _fit_planes(zc, known, complete, sz_all, szu_all, szv_all, di, dj, run_di, r
         mx = np.zeros(w)
         ssq = np.zeros(w)
         base = np.empty(w)
+        full = np.zeros(w, dtype=np.bool_)
+        m0 = np.zeros(w)
+        mu = np.zeros(w)
+        mv = np.zeros(w)
+        muu = np.zeros(w)
+        muv = np.zeros(w)
+        mvv = np.zeros(w)
+        if masked:
+            _mask_moments_row(mask, i, run_di, run_hw, m0, mu, mv, muu, muv, mvv)
         for j in range(w):
             # 1) moments of the mask over the disc
-            if complete[i, j]:
+            if masked:
+                full[j] = m0[j] == n
+                s0 = m0[j]
+                su = mu[j]
+                sv = mv[j]
+                suu = muu[j]
+                suv = muv[j]
+                svv = mvv[j]
+            elif complete[i, j]:
+                full[j] = True
                 s0 = float(n)
                 su = 0.0
                 sv = 0.0
@@ -407,9 +518,9 @@ def _fit_planes(zc, known, complete, sz_all, szu_all, szv_all, di, dj, run_di, r
             det = cuu * cvv - cuv * cuv
             if not (det > 1e-12 * cuu * cvv) or cuu <= 0.0 or cvv <= 0.0:
                 continue  # known cells all on one line
-            sz = sz_all[i, j]
-            czu = szu_all[i, j] - su * sz / s0
-            czv = szv_all[i, j] - sv * sz / s0
+            sz = zmom[0, i, j]
+            czu = zmom[1, i, j] - su * sz / s0
+            czv = zmom[2, i, j] - sv * sz / s0
             bj = (cvv * czu - cuv * czv) / det  # dz per cell along x
             cj = (cuu * czv - cuv * czu) / det  # dz per cell along y
             a[j] = (sz - bj * su - cj * sv) / s0
@@ -417,17 +528,21 @@ def _fit_planes(zc, known, complete, sz_all, szu_all, szv_all, di, dj, run_di, r
             c[j] = cj
             s0s[j] = s0
             valid[j] = True
-        # 3) residuals of the disc's cells to the plane: whole rows where the discs fit in the map ...
+        # 3) residuals of the disc's cells to the plane: along the row where the discs
+        #    lie inside the map ...
         j0 = rr
         j1 = w - rr
-        if rr <= i < h - rr and j1 > j0:
-            _residuals_row(zc, i, a, b, c, run_di, run_hw, j0, j1, mx, ssq, base)
+        row_inside = rr <= i < h - rr and j1 > j0
+        if row_inside:
+            if masked:
+                _residuals_row_masked(zc, mask, i, a, b, c, run_di, run_hw, j0, j1, mx, ssq, base)
+            else:
+                _residuals_row(zc, i, a, b, c, run_di, run_hw, j0, j1, mx, ssq, base)
         for j in range(w):
             if not valid[j]:
                 continue
-            full = complete[i, j]
-            if not full:
-                # ... and cell by cell, skipping unknown cells, elsewhere
+            if not (row_inside and j0 <= j < j1):
+                # ... and cell by cell, skipping unknown cells, near the border
                 m = 0.0
                 q = 0.0
                 for k in range(n):
@@ -454,7 +569,7 @@ def _fit_planes(zc, known, complete, sz_all, szu_all, szv_all, di, dj, run_di, r
             normal[i, j, 1] = -gy * inv
             normal[i, j, 2] = inv
             height[i, j] = a[j] + zref
-            if full and s <= smax and mx[j] <= rmax_:
+            if full[j] and s <= smax and mx[j] <= rmax_:
                 cost[i, j] = 1.0 + ws * s / smax + wr * mx[j] / rmax_
     return slope, rough, rms, cost, normal, height
 
