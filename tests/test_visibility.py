@@ -292,6 +292,24 @@ def test_sweep_agrees_with_exact_except_grazing(seed):
     np.testing.assert_array_equal(ex.distance[both], sw.distance[both])
 
 
+@pytest.mark.parametrize("seed", [3, 4])
+def test_sweep_agrees_with_exact_on_unknown_terrain(seed):
+    # scattered unknown cells: both methods hide the landmark behind them, and agree closely
+    rng = np.random.default_rng(seed)
+    t = synthetic_terrain((200, 220), 0.1, seed=seed, roughness=0.08, hills=(Hill(8.0, 9.0, 1.5, 2.5),)).terrain
+    z = t.elevation.copy()
+    z[rng.integers(0, 200, 12), rng.integers(0, 220, 12)] = np.nan
+    t = t.with_elevation(z)
+    cm = gradient_planes(t)
+    sensor = SensorParams(h_s=1.0, d_min=1.0, d_max=9.0, margin=0.2)
+    lm = Landmark(11.04, 9.93, height=0.4)
+    ex = visibility_region(t, cm, lm, sensor, "exact")
+    sw = visibility_region(t, cm, lm, sensor, "sweep")
+    d = np.linalg.norm(sensor_positions(t, cm, sensor) - np.array(lm.position(t)), axis=-1)
+    in_range = (d >= sensor.d_min) & (d <= sensor.d_max)
+    assert np.count_nonzero(ex.mask != sw.mask) <= 0.01 * np.count_nonzero(in_range)
+
+
 def test_sweep_unknown_terrain_blocks():
     z = np.zeros((101, 101))
     z[40:45, 60:63] = np.nan

@@ -55,6 +55,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
@@ -173,21 +174,52 @@ class SensorParams:
 class VisibilityRegion:
     """The visibility region of one landmark.
 
+    Only the window of the grid that the sensor range can reach is stored;
+    :attr:`mask` and :attr:`distance` give the full-grid layers (built on
+    first access and kept).
+
     Attributes
     ----------
     landmark : Landmark
+    method : str
+        ``"sweep"`` or ``"exact"``.
+    shape : (H, W)
+        Grid shape.
+    window : (row0, row1, col0, col1)
+        Cells ``[row0:row1, col0:col1]`` hold every cell that can be in the
+        region (half-open bounds).
+    window_distance : ndarray of float, shape (row1 - row0, col1 - col0)
+        Sensor-landmark distance ``|SL|`` [m] in the window; NaN where not
+        visible.
     mask : ndarray of bool, shape (H, W)
         True where a robot standing on the cell detects the landmark.
     distance : ndarray of float, shape (H, W)
         Sensor-landmark distance ``|SL|`` [m]; NaN where not visible.
-    method : str
-        ``"sweep"`` or ``"exact"``.
     """
 
     landmark: Landmark
-    mask: NDArray[np.bool_]
-    distance: NDArray[np.float64]
     method: str
+    shape: tuple[int, int]
+    window: tuple[int, int, int, int]
+    window_distance: NDArray[np.float64]
+
+    @cached_property
+    def distance(self) -> NDArray[np.float64]:
+        """Sensor-landmark distance ``|SL|`` [m] on the full grid, shape (H, W); NaN where not visible."""
+        out = np.full(self.shape, np.nan)
+        r0, r1, c0, c1 = self.window
+        out[r0:r1, c0:c1] = self.window_distance
+        out.setflags(write=False)
+        return out
+
+    @cached_property
+    def mask(self) -> NDArray[np.bool_]:
+        """True where the landmark is visible, shape (H, W)."""
+        out = np.zeros(self.shape, dtype=np.bool_)
+        r0, r1, c0, c1 = self.window
+        out[r0:r1, c0:c1] = np.isfinite(self.window_distance)
+        out.setflags(write=False)
+        return out
 
 
 # ---------------------------------------------------------------------- sensor positions
@@ -301,15 +333,10 @@ def _los_points(z, x0, y0, res, pts, target, margin, step):  # pragma: no cover 
 
 
 @njit(cache=True)
-def _region_exact(z, x0, y0, res, normal, ph, h_s, lx, ly, lz, d_min, d_max, margin, step, mask, dist):  # pragma: no cover
-    h, w = z.shape
-    reach = d_max + h_s
-    i0 = max(0, int(math.floor((ly - y0 - reach) / res)))
-    i1 = min(h - 1, int(math.ceil((ly - y0 + reach) / res)))
-    j0 = max(0, int(math.floor((lx - x0 - reach) / res)))
-    j1 = min(w - 1, int(math.ceil((lx - x0 + reach) / res)))
-    for i in range(i0, i1 + 1):
-        for j in range(j0, j1 + 1):
+def _region_exact(z, x0, y0, res, normal, ph, h_s, lx, ly, lz, d_min, d_max, margin, i0, j0, dist, step):  # pragma: no cover
+    """|SL| of the visible cells of the window starting at cell (i0, j0) into ``dist`` (NaN-filled)."""
+    for i in range(i0, i0 + dist.shape[0]):
+        for j in range(j0, j0 + dist.shape[1]):
             p = ph[i, j]
             nz = normal[i, j, 2]
             if not (math.isfinite(p) and math.isfinite(nz)):
@@ -321,13 +348,14 @@ def _region_exact(z, x0, y0, res, normal, ph, h_s, lx, ly, lz, d_min, d_max, mar
             if d < d_min or d > d_max:
                 continue
             if _segment_clear(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin, step):
-                mask[i, j] = True
-                dist[i, j] = d
+                dist[i - i0, j - j0] = d
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _lerp_horizon(fa, fb, u):  # pragma: no cover - compiled
-    """Linear interpolation of two horizon heights; +inf (blocked) wins, -inf (margin) yields."""
+    """Linear interpolation of two horizon heights; +inf (no data) wins, -inf (margin) yields."""
+    if math.isfinite(fa) and math.isfinite(fb):
+        return fa + u * (fb - fa)
     if u <= 0.0:
         return fa
     if u >= 1.0:
@@ -336,25 +364,21 @@ def _lerp_horizon(fa, fb, u):  # pragma: no cover - compiled
         return np.inf
     if fa == -np.inf:
         return fb
-    if fb == -np.inf:
-        return fa
-    return fa + u * (fb - fa)
+    return fa
 
 
 @njit(cache=True, inline="always")
-def _horizon_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, m2):  # pragma: no cover - compiled
-    """Set F of cell (ic + di, jc + dj) from two cells of the previous ring (see _horizon_field)."""
+def _q_cells(kmax, di, dj, lr, lc):  # pragma: no cover - compiled
+    """Where the segment from cell (di, dj) of ring k to L enters ring k - 1, general geometry.
+
+    Returns the window indices of the two ring-(k-1) cells a, b on either
+    side of the entry point Q, its fraction u from a to b, and the fraction
+    t of the segment from the cell to Q.
+    """
     k = max(abs(di), abs(dj))
+    mk = k - 1
     er = di - lr
     ec = dj - lc
-    if er * er + ec * ec <= m2:
-        f[kmax + di, kmax + dj] = -np.inf
-        return
-    zc = z[ic + di, jc + dj]
-    if not math.isfinite(zc):
-        return  # unknown terrain: F stays +inf
-    mk = k - 1
-    # a) where the segment c -> L enters the square of half-size k - 1 (the previous ring)
     tr = 0.0
     if di > mk:
         tr = (di - mk) / er
@@ -365,35 +389,53 @@ def _horizon_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, m2):  # pragma: no cov
         tc = (dj - mk) / ec
     elif dj < -mk:
         tc = (dj + mk) / ec
-    # b) F at that point Q, linear between the two ring cells on either side of it
     if mk == 0:
-        fq = f[kmax, kmax]
-        t = max(tr, tc)
-    elif tr >= tc:
-        t = tr
-        qc = dj - t * ec
-        qr = mk if di > 0 else -mk
-        c0 = int(math.floor(qc))
-        if c0 >= mk:
-            c0 = mk - 1
-        fq = _lerp_horizon(f[kmax + qr, kmax + c0], f[kmax + qr, kmax + c0 + 1], qc - c0)
-    else:
-        t = tc
-        qr = di - t * er
-        qc = mk if dj > 0 else -mk
-        r0 = int(math.floor(qr))
-        if r0 >= mk:
-            r0 = mk - 1
-        fq = _lerp_horizon(f[kmax + r0, kmax + qc], f[kmax + r0 + 1, kmax + qc], qr - r0)
-    # c) extend the line L -> (Q, F(Q)) to c; the terrain of c occludes the cells beyond
-    if fq == -np.inf:
-        fc = zc
-    elif fq == np.inf:
-        fc = np.inf
-    else:
-        hc = zl + (fq - zl) / (1.0 - t)
-        fc = hc if hc > zc else zc
-    f[kmax + di, kmax + dj] = fc
+        return kmax, kmax, kmax, kmax, 0.0, max(tr, tc)
+    if tr >= tc:
+        qc = dj - tr * ec
+        c0 = min(max(int(math.floor(qc)), -mk), mk - 1)
+        ai = kmax + (mk if di > 0 else -mk)
+        return ai, kmax + c0, ai, kmax + c0 + 1, qc - c0, tr
+    qr = di - tc * er
+    r0 = min(max(int(math.floor(qr)), -mk), mk - 1)
+    aj = kmax + (mk if dj > 0 else -mk)
+    return kmax + r0, aj, kmax + r0 + 1, aj, qr - r0, tc
+
+
+@njit(cache=True, inline="always")
+def _extend(f, z, i, j, wi, wj, fa, fb, u, zl, s):  # pragma: no cover - compiled
+    """F of cell (i, j) (window index (wi, wj)): F(Q) between fa and fb at u, extended by s, max'ed with z.
+
+    Unknown terrain does not raise F (it is handled by _shadow_field).
+    """
+    hc = zl + (_lerp_horizon(fa, fb, u) - zl) * s  # +-inf stays +-inf (s > 0)
+    zc = z[i, j]
+    f[wi, wj] = zc if zc > hc else hc  # NaN (unknown) -> hc
+
+
+@njit(cache=True, inline="always")
+def _horizon_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, m2):  # pragma: no cover - compiled
+    """F of cell (ic + di, jc + dj) in general geometry (small rings, corners)."""
+    er = di - lr
+    ec = dj - lc
+    if er * er + ec * ec <= m2:
+        f[kmax + di, kmax + dj] = -np.inf  # inside the margin: the terrain never occludes
+        return
+    ai, aj, bi, bj, u, t = _q_cells(kmax, di, dj, lr, lc)
+    if t < 1.0 - 1e-9:
+        _extend(f, z, ic + di, jc + dj, kmax + di, kmax + dj, f[ai, aj], f[bi, bj], u, zl, 1.0 / (1.0 - t))
+    else:  # Q is L itself (L on a cell centre, no margin): nothing lies between L and the cell
+        _extend(f, z, ic + di, jc + dj, kmax + di, kmax + dj, -np.inf, -np.inf, 0.0, zl, 1.0)
+
+
+@njit(cache=True, inline="always")
+def _side_span(lo, hi, base, centre, r2, offset, limit):  # pragma: no cover - compiled
+    """Indices lo..hi of a ring side clipped to the disc (offset^2 + (s - centre)^2 <= r2) and the map."""
+    rem = r2 - offset * offset
+    if rem < 0.0:
+        return 0, -1
+    half = math.sqrt(rem)
+    return max(lo, -base, int(math.ceil(centre - half))), min(hi, limit - 1 - base, int(math.floor(centre + half)))
 
 
 @njit(cache=True)
@@ -403,9 +445,13 @@ def _horizon_field(z, rl, cl, zl, margin_cells, kmax, radius):  # pragma: no cov
     F is computed over the disc of ``radius`` cells around L, inside the
     window of half-size ``kmax`` around L's nearest cell (ic, jc):
     ``F[kmax + di, kmax + dj]`` belongs to cell ``(ic + di, jc + dj)``.
-    F = -inf within the margin disc (no occlusion), +inf where the terrain
-    is unknown or hidden behind unknown terrain, and outside the disc or
-    the map. Returns ``(F, ic, jc)``.
+    F = -inf within the margin disc (no occlusion) and +inf outside the
+    disc or the map. Unknown terrain does not enter F. Returns ``(F, ic, jc)``.
+
+    Along one side of ring k the segments to L all enter ring k - 1 at the
+    same fraction t of their length (the side is a straight line), so the
+    entry point moves linearly with the cell and the extension factor
+    1 / (1 - t) is a constant: the inner loops do no division.
     """
     h, w = z.shape
     ic = int(math.floor(rl + 0.5))
@@ -416,44 +462,153 @@ def _horizon_field(z, rl, cl, zl, margin_cells, kmax, radius):  # pragma: no cov
     f = np.full((n, n), np.inf)
     m2 = margin_cells * margin_cells
     r2 = radius * radius
+    # rings that may touch the margin disc (or are too small for the side rule) take the general path
+    k_general = int(margin_cells) + 2
     # 1) the centre cell: inside the margin, or the terrain itself
-    if lr * lr + lc * lc <= m2:
-        f[kmax, kmax] = -np.inf
-    else:
-        zc = z[ic, jc]
-        f[kmax, kmax] = zc if math.isfinite(zc) else np.inf
+    zc = z[ic, jc]
+    f[kmax, kmax] = zc if (lr * lr + lc * lc > m2 and math.isfinite(zc)) else -np.inf
     # 2) rings k = 1 .. kmax outward, each side clipped to the disc and the map
     for k in range(1, kmax + 1):
+        mk = k - 1
+        general = k <= k_general
         for side in range(4):
             if side < 2:  # rows di = -k, +k; dj = -k .. k
                 di = -k if side == 0 else k
-                if ic + di < 0 or ic + di >= h:
+                i = ic + di
+                if i < 0 or i >= h:
                     continue
-                rem = r2 - (di - lr) ** 2
-                if rem < 0.0:
+                er = di - lr
+                lo, hi = _side_span(-k, k, jc, lc, r2, er, w)
+                if general:
+                    for dj in range(lo, hi + 1):
+                        _horizon_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, m2)
                     continue
-                half = math.sqrt(rem)
-                lo = max(-k, -jc, int(math.ceil(lc - half)))
-                hi = min(k, w - 1 - jc, int(math.floor(lc + half)))
+                # corners (|dj| = k) in general; the rest by the side rule
+                if lo == -k:
+                    _horizon_cell(f, z, kmax, ic, jc, di, -k, lr, lc, zl, m2)
+                    lo = -k + 1
+                if hi == k:
+                    _horizon_cell(f, z, kmax, ic, jc, di, k, lr, lc, zl, m2)
+                    hi = k - 1
+                t = (1.0 if di > 0 else -1.0) / er
+                sc = 1.0 / (1.0 - t)
+                qrow = kmax + (mk if di > 0 else -mk)
                 for dj in range(lo, hi + 1):
-                    _horizon_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, m2)
+                    qc = dj - t * (dj - lc)
+                    c0 = min(max(int(math.floor(qc)), -mk), mk - 1)
+                    _extend(f, z, i, jc + dj, kmax + di, kmax + dj, f[qrow, kmax + c0], f[qrow, kmax + c0 + 1],
+                            qc - c0, zl, sc)
             else:  # columns dj = -k, +k; di = -k+1 .. k-1
                 dj = -k if side == 2 else k
-                if jc + dj < 0 or jc + dj >= w:
+                j = jc + dj
+                if j < 0 or j >= w:
                     continue
-                rem = r2 - (dj - lc) ** 2
-                if rem < 0.0:
+                ec = dj - lc
+                lo, hi = _side_span(-k + 1, k - 1, ic, lr, r2, ec, h)
+                if general:
+                    for di in range(lo, hi + 1):
+                        _horizon_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, m2)
                     continue
-                half = math.sqrt(rem)
-                lo = max(-k + 1, -ic, int(math.ceil(lr - half)))
-                hi = min(k - 1, h - 1 - ic, int(math.floor(lr + half)))
+                t = (1.0 if dj > 0 else -1.0) / ec
+                sc = 1.0 / (1.0 - t)
+                qcol = kmax + (mk if dj > 0 else -mk)
                 for di in range(lo, hi + 1):
-                    _horizon_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, m2)
+                    qr = di - t * (di - lr)
+                    r0 = min(max(int(math.floor(qr)), -mk), mk - 1)
+                    _extend(f, z, ic + di, j, kmax + di, kmax + dj, f[kmax + r0, qcol], f[kmax + r0 + 1, qcol],
+                            qr - r0, zl, sc)
     return f, ic, jc
 
 
+@njit(cache=True, inline="always")
+def _wrap(a):  # pragma: no cover - compiled
+    """Angle difference wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
 @njit(cache=True)
-def _region_sweep(z, x0, y0, res, normal, ph, h_s, lx, ly, lz, d_min, d_max, margin, mask, dist):  # pragma: no cover
+def _shadow_field(z, rl, cl, margin_cells, kmax, radius):  # pragma: no cover - compiled
+    """Directions from L hidden by unknown terrain, on the window and disc of _horizon_field.
+
+    A height field cannot carry unknown terrain: an infinitely high value
+    mixed into the linear interpolation widens its shadow by a cell each
+    ring. Instead each cell carries an angular interval of rays from L
+    (centre ``th``, half-width ``dl`` [rad]; ``dl < 0``: none) hidden by
+    unknown terrain. An unknown cell adds the angle that its 2 x 2-cell
+    neighbourhood subtends (where the bilinear surface is unknown); a cell
+    inherits the hull of the intervals of the two cells of the previous
+    ring beside Q while it overlaps the cell's own angular footprint, so a
+    shadow keeps its angle. Unknown terrain inside the margin is ignored.
+    Returns ``(th, dl)``.
+    """
+    h, w = z.shape
+    ic = int(math.floor(rl + 0.5))
+    jc = int(math.floor(cl + 0.5))
+    lr = rl - ic
+    lc = cl - jc
+    n = 2 * kmax + 1
+    th = np.zeros((n, n))
+    dl = np.full((n, n), -1.0)
+    m2 = margin_cells * margin_cells
+    r2 = radius * radius
+    for k in range(1, kmax + 1):
+        for side in range(4):
+            if side < 2:
+                di0 = -k if side == 0 else k
+                if ic + di0 < 0 or ic + di0 >= h:
+                    continue
+                lo, hi = _side_span(-k, k, jc, lc, r2, di0 - lr, w)
+            else:
+                dj0 = -k if side == 2 else k
+                if jc + dj0 < 0 or jc + dj0 >= w:
+                    continue
+                lo, hi = _side_span(-k + 1, k - 1, ic, lr, r2, dj0 - lc, h)
+            for s in range(lo, hi + 1):
+                di = di0 if side < 2 else s
+                dj = s if side < 2 else dj0
+                er = di - lr
+                ec = dj - lc
+                r_2 = er * er + ec * ec
+                if r_2 <= m2:
+                    continue
+                unknown = not math.isfinite(z[ic + di, jc + dj])
+                ai, aj, bi, bj, u, t = _q_cells(kmax, di, dj, lr, lc)
+                if not (unknown or dl[ai, aj] >= 0.0 or dl[bi, bj] >= 0.0):
+                    continue
+                theta = math.atan2(er, ec)  # direction of the cell from L (row, column space)
+                has = False
+                lo_a = 0.0
+                hi_a = 0.0
+                for src in range(2):
+                    si = ai if src == 0 else bi
+                    sj = aj if src == 0 else bj
+                    d = dl[si, sj]
+                    if d < 0.0 or (src == 0 and u >= 1.0) or (src == 1 and u <= 0.0):
+                        continue
+                    m = _wrap(th[si, sj] - theta)
+                    lo_a = m - d if not has else min(lo_a, m - d)
+                    hi_a = m + d if not has else max(hi_a, m + d)
+                    has = True
+                if has:
+                    foot = 0.75 / math.sqrt(r_2)
+                    if hi_a < -foot or lo_a > foot:
+                        has = False  # the shadow no longer reaches this cell
+                if unknown:
+                    for corner in range(4):
+                        m = _wrap(math.atan2(er + (1.0 if corner < 2 else -1.0), ec + (1.0 if corner % 2 == 0 else -1.0))
+                                  - theta)
+                        lo_a = m if not has else min(lo_a, m)
+                        hi_a = m if not has else max(hi_a, m)
+                        has = True
+                if has:
+                    th[kmax + di, kmax + dj] = theta + 0.5 * (lo_a + hi_a)
+                    dl[kmax + di, kmax + dj] = 0.5 * (hi_a - lo_a)
+    return th, dl
+
+
+@njit(cache=True)
+def _region_sweep(z, x0, y0, res, normal, ph, h_s, lx, ly, lz, d_min, d_max, margin, i0, j0, dist):  # pragma: no cover
+    """|SL| of the visible cells of the window starting at cell (i0, j0) into ``dist`` (NaN-filled)."""
     h, w = z.shape
     rl = (ly - y0) / res
     cl = (lx - x0) / res
@@ -464,17 +619,36 @@ def _region_sweep(z, x0, y0, res, normal, ph, h_s, lx, ly, lz, d_min, d_max, mar
     radius = d_max / res + 3.0
     kmax = min(int(math.ceil(radius)), max(ic, h - 1 - ic, jc, w - 1 - jc))  # no ring beyond the map
     f, ic, jc = _horizon_field(z, rl, cl, lz, margin / res, kmax, radius)
-    # the cells whose sensor may be in range: centre within d_max + h_s of L
+    # 1) unknown terrain in the window: its shadow as hidden directions
+    unknown = False
+    for i in range(max(0, ic - kmax), min(h, ic + kmax + 1)):
+        for j in range(max(0, jc - kmax), min(w, jc + kmax + 1)):
+            if not math.isfinite(z[i, j]):
+                unknown = True
+    if unknown:
+        th, dl = _shadow_field(z, rl, cl, margin / res, kmax, radius)
+    else:
+        th = np.zeros((1, 1))
+        dl = np.full((1, 1), -1.0)
+    # 2) a sensor next to the margin disc compares with the terrain there (F = -inf inside it)
+    km = min(int(math.ceil(margin / res)) + 1, kmax)
+    for a in range(-km, km + 1):
+        for b in range(-km, km + 1):
+            if f[kmax + a, kmax + b] == -np.inf and 0 <= ic + a < h and 0 <= jc + b < w:
+                f[kmax + a, kmax + b] = z[ic + a, jc + b]
+    nf = 2 * kmax + 1
+    inv = 1.0 / res
+    # 3) the cells whose sensor may be in range: centre within d_max + h_s of L
     reach = (d_max + h_s) / res
     kr = int(math.ceil(reach))
-    for di in range(max(-kr, -ic), min(kr, h - 1 - ic) + 1):
+    for di in range(max(-kr, i0 - ic), min(kr, i0 + dist.shape[0] - 1 - ic) + 1):
         i = ic + di
         rem = reach * reach - (di - (rl - ic)) ** 2
         if rem < 0.0:
             continue
         half = math.sqrt(rem)
-        lo = max(-jc, int(math.ceil(cl - jc - half)))
-        hi = min(w - 1 - jc, int(math.floor(cl - jc + half)))
+        lo = max(j0 - jc, int(math.ceil(cl - jc - half)))
+        hi = min(j0 + dist.shape[1] - 1 - jc, int(math.floor(cl - jc + half)))
         for dj in range(lo, hi + 1):
             j = jc + dj
             p = ph[i, j]
@@ -488,31 +662,40 @@ def _region_sweep(z, x0, y0, res, normal, ph, h_s, lx, ly, lz, d_min, d_max, mar
             if d < d_min or d > d_max:
                 continue
             if d <= margin:
-                mask[i, j] = True
-                dist[i, j] = d
+                dist[i - i0, j - j0] = d
                 continue
-            # bilinear F at the sensor's own (x, y); margin cells (-inf) count as their terrain
-            rs = (sy - y0) / res
-            cs = (sx - x0) / res
+            # bilinear F at the sensor's own (x, y); like the bilinear surface, touching an
+            # unknown cell blocks (NaN terrain, or +inf beyond F's disc: 0 * inf = NaN)
+            rs = (sy - y0) * inv
+            cs = (sx - x0) * inv
             if not (rs >= 0.0 and rs <= h - 1 and cs >= 0.0 and cs <= w - 1):
                 continue
             r0 = min(int(rs), h - 2)
             c0 = min(int(cs), w - 2)
-            if abs(r0 - ic) >= kmax or abs(c0 - jc) >= kmax:
+            a0 = kmax + r0 - ic
+            b0 = kmax + c0 - jc
+            if a0 < 0 or a0 >= nf - 1 or b0 < 0 or b0 >= nf - 1:
                 continue  # beyond F's window (only when the map is smaller than the range)
             fr = rs - r0
             fc = cs - c0
-            acc = 0.0
-            for a in range(2):
-                for b in range(2):
-                    v = f[kmax + r0 + a - ic, kmax + c0 + b - jc]
-                    if v == -np.inf:
-                        v = z[r0 + a, c0 + b]
-                    # like the bilinear surface: touching an unknown (+inf / NaN) value blocks
-                    acc += ((fr if a == 1 else 1.0 - fr) * (fc if b == 1 else 1.0 - fc)) * v
-            if sz > acc:
-                mask[i, j] = True
-                dist[i, j] = d
+            acc = ((f[a0, b0] * (1.0 - fc) + f[a0, b0 + 1] * fc) * (1.0 - fr)
+                   + (f[a0 + 1, b0] * (1.0 - fc) + f[a0 + 1, b0 + 1] * fc) * fr)
+            if not sz > acc:
+                continue
+            if unknown:
+                if not math.isfinite(z[r0, c0] + z[r0, c0 + 1] + z[r0 + 1, c0] + z[r0 + 1, c0 + 1]):
+                    continue
+                # the sensor's direction from L in a hidden interval of one of its 4 cells
+                theta = math.atan2(rs - rl, cs - cl)
+                hidden = False
+                for a in range(2):
+                    for b in range(2):
+                        dd = dl[a0 + a, b0 + b]
+                        if dd >= 0.0 and abs(_wrap(theta - th[a0 + a, b0 + b])) <= dd:
+                            hidden = True
+                if hidden:
+                    continue
+            dist[i - i0, j - j0] = d
 
 
 # ---------------------------------------------------------------------- public API
@@ -626,18 +809,25 @@ def visibility_region(
     lx, ly, lz = landmark.position(terrain)
     if not terrain.contains(lx, ly):
         raise ValueError(f"landmark {landmark.name!r} at ({lx:g}, {ly:g}) m lies off the map")
+    # 1) the window of cells whose sensor can be within d_max of L (offset <= h_s from the centre)
     h, w = terrain.shape
-    mask = np.zeros((h, w), dtype=np.bool_)
-    dist = np.full((h, w), np.nan)
-    args = (terrain.elevation, terrain.origin[0], terrain.origin[1], terrain.resolution, normal, plane_height, float(sensor.h_s), lx, ly, lz,
-            float(sensor.d_min), float(sensor.d_max), float(sensor.margin))
+    res = terrain.resolution
+    x0, y0 = terrain.origin
+    reach = float(sensor.d_max + sensor.h_s)
+    r0 = max(0, int(np.floor((ly - y0 - reach) / res)))
+    r1 = min(h, int(np.ceil((ly - y0 + reach) / res)) + 1)
+    c0 = max(0, int(np.floor((lx - x0 - reach) / res)))
+    c1 = min(w, int(np.ceil((lx - x0 + reach) / res)) + 1)
+    dist = np.full((r1 - r0, c1 - c0), np.nan)
+    # 2) the compiled method writes |SL| of the visible cells
+    args = (terrain.elevation, x0, y0, res, normal, plane_height, float(sensor.h_s), lx, ly, lz,
+            float(sensor.d_min), float(sensor.d_max), float(sensor.margin), r0, c0, dist)
     if method == "exact":
-        _region_exact(*args, terrain.resolution / 2.0, mask, dist)
+        _region_exact(*args, res / 2.0)
     else:
-        _region_sweep(*args, mask, dist)
-    mask.setflags(write=False)
+        _region_sweep(*args)
     dist.setflags(write=False)
-    return VisibilityRegion(landmark=landmark, mask=mask, distance=dist, method=method)
+    return VisibilityRegion(landmark=landmark, method=method, shape=(h, w), window=(r0, r1, c0, c1), window_distance=dist)
 
 
 def visibility_regions(
@@ -684,7 +874,11 @@ def distance_stack(regions: Sequence[VisibilityRegion], shape: tuple[int, int] |
         if shape is None:
             raise ValueError("distance_stack needs at least one region, or the grid shape")
         return np.empty((0, int(shape[0]), int(shape[1])))
-    shapes = {r.distance.shape for r in regions}
+    shapes = {r.shape for r in regions}
     if len(shapes) != 1 or (shape is not None and shapes != {tuple(shape)}):
         raise ValueError(f"regions on different grids: {sorted(shapes)}")
-    return np.stack([r.distance for r in regions])
+    out = np.full((len(regions), *regions[0].shape), np.nan)
+    for k, r in enumerate(regions):  # one slice per landmark
+        r0, r1, c0, c1 = r.window
+        out[k, r0:r1, c0:c1] = r.window_distance
+    return out
