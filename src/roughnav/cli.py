@@ -5,8 +5,16 @@ Commands
 ``roughnav demo [--out DIR]``
     The built-in two-landmark example (paper §5) end to end, with figures and
     a one-screen summary.
+``roughnav plan PROBLEM.toml [--out DIR] [--mode exact|paper] [--no-figures] [--json] [--no-timings]``
+    Plan a problem file; writes ``plan.json``, ``path.csv``,
+    ``trajectory.csv``, ``plan.geojson`` and the figures into DIR.
+``roughnav check PROBLEM.toml``
+    Validate and summarise a problem without planning.
+``roughnav figures DIR``
+    Redraw the figures of a finished plan from its ``plan.json``.
 
-Exit codes: 0 success; 1 no path (the reason is printed); 2 bad input.
+Exit codes: 0 success; 1 no path (the reason is printed); 2 bad input;
+3 internal error; 130 interrupted.
 Errors are one line on stderr (``roughnav: error: ...``); ``--debug`` shows
 the traceback.
 """
@@ -192,6 +200,226 @@ def _optional_path_figures(plotting: Any, terrain: Any, cmap: Any, regions: Any,
     return figs
 
 
+# ---------------------------------------------------------------------- plan / check / figures
+
+
+def _load_problem(path: str, mode: str | None = None) -> Any:
+    import dataclasses
+
+    from .problem import Problem
+
+    problem = Problem.load(path)
+    if mode is not None:
+        problem = dataclasses.replace(problem, planner=dataclasses.replace(problem.planner, mode=mode))
+    return problem
+
+
+def _run_plan(problem: Any) -> Any:
+    from .planner import plan
+
+    return plan(problem.terrain, problem.robot, problem.landmarks, problem.q_start, problem.q_goal,
+                cost=problem.cost, sensor=problem.sensor, uncertainty=problem.uncertainty, lattice=problem.lattice,
+                mode=problem.planner.mode, heuristic=problem.planner.heuristic, max_labels=problem.planner.max_labels)
+
+
+def _no_path_text(exc: Any) -> str:
+    """The reason of a NoPathError, for the one line on stderr."""
+    reason = exc.reason
+    if reason == "uncertainty":
+        best = exc.best_goal_uncertainty
+        extra = (f"best reachable goal uncertainty {best:.3g} m" if math.isfinite(best)
+                 else "the wavefront never reached the goal within I_max")
+        return f"uncertainty ({extra})"
+    if reason == "trajectory":
+        return "trajectory" + (f" (portion {exc.portion})" if exc.portion is not None else " (start or goal placement)")
+    if reason == "budget":
+        return f"budget ({exc.expanded} expansions)"
+    return str(reason)
+
+
+def _cmd_plan(args: argparse.Namespace, progress: _Progress) -> int:
+    from . import io as rio
+    from .errors import NoPathError
+
+    progress.stage(f"reading {args.problem}")
+    problem = _load_problem(args.problem, args.mode)
+    out = FsPath(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t = problem.terrain
+    progress.stage(f"planning on {t.shape[1]} x {t.shape[0]} cells ({problem.planner.mode} mode): cost map, "
+                   "visibility regions, path, trajectory")
+    t0 = time.perf_counter()
+    try:
+        result = _run_plan(problem)
+    except NoPathError as exc:
+        elapsed = time.perf_counter() - t0
+        doc = rio.failure_document(problem, exc, timings=not args.no_timings, elapsed=elapsed)
+        rio.write_json(out / "plan.json", doc)
+        if args.json:
+            sys.stdout.write(rio.dumps_json(doc))
+        print(f"roughnav: no path: {_no_path_text(exc)}: {_one_line(str(exc))}", file=sys.stderr)
+        return EXIT_NO_PATH
+    for stage in ("costmap", "visibility", "propagation", "trajectory"):
+        if stage in result.timings:
+            extra = ""
+            if stage == "propagation":
+                extra = f", {result.wavefront.expanded} labels expanded"
+            elif stage == "trajectory":
+                extra = f", {sum(p.expansions for p in result.trajectory.portions)} states expanded"
+            progress.stage(f"{stage}: {result.timings[stage]:.2f} s{extra}")
+    progress.stage(f"writing {out}/")
+    written = rio.write_outputs(out, problem, result, timings=not args.no_timings)
+    if not args.no_figures:
+        progress.stage("figures")
+        written += _plan_figures(out, problem, result.costmap, result.regions, result.path, result.trajectory)
+    if args.json:
+        sys.stdout.write((out / "plan.json").read_text(encoding="utf-8"))
+    else:
+        print(_plan_summary(problem, result, out, written))
+    return EXIT_OK
+
+
+def _plan_summary(problem: Any, result: Any, out: FsPath, written: list[str]) -> str:
+    path, tr = result.path, result.trajectory
+    kinds = " | ".join(", ".join(sorted(p.landmarks)) or "dead reckoning" for p in path.portions)
+    lines = [
+        f"roughnav plan: {problem.name or problem.source}",
+        f"  path         {len(path)} cells, {path.length:.1f} m, Π = {path.total_potential:.1f} m, "
+        f"goal uncertainty {path.goal_uncertainty:.3f} m ({problem.planner.mode} mode)",
+        f"  portions     {kinds}",
+        f"  trajectory   {len(tr)} configurations, {tr.distance_travelled:.1f} m driven, cost {tr.cost:.1f} m",
+        "  timings      " + ", ".join(f"{k} {v:.2f} s" for k, v in result.timings.items()),
+        f"  wrote        {out}/: {', '.join(written)}",
+    ]
+    return "\n".join(lines)
+
+
+def _plan_figures(out: FsPath, problem: Any, cmap: Any, regions: Any, path: Any, trajectory: Any) -> list[str]:
+    """The figures of a plan (terrain, cost map, path, uncertainty, trajectory) into ``out``."""
+    plotting = _plotting()
+    terrain = problem.terrain
+    written: list[str] = []
+    title = problem.name or FsPath(problem.source).stem
+    _figure(out, "terrain.png", written, lambda p: plotting.plot_terrain(terrain, p, title=f"{title}: terrain"))
+    _figure(out, "costmap.png", written, lambda p: plotting.plot_cost_map(cmap, terrain, p))
+    if hasattr(plotting, "plot_visibility_regions") and regions:
+        _figure(out, "visibility.png", written, lambda p: plotting.plot_visibility_regions(terrain, regions, p))
+    if path is not None and hasattr(plotting, "plot_path"):
+        _figure(out, "path.png", written, lambda p: plotting.plot_path(
+            path, terrain, regions, p, start=problem.q_start, goal=problem.q_goal))
+    if path is not None and hasattr(plotting, "plot_path_uncertainty"):
+        names = [lm.name for lm in problem.landmarks]
+        _figure(out, "path_uncertainty.png", written, lambda p: plotting.plot_path_uncertainty(
+            path, problem.uncertainty, p, landmark_names=names))
+    if trajectory is not None and hasattr(plotting, "plot_trajectory"):
+        _figure(out, "trajectory.png", written, lambda p: plotting.plot_trajectory(
+            trajectory, terrain, p, path=path, regions=regions))
+    return written
+
+
+def _cmd_check(args: argparse.Namespace, progress: _Progress) -> int:
+    import numpy as np
+
+    from .costmap import cost_map
+    from .placement import Reason, place
+
+    problem = _load_problem(args.problem)
+    t = problem.terrain
+    spec = problem.terrain_spec
+    xmin, xmax, ymin, ymax = t.extent
+    lines = [
+        f"problem      {problem.source}" + (f" ({problem.name})" if problem.name else ""),
+        f"terrain      {spec.source}: {t.shape[1]} x {t.shape[0]} cells at {t.resolution:g} m "
+        f"({t.size[0]:g} m x {t.size[1]:g} m; x in [{xmin:g}, {xmax:g}], y in [{ymin:g}, {ymax:g}] m), "
+        f"{100.0 * float(t.known.mean()):.0f} % known, CRS {t.crs or 'none'}",
+    ]
+    for lm in problem.landmarks:
+        x, y, z = lm.position(t)
+        lines.append(f"landmark     {lm.name!r} at ({x:g}, {y:g}, {z:.2f}) m: on the map")
+    if not problem.landmarks:
+        lines.append("landmarks    none (dead reckoning only)")
+    progress.stage("cost map")
+    cmap = cost_map(t, problem.cost)
+    qs, qg = problem.q_start, problem.q_goal
+    pl = place(problem.robot, t, np.array([qs[0], qg[0]]), np.array([qs[1], qg[1]]), np.array([qs[2], qg[2]]))
+    status = EXIT_OK
+    for i, (what, q) in enumerate((("start", qs), ("goal", qg))):
+        r, c = t.nearest_cell(q[0], q[1])
+        gamma = float(cmap.cost[r, c])
+        valid = bool(np.asarray(pl.valid)[i])
+        where = f"{what:<12} ({q[0]:g}, {q[1]:g}) m, heading {math.degrees(q[2]):.1f} deg:"
+        if valid:
+            text = (f"placement valid (tilt {math.degrees(float(np.asarray(pl.tilt)[i])):.1f} deg, tip-over margin "
+                    f"{math.degrees(float(np.asarray(pl.tipover_margin)[i])):.1f} deg)")
+        else:
+            text = f"placement INVALID ({Reason(int(np.asarray(pl.reason)[i]))})"
+            status = EXIT_NO_PATH
+        if math.isfinite(gamma):
+            text += f", cost Γ = {gamma:.2f}"
+        else:
+            text += ", on a FORBIDDEN cell of the cost map"
+            status = EXIT_NO_PATH
+        lines.append(f"{where} {text}")
+    lines.append(f"distance     {math.dist(qs[:2], qg[:2]):.1f} m start to goal; dead reckoning alone would reach "
+                 f"I_max = {problem.uncertainty.max:g} m after about "
+                 + (f"{(problem.uncertainty.max - problem.uncertainty.initial) / problem.uncertainty.k:.1f} m on Γ = 1 ground"
+                    if problem.uncertainty.k > 0 else "never (k = 0)"))
+    lines.append("result       " + ("ok" if status == EXIT_OK else "the start or the goal cannot be used (exit 1)"))
+    print("\n".join(lines))
+    return status
+
+
+def _cmd_figures(args: argparse.Namespace, progress: _Progress) -> int:
+    from . import io as rio
+
+    out = FsPath(args.dir)
+    doc = rio.read_plan(out)
+    problem, cmap, regions, path = _rebuild(doc, out, progress)
+    written = _plan_figures(out, problem, cmap, regions, path, None)
+    print(f"roughnav figures: redrew {out}/: {', '.join(written)}")
+    return EXIT_OK
+
+
+def _rebuild(doc: dict[str, Any], out: FsPath, progress: _Progress) -> tuple[Any, Any, Any, Any]:
+    """The problem, cost map, regions and path of a ``plan.json`` document."""
+    import copy
+
+    import numpy as np
+
+    from .costmap import cost_map
+    from .pathplan import Path, Portion
+    from .problem import Problem, ProblemError
+    from .visibility import visibility_regions
+
+    d = copy.deepcopy(doc["problem"])
+    info = doc["terrain"]
+    if info.get("path"):
+        d["terrain"]["source"] = info["path"]
+    progress.stage("re-reading the terrain")
+    problem = Problem.from_dict(d, out, source=str(out / "plan.json"))
+    got = problem.terrain_info()["sha256"]
+    if info.get("sha256") and got != info["sha256"]:
+        raise ProblemError("the terrain differs from the one planned on (sha256 mismatch)", file=str(out / "plan.json"),
+                           table="terrain", key="source", value=d["terrain"]["source"],
+                           expected="the unchanged elevation file")
+    progress.stage("cost map and visibility regions")
+    cmap = cost_map(problem.terrain, problem.cost)
+    regions = visibility_regions(problem.terrain, cmap, problem.landmarks, problem.sensor) if problem.landmarks else ()
+    path = None
+    pd = doc.get("path")
+    if pd:
+        f = lambda key: np.array([np.nan if v is None else v for v in pd[key]], dtype=np.float64)  # noqa: E731
+        portions = tuple(Portion(p["start"], p["end"], frozenset(p["landmarks"])) for p in doc["portions"])
+        path = Path(
+            cells=np.column_stack([np.asarray(pd["row"], dtype=np.int64), np.asarray(pd["col"], dtype=np.int64)]),
+            x=f("x_m"), y=f("y_m"), gamma=f("gamma"), potential=f("potential_m"), uncertainty=f("uncertainty_m"),
+            landmarks=tuple(tuple(n) for n in pd["landmarks"]), portions=portions,
+            total_potential=float(pd["total_potential_m"]), goal_uncertainty=float(pd["goal_uncertainty_m"]),
+            resolution=problem.terrain.resolution,
+        )
+    return problem, cmap, regions, path
+
+
 # ---------------------------------------------------------------------- parser
 
 
@@ -203,18 +431,42 @@ _DEMO_EPILOG = """example:
 """
 
 
+_PLAN_EPILOG = """example:
+  roughnav plan examples/two-landmarks/problem.toml --out results/two-landmarks
+      plans the example and writes plan.json, path.csv, trajectory.csv, plan.geojson and PNGs
+
+exit codes: 0 planned, 1 no path (reason printed; plan.json records it), 2 bad input
+"""
+
+_CHECK_EPILOG = """example:
+  roughnav check examples/real-terrain/problem.toml
+"""
+
+_FIGURES_EPILOG = """example:
+  roughnav figures results/two-landmarks
+"""
+
+
 def _parser() -> argparse.ArgumentParser:
+    # the options are accepted before and after the command; SUPPRESS keeps a subcommand from resetting them
     common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--debug", action="store_true", help="show the traceback of an error")
-    common.add_argument("--quiet", "-q", action="store_true", help="no progress messages on stderr")
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show the traceback of an error")
+    common.add_argument("--quiet", "-q", action="store_true", default=argparse.SUPPRESS,
+                        help="no progress messages on stderr")
 
     parser = argparse.ArgumentParser(
-        prog="roughnav", description=_DESCRIPTION, parents=[common],
+        prog="roughnav", description=_DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="examples:\n  roughnav demo --out results\n\nexit codes: 0 planned, 1 no path, 2 bad input",
+        epilog=("examples:\n  roughnav demo --out results\n"
+                "  roughnav check examples/two-landmarks/problem.toml\n"
+                "  roughnav plan examples/two-landmarks/problem.toml --out results/two-landmarks\n"
+                "  roughnav figures results/two-landmarks\n\n"
+                "exit codes: 0 planned, 1 no path, 2 bad input, 3 internal error, 130 interrupted"),
     )
     from . import __version__
 
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    parser.add_argument("--quiet", "-q", action="store_true", help="no progress messages on stderr")
     parser.add_argument("--version", action="version", version=f"roughnav {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
@@ -223,6 +475,35 @@ def _parser() -> argparse.ArgumentParser:
                        epilog=_DEMO_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", default="results", metavar="DIR", help="output directory (default: results)")
     p.set_defaults(run=_cmd_demo)
+
+    p = sub.add_parser("plan", parents=[common], help="plan a problem file and write the outputs",
+                       description="Plan a problem file: path, then trajectory. Writes plan.json, path.csv, "
+                                   "trajectory.csv, plan.geojson and the figures into DIR.",
+                       epilog=_PLAN_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("problem", metavar="PROBLEM.toml", help="the problem file (see docs/problem-format.md)")
+    p.add_argument("--out", default="results", metavar="DIR", help="output directory (default: results)")
+    p.add_argument("--mode", choices=("exact", "paper"), default=None,
+                   help="path-planning mode (overrides [planner] mode)")
+    p.add_argument("--no-figures", action="store_true", help="write the data files only")
+    p.add_argument("--json", action="store_true", help="print plan.json on stdout instead of the summary")
+    p.add_argument("--no-timings", action="store_true",
+                   help="leave the wall-clock timings out of plan.json (byte-identical output for the same input)")
+    p.set_defaults(run=_cmd_plan)
+
+    p = sub.add_parser("check", parents=[common], help="validate and summarise a problem file without planning",
+                       description="Validate a problem file and summarise it: map size and resolution, landmarks, "
+                                   "start and goal placement validity. Exit 0 when usable, 1 when the start or "
+                                   "the goal cannot be used, 2 on a mistake in the file.",
+                       epilog=_CHECK_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("problem", metavar="PROBLEM.toml", help="the problem file")
+    p.set_defaults(run=_cmd_check)
+
+    p = sub.add_parser("figures", parents=[common], help="redraw the figures of a finished plan",
+                       description="Redraw the figures of a finished plan from DIR/plan.json (the terrain is "
+                                   "re-read from its source and checked against the recorded sha256).",
+                       epilog=_FIGURES_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("dir", metavar="DIR", help="output directory of roughnav plan (holding plan.json)")
+    p.set_defaults(run=_cmd_figures)
     return parser
 
 

@@ -1,0 +1,711 @@
+"""Writing plan results: ``plan.json``, ``path.csv``, ``trajectory.csv``, ``plan.geojson``.
+
+Every file is written atomically: the bytes go to a temporary file in the
+destination directory, which is then renamed over the destination
+(``os.replace``), so a failure or an interruption never leaves a partial
+file. The documents are deterministic: keys in a fixed order, floats
+rounded to :data:`FLOAT_DIGITS` significant digits, NaN and infinities
+written as ``null`` (JSON has neither); the same problem gives the same
+bytes. Wall-clock timings are the only part that changes between runs: they
+sit in their own ``"timings"`` object, left out with ``timings=False``
+(``roughnav plan --no-timings``).
+
+The field-by-field description is ``docs/outputs.md``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io as _io
+import json
+import math
+import os
+import tempfile
+from os import PathLike
+from pathlib import Path as FsPath
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "SCHEMA",
+    "FLOAT_DIGITS",
+    "PATH_CSV_COLUMNS",
+    "TRAJECTORY_CSV_COLUMNS",
+    "atomic_write",
+    "plan_document",
+    "failure_document",
+    "dumps_json",
+    "write_json",
+    "read_plan",
+    "path_csv",
+    "trajectory_csv",
+    "plan_geojson",
+    "region_outlines",
+    "write_outputs",
+]
+
+#: Value of ``"schema"`` in ``plan.json``.
+SCHEMA = "roughnav.plan/1"
+#: Significant digits of every float written.
+FLOAT_DIGITS = 10
+
+#: Columns of ``path.csv`` (name with its unit suffix).
+PATH_CSV_COLUMNS = ("index", "row", "col", "x_m", "y_m", "gamma", "potential_m", "uncertainty_m", "portion",
+                    "landmarks")
+#: Columns of ``trajectory.csv``; the ``arc_*`` columns describe the arc arriving at the configuration
+#: (empty on the first row).
+TRAJECTORY_CSV_COLUMNS = (
+    "index", "x_m", "y_m", "theta_rad", "z_m", "roll_rad", "pitch_rad", "roll_joint_front_rad",
+    "roll_joint_rear_rad", "pitch_joint_rad", "tipover_margin_rad", "clearance_m", "portion", "landmark",
+    "pan_rad", "tilt_rad", "distance_m", "arc_control", "arc_curvature_per_m", "arc_length_m", "arc_turn_rad",
+    "arc_cost_m", "arc_hidden_fraction",
+)
+
+
+# ---------------------------------------------------------------------- atomic files
+
+
+def atomic_write(path: str | PathLike[str], data: bytes | str) -> None:
+    """Write ``data`` to ``path`` atomically (temporary file in the same directory, then rename).
+
+    Parameters
+    ----------
+    path : path-like
+        Destination; its directory must exist.
+    data : bytes or str
+        Content (str is encoded as UTF-8).
+
+    Raises
+    ------
+    OSError
+        When the directory is not writable; no file is left behind.
+    """
+    p = FsPath(os.fspath(path))
+    raw = data.encode("utf-8") if isinstance(data, str) else bytes(data)
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(raw)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, p)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+# ---------------------------------------------------------------------- JSON helpers
+
+
+def _num(x: Any) -> float | int | None:
+    """A JSON number rounded to FLOAT_DIGITS significant digits; None for NaN or inf."""
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)  # type: ignore[return-value]
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    v = float(x)
+    if not math.isfinite(v):
+        return None
+    r = float(f"{v:.{FLOAT_DIGITS}g}")
+    return 0.0 if r == 0.0 else r  # no "-0.0"
+
+
+def _clean(obj: Any) -> Any:
+    """Plain JSON values: rounded floats, lists for tuples and arrays, str keys."""
+    if obj is None or isinstance(obj, str):
+        return obj
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, float, np.integer, np.floating)):
+        return _num(obj)
+    if isinstance(obj, Mapping):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, np.ndarray):
+        return [_clean(v) for v in obj.tolist()]
+    if isinstance(obj, (list, tuple, frozenset, set)):
+        items = sorted(obj) if isinstance(obj, (frozenset, set)) else obj
+        return [_clean(v) for v in items]
+    return str(obj)
+
+
+def dumps_json(obj: Any) -> str:
+    """Deterministic JSON text: objects one key per line, lists of scalars on one line.
+
+    Parameters
+    ----------
+    obj : object
+        Made of dicts, lists, tuples, numpy arrays, numbers, str, bool, None.
+
+    Returns
+    -------
+    str
+        UTF-8 JSON text ending with a newline.
+    """
+    out: list[str] = []
+    _dump(_clean(obj), 0, out)
+    out.append("\n")
+    return "".join(out)
+
+
+def _scalar(v: Any) -> str:
+    return json.dumps(v, ensure_ascii=False, allow_nan=False)
+
+
+def _dump(v: Any, level: int, out: list[str]) -> None:
+    pad = "  " * (level + 1)
+    if isinstance(v, dict):
+        if not v:
+            out.append("{}")
+            return
+        out.append("{\n")
+        for i, (k, item) in enumerate(v.items()):
+            out.append(f"{pad}{_scalar(k)}: ")
+            _dump(item, level + 1, out)
+            out.append(",\n" if i < len(v) - 1 else "\n")
+        out.append("  " * level + "}")
+    elif isinstance(v, list):
+        if all(not isinstance(x, (dict, list)) for x in v):
+            out.append("[" + ", ".join(_scalar(x) for x in v) + "]")
+            return
+        out.append("[\n")
+        for i, item in enumerate(v):
+            out.append(pad)
+            _dump(item, level + 1, out)
+            out.append(",\n" if i < len(v) - 1 else "\n")
+        out.append("  " * level + "]")
+    else:
+        out.append(_scalar(v))
+
+
+def write_json(path: str | PathLike[str], obj: Any) -> None:
+    """Write ``obj`` as deterministic JSON (see :func:`dumps_json`), atomically."""
+    atomic_write(path, dumps_json(obj))
+
+
+# ---------------------------------------------------------------------- plan.json
+
+
+def _path_dict(path: Any) -> dict[str, Any]:
+    portion = np.zeros(len(path), dtype=np.int64)
+    for k, p in enumerate(path.portions):
+        portion[p.start:p.end] = k
+    return {
+        "cells": int(len(path)),
+        "length_m": path.length,
+        "total_potential_m": path.total_potential,
+        "goal_uncertainty_m": path.goal_uncertainty,
+        "row": np.asarray(path.cells)[:, 0],
+        "col": np.asarray(path.cells)[:, 1],
+        "x_m": path.x,
+        "y_m": path.y,
+        "gamma": path.gamma,
+        "potential_m": path.potential,
+        "uncertainty_m": path.uncertainty,
+        "portion": portion,
+        "landmarks": [list(names) for names in path.landmarks],
+    }
+
+
+def _portions_list(path: Any, trajectory: Any = None) -> list[dict[str, Any]]:
+    out = []
+    stats = tuple(getattr(trajectory, "portions", ())) if trajectory is not None else ()
+    for k, p in enumerate(path.portions):
+        d: dict[str, Any] = {
+            "index": k,
+            "start": int(p.start),
+            "end": int(p.end),
+            "landmarks": sorted(p.landmarks),
+            "dead_reckoning": bool(p.dead_reckoning),
+            "start_uncertainty_m": path.uncertainty[p.start],
+            "end_uncertainty_m": path.uncertainty[p.end - 1],
+        }
+        if k < len(stats):
+            s = stats[k]
+            d["trajectory"] = {
+                "expansions": s.expansions,
+                "area_cells": s.area_cells,
+                "retries": s.retries,
+                "cost_m": s.cost,
+                "hidden_fraction": s.hidden_fraction,
+                "placements": s.placements,
+            }
+        out.append(d)
+    return out
+
+
+def _trajectory_dict(tr: Any) -> dict[str, Any]:
+    pl = tr.placement
+    rj = np.asarray(pl.roll_joints)
+    return {
+        "configurations": int(len(tr)),
+        "cost_m": tr.cost,
+        "distance_travelled_m": tr.distance_travelled,
+        "x_m": tr.x,
+        "y_m": tr.y,
+        "theta_rad": tr.theta,
+        "z_m": pl.z,
+        "roll_rad": pl.roll,
+        "pitch_rad": pl.pitch,
+        "roll_joint_front_rad": rj[:, 0],
+        "roll_joint_rear_rad": rj[:, 1],
+        "pitch_joint_rad": pl.pitch_joint,
+        "tipover_margin_rad": pl.tipover_margin,
+        "clearance_m": pl.clearance,
+        "portion": tr.portion,
+        "landmark": [str(s) for s in tr.landmark],
+        "pan_rad": tr.pan,
+        "tilt_rad": tr.tilt,
+        "distance_m": tr.distance,
+        "arcs": {
+            "control": tr.control,
+            "curvature_per_m": tr.curvature,
+            "length_m": tr.length,
+            "turn_rad": tr.turn,
+            "cost_m": tr.arc_cost,
+            "hidden_fraction": tr.hidden_fraction,
+        },
+    }
+
+
+def _header(problem: Any) -> dict[str, Any]:
+    from . import __version__
+
+    return {
+        "schema": SCHEMA,
+        "roughnav_version": __version__,
+        "problem_file": problem.source,
+    }
+
+
+def plan_document(problem: Any, plan: Any, *, timings: bool = True) -> dict[str, Any]:
+    """The ``plan.json`` document of a successful plan.
+
+    Parameters
+    ----------
+    problem : Problem
+        The request (its resolved parameters are recorded).
+    plan : Plan
+        The result of :func:`roughnav.planner.plan`.
+    timings : bool
+        Include the wall-time ``"timings"`` object (the only part that
+        differs between runs).
+
+    Returns
+    -------
+    dict
+        Keys in this order: ``schema``, ``roughnav_version``,
+        ``problem_file``, ``status`` (``"planned"``), ``reason`` (None),
+        ``problem``, ``terrain``, ``landmarks``, ``path``, ``portions``,
+        ``trajectory``, ``search``, and ``timings`` when asked.
+    """
+    doc = _header(problem)
+    doc["status"] = "planned"
+    doc["reason"] = None
+    doc["message"] = None
+    doc["problem"] = problem.to_dict()
+    doc["terrain"] = problem.terrain_info()
+    doc["landmarks"] = _landmarks(problem, plan.regions)
+    doc["path"] = _path_dict(plan.path)
+    doc["portions"] = _portions_list(plan.path, plan.trajectory)
+    doc["trajectory"] = _trajectory_dict(plan.trajectory)
+    doc["search"] = {
+        "mode": plan.mode,
+        "expanded": plan.wavefront.expanded,
+        "labels": plan.wavefront.labels,
+        "trajectory_expansions": int(sum(s.expansions for s in plan.trajectory.portions)),
+    }
+    if timings:
+        doc["timings"] = {f"{k}_s": v for k, v in plan.timings.items()}
+    return doc
+
+
+def failure_document(problem: Any, error: Any, *, timings: bool = True, elapsed: float | None = None
+                     ) -> dict[str, Any]:
+    """The ``plan.json`` document when there is no plan (:class:`~roughnav.errors.NoPathError`).
+
+    Same header, ``problem`` and ``terrain`` as :func:`plan_document`;
+    ``status`` is ``"no_path"``, ``reason`` the error's reason, and
+    ``failure`` holds ``best_goal_uncertainty_m``, ``expanded`` and
+    ``portion``. ``path``, ``portions`` and ``trajectory`` are None.
+    """
+    doc = _header(problem)
+    doc["status"] = "no_path"
+    doc["reason"] = error.reason
+    doc["message"] = " ".join(str(error).split())
+    doc["problem"] = problem.to_dict()
+    doc["terrain"] = problem.terrain_info()
+    doc["landmarks"] = _landmarks(problem, None)
+    doc["path"] = None
+    doc["portions"] = None
+    doc["trajectory"] = None
+    doc["search"] = {"mode": problem.planner.mode, "expanded": error.expanded, "labels": None,
+                     "trajectory_expansions": None}
+    doc["failure"] = {
+        "best_goal_uncertainty_m": error.best_goal_uncertainty,
+        "expanded": error.expanded,
+        "portion": error.portion,
+    }
+    if timings and elapsed is not None:
+        doc["timings"] = {"total_s": elapsed}
+    return doc
+
+
+def _landmarks(problem: Any, regions: Sequence[Any] | None) -> list[dict[str, Any]]:
+    out = []
+    for i, lm in enumerate(problem.landmarks):
+        x, y, z = lm.position(problem.terrain)
+        d: dict[str, Any] = {"name": lm.name, "x_m": x, "y_m": y, "z_m": z}
+        if regions is not None and i < len(regions):
+            d["visible_cells"] = int(np.count_nonzero(regions[i].mask))
+        else:
+            d["visible_cells"] = None
+        out.append(d)
+    return out
+
+
+def read_plan(path: str | PathLike[str]) -> dict[str, Any]:
+    """Read a ``plan.json`` and check its schema.
+
+    Parameters
+    ----------
+    path : path-like
+        The file, or the directory holding ``plan.json``.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ValueError
+        Naming the file: missing, not JSON, or not a ``roughnav.plan/1``
+        document.
+    """
+    p = FsPath(os.fspath(path))
+    if p.is_dir():
+        p = p / "plan.json"
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ValueError(f"{p}: no such file (expected a plan.json written by roughnav plan)") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{p}: cannot read: {exc}") from None
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{p}: not JSON ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
+        found = doc.get("schema") if isinstance(doc, dict) else type(doc).__name__
+        raise ValueError(f"{p}: schema {found!r}; expected {SCHEMA!r}")
+    for key in ("status", "problem", "terrain"):
+        if key not in doc:
+            raise ValueError(f"{p}: missing {key!r}; expected a complete {SCHEMA} document")
+    return doc
+
+
+# ---------------------------------------------------------------------- CSV
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, str):
+        return v
+    n = _num(v)
+    return "" if n is None else repr(n) if isinstance(n, float) else str(n)
+
+
+def _csv(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
+    buf = _io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    for row in rows:
+        w.writerow([_cell(v) for v in row])
+    return buf.getvalue()
+
+
+def path_csv(path: Any) -> str:
+    """``path.csv``: one row per path cell; columns :data:`PATH_CSV_COLUMNS`.
+
+    ``landmarks`` lists the names of the landmarks visible at the cell,
+    separated by ``;`` (empty: dead reckoning).
+    """
+    d = _path_dict(path)
+    rows = zip(range(len(path)), d["row"], d["col"], d["x_m"], d["y_m"], d["gamma"], d["potential_m"],
+               d["uncertainty_m"], d["portion"], (";".join(n) for n in d["landmarks"]))
+    return _csv(PATH_CSV_COLUMNS, rows)
+
+
+def trajectory_csv(trajectory: Any) -> str:
+    """``trajectory.csv``: one row per configuration; columns :data:`TRAJECTORY_CSV_COLUMNS`.
+
+    Angles in radians; NaN (no tracked landmark) and the arc columns of the
+    first row are empty.
+    """
+    d = _trajectory_dict(trajectory)
+    n = d["configurations"]
+    arcs = d["arcs"]
+
+    def arc(col: str, i: int) -> Any:
+        return None if i == 0 else arcs[col][i - 1]
+
+    rows = (
+        (i, d["x_m"][i], d["y_m"][i], d["theta_rad"][i], d["z_m"][i], d["roll_rad"][i], d["pitch_rad"][i],
+         d["roll_joint_front_rad"][i], d["roll_joint_rear_rad"][i], d["pitch_joint_rad"][i],
+         d["tipover_margin_rad"][i], d["clearance_m"][i], d["portion"][i], d["landmark"][i], d["pan_rad"][i],
+         d["tilt_rad"][i], d["distance_m"][i], arc("control", i), arc("curvature_per_m", i), arc("length_m", i),
+         arc("turn_rad", i), arc("cost_m", i), arc("hidden_fraction", i))
+        for i in range(n)
+    )
+    return _csv(TRAJECTORY_CSV_COLUMNS, rows)
+
+
+# ---------------------------------------------------------------------- region outlines
+
+
+@njit(cache=True)
+def _chain_rings(sv: NDArray[np.int64], ev: NDArray[np.int64], dirs: NDArray[np.int64], nv: int
+                 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:  # pragma: no cover - compiled
+    """Chain directed boundary edges into closed rings (interior on the left).
+
+    At a vertex with two outgoing edges (cells touching at a corner only)
+    the left turn is taken, so 4-connected pieces get separate rings.
+    Only the corners of each ring (direction changes) are kept.
+    Returns the vertex ids of all rings concatenated and the ring offsets.
+    """
+    ne = sv.shape[0]
+    out1 = np.full(nv, -1, np.int64)
+    out2 = np.full(nv, -1, np.int64)
+    for e in range(ne):
+        if out1[sv[e]] < 0:
+            out1[sv[e]] = e
+        else:
+            out2[sv[e]] = e
+    used = np.zeros(ne, np.bool_)
+    verts = np.empty(ne + 1, np.int64)
+    offsets = np.empty(ne + 1, np.int64)
+    nverts = 0
+    nrings = 0
+    offsets[0] = 0
+    for e0 in range(ne):
+        if used[e0]:
+            continue
+        cur = e0
+        start_v = sv[e0]
+        verts[nverts] = start_v  # the ring starts at a corner (e0 is its first edge after a turn, see below)
+        nverts += 1
+        while True:
+            used[cur] = True
+            v = ev[cur]
+            nxt = -1
+            for cand in (out1[v], out2[v]):
+                if cand < 0 or (used[cand] and cand != e0):
+                    continue
+                if nxt < 0 or dirs[cand] == (dirs[cur] + 1) % 4:
+                    nxt = cand
+            if nxt < 0 or nxt == e0:
+                if dirs[cur] == dirs[e0]:  # start vertex is not a corner: drop it
+                    verts[offsets[nrings]] = verts[nverts - 1]
+                    nverts -= 1
+                break
+            if dirs[nxt] != dirs[cur]:
+                verts[nverts] = v
+                nverts += 1
+            cur = nxt
+        nrings += 1
+        offsets[nrings] = nverts
+    return verts[:nverts].copy(), offsets[:nrings + 1].copy()
+
+
+def region_outlines(mask: ArrayLike, origin: Sequence[float] = (0.0, 0.0), resolution: float = 1.0
+                    ) -> list[list[NDArray[np.float64]]]:
+    """Polygon outlines of a boolean grid mask along the cell boundaries.
+
+    Parameters
+    ----------
+    mask : array_like of bool, shape (H, W)
+        Row i along +y, column j along +x.
+    origin : (x, y)
+        World position of the centre of cell (0, 0) [m].
+    resolution : float
+        Cell size [m].
+
+    Returns
+    -------
+    list of polygons
+        GeoJSON MultiPolygon coordinates: each polygon is a list of closed
+        rings, ndarray of shape (n, 2) of ``x, y`` [m] (first point repeated last), the exterior
+        ring counter-clockwise first, then its holes clockwise (RFC 7946).
+        Pieces touching only at a corner are separate polygons.
+
+    Examples
+    --------
+    >>> [ring.tolist() for ring in region_outlines([[True, True], [False, True]], (0.0, 0.0), 1.0)[0]]
+    [[[-0.5, -0.5], [1.5, -0.5], [1.5, 1.5], [0.5, 1.5], [0.5, 0.5], [-0.5, 0.5], [-0.5, -0.5]]]
+    """
+    m = np.asarray(mask, dtype=bool)
+    if m.ndim != 2:
+        raise ValueError(f"mask must be 2-D, got shape {m.shape}")
+    h, w = m.shape
+    if not m.any():
+        return []
+    pad = np.zeros((h + 2, w + 2), dtype=bool)
+    pad[1:-1, 1:-1] = m
+    inner = pad[1:-1, 1:-1]
+    nv = (h + 1) * (w + 1)
+    parts = []
+    # (outside neighbour test, start corner (di, dj), end corner, direction 0:+x 1:+y 2:-x 3:-y)
+    for nb, (si, sj), (ei, ej), d in (
+        (pad[:-2, 1:-1], (0, 0), (0, 1), 0),   # bottom edge, +x
+        (pad[1:-1, 2:], (0, 1), (1, 1), 1),    # right edge, +y
+        (pad[2:, 1:-1], (1, 1), (1, 0), 2),    # top edge, -x
+        (pad[1:-1, :-2], (1, 0), (0, 0), 3),   # left edge, -y
+    ):
+        ii, jj = np.nonzero(inner & ~nb)
+        parts.append(((ii + si) * (w + 1) + jj + sj, (ii + ei) * (w + 1) + jj + ej, np.full(ii.size, d)))
+    sv = np.concatenate([p[0] for p in parts]).astype(np.int64)
+    ev = np.concatenate([p[1] for p in parts]).astype(np.int64)
+    dirs = np.concatenate([p[2] for p in parts]).astype(np.int64)
+    order = np.lexsort((dirs, sv))  # deterministic order: by start vertex
+    sv, ev, dirs = sv[order], ev[order], dirs[order]
+    # start every ring on a corner: an edge whose predecessor runs in another direction
+    verts, offsets = _chain_rings(sv, ev, dirs, nv)
+    vi, vj = np.divmod(verts, w + 1)
+    x = origin[0] + (vj - 0.5) * resolution
+    y = origin[1] + (vi - 0.5) * resolution
+    # signed areas (shoelace) and the component of each ring (the cell left of its first edge)
+    rings = []
+    for k in range(offsets.size - 1):
+        a, b = offsets[k], offsets[k + 1]
+        rx, ry = x[a:b], y[a:b]
+        area = 0.5 * float(np.sum(rx * np.roll(ry, -1) - np.roll(rx, -1) * ry))
+        rings.append((area, rx, ry))
+    from scipy import ndimage
+
+    labels, _ = ndimage.label(m)
+    polys: dict[int, list[Any]] = {}
+    holes: list[tuple[int, Any]] = []
+    for area, rx, ry in rings:
+        ring = np.column_stack([np.append(rx, rx[0]), np.append(ry, ry[0])])
+        # a cell inside the ring next to its first edge: the interior is on the left
+        dx, dy = np.sign(rx[1] - rx[0]), np.sign(ry[1] - ry[0])
+        cx = (rx[0] + rx[1]) / 2 - dy * resolution / 2
+        cy = (ry[0] + ry[1]) / 2 + dx * resolution / 2
+        cj = int(round((cx - origin[0]) / resolution))
+        ci = int(round((cy - origin[1]) / resolution))
+        lab = int(labels[min(max(ci, 0), h - 1), min(max(cj, 0), w - 1)])
+        if area > 0:
+            polys.setdefault(lab, []).insert(0, ring)
+        else:
+            holes.append((lab, ring))
+    for lab, ring in holes:
+        polys.setdefault(lab, []).append(ring)
+    return [polys[k] for k in sorted(polys)]
+
+
+# ---------------------------------------------------------------------- GeoJSON
+
+
+def _feature(geometry: dict[str, Any], properties: dict[str, Any]) -> dict[str, Any]:
+    return {"type": "Feature", "properties": properties, "geometry": geometry}
+
+
+def plan_geojson(problem: Any, plan: Any = None, regions: Sequence[Any] | None = None) -> dict[str, Any]:
+    """``plan.geojson``: start, goal, landmarks, visibility regions, path (and portions), trajectory.
+
+    Coordinates are the terrain's world coordinates [m] (x east, y north
+    when the terrain has a CRS). Features, each with ``properties.kind``:
+
+    ``"start"``, ``"goal"`` (Point, ``theta_rad``); ``"landmark"`` (Point
+    with z, ``name``); ``"visibility_region"`` (MultiPolygon of cell
+    outlines, ``landmark``, ``cells``); ``"path"`` (LineString, ``length_m``,
+    ``total_potential_m``, ``goal_uncertainty_m``); ``"portion"``
+    (LineString, ``index``, ``landmarks``); ``"trajectory"`` (LineString,
+    ``configurations``, ``cost_m``).
+
+    When the terrain has a CRS it is recorded as a top-level ``"crs"``
+    member (``{"type": "name", "properties": {"name": <crs>}}``, the
+    GeoJSON 2008 form; RFC 7946 readers ignore it).
+    """
+    t = problem.terrain
+    feats = []
+    for kind, q in (("start", problem.q_start), ("goal", problem.q_goal)):
+        feats.append(_feature({"type": "Point", "coordinates": [q[0], q[1]]}, {"kind": kind, "theta_rad": q[2]}))
+    for lm in problem.landmarks:
+        x, y, z = lm.position(t)
+        feats.append(_feature({"type": "Point", "coordinates": [x, y, z]}, {"kind": "landmark", "name": lm.name}))
+    regs = regions if regions is not None else (plan.regions if plan is not None else ())
+    for reg in regs:
+        feats.append(_feature(
+            {"type": "MultiPolygon", "coordinates": region_outlines(reg.mask, t.origin, t.resolution)},
+            {"kind": "visibility_region", "landmark": reg.landmark.name, "cells": int(np.count_nonzero(reg.mask))},
+        ))
+    if plan is not None:
+        path = plan.path
+        feats.append(_feature(
+            {"type": "LineString", "coordinates": np.column_stack([path.x, path.y])},
+            {"kind": "path", "cells": len(path), "length_m": path.length, "total_potential_m": path.total_potential,
+             "goal_uncertainty_m": path.goal_uncertainty},
+        ))
+        for k, p in enumerate(path.portions):
+            end = min(p.end + 1, len(path))  # include the first cell of the next portion: no gaps
+            feats.append(_feature(
+                {"type": "LineString", "coordinates": np.column_stack([path.x[p.start:end], path.y[p.start:end]])},
+                {"kind": "portion", "index": k, "landmarks": sorted(p.landmarks),
+                 "dead_reckoning": bool(p.dead_reckoning)},
+            ))
+        tr = plan.trajectory
+        feats.append(_feature(
+            {"type": "LineString", "coordinates": np.column_stack([tr.x, tr.y])},
+            {"kind": "trajectory", "configurations": len(tr), "cost_m": tr.cost},
+        ))
+    doc: dict[str, Any] = {"type": "FeatureCollection"}
+    if t.crs:
+        doc["crs"] = {"type": "name", "properties": {"name": t.crs}}
+    doc["features"] = feats
+    return doc
+
+
+# ---------------------------------------------------------------------- everything at once
+
+
+def write_outputs(out_dir: str | PathLike[str], problem: Any, plan: Any, *, timings: bool = True) -> list[str]:
+    """Write ``plan.json``, ``path.csv``, ``trajectory.csv`` and ``plan.geojson`` into a directory.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Created when missing.
+    problem : Problem
+    plan : Plan
+    timings : bool
+        Include wall-clock timings in ``plan.json``.
+
+    Returns
+    -------
+    list of str
+        The file names written, in order.
+
+    Notes
+    -----
+    Every document is built in memory first, then each file is written
+    atomically; ``plan.json`` is written last, so its presence means the
+    other files of the same run are complete.
+    """
+    out = FsPath(os.fspath(out_dir))
+    out.mkdir(parents=True, exist_ok=True)
+    docs = [
+        ("path.csv", path_csv(plan.path)),
+        ("trajectory.csv", trajectory_csv(plan.trajectory)),
+        ("plan.geojson", dumps_json(plan_geojson(problem, plan))),
+        ("plan.json", dumps_json(plan_document(problem, plan, timings=timings))),
+    ]
+    for name, text in docs:
+        atomic_write(out / name, text)
+    return [name for name, _ in docs]

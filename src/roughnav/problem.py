@@ -1,0 +1,1006 @@
+"""Problem: what a planning request is; reading and checking problem files.
+
+A problem file is TOML. Every key carries its unit in its name (``_m``
+metres, ``_deg`` degrees, ``_m_per_m`` metres per metre, ``_s`` seconds,
+``_per_m`` 1/m); the library works in metres and radians, so degrees are
+converted on reading and back on writing (:meth:`Problem.to_dict`).
+
+Tables (see ``docs/problem-format.md`` for the annotated example):
+
+``[terrain]``
+    ``source`` (a file path relative to the problem file, or
+    ``"builtin:<name>"``), ``resolution_m``, ``origin_m``, ``z_scale``,
+    ``crop_m``, ``resample_m``.
+``[robot]``
+    Overrides of the :class:`~roughnav.robot.Robot` defaults.
+``[[landmarks]]``
+    ``name``, ``x_m``, ``y_m`` and either ``z_m`` (absolute height) or
+    ``height_m`` (above the terrain).
+``[sensor]``, ``[cost]``, ``[uncertainty]``, ``[lattice]``
+    Overrides of :class:`~roughnav.visibility.SensorParams`,
+    :class:`~roughnav.costmap.CostParams`,
+    :class:`~roughnav.uncertainty.UncertaintyParams`,
+    :class:`~roughnav.lattice.LatticeParams`.
+``[start]``, ``[goal]``
+    ``x_m``, ``y_m``, ``theta_deg``.
+``[planner]``
+    ``mode`` (``"exact"`` or ``"paper"``), ``heuristic``, ``max_labels``.
+
+The mapping of each key to its dataclass field and unit is explicit in
+:data:`TABLES` (the documentation lists it from there). Every mistake raises
+:class:`ProblemError`, which names the file, the table, the key, the value
+and what was expected; an unknown key gets a "did you mean" suggestion.
+
+Security: TOML is data only (no code is evaluated); terrain paths are
+resolved relative to the problem file's directory; elevation files are read
+without pickle.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import hashlib
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field
+from os import PathLike
+from pathlib import Path as FsPath
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from .costmap import CostParams
+from .lattice import LatticeParams
+from .robot import Robot
+from .terrain import Terrain
+from .uncertainty import UncertaintyParams
+from .visibility import Landmark, SensorParams
+
+__all__ = [
+    "ProblemError",
+    "Key",
+    "TABLES",
+    "PlannerSettings",
+    "TerrainSpec",
+    "Problem",
+    "BUILTIN_TERRAINS",
+    "builtin_terrain",
+]
+
+_MISSING: Any = object()
+
+
+class ProblemError(ValueError):
+    """A mistake in a planning problem, with where it is and what was expected.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong (without the location; it is prefixed).
+    file : str, optional
+        The problem file (``"<dict>"`` for a problem built in memory).
+    table : str, optional
+        TOML table, e.g. ``"cost"`` or ``"landmarks[1]"``.
+    key : str, optional
+        Key in that table, e.g. ``"slope_max_deg"``.
+    value : object, optional
+        The offending value.
+    expected : str, optional
+        What was expected instead.
+
+    Examples
+    --------
+    >>> str(ProblemError("out of range", file="p.toml", table="cost", key="slope_max_deg", value=95,
+    ...                  expected="an angle in (0, 90) degrees"))
+    'p.toml: [cost] slope_max_deg = 95: out of range; expected an angle in (0, 90) degrees'
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        file: str | None = None,
+        table: str | None = None,
+        key: str | None = None,
+        value: Any = _MISSING,
+        expected: str | None = None,
+    ) -> None:
+        self.message = message
+        self.file = file
+        self.table = table
+        self.key = key
+        self.value = None if value is _MISSING else value
+        self.has_value = value is not _MISSING
+        self.expected = expected
+        super().__init__(self._text(value))
+
+    def _text(self, value: Any) -> str:
+        where = []
+        if self.file:
+            where.append(f"{self.file}:")
+        loc = ""
+        if self.table:
+            loc = f"[{self.table}]"
+        if self.key:
+            loc = f"{loc} {self.key}" if loc else self.key
+        if value is not _MISSING and self.key:
+            loc += f" = {_show(value)}"
+        if loc:
+            where.append(loc + ":")
+        text = " ".join(where + [self.message])
+        if self.expected:
+            text += f"; expected {self.expected}"
+        return text
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_rebuild_problem_error, (self.message, self.file, self.table, self.key,
+                                         self.value if self.has_value else _MISSING_TOKEN, self.expected))
+
+
+_MISSING_TOKEN = "__roughnav_missing__"
+
+
+def _rebuild_problem_error(message: str, file: Any, table: Any, key: Any, value: Any, expected: Any) -> ProblemError:
+    return ProblemError(message, file=file, table=table, key=key,
+                        value=_MISSING if value == _MISSING_TOKEN else value, expected=expected)
+
+
+def _show(value: Any) -> str:
+    """A short TOML-like rendering of a value for messages."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace('"', '\\"') + '"'
+    if isinstance(value, dict):
+        return "{...}"
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+# ---------------------------------------------------------------------- key specifications
+
+
+@dataclass(frozen=True)
+class Key:
+    """One key of a problem-file table and the dataclass field it sets.
+
+    Attributes
+    ----------
+    name : str
+        The TOML key (unit suffix included).
+    field : str
+        The dataclass field (or, for grouped keys, ``"field[i]"``: element i
+        of a tuple field).
+    kind : str
+        ``"float"``, ``"int"``, ``"bool"``, ``"str"``, ``"floats"`` (a list of
+        numbers) or ``"xy"`` (a pair of numbers).
+    unit : str
+        Unit of the TOML value as written in the docs (``"m"``, ``"deg"``...;
+        ``""`` for a pure number).
+    scale : float
+        Library value = TOML value × scale (π/180 for degrees).
+    doc : str
+        One-line description.
+    check : str
+        The admissible range, checked on reading: ``""`` (any finite value),
+        ``">0"``, ``">=0"``, ``">=1"``, ``"angle"`` (0 < a < 90 degrees),
+        ``"angle180"`` (0 < a <= 180), ``"tilt"`` (-90 <= a <= 90),
+        ``"choice:a|b"``.
+    """
+
+    name: str
+    field: str
+    kind: str = "float"
+    unit: str = ""
+    scale: float = 1.0
+    doc: str = ""
+    check: str = ""
+
+
+_DEG = math.pi / 180.0
+
+
+def _m(name: str, fld: str, doc: str, check: str = ">0") -> Key:
+    return Key(name, fld, "float", "m", 1.0, doc, check)
+
+
+def _deg(name: str, fld: str, doc: str, check: str = "angle") -> Key:
+    return Key(name, fld, "float", "deg", _DEG, doc, check)
+
+
+_TERRAIN_KEYS = (
+    Key("source", "source", "str", "", 1.0,
+        'elevation file (.npy .npz .asc .tif .tiff .png .pgm), relative to the problem file, or "builtin:<name>"'),
+    _m("resolution_m", "resolution", "cell size; required for .npy/.png/.pgm, overrides the file's otherwise"),
+    Key("origin_m", "origin", "xy", "m", 1.0, "world position [x, y] of the centre of cell (0, 0); overrides the file's"),
+    Key("z_scale", "z_scale", "float", "m per stored unit", 1.0, "multiplies every elevation value", ">0"),
+    Key("crop_m", "crop", "floats", "m", 1.0, "[xmin, xmax, ymin, ymax]: keep the cells whose centres lie inside"),
+    _m("resample_m", "resample", "resample (bilinear) to this cell size after cropping"),
+)
+
+_ROBOT_KEYS = (
+    _m("wheel_radius_m", "wheel_radius", "wheel radius"),
+    _m("wheel_width_m", "wheel_width", "wheel width"),
+    _m("track_m", "track", "distance between the two wheel centres of an axle"),
+    _m("front_spacing_m", "front_spacing", "middle axle to front axle"),
+    _m("rear_spacing_m", "rear_spacing", "rear axle to middle axle"),
+    _m("body_length_m", "body_length", "length of each link's body footprint"),
+    _m("body_width_m", "body_width", "width of each link's body footprint"),
+    _m("body_clearance_m", "body_clearance", "underside of a body above its axle line", ""),
+    _m("mass_height_m", "mass_height", "mass centre above the middle axle", ""),
+    _m("mass_offset_m", "mass_offset", "mass centre forward of the middle axle", ""),
+    _m("mass_lateral_m", "mass_lateral", "mass centre left of the middle axle", ""),
+    _m("sensor_x_m", "sensor_x", "sensor mast foot forward of the middle axle", ""),
+    _m("sensor_y_m", "sensor_y", "sensor mast foot left of the middle axle", ""),
+    _m("sensor_height_m", "sensor_height", "sensor head above the middle axle", ""),
+    _deg("sensor_pan_limit_deg", "sensor_pan_limit", "sensor pans within ±this", "angle180"),
+    _deg("sensor_tilt_min_deg", "sensor_tilt_min", "lowest sensor tilt (negative: down)", "tilt"),
+    _deg("sensor_tilt_max_deg", "sensor_tilt_max", "highest sensor tilt", "tilt"),
+    _deg("roll_joint_limit_deg", "roll_joint_limit", "largest roll of an outer axle relative to the middle one",
+         "angle90"),
+    _deg("pitch_joint_limit_deg", "pitch_joint_limit", "largest pitch between the two links", "angle90"),
+    _deg("tilt_limit_deg", "tilt_limit", "largest tilt of the body from the vertical", "angle90"),
+    _deg("min_tipover_margin_deg", "min_tipover_margin", "smallest force-angle tip-over margin", "margin"),
+)
+
+_LANDMARK_KEYS = (
+    Key("name", "name", "str", "", 1.0, "name used in messages, figures and outputs (unique)"),
+    _m("x_m", "x", "horizontal position", ""),
+    _m("y_m", "y", "horizontal position", ""),
+    _m("z_m", "z", "absolute height (give z_m or height_m, not both)", ""),
+    _m("height_m", "height", "height above the terrain at (x, y) (default 0)", ">=0"),
+)
+
+_SENSOR_KEYS = (
+    _m("mast_height_m", "h_s", "sensor height above the fitted ground plane, along its normal", ">=0"),
+    _m("d_min_m", "d_min", "shortest detection range", ">=0"),
+    _m("d_max_m", "d_max", "longest detection range (D_max of the localization factor)"),
+    _m("margin_m", "margin", "occlusion margin next to the landmark", ">=0"),
+)
+
+_COST_KEYS = (
+    _m("r_cd_m", "r_cd", "radius of the disc CD of the plane fit"),
+    _deg("slope_max_deg", "slope_max", "largest admissible slope σ_max"),
+    _m("roughness_max_m", "roughness_max", "largest admissible roughness ρ_max"),
+    Key("w_slope", "w_slope", "float", "", 1.0, "weight of the slope term of Γ", ">0"),
+    Key("w_roughness", "w_roughness", "float", "", 1.0, "weight of the roughness term of Γ", ">0"),
+)
+
+_UNCERTAINTY_KEYS = (
+    Key("k_m_per_m", "k", "float", "m/m", 1.0, "drift: uncertainty growth per metre on Γ = 1 terrain", ">=0"),
+    _m("initial_m", "initial", "uncertainty radius at the start", ">=0"),
+    _m("max_m", "max", "I_max: no search label with a larger uncertainty", ">=0"),
+    _m("goal_max_m", "goal_max", "I_goal_max: largest admissible uncertainty at the goal", ">=0"),
+    _m("floor_m", "floor", "I_floor: a localization never goes below this", ">=0"),
+    Key("dilate_cost", "dilate_cost", "bool", "", 1.0, "Γ(P, I) = max of Γ within I of P (false: Γ(P))"),
+    Key("epsilon", "epsilon", "float", "", 1.0, "relative tolerance of the label dominance test", ">=0"),
+)
+
+_LATTICE_KEYS = (
+    _m("step_m", "step", "arc length δ of one control"),
+    Key("max_curvature_per_m", "max_curvature", "float", "1/m", 1.0, "largest arc curvature κ_max", ">0"),
+    Key("curvatures_per_m", "curvatures", "floats", "1/m", 1.0, "explicit arc curvatures (default 0, ±κ_max/2, ±κ_max)"),
+    Key("backward", "backward", "bool", "", 1.0, "allow backward arcs"),
+    Key("backward_penalty", "backward_penalty", "float", "", 1.0, "cost multiplier of a backward arc", ">=1"),
+    Key("spot_turn", "spot_turn", "bool", "", 1.0, "allow turns on the spot"),
+    _deg("spot_turn_angle_deg", "spot_turn_angle", "heading change of one turn on the spot", "angle180"),
+    Key("spot_turn_penalty_m_per_rad", "spot_turn_penalty", "float", "m/rad", 1.0,
+        "cost of turning on the spot per radian", ">=0"),
+    Key("heading_bins", "heading_bins", "int", "", 1.0, "heading bins merging search states", ">=4"),
+    _m("portion_tolerance_x_m", "portion_tolerance[0]", "a portion stops within dx of its end"),
+    _m("portion_tolerance_y_m", "portion_tolerance[1]", "... and dy"),
+    _deg("portion_tolerance_theta_deg", "portion_tolerance[2]", "... and dθ", "angle180"),
+    _m("goal_tolerance_x_m", "goal_tolerance[0]", "the last portion stops within dx of the goal"),
+    _m("goal_tolerance_y_m", "goal_tolerance[1]", "... and dy"),
+    _deg("goal_tolerance_theta_deg", "goal_tolerance[2]", "... and dθ", "angle180"),
+    Key("visibility_weight", "visibility_weight", "float", "", 1.0, "penalty weight of hidden landmark samples", ">=0"),
+    Key("area_alpha", "area_alpha", "float", "", 1.0, "planning-area width factor α", ">=0"),
+    Key("area_retry_factor", "area_retry_factor", "float", "", 1.0, "area growth of the retry of a failed portion",
+        ">=1"),
+    _m("join_length_m", "join_length", "neighbouring portions' path joined to an area", ">=0"),
+    Key("forbidden_cost", "forbidden_cost", "float", "", 1.0, "Γ used where the cost map says inf", ">=1"),
+    Key("heuristic_weight", "heuristic_weight", "float", "", 1.0, "weight of the potential in the A* priority", ">=0"),
+    Key("batch", "batch", "int", "", 1.0, "states expanded together", ">=1"),
+    Key("final_shot", "final_shot", "bool", "", 1.0, "try an analytic connection to the goal"),
+    _m("final_shot_radius_m", "final_shot_radius", "distance from the goal within which it is tried"),
+    Key("max_expansions", "max_expansions", "int", "", 1.0, "expansion budget per portion attempt", ">=1"),
+    Key("time_budget_s", "time_budget", "float", "s", 1.0, "wall-time budget per portion attempt", ">0"),
+)
+
+_POSE_KEYS = (
+    _m("x_m", "x", "position", ""),
+    _m("y_m", "y", "position", ""),
+    _deg("theta_deg", "theta", "heading, counter-clockwise from +x (default 0)", ""),
+)
+
+_PLANNER_KEYS = (
+    Key("mode", "mode", "str", "", 1.0, 'path-planning mode: "exact" (Pareto labels) or "paper" (one node per cell)',
+        "choice:exact|paper"),
+    Key("heuristic", "heuristic", "bool", "", 1.0, "A* ordering of the propagation (same result in exact mode)"),
+    Key("max_labels", "max_labels", "int", "", 1.0, "label budget of the propagation (default: none)", ">=1"),
+)
+
+_TOP_KEYS = (
+    Key("name", "name", "str", "", 1.0, "short name of the problem"),
+    Key("description", "description", "str", "", 1.0, "what the problem shows"),
+)
+
+#: Every table of a problem file: TOML table name -> its keys (``""``: top level).
+TABLES: dict[str, tuple[Key, ...]] = {
+    "": _TOP_KEYS,
+    "terrain": _TERRAIN_KEYS,
+    "robot": _ROBOT_KEYS,
+    "landmarks": _LANDMARK_KEYS,
+    "sensor": _SENSOR_KEYS,
+    "cost": _COST_KEYS,
+    "uncertainty": _UNCERTAINTY_KEYS,
+    "lattice": _LATTICE_KEYS,
+    "start": _POSE_KEYS,
+    "goal": _POSE_KEYS,
+    "planner": _PLANNER_KEYS,
+}
+
+_TABLE_ORDER = ("terrain", "robot", "landmarks", "sensor", "cost", "uncertainty", "lattice", "start", "goal",
+                "planner")
+
+
+# ---------------------------------------------------------------------- settings and terrain spec
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    """Settings of :func:`roughnav.planner.plan` that are not stage parameters.
+
+    Parameters
+    ----------
+    mode : {"exact", "paper"}
+        Path-planning mode.
+    heuristic : bool
+        A* ordering of the propagation.
+    max_labels : int or None
+        Label budget of the propagation (None: unbounded).
+    """
+
+    mode: str = "exact"
+    heuristic: bool = True
+    max_labels: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("exact", "paper"):
+            raise ValueError(f"mode must be 'exact' or 'paper', got {self.mode!r}")
+        if self.max_labels is not None and (int(self.max_labels) != self.max_labels or self.max_labels < 1):
+            raise ValueError(f"max_labels must be a positive integer or None, got {self.max_labels!r}")
+
+
+@dataclass(frozen=True)
+class TerrainSpec:
+    """How the terrain of a problem was obtained (the resolved ``[terrain]`` table).
+
+    Parameters
+    ----------
+    source : str
+        As written in the file (a path or ``"builtin:<name>"``).
+    path : str or None
+        Absolute path of the elevation file (None for a built-in terrain).
+    resolution, origin, z_scale, crop, resample
+        The ``[terrain]`` options (None: not given).
+    """
+
+    source: str
+    path: str | None = None
+    resolution: float | None = None
+    origin: tuple[float, float] | None = None
+    z_scale: float = 1.0
+    crop: tuple[float, float, float, float] | None = None
+    resample: float | None = None
+
+
+# ---------------------------------------------------------------------- built-in terrains
+
+
+def _builtin_two_landmarks() -> Terrain:
+    from .builtin import two_landmarks
+
+    return two_landmarks().terrain
+
+
+def _builtin_jacksboro() -> Terrain:
+    from .realdata import jacksboro
+
+    return jacksboro().terrain
+
+
+_BUILTIN_TERRAINS: dict[str, Callable[[], Terrain]] = {
+    "two_landmarks": _builtin_two_landmarks,
+    "jacksboro": _builtin_jacksboro,
+}
+
+#: Names accepted by ``source = "builtin:<name>"``.
+BUILTIN_TERRAINS: tuple[str, ...] = tuple(sorted(_BUILTIN_TERRAINS))
+
+
+def builtin_terrain(name: str) -> Terrain:
+    """The built-in terrain ``name`` (see :data:`BUILTIN_TERRAINS`).
+
+    Raises
+    ------
+    ValueError
+        For an unknown name (the message lists the known ones).
+    """
+    try:
+        build = _BUILTIN_TERRAINS[name]
+    except KeyError:
+        raise ValueError(f"unknown built-in terrain {name!r}; known: {', '.join(BUILTIN_TERRAINS)}") from None
+    return build()
+
+
+# ---------------------------------------------------------------------- the problem
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """A planning request: terrain, robot, landmarks, start, goal and every parameter.
+
+    Build one with :meth:`load` (a TOML file) or :meth:`from_dict`; both
+    check everything and raise :class:`ProblemError` on the first mistake.
+
+    Attributes
+    ----------
+    terrain : Terrain
+    robot : Robot
+    landmarks : tuple of Landmark
+    q_start, q_goal : tuple of float
+        ``(x [m], y [m], θ [rad])``.
+    cost : CostParams
+    sensor : SensorParams
+    uncertainty : UncertaintyParams
+    lattice : LatticeParams
+    planner : PlannerSettings
+    terrain_spec : TerrainSpec
+        Where the terrain came from.
+    source : str
+        The problem file (absolute path) or ``"<dict>"``.
+    name, description : str
+    """
+
+    terrain: Terrain
+    robot: Robot
+    landmarks: tuple[Landmark, ...]
+    q_start: tuple[float, float, float]
+    q_goal: tuple[float, float, float]
+    cost: CostParams = CostParams()
+    sensor: SensorParams = SensorParams()
+    uncertainty: UncertaintyParams = UncertaintyParams()
+    lattice: LatticeParams = LatticeParams()
+    planner: PlannerSettings = PlannerSettings()
+    terrain_spec: TerrainSpec = field(default_factory=lambda: TerrainSpec("<memory>"))
+    source: str = "<dict>"
+    name: str = ""
+    description: str = ""
+
+    # ------------------------------------------------------------------ reading
+    @classmethod
+    def load(cls, path: str | PathLike[str]) -> "Problem":
+        """Read and check a TOML problem file.
+
+        Parameters
+        ----------
+        path : path-like
+            The problem file; a relative terrain ``source`` is resolved
+            against its directory.
+
+        Returns
+        -------
+        Problem
+
+        Raises
+        ------
+        ProblemError
+            On a missing or unreadable file, a TOML syntax error, or any
+            mistake in the content (naming table, key, value and what was
+            expected).
+        """
+        p = FsPath(os.fspath(path))
+        shown = str(p)
+        try:
+            raw = p.read_bytes()
+        except FileNotFoundError:
+            raise ProblemError("no such file (expected a TOML problem file)", file=shown) from None
+        except IsADirectoryError:
+            raise ProblemError("is a directory (expected a TOML problem file)", file=shown) from None
+        except OSError as exc:
+            raise ProblemError(f"cannot read: {exc.strerror or exc}", file=shown) from None
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ProblemError(f"not UTF-8 text at byte {exc.start} (expected a TOML problem file)",
+                               file=shown) from None
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ProblemError(f"TOML syntax error: {exc}", file=shown) from None
+        return cls.from_dict(data, p.resolve().parent, source=shown)
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], base_dir: str | PathLike[str] = ".", *,
+                  source: str = "<dict>") -> "Problem":
+        """Build and check a problem from a parsed TOML document.
+
+        Parameters
+        ----------
+        d : mapping
+            Tables as in a problem file (e.g. the output of
+            :func:`tomllib.load`, or :meth:`to_dict`).
+        base_dir : path-like
+            Directory against which a relative terrain ``source`` is resolved.
+        source : str
+            Name of the document in error messages.
+
+        Returns
+        -------
+        Problem
+
+        Raises
+        ------
+        ProblemError
+            On the first mistake.
+        """
+        return _Reader(source, FsPath(os.fspath(base_dir))).problem(d)
+
+    # ------------------------------------------------------------------ writing
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved problem: every table and every key, defaults included, in file units.
+
+        ``Problem.from_dict(p.to_dict(), base_dir)`` rebuilds the same
+        problem (the terrain from its source). Options that were not given
+        are None (JSON ``null``; :meth:`from_dict` reads None as "not
+        given"). The ``[terrain]`` table is the request as written; the
+        resulting grid is described by :meth:`terrain_info`.
+
+        Returns
+        -------
+        dict
+            Plain JSON/TOML-compatible values, tables in a fixed order.
+        """
+        spec = self.terrain_spec
+        t = self.terrain
+        out: dict[str, Any] = {"name": self.name, "description": self.description}
+        terrain: dict[str, Any] = {
+            "source": spec.source,
+            "resolution_m": spec.resolution,
+            "origin_m": None if spec.origin is None else list(spec.origin),
+            "z_scale": spec.z_scale,
+            "crop_m": None if spec.crop is None else list(spec.crop),
+            "resample_m": spec.resample,
+        }
+        out["terrain"] = terrain
+        out["robot"] = _table_values(_ROBOT_KEYS, self.robot)
+        out["landmarks"] = [
+            {"name": lm.name, "x_m": lm.x, "y_m": lm.y, "z_m": lm.z, "height_m": lm.height}
+            for lm in self.landmarks
+        ]
+        out["sensor"] = _table_values(_SENSOR_KEYS, self.sensor)
+        out["cost"] = _table_values(_COST_KEYS, self.cost)
+        out["uncertainty"] = _table_values(_UNCERTAINTY_KEYS, self.uncertainty)
+        out["lattice"] = _table_values(_LATTICE_KEYS, self.lattice)
+        out["start"] = {"x_m": self.q_start[0], "y_m": self.q_start[1], "theta_deg": math.degrees(self.q_start[2])}
+        out["goal"] = {"x_m": self.q_goal[0], "y_m": self.q_goal[1], "theta_deg": math.degrees(self.q_goal[2])}
+        out["planner"] = _table_values(_PLANNER_KEYS, self.planner)
+        return out
+
+    def terrain_info(self) -> dict[str, Any]:
+        """Where the terrain came from and a fingerprint of it (for plan.json).
+
+        Returns
+        -------
+        dict
+            ``path`` (absolute file path or None), ``shape`` [rows, cols],
+            ``resolution_m``, ``origin_m`` (centre of cell (0, 0)),
+            ``extent_m`` [xmin, xmax, ymin, ymax] of the cell centres,
+            ``crs``, ``known_fraction`` and ``sha256`` of the little-endian
+            float64 elevation bytes.
+        """
+        t = self.terrain
+        z = np.ascontiguousarray(t.elevation, dtype="<f8")
+        return {
+            "path": self.terrain_spec.path,
+            "shape": [int(t.shape[0]), int(t.shape[1])],
+            "resolution_m": t.resolution,
+            "origin_m": [t.origin[0], t.origin[1]],
+            "extent_m": [float(v) for v in t.extent],
+            "crs": t.crs,
+            "known_fraction": float(t.known.mean()),
+            "sha256": hashlib.sha256(z.tobytes()).hexdigest(),
+        }
+
+
+def _table_values(keys: tuple[Key, ...], obj: Any) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k in keys:
+        name, idx = _field_index(k.field)
+        v = getattr(obj, name)
+        if idx is not None:
+            v = v[idx]
+        if v is None:
+            out[k.name] = None
+        elif k.kind == "floats":
+            out[k.name] = [float(x) / k.scale for x in v]
+        elif k.kind == "float":
+            out[k.name] = float(v) / k.scale
+        elif k.kind == "int":
+            out[k.name] = int(v)
+        else:
+            out[k.name] = v
+    return out
+
+
+def _field_index(fld: str) -> tuple[str, int | None]:
+    if fld.endswith("]"):
+        name, idx = fld[:-1].split("[")
+        return name, int(idx)
+    return fld, None
+
+
+# ---------------------------------------------------------------------- the reader
+
+
+class _Reader:
+    """Checks one document; every error names ``self.file``."""
+
+    def __init__(self, file: str, base_dir: FsPath) -> None:
+        self.file = file
+        self.base_dir = base_dir
+
+    def error(self, message: str, table: str | None = None, key: str | None = None, value: Any = _MISSING,
+              expected: str | None = None) -> ProblemError:
+        return ProblemError(message, file=self.file, table=table or None, key=key, value=value, expected=expected)
+
+    # ---- generic helpers
+    def table(self, d: Mapping[str, Any], name: str, required: bool = False) -> dict[str, Any]:
+        if name not in d:
+            if required:
+                raise self.error(f"missing table [{name}]", expected=_TABLE_EXPECT.get(name))
+            return {}
+        t = d[name]
+        if not isinstance(t, Mapping):
+            raise self.error("must be a table", key=name, value=t,
+                             expected=f"a [{name}] table" + (f" ({_TABLE_EXPECT[name]})" if name in _TABLE_EXPECT else ""))
+        return dict(t)
+
+    def unknown(self, t: Mapping[str, Any], table: str, keys: tuple[Key, ...]) -> None:
+        known = [k.name for k in keys]
+        for key in t:
+            if key not in known:
+                hint = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
+                msg = f"unknown key; did you mean {hint[0]!r}?" if hint else "unknown key"
+                raise self.error(msg, table, str(key), expected="one of " + ", ".join(known))
+
+    def value(self, table: str, k: Key, v: Any) -> Any:
+        """Check the type and range of one value; return it in library units."""
+        expect_unit = f" [{k.unit}]" if k.unit else ""
+        if v is None:
+            raise self.error("has no value", table, k.name, expected=_kind_text(k) + expect_unit)
+        if k.kind == "str":
+            if not isinstance(v, str):
+                raise self.error("wrong type", table, k.name, v, "a string")
+            if k.check.startswith("choice:"):
+                choices = k.check[7:].split("|")
+                if v not in choices:
+                    raise self.error("not a valid choice", table, k.name, v, "one of " + ", ".join(map(repr, choices)))
+            return v
+        if k.kind == "bool":
+            if not isinstance(v, bool):
+                raise self.error("wrong type", table, k.name, v, "true or false")
+            return v
+        if k.kind == "int":
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise self.error("wrong type", table, k.name, v, "an integer")
+            self.check_range(table, k, v, v)
+            return v
+        if k.kind in ("floats", "xy"):
+            if not isinstance(v, list) or not v:
+                raise self.error("wrong type", table, k.name, v, _kind_text(k) + expect_unit)
+            out = [self.number(table, k, x, whole=v) for x in v]
+            if k.kind == "xy" and len(out) != 2:
+                raise self.error("wrong length", table, k.name, v, "two numbers [x, y]" + expect_unit)
+            if k.name == "crop_m" and len(out) != 4:
+                raise self.error("wrong length", table, k.name, v, "four numbers [xmin, xmax, ymin, ymax] [m]")
+            return tuple(x * k.scale for x in out)
+        x = self.number(table, k, v)
+        self.check_range(table, k, x, v)
+        return x * k.scale
+
+    def number(self, table: str, k: Key, v: Any, whole: Any = _MISSING) -> float:
+        shown = v if whole is _MISSING else whole
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise self.error("wrong type", table, k.name, shown, _kind_text(k) + (f" [{k.unit}]" if k.unit else ""))
+        x = float(v)
+        if not math.isfinite(x):
+            raise self.error("not a finite number", table, k.name, shown, "a finite number" +
+                             (f" [{k.unit}]" if k.unit else ""))
+        return x
+
+    def check_range(self, table: str, k: Key, x: float, shown: Any) -> None:
+        c = k.check
+        unit = f" {k.unit}" if k.unit and k.unit != "deg" else (" degrees" if k.unit == "deg" else "")
+        bad = None
+        if c == ">0" and not x > 0:
+            bad = f"a number > 0{unit}"
+        elif c == ">=0" and not x >= 0:
+            bad = f"a number >= 0{unit}"
+        elif c == ">=1" and not x >= 1:
+            bad = "a number >= 1"
+        elif c == ">=4" and not x >= 4:
+            bad = "an integer >= 4"
+        elif c == "angle" and not 0 < x < 90:
+            bad = "an angle in (0, 90) degrees"
+        elif c == "angle90" and not 0 < x <= 90:
+            bad = "an angle in (0, 90] degrees"
+        elif c == "angle180" and not 0 < x <= 180:
+            bad = "an angle in (0, 180] degrees"
+        elif c == "tilt" and not -90 <= x <= 90:
+            bad = "an angle in [-90, 90] degrees"
+        elif c == "margin" and not 0 <= x < 90:
+            bad = "an angle in [0, 90) degrees"
+        if bad:
+            raise self.error("out of range", table, k.name, shown, bad)
+
+    def values(self, t: Mapping[str, Any], table: str, keys: tuple[Key, ...]) -> dict[str, Any]:
+        """Checked library values of the keys present, by TOML key."""
+        self.unknown(t, table, keys)
+        by_name = {k.name: k for k in keys}
+        return {name: self.value(table, by_name[name], v) for name, v in t.items() if v is not None}
+
+    def build(self, cls: type, table: str, keys: tuple[Key, ...], t: Mapping[str, Any], base: Any = None) -> Any:
+        """A dataclass from the table's overrides, its ``__post_init__`` errors located."""
+        vals = self.values(t, table, keys)
+        base = cls() if base is None else base
+        kwargs: dict[str, Any] = {}
+        for k in keys:
+            if k.name not in vals:
+                continue
+            name, idx = _field_index(k.field)
+            if idx is None:
+                kwargs[name] = vals[k.name]
+            else:
+                cur = list(kwargs.get(name, getattr(base, name)))
+                cur[idx] = vals[k.name]
+                kwargs[name] = tuple(cur)
+        try:
+            return dataclasses.replace(base, **kwargs)
+        except (ValueError, TypeError) as exc:
+            raise self.located(exc, table, keys, t) from None
+
+    def located(self, exc: Exception, table: str, keys: tuple[Key, ...], t: Mapping[str, Any]) -> ProblemError:
+        """A dataclass validation error, attributed to the TOML key whose field the message names."""
+        msg = str(exc)
+        best = None
+        best_rank: tuple[int, int] | None = None
+        for k in keys:
+            pos = _mention(msg, _field_index(k.field)[0])
+            if pos < 0:
+                continue
+            rank = (0 if k.name in t else 1, pos)  # a key the table sets, mentioned first
+            if best_rank is None or rank < best_rank:
+                best, best_rank = k, rank
+        if best is None:
+            return self.error(f"invalid: {msg}", table)
+        return self.error(f"invalid: {msg}", table, best.name, t[best.name] if best.name in t else _MISSING)
+
+    # ---- the tables
+    def problem(self, d: Mapping[str, Any]) -> Problem:
+        if not isinstance(d, Mapping):
+            raise self.error("the document must be a table of tables", expected="a TOML document")
+        allowed = set(_TABLE_ORDER) | {k.name for k in _TOP_KEYS}
+        for key in d:
+            if key not in allowed:
+                known = [t for t in _TABLE_ORDER] + ["name", "description"]
+                hint = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
+                raise self.error(f"unknown table or key; did you mean {hint[0]!r}?" if hint else
+                                 "unknown table or key", key=str(key),
+                                 expected="one of the tables " + ", ".join(f"[{t}]" for t in _TABLE_ORDER) +
+                                 " or the keys name, description")
+        name = self.top_string(d, "name")
+        description = self.top_string(d, "description")
+        terrain, spec = self.terrain(self.table(d, "terrain", required=True))
+        robot = self.build(Robot, "robot", _ROBOT_KEYS, self.table(d, "robot"))
+        sensor = self.build(SensorParams, "sensor", _SENSOR_KEYS, self.table(d, "sensor"))
+        cost = self.build(CostParams, "cost", _COST_KEYS, self.table(d, "cost"))
+        uncertainty = self.build(UncertaintyParams, "uncertainty", _UNCERTAINTY_KEYS, self.table(d, "uncertainty"))
+        lattice = self.build(LatticeParams, "lattice", _LATTICE_KEYS, self.table(d, "lattice"))
+        planner_t = self.table(d, "planner")
+        planner = self.build(PlannerSettings, "planner", _PLANNER_KEYS, planner_t)
+        landmarks = self.landmarks(d.get("landmarks", []), terrain)
+        q_start = self.pose(self.table(d, "start", required=True), "start", terrain)
+        q_goal = self.pose(self.table(d, "goal", required=True), "goal", terrain)
+        if math.hypot(q_goal[0] - q_start[0], q_goal[1] - q_start[1]) < terrain.resolution:
+            raise self.error("the goal lies within one cell of the start", "goal", "x_m", d["goal"].get("x_m"),
+                             f"a goal at least one cell ({terrain.resolution:g} m) away from the start")
+        return Problem(terrain, robot, landmarks, q_start, q_goal, cost, sensor, uncertainty, lattice, planner,
+                       spec, self.file, name, description)
+
+    def top_string(self, d: Mapping[str, Any], key: str) -> str:
+        if key not in d:
+            return ""
+        v = d[key]
+        if not isinstance(v, str):
+            raise self.error("wrong type", None, key, v, "a string")
+        return v
+
+    def terrain(self, t: dict[str, Any]) -> tuple[Terrain, TerrainSpec]:
+        table = "terrain"
+        if "source" not in t:
+            raise self.error("missing key", table, "source",
+                             expected='an elevation file path or "builtin:<name>" (' + ", ".join(BUILTIN_TERRAINS) + ")")
+        vals = self.values(t, table, _TERRAIN_KEYS)
+        source: str = vals["source"]
+        res = vals.get("resolution_m")
+        z_scale = vals.get("z_scale", 1.0)
+        path: str | None = None
+        if source.startswith("builtin:"):
+            name = source[len("builtin:"):]
+            if name not in _BUILTIN_TERRAINS:
+                hint = difflib.get_close_matches(name, BUILTIN_TERRAINS, n=1, cutoff=0.5)
+                raise self.error("unknown built-in terrain" + (f"; did you mean 'builtin:{hint[0]}'?" if hint else ""),
+                                 table, "source", source,
+                                 expected="one of " + ", ".join(f"'builtin:{n}'" for n in BUILTIN_TERRAINS))
+            terrain = builtin_terrain(name)
+            if z_scale != 1.0:
+                terrain = terrain.with_elevation(terrain.elevation * z_scale)
+            if res is not None:
+                terrain = Terrain(terrain.elevation, res, terrain.origin, terrain.crs)
+        else:
+            if not source.strip():
+                raise self.error("empty path", table, "source", source, "an elevation file path")
+            p = FsPath(source)
+            if not p.is_absolute():
+                p = self.base_dir / p
+            path = str(p.resolve())
+            terrain = self.read_terrain(p, res, z_scale, t)
+        if "origin_m" in vals:
+            terrain = Terrain(terrain.elevation, terrain.resolution, vals["origin_m"], terrain.crs)
+        crop = vals.get("crop_m")
+        if crop is not None:
+            xmin, xmax, ymin, ymax = crop
+            if not (xmin < xmax and ymin < ymax):
+                raise self.error("empty box", table, "crop_m", t["crop_m"], "[xmin, xmax, ymin, ymax] with xmin < xmax "
+                                 "and ymin < ymax")
+            try:
+                terrain = terrain.crop(xmin, xmax, ymin, ymax)
+            except ValueError as exc:
+                raise self.error(f"cannot crop: {exc}", table, "crop_m", t["crop_m"],
+                                 f"a box overlapping the terrain (extent {_extent_text(terrain)})") from None
+        resample = vals.get("resample_m")
+        if resample is not None:
+            try:
+                terrain = terrain.resample(resample)
+            except ValueError as exc:
+                raise self.error(f"cannot resample: {exc}", table, "resample_m", t["resample_m"]) from None
+        if not terrain.known.any():
+            raise self.error("the terrain has no known cell (all NaN)", table, "source", source,
+                             "an elevation grid with known cells")
+        spec = TerrainSpec(source, path, res, vals.get("origin_m"), z_scale, crop, resample)
+        return terrain, spec
+
+    def read_terrain(self, p: FsPath, res: float | None, z_scale: float, t: Mapping[str, Any]) -> Terrain:
+        from .rasters import read_raster
+
+        try:
+            terrain = read_raster(p, z_scale=z_scale)
+        except ValueError as exc:
+            msg = str(exc)
+            if "carries no cell size" not in msg:
+                raise self.error(f"cannot read the elevation file: {_strip_path(msg, p)}", "terrain", "source",
+                                 t["source"]) from None
+            if res is None:
+                raise self.error("the elevation file carries no cell size", "terrain", "resolution_m",
+                                 expected="resolution_m = <metres per cell> for this format") from None
+            try:
+                terrain = read_raster(p, resolution=res, z_scale=z_scale)
+            except ValueError as exc2:
+                raise self.error(f"cannot read the elevation file: {_strip_path(str(exc2), p)}", "terrain", "source",
+                                 t["source"]) from None
+            return terrain
+        except OSError as exc:
+            raise self.error(f"cannot read the elevation file: {exc.strerror or exc}", "terrain", "source",
+                             t["source"]) from None
+        if res is not None and res != terrain.resolution:
+            terrain = Terrain(terrain.elevation, res, terrain.origin, terrain.crs)
+        return terrain
+
+    def landmarks(self, items: Any, terrain: Terrain) -> tuple[Landmark, ...]:
+        if isinstance(items, Mapping):
+            raise self.error("must be an array of tables", key="landmarks", value=items,
+                             expected="[[landmarks]] entries (double brackets), one per landmark")
+        if not isinstance(items, list):
+            raise self.error("must be an array of tables", key="landmarks", value=items,
+                             expected="[[landmarks]] entries")
+        out: list[Landmark] = []
+        seen: dict[str, int] = {}
+        for i, t in enumerate(items):
+            table = f"landmarks[{i}]"
+            if not isinstance(t, Mapping):
+                raise self.error("must be a table", table, value=t, expected="a [[landmarks]] table")
+            vals = self.values(t, table, _LANDMARK_KEYS)
+            for key in ("x_m", "y_m"):
+                if key not in vals:
+                    raise self.error("missing key", table, key, expected="the landmark's position [m]")
+            if "z_m" in vals and "height_m" in vals:
+                raise self.error("give z_m or height_m, not both", table, "height_m", t["height_m"],
+                                 "z_m (absolute) or height_m (above the terrain)")
+            name = vals.get("name", f"L{i}")
+            if not name.strip():
+                raise self.error("empty name", table, "name", name, "a non-empty name")
+            if name in seen:
+                raise self.error(f"duplicate name (also landmarks[{seen[name]}])", table, "name", name,
+                                 "a unique name per landmark")
+            seen[name] = i
+            x, y = vals["x_m"], vals["y_m"]
+            if not bool(terrain.contains(x, y)):
+                raise self.error(f"the landmark ({x:g}, {y:g}) m is outside the map", table, "x_m", t["x_m"],
+                                 f"a position within the terrain extent {_extent_text(terrain)}")
+            if "z_m" not in vals and not np.isfinite(terrain.height(x, y)):
+                raise self.error(f"the landmark ({x:g}, {y:g}) m stands on unknown terrain and has no z_m", table,
+                                 "x_m", t["x_m"], "a position on known terrain, or an absolute z_m")
+            try:
+                out.append(Landmark(x, y, vals.get("z_m"), name, vals.get("height_m", 0.0)))
+            except ValueError as exc:
+                raise self.located(exc, table, _LANDMARK_KEYS, t) from None
+        return tuple(out)
+
+    def pose(self, t: Mapping[str, Any], table: str, terrain: Terrain) -> tuple[float, float, float]:
+        vals = self.values(t, table, _POSE_KEYS)
+        for key in ("x_m", "y_m"):
+            if key not in vals:
+                raise self.error("missing key", table, key, expected=f"the {table} position [m]")
+        x, y, th = vals["x_m"], vals["y_m"], vals.get("theta_deg", 0.0)
+        if not bool(terrain.contains(x, y)):
+            raise self.error(f"({x:g}, {y:g}) m is outside the map", table, "x_m", t["x_m"],
+                             f"a position within the terrain extent {_extent_text(terrain)}")
+        r, c = terrain.nearest_cell(x, y)
+        if not bool(terrain.known[r, c]):
+            raise self.error(f"({x:g}, {y:g}) m lies on unknown terrain", table, "x_m", t["x_m"],
+                             "a position on known terrain")
+        th = math.remainder(th, 2.0 * math.pi)
+        return (x, y, th)
+
+
+_TABLE_EXPECT = {
+    "terrain": 'source = "<file>" or "builtin:<name>"',
+    "start": "x_m, y_m and theta_deg of the start",
+    "goal": "x_m, y_m and theta_deg of the goal",
+}
+
+
+def _kind_text(k: Key) -> str:
+    return {
+        "float": "a number",
+        "int": "an integer",
+        "bool": "true or false",
+        "str": "a string",
+        "floats": "a list of numbers",
+        "xy": "two numbers [x, y]",
+    }[k.kind]
+
+
+def _mention(msg: str, word: str) -> int:
+    """Position of ``word`` as a whole identifier (a ``Class.`` prefix allowed) in ``msg``; -1 if absent."""
+    import re
+
+    m = re.search(rf"(?<![A-Za-z_]){re.escape(word)}(?![A-Za-z_])", msg)
+    return -1 if m is None else m.start()
+
+
+def _extent_text(t: Terrain) -> str:
+    xmin, xmax, ymin, ymax = t.extent
+    return f"x in [{xmin:g}, {xmax:g}] m, y in [{ymin:g}, {ymax:g}] m"
+
+
+def _strip_path(msg: str, p: FsPath) -> str:
+    """A raster error message without its leading path (the location says it)."""
+    for prefix in (f"{p}: ", f"{p.resolve()}: "):
+        if msg.startswith(prefix):
+            return msg[len(prefix):] + f" ({p})"
+    return msg
