@@ -4,7 +4,8 @@ The cost map runs at r_cd = 8 cells on synthetic terrains of 256², 512² and
 1024² cells; ``MCP_Geometric(cost).find_costs([start])`` (a Dijkstra
 wavefront over the same grid, in Cython) is timed beside it in the same
 process, interleaved. The issue's target: the cost map on 1024² no slower
-than that wavefront. The dilated cost is timed for I_max = 20 cells (2 m at
+than that wavefront. A 1024² map with 1 % of its cells unknown, scattered, exercises the
+masked path. The dilated cost is timed for I_max = 20 cells (2 m at
 0.1 m, a typical bound of the path planner).
 """
 
@@ -33,8 +34,13 @@ def main(quick: bool = False) -> str:
     params = CostParams(r_cd=0.8)  # 8 cells at 0.1 m
     rows_cost = []
     rows_dil = []
-    for n in sizes:
+    cases = [(n, 0.0) for n in sizes] + ([] if quick else [(1024, 0.01)])
+    for n, holes in cases:
         t = _terrain(n)
+        if holes:
+            z = t.elevation.copy()
+            z[np.random.default_rng(0).random(z.shape) < holes] = np.nan
+            t = t.with_elevation(z)
         cm = cost_map(t, params)  # compiles the kernels outside the timing
         mcp_cost = np.where(np.isfinite(cm.cost), cm.cost, 1e6)
         start = (n // 2, n // 2)
@@ -47,12 +53,14 @@ def main(quick: bool = False) -> str:
         )
         rows_cost.append(
             {
-                "grid": f"{n}²",
+                "grid": f"{n}²" + (f", {holes:.0%} unknown" if holes else ""),
                 "roughnav cost_map [s]": times["cost_map"],
                 "skimage MCP_Geometric.find_costs [s]": times["mcp"],
                 "ratio": times["cost_map"] / times["mcp"],
             }
         )
+        if holes:
+            continue
         i_max = 2.0
         td = interleaved({"dilate": lambda: dilate_cost(cm, None, i_max)}, repeats=max(1, repeats - 2))
         d = dilate_cost(cm, None, i_max)

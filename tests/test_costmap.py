@@ -356,3 +356,10 @@ def test_dilated_cost_rejects_inconsistent_arrays():
         DilatedCost(np.array([0.5, 1.0]), np.ones((2, 3, 3)), 0.1)
     with pytest.raises(ValueError, match="stack"):
         DilatedCost(np.array([0.0, 1.0]), np.ones((3, 3, 3)), 0.1)
+
+
+def test_map_smaller_than_the_disc_fits_but_forbids_everything():
+    t = plane((12, 9), 0.1, gx=0.2, gy=0.1)
+    cm = cost_map(t, CostParams(r_cd=0.8))
+    np.testing.assert_allclose(cm.slope, math.atan(math.hypot(0.2, 0.1)), atol=1e-9)
+    assert np.all(np.isinf(cm.cost))
