@@ -384,3 +384,15 @@ def test_agrees_with_gdal_viewshed():
     agree = np.count_nonzero(g[ring] == r.mask[ring]) / np.count_nonzero(ring)
     assert 0.1 < np.count_nonzero(g[ring]) / np.count_nonzero(ring) < 0.99
     assert agree >= 0.99, agree
+
+
+# ---------------------------------------------------------------------- figure
+def test_plot_visibility_writes_png(tmp_path):
+    from roughnav.plotting import plot_visibility
+
+    t = synthetic_terrain((80, 100), 0.1, seed=2, roughness=0.05, hills=(Hill(4.0, 4.0, 1.0, 1.0),)).terrain
+    lms = (Landmark(4.0, 4.0, name="top"), Landmark(8.0, 2.0, height=0.5))
+    regs = visibility_regions(t, gradient_planes(t), lms, SensorParams(h_s=1.0, d_min=0.5, d_max=4.0))
+    out = tmp_path / "vis.png"
+    plot_visibility(t, regs, out)
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
