@@ -8,7 +8,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 from .terrain import draw_terrain, hillshade, plot_cost_map, plot_terrain, terrain_extent  # noqa: E402
-from .visibility import draw_visibility, plot_visibility  # noqa: E402
+from .visibility import draw_visibility, plot_visibility, plot_visibility_regions  # noqa: E402
 from .path import draw_path, draw_wavefront, plot_path, plot_path_uncertainty, plot_wavefronts  # noqa: E402
 
-__all__: list[str] = ["hillshade", "terrain_extent", "draw_terrain", "plot_terrain", "plot_cost_map", "draw_wavefront", "draw_path", "plot_wavefronts", "plot_path", "plot_path_uncertainty", "draw_visibility", "plot_visibility"]
+__all__: list[str] = ["hillshade", "terrain_extent", "draw_terrain", "plot_terrain", "plot_cost_map", "draw_wavefront", "draw_path", "plot_wavefronts", "plot_path", "plot_path_uncertainty", "draw_visibility", "plot_visibility", "plot_visibility_regions"]

@@ -19,7 +19,7 @@ from ..terrain import Terrain
 from ..visibility import VisibilityRegion
 from .terrain import draw_terrain, terrain_extent
 
-__all__ = ["draw_visibility", "plot_visibility"]
+__all__ = ["draw_visibility", "plot_visibility", "plot_visibility_regions"]
 
 #: One colour per landmark, in order (cycled).
 REGION_COLOURS = ("#1f77b4", "#ff7f0e", "#9467bd", "#d62728", "#17becf", "#e377c2", "#8c564b", "#bcbd22")
@@ -102,3 +102,7 @@ def plot_visibility(
         fig.savefig(path_png, dpi=dpi)
     finally:
         plt.close(fig)
+
+
+#: The name the command line looks for.
+plot_visibility_regions = plot_visibility
