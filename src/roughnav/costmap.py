@@ -45,7 +45,7 @@ Paper §3.1.1 (cost bitmap: slope and roughness over the circular domain CD),
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.fft
