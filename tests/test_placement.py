@@ -10,7 +10,7 @@ from conftest import plane, twisted
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from roughnav import Reason, Robot, Terrain, is_valid, place, synthetic_terrain
+from roughnav import Reason, Robot, Terrain, is_valid, place, placement_bounds, synthetic_terrain
 
 ROBOT = Robot()
 RES = 0.1
@@ -344,3 +344,81 @@ def test_placement_is_a_pure_function_of_the_configuration(x, y, theta):
         c = np.asarray(getattr(many, name))[2]
         np.testing.assert_array_equal(a, b)
         np.testing.assert_array_equal(b, c)
+
+
+# --------------------------------------------------------------------------- conservative bounds
+def test_bounds_certify_flat_ground_and_steep_slopes():
+    b = placement_bounds(ROBOT, flat(), 3.0, 3.0, 0.7)
+    assert bool(b.certain_valid) and not bool(b.certain_invalid)
+    assert b.z.shape == (2,) and b.roll_joints.shape == (2, 2)
+    assert b.z[0] <= ROBOT.wheel_radius <= b.z[1]
+    robot = Robot(tilt_limit=0.25)
+    b = placement_bounds(robot, plane((80, 80), RES, gy=math.tan(0.4)), 4.0, 4.0, 0.0)
+    assert bool(b.certain_invalid) and not bool(b.certain_valid)
+    assert b.tilt[0] > robot.tilt_limit
+    # unknown terrain near a wheel: no verdict
+    z = np.zeros((64, 64))
+    z[34, 36] = np.nan
+    b = placement_bounds(ROBOT, Terrain(z, RES), 3.0, 3.0, 0.0)
+    assert not bool(b.decided) and np.isnan(b.z).all()
+
+
+def test_bounds_enclose_the_placement():
+    x, y, theta = _random_configs(4000, 5)
+    b = placement_bounds(ROBOT, ROUGH, x, y, theta)
+    p = place(ROBOT, ROUGH, x, y, theta)
+    ok = ~np.isnan(b.z[:, 0])
+    assert ok.mean() > 0.5
+    for name in ("z", "roll", "pitch", "pitch_joint", "tilt"):
+        lo, hi = getattr(b, name)[ok, 0], getattr(b, name)[ok, 1]
+        v = getattr(p, name)[ok]
+        assert np.all((lo <= v + 1e-12) & (v <= hi + 1e-12)), name
+    rj = p.roll_joints[ok]
+    assert np.all((b.roll_joints[ok, :, 0] <= rj + 1e-12) & (rj <= b.roll_joints[ok, :, 1] + 1e-12))
+    m = ok & ~np.isnan(b.tipover_margin_min)
+    assert np.all(b.tipover_margin_min[m] <= p.tipover_margin[m])
+    c = ok & ~np.isnan(b.clearance_min)
+    assert np.all(b.clearance_min[c] <= p.clearance[c])
+    assert b.decided.mean() > 0.1
+
+
+@st.composite
+def terrains(draw):
+    seed = draw(st.integers(0, 10_000))
+    rough = draw(st.floats(0.0, 0.15))
+    rocks = draw(st.integers(0, 12))
+    gx = draw(st.floats(-0.9, 0.9))
+    gy = draw(st.floats(-0.9, 0.9))
+    twist = draw(st.floats(-0.6, 0.6))
+    holes = draw(st.booleans())
+    base = synthetic_terrain((48, 48), RES, seed=seed, rocks=rocks, roughness=rough).terrain
+    xs = np.arange(48) * RES
+    z = base.elevation + gx * xs[None, :] + gy * xs[:, None] + twist * (xs[None, :] - 2.4) * (xs[:, None] - 2.4)
+    if holes:
+        rng = np.random.default_rng(seed)
+        z[rng.integers(0, 48, 6), rng.integers(0, 48, 6)] = np.nan
+    return Terrain(z, RES)
+
+
+ROBOTS = st.builds(
+    Robot,
+    mass_height=st.floats(0.1, 0.8),
+    mass_offset=st.floats(-0.2, 0.2),
+    body_clearance=st.floats(-0.1, 0.2),
+    min_tipover_margin=st.floats(0.0, 0.6),
+    roll_joint_limit=st.floats(0.05, 0.6),
+    pitch_joint_limit=st.floats(0.05, 0.8),
+    tilt_limit=st.floats(0.05, 0.9),
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(terrain=terrains(), robot=ROBOTS, seed=st.integers(0, 10_000))
+def test_bounds_never_certify_wrongly(terrain, robot, seed):
+    x, y, theta = _random_configs(300, seed, terrain, margin=0.3)
+    p = place(robot, terrain, x, y, theta)
+    b = placement_bounds(robot, terrain, x, y, theta)
+    assert not np.any(b.certain_valid & ~p.valid)
+    assert not np.any(b.certain_invalid & p.valid)
+    assert not np.any(b.certain_valid & b.certain_invalid)
+    assert np.array_equal(is_valid(robot, terrain, x, y, theta), p.valid)

@@ -8,7 +8,7 @@ with an exact search mode, a physics cross-check and an execution simulator.
 
 from .terrain import Terrain
 from .robot import Robot
-from .placement import Placement, PlacementParams, Reason, is_valid, place
+from .placement import Bounds, Placement, PlacementParams, Reason, is_valid, place, placement_bounds
 from .costmap import CostMap, CostParams, DilatedCost, cost_map, dilate_cost
 from .synthetic import Hill, Rock, Step, SyntheticTerrain, fractal_surface, synthetic_terrain
 from .visibility import Landmark, SensorParams, VisibilityRegion, distance_stack, line_of_sight, sensor_positions, visibility_region, visibility_regions
@@ -28,6 +28,8 @@ __all__ = [
     "Reason",
     "place",
     "is_valid",
+    "Bounds",
+    "placement_bounds",
     "CostParams",
     "CostMap",
     "cost_map",
