@@ -42,6 +42,20 @@ Two methods compute a region, both compiled with numba:
     occludes), where ``exact`` measures it along the segment; the two agree
     for the nearly horizontal lines of sight of a ground robot.
 
+    Unknown terrain cannot be carried by a height field (an infinite height
+    mixed into the interpolation would widen its shadow by a cell at every
+    ring), so a second sweep, run only when the window holds unknown cells,
+    carries the directions from L hidden by unknown terrain as angular
+    intervals; a sensor whose direction falls in one is not in the region.
+    On random fractal terrains with hills and rocks the two methods agree on
+    more than 99.5 % of the cells in range (tests/test_visibility.py), with
+    scattered unknown cells on more than 99 %.
+
+A region stores only the window of the grid that the range can reach;
+``VisibilityRegion.mask`` and ``.distance`` expand it to the full grid on
+first access, and :func:`distance_stack` builds the planner's (n, H, W)
+input directly from the windows.
+
 References
 ----------
 Paper §3.1.2 "Landmark visibility". W. R. Franklin and C. Ray, "Higher isn't
