@@ -1,0 +1,131 @@
+"""The roughnav command line: exit codes, one-line errors, help, plan/check/figures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from roughnav.cli import main
+
+from test_problem import GOOD, MISTAKES, _edit, _write_dem
+
+
+@pytest.fixture
+def problem_file(tmp_path: Path) -> Path:
+    _write_dem(tmp_path)
+    f = tmp_path / "problem.toml"
+    f.write_text(GOOD)
+    return f
+
+
+@pytest.mark.parametrize("command", [[], ["demo"], ["plan"], ["check"], ["figures"]])
+def test_help_has_an_example(command: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(command + ["--help"]) == 0
+    out = capsys.readouterr().out
+    assert "example" in out and "roughnav" in out
+
+
+def test_bad_arguments_exit_2(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["plan"]) == 2
+    assert main(["frobnicate"]) == 2
+    assert main([]) == 2
+
+
+def test_check_good_problem(problem_file: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["check", str(problem_file)]) == 0
+    cap = capsys.readouterr()
+    assert "80 x 60 cells at 0.1 m" in cap.out
+    assert "'mast'" in cap.out and "placement valid" in cap.out
+    assert cap.err == ""  # no progress when stderr is not a terminal
+
+
+@pytest.mark.parametrize("name, edit, key", MISTAKES, ids=[m[0] for m in MISTAKES])
+def test_check_mistake_exits_2_with_one_line(problem_file: Path, name: str, edit: tuple[str, str], key: str,
+                                             capsys: pytest.CaptureFixture[str]) -> None:
+    problem_file.write_text(_edit(GOOD, edit))
+    assert main(["check", str(problem_file)]) == 2
+    cap = capsys.readouterr()
+    lines = cap.err.strip().splitlines()
+    assert len(lines) == 1, cap.err
+    assert lines[0].startswith("roughnav: error: ") and key in lines[0] and str(problem_file) in lines[0]
+    assert "Traceback" not in cap.err and cap.out == ""
+
+
+def test_plan_mistake_exits_2(problem_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    problem_file.write_text(_edit(GOOD, MISTAKES[0][1]))
+    out = tmp_path / "out"
+    assert main(["plan", str(problem_file), "--out", str(out)]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert not (out / "plan.json").exists()
+
+
+def test_debug_shows_traceback(problem_file: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    problem_file.write_text(_edit(GOOD, MISTAKES[0][1]))
+    assert main(["--debug", "check", str(problem_file)]) == 2
+    assert "Traceback" in capsys.readouterr().err
+    assert main(["check", str(problem_file), "--debug"]) == 2
+    assert "Traceback" in capsys.readouterr().err
+
+
+def test_missing_problem_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["check", str(tmp_path / "nope.toml")]) == 2
+    err = capsys.readouterr().err
+    assert "nope.toml" in err and "no such file" in err
+
+
+def test_no_path_exits_1_with_reason(problem_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # no landmark and an uncertainty bound the drift exceeds long before the goal
+    text = GOOD.replace('[[landmarks]]\nname = "mast"\nx_m = 4.0\ny_m = 3.0\nheight_m = 0.8\n', "")
+    text = _edit(text, ("k_m_per_m = 0.05", "k_m_per_m = 0.2"))
+    problem_file.write_text(text)
+    out = tmp_path / "out"
+    assert main(["plan", str(problem_file), "--out", str(out), "--no-figures"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("roughnav: no path: uncertainty")
+    doc = json.loads((out / "plan.json").read_text())
+    assert doc["status"] == "no_path" and doc["reason"] == "uncertainty" and doc["path"] is None
+
+
+def test_plan_and_figures(problem_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "out"
+    code = main(["plan", str(problem_file), "--out", str(out), "--no-timings"])
+    cap = capsys.readouterr()
+    assert code == 0, cap.err
+    for name in ("plan.json", "path.csv", "trajectory.csv", "plan.geojson", "terrain.png", "costmap.png"):
+        assert (out / name).is_file(), name
+    first = (out / "plan.json").read_bytes()
+    doc = json.loads(first)
+    assert doc["status"] == "planned" and "timings" not in doc
+    # same input, same bytes
+    assert main(["plan", str(problem_file), "--out", str(out), "--no-timings", "--no-figures"]) == 0
+    assert (out / "plan.json").read_bytes() == first
+    (out / "path.png").unlink(missing_ok=True)
+    (out / "terrain.png").unlink()
+    assert main(["figures", str(out)]) == 0
+    assert (out / "terrain.png").is_file()
+    capsys.readouterr()
+    assert main(["plan", str(problem_file), "--out", str(out), "--json", "--no-figures"]) == 0
+    assert json.loads(capsys.readouterr().out)["schema"] == "roughnav.plan/1"
+
+
+def test_figures_needs_a_plan(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["figures", str(tmp_path)]) == 2
+    assert "plan.json" in capsys.readouterr().err
+
+
+def test_figures_detects_a_changed_terrain(problem_file: Path, tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    from roughnav import io as rio
+    from roughnav.errors import NoPathError
+    from roughnav.problem import Problem
+
+    out = tmp_path / "out"
+    out.mkdir()
+    problem = Problem.load(problem_file)
+    rio.write_json(out / "plan.json", rio.failure_document(problem, NoPathError("x", reason="blocked")))
+    np.save(problem_file.parent / "dem.npy", np.zeros((60, 80)))
+    assert main(["figures", str(out)]) == 2
+    assert "sha256" in capsys.readouterr().err

@@ -1,0 +1,248 @@
+"""Problem files: reading, checking, error messages, the resolved dictionary."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import pickle
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from roughnav.costmap import CostParams
+from roughnav.lattice import LatticeParams
+from roughnav.problem import TABLES, PlannerSettings, Problem, ProblemError
+from roughnav.robot import Robot
+from roughnav.uncertainty import UncertaintyParams
+from roughnav.visibility import SensorParams
+
+GOOD = """
+name = "small"
+[terrain]
+source = "dem.npy"
+resolution_m = 0.1
+
+[[landmarks]]
+name = "mast"
+x_m = 4.0
+y_m = 3.0
+height_m = 0.8
+
+[sensor]
+d_max_m = 4.0
+
+[cost]
+slope_max_deg = 25.0
+
+[uncertainty]
+k_m_per_m = 0.05
+max_m = 1.0
+goal_max_m = 0.6
+floor_m = 0.1
+
+[lattice]
+spot_turn_angle_deg = 30.0
+
+[robot]
+track_m = 0.8
+
+[start]
+x_m = 1.5
+y_m = 1.5
+theta_deg = 0.0
+
+[goal]
+x_m = 6.5
+y_m = 4.5
+theta_deg = 90.0
+
+[planner]
+mode = "exact"
+"""
+
+#: (name, edit of GOOD (old, new) or a full replacement, the key the one-line error must name)
+MISTAKES = [
+    ("unknown key", ("slope_max_deg = 25.0", "slope_max = 25.0"), "slope_max"),
+    ("angle out of range", ("slope_max_deg = 25.0", "slope_max_deg = 95.0"), "slope_max_deg"),
+    ("wrong type", ("d_max_m = 4.0", 'd_max_m = "far"'), "d_max_m"),
+    ("negative drift", ("k_m_per_m = 0.05", "k_m_per_m = -0.05"), "k_m_per_m"),
+    ("goal_max > max", ("goal_max_m = 0.6", "goal_max_m = 1.5"), "goal_max_m"),
+    ("d_min > d_max", ("d_max_m = 4.0", "d_max_m = 4.0\nd_min_m = 5.0"), "d_min_m"),
+    ("robot inconsistency", ("track_m = 0.8", "track_m = 0.3"), "track_m"),
+    ("start off the map", ("x_m = 1.5", "x_m = 100.0"), "x_m"),
+    ("landmark off the map", ("x_m = 4.0", "x_m = -4.0"), "x_m"),
+    ("unknown table", ("[lattice]", "[latice]"), "latice"),
+    ("unknown mode", ('mode = "exact"', 'mode = "fast"'), "mode"),
+    ("missing terrain file", ('source = "dem.npy"', 'source = "missing.npy"'), "source"),
+    ("unknown builtin", ('source = "dem.npy"', 'source = "builtin:two_landmark"'), "source"),
+    ("missing resolution", ("resolution_m = 0.1\n", ""), "resolution_m"),
+    ("zero resolution", ("resolution_m = 0.1", "resolution_m = 0.0"), "resolution_m"),
+    ("integer expected", ("spot_turn_angle_deg = 30.0", "heading_bins = 7.5"), "heading_bins"),
+    ("bool expected", ("spot_turn_angle_deg = 30.0", 'backward = "yes"'), "backward"),
+    ("start equals goal", ("x_m = 6.5\ny_m = 4.5", "x_m = 1.5\ny_m = 1.5"), "x_m"),
+    ("z and height", ("height_m = 0.8", "height_m = 0.8\nz_m = 2.0"), "height_m"),
+    ("duplicate landmark", ('name = "mast"\nx_m = 4.0\ny_m = 3.0\nheight_m = 0.8',
+                            'name = "mast"\nx_m = 4.0\ny_m = 3.0\n[[landmarks]]\nname = "mast"\nx_m = 5.0\ny_m = 3.0'),
+     "name"),
+    ("landmarks not an array", ("[[landmarks]]", "[landmarks]"), "landmarks"),
+    ("nan value", ("k_m_per_m = 0.05", "k_m_per_m = nan"), "k_m_per_m"),
+    ("inf value", ("track_m = 0.8", "track_m = inf"), "track_m"),
+    ("crop outside", ("resolution_m = 0.1", "resolution_m = 0.1\ncrop_m = [50.0, 60.0, 50.0, 60.0]"), "crop_m"),
+    ("crop wrong length", ("resolution_m = 0.1", "resolution_m = 0.1\ncrop_m = [0.0, 1.0]"), "crop_m"),
+    ("pose missing x", ("[start]\nx_m = 1.5\n", "[start]\n"), "x_m"),
+    ("theta in radians key", ("theta_deg = 90.0", "theta = 1.57"), "theta"),
+]
+
+
+def _write_dem(d: Path) -> None:
+    h, w = 60, 80
+    yy, xx = np.mgrid[0:h, 0:w] * 0.1
+    np.save(d / "dem.npy", 0.3 * np.exp(-((xx - 4.0) ** 2 + (yy - 3.0) ** 2) / 0.72))
+
+
+def _edit(text: str, edit: tuple[str, str]) -> str:
+    old, new = edit
+    assert old in text, old
+    return text.replace(old, new, 1)
+
+
+@pytest.fixture
+def problem_dir(tmp_path: Path) -> Path:
+    _write_dem(tmp_path)
+    (tmp_path / "problem.toml").write_text(GOOD)
+    return tmp_path
+
+
+def test_good_problem_loads(problem_dir: Path) -> None:
+    p = Problem.load(problem_dir / "problem.toml")
+    assert p.terrain.shape == (60, 80)
+    assert p.terrain.resolution == 0.1
+    assert math.isclose(p.cost.slope_max, math.radians(25.0), rel_tol=1e-12)
+    assert math.isclose(p.q_goal[2], math.pi / 2, rel_tol=1e-12)
+    assert math.isclose(p.lattice.spot_turn_angle, math.radians(30.0), rel_tol=1e-12)
+    assert p.uncertainty == UncertaintyParams(k=0.05, max=1.0, goal_max=0.6, floor=0.1)
+    assert p.sensor == SensorParams(d_max=4.0)
+    assert p.robot == Robot()
+    assert [lm.name for lm in p.landmarks] == ["mast"]
+    assert p.planner == PlannerSettings(mode="exact")
+    assert p.terrain_spec.path == str((problem_dir / "dem.npy").resolve())
+
+
+@pytest.mark.parametrize("name, edit, key", MISTAKES, ids=[m[0] for m in MISTAKES])
+def test_mistakes_name_file_table_and_key(problem_dir: Path, name: str, edit: tuple[str, str], key: str) -> None:
+    f = problem_dir / "problem.toml"
+    f.write_text(_edit(GOOD, edit))
+    with pytest.raises(ProblemError) as info:
+        Problem.load(f)
+    err = info.value
+    assert isinstance(err, ValueError)
+    assert err.key == key
+    text = str(err)
+    assert str(f) in text and key in text
+    assert "\n" not in text
+
+
+def test_at_least_fifteen_distinct_mistakes() -> None:
+    assert len({m[0] for m in MISTAKES}) >= 15
+
+
+def test_unknown_key_suggests(problem_dir: Path) -> None:
+    f = problem_dir / "problem.toml"
+    f.write_text(_edit(GOOD, ("slope_max_deg = 25.0", "slope_max = 25.0")))
+    with pytest.raises(ProblemError, match="did you mean 'slope_max_deg'"):
+        Problem.load(f)
+
+
+def test_value_and_expectation_in_message(problem_dir: Path) -> None:
+    f = problem_dir / "problem.toml"
+    f.write_text(_edit(GOOD, ("slope_max_deg = 25.0", "slope_max_deg = 95.0")))
+    with pytest.raises(ProblemError) as info:
+        Problem.load(f)
+    assert info.value.table == "cost"
+    assert info.value.value == 95.0
+    assert "[cost] slope_max_deg = 95.0" in str(info.value)
+    assert "expected an angle in (0, 90) degrees" in str(info.value)
+
+
+def test_toml_syntax_error_and_missing_file(tmp_path: Path) -> None:
+    f = tmp_path / "bad.toml"
+    f.write_text("[terrain\nsource = 1\n")
+    with pytest.raises(ProblemError, match="TOML syntax error"):
+        Problem.load(f)
+    with pytest.raises(ProblemError, match="no such file"):
+        Problem.load(tmp_path / "nope.toml")
+    with pytest.raises(ProblemError, match="missing table \\[terrain\\]"):
+        Problem.from_dict({"start": {"x_m": 0.0, "y_m": 0.0}}, tmp_path)
+
+
+def test_error_pickles() -> None:
+    e = ProblemError("bad", file="f.toml", table="cost", key="r_cd_m", value=-1.0, expected="a number > 0 m")
+    e2 = pickle.loads(pickle.dumps(e))
+    assert str(e2) == str(e) and e2.key == "r_cd_m"
+
+
+def test_to_dict_round_trip(problem_dir: Path) -> None:
+    p = Problem.load(problem_dir / "problem.toml")
+    d = p.to_dict()
+    assert list(d) == ["name", "description", "terrain", "robot", "landmarks", "sensor", "cost", "uncertainty",
+                       "lattice", "start", "goal", "planner"]
+    # every parameter, defaults included
+    for table, keys in TABLES.items():
+        if table in ("", "landmarks", "terrain"):
+            continue
+        assert set(d[table]) == {k.name for k in keys}, table
+    q = Problem.from_dict(d, problem_dir)
+    assert q.robot == p.robot and q.sensor == p.sensor and q.uncertainty == p.uncertainty
+    assert q.landmarks == p.landmarks and q.planner == p.planner
+    for a, b in zip(dataclasses.astuple(q.cost), dataclasses.astuple(p.cost)):
+        assert math.isclose(a, b, rel_tol=1e-12)
+    assert np.allclose(q.q_goal, p.q_goal, rtol=0, atol=1e-12)
+    assert np.array_equal(q.terrain.elevation, p.terrain.elevation)
+
+
+@pytest.mark.parametrize("cls, table", [(Robot, "robot"), (CostParams, "cost"), (SensorParams, "sensor"),
+                                        (UncertaintyParams, "uncertainty"), (LatticeParams, "lattice"),
+                                        (PlannerSettings, "planner")])
+def test_tables_cover_every_field(cls: type, table: str) -> None:
+    fields = {f.name for f in dataclasses.fields(cls)}
+    mapped = {k.field.split("[")[0] for k in TABLES[table]}
+    assert fields == mapped
+
+
+def test_units_in_key_names() -> None:
+    for table, keys in TABLES.items():
+        for k in keys:
+            if k.unit == "m":
+                assert k.name.endswith("_m"), k.name
+            if k.unit == "deg":
+                assert k.name.endswith("_deg") and math.isclose(k.scale, math.pi / 180), k.name
+
+
+def test_crop_resample_origin(problem_dir: Path) -> None:
+    f = problem_dir / "problem.toml"
+    f.write_text(_edit(GOOD, ("resolution_m = 0.1", "resolution_m = 0.1\norigin_m = [100.0, 200.0]\n"
+                              "crop_m = [100.5, 107.5, 200.5, 205.5]\nresample_m = 0.2")))
+    text = f.read_text()
+    for old, new in (("x_m = 1.5\ny_m = 1.5", "x_m = 101.5\ny_m = 201.5"), ("x_m = 6.5\ny_m = 4.5", "x_m = 106.5\ny_m = 204.5"),
+                     ("x_m = 4.0\ny_m = 3.0", "x_m = 104.0\ny_m = 203.0")):
+        text = text.replace(old, new)
+    f.write_text(text)
+    p = Problem.load(f)
+    assert p.terrain.resolution == 0.2
+    assert p.terrain.origin == pytest.approx((100.5, 200.5))
+    assert p.terrain.shape == (26, 36)
+
+
+def test_builtin_terrain_and_example(tmp_path: Path) -> None:
+    root = Path(__file__).resolve().parents[1]
+    p = Problem.load(root / "examples" / "two-landmarks" / "problem.toml")
+    from roughnav.builtin import two_landmarks
+
+    ex = two_landmarks()
+    assert np.array_equal(p.terrain.elevation, ex.terrain.elevation)
+    for a, b in zip(p.landmarks, ex.landmarks):
+        assert a.name == b.name
+        assert a.position(p.terrain) == pytest.approx(b.position(ex.terrain), abs=1e-9)
+    assert p.sensor == ex.sensor and p.uncertainty == ex.uncertainty
+    assert p.q_start == pytest.approx(ex.start) and p.q_goal == pytest.approx(ex.goal)
