@@ -14,7 +14,9 @@ process, interleaved:
 
 The issue's target: ``sweep`` on 1024² within 3x of GDAL (goal 2x). The cost
 map (the fitted planes that place the sensors) is computed once outside the
-timing; it is an input of the region.
+timing; it is an input of the region. Like GDAL's output, a region holds the
+window of its range; the "full-grid distance" column adds building the
+(H, W) distance layer from it.
 """
 
 from __future__ import annotations
@@ -75,7 +77,7 @@ def _xrspatial_case(terrain, xl: float, yl: float):
 
 def main(quick: bool = False) -> str:
     sizes = [256] if quick else [256, 512, 1024]
-    repeats = 2 if quick else 7
+    repeats = 2 if quick else 15
     sensor = SensorParams(h_s=H_S, d_min=1.0, d_max=D_MAX_CELLS * RES, margin=0.3)
     rows = []
     rows_xrs = []
@@ -86,16 +88,19 @@ def main(quick: bool = False) -> str:
         lm = Landmark(c, c, name="centre", height=LANDMARK_HEIGHT)
         cases = {
             "sweep": lambda: visibility_region(t, cm, lm, sensor, "sweep"),
+            "sweep_full": lambda: visibility_region(t, cm, lm, sensor, "sweep").distance,
             "exact": lambda: visibility_region(t, cm, lm, sensor, "exact"),
         }
         gd = _gdal_case(t, c, c, sensor.d_max)
         if gd is not None:
             cases["gdal"] = gd
         times = interleaved(cases, repeats=repeats)
-        row = {"grid": f"{n}²", "sweep [s]": times["sweep"], "exact [s]": times["exact"]}
+        row = {"grid": f"{n}²", "sweep [s]": times["sweep"], "sweep + full-grid distance [s]": times["sweep_full"],
+               "exact [s]": times["exact"]}
         if gd is not None:
             row["GDAL ViewshedGenerate [s]"] = times["gdal"]
             row["sweep / GDAL"] = times["sweep"] / times["gdal"]
+            row["sweep + full grid / GDAL"] = times["sweep_full"] / times["gdal"]
             row["exact / GDAL"] = times["exact"] / times["gdal"]
         else:
             row["GDAL ViewshedGenerate [s]"] = "not installed"
@@ -108,7 +113,8 @@ def main(quick: bool = False) -> str:
     out = table(
         f"Visibility region (d_max = {D_MAX_CELLS} cells) vs GDAL ViewshedGenerate (same radius), median of interleaved runs",
         rows,
-        ["grid", "sweep [s]", "exact [s]", "GDAL ViewshedGenerate [s]", "sweep / GDAL", "exact / GDAL"],
+        ["grid", "sweep [s]", "sweep + full-grid distance [s]", "exact [s]", "GDAL ViewshedGenerate [s]",
+         "sweep / GDAL", "sweep + full grid / GDAL", "exact / GDAL"],
     )
     if rows_xrs:
         out += "\n" + table(
