@@ -86,31 +86,58 @@ def _plotting() -> Any:
 # ---------------------------------------------------------------------- demo
 
 
-def _cmd_demo(args: argparse.Namespace, progress: _Progress) -> int:
+def _demo_problem() -> tuple[Any, Any]:
+    """The built-in example as a :class:`~roughnav.problem.Problem` (same as examples/two-landmarks)."""
     from .builtin import two_landmarks
-    from .costmap import cost_map
+    from .problem import PlannerSettings, Problem, TerrainSpec
+    from .robot import Robot
+
+    ex = two_landmarks()
+    problem = Problem(ex.terrain, getattr(ex, "robot", None) or Robot(), ex.landmarks, ex.start, ex.goal,
+                      cost=ex.cost, sensor=ex.sensor, uncertainty=ex.uncertainty, planner=PlannerSettings(),
+                      terrain_spec=TerrainSpec("builtin:two_landmarks"), source="builtin:two_landmarks",
+                      name="two-landmarks (roughnav demo)", description=ex.description)
+    return ex, problem
+
+
+def _cmd_demo(args: argparse.Namespace, progress: _Progress) -> int:
+    import numpy as np
+
+    from . import io as rio
     from .errors import NoPathError
     from .pathplan import plan_path
-    from .visibility import visibility_regions
 
     out = FsPath(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    plotting = _plotting()
     written: list[str] = []
 
     progress.stage("building the built-in example two_landmarks")
-    ex = two_landmarks()
-    terrain = ex.terrain
-    t0 = time.perf_counter()
-    progress.stage("cost map")
-    cmap = cost_map(terrain, ex.cost)
-    t_cost = time.perf_counter() - t0
-    progress.stage("visibility regions")
-    t0 = time.perf_counter()
-    regions = visibility_regions(terrain, cmap, ex.landmarks, ex.sensor)
-    t_vis = time.perf_counter() - t0
+    ex, problem = _demo_problem()
+    terrain = problem.terrain
 
-    progress.stage("path planning without landmarks (dead reckoning only)")
+    progress.stage("planning with the landmarks: cost map, visibility regions, path, trajectory")
+    result = None
+    failure: NoPathError | None = None
+    try:
+        result = _run_plan(problem)
+    except NoPathError as exc:
+        failure = exc
+    if result is not None:
+        cmap, regions, path, aware = result.costmap, result.regions, result.path, result.wavefront
+    else:  # the trajectory failed (or worse): keep the path-planning figures
+        from .costmap import cost_map
+        from .visibility import visibility_regions
+
+        cmap = cost_map(terrain, problem.cost)
+        regions = tuple(visibility_regions(terrain, cmap, problem.landmarks, problem.sensor))
+        try:
+            path = plan_path(terrain, ex.start, ex.goal, ex.landmarks, costmap=cmap, regions=regions,
+                             sensor=ex.sensor, uncertainty=ex.uncertainty)
+        except NoPathError:
+            path = None
+        aware = _aware_wavefront(terrain, cmap, regions, ex)
+
+    progress.stage("path planning without the landmarks (dead reckoning only, paper Fig. 6-b)")
     t0 = time.perf_counter()
     blind_error: NoPathError | None = None
     blind_path = None
@@ -121,53 +148,57 @@ def _cmd_demo(args: argparse.Namespace, progress: _Progress) -> int:
         blind_error = exc
     t_blind = time.perf_counter() - t0
 
-    progress.stage("path planning with the landmarks")
-    t0 = time.perf_counter()
-    aware_error: NoPathError | None = None
-    path = None
-    aware = None
-    try:
-        path = plan_path(terrain, ex.start, ex.goal, ex.landmarks, costmap=cmap, regions=regions,
-                         sensor=ex.sensor, uncertainty=ex.uncertainty)
-    except NoPathError as exc:
-        aware_error = exc
-    t_aware = time.perf_counter() - t0
-    aware = _aware_wavefront(terrain, cmap, regions, ex)
-
+    if result is not None:
+        progress.stage(f"writing {out}/")
+        written += rio.write_outputs(out, problem, result, timings=True)
+    elif failure is not None:
+        rio.write_json(out / "plan.json", rio.failure_document(problem, failure))
+        written.append("plan.json")
     progress.stage("figures")
-    _figure(out, "terrain.png", written, lambda p: plotting.plot_terrain(terrain, p, title="Built-in example: terrain"))
-    _figure(out, "costmap.png", written, lambda p: plotting.plot_cost_map(cmap, terrain, p))
-    for name, draw in _optional_path_figures(plotting, terrain, cmap, regions, ex, blind_error, path, aware):
-        _figure(out, name, written, draw)
+    plotting = _plotting()
+    written += _plan_figures(out, problem, cmap, regions, path, result.trajectory if result is not None else None)
+    blind_wf = getattr(blind_error, "wavefront", None)
+    if blind_wf is not None and aware is not None and hasattr(plotting, "plot_wavefronts"):
+        _figure(out, "wavefronts.png", written, lambda p: plotting.plot_wavefronts(
+            blind_wf, aware, terrain, p, regions=regions, start=ex.start, goal=ex.goal, uncertainty=ex.uncertainty))
 
+    u = problem.uncertainty
     lines = [
         f"roughnav demo: {ex.description}",
         f"  terrain      {terrain.shape[1]} x {terrain.shape[0]} cells at {terrain.resolution:g} m "
         f"({terrain.size[0]:g} m x {terrain.size[1]:g} m)",
         f"  start/goal   ({ex.start[0]:g}, {ex.start[1]:g}) -> ({ex.goal[0]:g}, {ex.goal[1]:g}) m, "
         f"{math.dist(ex.start[:2], ex.goal[:2]):.1f} m apart",
-        f"  uncertainty  k = {ex.uncertainty.k:g} m/m, I_max = {ex.uncertainty.max:g} m, "
-        f"I_goal_max = {ex.uncertainty.goal_max:g} m",
-        f"  cost map     {100.0 * float(cmap.traversable.mean()):.0f} % of the cells traversable ({t_cost:.2f} s)",
+        f"  uncertainty  k = {u.k:g} m/m, I_max = {u.max:g} m, I_goal_max = {u.goal_max:g} m",
+        f"  cost map     {100.0 * float(cmap.traversable.mean()):.0f} % of the cells traversable",
     ]
-    for lm, reg in zip(ex.landmarks, regions):
+    for lm, reg in zip(problem.landmarks, regions):
         lines.append(f"  landmark     {lm.name!r} at ({lm.x:.1f}, {lm.y:.1f}) m: visible from "
-                     f"{int(reg.mask.sum())} cells ({t_vis:.2f} s for all)")
+                     f"{int(reg.mask.sum())} cells")
     if blind_error is not None:
-        lines.append(f"  no landmarks FAILS ({blind_error.reason}): best goal uncertainty "
-                     f"{blind_error.best_goal_uncertainty:g} m, {blind_error.expanded} labels expanded ({t_blind:.2f} s)")
+        best = blind_error.best_goal_uncertainty
+        lines.append(f"  no landmarks NO PATH ({blind_error.reason}): "
+                     + (f"best goal uncertainty {best:.3f} m" if math.isfinite(best)
+                        else "the wavefront never reaches the goal within I_max")
+                     + f", {blind_error.expanded} labels expanded ({t_blind:.2f} s)")
     elif blind_path is not None:
         lines.append(f"  no landmarks path found, goal uncertainty {blind_path.goal_uncertainty:.3f} m")
     if path is not None:
         kinds = " | ".join(", ".join(sorted(p.landmarks)) or "dead reckoning" for p in path.portions)
         lines.append(f"  landmarks    path of {len(path)} cells, {path.length:.1f} m, Π = {path.total_potential:.1f} m, "
-                     f"goal uncertainty {path.goal_uncertainty:.3f} m ({t_aware:.2f} s)")
+                     f"goal uncertainty {path.goal_uncertainty:.3f} m")
         lines.append(f"  portions     {kinds}")
-    elif aware_error is not None:
-        lines.append(f"  landmarks    FAILS ({aware_error.reason}): {aware_error}")
-    lines.append(f"  figures      {out}/: {', '.join(written)}")
+    if result is not None:
+        tr = result.trajectory
+        n_valid = int(np.count_nonzero(np.asarray(tr.placement.valid)))
+        lines.append(f"  trajectory   {len(tr)} configurations, {tr.distance_travelled:.1f} m driven, "
+                     f"cost {tr.cost:.1f} m, {n_valid} of {len(tr)} placements valid")
+        lines.append("  timings      " + ", ".join(f"{k} {v:.2f} s" for k, v in result.timings.items()))
+    elif failure is not None:
+        lines.append(f"  plan         NO PATH: {_no_path_text(failure)}: {_one_line(str(failure))}")
+    lines.append(f"  wrote        {out}/: {', '.join(written)}")
     print("\n".join(lines))
-    return EXIT_OK if path is not None else EXIT_NO_PATH
+    return EXIT_OK if result is not None else EXIT_NO_PATH
 
 
 def _aware_wavefront(terrain: Any, cmap: Any, regions: Any, ex: Any) -> Any:
@@ -179,25 +210,6 @@ def _aware_wavefront(terrain: Any, cmap: Any, regions: Any, ex: Any) -> Any:
     return propagate(cmap.cost, terrain.resolution, cells[0], cells[1], distances=distance_stack(regions),
                      d_max=ex.sensor.d_max, uncertainty=ex.uncertainty, mode="exact", heuristic=True,
                      origin=terrain.origin, landmark_names=[lm.name for lm in ex.landmarks])
-
-
-def _optional_path_figures(plotting: Any, terrain: Any, cmap: Any, regions: Any, ex: Any, blind_error: Any,
-                           path: Any, aware: Any) -> list[tuple[str, Callable[[FsPath], None]]]:
-    """The visibility, wavefront and path figures (paper Figs. 4, 6 and 8), as far as the plotting package has them."""
-    figs: list[tuple[str, Callable[[FsPath], None]]] = []
-    if hasattr(plotting, "plot_visibility_regions"):
-        figs.append(("visibility.png", lambda p: plotting.plot_visibility_regions(terrain, regions, p)))
-    blind_wf = getattr(blind_error, "wavefront", None)
-    if blind_wf is not None and aware is not None and hasattr(plotting, "plot_wavefronts"):
-        figs.append(("wavefronts.png", lambda p: plotting.plot_wavefronts(
-            blind_wf, aware, terrain, p, regions=regions, start=ex.start, goal=ex.goal, uncertainty=ex.uncertainty)))
-    if path is not None and hasattr(plotting, "plot_path"):
-        figs.append(("path.png", lambda p: plotting.plot_path(path, terrain, regions, p, start=ex.start, goal=ex.goal)))
-    if path is not None and hasattr(plotting, "plot_path_uncertainty"):
-        names = [r.landmark.name for r in regions]
-        figs.append(("path_uncertainty.png", lambda p: plotting.plot_path_uncertainty(
-            path, ex.uncertainty, p, landmark_names=names)))
-    return figs
 
 
 # ---------------------------------------------------------------------- plan / check / figures
