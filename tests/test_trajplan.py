@@ -10,7 +10,6 @@ import scipy.sparse
 from scipy.sparse.csgraph import dijkstra
 
 from roughnav import Terrain
-from roughnav import placement as placement_module
 from roughnav.builtin import two_landmarks
 from roughnav.costmap import CostParams, cost_map
 from roughnav.errors import NoPathError
@@ -25,7 +24,7 @@ from roughnav.uncertainty import UncertaintyParams
 from roughnav.visibility import Landmark, SensorParams, line_of_sight
 
 ROBOT = Robot()
-LATTICE = LatticeParams(bounds_precheck=hasattr(placement_module, "placement_bounds"))
+LATTICE = LatticeParams()
 
 
 # ---------------------------------------------------------------------- problem builders
@@ -186,7 +185,7 @@ def test_contract_rough_terrain_dead_reckoning(mode):
     check_contract(syn.terrain, p.costmap, p.path, p.trajectory, q0, q1, (), SensorParams(), LATTICE)
 
 
-@pytest.mark.parametrize("params", [LATTICE, LatticeParams(bounds_precheck=LATTICE.bounds_precheck, backward=False,
+@pytest.mark.parametrize("params", [LATTICE, LatticeParams(backward=False,
                                                            spot_turn=False, goal_tolerance=(0.3, 0.3, 0.4))])
 def test_contract_landmark_behind_a_ridge(params):
     t, post, sensor = ridge_problem()
@@ -260,7 +259,7 @@ def test_blocked_portion_is_retried_then_raises():
     z[:, 45:56] = 0.6  # a wall with no gap
     t = Terrain(z, 0.1)
     path = polyline_path(t, [(1.5, 3.0), (5.0, 3.0), (8.5, 3.0)], 0.3, [(0, 35, ()), (35, None, ())])
-    params = LatticeParams(bounds_precheck=LATTICE.bounds_precheck, max_expansions=300)
+    params = LatticeParams(max_expansions=300)
     with pytest.raises(NoPathError, match="portion 0 .* wider") as err:
         plan_trajectory(t, cost_map(t, CostParams()), ROBOT, path, (1.5, 3.0, 0.0), (8.5, 3.0, 0.0), (), params=params)
     assert err.value.reason == "trajectory" and err.value.portion == 0 and err.value.expanded >= 300

@@ -149,7 +149,10 @@ class PortionStats:
         Fraction of the portion's arc samples from which its landmark was
         hidden (penalised); 0 in dead-reckoning portions.
     placements : int
-        Exact placements computed by the search.
+        Configurations placed with :func:`~roughnav.placement.place` (those
+        whose sensor pose was needed).
+    validity_checks : int
+        Configurations checked with :func:`~roughnav.placement.is_valid`.
     """
 
     landmarks: frozenset[str]
@@ -160,6 +163,7 @@ class PortionStats:
     cost: float
     hidden_fraction: float
     placements: int
+    validity_checks: int
 
 
 @dataclass(frozen=True, eq=False)
@@ -449,6 +453,7 @@ class _Context:
     limits: tuple[float, float, float, float]
     landmarks: dict[str, NDArray[np.float64]]  # name -> (3,) position
     placements: int = 0
+    checks: int = 0
     calls: int = 0
 
     def place(self, x: NDArray[np.float64], y: NDArray[np.float64], th: NDArray[np.float64]) -> Any:
@@ -467,30 +472,31 @@ class _Placed:
 
 
 def _check_samples(ctx: _Context, x, y, th, need_sensor: NDArray[np.bool_]) -> _Placed:
-    """Validity of flat samples: the conservative bounds first, the exact placement where needed.
+    """Validity of flat samples, with the sensor pose of those marked in ``need_sensor``.
 
-    ``need_sensor`` marks the samples whose sensor pose is wanted (visibility);
-    they are always placed exactly (unless certainly invalid).
+    Samples whose sensor pose is wanted (visibility) are placed exactly with
+    :func:`~roughnav.placement.place`; the others go through
+    :func:`~roughnav.placement.is_valid` (the conservative bounds first when
+    ``bounds_precheck``, the exact placement where they don't decide).
     """
     n = x.shape[0]
     valid = np.zeros(n, dtype=bool)
     sensor = np.full((n, 3), np.nan)
     axes = np.full((n, 3, 3), np.nan)
-    if n == 0:
-        return _Placed(valid, sensor, axes)
-    todo = np.ones(n, dtype=bool)
-    if ctx.params.bounds_precheck:
-        b = _placement_module().placement_bounds(ctx.robot, ctx.terrain, x, y, th)
-        bad = np.asarray(b.certain_invalid, dtype=bool).reshape(-1)
-        good = np.asarray(b.certain_valid, dtype=bool).reshape(-1)
-        valid[good] = True
-        todo = ~bad & (~good | need_sensor)
-    if todo.any():
-        idx = np.flatnonzero(todo)
+    pm = _placement_module()
+    if need_sensor.any():
+        idx = np.flatnonzero(need_sensor)
         pl = ctx.place(x[idx], y[idx], th[idx])
         valid[idx] = np.asarray(pl.valid, dtype=bool).reshape(-1)
         sensor[idx] = np.asarray(pl.sensor, dtype=np.float64).reshape(-1, 3)
         axes[idx] = np.asarray(pl.sensor_axes, dtype=np.float64).reshape(-1, 3, 3)
+    rest = ~need_sensor
+    if rest.any():
+        idx = np.flatnonzero(rest)
+        ctx.checks += int(idx.size)
+        ctx.calls += 1
+        valid[idx] = np.asarray(pm.is_valid(ctx.robot, ctx.terrain, x[idx], y[idx], th[idx],
+                                            use_bounds=ctx.params.bounds_precheck), dtype=bool).reshape(-1)
     return _Placed(valid, sensor, axes)
 
 
@@ -1079,7 +1085,7 @@ def _plan_trajectory(terrain: Terrain, costmap: Any, robot: Any, path: Any, qs: 
             target = (float(path.x[e]), float(path.y[e]), _end_heading(path, e, terrain.resolution))
             tol, end_xy = params.portion_tolerance, (target[0], target[1])
         t0 = time.perf_counter()
-        placed0 = ctx.placements
+        placed0, checked0 = ctx.placements, ctx.checks
         expansions = 0
         result = None
         why = ""
@@ -1103,7 +1109,8 @@ def _plan_trajectory(terrain: Terrain, costmap: Any, robot: Any, path: Any, qs: 
         areas.append(area)
         hid = float(result.hidden.mean()) if result.hidden.size else 0.0
         stats.append(PortionStats(frozenset(names), expansions, time.perf_counter() - t0, area.cells, attempt,
-                                  float(result.cost.sum()), hid, ctx.placements - placed0))
+                                  float(result.cost.sum()), hid, ctx.placements - placed0,
+                                  ctx.checks - checked0))
         pieces.append(result)
         q = (float(result.x[-1]), float(result.y[-1]), float(result.th[-1]))
     return _assemble(ctx, pieces, stats, areas, path)
