@@ -326,6 +326,9 @@ def _plan_figures(out: FsPath, problem: Any, cmap: Any, regions: Any, path: Any,
     if trajectory is not None and hasattr(plotting, "plot_trajectory"):
         _figure(out, "trajectory.png", written, lambda p: plotting.plot_trajectory(
             trajectory, terrain, p, path=path, regions=regions))
+    if trajectory is not None and getattr(trajectory, "areas", ()) and hasattr(plotting, "plot_planning_areas"):
+        _figure(out, "planning_areas.png", written, lambda p: plotting.plot_planning_areas(
+            trajectory, terrain, p, path=path))
     return written
 
 
@@ -386,14 +389,37 @@ def _cmd_figures(args: argparse.Namespace, progress: _Progress) -> int:
 
     out = FsPath(args.dir)
     doc = rio.read_plan(out)
-    problem, cmap, regions, path = _rebuild(doc, out, progress)
-    written = _plan_figures(out, problem, cmap, regions, path, None)
+    problem, cmap, regions, path, trajectory = _rebuild(doc, out, progress)
+    written = _plan_figures(out, problem, cmap, regions, path, trajectory)
     print(f"roughnav figures: redrew {out}/: {', '.join(written)}")
     return EXIT_OK
 
 
-def _rebuild(doc: dict[str, Any], out: FsPath, progress: _Progress) -> tuple[Any, Any, Any, Any]:
-    """The problem, cost map, regions and path of a ``plan.json`` document."""
+def _portion_stats(cls: Any, portion: dict[str, Any]) -> Any:
+    """A PortionStats from a plan.json portion (wall time 0: timings are not kept per portion)."""
+    import dataclasses
+
+    t = portion["trajectory"]
+    kwargs: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        if f.name == "landmarks":
+            kwargs[f.name] = frozenset(portion["landmarks"])
+        elif f.name == "time":
+            kwargs[f.name] = 0.0
+        elif f.name in t or f"{f.name}_m" in t:
+            v = t.get(f.name, t.get(f"{f.name}_m"))
+            kwargs[f.name] = 0.0 if v is None else v
+        elif f.default is dataclasses.MISSING:
+            kwargs[f.name] = 0
+    return cls(**kwargs)
+
+
+def _rebuild(doc: dict[str, Any], out: FsPath, progress: _Progress) -> tuple[Any, Any, Any, Any, Any]:
+    """The problem, cost map, regions, path and trajectory of a ``plan.json`` document.
+
+    The trajectory's configurations are re-placed exactly (its planning
+    areas are not stored, so that figure is not redrawn).
+    """
     import copy
 
     import numpy as np
@@ -429,7 +455,25 @@ def _rebuild(doc: dict[str, Any], out: FsPath, progress: _Progress) -> tuple[Any
             total_potential=float(pd["total_potential_m"]), goal_uncertainty=float(pd["goal_uncertainty_m"]),
             resolution=problem.terrain.resolution,
         )
-    return problem, cmap, regions, path
+    trajectory = None
+    td = doc.get("trajectory")
+    if td:
+        from .placement import place
+        from .trajplan import PortionStats, Trajectory
+
+        g = lambda key, src=td: np.array([np.nan if v is None else v for v in src[key]], dtype=np.float64)  # noqa: E731
+        arcs = td["arcs"]
+        x, y, th = g("x_m"), g("y_m"), g("theta_rad")
+        stats = tuple(_portion_stats(PortionStats, p) for p in doc["portions"] if p.get("trajectory"))
+        trajectory = Trajectory(
+            x=x, y=y, theta=th, placement=place(problem.robot, problem.terrain, x, y, th),
+            landmark=np.array(td["landmark"], dtype=str), pan=g("pan_rad"), tilt=g("tilt_rad"),
+            distance=g("distance_m"), portion=np.asarray(td["portion"], dtype=np.int64),
+            control=np.asarray(arcs["control"], dtype=np.int64), curvature=g("curvature_per_m", arcs),
+            length=g("length_m", arcs), turn=g("turn_rad", arcs), arc_cost=g("cost_m", arcs),
+            hidden_fraction=g("hidden_fraction", arcs), cost=float(td["cost_m"]), portions=stats,
+        )
+    return problem, cmap, regions, path, trajectory
 
 
 # ---------------------------------------------------------------------- parser

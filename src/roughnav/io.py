@@ -16,6 +16,7 @@ The field-by-field description is ``docs/outputs.md``.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io as _io
 import json
 import math
@@ -212,6 +213,10 @@ def _path_dict(path: Any) -> dict[str, Any]:
     }
 
 
+#: JSON names of PortionStats fields that carry a unit.
+_STAT_NAMES = {"cost": "cost_m"}
+
+
 def _portions_list(path: Any, trajectory: Any = None) -> list[dict[str, Any]]:
     out = []
     stats = tuple(getattr(trajectory, "portions", ())) if trajectory is not None else ()
@@ -226,15 +231,9 @@ def _portions_list(path: Any, trajectory: Any = None) -> list[dict[str, Any]]:
             "end_uncertainty_m": path.uncertainty[p.end - 1],
         }
         if k < len(stats):
-            s = stats[k]
-            d["trajectory"] = {
-                "expansions": s.expansions,
-                "area_cells": s.area_cells,
-                "retries": s.retries,
-                "cost_m": s.cost,
-                "hidden_fraction": s.hidden_fraction,
-                "placements": s.placements,
-            }
+            # every field of PortionStats but the wall time (timings are kept apart)
+            d["trajectory"] = {_STAT_NAMES.get(f.name, f.name): getattr(stats[k], f.name)
+                               for f in dataclasses.fields(stats[k]) if f.name not in ("landmarks", "time")}
         out.append(d)
     return out
 
