@@ -322,3 +322,19 @@ def test_planning_area_and_potential_against_dijkstra():
     pot = area.full_potential(t.shape)[full]
     assert area.end_cell == tuple(path.cells[25])
     assert np.allclose(pot, oracle, rtol=1e-12, atol=1e-12)
+
+
+def test_figures_are_written(tmp_path):
+    from roughnav.plotting import plot_fig9, plot_planning_areas, plot_trajectory
+
+    t, post, sensor = ridge_problem()
+    cm = cost_map(t, CostParams())
+    path = polyline_path(t, [(1.0, 4.4), (11.0, 4.4)], 0.8, [(0, 20, ()), (20, 80, ("post",)), (80, None, ())])
+    traj = plan_trajectory(t, cm, ROBOT, path, (1.0, 4.4, 0.0), (11.0, 4.4, 0.0), (post,), sensor=sensor,
+                           params=LATTICE)
+    assert len(traj.areas) == 3 and all(a.cells > 0 for a in traj.areas)
+    for name, fn in (("traj.png", lambda p: plot_trajectory(traj, t, p, path=path)),
+                     ("areas.png", lambda p: plot_planning_areas(traj, t, p, path=path)),
+                     ("fig9.png", lambda p: plot_fig9(traj, t, p, path=path))):
+        fn(tmp_path / name)
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

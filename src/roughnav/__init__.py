@@ -15,6 +15,9 @@ from .visibility import Landmark, SensorParams, VisibilityRegion, distance_stack
 from .errors import NoPathError
 from .uncertainty import UncertaintyParams, drift, localization_factor, localize
 from .pathplan import Path, PathEvaluation, Portion, Wavefront, evaluate_path, plan_path, propagate
+from .lattice import Controls, LatticeParams, arc_sample_count, arc_samples, control_set, heading_bin, wrap_angle
+from .trajplan import PlanningArea, PortionStats, Trajectory, TrajectoryEvaluation, evaluate_trajectory, plan_trajectory, planning_area
+from .planner import Plan, plan
 from .builtin import BUILTIN_NAMES, BuiltinExample, builtin, two_landmarks
 from .rasters import read_raster, write_asc, write_geotiff, write_npy, write_npz, write_pgm, write_png_heightmap
 
@@ -68,6 +71,22 @@ __all__ = [
     "evaluate_path",
     "plan_path",
     "propagate",
+    "LatticeParams",
+    "Controls",
+    "control_set",
+    "arc_samples",
+    "arc_sample_count",
+    "heading_bin",
+    "wrap_angle",
+    "PlanningArea",
+    "PortionStats",
+    "Trajectory",
+    "TrajectoryEvaluation",
+    "planning_area",
+    "plan_trajectory",
+    "evaluate_trajectory",
+    "Plan",
+    "plan",
     "BUILTIN_NAMES",
     "BuiltinExample",
     "builtin",

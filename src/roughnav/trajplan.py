@@ -163,7 +163,7 @@ class PortionStats:
     cost: float
     hidden_fraction: float
     placements: int
-    validity_checks: int
+    validity_checks: int = 0
 
 
 @dataclass(frozen=True, eq=False)
