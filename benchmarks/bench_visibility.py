@@ -77,7 +77,8 @@ def _xrspatial_case(terrain, xl: float, yl: float):
 
 def main(quick: bool = False) -> str:
     sizes = [256] if quick else [256, 512, 1024]
-    repeats = 2 if quick else 15
+    repeats = 2 if quick else 5
+    repeats_fast = 5 if quick else 61
     sensor = SensorParams(h_s=H_S, d_min=1.0, d_max=D_MAX_CELLS * RES, margin=0.3)
     rows = []
     rows_xrs = []
@@ -89,12 +90,14 @@ def main(quick: bool = False) -> str:
         cases = {
             "sweep": lambda: visibility_region(t, cm, lm, sensor, "sweep"),
             "sweep_full": lambda: visibility_region(t, cm, lm, sensor, "sweep").distance,
-            "exact": lambda: visibility_region(t, cm, lm, sensor, "exact"),
         }
         gd = _gdal_case(t, c, c, sensor.d_max)
         if gd is not None:
             cases["gdal"] = gd
-        times = interleaved(cases, repeats=repeats)
+        # the millisecond cases interleaved with many repeats (robust on a shared machine),
+        # the slow exact method on its own
+        times = interleaved(cases, repeats=repeats_fast)
+        times.update(interleaved({"exact": lambda: visibility_region(t, cm, lm, sensor, "exact")}, repeats=repeats))
         row = {"grid": f"{n}²", "sweep [s]": times["sweep"], "sweep + full-grid distance [s]": times["sweep_full"],
                "exact [s]": times["exact"]}
         if gd is not None:
