@@ -355,11 +355,11 @@ def test_region_on_fitted_planes():
 # ---------------------------------------------------------------------- GDAL cross-check
 def test_agrees_with_gdal_viewshed():
     gdal = pytest.importorskip("osgeo.gdal")
-    t = synthetic_terrain((200, 200), 0.1, seed=7, roughness=0.08, hills=(Hill(6.0, 12.0, 1.5, 2.0),),
-                          rocks=15).terrain
+    hills = (Hill(6.0, 12.0, 1.5, 2.0), Hill(14.0, 6.0, 1.2, 1.0), Hill(13.0, 14.0, -1.0, 1.5))
+    t = synthetic_terrain((200, 200), 0.1, seed=7, roughness=0.1, hills=hills, rocks=40, rock_height=(0.2, 0.5)).terrain
     res = t.resolution
     h, w = t.shape
-    li, lj, hl, hs, radius = 95, 104, 0.8, 1.0, 9.0
+    li, lj, hl, hs, radius = 95, 104, 0.3, 0.6, 9.0
     xl, yl = t.index_to_world(li, lj)
     sensor = SensorParams(h_s=hs, d_min=0.01, d_max=1e6, margin=0.0)
     r = visibility_region(t, vertical_planes(t), Landmark(xl, yl, height=hl), sensor, "sweep")
@@ -382,7 +382,7 @@ def test_agrees_with_gdal_viewshed():
     rho = np.hypot(x - xl, y - yl)
     ring = (rho >= 2 * res) & (rho <= radius - res)
     agree = np.count_nonzero(g[ring] == r.mask[ring]) / np.count_nonzero(ring)
-    assert 0.1 < np.count_nonzero(g[ring]) / np.count_nonzero(ring) < 0.99
+    assert 0.3 < np.count_nonzero(g[ring]) / np.count_nonzero(ring) < 0.9  # the terrain hides a good part
     assert agree >= 0.99, agree
 
 
