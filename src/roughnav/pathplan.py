@@ -31,8 +31,13 @@ search label carries Π and the position uncertainty I; the step model is in
     consistent: same result, fewer expansions).
 
 The search runs in one compiled (numba) kernel: labels live in growable
-arrays (Π, I, cell, parent), the queue is a binary heap over label indices
-and each cell's Pareto set is a linked list threaded through the labels.
+arrays (Π, I, cell, parent) and the queue is a binary heap over label
+indices. In ``"exact"`` mode the labels of a cell are popped in
+non-decreasing Π (Dijkstra order, or A* with a consistent heuristic), so the
+cell's settled Pareto set is summarised by the lowest I settled there: a
+label is dominated by a settled one iff its I is no lower (the bi-objective
+Dijkstra argument), an O(1) test at creation and at pop. Labels still in
+the queue are compared with the cell's lowest-Π and lowest-I labels.
 
 References
 ----------
@@ -315,15 +320,16 @@ def _propagate_kernel(
     lab_i = np.empty(cap, dtype=np.float64)
     lab_cell = np.empty(cap, dtype=np.int32)
     lab_parent = np.empty(cap, dtype=np.int32)
-    lab_next = np.empty(cap, dtype=np.int32)
     lab_alive = np.empty(cap, dtype=np.uint8)
     lab_wave = np.empty(cap if mode == 1 else 1, dtype=np.int32)  # paper: landmark set of the last fix
     hcap = cap
     hk = np.empty(hcap, dtype=np.float64)
     hv = np.empty(hcap, dtype=np.int32)
-    head = np.full(n, -1, dtype=np.int32)  # exact: Pareto list head; paper: the cell's node
+    head = np.full(n if mode == 1 else 1, -1, dtype=np.int32)  # paper: the cell's node
     low = np.full(n, -1, dtype=np.int32)  # lowest-Π label created at each cell
+    lowi = np.full(n, -1, dtype=np.int32)  # lowest-I label created at each cell
     min_i = np.full(n, np.inf)
+    set_i = np.full(n if mode == 0 else 1, np.inf)  # exact: lowest I settled at each cell
 
     dr = np.array([-1, -1, -1, 0, 0, 1, 1, 1])
     dc = np.array([-1, 0, 1, -1, 1, -1, 0, 1])
@@ -339,11 +345,12 @@ def _propagate_kernel(
     lab_i[0] = i_initial
     lab_cell[0] = start
     lab_parent[0] = -1
-    lab_next[0] = -1
     lab_alive[0] = 1
     lab_wave[0] = 0
-    head[start] = 0
+    if mode == 1:
+        head[start] = 0
     low[start] = 0
+    lowi[start] = 0
     min_i[start] = i_initial
     nl = 1
     sr = start // w
@@ -364,11 +371,16 @@ def _propagate_kernel(
         hsize -= 1
         if lab_alive[a] == 0:
             continue
-        lab_alive[a] = 2  # expanded
-        expanded += 1
         ca = lab_cell[a]
         ia = lab_i[a]
         pa = lab_pi[a]
+        if mode == 0:
+            si = set_i[ca]
+            if si <= ia + eps * ia:
+                continue  # dominated by a label settled at this cell
+            set_i[ca] = ia
+        lab_alive[a] = 2  # expanded
+        expanded += 1
         if ca == goal and ia <= i_goal_max:
             found = a
             status = 0
@@ -394,29 +406,19 @@ def _propagate_kernel(
             if ib > i_max:
                 continue
             pb = pa + d * g
-            # 4) dominance against the labels already at b
+            # 4) dominance against the labels already at b: labels pop in
+            # non-decreasing Π at a cell (consistent ordering), so a settled label
+            # dominates the new one iff its I is no larger; the lowest-Π and the
+            # lowest-I labels created at b are checked as well
             if mode == 0:
-                prune = False
-                prev = -1
-                l = head[b]
-                while l >= 0:
-                    nxt = lab_next[l]
-                    pl = lab_pi[l]
-                    il = lab_i[l]
-                    if pl <= pb + eps * pb and il <= ib + eps * ib:
-                        prune = True
-                        break
-                    if pb <= pl and ib <= il:
-                        # the new label dominates l: discard and unlink it
-                        lab_alive[l] = 0
-                        if prev < 0:
-                            head[b] = nxt
-                        else:
-                            lab_next[prev] = nxt
-                    else:
-                        prev = l
-                    l = nxt
-                if prune:
+                si = set_i[b]
+                if si <= ib + eps * ib:
+                    continue
+                lo = low[b]
+                if lo >= 0 and lab_pi[lo] <= pb + eps * pb and lab_i[lo] <= ib + eps * ib:
+                    continue
+                li = lowi[b]
+                if li >= 0 and lab_pi[li] <= pb + eps * pb and lab_i[li] <= ib + eps * ib:
                     continue
             else:
                 wave = region[b] if localized[b] != 0 else lab_wave[a]
@@ -438,7 +440,6 @@ def _propagate_kernel(
                 lab_i = _grow_f8(lab_i, cap2)
                 lab_cell = _grow_i4(lab_cell, cap2)
                 lab_parent = _grow_i4(lab_parent, cap2)
-                lab_next = _grow_i4(lab_next, cap2)
                 lab_alive = _grow_u1(lab_alive, cap2)
                 if mode == 1:
                     lab_wave = _grow_i4(lab_wave, cap2)
@@ -448,17 +449,15 @@ def _propagate_kernel(
             lab_cell[nl] = b
             lab_parent[nl] = a
             lab_alive[nl] = 1
-            if mode == 0:
-                lab_next[nl] = head[b]
-            else:
-                lab_next[nl] = -1
+            if mode == 1:
                 lab_wave[nl] = wave
-            head[b] = nl
+                head[b] = nl
             lo = low[b]
             if lo < 0 or pb < lab_pi[lo]:
                 low[b] = nl
             if ib < min_i[b]:
                 min_i[b] = ib
+                lowi[b] = nl
             if h_scale > 0.0:
                 ar = abs(rb - gr)
                 ac = abs(cb - gc)
