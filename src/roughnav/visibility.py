@@ -70,13 +70,16 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from .terrain import Terrain
+
+if TYPE_CHECKING:  # any object with the two layers will do (tests pass stand-ins)
+    from .costmap import CostMap
 
 __all__ = [
     "Landmark",
@@ -266,7 +269,7 @@ def _costmap_fields(terrain: Terrain, costmap: Any) -> tuple[NDArray[np.float64]
     return normal, plane_height
 
 
-def sensor_positions(terrain: Terrain, costmap: Any, sensor: SensorParams = SensorParams()) -> NDArray[np.float64]:
+def sensor_positions(terrain: Terrain, costmap: CostMap, sensor: SensorParams = SensorParams()) -> NDArray[np.float64]:
     """Sensor position of a robot standing on each cell.
 
     Parameters
@@ -768,7 +771,7 @@ def line_of_sight(
 
 def visibility_region(
     terrain: Terrain,
-    costmap: Any,
+    costmap: CostMap,
     landmark: Landmark,
     sensor: SensorParams = SensorParams(),
     method: Method = "sweep",
@@ -846,7 +849,7 @@ def visibility_region(
 
 def visibility_regions(
     terrain: Terrain,
-    costmap: Any,
+    costmap: CostMap,
     landmarks: Iterable[Landmark],
     sensor: SensorParams = SensorParams(),
     method: Method = "sweep",
