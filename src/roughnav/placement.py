@@ -97,16 +97,17 @@ class PlacementParams:
     Parameters
     ----------
     max_iterations : int
-        Most fixed-point iterations on the horizontal axle positions.
+        Most evaluations of the wheels in the fixed-point iteration on the
+        horizontal axle positions.
     tolerance : float
-        The iteration stops when no pitch or roll changes by more than this
-        [rad].
+        When no pitch or roll changes by more than this [rad], one last
+        evaluation (with the refined contacts) ends the iteration.
     wheel_spacing : float
         Distance between samples along a wheel's footprint, as a fraction of
         the terrain resolution (at most 0.5).
     """
 
-    max_iterations: int = 4
+    max_iterations: int = 3
     tolerance: float = 1e-7
     wheel_spacing: float = 0.5
 
@@ -250,7 +251,7 @@ def _height(z, x0, y0, inv_res, px, py):
 
 
 @nb.njit(cache=True, inline="always")
-def _wheel(z, x0, y0, inv_res, wx, wy, fx, fy, soff, srise):
+def _wheel(z, x0, y0, inv_res, wx, wy, fx, fy, soff, srise, refine):
     """Centre height of a wheel disc at horizontal (wx, wy), its contact offset and height, status bits.
 
     The disc rests on the highest of the samples along its footprint. Then the
@@ -267,8 +268,29 @@ def _wheel(z, x0, y0, inv_res, wx, wy, fx, fy, soff, srise):
     hr = np.nan
     hprev = np.nan
     n = soff.shape[0]
+    hgt, wid = z.shape
+    # fractional indices of the first sample and the step between samples
+    ca = (wx + soff[0] * fx - x0) * inv_res
+    ra = (wy + soff[0] * fy - y0) * inv_res
+    dc = (soff[1] - soff[0]) * fx * inv_res
+    dr = (soff[1] - soff[0]) * fy * inv_res
+    cb = ca + (n - 1) * dc
+    rb = ra + (n - 1) * dr
+    inside = (min(ca, cb) >= 0.0 and max(ca, cb) <= wid - 1 and min(ra, rb) >= 0.0 and max(ra, rb) <= hgt - 1)
     for j in range(n):
-        hv, st = _height(z, x0, y0, inv_res, wx + soff[j] * fx, wy + soff[j] * fy)
+        if inside:
+            # the whole footprint is on the grid: bilinear without the bounds tests
+            c = ca + j * dc
+            r = ra + j * dr
+            r0 = min(int(r), hgt - 2)
+            c0 = min(int(c), wid - 2)
+            fr = r - r0
+            fc = c - c0
+            hv = (z[r0, c0] * (1 - fr) * (1 - fc) + z[r0, c0 + 1] * (1 - fr) * fc
+                  + z[r0 + 1, c0] * fr * (1 - fc) + z[r0 + 1, c0 + 1] * fr * fc)
+            st = 0 if hv == hv else 1
+        else:
+            hv, st = _height(z, x0, y0, inv_res, wx + soff[j] * fx, wy + soff[j] * fy)
         if j == jb + 1:
             hr = hv
         if st == 0:
@@ -287,7 +309,7 @@ def _wheel(z, x0, y0, inv_res, wx, wy, fx, fy, soff, srise):
         return np.nan, 0.0, np.nan, status
     radius = -soff[0]
     # the chord's tangency point: try the interval before the best sample, then the one after
-    for side in range(2):
+    for side in range(2 if refine else 0):
         if side == 0:
             if jb == 0 or hl != hl:
                 continue
@@ -317,7 +339,7 @@ def _wheel(z, x0, y0, inv_res, wx, wy, fx, fy, soff, srise):
 
 
 @nb.njit(cache=True, inline="always")
-def _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, dlong, p, r, hw, soff, srise):
+def _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, dlong, p, r, hw, soff, srise, refine):
     """Evaluate the two wheels of an axle whose centre is ``dlong`` ahead of (x, y), pitch p, roll r."""
     along = hw * math.sin(p) * math.sin(r)
     across = hw * math.cos(r)
@@ -327,8 +349,8 @@ def _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, dlong, p, r, hw, soff, srise
     lyw = ay + along * fy + across * ly
     rxw = ax - along * fx - across * lx
     ryw = ay - along * fy - across * ly
-    zl, sl, hl, stl = _wheel(z, x0, y0, inv_res, lxw, lyw, fx, fy, soff, srise)
-    zr, sr, hr, str_ = _wheel(z, x0, y0, inv_res, rxw, ryw, fx, fy, soff, srise)
+    zl, sl, hl, stl = _wheel(z, x0, y0, inv_res, lxw, lyw, fx, fy, soff, srise, refine)
+    zr, sr, hr, str_ = _wheel(z, x0, y0, inv_res, rxw, ryw, fx, fy, soff, srise, refine)
     return lxw, lyw, zl, sl, hl, rxw, ryw, zr, sr, hr, stl | str_
 
 
@@ -514,13 +536,17 @@ def _place_one(z, x0, y0, inv_res, g, soff, srise, x, y, th, max_iter, tol, earl
     r2 = 0.0
     status = 0
     bad = False
-    for _ in range(max_iter):
+    final = False
+    for it in range(max_iter):
+        # the contact refinement runs on the last evaluation only (on a plane the unrefined
+        # heights are all off by the same amount, which leaves the angles exact)
+        final = final or it == max_iter - 1
         # 1) middle axle, pitched like the body
         pm = -0.5 * (ef + er)
-        m = _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, 0.0, pm, r1, hw, soff, srise)
+        m = _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, 0.0, pm, r1, hw, soff, srise, final)
         # 2) front and rear axles, relative to it
-        fa = _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, lf * math.cos(ef), -ef, r0, hw, soff, srise)
-        ra = _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, -lr * math.cos(er), -er, r2, hw, soff, srise)
+        fa = _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, lf * math.cos(ef), -ef, r0, hw, soff, srise, final)
+        ra = _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, -lr * math.cos(er), -er, r2, hw, soff, srise, final)
         status = m[10] | fa[10] | ra[10]
         zm = 0.5 * (m[2] + m[7])
         zf = 0.5 * (fa[2] + fa[7])
@@ -542,8 +568,10 @@ def _place_one(z, x0, y0, inv_res, g, soff, srise, x, y, th, max_iter, tol, earl
         r2 = n2
         ef = nef
         er = ner
-        if change <= tol:
+        if final:
             break
+        if change <= tol:
+            final = True
 
     reason = 0
     if status & 1:
