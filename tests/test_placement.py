@@ -422,3 +422,15 @@ def test_bounds_never_certify_wrongly(terrain, robot, seed):
     assert not np.any(b.certain_invalid & p.valid)
     assert not np.any(b.certain_valid & b.certain_invalid)
     assert np.array_equal(is_valid(robot, terrain, x, y, theta), p.valid)
+
+
+def test_placement_figure_is_written(tmp_path):
+    from roughnav.plotting import plot_placement
+
+    z = np.zeros((64, 64))
+    z[30, 33] = 0.3
+    terrain = Terrain(z, RES)
+    p = place(ROBOT, terrain, np.array([3.0, 3.2]), 3.0, np.array([0.0, 0.5]))
+    out = tmp_path / "placement.png"
+    plot_placement(ROBOT, terrain, p, out, 0)
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -1,0 +1,190 @@
+"""Side and top views of the chassis placed on the terrain (paper Figs. 1 and 7)."""
+
+from __future__ import annotations
+
+import math
+from os import PathLike
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Circle, Polygon
+
+from ..placement import Placement, Reason
+from ..robot import Robot
+from ..terrain import Terrain
+
+__all__ = ["plot_placement"]
+
+_WHEEL_NAMES = ("FL", "FR", "ML", "MR", "RL", "RR")
+
+
+def _pick(p: Placement, index: tuple[int, ...] | int) -> dict[str, np.ndarray]:
+    names = ("x", "y", "theta", "contacts", "wheel_centres", "axle_z", "link_pitch", "z", "roll", "pitch",
+             "roll_joints", "pitch_joint", "tilt", "mass_centre", "sensor", "sensor_axes", "tipover_margin",
+             "clearance", "reason")
+    return {n: np.asarray(getattr(p, n))[index] for n in names}
+
+
+def _hull(points: np.ndarray) -> np.ndarray:
+    """Convex hull (counter-clockwise) of a few 2-D points, monotone chain."""
+    pts = sorted(map(tuple, points))
+    if len(pts) < 3:
+        return np.asarray(pts)
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list = []
+    for q in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], q) <= 0:
+            lower.pop()
+        lower.append(q)
+    upper: list = []
+    for q in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], q) <= 0:
+            upper.pop()
+        upper.append(q)
+    return np.asarray(lower[:-1] + upper[:-1])
+
+
+def _title(q: dict[str, np.ndarray], robot: Robot) -> str:
+    reason = Reason(int(q["reason"]))
+    if reason == Reason.NONE:
+        head = "valid"
+    else:
+        head = "invalid: " + ", ".join(f.name for f in Reason if f and f in reason)
+    details = (
+        f"roll {math.degrees(q['roll']):.1f}°, pitch {math.degrees(q['pitch']):.1f}°, "
+        f"tilt {math.degrees(q['tilt']):.1f}° (≤ {math.degrees(robot.tilt_limit):.0f}°); "
+        f"roll joints {math.degrees(q['roll_joints'][0]):.1f}°/{math.degrees(q['roll_joints'][1]):.1f}° "
+        f"(≤ {math.degrees(robot.roll_joint_limit):.0f}°), pitch joint {math.degrees(q['pitch_joint']):.1f}° "
+        f"(≤ {math.degrees(robot.pitch_joint_limit):.0f}°)\n"
+        f"tip-over margin {math.degrees(q['tipover_margin']):.1f}° (≥ {math.degrees(robot.min_tipover_margin):.0f}°), "
+        f"body clearance {q['clearance']:.3f} m (≥ 0)"
+    )
+    return f"{head}\n{details}"
+
+
+def plot_placement(robot: Robot, terrain: Terrain, placement: Placement, path: str | PathLike[str],
+                   index: tuple[int, ...] | int = (), *, span: float | None = None, dpi: int = 120) -> None:
+    """Write a PNG with the side and top views of one placement.
+
+    Top view: the terrain around the robot (shaded heights), wheel footprints,
+    both link bodies, the contacts, the support polygon (horizontal hull of the
+    contacts) and the mass centre's projection. Side view, in the heading's
+    vertical plane: the terrain profiles under the left and right wheel lines
+    and the centre line, the wheel discs, links, body undersides, mass centre
+    and sensor. The title names every failed constraint (or "valid") with the
+    values checked.
+
+    Parameters
+    ----------
+    robot : Robot
+    terrain : Terrain
+    placement : Placement
+        From :func:`roughnav.place`; ``index`` selects one configuration of a batch.
+    path : path-like
+        Output PNG.
+    index : int or tuple of int
+        Index of the configuration in ``placement`` (``()`` for a 0-d placement).
+    span : float, optional
+        Half-width of the views [m] (default: 1.5 x the robot's bounding radius).
+    dpi : int
+        Resolution of the PNG.
+    """
+    q = _pick(placement, index)
+    x, y, th = float(q["x"]), float(q["y"]), float(q["theta"])
+    half = span if span is not None else 1.5 * robot.bounding_radius
+    f = np.array([math.cos(th), math.sin(th)])
+    left = np.array([-math.sin(th), math.cos(th)])
+    fig, (ax_top, ax_side) = plt.subplots(1, 2, figsize=(12, 5.5), gridspec_kw={"width_ratios": [1, 1.3]})
+
+    # ---- top view
+    xs = terrain.x
+    ys = terrain.y
+    cols = (xs >= x - half) & (xs <= x + half)
+    rows = (ys >= y - half) & (ys <= y + half)
+    if cols.sum() >= 2 and rows.sum() >= 2:
+        sub = terrain.elevation[np.ix_(rows, cols)]
+        res = terrain.resolution
+        ext = (xs[cols][0] - res / 2, xs[cols][-1] + res / 2, ys[rows][0] - res / 2, ys[rows][-1] + res / 2)
+        im = ax_top.imshow(sub, origin="lower", extent=ext, cmap="terrain", interpolation="nearest")
+        fig.colorbar(im, ax=ax_top, fraction=0.046, pad=0.04, label="height [m]")
+    wc = q["wheel_centres"]
+    ct = q["contacts"]
+    if np.all(np.isfinite(wc)):
+        for k in range(6):
+            c = wc[k, :2]
+            r = robot.wheel_radius
+            hwid = robot.wheel_width / 2
+            corners = [c + a * r * f + b * hwid * left for a, b in ((1, 1), (1, -1), (-1, -1), (-1, 1))]
+            ax_top.add_patch(Polygon(corners, closed=True, fc="0.2", ec="k", alpha=0.8))
+            ax_top.annotate(_WHEEL_NAMES[k], c, color="w", fontsize=7, ha="center", va="center")
+        for link, (a_idx, b_idx) in enumerate(((0, 1), (1, 2))):
+            ca = np.mean(wc[2 * a_idx:2 * a_idx + 2, :2], axis=0)
+            cb = np.mean(wc[2 * b_idx:2 * b_idx + 2, :2], axis=0)
+            mid = (ca + cb) / 2
+            d = (ca - cb) / max(np.linalg.norm(ca - cb), 1e-9)
+            lft = np.array([-d[1], d[0]])
+            hl = robot.body_length / 2
+            hb = robot.body_width / 2
+            corners = [mid + a * hl * d + b * hb * lft for a, b in ((1, 1), (1, -1), (-1, -1), (-1, 1))]
+            ax_top.add_patch(Polygon(corners, closed=True, fc="tab:blue", ec="navy", alpha=0.35))
+        hull = _hull(ct[:, :2])
+        ax_top.add_patch(Polygon(hull, closed=True, fill=False, ec="tab:red", lw=2, label="support polygon"))
+        ax_top.plot(ct[:, 0], ct[:, 1], "o", color="tab:red", ms=5, label="contacts")
+        g = q["mass_centre"]
+        ax_top.plot(g[0], g[1], "*", color="gold", mec="k", ms=14, label="mass centre")
+        ax_top.arrow(x, y, 0.4 * f[0], 0.4 * f[1], width=0.02, color="k")
+    else:
+        ax_top.plot(x, y, "x", color="tab:red", ms=12)
+    ax_top.set_xlim(x - half, x + half)
+    ax_top.set_ylim(y - half, y + half)
+    ax_top.set_aspect("equal")
+    ax_top.set_xlabel("x [m]")
+    ax_top.set_ylabel("y [m]")
+    ax_top.legend(loc="lower left", fontsize=8)
+    ax_top.set_title("top view")
+
+    # ---- side view, in the heading's vertical plane through the middle axle
+    s = np.linspace(-half, half, 400)
+    hw = robot.track / 2
+    for off, style, lab in ((hw, "-", "left wheel line"), (0.0, ":", "centre line"), (-hw, "--", "right wheel line")):
+        px = x + s * f[0] + off * left[0]
+        py = y + s * f[1] + off * left[1]
+        ax_side.plot(s, terrain.height(px, py), style, color="saddlebrown", lw=1.2, label=lab)
+    if np.all(np.isfinite(wc)):
+        def long(p3: np.ndarray) -> np.ndarray:
+            return (p3[..., 0] - x) * f[0] + (p3[..., 1] - y) * f[1]
+
+        for k in range(6):
+            ls = "-" if k % 2 == 0 else "--"
+            ax_side.add_patch(Circle((long(wc[k]), wc[k, 2]), robot.wheel_radius, fill=False, ls=ls, ec="0.2"))
+        ax_side.plot(long(ct), ct[:, 2], "o", color="tab:red", ms=5, label="contacts")
+        axle = np.array([np.mean(wc[2 * a:2 * a + 2], axis=0) for a in range(3)])
+        ax_side.plot(long(axle), axle[:, 2], "-o", color="navy", lw=2.5, label="links")
+        for a_idx, b_idx in ((0, 1), (1, 2)):
+            pa, pb = axle[a_idx], axle[b_idx]
+            d = pa - pb
+            d = d / np.linalg.norm(d)
+            up = np.array([-d[0] * d[2], -d[1] * d[2], 1 - d[2] ** 2])
+            up = up / max(np.linalg.norm(up), 1e-9)
+            mid = (pa + pb) / 2 + robot.body_clearance * up
+            ends = np.array([mid - robot.body_length / 2 * d, mid + robot.body_length / 2 * d])
+            ax_side.plot(long(ends), ends[:, 2], color="tab:blue", lw=4, alpha=0.6)
+        g = q["mass_centre"]
+        ax_side.plot(long(g), g[2], "*", color="gold", mec="k", ms=14, label="mass centre")
+        sen = q["sensor"]
+        ax_side.plot([long(axle[1]), long(sen)], [axle[1, 2], sen[2]], color="0.4", lw=1.5)
+        ax_side.plot(long(sen), sen[2], "s", color="tab:green", ms=7, label="sensor")
+    ax_side.set_xlim(-half, half)
+    ax_side.set_aspect("equal")
+    ax_side.set_xlabel("along the heading [m]")
+    ax_side.set_ylabel("z [m]")
+    ax_side.legend(loc="upper left", fontsize=8)
+    ax_side.set_title("side view")
+
+    fig.suptitle(_title(q, robot), fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
