@@ -31,7 +31,7 @@ search label carries Π and the position uncertainty I; the step model is in
     consistent: same result, fewer expansions).
 
 The search runs in one compiled (numba) kernel: labels live in growable
-arrays (Π, I, cell, parent) and the queue is a binary heap over label
+arrays (Π, I, cell, parent) and the queue is a heap over label
 indices. In ``"exact"`` mode the labels of a cell are popped in
 non-decreasing Π (Dijkstra order, or A* with a consistent heuristic), so the
 cell's settled Pareto set is summarised by the lowest I settled there: a
@@ -240,6 +240,13 @@ def _grow_f8(a: NDArray[np.float64], n: int) -> NDArray[np.float64]:
 
 
 @njit(cache=True)
+def _grow_f8x2(a: NDArray[np.float64], n: int) -> NDArray[np.float64]:
+    b = np.empty((n, 2), dtype=np.float64)
+    b[: a.shape[0]] = a
+    return b
+
+
+@njit(cache=True)
 def _grow_i4(a: NDArray[np.int32], n: int) -> NDArray[np.int32]:
     b = np.empty(n, dtype=np.int32)
     b[: a.shape[0]] = a
@@ -296,8 +303,7 @@ def _heap_pop(hk: NDArray[np.float64], hv: NDArray[np.int32], size: int) -> int:
 def _propagate_kernel(
     stack: NDArray[np.float64],
     radii: NDArray[np.float64],
-    factor: NDArray[np.float64],
-    localized: NDArray[np.uint8],
+    fac: NDArray[np.float64],
     region: NDArray[np.int32],
     h: int,
     w: int,
@@ -316,42 +322,44 @@ def _propagate_kernel(
 ):
     n = h * w
     cap = max(1024, n + n // 2)
-    lab_pi = np.empty(cap, dtype=np.float64)
-    lab_i = np.empty(cap, dtype=np.float64)
+    lab_f = np.empty((cap, 2), dtype=np.float64)  # (Π, I) side by side: one cache line per label
     lab_cell = np.empty(cap, dtype=np.int32)
     lab_parent = np.empty(cap, dtype=np.int32)
-    lab_alive = np.empty(cap, dtype=np.uint8)
+    lab_alive = np.empty(cap if mode == 1 else 1, dtype=np.uint8)
     lab_wave = np.empty(cap if mode == 1 else 1, dtype=np.int32)  # paper: landmark set of the last fix
     hcap = cap
     hk = np.empty(hcap, dtype=np.float64)
     hv = np.empty(hcap, dtype=np.int32)
     head = np.full(n if mode == 1 else 1, -1, dtype=np.int32)  # paper: the cell's node
-    low = np.full(n, -1, dtype=np.int32)  # lowest-Π label created at each cell
-    lowi = np.full(n, -1, dtype=np.int32)  # lowest-I label created at each cell
-    min_i = np.full(n, np.inf)
-    set_i = np.full(n if mode == 0 else 1, np.inf)  # exact: lowest I settled at each cell
+    # per cell, the lowest-Π label created there (Π, its I) and the lowest-I one (I, its Π)
+    # interleaved so that one cache line serves all the tests at a cell:
+    # [lowest I settled (exact), lowest Π created, its I, lowest I created, its Π]
+    cs = np.full((n, 5), np.inf)
 
     dr = np.array([-1, -1, -1, 0, 0, 1, 1, 1])
     dc = np.array([-1, 0, 1, -1, 1, -1, 0, 1])
     dd = np.empty(8)
+    off = np.empty(8, dtype=np.int64)
     for q in range(8):
+        off[q] = dr[q] * w + dc[q]
         dd[q] = resolution * (1.4142135623730951 if dr[q] != 0 and dc[q] != 0 else 1.0)
     gr = goal // w
     gc = goal - gr * w
     sqrt2m1 = 1.4142135623730951 - 1.0
 
     # 1) the start label
-    lab_pi[0] = 0.0
-    lab_i[0] = i_initial
+    lab_f[0, 0] = 0.0
+    lab_f[0, 1] = i_initial
     lab_cell[0] = start
     lab_parent[0] = -1
     lab_alive[0] = 1
     lab_wave[0] = 0
     if mode == 1:
         head[start] = 0
-    low[start] = 0
-    lowi[start] = 0
-    min_i[start] = i_initial
+    cs[start, 1] = 0.0
+    cs[start, 2] = i_initial
+    cs[start, 3] = i_initial
+    cs[start, 4] = 0.0
     nl = 1
     sr = start // w
     sc = start - sr * w
@@ -369,17 +377,18 @@ def _propagate_kernel(
         # 2) pop the best label; skip discarded ones
         a = _heap_pop(hk, hv, hsize)
         hsize -= 1
-        if lab_alive[a] == 0:
+        if mode == 1 and lab_alive[a] == 0:
             continue
         ca = lab_cell[a]
-        ia = lab_i[a]
-        pa = lab_pi[a]
+        pa = lab_f[a, 0]
+        ia = lab_f[a, 1]
         if mode == 0:
-            si = set_i[ca]
+            si = cs[ca, 0]
             if si <= ia + eps * ia:
                 continue  # dominated by a label settled at this cell
-            set_i[ca] = ia
-        lab_alive[a] = 2  # expanded
+            cs[ca, 0] = ia
+        else:
+            lab_alive[a] = 2  # expanded
         expanded += 1
         if ca == goal and ia <= i_goal_max:
             found = a
@@ -391,18 +400,24 @@ def _propagate_kernel(
         base = kk * n
         ra = ca // w
         cca = ca - ra * w
+        interior = ra > 0 and ra < h - 1 and cca > 0 and cca < w - 1
         # 3) expand to the 8 neighbours
         for q in range(8):
             rb = ra + dr[q]
             cb = cca + dc[q]
-            if rb < 0 or rb >= h or cb < 0 or cb >= w:
+            if not interior and (rb < 0 or rb >= h or cb < 0 or cb >= w):
                 continue
-            b = rb * w + cb
+            b = ca + off[q]
+            fb = fac[b]
+            loc = fb <= 1.0
+            # without a fix I only grows: a cell settled at no more than I_A is out of reach
+            if mode == 0 and not loc and cs[b, 0] <= ia + eps * ia:
+                continue
             g = stack[base + b]
             if not g < np.inf:
                 continue
             d = dd[q]
-            ib = _localize_nb(_drift_nb(ia, d, g, k), factor[b], localized[b] != 0, i_floor)
+            ib = _localize_nb(_drift_nb(ia, d, g, k), fb, loc, i_floor)
             if ib > i_max:
                 continue
             pb = pa + d * g
@@ -411,22 +426,20 @@ def _propagate_kernel(
             # dominates the new one iff its I is no larger; the lowest-Π and the
             # lowest-I labels created at b are checked as well
             if mode == 0:
-                si = set_i[b]
+                si = cs[b, 0]
                 if si <= ib + eps * ib:
                     continue
-                lo = low[b]
-                if lo >= 0 and lab_pi[lo] <= pb + eps * pb and lab_i[lo] <= ib + eps * ib:
+                if cs[b, 1] <= pb + eps * pb and cs[b, 2] <= ib + eps * ib:
                     continue
-                li = lowi[b]
-                if li >= 0 and lab_pi[li] <= pb + eps * pb and lab_i[li] <= ib + eps * ib:
+                if cs[b, 4] <= pb + eps * pb and cs[b, 3] <= ib + eps * ib:
                     continue
             else:
-                wave = region[b] if localized[b] != 0 else lab_wave[a]
+                wave = region[b] if loc else lab_wave[a]
                 cur = head[b]
                 if cur >= 0:
-                    ic = lab_i[cur]
-                    lower_i = ib < ic - eps * ic and (localized[b] != 0 or b == goal or wave != lab_wave[cur])
-                    cheaper = lab_alive[cur] == 1 and ib <= ic and pb < lab_pi[cur] - eps * lab_pi[cur]
+                    ic = lab_f[cur, 1]
+                    lower_i = ib < ic - eps * ic and (loc or b == goal or wave != lab_wave[cur])
+                    cheaper = lab_alive[cur] == 1 and ib <= ic and pb < lab_f[cur, 0] - eps * lab_f[cur, 0]
                     if not (lower_i or cheaper):
                         continue
                     lab_alive[cur] = 0
@@ -436,28 +449,27 @@ def _propagate_kernel(
                 break
             if nl == cap:
                 cap2 = cap * 2
-                lab_pi = _grow_f8(lab_pi, cap2)
-                lab_i = _grow_f8(lab_i, cap2)
+                lab_f = _grow_f8x2(lab_f, cap2)
                 lab_cell = _grow_i4(lab_cell, cap2)
                 lab_parent = _grow_i4(lab_parent, cap2)
-                lab_alive = _grow_u1(lab_alive, cap2)
                 if mode == 1:
+                    lab_alive = _grow_u1(lab_alive, cap2)
                     lab_wave = _grow_i4(lab_wave, cap2)
                 cap = cap2
-            lab_pi[nl] = pb
-            lab_i[nl] = ib
+            lab_f[nl, 0] = pb
+            lab_f[nl, 1] = ib
             lab_cell[nl] = b
             lab_parent[nl] = a
-            lab_alive[nl] = 1
             if mode == 1:
+                lab_alive[nl] = 1
                 lab_wave[nl] = wave
                 head[b] = nl
-            lo = low[b]
-            if lo < 0 or pb < lab_pi[lo]:
-                low[b] = nl
-            if ib < min_i[b]:
-                min_i[b] = ib
-                lowi[b] = nl
+            if pb < cs[b, 1]:
+                cs[b, 1] = pb
+                cs[b, 2] = ib
+            if ib < cs[b, 3]:
+                cs[b, 3] = ib
+                cs[b, 4] = pb
             if h_scale > 0.0:
                 ar = abs(rb - gr)
                 ac = abs(cb - gc)
@@ -494,29 +506,13 @@ def _propagate_kernel(
         expanded,
         nl,
         chain,
-        lab_pi[chain],
-        lab_i[chain],
+        lab_f[chain, 0].copy(),
+        lab_f[chain, 1].copy(),
         lab_cell[chain].astype(np.int64),
-        low,
-        lab_pi,
-        lab_i,
-        min_i,
-        lab_cell,
-        lab_alive,
+        cs[:, 1].copy(),
+        cs[:, 2].copy(),
+        cs[:, 3].copy(),
     )
-
-
-@njit(cache=True)
-def _low_maps(low: NDArray[np.int32], lab_pi: NDArray[np.float64], lab_i: NDArray[np.float64]):
-    n = low.shape[0]
-    pot = np.full(n, np.inf)
-    unc = np.full(n, np.nan)
-    for c in range(n):
-        l = low[c]
-        if l >= 0:
-            pot[c] = lab_pi[l]
-            unc[c] = lab_i[l]
-    return pot, unc
 
 
 @njit(cache=True)
@@ -763,12 +759,13 @@ def propagate(
     if budget < 1:
         raise ValueError(f"max_labels must be >= 1, got {max_labels}")
     u = uncertainty
-    status, expanded, nl, chain, ch_pi, ch_i, ch_cell, low, lab_pi, lab_i, min_i, _, _ = _propagate_kernel(
-        stack, radii, factor, localized, region, shape[0], shape[1], res,
+    fac = np.where(localized != 0, factor, 2.0)  # > 1: no landmark visible
+    status, expanded, nl, chain, ch_pi, ch_i, ch_cell, pot, low_i, min_i = _propagate_kernel(
+        stack, radii, fac, region, shape[0], shape[1], res,
         s[0] * shape[1] + s[1], g[0] * shape[1] + g[1],
         u.k, u.initial, u.max, u.goal_max, u.floor, u.epsilon, _MODES[mode], h_scale, budget,
     )
-    pot, unc = _low_maps(low, lab_pi, lab_i)
+    unc = np.where(np.isfinite(pot), low_i, np.nan)
     best_goal = float(min_i[g[0] * shape[1] + g[1]])
     path = None
     reason: Reason | None = None
