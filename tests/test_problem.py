@@ -246,3 +246,17 @@ def test_builtin_terrain_and_example(tmp_path: Path) -> None:
         assert a.position(p.terrain) == pytest.approx(b.position(ex.terrain), abs=1e-9)
     assert p.sensor == ex.sensor and p.uncertainty == ex.uncertainty
     assert p.q_start == pytest.approx(ex.start) and p.q_goal == pytest.approx(ex.goal)
+
+
+def test_documented_example_loads_and_every_key_is_documented(tmp_path: Path) -> None:
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "problem-format.md").read_text()
+    block = doc.split("```toml\n", 1)[1].split("```", 1)[0]
+    f = tmp_path / "doc.toml"
+    f.write_text(block)
+    p = Problem.load(f)
+    assert [lm.name for lm in p.landmarks] == ["west peak", "east peak"]
+    assert p.robot == Robot(roll_joint_limit=math.radians(20.05), pitch_joint_limit=math.radians(28.65),
+                            tilt_limit=math.radians(29.79), min_tipover_margin=math.radians(9.74))
+    for table, keys in TABLES.items():
+        for k in keys:
+            assert f"`{k.name}`" in doc, (table, k.name)
