@@ -201,3 +201,15 @@ def test_outline_areas_count_cells(mask: np.ndarray) -> None:
     assert len(polys) == ndimage.label(mask)[1]
     for p in polys:
         assert _ring_area(p[0]) > 0 and all(_ring_area(r) < 0 for r in p[1:])
+
+
+def test_every_field_is_documented() -> None:
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "outputs.md").read_text()
+    names = (PLAN_FIELDS + TERRAIN_FIELDS + PATH_FIELDS + PORTION_FIELDS + TRAJECTORY_FIELDS + SEARCH_FIELDS
+             + TIMING_FIELDS + ["failure", "best_goal_uncertainty_m", "visible_cells"]
+             + list(rio.PATH_CSV_COLUMNS) + list(rio.TRAJECTORY_CSV_COLUMNS))
+    for name in names:
+        assert f"`{name}`" in doc or f"`{name}`," in doc or f", `{name}`" in doc, name
+    for name in ARC_FIELDS:
+        assert f"`arcs.{name}`" in doc, name
+    assert '"roughnav.plan/1"' in doc
