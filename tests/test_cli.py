@@ -129,3 +129,28 @@ def test_figures_detects_a_changed_terrain(problem_file: Path, tmp_path: Path,
     np.save(problem_file.parent / "dem.npy", np.zeros((60, 80)))
     assert main(["figures", str(out)]) == 2
     assert "sha256" in capsys.readouterr().err
+
+
+def test_interrupt_exits_130_without_outputs(problem_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                             capsys: pytest.CaptureFixture[str]) -> None:
+    import roughnav.cli as cli
+
+    def interrupted(problem):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_run_plan", interrupted)
+    out = tmp_path / "out"
+    assert main(["plan", str(problem_file), "--out", str(out)]) == 130
+    assert "interrupted" in capsys.readouterr().err
+    assert list(out.iterdir()) == []
+
+
+def test_progress_only_on_a_terminal(problem_file: Path, monkeypatch: pytest.MonkeyPatch,
+                                     capsys: pytest.CaptureFixture[str]) -> None:
+    import roughnav.cli as cli
+
+    monkeypatch.setattr(cli, "_isatty", lambda stream: True)
+    assert main(["check", str(problem_file)]) == 0
+    assert "roughnav: [" in capsys.readouterr().err
+    assert main(["check", str(problem_file), "--quiet"]) == 0
+    assert capsys.readouterr().err == ""

@@ -213,3 +213,23 @@ def test_every_field_is_documented() -> None:
     for name in ARC_FIELDS:
         assert f"`arcs.{name}`" in doc, name
     assert '"roughnav.plan/1"' in doc
+
+
+def test_interrupted_write_outputs_leaves_the_directory_unchanged(planned, tmp_path: Path,
+                                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    _, problem, plan = planned
+    (tmp_path / "plan.json").write_text("previous\n")
+    real_fsync = os.fsync
+    calls = []
+
+    def interrupt(fd):
+        calls.append(fd)
+        if len(calls) == 3:  # while writing the third file
+            raise KeyboardInterrupt
+        real_fsync(fd)
+
+    monkeypatch.setattr(os, "fsync", interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        rio.write_outputs(tmp_path, problem, plan)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.json"]
+    assert (tmp_path / "plan.json").read_text() == "previous\n"

@@ -70,9 +70,15 @@ def _isatty(stream: Any) -> bool:
 
 
 def _figure(out: FsPath, name: str, written: list[str], draw: Callable[[FsPath], None]) -> None:
-    """Draw one figure into ``out / name``, recording it in ``written``."""
+    """Draw one figure into ``out / name`` atomically (temporary PNG, then rename), recording it in ``written``."""
     target = out / name
-    draw(target)
+    tmp = out / f".{name}.{os.getpid()}.tmp.png"
+    try:
+        draw(tmp)
+        os.replace(tmp, target)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     written.append(name)
 
 

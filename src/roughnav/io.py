@@ -693,9 +693,10 @@ def write_outputs(out_dir: str | PathLike[str], problem: Any, plan: Any, *, timi
 
     Notes
     -----
-    Every document is built in memory first, then each file is written
-    atomically; ``plan.json`` is written last, so its presence means the
-    other files of the same run are complete.
+    Every document is built in memory first and written to a temporary
+    file in ``out_dir``; only when all four are on disk are they renamed
+    over their destinations (``plan.json`` last). An error or an
+    interruption (SIGINT) before that leaves the directory as it was.
     """
     out = FsPath(os.fspath(out_dir))
     out.mkdir(parents=True, exist_ok=True)
@@ -705,6 +706,23 @@ def write_outputs(out_dir: str | PathLike[str], problem: Any, plan: Any, *, timi
         ("plan.geojson", dumps_json(plan_geojson(problem, plan))),
         ("plan.json", dumps_json(plan_document(problem, plan, timings=timings))),
     ]
-    for name, text in docs:
-        atomic_write(out / name, text)
+    # 1) every file to a temporary name (removed on any failure or interruption), 2) rename them all
+    temps: list[tuple[str, FsPath]] = []
+    try:
+        for name, text in docs:
+            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=out)
+            temps.append((name, FsPath(tmp)))
+            with os.fdopen(fd, "wb") as f:
+                f.write(text.encode("utf-8"))
+                f.flush()
+                os.fsync(f.fileno())
+        for name, tmp in temps:
+            os.replace(tmp, out / name)
+    except BaseException:
+        for _, tmp in temps:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+        raise
     return [name for name, _ in docs]
