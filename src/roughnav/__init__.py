@@ -19,11 +19,19 @@ from .lattice import Controls, LatticeParams, arc_sample_count, arc_samples, con
 from .trajplan import PlanningArea, PortionStats, Trajectory, TrajectoryEvaluation, evaluate_trajectory, plan_trajectory, planning_area
 from .planner import Plan, plan
 from .builtin import BUILTIN_NAMES, BuiltinExample, builtin, two_landmarks
+from .problem import PlannerSettings, Problem, ProblemError, TerrainSpec
+from .realdata import RealTerrain, jacksboro
 from .rasters import read_raster, write_asc, write_geotiff, write_npy, write_npz, write_pgm, write_png_heightmap
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "Problem",
+    "ProblemError",
+    "PlannerSettings",
+    "TerrainSpec",
+    "RealTerrain",
+    "jacksboro",
     "Terrain",
     "Robot",
     "Placement",
