@@ -394,14 +394,13 @@ def _edge_margin(hull, i, k, gx, gy, gz):
 
 
 @nb.njit(cache=True)
-def _margin(hull, gx, gy, gz):
+def _margin(hull, order, gx, gy, gz):
     """Smallest force-angle margin over the edges of the horizontal convex hull of six contacts.
 
     Rows of ``hull``: FL, FR, ML, MR, RL, RR. The usual hull runs counter-clockwise
     FR, FL, (ML), RL, RR, (MR), the middle contacts only where they bulge out; when
     that polygon is not convex every pair is tested.
     """
-    order = np.empty(6, dtype=np.int64)
     n = 0
     order[n] = 1
     n += 1
@@ -515,7 +514,8 @@ def _body_clearance(z, x0, y0, inv_res, cx, cy, cz, fx, fy, lx, ly, xl0, xl2, yl
 
 @nb.njit(cache=True)
 def _place_one(z, x0, y0, inv_res, g, soff, srise, x, y, th, max_iter, tol, early,
-               contacts, centres, axle_z, axle_roll, link_pitch, body, joints, sensor, axes, com, scal, hull, j):
+               contacts, centres, axle_z, axle_roll, link_pitch, body, joints, sensor, axes, com, scal, hull, order,
+               j):
     """Place one configuration; write the results at index ``j`` of the output arrays.
 
     ``body[j] = (z, roll, pitch)``, ``joints[j] = (roll_front, roll_rear, pitch)``,
@@ -682,7 +682,7 @@ def _place_one(z, x0, y0, inv_res, g, soff, srise, x, y, th, max_iter, tol, earl
         hull[i, 0] = contacts[j, i, 0]
         hull[i, 1] = contacts[j, i, 1]
         hull[i, 2] = contacts[j, i, 2]
-    margin = _margin(hull, gx, gy, gz)
+    margin = _margin(hull, order, gx, gy, gz)
     if early and margin < g[_G_MM]:
         scal[j, 0] = tilt
         scal[j, 1] = margin
@@ -741,11 +741,12 @@ def _place_kernel(z, x0, y0, inv_res, g, soff, srise, xs, ys, ths, max_iter, tol
         start = c * n // nchunk
         stop = (c + 1) * n // nchunk
         hull = np.empty((6, 3))
+        order = np.empty(6, dtype=np.int64)
         if full:
             for i in range(start, stop):
                 _place_one(z, x0, y0, inv_res, g, soff, srise, xs[i], ys[i], ths[i], max_iter, tol, False,
                            contacts, centres, axle_z, axle_roll, link_pitch, body, joints, sensor, axes, com,
-                           scal, hull, i)
+                           scal, hull, order, i)
                 reason_out[i] = np.int64(scal[i, 3])
         else:
             s_contacts = np.empty((1, 6, 3))
@@ -761,7 +762,7 @@ def _place_kernel(z, x0, y0, inv_res, g, soff, srise, xs, ys, ths, max_iter, tol
             for i in range(start, stop):
                 _place_one(z, x0, y0, inv_res, g, soff, srise, xs[i], ys[i], ths[i], max_iter, tol, True,
                            s_contacts, s_centres, s_axle_z, s_axle_roll, s_link, s_body, s_joints, s_sensor,
-                           s_axes, s_com, scal[i:i + 1], hull, 0)
+                           s_axes, s_com, scal[i:i + 1], hull, order, 0)
                 reason_out[i] = np.int64(scal[i, 3])
 
 
@@ -992,7 +993,7 @@ def _region(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, f_lo, f_hi, l_lo, l_hi):
 
 
 @nb.njit(cache=True)
-def _bounds_one(z, x0, y0, inv_res, g, rise_max, x, y, th, cap_e, cap_r, out, i):
+def _bounds_one(z, x0, y0, inv_res, g, rise_max, s_mid, rise_mid, x, y, th, cap_e, cap_r, out, i, sc):
     """Bounds for one configuration assuming link pitches within cap_e and rolls within cap_r.
 
     Writes ``out[i]`` and returns True when the bounds stay within the caps
@@ -1011,10 +1012,10 @@ def _bounds_one(z, x0, y0, inv_res, g, rise_max, x, y, th, cap_e, cap_r, out, i)
     along = hw * math.sin(cap_e) * math.sin(cap_r)
     lat_in = hw * math.cos(cap_r)
     # 1) wheel-centre height ranges over every footprint the iteration could use
-    zlo = np.empty(6)
-    zhi = np.empty(6)
-    hlo = np.empty(6)
-    hhi = np.empty(6)
+    zlo = sc[0:6]
+    zhi = sc[6:12]
+    hlo = sc[12:18]
+    hhi = sc[18:24]
     for a in range(3):
         if a == 0:
             d_lo = lf * math.cos(cap_e)
@@ -1038,9 +1039,14 @@ def _bounds_one(z, x0, y0, inv_res, g, rise_max, x, y, th, cap_e, cap_r, out, i)
             if not ok:
                 out[i, _B_STATE] = -1.0
                 return True
+            # the disc rests at least as high as on its middle sample, which stays in a small box
+            lo_m, _, ok = _region(z, x0, y0, inv_res, x, y, fx, fy, lx, ly,
+                                  d_lo - along + s_mid, d_hi + along + s_mid, l_lo, l_hi)
+            if not ok:
+                lo_m = lo
             hlo[k] = lo - eps
             hhi[k] = hi + eps
-            zlo[k] = lo + rise_max - eps
+            zlo[k] = max(lo + rise_max, lo_m + rise_mid) - eps
             zhi[k] = hi + R + eps
     # 2) axle heights, link elevations (atan2 of the height step over a spacing in [L cos(cap), L])
     zf_lo = 0.5 * (zlo[0] + zlo[1])
@@ -1061,8 +1067,8 @@ def _bounds_one(z, x0, y0, inv_res, g, rise_max, x, y, th, cap_e, cap_r, out, i)
     if max(_abs_max(ef_lo, ef_hi), _abs_max(er_lo, er_hi)) > cap_e:
         return False
     # pitches (REP 103 sign) of the front axle, middle axle (body) and rear axle
-    p_lo = np.empty(3)
-    p_hi = np.empty(3)
+    p_lo = sc[24:27]
+    p_hi = sc[27:30]
     p_lo[0] = -ef_hi
     p_hi[0] = -ef_lo
     p_lo[1] = -0.5 * (ef_hi + er_hi)
@@ -1070,8 +1076,8 @@ def _bounds_one(z, x0, y0, inv_res, g, rise_max, x, y, th, cap_e, cap_r, out, i)
     p_lo[2] = -er_hi
     p_hi[2] = -er_lo
     # 3) rolls: tan(r) = cos(p_new) (dz / track + tan(p_new) sin(p_old) sin(r_old)) / cos(r_old)
-    r_lo = np.empty(3)
-    r_hi = np.empty(3)
+    r_lo = sc[30:33]
+    r_hi = sc[33:36]
     cr_cap = math.cos(cap_r)
     for a in range(3):
         pabs = _abs_max(p_lo[a], p_hi[a])
@@ -1115,14 +1121,14 @@ def _bounds_one(z, x0, y0, inv_res, g, rise_max, x, y, th, cap_e, cap_r, out, i)
     #    boxes; over a hull edge the margin is atan2(horizontal distance of the mass centre
     #    inside, its distance from the edge's line), the latter at most its distance from the
     #    nearer endpoint, so at most the second-largest mass-centre-to-contact distance
-    e_abs = np.empty(3)
+    e_abs = sc[36:39]
     e_abs[0] = _abs_max(ef_lo, ef_hi)
     e_abs[1] = 0.0
     e_abs[2] = _abs_max(er_lo, er_hi)
-    c_lo_ = np.empty(6)  # contact boxes, heading frame
-    c_hi_ = np.empty(6)
-    l_lo_ = np.empty(6)
-    l_hi_ = np.empty(6)
+    c_lo_ = sc[39:45]  # contact boxes, heading frame
+    c_hi_ = sc[45:51]
+    l_lo_ = sc[51:57]
+    l_hi_ = sc[57:63]
     for a in range(3):
         pa = max(_abs_max(p_lo[a], p_hi[a]), 0.0)
         ra = _abs_max(r_lo[a], r_hi[a])
@@ -1239,16 +1245,19 @@ def _bounds_one(z, x0, y0, inv_res, g, rise_max, x, y, th, cap_e, cap_r, out, i)
 
 
 @nb.njit(cache=True, parallel=True)
-def _bounds_kernel(z, x0, y0, inv_res, g, rise_max, xs, ys, ths, caps_e, caps_r, out):
+def _bounds_kernel(z, x0, y0, inv_res, g, rise_max, s_mid, rise_mid, xs, ys, ths, caps_e, caps_r, out):
     n = xs.shape[0]
-    for i in nb.prange(n):
-        out[i, _B_STATE] = 0.0
-        for c in range(1, _B_COLS):
-            out[i, c] = np.nan
-        for level in range(caps_e.shape[0]):
-            if _bounds_one(z, x0, y0, inv_res, g, rise_max, xs[i], ys[i], ths[i], caps_e[level], caps_r[level],
-                           out, i):
-                break
+    nchunk = min(n, 256)
+    for ch in nb.prange(nchunk):
+        sc = np.empty(64)
+        for i in range(ch * n // nchunk, (ch + 1) * n // nchunk):
+            out[i, _B_STATE] = 0.0
+            for c in range(1, _B_COLS):
+                out[i, c] = np.nan
+            for level in range(caps_e.shape[0]):
+                if _bounds_one(z, x0, y0, inv_res, g, rise_max, s_mid, rise_mid, xs[i], ys[i], ths[i], caps_e[level],
+                               caps_r[level], out, i, sc):
+                    break
 
 
 def _bounds_flat(robot: Robot, terrain: Terrain, xs, ys, ts, params: PlacementParams):
@@ -1256,15 +1265,17 @@ def _bounds_flat(robot: Robot, terrain: Terrain, xs, ys, ts, params: PlacementPa
     n = xs.shape[0]
     z, x0, y0, inv_res = _kernel_terrain(terrain)
     g = _geometry(robot)
-    _, srise = _samples(robot, terrain, params)
-    # cap levels: small angles first (tight boxes), then what any valid configuration may reach
+    soff, srise = _samples(robot, terrain, params)
+    mid = soff.shape[0] // 2
+    # cap levels: moderate angles first (tight boxes), then what any valid configuration may reach
     e_full = min(robot.tilt_limit + robot.pitch_joint_limit / 2, 1.4)
     r_full = min(robot.tilt_limit + robot.roll_joint_limit, 1.4)
-    caps_e = np.array([min(0.12, e_full), min(0.3, e_full), e_full])
-    caps_r = np.array([min(0.12, r_full), min(0.3, r_full), r_full])
+    caps_e = np.array([min(0.3, e_full), e_full])
+    caps_r = np.array([min(0.3, r_full), r_full])
     out = np.empty((n, _B_COLS))
     if n:
-        _bounds_kernel(z, x0, y0, inv_res, g, float(srise.max()), xs, ys, ts, caps_e, caps_r, out)
+        _bounds_kernel(z, x0, y0, inv_res, g, float(srise.max()), float(soff[mid]), float(srise[mid]), xs, ys, ts,
+                       caps_e, caps_r, out)
     ok = out[:, _B_STATE] == 1.0
     eps = 1e-9
     with np.errstate(invalid="ignore"):
