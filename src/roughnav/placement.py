@@ -250,7 +250,7 @@ def _height(z, x0, y0, inv_res, px, py):
     return v, 0
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _wheel(z, x0, y0, inv_res, wx, wy, fx, fy, soff, srise, refine):
     """Centre height of a wheel disc at horizontal (wx, wy), its contact offset and height, status bits.
 
@@ -338,7 +338,7 @@ def _wheel(z, x0, y0, inv_res, wx, wy, fx, fy, soff, srise, refine):
     return best, bs, bh, status
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, dlong, p, r, hw, soff, srise, refine):
     """Evaluate the two wheels of an axle whose centre is ``dlong`` ahead of (x, y), pitch p, roll r."""
     along = hw * math.sin(p) * math.sin(r)
@@ -354,7 +354,7 @@ def _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, dlong, p, r, hw, soff, srise
     return lxw, lyw, zl, sl, hl, rxw, ryw, zr, sr, hr, stl | str_
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _roll(dz, track, p_new, p_old, r_old):
     """Axle roll from the height difference ``dz`` of its wheels, evaluated at pitch p_old, roll r_old.
 
@@ -366,14 +366,14 @@ def _roll(dz, track, p_new, p_old, r_old):
     return math.atan(math.cos(p_new) * slope)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _cross(hull, i, k, q):
     """z of (P_k - P_i) x (P_q - P_i), horizontal: > 0 when q is left of i -> k."""
     return ((hull[k, 0] - hull[i, 0]) * (hull[q, 1] - hull[i, 1])
             - (hull[k, 1] - hull[i, 1]) * (hull[q, 0] - hull[i, 0]))
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _edge_margin(hull, i, k, gx, gy, gz):
     """Force-angle margin of the mass centre about the tip-over axis P_i -> P_k (inside on its left)."""
     ax = hull[k, 0] - hull[i, 0]
@@ -925,7 +925,7 @@ class Bounds:
         return self.certain_valid | self.certain_invalid
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _ival_cos(lo, hi):
     """Range of cos over [lo, hi] within (-pi/2, pi/2)."""
     a = math.cos(lo)
@@ -934,19 +934,19 @@ def _ival_cos(lo, hi):
     return min(a, b), top
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _abs_max(lo, hi):
     return max(abs(lo), abs(hi))
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _abs_min(lo, hi):
     if lo <= 0.0 <= hi:
         return 0.0
     return min(abs(lo), abs(hi))
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _imul(alo, ahi, blo, bhi):
     p0 = alo * blo
     p1 = alo * bhi
