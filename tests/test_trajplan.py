@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pytest
 import scipy.sparse
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
 
 from roughnav import Terrain
@@ -245,7 +247,7 @@ def test_goal_on_a_too_steep_slope_raises_with_a_reason():
     z = np.where(x > 6.0, (x - 6.0) * math.tan(math.radians(40.0)), 0.0)[None, :] * np.ones((60, 1))
     t = Terrain(z, 0.1)
     q0, q1 = (1.5, 3.0, 0.0), (8.0, 3.0, 0.0)
-    with pytest.raises(NoPathError, match="q_goal .* no valid placement") as err:
+    with pytest.raises(NoPathError, match="q_goal .* no valid placement .*(TILT|STABILITY)") as err:
         plan(t, ROBOT, (), q0, q1, lattice=LATTICE)
     assert err.value.reason == "trajectory"
     path = polyline_path(t, [q0[:2], q1[:2]], 0.3, [(0, None, ())])
@@ -338,3 +340,22 @@ def test_figures_are_written(tmp_path):
                      ("fig9.png", lambda p: plot_fig9(traj, t, p, path=path))):
         fn(tmp_path / name)
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.integers(0, 10_000), st.floats(-math.pi, math.pi), st.floats(-math.pi, math.pi))
+def test_property_plan_or_reasoned_failure(seed, th0, th1):
+    # random rough terrain with rocks, a straight path across it: a trajectory meeting the contract, or a
+    # NoPathError naming the trajectory stage and the portion — never another exception
+    syn = synthetic_terrain((60, 90), 0.1, seed=seed, roughness=0.03, rocks=4)
+    t = syn.terrain
+    q0, q1 = (1.2, 1.2, th0), (7.6, 4.6, th1)
+    path = polyline_path(t, [q0[:2], q1[:2]], 0.3, [(0, 30, ()), (30, None, ())])
+    cm = cost_map(t, CostParams())
+    params = LatticeParams(max_expansions=3000)
+    try:
+        traj = plan_trajectory(t, cm, ROBOT, path, q0, q1, (), params=params)
+    except NoPathError as err:
+        assert err.reason == "trajectory" and err.portion in (0, 1) and str(err)
+        return
+    check_contract(t, cm, path, traj, q0, q1, (), SensorParams(), params)

@@ -140,11 +140,23 @@ def plan(
 
     Examples
     --------
-    >>> from roughnav.builtin import two_landmarks  # doctest: +SKIP
-    >>> ex = two_landmarks()  # doctest: +SKIP
-    >>> p = plan(ex.terrain, ex.robot, ex.landmarks, ex.start, ex.goal)  # doctest: +SKIP
-    >>> sorted(p.timings)  # doctest: +SKIP
+    >>> import numpy as np
+    >>> from roughnav import Terrain, Robot
+    >>> t = Terrain(np.zeros((40, 80)), 0.1)
+    >>> p = plan(t, Robot(), (), (1.5, 2.0, 0.0), (6.5, 2.0, 0.0))
+    >>> sorted(p.timings)
     ['costmap', 'propagation', 'total', 'trajectory', 'visibility']
+    >>> len(p.path.portions), bool(p.trajectory.placement.valid.all())
+    (1, True)
+
+    The built-in example of paper §5:
+
+    >>> from roughnav.builtin import two_landmarks
+    >>> ex = two_landmarks()
+    >>> p = plan(ex.terrain, Robot(), ex.landmarks, ex.start, ex.goal, cost=ex.cost, sensor=ex.sensor,
+    ...          uncertainty=ex.uncertainty)
+    >>> sorted(str(n) for n in set(p.trajectory.landmark) - {""})
+    ['east peak', 'west peak']
     """
     from .placement import Reason, place
 
@@ -160,7 +172,8 @@ def plan(
     pl = place(robot, terrain, np.array([qs[0], qg[0]]), np.array([qs[1], qg[1]]), np.array([qs[2], qg[2]]))
     for i, (what, q) in enumerate((("q_start", qs), ("q_goal", qg))):
         if not bool(np.asarray(pl.valid)[i]):
-            why = str(Reason(int(np.asarray(pl.reason)[i])))
+            flag = Reason(int(np.asarray(pl.reason)[i]))
+            why = flag.name or str(int(flag))
             raise NoPathError(
                 f"{what} ({q[0]:g}, {q[1]:g} m, {math.degrees(q[2]):.1f} deg) has no valid placement of the "
                 f"chassis: {why}", reason="trajectory", portion=None)

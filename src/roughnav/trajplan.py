@@ -12,10 +12,9 @@ For each portion of the path found by :func:`roughnav.pathplan.plan_path`:
 3. **Search** — A* over continuous configurations (x, y, θ) reached by the
    controls of :mod:`roughnav.lattice`, states merged by (cell, heading
    bin). An arc counts only if every sample along it (<= res/2 apart) lies
-   in the area and has a valid placement; the samples of all controls of a
-   batch of expanded states are placed in one call (the conservative
-   :func:`~roughnav.placement.placement_bounds` first, then the exact
-   :func:`~roughnav.placement.place` where the bounds don't decide). In a
+   in the area and has a valid placement; the samples of a batch of
+   expanded states (the arcs into them and the arc ends out of them, all
+   controls) are checked in one call. In a
    landmark portion the landmark is checked at every sample from the actual
    sensor position: in range, within the pan/tilt limits and in line of
    sight; an arc hidden over a fraction f of its samples costs
@@ -24,18 +23,29 @@ For each portion of the path found by :func:`roughnav.pathplan.plan_path`:
    portion tracks a landmark, the last configuration must see it. The last
    portion reaches q_goal within the goal tolerance; an analytic final
    shot (turn on the spot, straight, turn on the spot — checked like any
-   arc) connects to q_goal exactly when it is valid.
+   arc) connects to q_goal exactly when it is valid. When the next portion
+   tracks a landmark, the end aimed at is the cell of the next portion's
+   first path cells (within twice the portion tolerance) nearest to that
+   landmark: the region's edge is where the path planner's simplified
+   sensor model just sees it, the actual sensor often not.
 
 A failed portion is retried once with a wider area, then raises
 :class:`~roughnav.errors.NoPathError` with ``reason="trajectory"``. Every
 configuration of the result is placed again exactly before it is returned.
 
-Placements are evaluated **on demand**, for the samples of the arcs the
-search actually tries. Precomputing them over every (cell, heading bin) of
-the planning area (the paper's preprocessing step, §4.1) was measured on the
-built-in example (``benchmarks/bench_trajplan.py``): the precomputation alone
-places about ``area cells × 72`` configurations, several times more than
-the whole on-demand search places, so on demand is kept.
+Placements are evaluated **on demand**, lazily: a successor is created when
+the end of its arc is valid, and the rest of the arc (inner samples,
+landmark visibility) is checked only when the state is popped, so most arcs
+are never sampled. Samples whose sensor pose is needed (landmark portions)
+go through :func:`~roughnav.placement.place`, the others through
+:func:`~roughnav.placement.is_valid` (conservative bounds, then the exact
+placement where they don't decide). Precomputing the validity over every
+(cell, heading bin) of the planning areas — the paper's preprocessing step
+(§4.1) — was measured on the built-in example
+(``benchmarks/bench_trajplan.py``): for the first portion it checks
+337 464 configurations in about 1 s, against about 3 000 checks and 0.03 s
+for the whole on-demand search of that portion (over 30x slower), so on
+demand is kept.
 
 Cost of an arc with signed length u, turn on the spot Δθ and samples j:
 ``(|u|·b + p·|Δθ|) · mean_j Γ̃_j · (1 + w·f)`` with b the backward
@@ -1022,9 +1032,28 @@ def plan_trajectory(
     RuntimeError
         If a returned configuration fails its exact re-placement (a bug).
 
+    Notes
+    -----
+    Memory per portion: 9 bytes per (cell of the area's bounding box,
+    heading bin) for the state tables, and about 100 bytes per possible
+    state (``max_expansions`` × number of controls), e.g. 6 MB + 24 MB for a
+    100 x 100-cell box with the defaults. The search runs on
+    ``params.search_threads`` numba threads (restored afterwards).
+
     References
     ----------
     Paper §4.1–4.3.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from roughnav import Terrain, Robot, cost_map, CostParams, plan_path
+    >>> t = Terrain(np.zeros((40, 80)), 0.1)
+    >>> cm = cost_map(t, CostParams())
+    >>> path = plan_path(t, (1.5, 2.0), (6.5, 2.0), costmap=cm)
+    >>> tr = plan_trajectory(t, cm, Robot(), path, (1.5, 2.0, 0.0), (6.5, 2.0, 0.0))
+    >>> bool(tr.placement.valid.all()), round(float(tr.x[-1]), 3), round(float(tr.y[-1]), 3)
+    (True, 6.5, 2.0)
     """
     qs = tuple(float(v) for v in q_start)
     qg = tuple(float(v) for v in q_goal)
@@ -1117,8 +1146,10 @@ def _plan_trajectory(terrain: Terrain, costmap: Any, robot: Any, path: Any, qs: 
 
 
 def _reason_text(reason: Any, pm: Any) -> str:
+    """The names of the failed placement constraints, e.g. ``"TILT|STABILITY"``."""
     try:
-        return str(pm.Reason(int(reason)))
+        flag = pm.Reason(int(reason))
+        return flag.name or str(int(reason))
     except Exception:  # noqa: BLE001 - a message, not control flow
         return f"reason flags {int(reason)}"
 
