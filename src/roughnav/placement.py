@@ -50,8 +50,9 @@ Validity
 * ``STABILITY``: the force-angle margin (Papadopoulos & Rey) of the mass
   centre about the edges of the support polygon (horizontal convex hull of the
   six contacts) is below ``min_tipover_margin``.
-* ``BODY_COLLISION``: the terrain under a link's body footprint (sampled at
-  most ``res`` apart) rises above its underside.
+* ``BODY_COLLISION``: the terrain under a link's body footprint rises above
+  its underside; the terrain is read at every grid node inside the footprint
+  (``res`` apart) and, bilinearly, at the footprint's centre and corners.
 
 References
 ----------
