@@ -16,7 +16,7 @@ from roughnav.simulate import (
     monte_carlo,
     rayleigh_factor,
     scenario,
-    simulate,
+    simulate_run,
     wilson_interval,
 )
 
@@ -49,7 +49,7 @@ def test_flat_plan_predicts_linear_growth(flat_plan):
 
 def test_noiseless_tracker_reproduces_the_plan(flat_plan, mast_plan):
     for pl in (flat_plan, mast_plan):
-        r = simulate(pl, seed=3, params=NOISELESS)
+        r = simulate_run(pl, seed=3, params=NOISELESS)
         res = pl.terrain.resolution
         assert r.outcome is Outcome.DONE
         assert r.final_error < res  # one cell
@@ -119,7 +119,7 @@ def test_process_count_does_not_change_results(mast_plan):
 def test_single_run_is_run_zero_of_its_seed(mast_plan):
     sc = scenario(mast_plan)
     mc = monte_carlo(sc, runs=2, seed=4)
-    r = simulate(sc, np.random.SeedSequence(4).spawn(2)[1])
+    r = simulate_run(sc, np.random.SeedSequence(4).spawn(2)[1])
     np.testing.assert_array_equal(r.true, mc.runs[1].true)
 
 
@@ -128,9 +128,9 @@ def test_dead_reckoning_without_tracked_landmark(mast_plan):
     blind = plan(mast_plan.terrain, Robot(), (), mast_plan.q_start, mast_plan.q_goal,
                  sensor=mast_plan.sensor, uncertainty=blind_uncertainty(mast_plan.uncertainty))
     lms = mast_plan.landmarks
-    r = simulate(scenario(blind, landmarks=lms, goal_tolerance=0.6), seed=1)
+    r = simulate_run(scenario(blind, landmarks=lms, goal_tolerance=0.6), seed=1)
     assert r.fixes == 0
-    r2 = simulate(scenario(blind, SimParams(opportunistic=True), landmarks=lms, goal_tolerance=0.6), seed=1)
+    r2 = simulate_run(scenario(blind, SimParams(opportunistic=True), landmarks=lms, goal_tolerance=0.6), seed=1)
     assert r2.fixes > 0
     assert r2.fixes_confirmed == r2.fixes  # flat ground: the exact sensor pose sees it too
 

@@ -21,6 +21,7 @@ from .planner import Plan, plan
 from .builtin import BUILTIN_NAMES, BuiltinExample, builtin, two_landmarks
 from .problem import PlannerSettings, Problem, ProblemError, TerrainSpec
 from .realdata import RealTerrain, jacksboro
+from .simulate import Comparison, MonteCarlo, Outcome, RunResult, SimParams, Summary, compare, monte_carlo, simulate_run
 from .rasters import read_raster, write_asc, write_geotiff, write_npy, write_npz, write_pgm, write_png_heightmap
 
 __version__ = "0.1.0"
@@ -99,4 +100,13 @@ __all__ = [
     "BuiltinExample",
     "builtin",
     "two_landmarks",
+    "SimParams",
+    "Outcome",
+    "RunResult",
+    "Summary",
+    "MonteCarlo",
+    "Comparison",
+    "simulate_run",
+    "monte_carlo",
+    "compare",
 ]

@@ -1,7 +1,7 @@
 """Execution simulation: follow a planned trajectory with odometry drift and landmark fixes.
 
 The paper argues that landmark-aware plans are more robust at execution but
-shows no execution. This module measures it. One run (:func:`simulate`)
+shows no execution. This module measures it. One run (:func:`simulate_run`)
 drives the robot along a :class:`~roughnav.trajplan.Trajectory`:
 
 * **True motion.** Each step executes the tracker's control (signed length
@@ -90,7 +90,7 @@ __all__ = [
     "Comparison",
     "Scenario",
     "scenario",
-    "simulate",
+    "simulate_run",
     "monte_carlo",
     "summarize",
     "wilson_interval",
@@ -741,7 +741,7 @@ def _run(sc: Scenario, index: int, seed_seq: np.random.SeedSequence) -> RunResul
     )
 
 
-def simulate(plan_or_scenario: Any, seed: int | np.random.SeedSequence = 0, params: SimParams = SimParams(), *,
+def simulate_run(plan_or_scenario: Any, seed: int | np.random.SeedSequence = 0, params: SimParams = SimParams(), *,
              landmarks: Sequence[Landmark] | None = None) -> RunResult:
     """Simulate one execution of a plan's trajectory.
 
@@ -767,7 +767,7 @@ def simulate(plan_or_scenario: Any, seed: int | np.random.SeedSequence = 0, para
     >>> ex = two_landmarks()  # doctest: +SKIP
     >>> p = plan(ex.terrain, Robot(), ex.landmarks, ex.start, ex.goal, sensor=ex.sensor,
     ...          uncertainty=ex.uncertainty)  # doctest: +SKIP
-    >>> simulate(p, seed=1).success  # doctest: +SKIP
+    >>> simulate_run(p, seed=1).success  # doctest: +SKIP
     True
     """
     sc = plan_or_scenario if isinstance(plan_or_scenario, Scenario) else scenario(plan_or_scenario, params,

@@ -1,0 +1,137 @@
+"""Figures of the execution simulation: the fan of true trajectories over the plan, and the
+estimation error against distance with the planner's predicted uncertainty I(s).
+"""
+
+from __future__ import annotations
+
+from os import PathLike
+from typing import Any, Sequence
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.patches import Circle
+
+from .terrain import draw_terrain
+
+__all__ = ["draw_execution_fan", "plot_execution_fans", "draw_error_growth", "plot_error_growth"]
+
+_RUN_COLOURS = {True: "tab:blue", False: "tab:red"}
+
+
+def draw_execution_fan(ax: Axes, mc: Any, *, max_runs: int = 200, title: str | None = None) -> None:
+    """Draw the true trajectories of a Monte Carlo over its planned trajectory.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    mc : MonteCarlo
+        From :func:`roughnav.simulate.monte_carlo`; successful runs are blue,
+        failed ones red.
+    max_runs : int
+        Draw at most this many runs (the first ones).
+    title : str, optional
+    """
+    sc = mc.scenario
+    draw_terrain(ax, sc.terrain, shade=0.8, alpha=0.6)
+    for r in mc.runs[:max_runs]:
+        ax.plot(r.true[:, 0], r.true[:, 1], "-", color=_RUN_COLOURS[bool(r.success)], lw=0.5, alpha=0.35, zorder=3)
+    ax.plot(sc.dense[:, 0], sc.dense[:, 1], "-", color="black", lw=1.6, zorder=4, label="plan")
+    gx, gy = sc.q_goal[0], sc.q_goal[1]
+    ax.add_patch(Circle((gx, gy), sc.goal_tolerance, fill=False, ec="white", lw=1.5, ls="--", zorder=5))
+    ax.plot([sc.dense[0, 0]], [sc.dense[0, 1]], "o", color="white", mec="black", ms=8, zorder=6)
+    ax.plot([gx], [gy], "*", color="white", mec="black", ms=12, zorder=6)
+    for lm, xyz in zip(sc.landmarks, sc.landmark_xyz):
+        ax.plot([xyz[0]], [xyz[1]], "^", color="tab:orange", mec="black", ms=9, zorder=6)
+        ax.annotate(lm.name, (xyz[0], xyz[1]), xytext=(5, 5), textcoords="offset points", fontsize=8, zorder=6)
+    s = mc.summary
+    lo, hi = s.success_interval
+    ax.set_title(title if title is not None else "", fontsize=10)
+    ax.text(0.02, 0.98, f"success {100 * s.success_rate:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]\n"
+            f"{s.runs} runs", transform=ax.transAxes, va="top", ha="left", fontsize=9,
+            bbox=dict(facecolor="white", alpha=0.8, lw=0))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal")
+
+
+def plot_execution_fans(results: Sequence[tuple[str, Any]], path_png: str | PathLike[str], *,
+                        max_runs: int = 200) -> None:
+    """Write a PNG with one execution fan per Monte Carlo, side by side.
+
+    Parameters
+    ----------
+    results : sequence of (title, MonteCarlo)
+        E.g. ``[("landmark-aware", cmp.aware), ("landmark-blind", cmp.blind)]``.
+    path_png : path-like
+        Output file.
+    max_runs : int
+        Runs drawn per panel.
+    """
+    n = len(results)
+    fig, axes = plt.subplots(1, n, figsize=(5.6 * n, 5.4), constrained_layout=True, squeeze=False)
+    for ax, (title, mc) in zip(axes[0], results):
+        draw_execution_fan(ax, mc, max_runs=max_runs, title=title)
+    fig.savefig(path_png, dpi=130)
+    plt.close(fig)
+
+
+def draw_error_growth(ax: Axes, mc: Any, *, colour: str = "tab:blue", label: str = "", max_runs: int = 40,
+                      bins: int = 40) -> None:
+    """Draw the estimation error of the runs against distance, with the planner's I(s).
+
+    Thin lines: ``|true - estimate|`` of the first ``max_runs`` runs; thick
+    line: its q-quantile over all runs per distance bin (q the simulation's
+    ``quantile``); dashed: the planner's predicted I (median per bin).
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    mc : MonteCarlo
+    colour : str
+    label : str
+    max_runs : int
+    bins : int
+        Distance bins of the quantile curve.
+    """
+    q = mc.scenario.params.quantile
+    for r in mc.runs[:max_runs]:
+        ax.plot(r.travelled, r.error, "-", color=colour, lw=0.4, alpha=0.25)
+    d = np.concatenate([r.travelled for r in mc.runs])
+    e = np.concatenate([r.error for r in mc.runs])
+    p = np.concatenate([r.predicted for r in mc.runs])
+    edges = np.linspace(0.0, float(d.max()) if d.size else 1.0, bins + 1)
+    which = np.clip(np.searchsorted(edges, d, side="right") - 1, 0, bins - 1)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    qe = np.full(bins, np.nan)
+    pm = np.full(bins, np.nan)
+    for b in np.unique(which):  # a few dozen bins
+        sel = which == b
+        qe[b] = np.quantile(e[sel], q)
+        pm[b] = np.median(p[sel])
+    ax.plot(centres, qe, "-", color=colour, lw=2.2, label=f"{label} observed {100 * q:.0f} % quantile")
+    ax.plot(centres, pm, "--", color=colour, lw=1.8, label=f"{label} planner's I(s)")
+    ax.set_xlabel("distance driven [m]")
+    ax.set_ylabel("position error |true - estimate| [m]")
+
+
+def plot_error_growth(results: Sequence[tuple[str, Any]], path_png: str | PathLike[str], *,
+                      max_runs: int = 40) -> None:
+    """Write a PNG of the estimation error against distance for each Monte Carlo, with I(s).
+
+    Parameters
+    ----------
+    results : sequence of (label, MonteCarlo)
+    path_png : path-like
+    max_runs : int
+        Individual runs drawn per Monte Carlo.
+    """
+    fig, ax = plt.subplots(figsize=(7.5, 4.6), constrained_layout=True)
+    colours = ("tab:blue", "tab:red", "tab:green", "tab:purple")
+    for i, (label, mc) in enumerate(results):
+        draw_error_growth(ax, mc, colour=colours[i % len(colours)], label=label, max_runs=max_runs)
+    ax.set_ylim(bottom=0.0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    fig.savefig(path_png, dpi=130)
+    plt.close(fig)
