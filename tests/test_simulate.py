@@ -163,3 +163,27 @@ def test_bad_arguments_raise(mast_plan):
         blind = plan(mast_plan.terrain, Robot(), (), mast_plan.q_start, mast_plan.q_goal,
                      uncertainty=blind_uncertainty(mast_plan.uncertainty))
         scenario(blind)
+
+
+def test_simulate_command_writes_json_and_figures(mast_plan, tmp_path, capsys):
+    import json
+
+    from roughnav.problem import Problem
+    from roughnav.simulate_cli import simulate_command
+
+    p = mast_plan
+    problem = Problem(terrain=p.terrain, robot=p.robot, landmarks=p.landmarks, q_start=p.q_start, q_goal=p.q_goal,
+                      sensor=p.sensor, uncertainty=p.uncertainty)
+    code = simulate_command(problem, 3, tmp_path / "out", seed=1, workers=1, progress=False)
+    assert code == 0
+    doc = json.loads((tmp_path / "out" / "simulate.json").read_text())
+    assert doc["schema"] == "roughnav.simulate/1"
+    for name in ("aware", "blind"):
+        s = doc[name]["summary"]
+        assert s["runs"] == 3 and len(doc[name]["runs"]) == 3
+        assert 0.0 <= s["success_interval"][0] <= s["success_rate"] <= s["success_interval"][1] <= 1.0
+    assert doc["aware"]["landmarks_tracked"] == ["mast"] and doc["blind"]["landmarks_tracked"] == []
+    for png in ("simulate_fans.png", "simulate_error.png"):
+        assert (tmp_path / "out" / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    out = capsys.readouterr().out
+    assert "landmark-aware: success" in out and "landmark-blind: success" in out
