@@ -11,7 +11,7 @@ one corner, goal in the far corner.
 * ``exact`` and ``paper`` with 5 landmarks (disc-shaped visibility regions
   of the sensor's 12 m range along the diagonal, bounds such that dead
   reckoning alone fails), and ``exact`` with the A* heuristic; a budget of
-  60 labels per cell stops runaway cases (reported as "budget").
+  20 labels per cell stops runaway cases (reported as "budget").
 
 The search is timed alone: no dilation (``dilate_cost=False``), landmark
 distances prebuilt. Medians over interleaved repeats; ratios to
@@ -34,6 +34,7 @@ from roughnav.synthetic import fractal_surface  # noqa: E402
 from roughnav.uncertainty import UncertaintyParams  # noqa: E402
 
 RES = 0.1
+LABELS_PER_CELL = 20  # label budget of the landmark cases (memory: ~40 bytes per label)
 
 
 def cost_grid(n: int, seed: int = 0) -> np.ndarray:
@@ -123,7 +124,7 @@ def main(quick: bool = False) -> str:
             "dijkstra": lambda: dijkstra(g, indices=0),
             "dijkstra+graph": lambda: dijkstra(_graph(cost), indices=0),
         }
-        t = interleaved(cases, repeats=repeats)
+        t = interleaved(cases, repeats=repeats, warmup=1 if n <= 1024 else 0)
         wf = propagate(cost, RES, (0, 0), goal, uncertainty=free)
         rows_free.append({
             "cells": f"{n}²", "roughnav [s]": t["roughnav"], "MCP_Geometric [s]": t["MCP_Geometric"],
@@ -138,14 +139,21 @@ def main(quick: bool = False) -> str:
         spacing = math.sqrt(2.0) * n * RES / 6
         u = UncertaintyParams(k=0.05, initial=0.05, max=0.05 * 2.5 * max(spacing, 12.0), floor=0.05,
                               goal_max=0.04 * 2.5 * max(spacing, 12.0), dilate_cost=False)
-        kw = dict(distances=d, d_max=d_max, uncertainty=u, max_labels=60 * n * n)
+        kw = dict(distances=d, d_max=d_max, uncertainty=u, max_labels=LABELS_PER_CELL * n * n)
+        res: dict[str, object] = {}
+
+        def case(name: str, mode: str, heuristic: bool):
+            def run():
+                res[name] = propagate(cost, RES, (0, 0), goal, mode=mode, heuristic=heuristic, **kw)
+            return run
+
         lm_cases = {
-            "exact": lambda: propagate(cost, RES, (0, 0), goal, mode="exact", **kw),
-            "paper": lambda: propagate(cost, RES, (0, 0), goal, mode="paper", **kw),
-            "exact+A*": lambda: propagate(cost, RES, (0, 0), goal, mode="exact", heuristic=True, **kw),
+            "exact": case("exact", "exact", False),
+            "paper": case("paper", "paper", False),
+            "exact+A*": case("exact+A*", "exact", True),
         }
-        tl = interleaved(lm_cases, repeats=repeats)
-        res = {k: f() for k, f in lm_cases.items()}
+        # the kernel is compiled by then: no warm-up run on the large grids
+        tl = interleaved(lm_cases, repeats=repeats, warmup=1 if n <= 512 else 0)
         row = {"cells": f"{n}²"}
         for k in lm_cases:
             wf = res[k]
