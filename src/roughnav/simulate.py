@@ -45,6 +45,12 @@ planner's model does not have (defaults below keep them within the slack
 radius I, so its Γ bounds the cost under any true pose within I of the
 path.
 
+After a localization the planner's I is the paper's model ``F·I'``, which is
+not derived from the sensor noise, and it assumes the fix happens at the
+planned cell: a true pose that drifted out of the visibility region (short
+portions at the edge of the range) gets no fix. The error-growth figure
+shows both effects; the simulation does not calibrate them away.
+
 The filter knows the noise model except that the biases persist: it treats
 them as white with a correlation length ``filter_correlation`` (variance
 ``σ_b²·L_c`` per metre, matching the bias growth at d = L_c).
