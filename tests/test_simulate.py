@@ -142,7 +142,7 @@ def test_blind_uncertainty_lifts_the_bounds():
 
 def test_wilson_interval_and_rayleigh_factor():
     lo, hi = wilson_interval(190, 200)
-    assert lo == pytest.approx(0.9105, abs=1e-4) and hi == pytest.approx(0.9726, abs=1e-4)
+    assert lo == pytest.approx(0.91042, abs=1e-5) and hi == pytest.approx(0.9726, abs=1e-4)
     assert wilson_interval(0, 10)[0] == 0.0 and wilson_interval(10, 10)[1] == pytest.approx(1.0)
     # c_q is the q-quantile radius of a unit 2-D Gaussian
     rng = np.random.default_rng(0)

@@ -459,7 +459,7 @@ def wilson_interval(successes: int, runs: int, z: float = 1.959963984540054) -> 
     Examples
     --------
     >>> [round(v, 4) for v in wilson_interval(190, 200)]
-    [0.9105, 0.9726]
+    [0.9104, 0.9726]
     """
     n = int(runs)
     if n <= 0:
