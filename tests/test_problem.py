@@ -92,6 +92,7 @@ MISTAKES = [
     ("crop wrong length", ("resolution_m = 0.1", "resolution_m = 0.1\ncrop_m = [0.0, 1.0]"), "crop_m"),
     ("pose missing x", ("[start]\nx_m = 1.5\n", "[start]\n"), "x_m"),
     ("theta in radians key", ("theta_deg = 90.0", "theta = 1.57"), "theta"),
+    ("table key under another table", ('source = "dem.npy"', 'source = "dem.npy"\ngoal = 5'), "goal"),
 ]
 
 

@@ -677,7 +677,12 @@ class _Reader:
         for key in t:
             if key not in known:
                 hint = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
-                msg = f"unknown key; did you mean {hint[0]!r}?" if hint else "unknown key"
+                if key in _TABLE_ORDER or key in ("name", "description"):
+                    # TOML puts every key after a [table] header into that table
+                    msg = (f"unknown key; {key!r} belongs at the top level or in its own [{key}] table, "
+                           f"not under [{table.split('[')[0]}]")
+                else:
+                    msg = f"unknown key; did you mean {hint[0]!r}?" if hint else "unknown key"
                 raise self.error(msg, table, str(key), expected="one of " + ", ".join(known))
 
     def value(self, table: str, k: Key, v: Any) -> Any:
