@@ -69,6 +69,13 @@ TRAJECTORY_CSV_COLUMNS = (
 # ---------------------------------------------------------------------- atomic files
 
 
+def _file_mode() -> int:
+    """Permissions of a new file under the current umask (``mkstemp`` would leave 0600)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def atomic_write(path: str | PathLike[str], data: bytes | str) -> None:
     """Write ``data`` to ``path`` atomically (temporary file in the same directory, then rename).
 
@@ -92,6 +99,7 @@ def atomic_write(path: str | PathLike[str], data: bytes | str) -> None:
             f.write(raw)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, _file_mode())
         os.replace(tmp, p)
     except BaseException:
         try:
@@ -708,6 +716,7 @@ def write_outputs(out_dir: str | PathLike[str], problem: Any, plan: Any, *, timi
     ]
     # 1) every file to a temporary name (removed on any failure or interruption), 2) rename them all
     temps: list[tuple[str, FsPath]] = []
+    mode = _file_mode()
     try:
         for name, text in docs:
             fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=out)
@@ -716,6 +725,7 @@ def write_outputs(out_dir: str | PathLike[str], problem: Any, plan: Any, *, timi
                 f.write(text.encode("utf-8"))
                 f.flush()
                 os.fsync(f.fileno())
+            os.chmod(tmp, mode)
         for name, tmp in temps:
             os.replace(tmp, out / name)
     except BaseException:
