@@ -277,18 +277,26 @@ def _wheel(z, x0, y0, inv_res, wx, wy, fx, fy, soff, srise, refine):
     dr = (soff[1] - soff[0]) * fy * inv_res
     cb = ca + (n - 1) * dc
     rb = ra + (n - 1) * dr
-    inside = (min(ca, cb) >= 0.0 and max(ca, cb) <= wid - 1 and min(ra, rb) >= 0.0 and max(ra, rb) <= hgt - 1)
+    # strictly inside, so that every sample's cell (r0, c0) has r0 <= hgt - 2 and c0 <= wid - 2
+    inside = (min(ca, cb) >= 0.0 and max(ca, cb) < wid - 1 and min(ra, rb) >= 0.0 and max(ra, rb) < hgt - 1)
+    one = np.uint64(1)
     for j in range(n):
         if inside:
-            # the whole footprint is on the grid: bilinear without the bounds tests
+            # the whole footprint is on the grid: bilinear without the bounds tests; unsigned
+            # indices spare numba's negative-index wraparound on each of the four reads
             c = ca + j * dc
             r = ra + j * dr
-            r0 = min(int(r), hgt - 2)
-            c0 = min(int(c), wid - 2)
+            r0 = np.uint64(r)
+            c0 = np.uint64(c)
             fr = r - r0
             fc = c - c0
-            hv = (z[r0, c0] * (1 - fr) * (1 - fc) + z[r0, c0 + 1] * (1 - fr) * fc
-                  + z[r0 + 1, c0] * fr * (1 - fc) + z[r0 + 1, c0 + 1] * fr * fc)
+            r1 = r0 + one
+            c1 = c0 + one
+            a00 = z[r0, c0]
+            a10 = z[r1, c0]
+            top = a00 + fc * (z[r0, c1] - a00)
+            bot = a10 + fc * (z[r1, c1] - a10)
+            hv = top + fr * (bot - top)
             st = 0 if hv == hv else 1
         else:
             hv, st = _height(z, x0, y0, inv_res, wx + soff[j] * fx, wy + soff[j] * fy)
