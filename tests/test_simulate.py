@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import stats
 
 from roughnav import Landmark, Robot, SensorParams, Terrain, UncertaintyParams, plan
@@ -148,6 +150,16 @@ def test_wilson_interval_and_rayleigh_factor():
     rng = np.random.default_rng(0)
     r = np.hypot(*rng.standard_normal((2, 200_000)))
     assert np.quantile(r, 0.95) == pytest.approx(rayleigh_factor(0.95), rel=0.01)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 5000).flatmap(lambda n: st.tuples(st.integers(0, n), st.just(n))))
+def test_wilson_interval_contains_the_rate_and_narrows(case):
+    k, n = case
+    lo, hi = wilson_interval(k, n)
+    assert 0.0 <= lo <= k / n + 1e-12 and k / n - 1e-12 <= hi <= 1.0
+    lo4, hi4 = wilson_interval(4 * k, 4 * n)
+    assert hi4 - lo4 <= hi - lo + 1e-12
 
 
 @pytest.mark.parametrize("bad", [dict(quantile=1.0), dict(step=0.0), dict(range_sigma=-1.0), dict(lookahead=math.nan)])
