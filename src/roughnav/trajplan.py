@@ -568,28 +568,78 @@ class _Arcs:
 
 
 def _arcs(ctx: _Context, area: PlanningArea | None, x0, y0, th0, kappa, length, turn, count) -> _Arcs:
-    """Sample arcs from their start configurations (1-D inputs), test the area, cost them."""
+    """Sample arcs from their start configurations (1-D inputs), test the area, cost them (compiled)."""
     t = ctx.terrain
     p = ctx.params
     m = x0.shape[0]
     nmax = int(count.max()) if m else 1
-    xs, ys, ts = arc_samples(x0, y0, th0, kappa, length, turn, nmax, count)
+    if area is None:
+        mask, r0, c0 = _ALL, 0, 0
+    else:
+        mask, r0, c0 = area.mask, area.row0, area.col0
+    xs = np.empty((m, nmax))
+    ys = np.empty((m, nmax))
+    ts = np.empty((m, nmax))
+    alive = np.empty(m, dtype=np.bool_)
+    base = np.empty(m)
+    _arc_kernel(np.ascontiguousarray(x0, dtype=np.float64), np.ascontiguousarray(y0, dtype=np.float64),
+                np.ascontiguousarray(th0, dtype=np.float64), np.ascontiguousarray(kappa, dtype=np.float64),
+                np.ascontiguousarray(length, dtype=np.float64), np.ascontiguousarray(turn, dtype=np.float64),
+                np.ascontiguousarray(count, dtype=np.int64), float(t.origin[0]), float(t.origin[1]),
+                float(t.resolution), ctx.gamma, mask, int(r0), int(c0), area is None,
+                float(p.backward_penalty), float(p.spot_turn_penalty), xs, ys, ts, alive, base)
     real = np.arange(nmax)[None, :] < count[:, None]
-    rows, cols = t.nearest_cell(xs, ys)
-    hgt, wid = t.shape
-    alive = ((rows >= 0) & (rows < hgt) & (cols >= 0) & (cols < wid)).all(axis=1)
-    rc = np.clip(rows, 0, hgt - 1)
-    cc = np.clip(cols, 0, wid - 1)
-    if area is not None:
-        ah, aw = area.mask.shape
-        lr = rows - area.row0
-        lc = cols - area.col0
-        inside = (lr >= 0) & (lr < ah) & (lc >= 0) & (lc < aw)
-        inside &= area.mask[np.clip(lr, 0, ah - 1), np.clip(lc, 0, aw - 1)]
-        alive &= inside.all(axis=1)
-    mean_g = np.where(real, ctx.gamma[rc, cc], 0.0).sum(axis=1) / count
-    base = (np.abs(length) * np.where(length < 0, p.backward_penalty, 1.0) + p.spot_turn_penalty * np.abs(turn)) * mean_g
     return _Arcs(xs, ys, ts, real, alive, base, count)
+
+
+_ALL = np.ones((1, 1), dtype=np.bool_)
+
+
+@njit(cache=True)
+def _arc_kernel(x0, y0, th0, kappa, length, turn, count, ox, oy, res, gamma, mask, r0, c0, whole_map,
+                back_pen, spot_pen, xs, ys, ts, alive, base):  # pragma: no cover - compiled
+    """The samples of :func:`roughnav.lattice.arc_samples` (same formulas), their cells, the area test, the base cost."""
+    hgt, wid = gamma.shape
+    ah, aw = mask.shape
+    nmax = xs.shape[1]
+    for a in range(x0.shape[0]):
+        n = count[a]
+        u = length[a]
+        k = kappa[a]
+        ok = True
+        gsum = 0.0
+        for j in range(nmax):
+            frac = min(j + 1, n) / n
+            s = u * frac
+            ks = k * s
+            if ks == 0.0:
+                sinc = 1.0
+            else:
+                yv = np.pi * (ks / (2 * np.pi))
+                sinc = math.sin(yv) / yv
+            chord = s * sinc
+            mid = th0[a] + 0.5 * ks
+            x = x0[a] + chord * math.cos(mid)
+            y = y0[a] + chord * math.sin(mid)
+            xs[a, j] = x
+            ys[a, j] = y
+            ts[a, j] = th0[a] + (turn[a] * frac if u == 0.0 else ks)
+            if j >= n:
+                continue
+            r = int(math.floor((y - oy) / res + 0.5))
+            c = int(math.floor((x - ox) / res + 0.5))
+            if r < 0 or r >= hgt or c < 0 or c >= wid:
+                ok = False
+                continue
+            if not whole_map:
+                lr = r - r0
+                lc = c - c0
+                if lr < 0 or lr >= ah or lc < 0 or lc >= aw or not mask[lr, lc]:
+                    ok = False
+            gsum += gamma[r, c]
+        alive[a] = ok
+        pen = back_pen if u < 0 else 1.0
+        base[a] = (abs(u) * pen + spot_pen * abs(turn[a])) * (gsum / n)
 
 
 def _arc_verdicts(ctx: _Context, arcs: _Arcs, sel: NDArray[np.bool_], placed: _Placed,
