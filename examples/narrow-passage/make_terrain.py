@@ -7,11 +7,13 @@ straight line from the start (3, 6) to the goal (21, 6).
 
 The cost map cannot see the difference: the wall is lower than its
 roughness limit (0.25 m) and too thin to tilt the fitted plane past the
-slope limit, so crossing it costs Γ ≈ 1.7, while the gap, hardly wider than
-the fit disc (r_cd = 0.8 m), costs about as much. The chassis cannot cross
-it: at every heading, a straight crossing has invalid placements (mostly
-the pitch joint limit, with the wall between two axles) unless one wheel
-track passes through the gap. Only the exact placement of the trajectory
+slope limit, so crossing it costs Γ ≈ 1.9-2.0 over a 2.6 m band; and once Γ
+is dilated by the position uncertainty (Γ(P, I) with I ≈ 0.33 m at the
+wall, paper §3.1.3), the 1.8 m gap is no cheaper, so the optimal path goes
+straight over the wall. The chassis cannot cross it: at every heading, a
+straight crossing has invalid placements (mostly the pitch joint limit,
+with the wall between two axles) unless one wheel track passes through the
+gap. Only the exact placement of the trajectory
 planner finds the way through the gap.
 
     python examples/narrow-passage/make_terrain.py
