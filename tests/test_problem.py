@@ -261,3 +261,11 @@ def test_documented_example_loads_and_every_key_is_documented(tmp_path: Path) ->
     for table, keys in TABLES.items():
         for k in keys:
             assert f"`{k.name}`" in doc, (table, k.name)
+
+
+def test_key_tables_in_the_docs_are_current() -> None:
+    from roughnav.problem import keys_markdown
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "problem-format.md").read_text()
+    # regenerate with: python -c "from roughnav.problem import keys_markdown; print(keys_markdown())"
+    assert keys_markdown() in doc

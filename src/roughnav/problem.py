@@ -67,6 +67,7 @@ __all__ = [
     "Problem",
     "BUILTIN_TERRAINS",
     "builtin_terrain",
+    "keys_markdown",
 ]
 
 _MISSING: Any = object()
@@ -1012,3 +1013,66 @@ def _strip_path(msg: str, p: FsPath) -> str:
         if msg.startswith(prefix):
             return msg[len(prefix):] + f" ({p})"
     return msg
+
+
+# ---------------------------------------------------------------------- documentation
+
+_RANGE_TEXT = {"": "any finite", ">0": "> 0", ">=0": ">= 0", ">=1": ">= 1", ">=4": ">= 4", "angle": "(0, 90)",
+               "angle90": "(0, 90]", "angle180": "(0, 180]", "tilt": "[-90, 90]", "margin": "[0, 90)"}
+
+
+def keys_markdown() -> str:
+    """The key tables of ``docs/problem-format.md`` ("Every key"), generated from :data:`TABLES`.
+
+    Returns
+    -------
+    str
+        Markdown: one table per TOML table with key, unit, dataclass field,
+        default (in file units), checked range and meaning.
+    """
+    defaults: dict[str, Any] = {"robot": Robot(), "sensor": SensorParams(), "cost": CostParams(),
+                                "uncertainty": UncertaintyParams(), "lattice": LatticeParams(),
+                                "planner": PlannerSettings()}
+
+    def fmt(v: Any) -> str:
+        if v is None:
+            return "—"
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, float):
+            return f"{v:.6g}"
+        if isinstance(v, str):
+            return f'"{v}"'
+        return str(v)
+
+    out: list[str] = []
+    for t in ("",) + _TABLE_ORDER:
+        out.append("### Top level" if not t else (f"### `[[{t}]]`" if t == "landmarks" else f"### `[{t}]`"))
+        out.append("")
+        if t in defaults:
+            out.append(f"Overrides of `{type(defaults[t]).__name__}`; every key is optional.")
+            out.append("")
+        out.append("| key | unit | field | default | range | meaning |")
+        out.append("|---|---|---|---|---|---|")
+        for k in TABLES[t]:
+            d = "—"
+            if t in defaults:
+                name, idx = _field_index(k.field)
+                v = getattr(defaults[t], name)
+                if idx is not None:
+                    v = v[idx]
+                if v is not None and k.kind == "float":
+                    v = float(v) / k.scale
+                d = fmt(v)
+            elif k.name == "z_scale":
+                d = "1"
+            if k.check.startswith("choice:"):
+                rng = " or ".join(f'"{c}"' for c in k.check[7:].split("|"))
+            elif k.kind in ("float", "int"):
+                rng = _RANGE_TEXT.get(k.check, k.check)
+            else:
+                rng = ""
+            doc = k.doc.replace("<name>", "NAME")
+            out.append(f"| `{k.name}` | {k.unit} | `{k.field}` | {d} | {rng} | {doc} |")
+        out.append("")
+    return "\n".join(out)
