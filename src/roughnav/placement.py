@@ -240,12 +240,17 @@ def _height(z, x0, y0, inv_res, px, py):
     r = (py - y0) * inv_res
     if not (r >= 0.0 and r <= h - 1 and c >= 0.0 and c <= w - 1):
         return np.nan, 2
-    r0 = min(int(r), h - 2)
-    c0 = min(int(c), w - 2)
+    r0 = np.uint64(min(int(r), h - 2))
+    c0 = np.uint64(min(int(c), w - 2))
     fr = r - r0
     fc = c - c0
-    v = (z[r0, c0] * (1 - fr) * (1 - fc) + z[r0, c0 + 1] * (1 - fr) * fc
-         + z[r0 + 1, c0] * fr * (1 - fc) + z[r0 + 1, c0 + 1] * fr * fc)
+    r1 = r0 + np.uint64(1)
+    c1 = c0 + np.uint64(1)
+    a00 = z[r0, c0]
+    a10 = z[r1, c0]
+    top = a00 + fc * (z[r0, c1] - a00)
+    bot = a10 + fc * (z[r1, c1] - a10)
+    v = top + fr * (bot - top)
     if v != v:
         return np.nan, 1
     return v, 0
@@ -511,7 +516,7 @@ def _body_clearance(z, x0, y0, inv_res, cx, cy, cz, fx, fy, lx, ly, xl0, xl2, yl
             s = (pf - t * yl0) * ix
             if abs(s) > hbl:
                 continue
-            hv = z[r, c]
+            hv = z[np.uint64(r), np.uint64(c)]
             if hv != hv:
                 status |= 1
                 continue
@@ -991,7 +996,7 @@ def _region(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, f_lo, f_hi, l_lo, l_hi):
     hi = -np.inf
     for r in range(r0, r1 + 1):
         for c in range(c0, c1 + 1):
-            v = z[r, c]
+            v = z[np.uint64(r), np.uint64(c)]
             if v != v:
                 return 0.0, 0.0, False
             if v < lo:
