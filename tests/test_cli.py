@@ -154,3 +154,14 @@ def test_progress_only_on_a_terminal(problem_file: Path, monkeypatch: pytest.Mon
     assert "roughnav: [" in capsys.readouterr().err
     assert main(["check", str(problem_file), "--quiet"]) == 0
     assert capsys.readouterr().err == ""
+
+
+def test_demo_writes_the_figures_and_outputs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "no landmarks NO PATH (uncertainty)" in text and "portions" in text
+    for name in ("plan.json", "path.csv", "trajectory.csv", "plan.geojson", "terrain.png", "costmap.png",
+                 "visibility.png", "wavefronts.png", "path.png", "path_uncertainty.png", "trajectory.png"):
+        assert (out / name).is_file(), name
+    assert len(text.splitlines()) <= 24  # one screen
