@@ -80,15 +80,13 @@ def test_fig6_landmarks_make_the_goal_reachable(example):
 
 
 def test_path_figures_are_written(example, tmp_path):
+    from roughnav.pathplan import plan_wavefront
     from roughnav.plotting import plot_path, plot_path_uncertainty, plot_wavefronts
-    from roughnav.pathplan import propagate
 
     ex, cm, regions = example
-    start, goal = ex.terrain.nearest_cell(*ex.start[:2]), ex.terrain.nearest_cell(*ex.goal[:2])
-    kw = dict(uncertainty=ex.uncertainty, heuristic=True, origin=ex.terrain.origin)
-    blind = propagate(cm.cost, ex.terrain.resolution, start, goal, **kw)
-    aware = propagate(cm.cost, ex.terrain.resolution, start, goal, distances=distance_stack(regions),
-                      d_max=ex.sensor.d_max, landmark_names=[lm.name for lm in ex.landmarks], **kw)
+    kw = dict(sensor=ex.sensor, uncertainty=ex.uncertainty, costmap=cm)
+    blind = plan_wavefront(ex.terrain, ex.start, ex.goal, (), **kw)
+    aware = plan_wavefront(ex.terrain, ex.start, ex.goal, ex.landmarks, regions=regions, **kw)
     assert blind.path is None and aware.path is not None
     plot_wavefronts(blind, aware, ex.terrain, tmp_path / "wf.png", regions=regions, start=ex.start, goal=ex.goal,
                     uncertainty=ex.uncertainty)

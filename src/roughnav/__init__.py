@@ -14,7 +14,7 @@ from .synthetic import Hill, Rock, Step, SyntheticTerrain, fractal_surface, synt
 from .visibility import Landmark, SensorParams, VisibilityRegion, distance_stack, line_of_sight, sensor_positions, visibility_region, visibility_regions
 from .errors import NoPathError
 from .uncertainty import UncertaintyParams, drift, localization_factor, localize
-from .pathplan import Path, PathEvaluation, Portion, Wavefront, evaluate_path, plan_path, propagate
+from .pathplan import Path, PathEvaluation, Portion, Wavefront, evaluate_path, plan_path, plan_wavefront, propagate
 from .lattice import Controls, LatticeParams, arc_sample_count, arc_samples, control_set, heading_bin, wrap_angle
 from .trajplan import PlanningArea, PortionStats, Trajectory, TrajectoryEvaluation, evaluate_trajectory, plan_trajectory, planning_area
 from .planner import Plan, plan
@@ -79,6 +79,7 @@ __all__ = [
     "Wavefront",
     "evaluate_path",
     "plan_path",
+    "plan_wavefront",
     "propagate",
     "LatticeParams",
     "Controls",

@@ -67,6 +67,7 @@ __all__ = [
     "Wavefront",
     "evaluate_path",
     "plan_path",
+    "plan_wavefront",
     "propagate",
     "NoPathError",
 ]
@@ -877,6 +878,74 @@ def evaluate_path(
     return PathEvaluation(gamma=gam, potential=pot, uncertainty=unc, valid=valid)
 
 
+def plan_wavefront(
+    terrain: "Terrain",
+    start_xy: Sequence[float],
+    goal_xy: Sequence[float],
+    landmarks: Sequence[Any] = (),
+    *,
+    cost: Any = None,
+    sensor: Any = None,
+    uncertainty: UncertaintyParams = UncertaintyParams(),
+    mode: str = "exact",
+    heuristic: bool = True,
+    costmap: Any = None,
+    regions: Sequence[Any] | None = None,
+    max_labels: int | None = None,
+) -> Wavefront:
+    """Like :func:`plan_path`, but return the :class:`Wavefront` whether or not a path was found.
+
+    For figures of the propagation (paper Fig. 6-b, 6-c). Parameters as in
+    :func:`plan_path`.
+
+    Returns
+    -------
+    Wavefront
+        ``path`` is None and ``reason`` says why when the goal is not reached.
+
+    Raises
+    ------
+    ValueError
+        If the start or the goal is outside the map or on a forbidden cell.
+    """
+    from .costmap import CostParams, cost_map
+    from .visibility import SensorParams, distance_stack, visibility_regions
+
+    sensor = SensorParams() if sensor is None else sensor
+    if costmap is None:
+        costmap = cost_map(terrain, CostParams() if cost is None else cost)
+    cells = []
+    for what, p in (("start", start_xy), ("goal", goal_xy)):
+        x, y = float(p[0]), float(p[1])
+        if not terrain.contains(x, y):
+            raise ValueError(f"{what} ({x:g}, {y:g}) m is outside the map (extent {terrain.extent})")
+        r, cidx = terrain.nearest_cell(x, y)
+        if not np.isfinite(costmap.cost[r, cidx]):
+            raise ValueError(
+                f"{what} ({x:g}, {y:g}) m lies on a forbidden cell {(r, cidx)} of the cost map "
+                "(too steep, too rough or unknown terrain nearby)"
+            )
+        cells.append((r, cidx))
+    landmarks = tuple(landmarks)
+    if regions is None:
+        regions = visibility_regions(terrain, costmap, landmarks, sensor) if landmarks else ()
+    regions = tuple(regions)
+    if len(regions) != len(landmarks) and landmarks:
+        raise ValueError(f"{len(regions)} visibility regions for {len(landmarks)} landmarks")
+    names = []
+    for i, reg in enumerate(regions):
+        lm = landmarks[i] if landmarks else getattr(reg, "landmark", None)
+        name = getattr(lm, "name", "") if lm is not None else ""
+        names.append(name or f"L{i}")
+    distances = distance_stack(regions) if regions else None
+    wf = propagate(
+        costmap.cost, terrain.resolution, cells[0], cells[1],
+        distances=distances, d_max=sensor.d_max, uncertainty=uncertainty, mode=mode,
+        heuristic=heuristic, max_labels=max_labels, origin=terrain.origin, landmark_names=names,
+    )
+    return wf
+
+
 def plan_path(
     terrain: "Terrain",
     start_xy: Sequence[float],
@@ -939,40 +1008,9 @@ def plan_path(
     ----------
     Paper §3 (path planning).
     """
-    from .costmap import CostParams, cost_map
-    from .visibility import SensorParams, distance_stack, visibility_regions
-
-    sensor = SensorParams() if sensor is None else sensor
-    if costmap is None:
-        costmap = cost_map(terrain, CostParams() if cost is None else cost)
-    cells = []
-    for what, p in (("start", start_xy), ("goal", goal_xy)):
-        x, y = float(p[0]), float(p[1])
-        if not terrain.contains(x, y):
-            raise ValueError(f"{what} ({x:g}, {y:g}) m is outside the map (extent {terrain.extent})")
-        r, cidx = terrain.nearest_cell(x, y)
-        if not np.isfinite(costmap.cost[r, cidx]):
-            raise ValueError(
-                f"{what} ({x:g}, {y:g}) m lies on a forbidden cell {(r, cidx)} of the cost map "
-                "(too steep, too rough or unknown terrain nearby)"
-            )
-        cells.append((r, cidx))
-    landmarks = tuple(landmarks)
-    if regions is None:
-        regions = visibility_regions(terrain, costmap, landmarks, sensor) if landmarks else ()
-    regions = tuple(regions)
-    if len(regions) != len(landmarks) and landmarks:
-        raise ValueError(f"{len(regions)} visibility regions for {len(landmarks)} landmarks")
-    names = []
-    for i, reg in enumerate(regions):
-        lm = landmarks[i] if landmarks else getattr(reg, "landmark", None)
-        name = getattr(lm, "name", "") if lm is not None else ""
-        names.append(name or f"L{i}")
-    distances = distance_stack(regions) if regions else None
-    wf = propagate(
-        costmap.cost, terrain.resolution, cells[0], cells[1],
-        distances=distances, d_max=sensor.d_max, uncertainty=uncertainty, mode=mode,
-        heuristic=heuristic, max_labels=max_labels, origin=terrain.origin, landmark_names=names,
+    wf = plan_wavefront(
+        terrain, start_xy, goal_xy, landmarks, cost=cost, sensor=sensor, uncertainty=uncertainty, mode=mode,
+        heuristic=heuristic, costmap=costmap, regions=regions, max_labels=max_labels,
     )
     if wf.path is None:
         msg = {
