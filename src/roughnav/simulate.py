@@ -411,6 +411,9 @@ class Comparison:
                 "seed": mc.seed,
                 "trajectory_length_m": float(sc.trajectory.distance_travelled),
                 "predicted_goal_uncertainty_m": float(sc.predicted[-1]),
+                "k_m_per_m": sc.k,
+                "initial_m": sc.initial,
+                "bias_sigma": float(sc.prm[K.P_SIG_BIAS]),
                 "landmarks_tracked": sorted({n for n in np.asarray(sc.trajectory.landmark).tolist() if n}),
                 "runs": [r.to_dict() for r in mc.runs],
             }
