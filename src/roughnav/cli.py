@@ -612,7 +612,7 @@ def _report(exc: BaseException, debug: bool) -> int:
     if isinstance(exc, NoPathError):
         print(f"roughnav: no path ({exc.reason}): {_one_line(str(exc))}", file=sys.stderr)
         return EXIT_NO_PATH
-    if isinstance(exc, (ValueError, OSError, TypeError)):
+    if isinstance(exc, (ValueError, OSError)):
         print(f"roughnav: error: {_one_line(str(exc) or type(exc).__name__)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     print(f"roughnav: internal error ({type(exc).__name__}): {_one_line(str(exc))} (run with --debug for the "
