@@ -165,3 +165,16 @@ def test_demo_writes_the_figures_and_outputs(tmp_path: Path, capsys: pytest.Capt
                  "visibility.png", "wavefronts.png", "path.png", "path_uncertainty.png", "trajectory.png"):
         assert (out / name).is_file(), name
     assert len(text.splitlines()) <= 24  # one screen
+
+
+def test_internal_error_exits_3_with_one_line(problem_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    import roughnav.cli as cli
+
+    def broken(problem):
+        raise RuntimeError("kernel exploded")
+
+    monkeypatch.setattr(cli, "_run_plan", broken)
+    assert main(["plan", str(problem_file), "--out", str(tmp_path / "o")]) == 3
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "internal error (RuntimeError): kernel exploded" in err[0] and "--debug" in err[0]
