@@ -7,8 +7,6 @@ configuration per path cell), which is all the writers need.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from roughnav.costmap import cost_map
@@ -67,4 +65,4 @@ def fake_plan(problem: Problem) -> Plan:
 def flat_hill(shape=(60, 80), res=0.1) -> np.ndarray:
     h, w = shape
     yy, xx = np.mgrid[0:h, 0:w] * res
-    return 0.3 * np.exp(-((xx - 4.0) ** 2 + (yy - 3.0) ** 2) / (2 * 0.6**2)) + 0.0 * math.pi
+    return 0.3 * np.exp(-((xx - 4.0) ** 2 + (yy - 3.0) ** 2) / (2 * 0.6**2))
