@@ -504,25 +504,28 @@ def _body_clearance(z, x0, y0, inv_res, cx, cy, cz, fx, fy, lx, ly, xl0, xl2, yl
     r1 = min(int(math.floor((cy + ey - y0) * inv_res)), hgt - 1)
     iy = 1.0 / yl1
     ix = 1.0 / xl0
+    # t and s are linear in the node's offset (px, py) from C: stepped along each row, every
+    # node of the box tested without branches (the terrain read is in the grid either way)
+    at = lx * iy
+    bt = ly * iy
+    as_ = (fx - yl0 * at) * ix
+    bs = (fy - yl0 * bt) * ix
+    dt = at * res
+    ds = as_ * res
     for r in range(r0, r1 + 1):
         py = y0 + r * res - cy
+        px = x0 + c0 * res - cx
+        t = at * px + bt * py
+        s = as_ * px + bs * py
+        ru = np.uint64(r)
         for c in range(c0, c1 + 1):
-            px = x0 + c * res - cx
-            pf = px * fx + py * fy
-            plat = px * lx + py * ly
-            t = plat * iy
-            if abs(t) > hbw:
-                continue
-            s = (pf - t * yl0) * ix
-            if abs(s) > hbl:
-                continue
-            hv = z[np.uint64(r), np.uint64(c)]
-            if hv != hv:
-                status |= 1
-                continue
+            hv = z[ru, np.uint64(c)]
+            inside = (abs(t) <= hbw) & (abs(s) <= hbl)
             d = cz + s * xl2 + t * yl2 - hv
-            if d < best:
-                best = d
+            status |= np.int64(inside & (hv != hv))
+            best = d if (inside & (d < best)) else best
+            t += dt
+            s += ds
     return best, status
 
 
