@@ -15,9 +15,8 @@
    stopped this one. Success over 20 runs (OMPL's RNG is seeded once per
    process, so the runs are reproducible), median time and median
    cost-weighted length ∫Γ ds of the results (both sampled at res/2).
-   OMPL's time is its solve (2 s budget) plus its path simplification
-   (shortcutting, which it needs to be competitive on cost); the solve alone
-   is shown too. Its validity checker is a Python callback, one state per
+   OMPL is shown after its solve (2 s budget) and after its path
+   simplification (shortcutting, 2 s budget), with the cost of each. Its validity checker is a Python callback, one state per
    call: that overhead is part of what a Python user of OMPL pays.
    Goal: >= 5x faster at lower cost.
 
@@ -184,6 +183,37 @@ def _dense_roughnav(t, tr, sel_arcs):
     return np.concatenate(xs), np.concatenate(ys)
 
 
+def _ompl_problem(ob, og, t, area, q0, q1, valid, max_curvature):
+    ah, aw = area.mask.shape
+    x0, x1 = t.index_to_world(0, area.col0)[0], t.index_to_world(0, area.col0 + aw - 1)[0]
+    y0, y1 = t.index_to_world(area.row0, 0)[1], t.index_to_world(area.row0 + ah - 1, 0)[1]
+    space = ob.ReedsSheppStateSpace(1.0 / max_curvature)
+    b = ob.RealVectorBounds(2)
+    b.setLow(0, x0)
+    b.setHigh(0, x1)
+    b.setLow(1, y0)
+    b.setHigh(1, y1)
+    space.setBounds(b)
+    ss = og.SimpleSetup(space)
+    ss.setStateValidityChecker(valid)
+    si = ss.getSpaceInformation()
+    si.setStateValidityCheckingResolution(0.5 * t.resolution / space.getMaximumExtent())
+    s = space.allocState()
+    s.setX(q0[0]); s.setY(q0[1]); s.setYaw(q0[2])  # noqa: E702
+    g = space.allocState()
+    g.setX(q1[0]); g.setY(q1[1]); g.setYaw(q1[2])  # noqa: E702
+    ss.setStartAndGoalStates(s, g)
+    ss.setPlanner(og.RRTConnect(si))
+    return ss
+
+
+def _ompl_cost(ss, t, gamma) -> float:
+    path = ss.getSolutionPath()
+    path.interpolate(max(2, int(math.ceil(path.length() / (0.5 * t.resolution))) + 1))
+    st = [path.getState(i) for i in range(path.getStateCount())]
+    return _weighted_length(t, gamma, np.array([q.getX() for q in st]), np.array([q.getY() for q in st]))
+
+
 def ompl_per_portion(quick: bool) -> str:
     mods = _ompl()
     if mods is None:
@@ -194,28 +224,23 @@ def ompl_per_portion(quick: bool) -> str:
 
     ex, robot, lattice = _problem()
     t = ex.terrain
-    reps = 3 if quick else 7
-    plans = [_plan(ex, robot, lattice) for _ in range(reps)]
-    p = plans[-1]
+    p = _plan(ex, robot, lattice)
     tr = p.trajectory
     gamma = np.where(np.isfinite(p.costmap.cost), p.costmap.cost, lattice.forbidden_cost).clip(1, lattice.forbidden_cost)
     lms = {lm.name: np.asarray(lm.position(t)) for lm in ex.landmarks}
     pmin, pmax, tmin, tmax = _sensor_limits(robot)
-    runs = 5 if quick else 20
+    runs = 4 if quick else 20
     budget = 2.0
-    rows = []
-    portions = range(len(tr.portions)) if not quick else range(min(2, len(tr.portions)))
+    portions = list(range(len(tr.portions)) if not quick else range(min(2, len(tr.portions))))
+    problems = []
     for k in portions:
-        stats = [pl.trajectory.portions[k] for pl in plans]
         area = tr.areas[k]
         idx = np.flatnonzero(tr.portion == k)
         first = int(idx[0]) - 1 if k > 0 else 0
         last = int(idx[-1])
         q0 = (tr.x[first], tr.y[first], tr.theta[first])
         q1 = (tr.x[last], tr.y[last], tr.theta[last])
-        arcs = np.arange(first, last)
-        dx, dy = _dense_roughnav(t, tr, arcs)
-        ours_cost = _weighted_length(t, gamma, dx, dy)
+        dx, dy = _dense_roughnav(t, tr, np.arange(first, last))
         names = sorted(p.path.portions[k].landmarks)
         ah, aw = area.mask.shape
 
@@ -240,65 +265,59 @@ def ompl_per_portion(quick: bool) -> str:
                     return True
             return False
 
-        x0, x1 = t.index_to_world(0, area.col0)[0], t.index_to_world(0, area.col0 + aw - 1)[0]
-        y0, y1 = t.index_to_world(area.row0, 0)[1], t.index_to_world(area.row0 + ah - 1, 0)[1]
-        times, solve_times, costs, ok = [], [], [], 0
-        for _ in range(runs):
-            space = ob.ReedsSheppStateSpace(1.0 / lattice.max_curvature)
-            b = ob.RealVectorBounds(2)
-            b.setLow(0, x0)
-            b.setHigh(0, x1)
-            b.setLow(1, y0)
-            b.setHigh(1, y1)
-            space.setBounds(b)
-            ss = og.SimpleSetup(space)
-            ss.setStateValidityChecker(valid)
-            si = ss.getSpaceInformation()
-            si.setStateValidityCheckingResolution(0.5 * t.resolution / space.getMaximumExtent())
-            s = space.allocState()
-            s.setX(q0[0]); s.setY(q0[1]); s.setYaw(q0[2])  # noqa: E702
-            g = space.allocState()
-            g.setX(q1[0]); g.setY(q1[1]); g.setYaw(q1[2])  # noqa: E702
-            ss.setStartAndGoalStates(s, g)
-            ss.setPlanner(og.RRTConnect(si))
-            t_start = time.perf_counter()
+        problems.append(dict(k=k, area=area, q0=q0, q1=q1, valid=valid, names=names,
+                             ours_cost=_weighted_length(t, gamma, dx, dy), ours=[], solve=[], total=[], raw=[],
+                             simp=[], ok=0))
+    # interleaved: one roughnav plan, then one OMPL run per portion, repeated
+    for _ in range(runs):
+        pl = _plan(ex, robot, lattice)
+        for pr in problems:
+            pr["ours"].append(pl.trajectory.portions[pr["k"]].time)
+            ss = _ompl_problem(ob, og, t, pr["area"], pr["q0"], pr["q1"], pr["valid"], lattice.max_curvature)
+            t0 = time.perf_counter()
             solved = ss.solve(budget)
             exact = bool(solved) and ss.haveExactSolutionPath()
-            solve_times.append(time.perf_counter() - t_start)
+            pr["solve"].append(time.perf_counter() - t0)
             if exact:
-                ss.simplifySolution()
-            elapsed = time.perf_counter() - t_start
-            times.append(elapsed)
-            if exact:
-                ok += 1
-                path = ss.getSolutionPath()
-                path.interpolate(max(2, int(math.ceil(path.length() / (0.5 * t.resolution))) + 1))
-                st = [path.getState(i) for i in range(path.getStateCount())]
-                px = np.array([q.getX() for q in st])
-                py = np.array([q.getY() for q in st])
-                costs.append(_weighted_length(t, gamma, px, py))
-        ours_t = statistics.median(s.time for s in stats)
-        ompl_t = statistics.median(times)
+                pr["raw"].append(_ompl_cost(ss, t, gamma))
+                t1 = time.perf_counter()
+                ss.simplifySolution(budget)
+                t2 = time.perf_counter()
+                pr["simp"].append(_ompl_cost(ss, t, gamma))
+                pr["total"].append(pr["solve"][-1] + (t2 - t1))
+                pr["ok"] += 1
+            else:
+                pr["total"].append(pr["solve"][-1])
+    med = lambda v: statistics.median(v) if v else float("nan")  # noqa: E731
+    rows = []
+    for pr in problems:
+        ours = med(pr["ours"])
         rows.append({
-            "portion": k, "landmarks": ", ".join(names) or "-", "area cells": area.cells,
-            "roughnav [s]": ours_t, "roughnav ∫Γds [m]": ours_cost,
-            f"OMPL success /{runs}": ok, "OMPL solve [s]": statistics.median(solve_times), "OMPL [s]": ompl_t,
-            "OMPL ∫Γds [m]": statistics.median(costs) if costs else float("nan"),
-            "speed-up": ompl_t / max(ours_t, 1e-9),
+            "portion": pr["k"], "landmarks": ", ".join(pr["names"]) or "-", "area cells": pr["area"].cells,
+            "roughnav [s]": ours, "roughnav ∫Γds [m]": pr["ours_cost"], f"OMPL ok /{runs}": pr["ok"],
+            "OMPL solve [s]": med(pr["solve"]), "OMPL raw ∫Γds [m]": med(pr["raw"]),
+            "OMPL solve+simplify [s]": med(pr["total"]), "OMPL simplified ∫Γds [m]": med(pr["simp"]),
+            "speed-up vs solve": med(pr["solve"]) / max(ours, 1e-9),
+            "speed-up vs solve+simplify": med(pr["total"]) / max(ours, 1e-9),
         })
-    cols = ["portion", "landmarks", "area cells", "roughnav [s]", "roughnav ∫Γds [m]", f"OMPL success /{runs}",
-            "OMPL solve [s]", "OMPL [s]", "OMPL ∫Γds [m]", "speed-up"]
-    return table(f"Per portion: roughnav lattice A* vs OMPL RRTConnect (Reeds-Shepp, simplified; {budget:g} s budget)",
-                 rows, cols)
+    cols = ["portion", "landmarks", "area cells", "roughnav [s]", "roughnav ∫Γds [m]", f"OMPL ok /{runs}",
+            "OMPL solve [s]", "OMPL raw ∫Γds [m]", "OMPL solve+simplify [s]", "OMPL simplified ∫Γds [m]",
+            "speed-up vs solve", "speed-up vs solve+simplify"]
+    return table(f"Per portion: roughnav lattice A* vs OMPL RRTConnect (Reeds-Shepp, {budget:g} s budget), "
+                 "interleaved runs", rows, cols)
 
 
-def main(quick: bool = False) -> str:
+SECTIONS = {"end-to-end": end_to_end, "precompute": precompute_vs_on_demand, "ompl": ompl_per_portion}
+
+
+def main(quick: bool = False, sections: tuple[str, ...] = tuple(SECTIONS)) -> str:
     """Run the trajectory-planning benchmarks; Markdown tables."""
-    parts = [f"Machine: {machine()}", "", end_to_end(quick), precompute_vs_on_demand(quick), ompl_per_portion(quick)]
+    parts = [f"Machine: {machine()}", ""] + [SECTIONS[name](quick) for name in sections]
     return "\n".join(parts)
 
 
 if __name__ == "__main__":
-    print(main(quick="--quick" in sys.argv))
+    chosen = tuple(a for a in sys.argv[1:] if a in SECTIONS) or tuple(SECTIONS)
+    print(main(quick="--quick" in sys.argv, sections=chosen))
     sys.stdout.flush()
     os._exit(0)  # skip the OMPL bindings' reference-leak report at interpreter exit
