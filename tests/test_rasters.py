@@ -47,7 +47,9 @@ def _same(a: Terrain, b: Terrain, *, atol: float = 0.0) -> None:
     else:
         assert np.max(np.abs(a.elevation[k] - b.elevation[k])) <= atol
     assert a.resolution == pytest.approx(b.resolution, rel=0, abs=1e-12)
-    assert a.origin == pytest.approx(b.origin, rel=0, abs=1e-12)
+    # the file may store the north-west corner: x0 + (W-1)*res comes back with the rounding of that sum
+    span = 1e-15 * 8 * max(a.shape) * a.resolution
+    assert a.origin == pytest.approx(b.origin, rel=1e-15 * 8, abs=1e-12 + span)
 
 
 def _esc(p: Path) -> str:
