@@ -21,7 +21,7 @@ def problem_file(tmp_path: Path) -> Path:
     return f
 
 
-@pytest.mark.parametrize("command", [[], ["demo"], ["plan"], ["check"], ["figures"]])
+@pytest.mark.parametrize("command", [[], ["demo"], ["plan"], ["check"], ["figures"], ["simulate"]])
 def test_help_has_an_example(command: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     assert main(command + ["--help"]) == 0
     out = capsys.readouterr().out
@@ -178,3 +178,16 @@ def test_internal_error_exits_3_with_one_line(problem_file: Path, tmp_path: Path
     assert main(["plan", str(problem_file), "--out", str(tmp_path / "o")]) == 3
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "internal error (RuntimeError): kernel exploded" in err[0] and "--debug" in err[0]
+
+
+def test_simulate_writes_both_success_rates(problem_file: Path, tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "sim"
+    code = main(["simulate", str(problem_file), "--runs", "3", "--out", str(out), "--no-figures"])
+    cap = capsys.readouterr()
+    assert code == 0, cap.err
+    doc = json.loads((out / "simulate.json").read_text())
+    assert doc["schema"] == "roughnav.simulate/1"
+    assert "aware" in cap.out.lower() and "blind" in cap.out.lower()
+    assert main(["simulate", str(problem_file), "--runs", "0", "--out", str(out)]) == 2
+    assert "--runs" in capsys.readouterr().err

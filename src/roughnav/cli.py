@@ -509,6 +509,24 @@ _FIGURES_EPILOG = """example:
 """
 
 
+_SIMULATE_EPILOG = """example:
+  roughnav simulate examples/two-landmarks/problem.toml --runs 200 --out results/simulate/two-landmarks
+"""
+
+
+def _cmd_simulate(args: argparse.Namespace, progress: _Progress) -> int:
+    from .simulate_cli import simulate_command
+
+    if args.runs < 1:
+        raise ValueError(f"--runs must be a positive number of runs, got {args.runs}")
+    if args.workers < 1:
+        raise ValueError(f"--workers must be a positive number of processes, got {args.workers}")
+    progress.stage(f"reading {args.problem}")
+    problem = _load_problem(args.problem)
+    return simulate_command(problem, args.runs, args.out, seed=args.seed, workers=args.workers,
+                            progress=progress.enabled, figures=not args.no_figures)
+
+
 def _parser() -> argparse.ArgumentParser:
     # the options are accepted before and after the command; SUPPRESS keeps a subcommand from resetting them
     common = argparse.ArgumentParser(add_help=False)
@@ -522,7 +540,8 @@ def _parser() -> argparse.ArgumentParser:
         epilog=("examples:\n  roughnav demo --out results\n"
                 "  roughnav check examples/two-landmarks/problem.toml\n"
                 "  roughnav plan examples/two-landmarks/problem.toml --out results/two-landmarks\n"
-                "  roughnav figures results/two-landmarks\n\n"
+                "  roughnav figures results/two-landmarks\n"
+                "  roughnav simulate examples/two-landmarks/problem.toml --runs 200\n\n"
                 "exit codes: 0 planned, 1 no path, 2 bad input, 3 internal error, 130 interrupted"),
     )
     from . import __version__
@@ -566,6 +585,21 @@ def _parser() -> argparse.ArgumentParser:
                        epilog=_FIGURES_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("dir", metavar="DIR", help="output directory of roughnav plan (holding plan.json)")
     p.set_defaults(run=_cmd_figures)
+
+    p = sub.add_parser("simulate", parents=[common],
+                       help="simulate executions of the landmark-aware and landmark-blind plans",
+                       description="Plan PROBLEM.toml with its landmarks and without them (uncertainty bounds lifted), "
+                                   "execute each plan N times on the same seeds (odometry drift, landmark fixes, EKF, "
+                                   "pure pursuit) and print both success rates. Writes simulate.json and figures "
+                                   "into DIR.",
+                       epilog=_SIMULATE_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("problem", metavar="PROBLEM.toml", help="the problem file")
+    p.add_argument("--runs", type=int, default=200, metavar="N", help="runs per plan (default: 200)")
+    p.add_argument("--out", default="results", metavar="DIR", help="output directory (default: results)")
+    p.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (default: 0)")
+    p.add_argument("--workers", type=int, default=1, help="processes (default: 1)")
+    p.add_argument("--no-figures", action="store_true", help="write simulate.json only")
+    p.set_defaults(run=_cmd_simulate)
     return parser
 
 
