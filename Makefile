@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip
 OUT    ?= results
 
-.PHONY: demo test test-long bench fuzz clean
+.PHONY: demo test test-long bench bench-gdal examples simulate fuzz clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -35,6 +35,22 @@ test-long: $(VENV)/.stamp-test
 
 bench: $(VENV)/.stamp-bench
 	$(PY) benchmarks/run.py
+
+# GDAL's Python bindings, for the viewshed comparison in `make bench` and the cross-check test
+# (optional: both skip without them). Needs root for apt-get.
+bench-gdal: $(VENV)/.stamp-bench
+	apt-get update && apt-get install -y libgdal-dev
+	$(PIP) install --quiet wheel
+	$(PIP) install --no-build-isolation "gdal==$$(gdal-config --version)"
+
+EXAMPLES := two-landmarks real-terrain narrow-passage
+
+examples: $(VENV)/.stamp-base
+	for e in $(EXAMPLES); do $(VENV)/bin/roughnav plan examples/$$e/problem.toml --out $(OUT)/$$e || exit 1; done
+
+simulate: $(VENV)/.stamp-base
+	$(VENV)/bin/roughnav simulate examples/two-landmarks/problem.toml --runs 200 --out $(OUT)/simulate/two-landmarks
+	$(VENV)/bin/roughnav simulate examples/real-terrain/problem.toml --runs 200 --out $(OUT)/simulate/real-terrain
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache .hypothesis
