@@ -232,7 +232,12 @@ def _samples(robot: Robot, terrain: Terrain, params: PlacementParams):
 
 
 # --------------------------------------------------------------------------- kernels
-@nb.njit(cache=True, inline="always")
+# Floating-point licences of the placement kernels: fused multiply-adds, reassociation,
+# reciprocals and signed zeros (about 5 % faster, outputs move by rounding only). Not
+# "nnan"/"ninf": the kernels test for NaN (unknown terrain) and use infinities.
+_FASTMATH = {"contract", "reassoc", "arcp", "nsz"}
+
+@nb.njit(cache=True, fastmath=_FASTMATH, inline="always")
 def _height(z, x0, y0, inv_res, px, py):
     """Bilinear height and status (0 known, 1 unknown, 2 outside) at a world point."""
     h, w = z.shape
@@ -256,7 +261,7 @@ def _height(z, x0, y0, inv_res, px, py):
     return v, 0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=_FASTMATH)
 def _wheel(z, x0, y0, inv_res, wx, wy, fx, fy, soff, srise, refine):
     """Centre height of a wheel disc at horizontal (wx, wy), its contact offset and height, status bits.
 
@@ -352,7 +357,7 @@ def _wheel(z, x0, y0, inv_res, wx, wy, fx, fy, soff, srise, refine):
     return best, bs, bh, status
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=_FASTMATH)
 def _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, dlong, p, r, hw, soff, srise, refine):
     """Evaluate the two wheels of an axle whose centre is ``dlong`` ahead of (x, y), pitch p, roll r."""
     along = hw * math.sin(p) * math.sin(r)
@@ -368,7 +373,7 @@ def _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, dlong, p, r, hw, soff, srise
     return lxw, lyw, zl, sl, hl, rxw, ryw, zr, sr, hr, stl | str_
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=_FASTMATH)
 def _roll(dz, track, p_new, p_old, r_old):
     """Axle roll from the height difference ``dz`` of its wheels, evaluated at pitch p_old, roll r_old.
 
@@ -380,14 +385,14 @@ def _roll(dz, track, p_new, p_old, r_old):
     return math.atan(math.cos(p_new) * slope)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=_FASTMATH)
 def _cross(hull, i, k, q):
     """z of (P_k - P_i) x (P_q - P_i), horizontal: > 0 when q is left of i -> k."""
     return ((hull[k, 0] - hull[i, 0]) * (hull[q, 1] - hull[i, 1])
             - (hull[k, 1] - hull[i, 1]) * (hull[q, 0] - hull[i, 0]))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=_FASTMATH)
 def _edge_margin(hull, i, k, gx, gy, gz):
     """Force-angle margin of the mass centre about the tip-over axis P_i -> P_k (inside on its left)."""
     ax = hull[k, 0] - hull[i, 0]
@@ -407,7 +412,7 @@ def _edge_margin(hull, i, k, gx, gy, gz):
     return math.atan2(din, dup)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=_FASTMATH)
 def _margin(hull, order, gx, gy, gz):
     """Smallest force-angle margin over the edges of the horizontal convex hull of six contacts.
 
@@ -465,7 +470,7 @@ def _margin(hull, order, gx, gy, gz):
     return margin
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=_FASTMATH)
 def _body_clearance(z, x0, y0, inv_res, cx, cy, cz, fx, fy, lx, ly, xl0, xl2, yl0, yl1, yl2, hbl, hbw):
     """Smallest height of a link's underside above the terrain, and status bits.
 
@@ -529,7 +534,7 @@ def _body_clearance(z, x0, y0, inv_res, cx, cy, cz, fx, fy, lx, ly, xl0, xl2, yl
     return best, status
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=_FASTMATH)
 def _place_one(z, x0, y0, inv_res, g, soff, srise, x, y, th, max_iter, tol, early,
                contacts, centres, axle_z, axle_roll, link_pitch, body, joints, sensor, axes, com, scal, hull, order,
                j):
@@ -748,7 +753,7 @@ def _place_one(z, x0, y0, inv_res, g, soff, srise, x, y, th, max_iter, tol, earl
     scal[j, 3] = reason
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, fastmath=_FASTMATH, parallel=True)
 def _place_kernel(z, x0, y0, inv_res, g, soff, srise, xs, ys, ths, max_iter, tol, full,
                   contacts, centres, axle_z, axle_roll, link_pitch, body, joints, sensor, axes, com, scal,
                   reason_out):
