@@ -358,10 +358,13 @@ def _wheel(z, x0, y0, inv_res, wx, wy, fx, fy, soff, srise, refine):
 
 
 @nb.njit(cache=True, fastmath=_FASTMATH)
-def _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, dlong, p, r, hw, soff, srise, refine):
-    """Evaluate the two wheels of an axle whose centre is ``dlong`` ahead of (x, y), pitch p, roll r."""
-    along = hw * math.sin(p) * math.sin(r)
-    across = hw * math.cos(r)
+def _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, dlong, sp, sr, cr, hw, soff, srise, refine):
+    """Evaluate the two wheels of an axle whose centre is ``dlong`` ahead of (x, y).
+
+    ``sp`` is the sine of the axle's pitch, ``sr`` and ``cr`` the sine and cosine of its roll.
+    """
+    along = hw * sp * sr
+    across = hw * cr
     ax = x + dlong * fx
     ay = y + dlong * fy
     lxw = ax + along * fx + across * lx
@@ -374,15 +377,17 @@ def _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, dlong, p, r, hw, soff, srise
 
 
 @nb.njit(cache=True, fastmath=_FASTMATH)
-def _roll(dz, track, p_new, p_old, r_old):
-    """Axle roll from the height difference ``dz`` of its wheels, evaluated at pitch p_old, roll r_old.
+def _roll(dz, track, tp_new, cp_new, sp_old, sr_old, cr_old):
+    """Axle roll from the height difference ``dz`` of its wheels, with its sine and cosine.
 
     The wheels stood ``track (sin p_old sin r_old, cos r_old)`` apart (forward, left); the
     lateral slope that explains ``dz`` on a plane whose forward slope is ``-tan(p_new)``
-    gives the roll ``atan(cos(p_new) * slope)``.
+    gives the roll ``atan(cos(p_new) * slope)``. Arguments are the tangent and cosine of
+    p_new, the sines of p_old and r_old and the cosine of r_old.
     """
-    slope = (dz / track + math.tan(p_new) * math.sin(p_old) * math.sin(r_old)) / math.cos(r_old)
-    return math.atan(math.cos(p_new) * slope)
+    q = cp_new * (dz / track + tp_new * sp_old * sr_old) / cr_old
+    c = 1.0 / math.sqrt(1.0 + q * q)
+    return math.atan(q), q * c, c
 
 
 @nb.njit(cache=True, fastmath=_FASTMATH)
@@ -551,11 +556,23 @@ def _place_one(z, x0, y0, inv_res, g, soff, srise, x, y, th, max_iter, tol, earl
     fy = math.sin(th)
     lx = -fy
     ly = fx
-    ef = 0.0  # link elevations (= -pitch), front and rear
+    # link elevations (= -pitch), front and rear, and axle rolls (front, middle, rear), each
+    # with its sine and cosine (carried through the iteration rather than recomputed)
+    ef = 0.0
+    sef = 0.0
+    cef = 1.0
     er = 0.0
-    r0 = 0.0  # axle rolls: front, middle, rear
+    ser = 0.0
+    cer = 1.0
+    r0 = 0.0
+    sr0 = 0.0
+    cr0 = 1.0
     r1 = 0.0
+    sr1 = 0.0
+    cr1 = 1.0
     r2 = 0.0
+    sr2 = 0.0
+    cr2 = 1.0
     status = 0
     bad = False
     final = False
@@ -565,10 +582,13 @@ def _place_one(z, x0, y0, inv_res, g, soff, srise, x, y, th, max_iter, tol, earl
         final = final or it == max_iter - 1
         # 1) middle axle, pitched like the body
         pm = -0.5 * (ef + er)
-        m = _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, 0.0, pm, r1, hw, soff, srise, final)
+        spm = math.sin(pm)
+        m = _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, 0.0, spm, sr1, cr1, hw, soff, srise, final)
         # 2) front and rear axles, relative to it
-        fa = _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, lf * math.cos(ef), -ef, r0, hw, soff, srise, final)
-        ra = _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, -lr * math.cos(er), -er, r2, hw, soff, srise, final)
+        hf = lf * cef  # horizontal spacings
+        hr = lr * cer
+        fa = _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, hf, -sef, sr0, cr0, hw, soff, srise, final)
+        ra = _axle(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, -hr, -ser, sr2, cr2, hw, soff, srise, final)
         status = m[10] | fa[10] | ra[10]
         zm = 0.5 * (m[2] + m[7])
         zf = 0.5 * (fa[2] + fa[7])
@@ -579,17 +599,33 @@ def _place_one(z, x0, y0, inv_res, g, soff, srise, x, y, th, max_iter, tol, earl
         # 3) link elevations from the axle heights over the horizontal spacings just used, then
         #    rolls from the wheel pairs; both updates are exact on a plane and their fixed point
         #    is sin(e) = dz / spacing, sin(r) = dz / (track cos(p))
-        nef = math.atan2(zf - zm, lf * math.cos(ef))
-        ner = math.atan2(zm - zr, lr * math.cos(er))
-        n1 = _roll(m[2] - m[7], 2 * hw, -0.5 * (nef + ner), pm, r1)
-        n0 = _roll(fa[2] - fa[7], 2 * hw, -nef, -ef, r0)
-        n2 = _roll(ra[2] - ra[7], 2 * hw, -ner, -er, r2)
+        dzf = zf - zm
+        dzr = zm - zr
+        nef = math.atan2(dzf, hf)
+        ner = math.atan2(dzr, hr)
+        qf = math.sqrt(dzf * dzf + hf * hf)
+        qr = math.sqrt(dzr * dzr + hr * hr)
+        pmn = -0.5 * (nef + ner)
+        cpmn = math.cos(pmn)
+        n1, nsr1, ncr1 = _roll(m[2] - m[7], 2 * hw, math.sin(pmn) / cpmn, cpmn, spm, sr1, cr1)
+        n0, nsr0, ncr0 = _roll(fa[2] - fa[7], 2 * hw, -dzf / hf, hf / qf, -sef, sr0, cr0)
+        n2, nsr2, ncr2 = _roll(ra[2] - ra[7], 2 * hw, -dzr / hr, hr / qr, -ser, sr2, cr2)
         change = max(abs(n0 - r0), abs(n1 - r1), abs(n2 - r2), abs(nef - ef), abs(ner - er))
         r0 = n0
+        sr0 = nsr0
+        cr0 = ncr0
         r1 = n1
+        sr1 = nsr1
+        cr1 = ncr1
         r2 = n2
+        sr2 = nsr2
+        cr2 = ncr2
         ef = nef
+        sef = dzf / qf
+        cef = hf / qf
         er = ner
+        ser = dzr / qr
+        cer = hr / qr
         if final:
             break
         if change <= tol:
@@ -657,8 +693,8 @@ def _place_one(z, x0, y0, inv_res, g, soff, srise, x, y, th, max_iter, tol, earl
     # body axes in the heading frame (f, l, up), then in the world
     cp = math.cos(pm)
     sp = math.sin(pm)
-    cr = math.cos(r1)
-    sr = math.sin(r1)
+    cr = cr1
+    sr = sr1
     xb0, xb1, xb2 = cp, 0.0, -sp
     yb0, yb1, yb2 = sp * sr, cr, cp * sr
     zb0, zb1, zb2 = cr * sp, -sr, cp * cr
@@ -722,11 +758,10 @@ def _place_one(z, x0, y0, inv_res, g, soff, srise, x, y, th, max_iter, tol, earl
         e = ef if link == 0 else er
         sign = 1.0 if link == 0 else -1.0
         length = lf if link == 0 else lr
-        ce = math.cos(e)
-        se = math.sin(e)
-        pl = -e
-        cpl = math.cos(pl)
-        spl = math.sin(pl)
+        ce = cef if link == 0 else cer
+        se = sef if link == 0 else ser
+        cpl = ce  # the link's pitch is -e
+        spl = -se
         # link axes in the heading frame
         xl0, xl2 = ce, se
         yl0, yl1, yl2 = spl * sr, cr, cpl * sr
