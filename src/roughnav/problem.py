@@ -72,6 +72,9 @@ __all__ = [
 
 _MISSING: Any = object()
 
+#: Largest problem file read [bytes]; a problem file is a few kB of TOML.
+_MAX_PROBLEM_BYTES = 4 * 2**20
+
 
 class ProblemError(ValueError):
     """A mistake in a planning problem, with where it is and what was expected.
@@ -509,7 +512,14 @@ class Problem:
         p = FsPath(os.fspath(path))
         shown = str(p)
         try:
-            raw = p.read_bytes()
+            if p.exists() and not p.is_dir() and not p.is_file():
+                # a FIFO would block the read, /dev/zero would never end it
+                raise ProblemError("not a regular file (expected a TOML problem file)", file=shown)
+            with open(p, "rb") as f:
+                raw = f.read(_MAX_PROBLEM_BYTES + 1)
+            if len(raw) > _MAX_PROBLEM_BYTES:
+                raise ProblemError(f"larger than {_MAX_PROBLEM_BYTES // 2**20} MiB (expected a TOML problem file; "
+                                   "the elevation belongs in its own file)", file=shown)
         except FileNotFoundError:
             raise ProblemError("no such file (expected a TOML problem file)", file=shown) from None
         except IsADirectoryError:

@@ -112,7 +112,8 @@ def read_raster(
     ValueError
         With a message that starts with the path: missing file, unknown
         extension, unreadable, corrupt or truncated content, no or a
-        contradictory resolution, non-square cells, data that is not 2-D.
+        contradictory resolution, non-square cells, data that is not 2-D,
+        a grid without a single known cell.
 
     Examples
     --------
@@ -148,9 +149,13 @@ def read_raster(
     res = _resolve_resolution(p, file_res, resolution)
     z = np.asarray(z, dtype=np.float64) * zs
     try:
-        return Terrain(z, res, origin, crs)
+        terrain = Terrain(z, res, origin, crs)
     except ValueError as exc:
         raise ValueError(f"{p}: {exc}") from exc
+    if not terrain.known.any():
+        raise ValueError(f"{p}: no known cell (every value is NaN, infinite or NODATA); expected an elevation grid "
+                         "with known cells")
+    return terrain
 
 
 _Raw = tuple[NDArray[Any], float | None, tuple[float, float], str | None]

@@ -47,8 +47,8 @@ class Terrain:
     Raises
     ------
     ValueError
-        If the elevation is not a 2-D array of at least 2x2 cells, or the
-        resolution is not a positive finite number.
+        If the elevation is not a real numeric 2-D array of at least 2x2
+        cells, or the resolution is not a positive finite number.
 
     Examples
     --------
@@ -67,15 +67,22 @@ class Terrain:
     _known: NDArray[np.bool_] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        z = np.array(self.elevation, dtype=np.float64, copy=True)
+        raw = np.asarray(self.elevation)
+        if raw.dtype.kind not in "biuf":
+            # complex (imaginary part dropped), strings ("1.5" parsed) and objects (None -> NaN) are refused
+            raise ValueError(f"elevation must be a real numeric array [m], got dtype {raw.dtype}")
+        z = np.array(raw, dtype=np.float64, copy=True)
         if z.ndim != 2:
             raise ValueError(f"elevation must be a 2-D array, got shape {z.shape}")
         if z.shape[0] < 2 or z.shape[1] < 2:
             raise ValueError(f"elevation must have at least 2x2 cells, got shape {z.shape}")
         z[np.isinf(z)] = np.nan
         z.setflags(write=False)
-        res = float(self.resolution)
-        if not np.isfinite(res) or res <= 0.0:
+        try:
+            res = float(self.resolution)
+        except (TypeError, ValueError):
+            raise ValueError(f"resolution must be a positive finite number of metres, got {self.resolution!r}") from None
+        if isinstance(self.resolution, (bool, np.bool_)) or not np.isfinite(res) or res <= 0.0:
             raise ValueError(f"resolution must be a positive finite number of metres, got {self.resolution!r}")
         try:
             ox, oy = (float(v) for v in self.origin)

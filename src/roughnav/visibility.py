@@ -128,12 +128,15 @@ class Landmark:
     height: float = 0.0
 
     def __post_init__(self) -> None:
-        for key in ("x", "y", "height"):
+        for key in ("x", "y", "height", "z"):
             v = getattr(self, key)
+            if key == "z" and v is None:
+                continue
+            if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+                raise ValueError(f"landmark {self.name!r}: {key} must be a number [m], got {v!r}")
             if not np.isfinite(v):
-                raise ValueError(f"landmark {self.name!r}: {key} must be finite, got {v!r}")
-        if self.z is not None and not np.isfinite(self.z):
-            raise ValueError(f"landmark {self.name!r}: z must be finite or None, got {self.z!r}")
+                raise ValueError(f"landmark {self.name!r}: {key} must be finite" + (" or None" if key == "z" else "")
+                                 + f", got {v!r}")
 
     def position(self, terrain: Terrain) -> tuple[float, float, float]:
         """World position ``(x, y, z)`` [m] of the landmark on ``terrain``.
