@@ -323,6 +323,16 @@ def test_plan_refuses_a_missing_robot() -> None:
         plan(FLAT, None, (), QS, QG)
 
 
+@pytest.mark.xfail(strict=True, reason="UncertaintyParams accepts max=inf with dilate_cost=True (the defaults "
+                                       "otherwise), but pathplan refuses that pair only when planning (fix: refuse it "
+                                       "in UncertaintyParams.__post_init__, so Problem.load names [uncertainty] max_m)")
+def test_infinite_i_max_with_dilation_is_refused_up_front() -> None:
+    from roughnav.uncertainty import UncertaintyParams
+
+    with pytest.raises(ValueError, match="max"):
+        UncertaintyParams(max=math.inf, goal_max=1.0, dilate_cost=True)
+
+
 # ====================================================================== Problem.load and the CLI
 
 def _holes_dem(d: Path) -> None:

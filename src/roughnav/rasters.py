@@ -80,6 +80,7 @@ _RASTER_PIXEL_IS_AREA = 1
 _RASTER_PIXEL_IS_POINT = 2
 
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+_PNG_MAX_BYTES = 4 * 2**30  # largest inflated PNG image data read [bytes]
 
 
 # ====================================================================== reading
@@ -497,8 +498,13 @@ def _decode_png(p: Path, raw: bytes) -> NDArray[np.float64]:
     # 2) inflate and undo the per-row filters
     bpp = channels * depth // 8
     stride = w * bpp
+    expected = h * (stride + 1)
+    if expected > _PNG_MAX_BYTES:
+        raise ValueError(f"{p}: PNG of {w}x{h} pixels needs {expected} bytes of image data, more than the "
+                         f"{_PNG_MAX_BYTES // 2**30} GiB roughnav reads; expected a smaller heightmap")
     try:
-        data = zlib.decompress(b"".join(idat))
+        # bounded inflate: a few kB of IDAT must not expand to gigabytes (decompression bomb)
+        data = zlib.decompressobj().decompress(b"".join(idat), expected + 1)
     except zlib.error as exc:
         raise ValueError(f"{p}: corrupt PNG image data ({exc})") from exc
     if len(data) != h * (stride + 1):
