@@ -207,10 +207,19 @@ def _read_bytes(p: Path) -> bytes:
 
 
 # ---------------------------------------------------------------------- numpy
+_NPY_MAGIC = b"\x93NUMPY"
+
+
 def _read_npy(p: Path) -> _Raw:
+    raw = _read_bytes(p)
+    if not raw.startswith(_NPY_MAGIC):
+        # np.load would take a zip for an .npz archive and text for nothing at all
+        raise ValueError(f"{p}: not a .npy file (magic {raw[:6]!r}; expected {_NPY_MAGIC!r}, a 2-D numeric array)")
     try:
-        a = np.load(p, allow_pickle=False)
-    except (ValueError, OSError, EOFError) as exc:
+        a = np.load(io.BytesIO(raw), allow_pickle=False)
+    except Exception as exc:  # noqa: BLE001 - numpy's header parser raises SyntaxError, TokenError, ...
+        if isinstance(exc, MemoryError):
+            raise ValueError(f"{p}: the .npy header declares an array too large to allocate") from None
         raise ValueError(
             f"{p}: not a readable .npy array of numbers (expected a 2-D numeric array; "
             f"pickled object arrays are refused): {exc}"
@@ -229,7 +238,7 @@ def _read_npz(p: Path) -> _Raw:
     try:
         # numpy leaks the handle of a path it fails to open as a zip; pass our own
         f = np.load(io.BytesIO(_read_bytes(p)), allow_pickle=False)
-    except (ValueError, OSError, EOFError, zlib.error, zipfile.BadZipFile) as exc:
+    except Exception as exc:  # noqa: BLE001 - zipfile and numpy's header parser raise many types
         raise ValueError(f"{p}: not a readable .npz archive of numeric arrays: {exc}") from exc
     if not isinstance(f, np.lib.npyio.NpzFile):
         raise ValueError(f"{p}: expected an .npz archive (keys elevation, optional resolution, origin, crs), "
@@ -249,7 +258,7 @@ def _read_npz(p: Path) -> _Raw:
         if str(exc).startswith(str(p)):
             raise
         raise ValueError(f"{p}: .npz archive holds an unreadable array (pickled objects are refused): {exc}") from exc
-    except (OSError, EOFError, KeyError, zlib.error, zipfile.BadZipFile) as exc:
+    except Exception as exc:  # noqa: BLE001 - a corrupt member: zlib, zipfile, numpy's header parser...
         raise ValueError(f"{p}: corrupt .npz archive: {exc}") from exc
     finally:
         f.close()
