@@ -66,6 +66,7 @@ from __future__ import annotations
 
 import enum
 import math
+import mmap
 from dataclasses import dataclass
 
 import numba as nb
@@ -836,6 +837,27 @@ def _kernel_terrain(terrain: Terrain):
     return z, float(terrain.origin[0]), float(terrain.origin[1]), 1.0 / terrain.resolution
 
 
+# Output arrays of at least this many bytes live on ordinary anonymous pages (see _output).
+_PLAIN_PAGES_FROM = 4 << 20
+
+
+def _output(shape: tuple[int, ...], dtype=np.float64) -> NDArray:
+    """An uninitialised output array; a large one on ordinary (not huge) pages.
+
+    numpy asks the kernel for transparent huge pages on allocations of 4 MiB
+    and more; on a long-running, busy host the kernel then compacts memory
+    when the kernels first write the outputs. At 10^6 configurations that
+    cost 1.2 us of system time per configuration, against 0.2 us on ordinary
+    pages (interleaved, the same process), a third of the whole placement.
+    An anonymous ``mmap`` gets ordinary pages; the array keeps it alive.
+    """
+    dt = np.dtype(dtype)
+    nbytes = math.prod(shape) * dt.itemsize
+    if nbytes < _PLAIN_PAGES_FROM:
+        return np.empty(shape, dtype=dt)
+    return np.frombuffer(mmap.mmap(-1, nbytes), dtype=dt).reshape(shape)
+
+
 def place(robot: Robot, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: ArrayLike,
           params: PlacementParams = PlacementParams()) -> Placement:
     """Place the chassis at configurations ``(x, y, theta)`` and check its validity.
@@ -878,18 +900,18 @@ def place(robot: Robot, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: Arr
     z, x0, y0, inv_res = _kernel_terrain(terrain)
     g = _geometry(robot)
     soff, srise = _samples(robot, terrain, params)
-    contacts = np.empty((n, 6, 3))
-    centres = np.empty((n, 6, 3))
-    axle_z = np.empty((n, 3))
-    axle_roll = np.empty((n, 3))
-    link_pitch = np.empty((n, 2))
-    body = np.empty((n, 3))
-    joints = np.empty((n, 3))
-    sensor = np.empty((n, 3))
-    axes = np.empty((n, 3, 3))
-    com = np.empty((n, 3))
-    scal = np.empty((n, 4))
-    reason = np.empty(n, dtype=np.int64)
+    contacts = _output((n, 6, 3))
+    centres = _output((n, 6, 3))
+    axle_z = _output((n, 3))
+    axle_roll = _output((n, 3))
+    link_pitch = _output((n, 2))
+    body = _output((n, 3))
+    joints = _output((n, 3))
+    sensor = _output((n, 3))
+    axes = _output((n, 3, 3))
+    com = _output((n, 3))
+    scal = _output((n, 4))
+    reason = _output((n,), np.int64)
     if n:
         _place_kernel(z, x0, y0, inv_res, g, soff, srise, xs, ys, ts, int(params.max_iterations),
                       float(params.tolerance), True, contacts, centres, axle_z, axle_roll, link_pitch, body,
