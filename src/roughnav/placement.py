@@ -938,8 +938,8 @@ def _verdicts(robot: Robot, terrain: Terrain, xs, ys, ts, params: PlacementParam
     z, x0, y0, inv_res = _kernel_terrain(terrain)
     g = _geometry(robot)
     soff, srise = _samples(robot, terrain, params)
-    scal = np.empty((n, 4))
-    reason = np.empty(n, dtype=np.int64)
+    scal = _output((n, 4))
+    reason = _output((n,), np.int64)
     d3 = np.empty((1, 6, 3))
     d1 = np.empty((1, 3))
     if n:
@@ -1351,7 +1351,7 @@ def _bounds_flat(robot: Robot, terrain: Terrain, xs, ys, ts, params: PlacementPa
     r_full = min(robot.tilt_limit + robot.roll_joint_limit, 1.4)
     caps_e = np.array([min(0.3, e_full), e_full])
     caps_r = np.array([min(0.3, r_full), r_full])
-    out = np.empty((n, _B_COLS))
+    out = _output((n, _B_COLS))
     if n:
         _bounds_kernel(z, x0, y0, inv_res, g, float(srise.max()), float(soff[mid]), float(srise[mid]), xs, ys, ts,
                        caps_e, caps_r, out)
