@@ -231,6 +231,26 @@ def test_exact_matches_exhaustive_label_search():
         n_feasible, n_infeasible, n_constraint_binds)
 
 
+def test_branch_and_bound_keeps_the_optimum_and_prunes():
+    """prune=True (incumbent + cost-to-go bound) and prune=False agree on every case, with fewer labels."""
+    fewer = 0
+    for cost, res, start, goal, distances, d_max, u in CASES:
+        kw = dict(distances=distances, d_max=d_max, uncertainty=u)
+        for heuristic in (False, True):
+            on = propagate(cost, res, start, goal, heuristic=heuristic, **kw)
+            off = propagate(cost, res, start, goal, heuristic=heuristic, prune=False, **kw)
+            assert (on.path is None) == (off.path is None) and on.reason == off.reason
+            if on.path is None:
+                assert on.best_goal_uncertainty == off.best_goal_uncertainty
+                continue
+            assert on.path.total_potential == pytest.approx(off.path.total_potential, rel=1e-9)
+            ev = evaluate_path(on.path.cells, cost, res, distances, d_max, u)
+            assert ev.valid and ev.uncertainty[-1] <= u.goal_max
+            assert on.labels <= off.labels
+            fewer += on.labels < off.labels
+    assert fewer >= 20
+
+
 def test_paper_never_beats_exact_and_sometimes_fails_where_exact_succeeds():
     paper_fails_exact_succeeds = 0
     for cost, res, start, goal, distances, d_max, u in CASES:

@@ -26,9 +26,13 @@ search label carries Π and the position uncertainty I; the step model is in
     labels it dominates are discarded. Γ(P, I) and the update of I are
     monotone in I, so dominance is kept along extensions and the first goal
     label popped with ``I <= I_goal_max`` is the minimum-Π grid path meeting
-    both bounds. ``heuristic=True`` orders the queue by
-    ``Π + octile distance × min finite Γ × resolution`` (admissible and
-    consistent: same result, fewer expansions).
+    both bounds. ``heuristic=True`` orders the queue by Π plus the
+    landmark-free cost-to-go of the cell, computed by one reverse Dijkstra
+    run on the undilated cost (admissible and consistent: same result, far
+    fewer expansions). Branch and bound (``prune=True``, the default): a
+    label whose Π plus that cost-to-go exceeds the Π of a path already
+    known to meet both bounds is not created; the first such path comes
+    from a cheap ``"paper"``-mode A* run when the queue is ordered by Π.
 
 The search runs in one compiled (numba) kernel: labels live in growable
 arrays (Π, I, cell, parent) and the queue is a heap over label
@@ -318,7 +322,10 @@ def _propagate_kernel(
     i_floor: float,
     eps: float,
     mode: int,
-    h_scale: float,
+    hg: NDArray[np.float64],
+    order_h: bool,
+    prune: bool,
+    ub0: float,
     max_labels: int,
 ):
     n = h * w
@@ -344,9 +351,7 @@ def _propagate_kernel(
     for q in range(8):
         off[q] = dr[q] * w + dc[q]
         dd[q] = resolution * (1.4142135623730951 if dr[q] != 0 and dc[q] != 0 else 1.0)
-    gr = goal // w
-    gc = goal - gr * w
-    sqrt2m1 = 1.4142135623730951 - 1.0
+    ub = ub0  # incumbent: lowest Π of a goal label created within I_goal_max
 
     # 1) the start label
     lab_f[0, 0] = 0.0
@@ -362,12 +367,7 @@ def _propagate_kernel(
     cs[start, 3] = i_initial
     cs[start, 4] = 0.0
     nl = 1
-    sr = start // w
-    sc = start - sr * w
-    ar = abs(sr - gr)
-    ac = abs(sc - gc)
-    h0 = h_scale * (max(ar, ac) + sqrt2m1 * min(ar, ac))
-    hk[0] = h0
+    hk[0] = hg[start] if order_h else 0.0
     hv[0] = 0
     hsize = 1
     expanded = 0
@@ -422,6 +422,9 @@ def _propagate_kernel(
             if ib > i_max:
                 continue
             pb = pa + d * g
+            # branch and bound (see _cost_bound): no better than a path already known
+            if prune and pb + hg[b] > ub + eps * ub:
+                continue
             # 4) dominance against the labels already at b: labels pop in
             # non-decreasing Π at a cell (consistent ordering), so a settled label
             # dominates the new one iff its I is no larger; the lowest-Π and the
@@ -471,12 +474,9 @@ def _propagate_kernel(
             if ib < cs[b, 3]:
                 cs[b, 3] = ib
                 cs[b, 4] = pb
-            if h_scale > 0.0:
-                ar = abs(rb - gr)
-                ac = abs(cb - gc)
-                key = pb + h_scale * (max(ar, ac) + sqrt2m1 * min(ar, ac))
-            else:
-                key = pb
+            if b == goal and ib <= i_goal_max and pb < ub:
+                ub = pb
+            key = pb + hg[b] if order_h else pb
             if hsize == hcap:
                 hcap2 = hcap * 2
                 hk = _grow_f8(hk, hcap2)
@@ -514,6 +514,69 @@ def _propagate_kernel(
         cs[:, 2].copy(),
         cs[:, 3].copy(),
     )
+
+
+@njit(cache=True)
+def _cost_to_go(cost: NDArray[np.float64], h: int, w: int, resolution: float, sources: NDArray[np.int64],
+                limit: float) -> NDArray[np.float64]:
+    """Lowest Σ d·Γ_B from every cell to the nearest source (reverse Dijkstra on the step graph).
+
+    Edge A -> B costs d·Γ_B as in the search; the search stops once the
+    popped value exceeds ``limit``, and every cell not settled by then gets
+    ``limit`` (a lower bound of its true value). Unreachable cells: ``inf``
+    (or ``limit`` when the search was cut).
+    """
+    n = h * w
+    dist = np.full(n, np.inf)
+    done = np.zeros(n, dtype=np.uint8)
+    hk = np.empty(max(16, 4 * n), dtype=np.float64)
+    hv = np.empty(max(16, 4 * n), dtype=np.int32)
+    hsize = 0
+    for s in sources:
+        if cost[s] < np.inf and dist[s] > 0.0:
+            dist[s] = 0.0
+            _heap_push(hk, hv, hsize, 0.0, s)
+            hsize += 1
+    dr = np.array([-1, -1, -1, 0, 0, 1, 1, 1])
+    dc = np.array([-1, 0, 1, -1, 1, -1, 0, 1])
+    dd = np.empty(8)
+    for q in range(8):
+        dd[q] = resolution * (1.4142135623730951 if dr[q] != 0 and dc[q] != 0 else 1.0)
+    cut = False
+    while hsize > 0:
+        key = hk[0]
+        b = _heap_pop(hk, hv, hsize)
+        hsize -= 1
+        if done[b] or key > dist[b]:
+            continue
+        if key > limit:
+            cut = True
+            break
+        done[b] = 1
+        gb = cost[b]
+        rb = b // w
+        cb = b - rb * w
+        for q in range(8):
+            ra = rb + dr[q]
+            ca = cb + dc[q]
+            if ra < 0 or ra >= h or ca < 0 or ca >= w:
+                continue
+            a = ra * w + ca
+            if done[a] or not cost[a] < np.inf:
+                continue
+            v = key + dd[q] * gb
+            if v < dist[a]:
+                dist[a] = v
+                if hsize == hk.shape[0]:
+                    hk = _grow_f8(hk, 2 * hsize)
+                    hv = _grow_i4(hv, 2 * hsize)
+                _heap_push(hk, hv, hsize, v, a)
+                hsize += 1
+    if cut:
+        for c in range(n):
+            if done[c] == 0 and cost[c] < np.inf:
+                dist[c] = limit
+    return dist
 
 
 @njit(cache=True)
@@ -580,6 +643,31 @@ def _dilation(cost: NDArray[np.float64], resolution: float, uncertainty: Uncerta
     return radii, stack.reshape(-1)
 
 
+def _cost_bound(radii: NDArray[np.float64], stack: NDArray[np.float64], shape: tuple[int, int], res: float,
+                goal: int) -> NDArray[np.float64]:
+    """Lower bound ``hg`` of the potential still to pay from each cell to the goal.
+
+    A reverse Dijkstra run (:func:`_cost_to_go`) on the undilated cost, the
+    lowest layer of Γ(P, I) per cell (dilation never lowers Γ): for any path
+    from a cell c to the goal, Σ d·Γ(B, I) >= hg(c), whatever the
+    uncertainty along it. Hence
+
+    * A*: Π + hg(c) never exceeds the Π of a path through c to the goal, and
+      hg(a) <= d·Γ_b + hg(b) (consistent), so the labels of a cell still pop
+      in non-decreasing Π and the first goal label popped within
+      ``I_goal_max`` is optimal;
+    * branch and bound: a label with Π + hg(c) above the Π of a path already
+      known to meet both bounds leads to no better path and is not created.
+
+    Scaled by ``1 − 1e-9`` so that rounding never makes it exceed the
+    potential summed forward along a path.
+    """
+    h, w = shape
+    n = h * w
+    lb = stack.reshape(radii.shape[0], n).min(axis=0) if radii.shape[0] > 1 else stack
+    return _cost_to_go(lb, h, w, res, np.array([goal], dtype=np.int64), np.inf) * (1.0 - 1e-9)
+
+
 def _factor_maps(distances: ArrayLike | None, d_max: float | None, shape: tuple[int, int]
                  ) -> tuple[NDArray[np.float64], NDArray[np.uint8], NDArray[np.float64] | None]:
     if distances is None:
@@ -601,6 +689,12 @@ def _region_ids(d: NDArray[np.float64] | None, shape: tuple[int, int]) -> NDArra
     n = shape[0] * shape[1]
     if d is None or d.shape[0] == 0:
         return np.zeros(n, dtype=np.int32)
+    if d.shape[0] <= 30:
+        # the bit set itself (bit i: landmark i visible); only equality and 0 matter
+        ids = np.zeros(n, dtype=np.int32)
+        for i in range(d.shape[0]):  # loop over landmarks, whole-array per landmark
+            ids |= np.isfinite(d[i].reshape(-1)).astype(np.int32) << i
+        return ids
     packed = np.packbits(np.isfinite(d.reshape(d.shape[0], -1)), axis=0)  # (ceil(n/8), cells)
     _, ids = np.unique(packed.T, axis=0, return_inverse=True)
     ids = np.asarray(ids, dtype=np.int32).reshape(-1)
@@ -667,6 +761,7 @@ def propagate(
     dilated: Any = None,
     origin: tuple[float, float] = (0.0, 0.0),
     landmark_names: Sequence[str] | None = None,
+    prune: bool = True,
 ) -> Wavefront:
     """Uncertainty-aware wavefront propagation on a cost grid.
 
@@ -689,7 +784,7 @@ def propagate(
     mode : {"exact", "paper"}
         Pareto labels per cell (optimal) or the paper's one node per cell.
     heuristic : bool
-        Order the queue by Π + octile distance × min finite Γ × resolution.
+        Order the queue by Π + the landmark-free cost-to-go of the cell (A*).
     max_labels : int, optional
         Budget on the number of labels created; when exceeded the search
         stops with ``reason="budget"``.
@@ -703,6 +798,14 @@ def propagate(
         World position of cell (0, 0) [m], for the path's x and y.
     landmark_names : sequence of str, optional
         Names of the landmarks of ``distances`` (default ``"L0"``, ``"L1"``...).
+    prune : bool
+        ``"exact"`` mode with ``k > 0`` and a finite ``I_goal_max``: branch and
+        bound. A label whose Π plus the landmark-free cost-to-go of its cell
+        exceeds the Π of a path already known to meet both bounds is not
+        created (same optimum, far fewer labels). The first such path comes
+        from a ``"paper"``-mode A* run (cheap; skipped with ``heuristic=True``,
+        where the A* order needs no incumbent), later ones from goal labels.
+        When no path exists nothing is pruned.
 
     Returns
     -------
@@ -746,26 +849,34 @@ def propagate(
         raise ValueError(f"goal cell {g} is on a forbidden (infinite-cost) cell")
     radii, stack = _dilation(c, res, uncertainty, dilated)
     factor, localized, d = _factor_maps(distances, d_max, shape)
-    region = _region_ids(d, shape) if mode == "paper" else np.zeros(1, dtype=np.int32)
+    region = _region_ids(d, shape) if mode == "paper" or (prune and mode == "exact") else np.zeros(1, dtype=np.int32)
     n_lm = 0 if d is None else d.shape[0]
     names = tuple(landmark_names) if landmark_names is not None else tuple(f"L{i}" for i in range(n_lm))
     if len(names) != n_lm:
         raise ValueError(f"{len(names)} landmark names for {n_lm} distance layers")
-    if heuristic:
-        finite = c[np.isfinite(c)]
-        h_scale = float(finite.min()) * res if finite.size else 0.0
-    else:
-        h_scale = 0.0
+    u = uncertainty
+    fac = np.where(localized != 0, factor, 2.0)  # > 1: no landmark visible
+    # branch and bound pays only when the bounds can change the answer
+    pruning = bool(prune) and mode == "exact" and u.k > 0.0 and math.isfinite(u.goal_max)
+    gidx = g[0] * shape[1] + g[1]
+    n_cells = shape[0] * shape[1]
+    hg = _cost_bound(radii, stack, shape, res, gidx) if heuristic or pruning else np.zeros(1)
     budget = np.iinfo(np.int32).max - 1 if max_labels is None else int(max_labels)
     if budget < 1:
         raise ValueError(f"max_labels must be >= 1, got {max_labels}")
-    u = uncertainty
-    fac = np.where(localized != 0, factor, 2.0)  # > 1: no landmark visible
-    status, expanded, nl, chain, ch_pi, ch_i, ch_cell, pot, low_i, min_i = _propagate_kernel(
-        stack, radii, fac, region, shape[0], shape[1], res,
-        s[0] * shape[1] + s[1], g[0] * shape[1] + g[1],
-        u.k, u.initial, u.max, u.goal_max, u.floor, u.epsilon, _MODES[mode], h_scale, budget,
-    )
+    args = (stack, radii, fac, region, shape[0], shape[1], res, s[0] * shape[1] + s[1], gidx,
+            u.k, u.initial, u.max, u.goal_max, u.floor, u.epsilon, _MODES[mode], hg, bool(heuristic))
+    ub0 = np.inf
+    if pruning:
+        # an incumbent for the branch and bound: the paper mode's A* run is cheap and any
+        # path it finds meets both bounds, so its Π bounds the optimum from above
+        inc = _propagate_kernel(*args[:15], _MODES["paper"], hg, True, False, np.inf, min(budget, n_cells))
+        if inc[0] == 0:
+            ub0 = float(inc[4][-1])
+    # without a path meeting both bounds there is no incumbent and nothing is pruned: the maps
+    # and the best goal uncertainty of a failure describe everything reachable within I_max
+    out = _propagate_kernel(*args, pruning, ub0, budget)
+    status, expanded, nl, chain, ch_pi, ch_i, ch_cell, pot, low_i, min_i = out
     unc = np.where(np.isfinite(pot), low_i, np.nan)
     best_goal = float(min_i[g[0] * shape[1] + g[1]])
     path = None

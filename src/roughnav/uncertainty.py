@@ -167,10 +167,14 @@ def localization_factor(distances: ArrayLike | None, d_max: float, shape: tuple[
         return np.ones(cells, dtype=np.float64), np.zeros(cells, dtype=bool)
     if not (math.isfinite(d_max) and d_max > 0.0):
         raise ValueError(f"d_max must be a positive finite distance in metres, got {d_max!r}")
-    visible = np.isfinite(d)
-    ratio = np.clip(np.where(visible, d, d_max) / d_max, 0.0, 1.0)
-    factors = np.where(visible, 1.0 - np.sqrt(1.0 - ratio), 1.0)
-    return np.prod(factors, axis=0), np.any(visible, axis=0)
+    factor = np.ones(d.shape[1:], dtype=np.float64)
+    localized = np.zeros(d.shape[1:], dtype=bool)
+    for i in range(d.shape[0]):  # one whole-array pass per landmark, on its visible cells only
+        visible = np.isfinite(d[i])
+        ratio = np.clip(d[i][visible] / d_max, 0.0, 1.0)
+        factor[visible] *= 1.0 - np.sqrt(1.0 - ratio)
+        localized |= visible
+    return factor, localized
 
 
 def localize(uncertainty_prime: ArrayLike, factor: ArrayLike, localized: ArrayLike, floor: float = 0.0
