@@ -331,8 +331,11 @@ def main(argv: list[str] | None = None) -> int:
         _instrument()
         _seeds()  # make sure the corpus exists
         work_corpus = Path(tempfile.mkdtemp(prefix="roughnav-fuzz-corpus-"))
+        CRASHES.mkdir(exist_ok=True)
+        # libFuzzer writes its own findings (oom-*, timeout-*, crash-*) into fuzz/crashes/ too
         fuzz_args = [sys.argv[0], f"-max_total_time={int(args.seconds)}", "-timeout=20", "-rss_limit_mb=4096",
-                     f"-seed={args.seed or 1}", "-print_final_stats=1", *rest, str(work_corpus), str(CORPUS)]
+                     f"-seed={args.seed or 1}", "-print_final_stats=1", "-max_len=16384",
+                     f"-artifact_prefix={CRASHES}/", *rest, str(work_corpus), str(CORPUS)]
         atheris.Setup(fuzz_args, one_input)
         atheris.Fuzz()  # exits the process at the end of the budget (the summary runs at exit)
         return 0

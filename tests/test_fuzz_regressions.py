@@ -20,7 +20,7 @@ import fuzz_loaders  # noqa: E402
 from roughnav import Terrain  # noqa: E402
 from roughnav.rasters import write_asc  # noqa: E402
 
-CRASHES = sorted((FUZZ / "crashes").glob("*.bin"))
+CRASHES = sorted(p for p in (FUZZ / "crashes").iterdir() if p.is_file() and not p.name.startswith("."))
 SEEDS = sorted(p for p in (FUZZ / "corpus").iterdir() if p.is_file())
 
 

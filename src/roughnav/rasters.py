@@ -30,7 +30,9 @@ Units: ``z_scale`` [m per stored unit] multiplies every format's values
 become NaN; a grey+alpha PNG marks unknown cells with alpha 0.
 
 Every failure is a :class:`ValueError` whose message starts with the file
-path and says what was expected. Writers are atomic: they write a temporary
+path and says what was expected. A header that declares more than
+:data:`MAX_CELLS` cells, or more data than the file holds, is refused before
+anything is allocated. Writers are atomic: they write a temporary
 file in the destination directory, then rename it over the destination.
 """
 
@@ -56,6 +58,7 @@ from .terrain import Terrain
 
 __all__ = [
     "read_raster",
+    "MAX_CELLS",
     "write_npz",
     "write_npy",
     "write_asc",
@@ -80,6 +83,9 @@ _RASTER_PIXEL_IS_AREA = 1
 _RASTER_PIXEL_IS_POINT = 2
 
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+#: Largest grid read [cells] (2 GiB as float64): a corrupt or hostile header must not make the reader
+#: allocate what the file does not hold (decompression bombs in PNG, TIFF and .npz).
+MAX_CELLS = 2**28
 _PNG_MAX_BYTES = 4 * 2**30  # largest inflated PNG image data read [bytes]
 
 
@@ -216,6 +222,15 @@ def _read_npy(p: Path) -> _Raw:
         # np.load would take a zip for an .npz archive and text for nothing at all
         raise ValueError(f"{p}: not a .npy file (magic {raw[:6]!r}; expected {_NPY_MAGIC!r}, a 2-D numeric array)")
     try:
+        f = io.BytesIO(raw)
+        major, _ = np.lib.format.read_magic(f)
+        read_header = np.lib.format.read_array_header_1_0 if major == 1 else np.lib.format.read_array_header_2_0
+        shape, _, dtype = read_header(f)
+        cells = int(np.prod(shape, dtype=np.float64)) if shape else 1
+        _check_cells(p, cells, shape)
+        if dtype.itemsize and cells * dtype.itemsize > len(raw) - f.tell():
+            raise ValueError(f"truncated: the header declares {shape} of {dtype} ({cells * dtype.itemsize} bytes), "
+                             f"the file holds {len(raw) - f.tell()}")
         a = np.load(io.BytesIO(raw), allow_pickle=False)
     except Exception as exc:  # noqa: BLE001 - numpy's header parser raises SyntaxError, TokenError, ...
         if isinstance(exc, MemoryError):
@@ -225,6 +240,12 @@ def _read_npy(p: Path) -> _Raw:
             f"pickled object arrays are refused): {exc}"
         ) from exc
     return _numeric_2d(p, a, ".npy array"), None, (0.0, 0.0), None
+
+
+def _check_cells(p: Path, cells: float, shape: Any) -> None:
+    if cells > MAX_CELLS:
+        raise ValueError(f"{p}: the file declares a grid of shape {tuple(shape)}, more than the {MAX_CELLS} cells "
+                         "roughnav reads (crop or resample it first)")
 
 
 def _numeric_2d(p: Path, a: Any, what: str) -> NDArray[Any]:
@@ -237,7 +258,19 @@ def _numeric_2d(p: Path, a: Any, what: str) -> NDArray[Any]:
 def _read_npz(p: Path) -> _Raw:
     try:
         # numpy leaks the handle of a path it fails to open as a zip; pass our own
-        f = np.load(io.BytesIO(_read_bytes(p)), allow_pickle=False)
+        raw = _read_bytes(p)
+        if zipfile.is_zipfile(io.BytesIO(raw)):
+            with zipfile.ZipFile(io.BytesIO(raw)) as z:
+                # the inflated sizes bound what numpy will allocate (zipfile stops at file_size)
+                inflated = sum(i.file_size for i in z.infolist())
+            if inflated > 8 * MAX_CELLS + 2**20:
+                raise ValueError(f"{p}: the .npz archive inflates to {inflated} bytes, more than the {MAX_CELLS} "
+                                 "float64 cells roughnav reads")
+        f = np.load(io.BytesIO(raw), allow_pickle=False)
+    except ValueError as exc:
+        if str(exc).startswith(str(p)):
+            raise
+        raise ValueError(f"{p}: not a readable .npz archive of numeric arrays: {exc}") from exc
     except Exception as exc:  # noqa: BLE001 - zipfile and numpy's header parser raise many types
         raise ValueError(f"{p}: not a readable .npz archive of numeric arrays: {exc}") from exc
     if not isinstance(f, np.lib.npyio.NpzFile):
@@ -378,7 +411,12 @@ def _read_geotiff(p: Path) -> _Raw:
                 raise ValueError("no image in the file")
             page = tif.pages[0]
             tags = {t.code: t.value for t in page.tags.values()}
+            if page.size > MAX_CELLS:
+                raise _TooLarge(f"the file declares a grid of shape {page.shape}, more than the {MAX_CELLS} cells "
+                                "roughnav reads (crop or resample it first)")
             data = page.asarray()
+    except _TooLarge as exc:
+        raise ValueError(f"{p}: {exc}") from None
     except Exception as exc:  # tifffile raises many types on corrupt input
         raise ValueError(f"{p}: not a readable TIFF file (expected a GeoTIFF elevation raster): {exc}") from exc
     data = _check_2d(p, np.asarray(data), "TIFF image")
@@ -447,6 +485,10 @@ def _read_geotiff(p: Path) -> _Raw:
     return z, sx, (x0, y0), crs
 
 
+class _TooLarge(Exception):
+    """A raster header declares more cells than :data:`MAX_CELLS`."""
+
+
 def _geokeys(p: Path, value: Any) -> dict[int, Any]:
     """Short GeoKeys (those stored in the directory itself) by key ID."""
     if value is None:
@@ -507,6 +549,7 @@ def _decode_png(p: Path, raw: bytes) -> NDArray[np.float64]:
     # 2) inflate and undo the per-row filters
     bpp = channels * depth // 8
     stride = w * bpp
+    _check_cells(p, float(w) * float(h), (h, w))
     expected = h * (stride + 1)
     if expected > _PNG_MAX_BYTES:
         raise ValueError(f"{p}: PNG of {w}x{h} pixels needs {expected} bytes of image data, more than the "
