@@ -1,21 +1,35 @@
 """Path planning: the wavefront propagation beside skimage MCP_Geometric and scipy Dijkstra.
 
-Cost grids of 256², 512², 1024², 2048² cells (quick: 256², 512²) at 0.1 m:
-Γ = 1 + 2·|smooth fractal field| with about 8 % forbidden cells, start in
-one corner, goal in the far corner.
+Grids of 256², 512², 1024², 2048² cells (quick: 256², 512²) at 0.1 m, start
+in one corner, goal in the far corner.
 
-* landmark-free full propagation, no heuristic, ``I_max = inf``, no
+* Landmark-free full propagation, no heuristic, ``I_max = inf``, no
   dilation, against skimage ``MCP_Geometric`` (construction + find_costs to
   the goal + traceback) and ``scipy.sparse.csgraph.dijkstra`` (with and
-  without building the CSR graph);
-* ``exact`` and ``paper`` with 5 landmarks (disc-shaped visibility regions
-  of the sensor's 12 m range along the diagonal, bounds such that dead
-  reckoning alone fails), and ``exact`` with the A* heuristic; a budget of
-  20 labels per cell stops runaway cases (reported as "budget").
+  without building the CSR graph), on Γ = 1 + 2·|smooth fractal field| with
+  about 8 % forbidden cells.
+* 5 landmarks, on a rover's problem (:func:`rover_problem`): a synthetic
+  terrain (fractal relief σ = 5 cm, one rock per 100 m², five 2.5 m hills
+  whose tops carry the landmarks, 15 m to alternate sides of the diagonal),
+  its real cost map (``CostParams()``: Γ about 1.1–2, rocks and hill flanks
+  forbidden), the landmarks' real visibility regions (``SensorParams``
+  with ``d_max = 12 m``), start (1, 1) m and goal 1 m from the far corner.
+  Two parameter sets, as a rover engineer would choose them:
+
+  ``rover``: k = 0.03 m/m, I_0 = 0.1 m, I_max = 3 m, I_goal_max = 1.5 m,
+  floor 0.1 m (localization accuracy);
+  ``harsh``: k = 0.05 m/m, I_max = 2 m, I_goal_max = 1 m, same I_0 and
+  floor (more drift, tighter bounds; up to 1024²).
+
+  ``exact`` (Π order), ``paper`` and ``exact`` with the A* heuristic; a
+  budget of 20 labels per cell stops runaway cases (reported as "budget").
+  "Π/Π_free" is the optimum over the landmark-free shortest path: above 1
+  when the bounds force a detour through the visibility regions.
 
 The search is timed alone: no dilation (``dilate_cost=False``), landmark
 distances prebuilt. Medians over interleaved repeats; ratios to
-MCP_Geometric; the log-log slope of time against cell count.
+MCP_Geometric on the same cost grid in the same run; the log-log slope of
+time against cell count.
 """
 
 from __future__ import annotations
@@ -29,9 +43,11 @@ import numpy as np
 sys.path.insert(0, str(FsPath(__file__).parent))
 from _timing import interleaved, machine, table  # noqa: E402
 
+from roughnav.costmap import CostParams, cost_map  # noqa: E402
 from roughnav.pathplan import propagate  # noqa: E402
-from roughnav.synthetic import fractal_surface  # noqa: E402
+from roughnav.synthetic import Hill, fractal_surface, synthetic_terrain  # noqa: E402
 from roughnav.uncertainty import UncertaintyParams  # noqa: E402
+from roughnav.visibility import Landmark, SensorParams, distance_stack, visibility_regions  # noqa: E402
 
 RES = 0.1
 LABELS_PER_CELL = 20  # label budget of the landmark cases (memory: ~40 bytes per label)
@@ -58,17 +74,44 @@ def cost_grid(n: int, seed: int = 0) -> np.ndarray:
     return cost
 
 
-def landmark_distances(n: int, n_landmarks: int = 5, d_max: float = 12.0) -> tuple[np.ndarray, float]:
-    """Disc-shaped visibility regions (the sensor's 12 m range) along the diagonal; distance grows outward."""
-    rr, cc = np.mgrid[0:n, 0:n]
-    d = np.full((n_landmarks, n, n), np.nan)
-    for i in range(n_landmarks):
-        t = (i + 1) / (n_landmarks + 1)
-        r0, c0 = t * (n - 1), t * (n - 1) + (0.08 * n if i % 2 else -0.08 * n)
-        rho = np.hypot(rr - r0, cc - c0) * RES
-        inside = (rho <= d_max) & (rho >= 1.0)
-        d[i][inside] = rho[inside]
-    return d, d_max
+PARAMS = {
+    "rover": UncertaintyParams(k=0.03, initial=0.1, max=3.0, goal_max=1.5, floor=0.1, dilate_cost=False),
+    "harsh": UncertaintyParams(k=0.05, initial=0.1, max=2.0, goal_max=1.0, floor=0.1, dilate_cost=False),
+}
+
+
+def rover_problem(n: int, seed: int = 0):
+    """Cost map, landmark distances (5, n, n), d_max, start and goal cells of the landmark benchmark."""
+    size = n * RES
+    hills = []
+    for i in range(5):
+        t = (i + 1) / 6
+        off = (1 if i % 2 else -1) * 15.0 / math.sqrt(2.0)  # 15 m off the diagonal, alternate sides
+        x = min(max(t * size + off, 2.0), size - 2.0)
+        y = min(max(t * size - off, 2.0), size - 2.0)
+        hills.append(Hill(x, y, 2.5, 1.5, f"hill {i + 1}"))
+    syn = synthetic_terrain((n, n), RES, seed=seed, roughness=0.05, beta=2.4, hills=tuple(hills),
+                            rocks=int(0.01 * size * size))
+    cm = cost_map(syn.terrain, CostParams())
+    landmarks = tuple(Landmark(px, py, z=pz + 0.3, name=name) for name, (px, py, pz) in sorted(syn.peaks.items()))
+    sensor = SensorParams(d_max=12.0)
+    d = distance_stack(visibility_regions(syn.terrain, cm, landmarks, sensor))
+    start = syn.terrain.nearest_cell(1.0, 1.0)
+    goal = syn.terrain.nearest_cell(size - 1.0, size - 1.0)
+    return cm.cost, d, sensor.d_max, start, goal
+
+
+def _mcp_cells(cost: np.ndarray, start, goal):
+    from skimage.graph import MCP_Geometric
+
+    c = np.where(np.isfinite(cost), cost, -1.0)  # skimage: negative = impassable
+
+    def run():
+        m = MCP_Geometric(c, fully_connected=True)
+        m.find_costs([start], [goal])
+        return m.traceback(goal)
+
+    return run
 
 
 def _mcp(cost: np.ndarray):
@@ -134,35 +177,40 @@ def main(quick: bool = False) -> str:
         t_ours.append(t["roughnav"])
         del g
 
-        d, d_max = landmark_distances(n)
-        # dead reckoning alone runs out before the goal; the regions relay it
-        spacing = math.sqrt(2.0) * n * RES / 6
-        u = UncertaintyParams(k=0.05, initial=0.05, max=0.05 * 2.5 * max(spacing, 12.0), floor=0.05,
-                              goal_max=0.04 * 2.5 * max(spacing, 12.0), dilate_cost=False)
-        kw = dict(distances=d, d_max=d_max, uncertainty=u, max_labels=LABELS_PER_CELL * n * n)
-        res: dict[str, object] = {}
+        del cost
+        lm_cost, d, d_max, start, goal = rover_problem(n)
+        free_pi = propagate(lm_cost, RES, start, goal, uncertainty=free).path.total_potential
+        for variant, u in PARAMS.items():
+            if variant == "harsh" and n > 1024:
+                continue  # an infeasible harsh case exhausts the budget: minutes at 2048²
+            kw = dict(distances=d, d_max=d_max, uncertainty=u, max_labels=LABELS_PER_CELL * n * n)
+            res: dict[str, object] = {}
 
-        def case(name: str, mode: str, heuristic: bool):
-            def run():
-                res[name] = propagate(cost, RES, (0, 0), goal, mode=mode, heuristic=heuristic, **kw)
-            return run
+            def case(name: str, mode: str, heuristic: bool):
+                def run():
+                    res[name] = propagate(lm_cost, RES, start, goal, mode=mode, heuristic=heuristic, **kw)
+                return run
 
-        lm_cases = {
-            "exact": case("exact", "exact", False),
-            "paper": case("paper", "paper", False),
-            "exact+A*": case("exact+A*", "exact", True),
-        }
-        # the kernel is compiled by then: no warm-up run on the large grids
-        tl = interleaved(lm_cases, repeats=repeats, warmup=1 if n <= 512 else 0)
-        row = {"cells": f"{n}²"}
-        for k in lm_cases:
-            wf = res[k]
-            row[f"{k} [s]"] = tl[k]
-            row[f"{k} / MCP"] = tl[k] / t["MCP_Geometric"]
-            row[f"{k} labels"] = wf.labels
-            row[f"{k} result"] = "path" if wf.path is not None else wf.reason
-        rows_lm.append(row)
-        t_exact.append(tl["exact"])
+            lm_cases = {
+                "MCP_Geometric": _mcp_cells(lm_cost, start, goal),
+                "exact": case("exact", "exact", False),
+                "paper": case("paper", "paper", False),
+                "exact+A*": case("exact+A*", "exact", True),
+            }
+            # the kernel is compiled by then: no warm-up run on the large grids
+            tl = interleaved(lm_cases, repeats=repeats, warmup=1 if n <= 512 else 0)
+            row = {"cells": f"{n}²", "params": variant, "MCP_Geometric [s]": tl["MCP_Geometric"]}
+            for k in ("exact", "paper", "exact+A*"):
+                wf = res[k]
+                row[f"{k} [s]"] = tl[k]
+                row[f"{k} / MCP"] = tl[k] / tl["MCP_Geometric"]
+                row[f"{k} labels"] = wf.labels
+                row[f"{k} result"] = "path" if wf.path is not None else wf.reason
+            best = res["exact"].path
+            row["Π/Π_free"] = best.total_potential / free_pi if best is not None else math.nan
+            rows_lm.append(row)
+            if variant == "rover":
+                t_exact.append(tl["exact"])
 
     cells = np.array([n * n for n in sizes], dtype=float)
     slope = float(np.polyfit(np.log(cells), np.log(t_ours), 1)[0])
@@ -172,10 +220,11 @@ def main(quick: bool = False) -> str:
         table("Path planning: landmark-free full propagation (goal in the far corner)", rows_free,
               ["cells", "roughnav [s]", "MCP_Geometric [s]", "dijkstra [s]", "dijkstra+graph [s]",
                "roughnav / MCP", "expanded"]),
-        table("Path planning: 5 landmarks (no dilation, search only)", rows_lm,
-              ["cells"] + [f"{k} {c}" for k in ("exact", "paper", "exact+A*")
-                           for c in ("[s]", "/ MCP", "labels", "result")]),
-        f"Log-log slope of time against cells: landmark-free {slope:.3f}, exact with 5 landmarks {slope_exact:.3f}\n",
+        table("Path planning: 5 landmarks on a rover's cost map (no dilation, search only)", rows_lm,
+              ["cells", "params", "MCP_Geometric [s]"] + [f"{k} {c}" for k in ("exact", "paper", "exact+A*")
+                                                          for c in ("[s]", "/ MCP", "labels", "result")]
+              + ["Π/Π_free"]),
+        f"Log-log slope of time against cells: landmark-free {slope:.3f}, exact with 5 landmarks (rover) {slope_exact:.3f}\n",
     ]
     return "\n".join(out)
 

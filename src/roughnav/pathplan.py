@@ -29,7 +29,8 @@ search label carries Π and the position uncertainty I; the step model is in
     both bounds. ``heuristic=True`` orders the queue by Π plus the
     landmark-free cost-to-go of the cell, computed by one reverse Dijkstra
     run on the undilated cost (admissible and consistent: same result, far
-    fewer expansions). Branch and bound (``prune=True``, the default): a
+    fewer expansions); without landmarks (one label per cell suffices) by Π
+    plus the octile distance × the lowest Γ, which costs nothing to set up. Branch and bound (``prune=True``, the default): a
     label whose Π plus that cost-to-go exceeds the Π of a path already
     known to meet both bounds is not created; the first such path comes
     from a cheap ``"paper"``-mode A* run when the queue is ordered by Π.
@@ -643,6 +644,16 @@ def _dilation(cost: NDArray[np.float64], resolution: float, uncertainty: Uncerta
     return radii, stack.reshape(-1)
 
 
+def _octile_bound(cost: NDArray[np.float64], shape: tuple[int, int], res: float, goal: tuple[int, int]
+                  ) -> NDArray[np.float64]:
+    """Octile distance to the goal × the lowest finite Γ × resolution, per cell (admissible, consistent)."""
+    finite = cost[np.isfinite(cost)]
+    scale = float(finite.min()) * res if finite.size else 0.0
+    dr = np.abs(np.arange(shape[0], dtype=np.float64) - goal[0])[:, None]
+    dc = np.abs(np.arange(shape[1], dtype=np.float64) - goal[1])[None, :]
+    return (scale * (np.maximum(dr, dc) + (math.sqrt(2.0) - 1.0) * np.minimum(dr, dc))).reshape(-1)
+
+
 def _cost_bound(radii: NDArray[np.float64], stack: NDArray[np.float64], shape: tuple[int, int], res: float,
                 goal: int) -> NDArray[np.float64]:
     """Lower bound ``hg`` of the potential still to pay from each cell to the goal.
@@ -784,7 +795,9 @@ def propagate(
     mode : {"exact", "paper"}
         Pareto labels per cell (optimal) or the paper's one node per cell.
     heuristic : bool
-        Order the queue by Π + the landmark-free cost-to-go of the cell (A*).
+        Order the queue by Π + a lower bound of the cost to go (A*): with
+        landmarks the landmark-free cost-to-go of the cell (one reverse
+        Dijkstra run), without them the octile distance × the lowest Γ.
     max_labels : int, optional
         Budget on the number of labels created; when exceeded the search
         stops with ``reason="budget"``.
@@ -860,7 +873,13 @@ def propagate(
     pruning = bool(prune) and mode == "exact" and u.k > 0.0 and math.isfinite(u.goal_max)
     gidx = g[0] * shape[1] + g[1]
     n_cells = shape[0] * shape[1]
-    hg = _cost_bound(radii, stack, shape, res, gidx) if heuristic or pruning else np.zeros(1)
+    if n_lm == 0:
+        # no landmark: I grows with Π alone and one label per cell is the answer; the octile
+        # distance × the lowest Γ is a cheap consistent heuristic and nothing needs bounding
+        pruning = False
+        hg = _octile_bound(c, shape, res, g) if heuristic else np.zeros(1)
+    else:
+        hg = _cost_bound(radii, stack, shape, res, gidx) if heuristic or pruning else np.zeros(1)
     budget = np.iinfo(np.int32).max - 1 if max_labels is None else int(max_labels)
     if budget < 1:
         raise ValueError(f"max_labels must be >= 1, got {max_labels}")
