@@ -594,3 +594,135 @@ def test_plan_json_is_byte_identical_across_processes(det_problem: Path, tmp_pat
                        timeout=300)
     assert r.returncode == 0, r.stderr
     assert (out / "plan.json").read_bytes() == here
+
+
+# ====================================================================== budgets
+
+from roughnav import LatticeParams, NoPathError, UncertaintyParams, cost_map, plan_trajectory, propagate  # noqa: E402
+from roughnav.budget import (MemoryBudgetError, check_memory, estimate_memory,  # noqa: E402
+                             estimate_problem_memory)
+from roughnav.costmap import CostParams, dilate_cost  # noqa: E402
+
+
+@pytest.mark.parametrize("budget", [1, 10, 100, 1000])
+def test_label_budget_is_honoured(budget: int) -> None:
+    wf = propagate(np.ones((80, 80)), 0.1, (0, 0), (79, 79), max_labels=budget,
+                   uncertainty=UncertaintyParams(k=0.01, max=1.0, goal_max=1.0))
+    assert wf.reason == "budget" and wf.path is None
+    assert wf.labels <= budget and wf.expanded <= wf.labels
+    if budget > 100:
+        return  # plan_path below reaches its goal with fewer labels
+    with pytest.raises(NoPathError) as info:
+        plan_path(FLAT, QS[:2], QG[:2], max_labels=budget, uncertainty=UncertaintyParams(k=0.01, max=1.0,
+                                                                                         goal_max=1.0))
+    assert info.value.reason == "budget" and info.value.expanded <= budget
+
+
+def _unreachable_heading() -> tuple:
+    """A path whose goal heading the lattice cannot reach (no spot turns, no reversing, wide turns)."""
+    t = Terrain(np.zeros((60, 120)), 0.1)
+    cm = cost_map(t, CostParams())
+    path = plan_path(t, (2.0, 3.0), (10.0, 3.0), costmap=cm)
+    base = dict(spot_turn=False, backward=False, goal_tolerance=(0.05, 0.05, math.radians(1.0)), final_shot=False,
+                max_curvature=0.3)
+    return t, cm, path, base
+
+
+@pytest.mark.parametrize("budget", [1, 50, 400])
+def test_expansion_budget_is_honoured(budget: int) -> None:
+    t, cm, path, base = _unreachable_heading()
+    lat = LatticeParams(**base, max_expansions=budget, time_budget=1000.0)
+    with pytest.raises(NoPathError) as info:
+        plan_trajectory(t, cm, Robot(), path, (2.0, 3.0, 0.0), (10.0, 3.0, math.pi), params=lat)
+    assert f"budget of {budget} expansions" in str(info.value)
+    # two attempts (the retry with a wider area), each stopping within a batch of the budget
+    assert 2 * budget <= info.value.expanded <= 2 * max(budget * 1.1, budget + lat.batch - 1)
+
+
+def test_time_budget_is_honoured_within_ten_percent() -> None:
+    import time
+
+    t, cm, path, base = _unreachable_heading()
+    q0, q1 = (2.0, 3.0, 0.0), (10.0, 3.0, math.pi)
+    # the fixed part (set-up, first batch) measured on its own: a one-expansion budget
+    t0 = time.perf_counter()
+    with pytest.raises(NoPathError):
+        plan_trajectory(t, cm, Robot(), path, q0, q1, params=LatticeParams(**base, max_expansions=1))
+    fixed = time.perf_counter() - t0
+    budget = 0.5
+    t0 = time.perf_counter()
+    with pytest.raises(NoPathError) as info:
+        plan_trajectory(t, cm, Robot(), path, q0, q1,
+                        params=LatticeParams(**base, max_expansions=10**8, time_budget=budget))
+    elapsed = time.perf_counter() - t0
+    assert "time budget of 0.5 s" in str(info.value)
+    # budget per portion attempt, two attempts
+    assert 2 * budget <= elapsed <= 2 * budget * 1.1 + fixed, (elapsed, fixed)
+
+
+@pytest.mark.xfail(strict=True, reason="a trajectory search that runs out of its expansion or time budget is "
+                                       "reported as reason 'trajectory', not 'budget' (fix in trajplan: "
+                                       "_SearchFailed carries budget=True, NoPathError(reason='budget', portion=k))")
+def test_trajectory_budget_exhaustion_says_budget() -> None:
+    t, cm, path, base = _unreachable_heading()
+    with pytest.raises(NoPathError) as info:
+        plan_trajectory(t, cm, Robot(), path, (2.0, 3.0, 0.0), (10.0, 3.0, math.pi),
+                        params=LatticeParams(**base, max_expansions=10))
+    assert info.value.reason == "budget"
+
+
+def test_memory_estimate_of_the_dilated_stack_is_exact() -> None:
+    cm = cost_map(Terrain(np.zeros((50, 70)), 0.1), CostParams())
+    d = dilate_cost(cm, None, 1.0)
+    e = estimate_memory((50, 70), 0.1, i_max=1.0)
+    assert e.levels == len(d.radii) and e.dilation == d.stack.nbytes
+    big = estimate_memory((1024, 1024), 0.1, i_max=6.3)
+    assert big.levels == 64 and big.dilation == 64 * 1024 * 1024 * 8
+    assert estimate_memory((50, 70), 0.1, i_max=1.0, max_labels=10).labels_bound == 10
+    assert estimate_memory((50, 70), 0.1, i_max=1.0, dilate_cost=False).dilation == 0
+
+
+def test_memory_guard_refuses_with_the_estimate() -> None:
+    e = estimate_memory((4000, 4000), 0.05, i_max=3.0)
+    with pytest.raises(MemoryBudgetError) as info:
+        check_memory(e, limit_mb=1024)
+    assert isinstance(info.value, ValueError)
+    _has_all(str(info.value), (f"{e.total_mb:.0f} mib", "1024 mib", "dilated cost (61 levels)"))
+    assert check_memory(estimate_memory((50, 50), 0.1, i_max=1.0), limit_mb=1024).total_mb < 1024
+    with pytest.raises(ValueError, match="positive"):
+        check_memory(e, limit_mb=0)
+
+
+def test_cli_plan_refuses_over_the_memory_limit_before_writing(problem_dir: Path,
+                                                                capsys: pytest.CaptureFixture[str]) -> None:
+    f = problem_dir / "problem.toml"
+    f.write_text(GOOD)
+    out = problem_dir / "out"
+    need = estimate_problem_memory(Problem.load(f)).total_mb
+    assert main(["plan", str(f), "--out", str(out), "--memory-limit-mb", str(need / 2)]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    _has_all(line, ("memory limit", f"{need:.0f} mib", "--memory-limit-mb"))
+    assert not out.exists()
+
+
+def test_cli_memory_limit_from_the_environment(problem_dir: Path, monkeypatch: pytest.MonkeyPatch,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    f = problem_dir / "problem.toml"
+    f.write_text(GOOD)
+    monkeypatch.setenv("ROUGHNAV_MEMORY_LIMIT_MB", "1")
+    assert main(["plan", str(f), "--out", str(problem_dir / "out")]) == 2
+    _has_all(_one_error_line(capsys.readouterr().err), ("memory limit of 1 mib",))
+    monkeypatch.setenv("ROUGHNAV_MEMORY_LIMIT_MB", "lots")
+    assert main(["plan", str(f), "--out", str(problem_dir / "out")]) == 2
+    _has_all(_one_error_line(capsys.readouterr().err), ("roughnav_memory_limit_mb", "lots"))
+    monkeypatch.delenv("ROUGHNAV_MEMORY_LIMIT_MB")
+    assert main(["check", str(f)]) == 0
+    assert "memory       planning needs about" in capsys.readouterr().out
+
+
+@pytest.mark.xfail(strict=True, reason="planner.plan has no memory guard: a library caller gets no up-front "
+                                       "refusal (fix: plan(..., memory_limit_mb=None) calling "
+                                       "budget.check_memory(budget.estimate_memory(...)) before the cost map)")
+def test_library_plan_has_a_memory_guard() -> None:
+    with pytest.raises(MemoryBudgetError):
+        plan(FLAT, Robot(), (), QS, QG, memory_limit_mb=1e-3)  # type: ignore[call-arg]

@@ -23,6 +23,7 @@ from .problem import PlannerSettings, Problem, ProblemError, TerrainSpec
 from .realdata import RealTerrain, jacksboro
 from .simulate import Comparison, MonteCarlo, Outcome, RunResult, SimParams, Summary, compare, monte_carlo, simulate_run
 from .rasters import read_raster, write_asc, write_geotiff, write_npy, write_npz, write_pgm, write_png_heightmap
+from .budget import MemoryBudgetError, MemoryEstimate, check_memory, estimate_memory, estimate_problem_memory
 
 __version__ = "0.1.0"
 
@@ -110,4 +111,9 @@ __all__ = [
     "simulate_run",
     "monte_carlo",
     "compare",
+    "MemoryBudgetError",
+    "MemoryEstimate",
+    "check_memory",
+    "estimate_memory",
+    "estimate_problem_memory",
 ]

@@ -259,8 +259,13 @@ def _cmd_plan(args: argparse.Namespace, progress: _Progress) -> int:
     from . import io as rio
     from .errors import NoPathError
 
+    from .budget import check_memory, estimate_problem_memory
+
     progress.stage(f"reading {args.problem}")
     problem = _load_problem(args.problem, args.mode)
+    # refuse up front (nothing written) a problem whose planning would exceed the memory bound
+    est = check_memory(estimate_problem_memory(problem), args.memory_limit_mb)
+    progress.stage(f"memory estimate {est.describe()}")
     out = FsPath(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t = problem.terrain
@@ -359,6 +364,12 @@ def _cmd_check(args: argparse.Namespace, progress: _Progress) -> int:
         lines.append(f"landmark     {lm.name!r} at ({x:g}, {y:g}, {z:.2f}) m: on the map")
     if not problem.landmarks:
         lines.append("landmarks    none (dead reckoning only)")
+    from .budget import estimate_problem_memory, memory_limit_mb
+
+    est = estimate_problem_memory(problem)
+    limit = memory_limit_mb()
+    lines.append(f"memory       planning needs about {est.describe()}; limit {limit:g} MiB"
+                 + ("" if est.total_mb <= limit else " (roughnav plan would REFUSE it)"))
     progress.stage("cost map")
     cmap = cost_map(t, problem.cost)
     qs, qg = problem.q_start, problem.q_goal
@@ -569,6 +580,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print plan.json on stdout instead of the summary")
     p.add_argument("--no-timings", action="store_true",
                    help="leave the wall-clock timings out of plan.json (byte-identical output for the same input)")
+    p.add_argument("--memory-limit-mb", type=float, default=None, metavar="MB",
+                   help="refuse (exit 2, before planning) a problem estimated to need more memory "
+                        "(default: $ROUGHNAV_MEMORY_LIMIT_MB or 8192)")
     p.set_defaults(run=_cmd_plan)
 
     p = sub.add_parser("check", parents=[common], help="validate and summarise a problem file without planning",
