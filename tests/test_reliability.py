@@ -726,3 +726,36 @@ def test_cli_memory_limit_from_the_environment(problem_dir: Path, monkeypatch: p
 def test_library_plan_has_a_memory_guard() -> None:
     with pytest.raises(MemoryBudgetError):
         plan(FLAT, Robot(), (), QS, QG, memory_limit_mb=1e-3)  # type: ignore[call-arg]
+
+
+# ====================================================================== interruption
+
+_SLOW_PROBLEM = _edit(_edit(GOOD, ("spot_turn_angle_deg = 30.0",
+                                    "spot_turn = false\nbackward = false\nfinal_shot = false\nmax_curvature_per_m = 0.3\n"
+                                    "goal_tolerance_theta_deg = 1.0\ntime_budget_s = 30.0\nmax_expansions = 1000000")),
+                      ("theta_deg = 90.0", "theta_deg = 180.0"))
+
+
+def test_sigint_during_plan_exits_130_and_leaves_no_file(problem_dir: Path) -> None:
+    import signal
+    import time
+
+    f = problem_dir / "problem.toml"
+    f.write_text(_SLOW_PROBLEM)
+    out = problem_dir / "out"
+    proc = subprocess.Popen([ROUGHNAV, "plan", str(f), "--out", str(out), "--no-figures"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        t0 = time.monotonic()
+        while not out.exists() and proc.poll() is None and time.monotonic() - t0 < 60:
+            time.sleep(0.05)  # the output directory appears when planning starts
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(1.0)  # well into the trajectory search (30 s budget per attempt)
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, stderr
+    assert stderr.strip() == "roughnav: interrupted"
+    assert list(out.iterdir()) == []  # no plan.json, no partial or temporary file

@@ -18,7 +18,8 @@ alone, before any of them is made:
   ``"paper"`` mode);
 * trajectory search of one portion: 9 bytes per (cell, heading bin) of the
   planning area (bounded by the map) and about 100 bytes per possible state
-  (``max_expansions`` × controls), as documented in
+  (``max_expansions`` × controls, ``max_expansions`` capped at 2 000 000
+  like the search's own arrays), as documented in
   :func:`~roughnav.trajplan.plan_trajectory`.
 
 The estimate is an upper-bound style figure (to within a factor of about 2),
@@ -57,6 +58,7 @@ STATE_TABLE_BYTES = 9
 #: Default memory bound [MiB] when neither the caller nor ``ROUGHNAV_MEMORY_LIMIT_MB`` gives one.
 DEFAULT_MEMORY_LIMIT_MB = 8192
 _MAX_LEVELS = 64
+_MAX_STATES_EXPANDED = 2_000_000
 
 
 @dataclass(frozen=True)
@@ -179,7 +181,9 @@ def estimate_memory(
     if max_labels is not None:
         bound = min(bound, int(max_labels))
     labels = bound * LABEL_BYTES + cells * 8 * 4  # + per-cell potential, uncertainty, reached, min I
-    trajectory = cells * heading_bins * STATE_TABLE_BYTES + max_expansions * controls * STATE_BYTES
+    # the search sizes its state arrays for at most _MAX_STATES_EXPANDED expansions (trajplan)
+    states = min(int(max_expansions), _MAX_STATES_EXPANDED) * controls
+    trajectory = cells * heading_bins * STATE_TABLE_BYTES + states * STATE_BYTES
     return MemoryEstimate(cells * COSTMAP_BYTES_PER_CELL, dilation, visibility, labels, trajectory, levels, bound)
 
 
