@@ -414,6 +414,12 @@ def _read_geotiff(p: Path) -> _Raw:
             if page.size > MAX_CELLS:
                 raise _TooLarge(f"the file declares a grid of shape {page.shape}, more than the {MAX_CELLS} cells "
                                 "roughnav reads (crop or resample it first)")
+            held = int(sum(page.databytecounts))
+            if page.compression == 1 and held < page.nbytes:
+                # uncompressed strips shorter than the image: tifffile would pad them, a tiny file then
+                # "holds" gigabytes
+                raise _TooLarge(f"truncated TIFF: the image of shape {page.shape} ({page.dtype}) needs {page.nbytes} "
+                                f"bytes, its strips or tiles hold {held}")
             data = page.asarray()
     except _TooLarge as exc:
         raise ValueError(f"{p}: {exc}") from None
