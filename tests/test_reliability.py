@@ -759,3 +759,23 @@ def test_sigint_during_plan_exits_130_and_leaves_no_file(problem_dir: Path) -> N
     assert proc.returncode == 130, stderr
     assert stderr.strip() == "roughnav: interrupted"
     assert list(out.iterdir()) == []  # no plan.json, no partial or temporary file
+
+
+# ====================================================================== roughnav figures on a damaged plan.json
+
+
+@pytest.mark.parametrize("damage, words", [
+    (lambda d: "garbage{", ("not json",)),
+    (lambda d: "[1, 2]", ("schema",)),
+    (lambda d: json.dumps({k: v for k, v in d.items() if k != "problem"}), ("missing 'problem'",)),
+    (lambda d: json.dumps({k: v for k, v in d.items() if k != "portions"}), ("missing 'portions'",)),
+    (lambda d: json.dumps({**d, "path": {**d["path"], "row": "12"}}), ("inconsistent",)),
+], ids=["not JSON", "not an object", "no problem", "no portions", "row not a list"])
+def test_cli_figures_on_a_damaged_plan_json_exits_2(det_problem: Path, tmp_path: Path, damage, words,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "plan"
+    doc = json.loads(_plan_json(det_problem, out, "--no-timings"))
+    (out / "plan.json").write_text(damage(doc))
+    capsys.readouterr()
+    assert main(["figures", str(out)]) == 2
+    _has_all(_one_error_line(capsys.readouterr().err), (str(out / "plan.json"), *words))

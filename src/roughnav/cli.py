@@ -406,7 +406,15 @@ def _cmd_figures(args: argparse.Namespace, progress: _Progress) -> int:
 
     out = FsPath(args.dir)
     doc = rio.read_plan(out)
-    problem, cmap, regions, path, trajectory = _rebuild(doc, out, progress)
+    try:
+        problem, cmap, regions, path, trajectory = _rebuild(doc, out, progress)
+    except (KeyError, IndexError, TypeError, AttributeError, ValueError) as exc:
+        # a hand-edited or damaged document: bad input, not a bug of the planner
+        if isinstance(exc, ValueError) and str(exc).startswith(str(out)):
+            raise  # already names the file (ProblemError of the problem table, terrain file errors)
+        what = f"missing {exc.args[0]!r}" if isinstance(exc, KeyError) and exc.args else f"{type(exc).__name__}: {exc}"
+        raise ValueError(f"{out / 'plan.json'}: incomplete or inconsistent document ({what}); expected a complete "
+                         "roughnav.plan/1 document as written by roughnav plan") from exc
     written = _plan_figures(out, problem, cmap, regions, path, trajectory)
     print(f"roughnav figures: redrew {out}/: {', '.join(written)}")
     return EXIT_OK
