@@ -324,6 +324,7 @@ def _propagate_kernel(
     eps: float,
     mode: int,
     hg: NDArray[np.float64],
+    hvia: NDArray[np.float64],
     order_h: bool,
     prune: bool,
     ub0: float,
@@ -424,8 +425,12 @@ def _propagate_kernel(
                 continue
             pb = pa + d * g
             # branch and bound (see _cost_bound): no better than a path already known
-            if prune and pb + hg[b] > ub + eps * ub:
-                continue
+            if prune:
+                hb = hg[b]
+                if ib + k * hb > i_goal_max:
+                    hb = hvia[b]  # must localize again before the goal
+                if pb + hb > ub + eps * ub:
+                    continue
             # 4) dominance against the labels already at b: labels pop in
             # non-decreasing Π at a cell (consistent ordering), so a settled label
             # dominates the new one iff its I is no larger; the lowest-Π and the
@@ -519,8 +524,8 @@ def _propagate_kernel(
 
 @njit(cache=True)
 def _cost_to_go(cost: NDArray[np.float64], h: int, w: int, resolution: float, sources: NDArray[np.int64],
-                limit: float) -> NDArray[np.float64]:
-    """Lowest Σ d·Γ_B from every cell to the nearest source (reverse Dijkstra on the step graph).
+                init: NDArray[np.float64], limit: float) -> NDArray[np.float64]:
+    """Lowest ``init[s] + Σ d·Γ_B`` from every cell to a source s (reverse Dijkstra on the step graph).
 
     Edge A -> B costs d·Γ_B as in the search; the search stops once the
     popped value exceeds ``limit``, and every cell not settled by then gets
@@ -533,10 +538,12 @@ def _cost_to_go(cost: NDArray[np.float64], h: int, w: int, resolution: float, so
     hk = np.empty(max(16, 4 * n), dtype=np.float64)
     hv = np.empty(max(16, 4 * n), dtype=np.int32)
     hsize = 0
-    for s in sources:
-        if cost[s] < np.inf and dist[s] > 0.0:
-            dist[s] = 0.0
-            _heap_push(hk, hv, hsize, 0.0, s)
+    for j in range(sources.shape[0]):
+        s = sources[j]
+        v0 = init[j]
+        if cost[s] < np.inf and v0 < dist[s]:
+            dist[s] = v0
+            _heap_push(hk, hv, hsize, v0, s)
             hsize += 1
     dr = np.array([-1, -1, -1, 0, 0, 1, 1, 1])
     dc = np.array([-1, 0, 1, -1, 1, -1, 0, 1])
@@ -655,8 +662,9 @@ def _octile_bound(cost: NDArray[np.float64], shape: tuple[int, int], res: float,
 
 
 def _cost_bound(radii: NDArray[np.float64], stack: NDArray[np.float64], shape: tuple[int, int], res: float,
-                goal: int) -> NDArray[np.float64]:
-    """Lower bound ``hg`` of the potential still to pay from each cell to the goal.
+                goal: int, fac: NDArray[np.float64] | None = None
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Lower bounds of the potential still to pay to the goal: ``hg`` (any path) and ``hv`` (via a region).
 
     A reverse Dijkstra run (:func:`_cost_to_go`) on the undilated cost, the
     lowest layer of Γ(P, I) per cell (dilation never lowers Γ): for any path
@@ -667,8 +675,17 @@ def _cost_bound(radii: NDArray[np.float64], stack: NDArray[np.float64], shape: t
       hg(a) <= d·Γ_b + hg(b) (consistent), so the labels of a cell still pop
       in non-decreasing Π and the first goal label popped within
       ``I_goal_max`` is optimal;
-    * branch and bound: a label with Π + hg(c) above the Π of a path already
-      known to meet both bounds leads to no better path and is not created.
+    * branch and bound: a label (Π, I) at c with Π + hb(c, I) above the Π of a
+      path already known to meet both bounds leads to no better path and is
+      not created. hb(c, I) = hg(c) when I + k·hg(c) <= I_goal_max, else
+      hv(c): a path from c that does not localize after c reaches the goal
+      with at least I + k·Σ d·Γ >= I + k·hg(c) (drift on Γ >= the undilated
+      cost), so when that exceeds I_goal_max the path localizes at a first
+      region cell r after c; the cell p before r is c or a cell next to a
+      region (set A), and the path costs at least Σ_{c->p} d·Γ + hg(p) >=
+      hv(c) = min over p in A of (cost-to-go from c to p + hg(p)), a second
+      reverse Dijkstra run from A seeded with hg. hb is non-decreasing in I,
+      so a label dominated by a pruned label is pruned as well.
 
     Scaled by ``1 − 1e-9`` so that rounding never makes it exceed the
     potential summed forward along a path.
@@ -676,7 +693,20 @@ def _cost_bound(radii: NDArray[np.float64], stack: NDArray[np.float64], shape: t
     h, w = shape
     n = h * w
     lb = stack.reshape(radii.shape[0], n).min(axis=0) if radii.shape[0] > 1 else stack
-    return _cost_to_go(lb, h, w, res, np.array([goal], dtype=np.int64), np.inf) * (1.0 - 1e-9)
+    hg = _cost_to_go(lb, h, w, res, np.array([goal], dtype=np.int64), np.zeros(1), np.inf)
+    if fac is None:
+        return hg * (1.0 - 1e-9), np.zeros(1)
+    near = np.isfinite(lb) & _near_region(fac <= 1.0, shape)
+    src = np.flatnonzero(near).astype(np.int64)
+    hv = _cost_to_go(lb, h, w, res, src, hg[src], np.inf)
+    return hg * (1.0 - 1e-9), hv * (1.0 - 1e-9)
+
+
+def _near_region(loc: NDArray[np.bool_], shape: tuple[int, int]) -> NDArray[np.bool_]:
+    """Cells within one step of a cell where a landmark is visible (those cells included), flat."""
+    from scipy import ndimage
+
+    return ndimage.binary_dilation(loc.reshape(shape), structure=np.ones((3, 3), dtype=bool)).reshape(-1)
 
 
 def _factor_maps(distances: ArrayLike | None, d_max: float | None, shape: tuple[int, int]
@@ -878,18 +908,20 @@ def propagate(
         # distance × the lowest Γ is a cheap consistent heuristic and nothing needs bounding
         pruning = False
         hg = _octile_bound(c, shape, res, g) if heuristic else np.zeros(1)
+        hv = np.zeros(1)
     else:
-        hg = _cost_bound(radii, stack, shape, res, gidx) if heuristic or pruning else np.zeros(1)
+        hg, hv = _cost_bound(radii, stack, shape, res, gidx, fac if pruning else None) if heuristic or pruning \
+            else (np.zeros(1), np.zeros(1))
     budget = np.iinfo(np.int32).max - 1 if max_labels is None else int(max_labels)
     if budget < 1:
         raise ValueError(f"max_labels must be >= 1, got {max_labels}")
     args = (stack, radii, fac, region, shape[0], shape[1], res, s[0] * shape[1] + s[1], gidx,
-            u.k, u.initial, u.max, u.goal_max, u.floor, u.epsilon, _MODES[mode], hg, bool(heuristic))
+            u.k, u.initial, u.max, u.goal_max, u.floor, u.epsilon, _MODES[mode], hg, hv, bool(heuristic))
     ub0 = np.inf
     if pruning:
         # an incumbent for the branch and bound: the paper mode's A* run is cheap and any
         # path it finds meets both bounds, so its Π bounds the optimum from above
-        inc = _propagate_kernel(*args[:15], _MODES["paper"], hg, True, False, np.inf, min(budget, n_cells))
+        inc = _propagate_kernel(*args[:15], _MODES["paper"], hg, hv, True, False, np.inf, min(budget, n_cells))
         if inc[0] == 0:
             ub0 = float(inc[4][-1])
     # without a path meeting both bounds there is no incumbent and nothing is pruned: the maps
