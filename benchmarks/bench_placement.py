@@ -17,6 +17,7 @@ import sys
 import time
 from pathlib import Path
 
+import numba
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -68,7 +69,8 @@ def main(quick: bool = False) -> str:
             rows.append({"configurations": n, "call": name, "median [s]": sec, "placements/s": n / sec,
                          "CPU cores used": cpu_share})
             per_config[name] = sec / n
-    out = [table(f"Placement throughput ({label}, one call per batch)", rows,
+    out = [table(f"Placement throughput ({label}, one call per batch, {numba.get_num_threads()} numba threads; "
+                 f"CPU cores used: process CPU time over wall time, below the thread count when the host is busy)", rows,
                  ["configurations", "call", "median [s]", "placements/s", "CPU cores used"])]
 
     x, y, t = _configs(terrain, 100_000, seed=1)
