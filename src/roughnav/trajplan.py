@@ -42,10 +42,11 @@ go through :func:`~roughnav.placement.place`, the others through
 placement where they don't decide). Precomputing the validity over every
 (cell, heading bin) of the planning areas — the paper's preprocessing step
 (§4.1) — was measured on the built-in example
-(``benchmarks/bench_trajplan.py``): for the first portion it checks
-337 464 configurations in about 1 s, against about 3 000 checks and 0.03 s
-for the whole on-demand search of that portion (over 30x slower), so on
-demand is kept.
+(``benchmarks/bench_trajplan.py``, 2026-12-14, 2 cores): over the five
+planning areas it checks 1 119 528 configurations in 1.27 s, while the
+five on-demand searches check 9 356 configurations and take 0.07 s
+altogether (18x less), so on demand is kept. States are continuous, so a
+cache keyed by configuration would never hit; none is kept.
 
 Cost of an arc with signed length u, turn on the spot Δθ and samples j:
 ``(|u|·b + p·|Δθ|) · mean_j Γ̃_j · (1 + w·f)`` with b the backward
