@@ -523,6 +523,101 @@ def _propagate_kernel(
 
 
 @njit(cache=True)
+def _dijkstra_kernel(cost, h, w, resolution, start, goal, k, i_initial, i_max, i_goal_max, hg, order_h, max_labels):
+    """The search without landmarks and without dilation: one label per cell (Dijkstra / A*).
+
+    I = I_0 + k·Π along every path there, so the lowest-Π label of a cell
+    also has the lowest I and dominates every other: the Pareto search
+    reduces to Dijkstra's algorithm (lazy deletion, one array per
+    quantity). Same outputs as :func:`_propagate_kernel`.
+    """
+    n = h * w
+    pot = np.full(n, np.inf)
+    unc = np.full(n, np.inf)
+    parent = np.full(n, -1, dtype=np.int32)
+    done = np.zeros(n, dtype=np.uint8)
+    hk = np.empty(max(16, 2 * n), dtype=np.float64)
+    hv = np.empty(max(16, 2 * n), dtype=np.int32)
+    dr = np.array([-1, -1, -1, 0, 0, 1, 1, 1])
+    dc = np.array([-1, 0, 1, -1, 1, -1, 0, 1])
+    dd = np.empty(8)
+    for q in range(8):
+        dd[q] = resolution * (1.4142135623730951 if dr[q] != 0 and dc[q] != 0 else 1.0)
+    pot[start] = 0.0
+    unc[start] = i_initial
+    hk[0] = hg[start] if order_h else 0.0
+    hv[0] = start
+    hsize = 1
+    nl = 1
+    expanded = 0
+    status = 1
+    while hsize > 0:
+        key = hk[0]
+        a = _heap_pop(hk, hv, hsize)
+        hsize -= 1
+        if done[a]:
+            continue
+        pa = pot[a]
+        if key > (pa + hg[a] if order_h else pa):
+            continue  # superseded
+        done[a] = 1
+        expanded += 1
+        ia = unc[a]
+        if a == goal and ia <= i_goal_max:
+            status = 0
+            break
+        ra = a // w
+        ca = a - ra * w
+        for q in range(8):
+            rb = ra + dr[q]
+            cb = ca + dc[q]
+            if rb < 0 or rb >= h or cb < 0 or cb >= w:
+                continue
+            b = rb * w + cb
+            if done[b]:
+                continue
+            g = cost[b]
+            if not g < np.inf:
+                continue
+            d = dd[q]
+            pb = pa + d * g
+            if pb >= pot[b]:
+                continue
+            ib = ia + k * d * g
+            if ib > i_max:
+                continue
+            if nl >= max_labels:
+                status = 2
+                break
+            pot[b] = pb
+            unc[b] = ib
+            parent[b] = a
+            if hsize == hk.shape[0]:
+                hk = _grow_f8(hk, 2 * hsize)
+                hv = _grow_i4(hv, 2 * hsize)
+            _heap_push(hk, hv, hsize, pb + hg[b] if order_h else pb, b)
+            hsize += 1
+            nl += 1
+        if status == 2:
+            break
+    if status == 0:
+        m = 0
+        c = goal
+        while c >= 0:
+            m += 1
+            c = parent[c]
+        cells = np.empty(m, dtype=np.int64)
+        c = goal
+        for j in range(m - 1, -1, -1):
+            cells[j] = c
+            c = parent[c]
+    else:
+        cells = np.empty(0, dtype=np.int64)
+    low = np.where(pot < np.inf, unc, np.inf)
+    return status, expanded, nl, cells, pot[cells].copy(), unc[cells].copy(), cells, pot, low, low.copy()
+
+
+@njit(cache=True)
 def _cost_to_go(cost: NDArray[np.float64], h: int, w: int, resolution: float, sources: NDArray[np.int64],
                 init: NDArray[np.float64], limit: float) -> NDArray[np.float64]:
     """Lowest ``init[s] + Σ d·Γ_B`` from every cell to a source s (reverse Dijkstra on the step graph).
@@ -926,7 +1021,11 @@ def propagate(
             ub0 = float(inc[4][-1])
     # without a path meeting both bounds there is no incumbent and nothing is pruned: the maps
     # and the best goal uncertainty of a failure describe everything reachable within I_max
-    out = _propagate_kernel(*args, pruning, ub0, budget)
+    if n_lm == 0 and radii.shape[0] == 1:
+        out = _dijkstra_kernel(stack, shape[0], shape[1], res, s[0] * shape[1] + s[1], gidx, u.k, u.initial,
+                               u.max, u.goal_max, hg if heuristic else np.zeros(1), bool(heuristic), budget)
+    else:
+        out = _propagate_kernel(*args, pruning, ub0, budget)
     status, expanded, nl, chain, ch_pi, ch_i, ch_cell, pot, low_i, min_i = out
     unc = np.where(np.isfinite(pot), low_i, np.nan)
     best_goal = float(min_i[g[0] * shape[1] + g[1]])
