@@ -130,7 +130,13 @@ def _signature(exc: BaseException) -> str:
     return f"{type(exc).__name__}@{where}"
 
 
+_DEADLINE = [float("inf")]  # atheris: libFuzzer exits without running atexit handlers, so we stop ourselves
+
+
 def one_input(data: bytes) -> None:
+    if time.monotonic() > _DEADLINE[0]:
+        _summary()
+        os._exit(1 if _STATS["findings"] else 0)
     target, content = split(data)
     _STATS["executions"] += 1
     try:
@@ -333,7 +339,8 @@ def main(argv: list[str] | None = None) -> int:
         work_corpus = Path(tempfile.mkdtemp(prefix="roughnav-fuzz-corpus-"))
         CRASHES.mkdir(exist_ok=True)
         # libFuzzer writes its own findings (oom-*, timeout-*, crash-*) into fuzz/crashes/ too
-        fuzz_args = [sys.argv[0], f"-max_total_time={int(args.seconds)}", "-timeout=20", "-rss_limit_mb=4096",
+        _DEADLINE[0] = time.monotonic() + args.seconds
+        fuzz_args = [sys.argv[0], f"-max_total_time={int(args.seconds) + 30}", "-timeout=20", "-rss_limit_mb=4096",
                      f"-seed={args.seed or 1}", "-print_final_stats=1", "-max_len=16384",
                      f"-artifact_prefix={CRASHES}/", *rest, str(work_corpus), str(CORPUS)]
         atheris.Setup(fuzz_args, one_input)
