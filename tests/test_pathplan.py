@@ -241,7 +241,11 @@ def test_branch_and_bound_keeps_the_optimum_and_prunes():
             off = propagate(cost, res, start, goal, heuristic=heuristic, prune=False, **kw)
             assert (on.path is None) == (off.path is None) and on.reason == off.reason
             if on.path is None:
-                assert on.best_goal_uncertainty == off.best_goal_uncertainty
+                # infeasibility proven by the lowest-I pass; the label search drops labels within
+                # the relative epsilon (1e-9) of a dominating one, hence a few 1e-9 differences
+                assert on.best_goal_uncertainty == pytest.approx(off.best_goal_uncertainty, rel=1e-6)
+                assert np.array_equal(on.reached, off.reached)
+                np.testing.assert_allclose(on.min_uncertainty, off.min_uncertainty, rtol=1e-6)
                 continue
             assert on.path.total_potential == pytest.approx(off.path.total_potential, rel=1e-9)
             ev = evaluate_path(on.path.cells, cost, res, distances, d_max, u)

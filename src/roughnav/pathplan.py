@@ -618,6 +618,88 @@ def _dijkstra_kernel(cost, h, w, resolution, start, goal, k, i_initial, i_max, i
 
 
 @njit(cache=True)
+def _min_uncertainty_kernel(stack, radii, fac, h, w, resolution, start, goal, k, i_initial, i_max, i_floor):
+    """Lowest reachable I per cell within I_max (label-correcting, queue ordered by I).
+
+    The step's I_B is a non-decreasing function of I_A (drift with Γ(B, I)
+    monotone in I, then ``max(floor, F·I')``), so the lowest I of a cell is
+    the least fixed point of the step relations: a cell is queued again
+    whenever its I improves (localization can lower I, so a cell may be
+    settled more than once). Also returns Π of each cell's lowest-I arrival,
+    the parents, pops and pushes.
+    """
+    n = h * w
+    unc = np.full(n, np.inf)
+    pot = np.full(n, np.inf)
+    parent = np.full(n, -1, dtype=np.int32)
+    hk = np.empty(max(16, 2 * n), dtype=np.float64)
+    hv = np.empty(max(16, 2 * n), dtype=np.int32)
+    dr = np.array([-1, -1, -1, 0, 0, 1, 1, 1])
+    dc = np.array([-1, 0, 1, -1, 1, -1, 0, 1])
+    dd = np.empty(8)
+    for q in range(8):
+        dd[q] = resolution * (1.4142135623730951 if dr[q] != 0 and dc[q] != 0 else 1.0)
+    unc[start] = i_initial
+    pot[start] = 0.0
+    hk[0] = i_initial
+    hv[0] = start
+    hsize = 1
+    pops = 0
+    pushes = 1
+    while hsize > 0:
+        key = hk[0]
+        a = _heap_pop(hk, hv, hsize)
+        hsize -= 1
+        if key > unc[a]:
+            continue
+        pops += 1
+        kk = _layer(radii, key)
+        if kk < 0:
+            continue
+        base = kk * n
+        ra = a // w
+        ca = a - ra * w
+        pa = pot[a]
+        for q in range(8):
+            rb = ra + dr[q]
+            cb = ca + dc[q]
+            if rb < 0 or rb >= h or cb < 0 or cb >= w:
+                continue
+            b = rb * w + cb
+            g = stack[base + b]
+            if not g < np.inf:
+                continue
+            d = dd[q]
+            fb = fac[b]
+            ib = _localize_nb(_drift_nb(key, d, g, k), fb, fb <= 1.0, i_floor)
+            if ib > i_max or ib >= unc[b]:
+                continue
+            unc[b] = ib
+            pot[b] = pa + d * g
+            parent[b] = a
+            if hsize == hk.shape[0]:
+                hk = _grow_f8(hk, 2 * hsize)
+                hv = _grow_i4(hv, 2 * hsize)
+            _heap_push(hk, hv, hsize, ib, b)
+            hsize += 1
+            pushes += 1
+    # the goal's chain, re-evaluated forward (parents may have improved after a child was set)
+    m = 0
+    c = goal
+    while c >= 0 and m <= n:
+        m += 1
+        c = parent[c]
+    ok = unc[goal] < np.inf and m <= n
+    chain = np.empty(m if ok else 0, dtype=np.int64)
+    if ok:
+        c = goal
+        for j in range(m - 1, -1, -1):
+            chain[j] = c
+            c = parent[c]
+    return unc, pot, chain, pops, pushes
+
+
+@njit(cache=True)
 def _cost_to_go(cost: NDArray[np.float64], h: int, w: int, resolution: float, sources: NDArray[np.int64],
                 init: NDArray[np.float64], limit: float) -> NDArray[np.float64]:
     """Lowest ``init[s] + Σ d·Γ_B`` from every cell to a source s (reverse Dijkstra on the step graph).
@@ -943,7 +1025,13 @@ def propagate(
         created (same optimum, far fewer labels). The first such path comes
         from a ``"paper"``-mode A* run (cheap; skipped with ``heuristic=True``,
         where the A* order needs no incumbent), later ones from goal labels.
-        When no path exists nothing is pruned.
+        Before it, a search for the lowest I reachable per cell decides
+        feasibility: when no arrival at the goal is within ``I_goal_max``
+        the propagation stops there, and the Wavefront's maps are those of
+        that search (``potential`` and ``uncertainty``: of each cell's
+        lowest-I arrival; ``reached``, ``min_uncertainty`` and
+        ``best_goal_uncertainty`` as for the full search); otherwise the
+        path of the goal's lowest-I arrival is a first incumbent.
 
     Returns
     -------
@@ -1014,11 +1102,23 @@ def propagate(
             u.k, u.initial, u.max, u.goal_max, u.floor, u.epsilon, _MODES[mode], hg, hv, bool(heuristic))
     ub0 = np.inf
     if pruning:
+        # feasibility first: the lowest I reachable at the goal decides whether any path meets
+        # the bounds, and the path of that arrival (when within I_goal_max) is an incumbent
+        mi_unc, mi_pot, mi_chain, mi_pops, mi_pushes = _min_uncertainty_kernel(
+            stack, radii, fac, shape[0], shape[1], res, s[0] * shape[1] + s[1], gidx, u.k, u.initial, u.max,
+            u.floor)
+        if not mi_unc[gidx] <= u.goal_max:
+            return _infeasible(c, s, g, shape, mi_unc, mi_pot, int(mi_pops), int(mi_pushes), mode)
+        if mi_chain.size:
+            ev = _evaluate_kernel(stack, radii, n_cells, shape[1], mi_chain, res, fac, (fac <= 1.0).astype(np.uint8),
+                                  u.k, u.initial, u.floor)
+            if ev[3] and np.all(ev[2] <= u.max) and ev[2][-1] <= u.goal_max and np.isfinite(ev[1][-1]):
+                ub0 = float(ev[1][-1])
         # an incumbent for the branch and bound: the paper mode's A* run is cheap and any
         # path it finds meets both bounds, so its Π bounds the optimum from above
         inc = _propagate_kernel(*args[:15], _MODES["paper"], hg, hv, True, False, np.inf, min(budget, n_cells))
         if inc[0] == 0:
-            ub0 = float(inc[4][-1])
+            ub0 = min(ub0, float(inc[4][-1]))
     # without a path meeting both bounds there is no incumbent and nothing is pruned: the maps
     # and the best goal uncertainty of a failure describe everything reachable within I_max
     if n_lm == 0 and radii.shape[0] == 1:
@@ -1052,6 +1152,25 @@ def propagate(
         path=path,
         reason=reason,
         best_goal_uncertainty=best_goal,
+        mode=mode,
+    )
+
+
+def _infeasible(cost: NDArray[np.float64], s: tuple[int, int], g: tuple[int, int], shape: tuple[int, int],
+                unc: NDArray[np.float64], pot: NDArray[np.float64], pops: int, pushes: int, mode: str) -> Wavefront:
+    """The Wavefront of a search proven infeasible by the lowest-uncertainty pass."""
+    reached = np.isfinite(unc)
+    gi = g[0] * shape[1] + g[1]
+    return Wavefront(
+        potential=np.where(reached, pot, np.inf).reshape(shape),
+        uncertainty=np.where(reached, unc, np.nan).reshape(shape),
+        min_uncertainty=np.where(reached, unc, np.nan).reshape(shape),
+        reached=reached.reshape(shape),
+        expanded=pops,
+        labels=pushes,
+        path=None,
+        reason="uncertainty" if _connected(cost, s, g) else "blocked",
+        best_goal_uncertainty=float(unc[gi]),
         mode=mode,
     )
 
