@@ -295,6 +295,10 @@ def _read_npz(p: Path) -> _Raw:
         raise ValueError(f"{p}: corrupt .npz archive: {exc}") from exc
     finally:
         f.close()
+    for name, member in (("elevation", z), ("resolution", res), ("origin", origin), ("crs", crs)):
+        if member is not None and not isinstance(member, np.ndarray):
+            # numpy returns the raw bytes of a member without the .npy suffix
+            raise ValueError(f"{p}: .npz member {name!r} is not a .npy array (found {type(member).__name__})")
     z = _numeric_2d(p, z, "'elevation' array")
     file_res = None
     if res is not None:
