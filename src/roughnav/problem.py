@@ -505,7 +505,9 @@ class Problem:
         Raises
         ------
         ProblemError
-            On a missing or unreadable file, a TOML syntax error, or any
+            On a missing or unreadable file, a path that is not a regular
+            file (directory, FIFO, device), a file over 4 MiB, text that is
+            not UTF-8, a TOML syntax error, or any
             mistake in the content (naming table, key, value and what was
             expected).
         """
