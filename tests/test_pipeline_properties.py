@@ -121,7 +121,7 @@ def test_path_is_valid_or_no_path_has_a_reason(pb: dict) -> None:
     regions = tuple(visibility_regions(t, cmap, pb["landmarks"], pb["sensor"])) if pb["landmarks"] else ()
     dist = distance_stack(regions) if regions else None
     sc, gc = _cells(t, pb)
-    assume(sc != gc)  # start == goal: see test_reliability (the path planner does not refuse it yet)
+    assume(sc != gc)  # start and goal in one cell is refused as bad input (test_reliability)
     forbidden = not (np.isfinite(cmap.cost[sc]) and np.isfinite(cmap.cost[gc]))
     kwargs = dict(sensor=pb["sensor"], uncertainty=pb["uncertainty"], mode=pb["mode"], heuristic=pb["heuristic"],
                   costmap=cmap, regions=regions, max_labels=pb["max_labels"])

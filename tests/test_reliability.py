@@ -277,55 +277,39 @@ def test_place_marks_off_map_and_non_finite_configurations_invalid() -> None:
     assert np.all(pl.reason[:3] != 0)
 
 
-# ---- bugs whose fix is in planner.py / pathplan.py (owned elsewhere); see the reliability report
+# ---- argument checks of planner.plan and pathplan.plan_path
 
 
-@pytest.mark.xfail(strict=True, reason="planner.plan does not refuse q_start == q_goal (fix: ValueError in "
-                                       "planner._configuration pair check, like Problem.load's one-cell rule)")
 def test_plan_refuses_start_equal_to_goal() -> None:
     with pytest.raises(ValueError, match="q_goal"):
         plan(FLAT, Robot(), (), QS, QS)
 
 
-@pytest.mark.xfail(strict=True, reason="pathplan.plan_path returns a one-cell path when start == goal "
-                                       "(fix: ValueError in plan_wavefront when both map to the same cell)")
 def test_plan_path_refuses_start_equal_to_goal() -> None:
     with pytest.raises(ValueError, match="goal"):
         plan_path(FLAT, QS[:2], QS[:2])
 
 
-@pytest.mark.xfail(strict=True, reason="planner.plan accepts max_labels=2.5 and reports a budget of 2.5 labels "
-                                       "(fix: check int(max_labels) == max_labels >= 1 in plan)")
 def test_plan_refuses_fractional_max_labels() -> None:
     with pytest.raises(ValueError, match="max_labels"):
         plan(FLAT, Robot(), (), QS, QG, max_labels=2.5)
 
 
-@pytest.mark.xfail(strict=True, reason="planner.plan reports a start on unknown terrain as NoPathError "
-                                       "'trajectory' instead of bad input (fix: ValueError in _configuration "
-                                       "when terrain.known[nearest_cell] is False)")
 def test_plan_refuses_start_on_unknown_terrain() -> None:
     with pytest.raises(ValueError, match="q_start.*unknown"):
         plan(HOLE, Robot(), (), (6.5, 2.0, 0.0), QS)
 
 
-@pytest.mark.xfail(strict=True, reason="pathplan.plan_wavefront indexes p[1] of a one-number start: IndexError "
-                                       "(fix: check len(p) >= 2 and finite floats, ValueError naming start/goal)")
 def test_plan_path_refuses_a_one_number_start() -> None:
     with pytest.raises(ValueError, match="start"):
         plan_path(FLAT, (1.5,), QG[:2])
 
 
-@pytest.mark.xfail(strict=True, reason="planner.plan with robot=None fails with AttributeError deep in "
-                                       "placement (fix: isinstance(robot, Robot) check, TypeError naming robot)")
 def test_plan_refuses_a_missing_robot() -> None:
     with pytest.raises((TypeError, ValueError), match="robot"):
         plan(FLAT, None, (), QS, QG)
 
 
-@pytest.mark.xfail(strict=True, reason="UncertaintyParams accepts max=inf with dilate_cost=True (the defaults "
-                                       "otherwise), but pathplan refuses that pair only when planning (fix: refuse it "
-                                       "in UncertaintyParams.__post_init__, so Problem.load names [uncertainty] max_m)")
 def test_infinite_i_max_with_dilation_is_refused_up_front() -> None:
     from roughnav.uncertainty import UncertaintyParams
 
@@ -660,9 +644,6 @@ def test_time_budget_is_honoured_within_ten_percent() -> None:
     assert 2 * budget <= elapsed <= 2 * budget * 1.1 + fixed, (elapsed, fixed)
 
 
-@pytest.mark.xfail(strict=True, reason="a trajectory search that runs out of its expansion or time budget is "
-                                       "reported as reason 'trajectory', not 'budget' (fix in trajplan: "
-                                       "_SearchFailed carries budget=True, NoPathError(reason='budget', portion=k))")
 def test_trajectory_budget_exhaustion_says_budget() -> None:
     t, cm, path, base = _unreachable_heading()
     with pytest.raises(NoPathError) as info:
@@ -720,12 +701,9 @@ def test_cli_memory_limit_from_the_environment(problem_dir: Path, monkeypatch: p
     assert "memory       planning needs about" in capsys.readouterr().out
 
 
-@pytest.mark.xfail(strict=True, reason="planner.plan has no memory guard: a library caller gets no up-front "
-                                       "refusal (fix: plan(..., memory_limit_mb=None) calling "
-                                       "budget.check_memory(budget.estimate_memory(...)) before the cost map)")
 def test_library_plan_has_a_memory_guard() -> None:
     with pytest.raises(MemoryBudgetError):
-        plan(FLAT, Robot(), (), QS, QG, memory_limit_mb=1e-3)  # type: ignore[call-arg]
+        plan(FLAT, Robot(), (), QS, QG, memory_limit_mb=1e-3)
 
 
 # ====================================================================== interruption

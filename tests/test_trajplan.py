@@ -264,7 +264,8 @@ def test_blocked_portion_is_retried_then_raises():
     params = LatticeParams(max_expansions=300)
     with pytest.raises(NoPathError, match="portion 0 .* wider") as err:
         plan_trajectory(t, cost_map(t, CostParams()), ROBOT, path, (1.5, 3.0, 0.0), (8.5, 3.0, 0.0), (), params=params)
-    assert err.value.reason == "trajectory" and err.value.portion == 0 and err.value.expanded >= 300
+    # 300 expansions do not exhaust the wider area: the search stopped on its budget, and says so
+    assert err.value.reason == "budget" and err.value.portion == 0 and err.value.expanded >= 300
 
 
 def test_unknown_landmark_name_rejected():

@@ -25,7 +25,9 @@ def test_params_defaults_and_validation():
         UncertaintyParams(floor=1.5, goal_max=1.0)
     with pytest.raises(ValueError, match="epsilon"):
         UncertaintyParams(epsilon=0.1)
-    assert UncertaintyParams(max=math.inf, goal_max=math.inf).max == math.inf
+    assert UncertaintyParams(max=math.inf, goal_max=math.inf, dilate_cost=False).max == math.inf
+    with pytest.raises(ValueError, match="max must be finite when dilate_cost"):
+        UncertaintyParams(max=math.inf, goal_max=math.inf)
 
 
 def test_drift():

@@ -1296,7 +1296,15 @@ def plan_wavefront(
         costmap = cost_map(terrain, CostParams() if cost is None else cost)
     cells = []
     for what, p in (("start", start_xy), ("goal", goal_xy)):
-        x, y = float(p[0]), float(p[1])
+        try:
+            vals = tuple(float(v) for v in p)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{what} must be (x [m], y [m]), got {p!r}") from exc
+        if len(vals) not in (2, 3):  # (x, y) or a configuration (x, y, θ)
+            raise ValueError(f"{what} must be (x [m], y [m]) or (x [m], y [m], θ [rad]), got {p!r}")
+        x, y = vals[0], vals[1]
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ValueError(f"{what} must be finite (x [m], y [m]), got {p!r}")
         if not terrain.contains(x, y):
             raise ValueError(f"{what} ({x:g}, {y:g}) m is outside the map (extent {terrain.extent})")
         r, cidx = terrain.nearest_cell(x, y)
@@ -1306,6 +1314,9 @@ def plan_wavefront(
                 "(too steep, too rough or unknown terrain nearby)"
             )
         cells.append((r, cidx))
+    if cells[0] == cells[1]:
+        raise ValueError(f"goal {tuple(goal_xy)!r} m lies in the same grid cell {cells[1]} as the start: "
+                         "nothing to plan")
     landmarks = tuple(landmarks)
     if regions is None:
         regions = visibility_regions(terrain, costmap, landmarks, sensor) if landmarks else ()

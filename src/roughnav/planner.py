@@ -80,6 +80,9 @@ def _configuration(q: Sequence[float], what: str, terrain: Terrain) -> tuple[flo
         raise ValueError(f"{what} must be three finite numbers (x [m], y [m], theta [rad]), got {q!r}")
     if not terrain.contains(vals[0], vals[1]):
         raise ValueError(f"{what} ({vals[0]:g}, {vals[1]:g}) m is outside the map (extent {terrain.extent})")
+    r, c = terrain.nearest_cell(vals[0], vals[1])
+    if not terrain.known[r, c]:
+        raise ValueError(f"{what} ({vals[0]:g}, {vals[1]:g}) m lies on unknown terrain (cell {(r, c)})")
     return vals  # type: ignore[return-value]
 
 
@@ -97,6 +100,7 @@ def plan(
     mode: str = "exact",
     heuristic: bool = True,
     max_labels: int | None = None,
+    memory_limit_mb: float | None = None,
 ) -> Plan:
     """Plan a robust motion from q_start to q_goal: path, then trajectory (paper §2.2).
 
@@ -122,6 +126,10 @@ def plan(
         A* ordering of the propagation.
     max_labels : int, optional
         Label budget of the propagation.
+    memory_limit_mb : float, optional
+        Memory bound [MiB] checked against :func:`roughnav.budget.estimate_memory`
+        before any work starts (default: :func:`roughnav.budget.memory_limit_mb`,
+        i.e. ``ROUGHNAV_MEMORY_LIMIT_MB`` or 8192 MiB).
 
     Returns
     -------
@@ -129,8 +137,14 @@ def plan(
 
     Raises
     ------
+    TypeError
+        If ``robot`` is not a :class:`~roughnav.robot.Robot`.
     ValueError
-        If q_start or q_goal is malformed or off the map.
+        If q_start or q_goal is malformed, off the map, on unknown terrain,
+        or both in the same cell; if ``max_labels`` is not a positive whole
+        number.
+    MemoryBudgetError
+        (a ValueError) If the estimated memory exceeds ``memory_limit_mb``.
     NoPathError
         ``reason="trajectory"`` when q_start or q_goal has no valid
         placement (``portion`` None) or a portion cannot be followed
@@ -158,13 +172,29 @@ def plan(
     >>> sorted(str(n) for n in set(p.trajectory.landmark) - {""})
     ['east peak', 'west peak']
     """
+    from .budget import check_memory, estimate_memory
+    from .lattice import control_set
     from .placement import Reason, place
+    from .robot import Robot
 
+    if not isinstance(robot, Robot):
+        raise TypeError(f"robot must be a roughnav.Robot, got {type(robot).__name__}")
     if mode not in ("exact", "paper"):
         raise ValueError(f"mode must be 'exact' or 'paper', got {mode!r}")
+    if max_labels is not None and (isinstance(max_labels, bool) or not isinstance(max_labels, (int, np.integer))
+                                   or max_labels < 1):
+        raise ValueError(f"max_labels must be a positive whole number of labels or None, got {max_labels!r}")
     qs = _configuration(q_start, "q_start", terrain)
     qg = _configuration(q_goal, "q_goal", terrain)
+    if terrain.nearest_cell(qs[0], qs[1]) == terrain.nearest_cell(qg[0], qg[1]):
+        raise ValueError(f"q_goal ({qg[0]:g}, {qg[1]:g}) m lies in the same grid cell as q_start "
+                         f"({qs[0]:g}, {qs[1]:g}) m: nothing to plan")
     landmarks = tuple(landmarks)
+    check_memory(estimate_memory(
+        terrain.shape, terrain.resolution, i_max=uncertainty.max, dilate_cost=uncertainty.dilate_cost,
+        n_landmarks=len(landmarks), mode=mode, max_labels=max_labels, max_expansions=lattice.max_expansions,
+        controls=len(control_set(lattice, terrain.resolution, 1.0)), heading_bins=lattice.heading_bins,
+    ), memory_limit_mb)
     timings: dict[str, float] = {}
     t_all = time.perf_counter()
 

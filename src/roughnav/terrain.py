@@ -212,7 +212,8 @@ class Terrain:
         h, w = self.shape
         r = np.asarray(r)
         c = np.asarray(c)
-        inside = (r >= 0) & (r <= h - 1) & (c >= 0) & (c <= w - 1)
+        e = _EDGE
+        inside = (r >= -e) & (r <= h - 1 + e) & (c >= -e) & (c <= w - 1 + e)
         return bool(inside) if inside.ndim == 0 else inside
 
     def height(self, x: ArrayLike, y: ArrayLike) -> Any:
@@ -367,14 +368,20 @@ class Terrain:
         write_npz(self, path)
 
 
+#: Tolerance [cells] at the map's edge: a point on the last cell centre, up to the rounding of
+#: ``x0 + (W-1)*res``, is on the map.
+_EDGE = 1e-9
+
+
 def _bilinear(z: NDArray[np.float64], r: NDArray[np.float64], c: NDArray[np.float64]) -> NDArray[np.float64]:
     """Bilinear interpolation of ``z`` at fractional indices (NaN outside)."""
     h, w = z.shape
     r = np.asarray(r, dtype=np.float64)
     c = np.asarray(c, dtype=np.float64)
-    inside = (r >= 0) & (r <= h - 1) & (c >= 0) & (c <= w - 1)
-    rc = np.where(inside, r, 0.0)
-    cc = np.where(inside, c, 0.0)
+    e = _EDGE
+    inside = (r >= -e) & (r <= h - 1 + e) & (c >= -e) & (c <= w - 1 + e)
+    rc = np.clip(np.where(inside, r, 0.0), 0.0, h - 1)
+    cc = np.clip(np.where(inside, c, 0.0), 0.0, w - 1)
     r0 = np.minimum(np.floor(rc).astype(np.int64), h - 2)
     c0 = np.minimum(np.floor(cc).astype(np.int64), w - 2)
     fr = rc - r0

@@ -782,10 +782,11 @@ class _PortionResult:
 
 
 class _SearchFailed(Exception):
-    def __init__(self, why: str, expansions: int) -> None:
+    def __init__(self, why: str, expansions: int, budget: bool = False) -> None:
         super().__init__(why)
         self.why = why
         self.expansions = expansions
+        self.budget = budget  # stopped by the expansion or time budget, not by exhausting the area
 
 
 def _shot_pieces(p: LatticeParams, x, y, th, goal: tuple[float, float, float]):
@@ -982,9 +983,11 @@ def _search_portion(ctx: _Context, area: PlanningArea, controls: Controls, q0: t
                         sol = int(ids[cand[w]])
                         break
         if expansions >= p.max_expansions:
-            raise _SearchFailed(f"the lattice search hit its budget of {p.max_expansions} expansions", expansions)
+            raise _SearchFailed(f"the lattice search hit its budget of {p.max_expansions} expansions", expansions,
+                                budget=True)
         if time.perf_counter() - t0 > p.time_budget:
-            raise _SearchFailed(f"the lattice search hit its time budget of {p.time_budget:g} s", expansions)
+            raise _SearchFailed(f"the lattice search hit its time budget of {p.time_budget:g} s", expansions,
+                                budget=True)
         # 6) successors of the confirmed states whose arc end is valid
         end_valid = np.zeros(n * nctl, dtype=bool)
         end_valid[out_ok] = placed.valid[n_in:]
@@ -1077,7 +1080,8 @@ def plan_trajectory(
     NoPathError
         ``reason="trajectory"`` with ``portion=k`` when portion k cannot be
         followed even with a wider area, or when q_start or q_goal has no
-        valid placement.
+        valid placement; ``reason="budget"`` with ``portion=k`` when the
+        search of the wider area ran out of its expansion or time budget.
     ValueError
         If a portion names a landmark that is not given.
     RuntimeError
@@ -1169,6 +1173,7 @@ def _plan_trajectory(terrain: Terrain, costmap: Any, robot: Any, path: Any, qs: 
         expansions = 0
         result = None
         why = ""
+        out_of_budget = False
         for attempt in range(2):
             widen = 1.0 if attempt == 0 else params.area_retry_factor
             area = planning_area(terrain, cost, path, k, r_robot, params=params, widen=widen,
@@ -1180,12 +1185,14 @@ def _plan_trajectory(terrain: Terrain, costmap: Any, robot: Any, path: Any, qs: 
             except _SearchFailed as exc:
                 expansions += exc.expansions
                 why = exc.why
+                out_of_budget = exc.budget
         if result is None:
+            # the wider attempt decides: out of budget there is "budget", an exhausted area "trajectory"
             raise NoPathError(
                 f"trajectory planning failed on portion {k} of {nport} "
                 f"({'landmarks ' + ', '.join(names) if names else 'dead reckoning'}): {why}, "
                 f"also with an area {params.area_retry_factor:g}x wider",
-                reason="trajectory", portion=k, expanded=expansions)
+                reason="budget" if out_of_budget else "trajectory", portion=k, expanded=expansions)
         areas.append(area)
         hid = float(result.hidden.mean()) if result.hidden.size else 0.0
         stats.append(PortionStats(frozenset(names), expansions, time.perf_counter() - t0, area.cells, attempt,

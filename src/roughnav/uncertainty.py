@@ -96,6 +96,10 @@ class UncertaintyParams:
         if self.epsilon >= 1e-3:
             raise ValueError(f"UncertaintyParams.epsilon must be a small relative tolerance (< 1e-3), got {self.epsilon}")
         object.__setattr__(self, "dilate_cost", bool(self.dilate_cost))
+        if self.dilate_cost and math.isinf(self.max):
+            # Γ(P, I) needs a dilation stack up to I_max: an unbounded one cannot be built
+            raise ValueError("UncertaintyParams.max must be finite when dilate_cost is True (the dilated cost "
+                             "Γ(P, I) is precomputed up to I_max); set dilate_cost=False for an unbounded I_max")
 
 
 def drift(uncertainty: ArrayLike, step: ArrayLike, gamma: ArrayLike, k: float) -> NDArray[np.float64]:
