@@ -151,6 +151,7 @@ def test_float_formats_round_trip_exactly(tmp_path_factory, h, w, res, x0, y0, s
     rng = np.random.default_rng(seed)
     z = rng.normal(size=(h, w)) * 1e3
     z[rng.random((h, w)) < 0.1] = np.nan
+    z[0, 0] = 0.0  # at least one known cell: a grid with none is refused
     t = Terrain(z, res, (x0, y0), "EPSG:2154")
     for name, write in (("a.npz", write_npz), ("a.asc", write_asc), ("a.tif", write_geotiff)):
         write(t, d / name)

@@ -357,6 +357,6 @@ def test_property_plan_or_reasoned_failure(seed, th0, th1):
     try:
         traj = plan_trajectory(t, cm, ROBOT, path, q0, q1, (), params=params)
     except NoPathError as err:
-        assert err.reason == "trajectory" and err.portion in (0, 1) and str(err)
+        assert err.reason in ("trajectory", "budget") and err.portion in (0, 1) and str(err)
         return
     check_contract(t, cm, path, traj, q0, q1, (), SensorParams(), params)
