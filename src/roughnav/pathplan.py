@@ -71,6 +71,7 @@ __all__ = [
     "Portion",
     "Wavefront",
     "evaluate_path",
+    "no_path_error",
     "plan_path",
     "plan_wavefront",
     "propagate",
@@ -1337,6 +1338,43 @@ def plan_wavefront(
     return wf
 
 
+def no_path_error(wf: Wavefront, start_xy: Sequence[float], goal_xy: Sequence[float],
+                  uncertainty: UncertaintyParams, max_labels: int | None) -> NoPathError:
+    """The :class:`NoPathError` that explains a wavefront without a path.
+
+    Parameters
+    ----------
+    wf : Wavefront
+        A propagation whose ``path`` is None.
+    start_xy, goal_xy : sequence of float
+        The positions planned between [m] (a trailing heading is ignored).
+    uncertainty : UncertaintyParams
+        The bounds the propagation ran with.
+    max_labels : int or None
+        Its label budget.
+
+    Returns
+    -------
+    NoPathError
+        With ``reason``, ``best_goal_uncertainty``, ``expanded`` and the
+        ``wavefront``; a message that says why in words.
+    """
+    reason = str(wf.reason or "uncertainty")
+    msg = {
+        "blocked": "the goal is not connected to the start through traversable cells",
+        "uncertainty": (
+            f"no route reaches the goal within I_max = {uncertainty.max:g} m and "
+            f"I_goal_max = {uncertainty.goal_max:g} m (best uncertainty at the goal: "
+            f"{wf.best_goal_uncertainty:g} m)"
+        ),
+        "budget": f"the search exhausted its budget of {max_labels} labels",
+    }.get(reason, reason)
+    return NoPathError(
+        f"no path from {tuple(start_xy[:2])} to {tuple(goal_xy[:2])}: {msg}",
+        reason=reason, best_goal_uncertainty=wf.best_goal_uncertainty, expanded=wf.expanded, wavefront=wf,
+    )
+
+
 def plan_path(
     terrain: "Terrain",
     start_xy: Sequence[float],
@@ -1404,20 +1442,5 @@ def plan_path(
         heuristic=heuristic, costmap=costmap, regions=regions, max_labels=max_labels,
     )
     if wf.path is None:
-        msg = {
-            "blocked": "the goal is not connected to the start through traversable cells",
-            "uncertainty": (
-                f"no route reaches the goal within I_max = {uncertainty.max:g} m and "
-                f"I_goal_max = {uncertainty.goal_max:g} m (best uncertainty at the goal: "
-                f"{wf.best_goal_uncertainty:g} m)"
-            ),
-            "budget": f"the search exhausted its budget of {max_labels} labels",
-        }[wf.reason or "uncertainty"]
-        raise NoPathError(
-            f"no path from {tuple(start_xy[:2])} to {tuple(goal_xy[:2])}: {msg}",
-            reason=wf.reason or "uncertainty",
-            best_goal_uncertainty=wf.best_goal_uncertainty,
-            expanded=wf.expanded,
-            wavefront=wf,
-        )
+        raise no_path_error(wf, start_xy, goal_xy, uncertainty, max_labels)
     return wf.path

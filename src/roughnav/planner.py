@@ -18,7 +18,7 @@ import numpy as np
 from .costmap import CostMap, CostParams, cost_map
 from .errors import NoPathError
 from .lattice import LatticeParams
-from .pathplan import Path, Wavefront, propagate
+from .pathplan import Path, Wavefront, no_path_error, propagate
 from .terrain import Terrain
 from .trajplan import Trajectory, plan_trajectory
 from .uncertainty import UncertaintyParams
@@ -237,16 +237,7 @@ def plan(
     )
     timings["propagation"] = time.perf_counter() - t0
     if wf.path is None:
-        reason = str(wf.reason or "uncertainty")
-        msg = {
-            "blocked": "the goal is not connected to the start through traversable cells",
-            "uncertainty": (f"no route reaches the goal within I_max = {uncertainty.max:g} m and I_goal_max = "
-                            f"{uncertainty.goal_max:g} m (best uncertainty at the goal: "
-                            f"{wf.best_goal_uncertainty:g} m)"),
-            "budget": f"the propagation exhausted its budget of {max_labels} labels",
-        }.get(reason, reason)
-        raise NoPathError(f"no path from {qs[:2]} to {qg[:2]}: {msg}", reason=reason,
-                          best_goal_uncertainty=wf.best_goal_uncertainty, expanded=wf.expanded, wavefront=wf)
+        raise no_path_error(wf, qs, qg, uncertainty, max_labels)
 
     # 4) trajectory along the path
     t0 = time.perf_counter()
