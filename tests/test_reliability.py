@@ -639,9 +639,9 @@ def test_time_budget_is_honoured_within_ten_percent() -> None:
         plan_trajectory(t, cm, Robot(), path, q0, q1,
                         params=LatticeParams(**base, max_expansions=10**8, time_budget=budget))
     elapsed = time.perf_counter() - t0
-    assert "time budget of 0.5 s" in str(info.value)
-    # budget per portion attempt, two attempts
-    assert 2 * budget <= elapsed <= 2 * budget * 1.1 + fixed, (elapsed, fixed)
+    assert "time budget of 0.5 s" in str(info.value) and info.value.reason == "budget"
+    # one budget for the whole trajectory: the retry of the portion starts past the deadline
+    assert budget <= elapsed <= budget * 1.1 + fixed, (elapsed, fixed)
 
 
 def test_trajectory_budget_exhaustion_says_budget() -> None:

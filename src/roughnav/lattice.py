@@ -104,7 +104,8 @@ class LatticeParams:
     max_expansions : int
         Expansion budget per portion (each attempt).
     time_budget : float
-        Wall-time budget per portion attempt [s].
+        Wall-time budget [s] of one trajectory planning call: all portions
+        and their retries together (checked once per expansion batch).
 
     Raises
     ------

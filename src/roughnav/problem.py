@@ -310,7 +310,7 @@ _LATTICE_KEYS = (
     Key("final_shot", "final_shot", "bool", "", 1.0, "try an analytic connection to the goal"),
     _m("final_shot_radius_m", "final_shot_radius", "distance from the goal within which it is tried"),
     Key("max_expansions", "max_expansions", "int", "", 1.0, "expansion budget per portion attempt", ">=1"),
-    Key("time_budget_s", "time_budget", "float", "s", 1.0, "wall-time budget per portion attempt", ">0"),
+    Key("time_budget_s", "time_budget", "float", "s", 1.0, "wall-time budget of the whole trajectory planning (all portions and retries)", ">0"),
     Key("bounds_precheck", "bounds_precheck", "bool", "", 1.0,
         "certify placements with the conservative bounds first (same result, faster)"),
     Key("search_threads", "search_threads", "int", "", 1.0, "numba threads of the search's placements (0: numba's current setting)", ">=0"),

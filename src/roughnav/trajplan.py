@@ -834,8 +834,9 @@ def _shot_pieces(p: LatticeParams, x, y, th, goal: tuple[float, float, float]):
 
 def _search_portion(ctx: _Context, area: PlanningArea, controls: Controls, q0: tuple[float, float, float],
                     target: tuple[float, float, float], tol: tuple[float, float, float],
-                    names: Sequence[str], next_names: Sequence[str], final: bool) -> _PortionResult:
-    """Lazy A* over (x, y, θ) merged by (cell, heading bin).
+                    names: Sequence[str], next_names: Sequence[str], final: bool,
+                    deadline: float = math.inf) -> _PortionResult:
+    """Lazy A* over (x, y, θ) merged by (cell, heading bin), until ``deadline`` (``time.perf_counter()``).
 
     A successor is created when the end of its arc is valid; the rest of
     the arc (inner samples, landmark visibility) is checked when the state
@@ -985,8 +986,8 @@ def _search_portion(ctx: _Context, area: PlanningArea, controls: Controls, q0: t
         if expansions >= p.max_expansions:
             raise _SearchFailed(f"the lattice search hit its budget of {p.max_expansions} expansions", expansions,
                                 budget=True)
-        if time.perf_counter() - t0 > p.time_budget:
-            raise _SearchFailed(f"the lattice search hit its time budget of {p.time_budget:g} s", expansions,
+        if time.perf_counter() > deadline:
+            raise _SearchFailed(f"trajectory planning hit its time budget of {p.time_budget:g} s", expansions,
                                 budget=True)
         # 6) successors of the confirmed states whose arc end is valid
         end_valid = np.zeros(n * nctl, dtype=bool)
@@ -1140,6 +1141,8 @@ def _plan_trajectory(terrain: Terrain, costmap: Any, robot: Any, path: Any, qs: 
             raise NoPathError(f"{which} ({q[0]:g}, {q[1]:g}, {math.degrees(q[2]):.1f} deg) has no valid placement: {why}",
                               reason="trajectory", portion=k)
     cost = np.asarray(getattr(costmap, "cost", costmap), dtype=np.float64)
+    # one wall-time budget for every portion and retry of this trajectory
+    deadline = time.perf_counter() + params.time_budget
     ctx = _Context(terrain, _gamma_tilde(cost, params.forbidden_cost), robot, sensor, params, _sensor_limits(robot),
                    by_name)
     r_robot = _bounding_radius(robot)
@@ -1179,7 +1182,7 @@ def _plan_trajectory(terrain: Terrain, costmap: Any, robot: Any, path: Any, qs: 
             area = planning_area(terrain, cost, path, k, r_robot, params=params, widen=widen,
                                  start_xy=(q[0], q[1]), end_xy=end_xy)
             try:
-                result = _search_portion(ctx, area, controls, q, target, tol, names, next_names, final)
+                result = _search_portion(ctx, area, controls, q, target, tol, names, next_names, final, deadline)
                 expansions += result.expansions
                 break
             except _SearchFailed as exc:
