@@ -52,6 +52,7 @@ Paper §3.1.3 (uncertainty), §3.2 (propagation), §3.3 (example).
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal, Sequence
 
@@ -306,7 +307,7 @@ def _heap_pop(hk: NDArray[np.float64], hv: NDArray[np.int32], size: int) -> int:
     return top
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _propagate_kernel(
     stack: NDArray[np.float64],
     radii: NDArray[np.float64],
@@ -618,7 +619,7 @@ def _dijkstra_kernel(cost, h, w, resolution, start, goal, k, i_initial, i_max, i
     return status, expanded, nl, cells, pot[cells].copy(), unc[cells].copy(), cells, pot, low, low.copy()
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _min_uncertainty_kernel(stack, radii, fac, h, w, resolution, start, goal, k, i_initial, i_max, i_floor):
     """Lowest reachable I per cell within I_max (label-correcting, queue ordered by I).
 
@@ -700,7 +701,7 @@ def _min_uncertainty_kernel(stack, radii, fac, h, w, resolution, start, goal, k,
     return unc, pot, chain, pops, pushes
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _cost_to_go(cost: NDArray[np.float64], h: int, w: int, resolution: float, sources: NDArray[np.int64],
                 init: NDArray[np.float64], limit: float) -> NDArray[np.float64]:
     """Lowest ``init[s] + Σ d·Γ_B`` from every cell to a source s (reverse Dijkstra on the step graph).
@@ -868,16 +869,26 @@ def _cost_bound(radii: NDArray[np.float64], stack: NDArray[np.float64], shape: t
     Scaled by ``1 − 1e-9`` so that rounding never makes it exceed the
     potential summed forward along a path.
     """
-    h, w = shape
-    n = h * w
-    lb = stack.reshape(radii.shape[0], n).min(axis=0) if radii.shape[0] > 1 else stack
-    hg = _cost_to_go(lb, h, w, res, np.array([goal], dtype=np.int64), np.zeros(1), np.inf)
+    lb = _bound_layer(radii, stack, shape)
+    hg = _cost_to_go(lb, shape[0], shape[1], res, np.array([goal], dtype=np.int64), np.zeros(1), np.inf)
     if fac is None:
         return hg * (1.0 - 1e-9), np.zeros(1)
+    return hg * (1.0 - 1e-9), _via_bound(lb, shape, res, fac, hg)
+
+
+def _bound_layer(radii: NDArray[np.float64], stack: NDArray[np.float64], shape: tuple[int, int]
+                 ) -> NDArray[np.float64]:
+    """The lowest layer of Γ(P, I) per cell, flat (dilation never lowers Γ)."""
+    n = shape[0] * shape[1]
+    return stack.reshape(radii.shape[0], n).min(axis=0) if radii.shape[0] > 1 else stack
+
+
+def _via_bound(lb: NDArray[np.float64], shape: tuple[int, int], res: float, fac: NDArray[np.float64],
+               hg: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``hv`` of :func:`_cost_bound` from the unscaled ``hg`` (scaled by ``1 − 1e-9`` as well)."""
     near = np.isfinite(lb) & _near_region(fac <= 1.0, shape)
     src = np.flatnonzero(near).astype(np.int64)
-    hv = _cost_to_go(lb, h, w, res, src, hg[src], np.inf)
-    return hg * (1.0 - 1e-9), hv * (1.0 - 1e-9)
+    return _cost_to_go(lb, shape[0], shape[1], res, src, hg[src], np.inf) * (1.0 - 1e-9)
 
 
 def _near_region(loc: NDArray[np.bool_], shape: tuple[int, int]) -> NDArray[np.bool_]:
@@ -1024,8 +1035,7 @@ def propagate(
         bound. A label whose Π plus the landmark-free cost-to-go of its cell
         exceeds the Π of a path already known to meet both bounds is not
         created (same optimum, far fewer labels). The first such path comes
-        from a ``"paper"``-mode A* run (cheap; skipped with ``heuristic=True``,
-        where the A* order needs no incumbent), later ones from goal labels.
+        from a ``"paper"``-mode A* run (cheap), later ones from goal labels.
         Before it, a search for the lowest I reachable per cell decides
         feasibility: when no arrival at the goal is within ``I_goal_max``
         the propagation stops there, and the Wavefront's maps are those of
@@ -1033,6 +1043,10 @@ def propagate(
         lowest-I arrival; ``reached``, ``min_uncertainty`` and
         ``best_goal_uncertainty`` as for the full search); otherwise the
         path of the goal's lowest-I arrival is a first incumbent.
+        These fixed passes run two at a time on two threads (the lowest-I
+        search beside the reverse Dijkstra run for the cost-to-go, then the
+        second reverse run beside the incumbent); the result does not depend
+        on their timing.
 
     Returns
     -------
@@ -1093,33 +1107,45 @@ def propagate(
         pruning = False
         hg = _octile_bound(c, shape, res, g) if heuristic else np.zeros(1)
         hv = np.zeros(1)
-    else:
-        hg, hv = _cost_bound(radii, stack, shape, res, gidx, fac if pruning else None) if heuristic or pruning \
-            else (np.zeros(1), np.zeros(1))
+    elif not pruning:
+        hg, hv = _cost_bound(radii, stack, shape, res, gidx, None) if heuristic else (np.zeros(1), np.zeros(1))
     budget = np.iinfo(np.int32).max - 1 if max_labels is None else int(max_labels)
     if budget < 1:
         raise ValueError(f"max_labels must be >= 1, got {max_labels}")
-    args = (stack, radii, fac, region, shape[0], shape[1], res, s[0] * shape[1] + s[1], gidx,
-            u.k, u.initial, u.max, u.goal_max, u.floor, u.epsilon, _MODES[mode], hg, hv, bool(heuristic))
     ub0 = np.inf
     if pruning:
-        # feasibility first: the lowest I reachable at the goal decides whether any path meets
-        # the bounds, and the path of that arrival (when within I_goal_max) is an incumbent
-        mi_unc, mi_pot, mi_chain, mi_pops, mi_pushes = _min_uncertainty_kernel(
-            stack, radii, fac, shape[0], shape[1], res, s[0] * shape[1] + s[1], gidx, u.k, u.initial, u.max,
-            u.floor)
-        if not mi_unc[gidx] <= u.goal_max:
-            return _infeasible(c, s, g, shape, mi_unc, mi_pot, int(mi_pops), int(mi_pushes), mode)
+        # the fixed passes of the branch and bound (see _cost_bound), two at a time on two
+        # threads (the kernels release the GIL; each result is independent of the timing):
+        # the lowest-I search beside the reverse Dijkstra run for hg, then the one for hv
+        # beside the paper-mode incumbent, which needs hg only
+        lb = _bound_layer(radii, stack, shape)
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            # feasibility first: the lowest I reachable at the goal decides whether any path meets
+            # the bounds, and the path of that arrival (when within I_goal_max) is an incumbent
+            mi_job = pool.submit(_min_uncertainty_kernel, stack, radii, fac, shape[0], shape[1], res,
+                                 s[0] * shape[1] + s[1], gidx, u.k, u.initial, u.max, u.floor)
+            hg_raw = _cost_to_go(lb, shape[0], shape[1], res, np.array([gidx], dtype=np.int64), np.zeros(1),
+                                 np.inf)
+            mi_unc, mi_pot, mi_chain, mi_pops, mi_pushes = mi_job.result()
+            if not mi_unc[gidx] <= u.goal_max:
+                return _infeasible(c, s, g, shape, mi_unc, mi_pot, int(mi_pops), int(mi_pushes), mode)
+            hv_job = pool.submit(_via_bound, lb, shape, res, fac, hg_raw)
+            hg = hg_raw * (1.0 - 1e-9)
+            # an incumbent for the branch and bound: the paper mode's A* run is cheap and any
+            # path it finds meets both bounds, so its Π bounds the optimum from above
+            inc = _propagate_kernel(stack, radii, fac, region, shape[0], shape[1], res, s[0] * shape[1] + s[1],
+                                    gidx, u.k, u.initial, u.max, u.goal_max, u.floor, u.epsilon, _MODES["paper"],
+                                    hg, np.zeros(1), True, False, np.inf, min(budget, n_cells))
+            hv = hv_job.result()
         if mi_chain.size:
             ev = _evaluate_kernel(stack, radii, n_cells, shape[1], mi_chain, res, fac, (fac <= 1.0).astype(np.uint8),
                                   u.k, u.initial, u.floor)
             if ev[3] and np.all(ev[2] <= u.max) and ev[2][-1] <= u.goal_max and np.isfinite(ev[1][-1]):
                 ub0 = float(ev[1][-1])
-        # an incumbent for the branch and bound: the paper mode's A* run is cheap and any
-        # path it finds meets both bounds, so its Π bounds the optimum from above
-        inc = _propagate_kernel(*args[:15], _MODES["paper"], hg, hv, True, False, np.inf, min(budget, n_cells))
         if inc[0] == 0:
             ub0 = min(ub0, float(inc[4][-1]))
+    args = (stack, radii, fac, region, shape[0], shape[1], res, s[0] * shape[1] + s[1], gidx,
+            u.k, u.initial, u.max, u.goal_max, u.floor, u.epsilon, _MODES[mode], hg, hv, bool(heuristic))
     # without a path meeting both bounds there is no incumbent and nothing is pruned: the maps
     # and the best goal uncertainty of a failure describe everything reachable within I_max
     if n_lm == 0 and radii.shape[0] == 1:
