@@ -42,6 +42,7 @@ __all__ = [
     "MemoryEstimate",
     "MemoryBudgetError",
     "estimate_memory",
+    "estimate_plan_memory",
     "estimate_problem_memory",
     "check_memory",
     "memory_limit_mb",
@@ -187,21 +188,39 @@ def estimate_memory(
     return MemoryEstimate(cells * COSTMAP_BYTES_PER_CELL, dilation, visibility, labels, trajectory, levels, bound)
 
 
-def estimate_problem_memory(problem: Any) -> MemoryEstimate:
-    """:func:`estimate_memory` of a :class:`~roughnav.problem.Problem`."""
+def estimate_plan_memory(terrain: Any, landmarks: Any, uncertainty: Any, lattice: Any, mode: str = "exact",
+                         max_labels: int | None = None) -> MemoryEstimate:
+    """:func:`estimate_memory` of the arguments of :func:`roughnav.plan`.
+
+    Parameters
+    ----------
+    terrain : Terrain
+    landmarks : sequence of Landmark
+    uncertainty : UncertaintyParams
+    lattice : LatticeParams
+    mode : {"exact", "paper"}
+    max_labels : int, optional
+
+    Returns
+    -------
+    MemoryEstimate
+    """
     from .lattice import control_set
 
-    lat = problem.lattice
-    t = problem.terrain
     try:
-        n_controls = len(control_set(lat, t.resolution, 1.0))
+        n_controls = len(control_set(lattice, terrain.resolution, 1.0))
     except Exception:  # noqa: BLE001 - an estimate; the planner reports a bad lattice itself
         n_controls = 12
-    u = problem.uncertainty
-    return estimate_memory(t.shape, t.resolution, i_max=u.max, dilate_cost=u.dilate_cost,
-                           n_landmarks=len(problem.landmarks), mode=problem.planner.mode,
-                           max_labels=problem.planner.max_labels, max_expansions=lat.max_expansions,
-                           controls=n_controls, heading_bins=lat.heading_bins)
+    return estimate_memory(terrain.shape, terrain.resolution, i_max=uncertainty.max,
+                           dilate_cost=uncertainty.dilate_cost, n_landmarks=len(landmarks), mode=mode,
+                           max_labels=max_labels, max_expansions=lattice.max_expansions, controls=n_controls,
+                           heading_bins=lattice.heading_bins)
+
+
+def estimate_problem_memory(problem: Any) -> MemoryEstimate:
+    """:func:`estimate_memory` of a :class:`~roughnav.problem.Problem`."""
+    return estimate_plan_memory(problem.terrain, problem.landmarks, problem.uncertainty, problem.lattice,
+                                problem.planner.mode, problem.planner.max_labels)
 
 
 def memory_limit_mb(limit_mb: float | None = None) -> float:

@@ -127,7 +127,7 @@ def plan(
     max_labels : int, optional
         Label budget of the propagation.
     memory_limit_mb : float, optional
-        Memory bound [MiB] checked against :func:`roughnav.budget.estimate_memory`
+        Memory bound [MiB] checked against :func:`roughnav.budget.estimate_plan_memory`
         before any work starts (default: :func:`roughnav.budget.memory_limit_mb`,
         i.e. ``ROUGHNAV_MEMORY_LIMIT_MB`` or 8192 MiB).
 
@@ -172,8 +172,7 @@ def plan(
     >>> sorted(str(n) for n in set(p.trajectory.landmark) - {""})
     ['east peak', 'west peak']
     """
-    from .budget import check_memory, estimate_memory
-    from .lattice import control_set
+    from .budget import check_memory, estimate_plan_memory
     from .placement import Reason, place
     from .robot import Robot
 
@@ -190,11 +189,7 @@ def plan(
         raise ValueError(f"q_goal ({qg[0]:g}, {qg[1]:g}) m lies in the same grid cell as q_start "
                          f"({qs[0]:g}, {qs[1]:g}) m: nothing to plan")
     landmarks = tuple(landmarks)
-    check_memory(estimate_memory(
-        terrain.shape, terrain.resolution, i_max=uncertainty.max, dilate_cost=uncertainty.dilate_cost,
-        n_landmarks=len(landmarks), mode=mode, max_labels=max_labels, max_expansions=lattice.max_expansions,
-        controls=len(control_set(lattice, terrain.resolution, 1.0)), heading_bins=lattice.heading_bins,
-    ), memory_limit_mb)
+    check_memory(estimate_plan_memory(terrain, landmarks, uncertainty, lattice, mode, max_labels), memory_limit_mb)
     timings: dict[str, float] = {}
     t_all = time.perf_counter()
 
