@@ -43,11 +43,11 @@ import numpy as np
 sys.path.insert(0, str(FsPath(__file__).parent))
 from _timing import interleaved, machine, table  # noqa: E402
 
-from roughnav.costmap import CostParams, cost_map  # noqa: E402
-from roughnav.pathplan import propagate  # noqa: E402
-from roughnav.synthetic import Hill, fractal_surface, synthetic_terrain  # noqa: E402
-from roughnav.uncertainty import UncertaintyParams  # noqa: E402
-from roughnav.visibility import Landmark, SensorParams, distance_stack, visibility_regions  # noqa: E402
+from roughnav.cost.costmap import CostParams, cost_map  # noqa: E402
+from roughnav.planning.path.search import propagate  # noqa: E402
+from roughnav.terrain.synthetic import Hill, fractal_surface, synthetic_terrain  # noqa: E402
+from roughnav.sensing.uncertainty import UncertaintyParams  # noqa: E402
+from roughnav.sensing.visibility import Landmark, SensorParams, distance_stack, visibility_regions  # noqa: E402
 
 RES = 0.1
 LABELS_PER_CELL = 20  # label budget of the landmark cases (memory: ~40 bytes per label)

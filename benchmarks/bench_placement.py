@@ -29,7 +29,7 @@ from roughnav import Robot, is_valid, place, placement_bounds, synthetic_terrain
 
 def _terrain():
     try:
-        from roughnav.builtin import builtin
+        from roughnav.io.builtin import builtin
 
         return builtin("two_landmarks").terrain, "built-in two_landmarks"
     except Exception:  # the example is optional for this benchmark

@@ -19,8 +19,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _timing import interleaved, table  # noqa: E402
 
 from roughnav import Robot, place, plan, two_landmarks  # noqa: E402
-from roughnav import _simkernel as K  # noqa: E402
-from roughnav.simulate import monte_carlo, scenario, simulate_run  # noqa: E402
+from roughnav.sim import kernel as K  # noqa: E402
+from roughnav.sim.simulate import monte_carlo, scenario, simulate_run  # noqa: E402
 
 
 def _kernel_case(sc, py: bool):

@@ -220,7 +220,7 @@ def ompl_per_portion(quick: bool) -> str:
         return "### OMPL comparison\n\nompl is not installed (pip install ompl: the bench extra); skipped.\n"
     ob, og = mods
     import roughnav
-    from roughnav.trajplan import _sensor_limits  # the same visibility rule as the lattice
+    from roughnav.planning.trajectory.search import _sensor_limits  # the same visibility rule as the lattice
 
     ex, robot, lattice = _problem()
     t = ex.terrain

@@ -53,8 +53,8 @@ except ImportError:  # pragma: no cover - the random engine needs no atheris
 
 import numpy as np
 
-import roughnav.problem
-import roughnav.rasters
+import roughnav.io.problem
+import roughnav.terrain.rasters
 import tomllib._parser
 
 logging.getLogger("tifffile").setLevel(logging.CRITICAL)  # tifffile logs every malformed tag
@@ -75,7 +75,7 @@ def _instrument() -> int:
     return n
 
 from roughnav import Terrain
-from roughnav.problem import Problem
+from roughnav.io.problem import Problem
 
 _WORK = Path(tempfile.mkdtemp(prefix="roughnav-fuzz-"))
 _STATS = {"executions": 0, "findings": 0, "clean": 0, "refused": 0}
@@ -85,7 +85,7 @@ _SEEN: set[str] = set()
 def _setup_workdir() -> None:
     z = np.linspace(0.0, 0.5, 30 * 40).reshape(30, 40)
     np.save(_WORK / "dem.npy", z, allow_pickle=False)
-    from roughnav.rasters import write_asc
+    from roughnav.terrain.rasters import write_asc
 
     write_asc(Terrain(z, 0.1), _WORK / "dem.asc")
 
@@ -167,7 +167,7 @@ def _summary() -> None:
 
 def make_corpus() -> list[Path]:
     """Write one valid seed per target into fuzz/corpus/ (the selector byte first)."""
-    from roughnav.rasters import write_asc, write_geotiff, write_npy, write_npz, write_pgm, write_png_heightmap
+    from roughnav.terrain.rasters import write_asc, write_geotiff, write_npy, write_npz, write_pgm, write_png_heightmap
 
     CORPUS.mkdir(exist_ok=True)
     z = np.linspace(0.0, 0.3, 6 * 5).reshape(6, 5)

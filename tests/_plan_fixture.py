@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from roughnav.costmap import cost_map
-from roughnav.pathplan import propagate
-from roughnav.placement import place
-from roughnav.planner import Plan
-from roughnav.problem import Problem
-from roughnav.trajplan import PortionStats, Trajectory
-from roughnav.visibility import distance_stack, visibility_regions
+from roughnav.cost.costmap import cost_map
+from roughnav.planning.path.search import propagate
+from roughnav.robot.three_axle.placement import place
+from roughnav.planning.pipeline import Plan
+from roughnav.io.problem import Problem
+from roughnav.planning.trajectory.search import PortionStats, Trajectory
+from roughnav.sensing.visibility import distance_stack, visibility_regions
 
 
 def small_problem_dict(terrain_file: str) -> dict:

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from roughnav.builtin import BUILTIN_NAMES, BuiltinExample, builtin, two_landmarks
-from roughnav.costmap import cost_map
+from roughnav.io.builtin import BUILTIN_NAMES, BuiltinExample, builtin, two_landmarks
+from roughnav.cost.costmap import cost_map
 from roughnav.errors import NoPathError
-from roughnav.pathplan import evaluate_path, plan_path
-from roughnav.visibility import distance_stack, visibility_regions
+from roughnav.planning.path.search import evaluate_path, plan_path
+from roughnav.sensing.visibility import distance_stack, visibility_regions
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +80,7 @@ def test_fig6_landmarks_make_the_goal_reachable(example):
 
 
 def test_path_figures_are_written(example, tmp_path):
-    from roughnav.pathplan import plan_wavefront
+    from roughnav.planning.path.search import plan_wavefront
     from roughnav.plotting import plot_path, plot_path_uncertainty, plot_wavefronts
 
     ex, cm, regions = example

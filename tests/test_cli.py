@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from roughnav.cli import main
+from roughnav.cli.app import main
 
 from test_problem import GOOD, MISTAKES, _edit, _write_dem
 
@@ -118,9 +118,9 @@ def test_figures_needs_a_plan(tmp_path: Path, capsys: pytest.CaptureFixture[str]
 
 def test_figures_detects_a_changed_terrain(problem_file: Path, tmp_path: Path,
                                            capsys: pytest.CaptureFixture[str]) -> None:
-    from roughnav import io as rio
+    from roughnav.io import outputs as rio
     from roughnav.errors import NoPathError
-    from roughnav.problem import Problem
+    from roughnav.io.problem import Problem
 
     out = tmp_path / "out"
     out.mkdir()
@@ -133,7 +133,7 @@ def test_figures_detects_a_changed_terrain(problem_file: Path, tmp_path: Path,
 
 def test_interrupt_exits_130_without_outputs(problem_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                              capsys: pytest.CaptureFixture[str]) -> None:
-    import roughnav.cli as cli
+    import roughnav.cli.app as cli
 
     def interrupted(problem):
         raise KeyboardInterrupt
@@ -147,7 +147,7 @@ def test_interrupt_exits_130_without_outputs(problem_file: Path, tmp_path: Path,
 
 def test_progress_only_on_a_terminal(problem_file: Path, monkeypatch: pytest.MonkeyPatch,
                                      capsys: pytest.CaptureFixture[str]) -> None:
-    import roughnav.cli as cli
+    import roughnav.cli.app as cli
 
     monkeypatch.setattr(cli, "_isatty", lambda stream: True)
     assert main(["check", str(problem_file)]) == 0
@@ -169,7 +169,7 @@ def test_demo_writes_the_figures_and_outputs(tmp_path: Path, capsys: pytest.Capt
 
 def test_internal_error_exits_3_with_one_line(problem_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                               capsys: pytest.CaptureFixture[str]) -> None:
-    import roughnav.cli as cli
+    import roughnav.cli.app as cli
 
     def broken(problem):
         raise RuntimeError("kernel exploded")

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from roughnav import Terrain, fractal_surface
-from roughnav.costmap import CostMap, CostParams, DilatedCost, cost_map, dilate_cost, disc_offsets
+from roughnav.cost.costmap import CostMap, CostParams, DilatedCost, cost_map, dilate_cost, disc_offsets
 
 
 def _disc_cells(cm_shape, i, j, radius_cells):

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from roughnav.cli import main
-from roughnav.problem import Problem
+from roughnav.cli.app import main
+from roughnav.io.problem import Problem
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -78,7 +78,7 @@ def test_real_terrain_needs_its_landmarks(tmp_path: Path, planned: dict[str, Pat
 
 
 def test_real_terrain_is_a_similarity_model() -> None:
-    from roughnav.realdata import JACKSBORO_CROP, JACKSBORO_SCALE, jacksboro, jacksboro_source
+    from roughnav.terrain.realdata import JACKSBORO_CROP, JACKSBORO_SCALE, jacksboro, jacksboro_source
 
     rt = jacksboro(peaks=4)
     z, meta = jacksboro_source()

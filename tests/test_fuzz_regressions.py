@@ -18,7 +18,7 @@ sys.path.insert(0, str(FUZZ))
 import fuzz_loaders  # noqa: E402
 
 from roughnav import Terrain  # noqa: E402
-from roughnav.rasters import write_asc  # noqa: E402
+from roughnav.terrain.rasters import write_asc  # noqa: E402
 
 CRASHES = sorted(p for p in (FUZZ / "crashes").iterdir() if p.is_file() and not p.name.startswith("."))
 SEEDS = sorted(p for p in (FUZZ / "corpus").iterdir() if p.is_file())

@@ -14,9 +14,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from roughnav import io as rio
+from roughnav.io import outputs as rio
 from roughnav.errors import NoPathError
-from roughnav.problem import Problem
+from roughnav.io.problem import Problem
 
 from _plan_fixture import fake_plan, flat_hill, small_problem_dict
 
@@ -136,7 +136,7 @@ def test_geojson_features(planned, tmp_path: Path) -> None:
 def test_geojson_records_crs(planned) -> None:
     import dataclasses
 
-    from roughnav.terrain import Terrain
+    from roughnav.terrain.grid import Terrain
 
     _, problem, plan = planned
     t = problem.terrain

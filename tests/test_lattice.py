@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from roughnav.lattice import (
+from roughnav.planning.trajectory.lattice import (
     LatticeParams,
     arc_sample_count,
     arc_samples,

@@ -12,10 +12,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
 
-from roughnav.costmap import dilate_cost
+from roughnav.cost.costmap import dilate_cost
 from roughnav.errors import NoPathError
-from roughnav.pathplan import Path, Portion, evaluate_path, plan_path, propagate
-from roughnav.uncertainty import UncertaintyParams
+from roughnav.planning.path.search import Path, Portion, evaluate_path, plan_path, propagate
+from roughnav.sensing.uncertainty import UncertaintyParams
 
 NEIGHBOURS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
 

@@ -35,14 +35,14 @@ from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
 from roughnav import Robot, synthetic_terrain
-from roughnav.costmap import CostParams, cost_map
+from roughnav.cost.costmap import CostParams, cost_map
 from roughnav.errors import NoPathError
-from roughnav.lattice import LatticeParams
-from roughnav.pathplan import evaluate_path, plan_path
-from roughnav.placement import place
-from roughnav.planner import plan
-from roughnav.uncertainty import UncertaintyParams
-from roughnav.visibility import Landmark, SensorParams, distance_stack, visibility_regions
+from roughnav.planning.trajectory.lattice import LatticeParams
+from roughnav.planning.path.search import evaluate_path, plan_path
+from roughnav.robot.three_axle.placement import place
+from roughnav.planning.pipeline import plan
+from roughnav.sensing.uncertainty import UncertaintyParams
+from roughnav.sensing.visibility import Landmark, SensorParams, distance_stack, visibility_regions
 
 LONG = bool(os.environ.get("ROUGHNAV_LONG"))
 PATH_EXAMPLES = 2000 if LONG else 200

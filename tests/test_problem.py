@@ -10,12 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from roughnav.costmap import CostParams
-from roughnav.lattice import LatticeParams
-from roughnav.problem import TABLES, PlannerSettings, Problem, ProblemError
-from roughnav.robot import Robot
-from roughnav.uncertainty import UncertaintyParams
-from roughnav.visibility import SensorParams
+from roughnav.cost.costmap import CostParams
+from roughnav.planning.trajectory.lattice import LatticeParams
+from roughnav.io.problem import TABLES, PlannerSettings, Problem, ProblemError
+from roughnav.robot.three_axle.robot import Robot
+from roughnav.sensing.uncertainty import UncertaintyParams
+from roughnav.sensing.visibility import SensorParams
 
 GOOD = """
 name = "small"
@@ -238,7 +238,7 @@ def test_crop_resample_origin(problem_dir: Path) -> None:
 def test_builtin_terrain_and_example(tmp_path: Path) -> None:
     root = Path(__file__).resolve().parents[1]
     p = Problem.load(root / "examples" / "two-landmarks" / "problem.toml")
-    from roughnav.builtin import two_landmarks
+    from roughnav.io.builtin import two_landmarks
 
     ex = two_landmarks()
     assert np.array_equal(p.terrain.elevation, ex.terrain.elevation)
@@ -264,8 +264,8 @@ def test_documented_example_loads_and_every_key_is_documented(tmp_path: Path) ->
 
 
 def test_key_tables_in_the_docs_are_current() -> None:
-    from roughnav.problem import keys_markdown
+    from roughnav.io.problem import keys_markdown
 
     doc = (Path(__file__).resolve().parents[1] / "docs" / "problem-format.md").read_text()
-    # regenerate with: python -c "from roughnav.problem import keys_markdown; print(keys_markdown())"
+    # regenerate with: python -c "from roughnav.io.problem import keys_markdown; print(keys_markdown())"
     assert keys_markdown() in doc

@@ -19,7 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from roughnav import Terrain
-from roughnav.rasters import (
+from roughnav.terrain.rasters import (
     read_raster,
     write_asc,
     write_geotiff,

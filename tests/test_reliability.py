@@ -26,13 +26,13 @@ import numpy as np
 import pytest
 
 from roughnav import Robot, Terrain
-from roughnav.cli import main
-from roughnav.pathplan import plan_path
-from roughnav.placement import place
-from roughnav.planner import plan
-from roughnav.problem import Problem, ProblemError
-from roughnav.rasters import write_asc, write_npz, write_pgm, write_png_heightmap
-from roughnav.visibility import Landmark
+from roughnav.cli.app import main
+from roughnav.planning.path.search import plan_path
+from roughnav.robot.three_axle.placement import place
+from roughnav.planning.pipeline import plan
+from roughnav.io.problem import Problem, ProblemError
+from roughnav.terrain.rasters import write_asc, write_npz, write_pgm, write_png_heightmap
+from roughnav.sensing.visibility import Landmark
 
 from test_problem import GOOD, _edit, _write_dem
 
@@ -311,7 +311,7 @@ def test_plan_refuses_a_missing_robot() -> None:
 
 
 def test_infinite_i_max_with_dilation_is_refused_up_front() -> None:
-    from roughnav.uncertainty import UncertaintyParams
+    from roughnav.sensing.uncertainty import UncertaintyParams
 
     with pytest.raises(ValueError, match="max"):
         UncertaintyParams(max=math.inf, goal_max=1.0, dilate_cost=True)
@@ -583,9 +583,9 @@ def test_plan_json_is_byte_identical_across_processes(det_problem: Path, tmp_pat
 # ====================================================================== budgets
 
 from roughnav import LatticeParams, NoPathError, UncertaintyParams, cost_map, plan_trajectory, propagate  # noqa: E402
-from roughnav.budget import (MemoryBudgetError, check_memory, estimate_memory,  # noqa: E402
+from roughnav.planning.budget import (MemoryBudgetError, check_memory, estimate_memory,  # noqa: E402
                              estimate_problem_memory)
-from roughnav.costmap import CostParams, dilate_cost  # noqa: E402
+from roughnav.cost.costmap import CostParams, dilate_cost  # noqa: E402
 
 
 @pytest.mark.parametrize("budget", [1, 10, 100, 1000])

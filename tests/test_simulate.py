@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from scipy import stats
 
 from roughnav import Landmark, Robot, SensorParams, Terrain, UncertaintyParams, plan
-from roughnav.simulate import (
+from roughnav.sim.simulate import (
     Outcome,
     SimParams,
     blind_uncertainty,
@@ -180,8 +180,8 @@ def test_bad_arguments_raise(mast_plan):
 def test_simulate_command_writes_json_and_figures(mast_plan, tmp_path, capsys):
     import json
 
-    from roughnav.problem import Problem
-    from roughnav.simulate_cli import simulate_command
+    from roughnav.io.problem import Problem
+    from roughnav.cli.simulate import simulate_command
 
     p = mast_plan
     problem = Problem(terrain=p.terrain, robot=p.robot, landmarks=p.landmarks, q_start=p.q_start, q_goal=p.q_goal,

@@ -12,18 +12,18 @@ from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
 
 from roughnav import Terrain
-from roughnav.builtin import two_landmarks
-from roughnav.costmap import CostParams, cost_map
+from roughnav.io.builtin import two_landmarks
+from roughnav.cost.costmap import CostParams, cost_map
 from roughnav.errors import NoPathError
-from roughnav.lattice import LatticeParams, arc_sample_count, arc_samples, wrap_angle
-from roughnav.pathplan import Path, Portion
-from roughnav.placement import place
-from roughnav.planner import plan
-from roughnav.robot import Robot
-from roughnav.synthetic import synthetic_terrain
-from roughnav.trajplan import evaluate_trajectory, plan_trajectory, planning_area
-from roughnav.uncertainty import UncertaintyParams
-from roughnav.visibility import Landmark, SensorParams, line_of_sight
+from roughnav.planning.trajectory.lattice import LatticeParams, arc_sample_count, arc_samples, wrap_angle
+from roughnav.planning.path.search import Path, Portion
+from roughnav.robot.three_axle.placement import place
+from roughnav.planning.pipeline import plan
+from roughnav.robot.three_axle.robot import Robot
+from roughnav.terrain.synthetic import synthetic_terrain
+from roughnav.planning.trajectory.search import evaluate_trajectory, plan_trajectory, planning_area
+from roughnav.sensing.uncertainty import UncertaintyParams
+from roughnav.sensing.visibility import Landmark, SensorParams, line_of_sight
 
 ROBOT = Robot()
 LATTICE = LatticeParams()

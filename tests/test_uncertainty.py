@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from roughnav.uncertainty import UncertaintyParams, drift, localization_factor, localize
+from roughnav.sensing.uncertainty import UncertaintyParams, drift, localization_factor, localize
 
 
 def test_params_defaults_and_validation():

@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from roughnav import Hill, Terrain, synthetic_terrain
-from roughnav.visibility import (
+from roughnav.sensing.visibility import (
     Landmark,
     SensorParams,
     distance_stack,
@@ -340,7 +340,7 @@ def test_regions_and_distance_stack():
 
 # ---------------------------------------------------------------------- the real cost map
 def test_region_on_fitted_planes():
-    costmap = pytest.importorskip("roughnav.costmap")
+    costmap = pytest.importorskip("roughnav.cost.costmap")
     t = synthetic_terrain((120, 120), 0.1, seed=4, roughness=0.05, hills=(Hill(6.0, 6.0, 1.0, 2.0),)).terrain
     cm = costmap.cost_map(t, costmap.CostParams(r_cd=0.3))
     sensor = SensorParams(h_s=1.0, d_min=1.0, d_max=5.0)

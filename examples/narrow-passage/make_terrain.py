@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from roughnav import Terrain, fractal_surface
-from roughnav.rasters import write_npz
+from roughnav.terrain.rasters import write_npz
 
 RESOLUTION = 0.1
 SHAPE = (120, 240)  # rows (y), columns (x)

@@ -12,10 +12,10 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.colors import Colormap
 
-from ..pathplan import Path, Wavefront
-from ..terrain import Terrain
-from ..uncertainty import UncertaintyParams
-from .terrain import draw_terrain, terrain_extent
+from roughnav.planning.path.search import Path, Wavefront
+from roughnav.terrain.grid import Terrain
+from roughnav.sensing.uncertainty import UncertaintyParams
+from roughnav.plotting.terrain import draw_terrain, terrain_extent
 
 __all__ = ["draw_wavefront", "draw_path", "plot_wavefronts", "plot_path", "plot_path_uncertainty"]
 

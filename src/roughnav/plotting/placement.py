@@ -9,9 +9,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Circle, Polygon
 
-from ..placement import Placement, Reason
-from ..robot import Robot
-from ..terrain import Terrain
+from roughnav.robot.three_axle.placement import Placement, Reason
+from roughnav.robot.three_axle.robot import Robot
+from roughnav.terrain.grid import Terrain
 
 __all__ = ["plot_placement"]
 

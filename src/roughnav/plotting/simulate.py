@@ -12,7 +12,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.patches import Circle
 
-from .terrain import draw_terrain
+from roughnav.plotting.terrain import draw_terrain
 
 __all__ = ["draw_execution_fan", "plot_execution_fans", "draw_error_growth", "plot_error_growth"]
 

@@ -17,8 +17,8 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.patches import Patch
 from numpy.typing import ArrayLike, NDArray
 
-from ..costmap import CostMap
-from ..terrain import Terrain
+from roughnav.cost.costmap import CostMap
+from roughnav.terrain.grid import Terrain
 
 __all__ = ["hillshade", "terrain_extent", "draw_terrain", "plot_terrain", "plot_cost_map"]
 

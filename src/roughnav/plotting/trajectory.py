@@ -11,10 +11,10 @@ from matplotlib.axes import Axes
 from matplotlib.collections import PolyCollection
 from matplotlib.lines import Line2D
 
-from ..terrain import Terrain
-from ..trajplan import Trajectory
-from .terrain import draw_terrain, terrain_extent
-from .visibility import REGION_COLOURS, draw_visibility
+from roughnav.terrain.grid import Terrain
+from roughnav.planning.trajectory.search import Trajectory
+from roughnav.plotting.terrain import draw_terrain, terrain_extent
+from roughnav.plotting.visibility import REGION_COLOURS, draw_visibility
 
 __all__ = ["draw_planning_areas", "draw_trajectory", "plot_planning_areas", "plot_trajectory", "plot_fig9"]
 

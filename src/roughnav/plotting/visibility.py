@@ -15,9 +15,9 @@ from matplotlib import colors
 from matplotlib.axes import Axes
 from matplotlib.patches import Patch
 
-from ..terrain import Terrain
-from ..visibility import VisibilityRegion
-from .terrain import draw_terrain, terrain_extent
+from roughnav.terrain.grid import Terrain
+from roughnav.sensing.visibility import VisibilityRegion
+from roughnav.plotting.terrain import draw_terrain, terrain_extent
 
 __all__ = ["draw_visibility", "plot_visibility", "plot_visibility_regions"]
 

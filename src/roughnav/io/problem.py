@@ -51,12 +51,12 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from .costmap import CostParams
-from .lattice import LatticeParams
-from .robot import Robot
-from .terrain import Terrain
-from .uncertainty import UncertaintyParams
-from .visibility import Landmark, SensorParams
+from roughnav.cost.costmap import CostParams
+from roughnav.planning.trajectory.lattice import LatticeParams
+from roughnav.robot.three_axle.robot import Robot
+from roughnav.terrain.grid import Terrain
+from roughnav.sensing.uncertainty import UncertaintyParams
+from roughnav.sensing.visibility import Landmark, SensorParams
 
 __all__ = [
     "ProblemError",
@@ -408,13 +408,13 @@ class TerrainSpec:
 
 
 def _builtin_two_landmarks() -> Terrain:
-    from .builtin import two_landmarks
+    from roughnav.io.builtin import two_landmarks
 
     return two_landmarks().terrain
 
 
 def _builtin_jacksboro() -> Terrain:
-    from .realdata import jacksboro
+    from roughnav.terrain.realdata import jacksboro
 
     return jacksboro().terrain
 
@@ -906,7 +906,7 @@ class _Reader:
         return terrain, spec
 
     def read_terrain(self, p: FsPath, res: float | None, z_scale: float, t: Mapping[str, Any]) -> Terrain:
-        from .rasters import read_raster
+        from roughnav.terrain.rasters import read_raster
 
         try:
             terrain = read_raster(p, z_scale=z_scale)

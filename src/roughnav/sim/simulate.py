@@ -80,12 +80,12 @@ from typing import Any, Callable, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _simkernel as K
-from .lattice import arc_samples
-from .terrain import Terrain
-from .trajplan import Trajectory
-from .uncertainty import UncertaintyParams
-from .visibility import Landmark, SensorParams, line_of_sight, visibility_region
+from roughnav.sim import kernel as K
+from roughnav.planning.trajectory.lattice import arc_samples
+from roughnav.terrain.grid import Terrain
+from roughnav.planning.trajectory.search import Trajectory
+from roughnav.sensing.uncertainty import UncertaintyParams
+from roughnav.sensing.visibility import Landmark, SensorParams, line_of_sight, visibility_region
 
 __all__ = [
     "SimParams",
@@ -683,7 +683,7 @@ def scenario(plan: Any, params: SimParams = SimParams(), *, landmarks: Sequence[
 
 # ---------------------------------------------------------------------- one run
 def _run(sc: Scenario, index: int, seed_seq: np.random.SeedSequence) -> RunResult:
-    from .placement import place
+    from roughnav.robot.three_axle.placement import place
 
     p = sc.params
     rng = np.random.default_rng(seed_seq)
@@ -771,7 +771,7 @@ def simulate_run(plan_or_scenario: Any, seed: int | np.random.SeedSequence = 0, 
 
     Examples
     --------
-    >>> from roughnav.builtin import two_landmarks  # doctest: +SKIP
+    >>> from roughnav.io.builtin import two_landmarks  # doctest: +SKIP
     >>> from roughnav import plan, Robot  # doctest: +SKIP
     >>> ex = two_landmarks()  # doctest: +SKIP
     >>> p = plan(ex.terrain, Robot(), ex.landmarks, ex.start, ex.goal, sensor=ex.sensor,
@@ -951,7 +951,7 @@ def compare(terrain: Terrain, robot: Any, landmarks: Sequence[Landmark], q_start
     NoPathError
         When either plan fails.
     """
-    from .planner import plan
+    from roughnav.planning.pipeline import plan
 
     kw = dict(plan_kwargs or {})
     unc = kw.get("uncertainty", UncertaintyParams())

@@ -54,7 +54,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from .terrain import Terrain
+from roughnav.terrain.grid import Terrain
 
 __all__ = [
     "read_raster",

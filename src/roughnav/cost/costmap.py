@@ -52,7 +52,7 @@ import scipy.fft
 from numba import njit, prange
 from numpy.typing import ArrayLike, NDArray
 
-from .terrain import Terrain
+from roughnav.terrain.grid import Terrain
 
 __all__ = ["CostParams", "CostMap", "cost_map", "DilatedCost", "dilate_cost", "disc_offsets"]
 

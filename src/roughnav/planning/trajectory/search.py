@@ -74,10 +74,10 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import NoPathError
-from .lattice import Controls, LatticeParams, arc_sample_count, arc_samples, control_set, heading_bin, wrap_angle
-from .terrain import Terrain
-from .visibility import Landmark, SensorParams, line_of_sight
+from roughnav.errors import NoPathError
+from roughnav.planning.trajectory.lattice import Controls, LatticeParams, arc_sample_count, arc_samples, control_set, heading_bin, wrap_angle
+from roughnav.terrain.grid import Terrain
+from roughnav.sensing.visibility import Landmark, SensorParams, line_of_sight
 
 __all__ = [
     "PlanningArea",
@@ -437,7 +437,7 @@ def _relax(keys, g, h, ok, parent, ctrl, x, y, th, hidden, sees,
 
 # ---------------------------------------------------------------------- robot / placement glue
 def _placement_module() -> Any:
-    from . import placement
+    from roughnav.robot.three_axle import placement
 
     return placement
 

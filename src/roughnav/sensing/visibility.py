@@ -76,10 +76,10 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from .terrain import Terrain
+from roughnav.terrain.grid import Terrain
 
 if TYPE_CHECKING:  # any object with the two layers will do (tests pass stand-ins)
-    from .costmap import CostMap
+    from roughnav.cost.costmap import CostMap
 
 __all__ = [
     "Landmark",

@@ -281,7 +281,7 @@ def _trajectory_dict(tr: Any) -> dict[str, Any]:
 
 
 def _header(problem: Any) -> dict[str, Any]:
-    from . import __version__
+    from roughnav import __version__
 
     return {
         "schema": SCHEMA,

@@ -84,7 +84,7 @@ def _figure(out: FsPath, name: str, written: list[str], draw: Callable[[FsPath],
 
 def _plotting() -> Any:
     """The plotting package (imported late: it loads matplotlib)."""
-    from . import plotting
+    from roughnav import plotting
 
     return plotting
 
@@ -94,9 +94,9 @@ def _plotting() -> Any:
 
 def _demo_problem() -> tuple[Any, Any]:
     """The built-in example as a :class:`~roughnav.problem.Problem` (same as examples/two-landmarks)."""
-    from .builtin import two_landmarks
-    from .problem import PlannerSettings, Problem, TerrainSpec
-    from .robot import Robot
+    from roughnav.io.builtin import two_landmarks
+    from roughnav.io.problem import PlannerSettings, Problem, TerrainSpec
+    from roughnav.robot.three_axle.robot import Robot
 
     ex = two_landmarks()
     problem = Problem(ex.terrain, getattr(ex, "robot", None) or Robot(), ex.landmarks, ex.start, ex.goal,
@@ -109,9 +109,9 @@ def _demo_problem() -> tuple[Any, Any]:
 def _cmd_demo(args: argparse.Namespace, progress: _Progress) -> int:
     import numpy as np
 
-    from . import io as rio
-    from .errors import NoPathError
-    from .pathplan import plan_path
+    from roughnav.io import outputs as rio
+    from roughnav.errors import NoPathError
+    from roughnav.planning.path.search import plan_path
 
     out = FsPath(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -131,8 +131,8 @@ def _cmd_demo(args: argparse.Namespace, progress: _Progress) -> int:
     if result is not None:
         cmap, regions, path, aware = result.costmap, result.regions, result.path, result.wavefront
     else:  # the trajectory failed (or worse): keep the path-planning figures
-        from .costmap import cost_map
-        from .visibility import visibility_regions
+        from roughnav.cost.costmap import cost_map
+        from roughnav.sensing.visibility import visibility_regions
 
         cmap = cost_map(terrain, problem.cost)
         regions = tuple(visibility_regions(terrain, cmap, problem.landmarks, problem.sensor))
@@ -209,8 +209,8 @@ def _cmd_demo(args: argparse.Namespace, progress: _Progress) -> int:
 
 def _aware_wavefront(terrain: Any, cmap: Any, regions: Any, ex: Any) -> Any:
     """The landmark-aware wavefront of the built-in example (for paper Fig. 6-c)."""
-    from .pathplan import propagate
-    from .visibility import distance_stack
+    from roughnav.planning.path.search import propagate
+    from roughnav.sensing.visibility import distance_stack
 
     cells = [terrain.nearest_cell(q[0], q[1]) for q in (ex.start, ex.goal)]
     return propagate(cmap.cost, terrain.resolution, cells[0], cells[1], distances=distance_stack(regions),
@@ -224,7 +224,7 @@ def _aware_wavefront(terrain: Any, cmap: Any, regions: Any, ex: Any) -> Any:
 def _load_problem(path: str, mode: str | None = None) -> Any:
     import dataclasses
 
-    from .problem import Problem
+    from roughnav.io.problem import Problem
 
     problem = Problem.load(path)
     if mode is not None:
@@ -233,7 +233,7 @@ def _load_problem(path: str, mode: str | None = None) -> Any:
 
 
 def _run_plan(problem: Any) -> Any:
-    from .planner import plan
+    from roughnav.planning.pipeline import plan
 
     return plan(problem.terrain, problem.robot, problem.landmarks, problem.q_start, problem.q_goal,
                 cost=problem.cost, sensor=problem.sensor, uncertainty=problem.uncertainty, lattice=problem.lattice,
@@ -256,10 +256,10 @@ def _no_path_text(exc: Any) -> str:
 
 
 def _cmd_plan(args: argparse.Namespace, progress: _Progress) -> int:
-    from . import io as rio
-    from .errors import NoPathError
+    from roughnav.io import outputs as rio
+    from roughnav.errors import NoPathError
 
-    from .budget import check_memory, estimate_problem_memory
+    from roughnav.planning.budget import check_memory, estimate_problem_memory
 
     progress.stage(f"reading {args.problem}")
     problem = _load_problem(args.problem, args.mode)
@@ -346,8 +346,8 @@ def _plan_figures(out: FsPath, problem: Any, cmap: Any, regions: Any, path: Any,
 def _cmd_check(args: argparse.Namespace, progress: _Progress) -> int:
     import numpy as np
 
-    from .costmap import cost_map
-    from .placement import Reason, place
+    from roughnav.cost.costmap import cost_map
+    from roughnav.robot.three_axle.placement import Reason, place
 
     problem = _load_problem(args.problem)
     t = problem.terrain
@@ -364,7 +364,7 @@ def _cmd_check(args: argparse.Namespace, progress: _Progress) -> int:
         lines.append(f"landmark     {lm.name!r} at ({x:g}, {y:g}, {z:.2f}) m: on the map")
     if not problem.landmarks:
         lines.append("landmarks    none (dead reckoning only)")
-    from .budget import estimate_problem_memory, memory_limit_mb
+    from roughnav.planning.budget import estimate_problem_memory, memory_limit_mb
 
     est = estimate_problem_memory(problem)
     limit = memory_limit_mb()
@@ -402,7 +402,7 @@ def _cmd_check(args: argparse.Namespace, progress: _Progress) -> int:
 
 
 def _cmd_figures(args: argparse.Namespace, progress: _Progress) -> int:
-    from . import io as rio
+    from roughnav.io import outputs as rio
 
     out = FsPath(args.dir)
     doc = rio.read_plan(out)
@@ -449,10 +449,10 @@ def _rebuild(doc: dict[str, Any], out: FsPath, progress: _Progress) -> tuple[Any
 
     import numpy as np
 
-    from .costmap import cost_map
-    from .pathplan import Path, Portion
-    from .problem import Problem, ProblemError
-    from .visibility import visibility_regions
+    from roughnav.cost.costmap import cost_map
+    from roughnav.planning.path.search import Path, Portion
+    from roughnav.io.problem import Problem, ProblemError
+    from roughnav.sensing.visibility import visibility_regions
 
     d = copy.deepcopy(doc["problem"])
     info = doc["terrain"]
@@ -483,8 +483,8 @@ def _rebuild(doc: dict[str, Any], out: FsPath, progress: _Progress) -> tuple[Any
     trajectory = None
     td = doc.get("trajectory")
     if td:
-        from .placement import place
-        from .trajplan import PortionStats, Trajectory
+        from roughnav.robot.three_axle.placement import place
+        from roughnav.planning.trajectory.search import PortionStats, Trajectory
 
         g = lambda key, src=td: np.array([np.nan if v is None else v for v in src[key]], dtype=np.float64)  # noqa: E731
         arcs = td["arcs"]
@@ -534,7 +534,7 @@ _SIMULATE_EPILOG = """example:
 
 
 def _cmd_simulate(args: argparse.Namespace, progress: _Progress) -> int:
-    from .simulate_cli import simulate_command
+    from roughnav.cli.simulate import simulate_command
 
     if args.runs < 1:
         raise ValueError(f"--runs must be a positive number of runs, got {args.runs}")
@@ -563,7 +563,7 @@ def _parser() -> argparse.ArgumentParser:
                 "  roughnav simulate examples/two-landmarks/problem.toml --runs 200\n\n"
                 "exit codes: 0 planned, 1 no path, 2 bad input, 3 internal error, 130 interrupted"),
     )
-    from . import __version__
+    from roughnav import __version__
 
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress messages on stderr")
@@ -661,7 +661,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _report(exc: BaseException, debug: bool) -> int:
     """Print one line for ``exc`` on stderr (and the traceback with ``debug``); return the exit code."""
-    from .errors import NoPathError
+    from roughnav.errors import NoPathError
 
     if debug:
         traceback.print_exception(exc, file=sys.stderr)

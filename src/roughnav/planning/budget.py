@@ -205,7 +205,7 @@ def estimate_plan_memory(terrain: Any, landmarks: Any, uncertainty: Any, lattice
     -------
     MemoryEstimate
     """
-    from .lattice import control_set
+    from roughnav.planning.trajectory.lattice import control_set
 
     try:
         n_controls = len(control_set(lattice, terrain.resolution, 1.0))

@@ -60,11 +60,11 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import NoPathError
-from .uncertainty import UncertaintyParams, _drift_nb, _localize_nb, localization_factor
+from roughnav.errors import NoPathError
+from roughnav.sensing.uncertainty import UncertaintyParams, _drift_nb, _localize_nb, localization_factor
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .terrain import Terrain
+    from roughnav.terrain.grid import Terrain
 
 __all__ = [
     "Path",
@@ -816,7 +816,7 @@ def _dilation(cost: NDArray[np.float64], resolution: float, uncertainty: Uncerta
     if not uncertainty.dilate_cost:
         return np.array([np.inf]), np.ascontiguousarray(cost, dtype=np.float64).reshape(-1)
     if dilated is None:
-        from .costmap import dilate_cost  # the dilated cost is the cost map's business
+        from roughnav.cost.costmap import dilate_cost  # the dilated cost is the cost map's business
 
         if not math.isfinite(uncertainty.max):
             raise ValueError("a dilated cost needs a finite UncertaintyParams.max (or dilate_cost=False)")
@@ -1315,8 +1315,8 @@ def plan_wavefront(
     ValueError
         If the start or the goal is outside the map or on a forbidden cell.
     """
-    from .costmap import CostParams, cost_map
-    from .visibility import SensorParams, distance_stack, visibility_regions
+    from roughnav.cost.costmap import CostParams, cost_map
+    from roughnav.sensing.visibility import SensorParams, distance_stack, visibility_regions
 
     sensor = SensorParams() if sensor is None else sensor
     if costmap is None:

@@ -15,14 +15,14 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .costmap import CostMap, CostParams, cost_map
-from .errors import NoPathError
-from .lattice import LatticeParams
-from .pathplan import Path, Wavefront, no_path_error, propagate
-from .terrain import Terrain
-from .trajplan import Trajectory, plan_trajectory
-from .uncertainty import UncertaintyParams
-from .visibility import Landmark, SensorParams, VisibilityRegion, distance_stack, visibility_regions
+from roughnav.cost.costmap import CostMap, CostParams, cost_map
+from roughnav.errors import NoPathError
+from roughnav.planning.trajectory.lattice import LatticeParams
+from roughnav.planning.path.search import Path, Wavefront, no_path_error, propagate
+from roughnav.terrain.grid import Terrain
+from roughnav.planning.trajectory.search import Trajectory, plan_trajectory
+from roughnav.sensing.uncertainty import UncertaintyParams
+from roughnav.sensing.visibility import Landmark, SensorParams, VisibilityRegion, distance_stack, visibility_regions
 
 __all__ = ["Plan", "plan"]
 
@@ -165,16 +165,16 @@ def plan(
 
     The built-in example of paper §5:
 
-    >>> from roughnav.builtin import two_landmarks
+    >>> from roughnav.io.builtin import two_landmarks
     >>> ex = two_landmarks()
     >>> p = plan(ex.terrain, Robot(), ex.landmarks, ex.start, ex.goal, cost=ex.cost, sensor=ex.sensor,
     ...          uncertainty=ex.uncertainty)
     >>> sorted(str(n) for n in set(p.trajectory.landmark) - {""})
     ['east peak', 'west peak']
     """
-    from .budget import check_memory, estimate_plan_memory
-    from .placement import Reason, place
-    from .robot import Robot
+    from roughnav.planning.budget import check_memory, estimate_plan_memory
+    from roughnav.robot.three_axle.placement import Reason, place
+    from roughnav.robot.three_axle.robot import Robot
 
     if not isinstance(robot, Robot):
         raise TypeError(f"robot must be a roughnav.Robot, got {type(robot).__name__}")

@@ -351,7 +351,7 @@ class Terrain:
             Naming the file, when it cannot be read, has no or a
             contradictory resolution, non-square cells or non-2-D data.
         """
-        from .rasters import read_raster
+        from roughnav.terrain.rasters import read_raster
 
         return read_raster(path, resolution=resolution, z_scale=z_scale)
 
@@ -363,7 +363,7 @@ class Terrain:
         path : path-like
             Destination file; written atomically.
         """
-        from .rasters import write_npz
+        from roughnav.terrain.rasters import write_npz
 
         write_npz(self, path)
 

@@ -73,8 +73,8 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .robot import Robot
-from .terrain import Terrain
+from roughnav.robot.three_axle.robot import Robot
+from roughnav.terrain.grid import Terrain
 
 __all__ = ["Reason", "PlacementParams", "Placement", "place", "Bounds", "placement_bounds", "is_valid"]
 

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .terrain import Terrain
+from roughnav.terrain.grid import Terrain
 
 __all__ = ["RealTerrain", "JACKSBORO_SCALE", "JACKSBORO_CROP", "jacksboro", "jacksboro_source"]
 

@@ -15,11 +15,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .costmap import CostParams
-from .synthetic import Hill, Rock, Step, synthetic_terrain
-from .terrain import Terrain
-from .uncertainty import UncertaintyParams
-from .visibility import Landmark, SensorParams
+from roughnav.cost.costmap import CostParams
+from roughnav.terrain.synthetic import Hill, Rock, Step, synthetic_terrain
+from roughnav.terrain.grid import Terrain
+from roughnav.sensing.uncertainty import UncertaintyParams
+from roughnav.sensing.visibility import Landmark, SensorParams
 
 __all__ = ["BuiltinExample", "BUILTIN_NAMES", "builtin", "two_landmarks"]
 

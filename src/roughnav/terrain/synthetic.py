@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from .terrain import Terrain
+from roughnav.terrain.grid import Terrain
 
 __all__ = ["Hill", "Rock", "Step", "SyntheticTerrain", "fractal_surface", "synthetic_terrain"]
 

@@ -15,7 +15,7 @@ from os import PathLike
 from pathlib import Path as FsPath
 from typing import Any, Callable
 
-from .simulate import Comparison, SimParams, compare
+from roughnav.sim.simulate import Comparison, SimParams, compare
 
 __all__ = ["simulate_command", "simulate_problem"]
 
@@ -73,7 +73,7 @@ def simulate_command(problem: Any, runs: int, out_dir: str | PathLike[str], seed
         Exit code: 0 (both plans simulated). A failed plan raises
         :class:`~roughnav.errors.NoPathError` (the CLI maps it to exit 1).
     """
-    from . import io as rio
+    from roughnav.io import outputs as rio
 
     out = FsPath(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -88,7 +88,7 @@ def simulate_command(problem: Any, runs: int, out_dir: str | PathLike[str], seed
     rio.write_json(out / "simulate.json", doc)
     written = ["simulate.json"]
     if figures:
-        from .plotting.simulate import plot_error_growth, plot_execution_fans
+        from roughnav.plotting.simulate import plot_error_growth, plot_execution_fans
 
         pairs = [("landmark-aware", cmp.aware), ("landmark-blind", cmp.blind)]
         plot_execution_fans(pairs, out / "simulate_fans.png")

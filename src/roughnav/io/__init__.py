@@ -1,0 +1,1 @@
+"""Input and output: problem files, built-in examples, plan outputs and reading them back."""
