@@ -29,6 +29,7 @@ def interleaved(cases: dict[str, Callable[[], object]], repeats: int = 5, warmup
 
 def table(title: str, rows: list[dict[str, object]], columns: list[str]) -> str:
     """A plain-text (Markdown) table of ``rows`` with the given columns."""
+
     def fmt(v: object) -> str:
         if isinstance(v, float):
             return f"{v:.4g}"
@@ -44,4 +45,6 @@ def machine() -> str:
     """One line naming the machine, for the README's tables."""
     import os
 
-    return f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, {time.strftime('%Y-%m-%d')}"
+    return (
+        f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, {time.strftime('%Y-%m-%d')}"
+    )

@@ -17,9 +17,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _timing import interleaved, table  # noqa: E402
-
-from roughnav import CostParams, cost_map, dilate_cost, synthetic_terrain  # noqa: E402
+from _timing import interleaved, table
+from roughnav import CostParams, cost_map, dilate_cost, synthetic_terrain
 
 
 def _terrain(n: int):

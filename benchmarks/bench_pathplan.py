@@ -41,13 +41,12 @@ from pathlib import Path as FsPath
 import numpy as np
 
 sys.path.insert(0, str(FsPath(__file__).parent))
-from _timing import interleaved, machine, table  # noqa: E402
-
-from roughnav.cost.costmap import CostParams, cost_map  # noqa: E402
-from roughnav.planning.path.search import propagate  # noqa: E402
-from roughnav.terrain.synthetic import Hill, fractal_surface, synthetic_terrain  # noqa: E402
-from roughnav.sensing.uncertainty import UncertaintyParams  # noqa: E402
-from roughnav.sensing.visibility import Landmark, SensorParams, distance_stack, visibility_regions  # noqa: E402
+from _timing import interleaved, machine, table
+from roughnav.cost.costmap import CostParams, cost_map
+from roughnav.planning.path.search import propagate
+from roughnav.sensing.uncertainty import UncertaintyParams
+from roughnav.sensing.visibility import Landmark, SensorParams, distance_stack, visibility_regions
+from roughnav.terrain.synthetic import Hill, fractal_surface, synthetic_terrain
 
 RES = 0.1
 LABELS_PER_CELL = 20  # label budget of the landmark cases (memory: ~40 bytes per label)
@@ -60,7 +59,7 @@ def cost_grid(n: int, seed: int = 0) -> np.ndarray:
     cost = 1.0 + 2.0 * np.minimum(np.abs(a), 2.0)
     cost[b > np.quantile(b, 0.92)] = np.inf
     for r, c in ((0, 0), (n - 1, n - 1)):
-        cost[max(r - 2, 0): r + 3, max(c - 2, 0): c + 3] = 1.0
+        cost[max(r - 2, 0) : r + 3, max(c - 2, 0) : c + 3] = 1.0
     # forbid what the start corner cannot reach, so that every search sees the same graph
     from scipy import ndimage
 
@@ -90,8 +89,9 @@ def rover_problem(n: int, seed: int = 0):
         x = min(max(t * size + off, 2.0), size - 2.0)
         y = min(max(t * size - off, 2.0), size - 2.0)
         hills.append(Hill(x, y, 2.5, 1.5, f"hill {i + 1}"))
-    syn = synthetic_terrain((n, n), RES, seed=seed, roughness=0.05, beta=2.4, hills=tuple(hills),
-                            rocks=int(0.01 * size * size))
+    syn = synthetic_terrain(
+        (n, n), RES, seed=seed, roughness=0.05, beta=2.4, hills=tuple(hills), rocks=int(0.01 * size * size)
+    )
     cm = cost_map(syn.terrain, CostParams())
     landmarks = tuple(Landmark(px, py, z=pz + 0.3, name=name) for name, (px, py, pz) in sorted(syn.peaks.items()))
     sensor = SensorParams(d_max=12.0)
@@ -139,14 +139,15 @@ def _graph(cost: np.ndarray):
         for dc in (-1, 0, 1):
             if dr == 0 and dc == 0:
                 continue
-            a = idx[max(0, -dr): h - max(0, dr), max(0, -dc): w - max(0, dc)].reshape(-1)
-            b = idx[max(0, dr): h + min(0, dr), max(0, dc): w + min(0, dc)].reshape(-1)
+            a = idx[max(0, -dr) : h - max(0, dr), max(0, -dc) : w - max(0, dc)].reshape(-1)
+            b = idx[max(0, dr) : h + min(0, dr), max(0, dc) : w + min(0, dc)].reshape(-1)
             ok = np.isfinite(flat[a]) & np.isfinite(flat[b])
             rows.append(a[ok])
             cols.append(b[ok])
             vals.append(RES * (math.sqrt(2.0) if dr and dc else 1.0) * flat[b[ok]])
-    return scipy.sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                                   shape=(h * w, h * w))
+    return scipy.sparse.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(h * w, h * w)
+    )
 
 
 def main(quick: bool = False) -> str:
@@ -169,11 +170,17 @@ def main(quick: bool = False) -> str:
         }
         t = interleaved(cases, repeats=repeats, warmup=1 if n <= 1024 else 0)
         wf = propagate(cost, RES, (0, 0), goal, uncertainty=free)
-        rows_free.append({
-            "cells": f"{n}²", "roughnav [s]": t["roughnav"], "MCP_Geometric [s]": t["MCP_Geometric"],
-            "dijkstra [s]": t["dijkstra"], "dijkstra+graph [s]": t["dijkstra+graph"],
-            "roughnav / MCP": t["roughnav"] / t["MCP_Geometric"], "expanded": wf.expanded,
-        })
+        rows_free.append(
+            {
+                "cells": f"{n}²",
+                "roughnav [s]": t["roughnav"],
+                "MCP_Geometric [s]": t["MCP_Geometric"],
+                "dijkstra [s]": t["dijkstra"],
+                "dijkstra+graph [s]": t["dijkstra+graph"],
+                "roughnav / MCP": t["roughnav"] / t["MCP_Geometric"],
+                "expanded": wf.expanded,
+            }
+        )
         t_ours.append(t["roughnav"])
         del g
 
@@ -189,6 +196,7 @@ def main(quick: bool = False) -> str:
             def case(name: str, mode: str, heuristic: bool):
                 def run():
                     res[name] = propagate(lm_cost, RES, start, goal, mode=mode, heuristic=heuristic, **kw)
+
                 return run
 
             lm_cases = {
@@ -217,13 +225,26 @@ def main(quick: bool = False) -> str:
     slope_exact = float(np.polyfit(np.log(cells), np.log(t_exact), 1)[0])
     out = [
         f"Machine: {machine()}\n",
-        table("Path planning: landmark-free full propagation (goal in the far corner)", rows_free,
-              ["cells", "roughnav [s]", "MCP_Geometric [s]", "dijkstra [s]", "dijkstra+graph [s]",
-               "roughnav / MCP", "expanded"]),
-        table("Path planning: 5 landmarks on a rover's cost map (no dilation, search only)", rows_lm,
-              ["cells", "params", "MCP_Geometric [s]"] + [f"{k} {c}" for k in ("exact", "paper", "exact+A*")
-                                                          for c in ("[s]", "/ MCP", "labels", "result")]
-              + ["Π/Π_free"]),
+        table(
+            "Path planning: landmark-free full propagation (goal in the far corner)",
+            rows_free,
+            [
+                "cells",
+                "roughnav [s]",
+                "MCP_Geometric [s]",
+                "dijkstra [s]",
+                "dijkstra+graph [s]",
+                "roughnav / MCP",
+                "expanded",
+            ],
+        ),
+        table(
+            "Path planning: 5 landmarks on a rover's cost map (no dilation, search only)",
+            rows_lm,
+            ["cells", "params", "MCP_Geometric [s]"]
+            + [f"{k} {c}" for k in ("exact", "paper", "exact+A*") for c in ("[s]", "/ MCP", "labels", "result")]
+            + ["Π/Π_free"],
+        ),
         f"Log-log slope of time against cells: landmark-free {slope:.3f}, exact with 5 landmarks (rover) {slope_exact:.3f}\n",
     ]
     return "\n".join(out)

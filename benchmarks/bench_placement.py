@@ -22,9 +22,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 sys.path.insert(0, str(Path(__file__).parent.parent / "tests"))
-from _timing import interleaved, table  # noqa: E402
-
-from roughnav import Robot, is_valid, place, placement_bounds, synthetic_terrain  # noqa: E402
+from _timing import interleaved, table
+from roughnav import Robot, is_valid, place, placement_bounds, synthetic_terrain
 
 
 def _terrain():
@@ -39,8 +38,7 @@ def _terrain():
 def _configs(terrain, n: int, seed: int = 0):
     rng = np.random.default_rng(seed)
     xmin, xmax, ymin, ymax = terrain.extent
-    return (rng.uniform(xmin + 1, xmax - 1, n), rng.uniform(ymin + 1, ymax - 1, n),
-            rng.uniform(-math.pi, math.pi, n))
+    return (rng.uniform(xmin + 1, xmax - 1, n), rng.uniform(ymin + 1, ymax - 1, n), rng.uniform(-math.pi, math.pi, n))
 
 
 def main(quick: bool = False) -> str:
@@ -66,21 +64,43 @@ def main(quick: bool = False) -> str:
         med = interleaved(cases, repeats=repeats if n < 10**6 else 2)
         cpu_share = (time.process_time() - cpu0) / max(time.perf_counter() - wall0, 1e-9)
         for name, sec in med.items():
-            rows.append({"configurations": n, "call": name, "median [s]": sec, "placements/s": n / sec,
-                         "CPU cores used": cpu_share})
+            rows.append(
+                {
+                    "configurations": n,
+                    "call": name,
+                    "median [s]": sec,
+                    "placements/s": n / sec,
+                    "CPU cores used": cpu_share,
+                }
+            )
             per_config[name] = sec / n
-    out = [table(f"Placement throughput ({label}, one call per batch, {numba.get_num_threads()} numba threads; "
-                 f"CPU cores used: process CPU time over wall time, below the thread count when the host is busy)", rows,
-                 ["configurations", "call", "median [s]", "placements/s", "CPU cores used"])]
+    out = [
+        table(
+            f"Placement throughput ({label}, one call per batch, {numba.get_num_threads()} numba threads; "
+            f"CPU cores used: process CPU time over wall time, below the thread count when the host is busy)",
+            rows,
+            ["configurations", "call", "median [s]", "placements/s", "CPU cores used"],
+        )
+    ]
 
     x, y, t = _configs(terrain, 100_000, seed=1)
     b = placement_bounds(robot, terrain, x, y, t)
     p = place(robot, terrain, x, y, t)
-    out.append(table("Bounds pre-check on 10^5 random configurations", [{
-        "decided by bounds": float(b.decided.mean()), "certified valid": float(b.certain_valid.mean()),
-        "certified invalid": float(b.certain_invalid.mean()), "valid (place)": float(p.valid.mean()),
-        "wrong verdicts": int(np.sum(b.certain_valid & ~p.valid) + np.sum(b.certain_invalid & p.valid)),
-    }], ["decided by bounds", "certified valid", "certified invalid", "valid (place)", "wrong verdicts"]))
+    out.append(
+        table(
+            "Bounds pre-check on 10^5 random configurations",
+            [
+                {
+                    "decided by bounds": float(b.decided.mean()),
+                    "certified valid": float(b.certain_valid.mean()),
+                    "certified invalid": float(b.certain_invalid.mean()),
+                    "valid (place)": float(p.valid.mean()),
+                    "wrong verdicts": int(np.sum(b.certain_valid & ~p.valid) + np.sum(b.certain_invalid & p.valid)),
+                }
+            ],
+            ["decided by bounds", "certified valid", "certified invalid", "valid (place)", "wrong verdicts"],
+        )
+    )
 
     try:
         from mujoco_chassis import build, settle
@@ -97,15 +117,24 @@ def main(quick: bool = False) -> str:
     s = settle(ch, x[i], y[i], t[i])
     mj = time.perf_counter() - t0
     pi = place(robot, terrain, s.x, s.y, s.yaw)
-    mrows = [{"call": name, "per configuration [s]": sec, "MuJoCo settle / this": mj / sec}
-             for name, sec in per_config.items()]
-    mrows.insert(0, {"call": "MuJoCo settle (2 s simulated, 1000 steps)", "per configuration [s]": mj,
-                     "MuJoCo settle / this": 1.0})
-    out.append(table(f"Per configuration, largest batch vs one MuJoCo settle "
-                     f"(settled |dz| = {abs(s.z - float(pi.z)):.3f} m, |d roll| = "
-                     f"{math.degrees(abs(s.roll - float(pi.roll))):.2f} deg, |d pitch| = "
-                     f"{math.degrees(abs(s.pitch - float(pi.pitch))):.2f} deg)",
-                     mrows, ["call", "per configuration [s]", "MuJoCo settle / this"]))
+    mrows = [
+        {"call": name, "per configuration [s]": sec, "MuJoCo settle / this": mj / sec}
+        for name, sec in per_config.items()
+    ]
+    mrows.insert(
+        0,
+        {"call": "MuJoCo settle (2 s simulated, 1000 steps)", "per configuration [s]": mj, "MuJoCo settle / this": 1.0},
+    )
+    out.append(
+        table(
+            f"Per configuration, largest batch vs one MuJoCo settle "
+            f"(settled |dz| = {abs(s.z - float(pi.z)):.3f} m, |d roll| = "
+            f"{math.degrees(abs(s.roll - float(pi.roll))):.2f} deg, |d pitch| = "
+            f"{math.degrees(abs(s.pitch - float(pi.pitch))):.2f} deg)",
+            mrows,
+            ["call", "per configuration [s]", "MuJoCo settle / this"],
+        )
+    )
     return "\n".join(out)
 
 

@@ -16,11 +16,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _timing import interleaved, table  # noqa: E402
-
-from roughnav import Robot, place, plan, two_landmarks  # noqa: E402
-from roughnav.sim import kernel as K  # noqa: E402
-from roughnav.sim.simulate import monte_carlo, scenario, simulate_run  # noqa: E402
+from _timing import interleaved, table
+from roughnav import Robot, place, plan, two_landmarks
+from roughnav.sim import kernel as K
+from roughnav.sim.simulate import monte_carlo, scenario, simulate_run
 
 
 def _kernel_case(sc, py: bool):
@@ -29,20 +28,47 @@ def _kernel_case(sc, py: bool):
     nl = len(sc.landmarks)
     noise = rng.standard_normal((sc.max_steps, 3 + 2 * nl))
     q = np.array([sc.dense[0, 0], sc.dense[0, 1], sc.dense[0, 2]])
-    P0 = np.diag([0.04 ** 2, 0.04 ** 2, 0.0035 ** 2])
+    P0 = np.diag([0.04**2, 0.04**2, 0.0035**2])
     bias = np.array([0.01, -0.01])
     S = sc.max_steps
-    outs = (np.empty((S, 3)), np.empty((S, 3)), np.empty(S, np.int64), np.empty(S), np.empty(S, np.int64),
-            np.empty(S), np.empty(S))
+    outs = (
+        np.empty((S, 3)),
+        np.empty((S, 3)),
+        np.empty(S, np.int64),
+        np.empty(S),
+        np.empty(S, np.int64),
+        np.empty(S),
+        np.empty(S),
+    )
     t = sc.terrain
     fn = K.run_kernel.py_func if py else K.run_kernel
     kind, starts, stops = sc.legs
 
     def run():
-        return fn(sc.gamma, float(t.origin[0]), float(t.origin[1]), float(t.resolution), sc.vis, sc.normal,
-                  sc.plane_height, sc.landmark_xyz, np.ascontiguousarray(sc.dense[:, 0]),
-                  np.ascontiguousarray(sc.dense[:, 1]), np.ascontiguousarray(sc.dense[:, 2]), sc.mask, kind, starts,
-                  stops, q + 0.02, q.copy(), P0, bias, noise, sc.prm, *outs)
+        return fn(
+            sc.gamma,
+            float(t.origin[0]),
+            float(t.origin[1]),
+            float(t.resolution),
+            sc.vis,
+            sc.normal,
+            sc.plane_height,
+            sc.landmark_xyz,
+            np.ascontiguousarray(sc.dense[:, 0]),
+            np.ascontiguousarray(sc.dense[:, 1]),
+            np.ascontiguousarray(sc.dense[:, 2]),
+            sc.mask,
+            kind,
+            starts,
+            stops,
+            q + 0.02,
+            q.copy(),
+            P0,
+            bias,
+            noise,
+            sc.prm,
+            *outs,
+        )
 
     return run
 
@@ -50,8 +76,9 @@ def _kernel_case(sc, py: bool):
 def main(quick: bool = False) -> str:
     ex = two_landmarks()
     robot = Robot()
-    p = plan(ex.terrain, robot, ex.landmarks, ex.start, ex.goal, cost=ex.cost, sensor=ex.sensor,
-             uncertainty=ex.uncertainty)
+    p = plan(
+        ex.terrain, robot, ex.landmarks, ex.start, ex.goal, cost=ex.cost, sensor=ex.sensor, uncertainty=ex.uncertainty
+    )
     sc = scenario(p)
     r = simulate_run(sc, 0)
     steps = r.true.shape[0]
@@ -59,8 +86,9 @@ def main(quick: bool = False) -> str:
     repeats = 3 if quick else 9
     cases = {
         "step loop (numba)": _kernel_case(sc, py=False),
-        "placement of the run's poses (one place call)": lambda: place(robot, ex.terrain, poses[:, 0], poses[:, 1],
-                                                                         poses[:, 2]),
+        "placement of the run's poses (one place call)": lambda: place(
+            robot, ex.terrain, poses[:, 0], poses[:, 1], poses[:, 2]
+        ),
         "whole run (simulate_run)": lambda: simulate_run(sc, 0),
     }
     med = interleaved(cases, repeats=repeats)
@@ -68,12 +96,24 @@ def main(quick: bool = False) -> str:
     t0 = time.perf_counter()
     py()
     t_py = time.perf_counter() - t0
-    rows = [{"stage": k, "time [ms]": f"{1e3 * v:.2f}", "per step [µs]": f"{1e6 * v / steps:.2f}"}
-            for k, v in med.items()]
-    rows.insert(1, {"stage": "step loop as plain Python (py_func, 1 run)", "time [ms]": f"{1e3 * t_py:.1f}",
-                    "per step [µs]": f"{1e6 * t_py / steps:.1f}"})
-    out = [table(f"One run on the two-landmark plan ({steps} steps, {r.distance:.1f} m, {r.fixes} fixes)", rows,
-                 ["stage", "time [ms]", "per step [µs]"])]
+    rows = [
+        {"stage": k, "time [ms]": f"{1e3 * v:.2f}", "per step [µs]": f"{1e6 * v / steps:.2f}"} for k, v in med.items()
+    ]
+    rows.insert(
+        1,
+        {
+            "stage": "step loop as plain Python (py_func, 1 run)",
+            "time [ms]": f"{1e3 * t_py:.1f}",
+            "per step [µs]": f"{1e6 * t_py / steps:.1f}",
+        },
+    )
+    out = [
+        table(
+            f"One run on the two-landmark plan ({steps} steps, {r.distance:.1f} m, {r.fixes} fixes)",
+            rows,
+            ["stage", "time [ms]", "per step [µs]"],
+        )
+    ]
 
     runs = 20 if quick else 1000
     rows_mc = []
@@ -83,11 +123,23 @@ def main(quick: bool = False) -> str:
         mc = monte_carlo(sc, runs=runs, seed=0, workers=workers)
         dt = time.perf_counter() - t0
         base = dt if base is None else base
-        rows_mc.append({"workers": workers, "runs": runs, "wall [s]": f"{dt:.2f}",
-                        "per run [ms]": f"{1e3 * dt / runs:.1f}", "speed-up": f"{base / dt:.2f}",
-                        "success": f"{100 * mc.summary.success_rate:.1f} %"})
-    out.append(table("Monte Carlo of the landmark-aware plan (pool start-up included)", rows_mc,
-                     ["workers", "runs", "wall [s]", "per run [ms]", "speed-up", "success"]))
+        rows_mc.append(
+            {
+                "workers": workers,
+                "runs": runs,
+                "wall [s]": f"{dt:.2f}",
+                "per run [ms]": f"{1e3 * dt / runs:.1f}",
+                "speed-up": f"{base / dt:.2f}",
+                "success": f"{100 * mc.summary.success_rate:.1f} %",
+            }
+        )
+    out.append(
+        table(
+            "Monte Carlo of the landmark-aware plan (pool start-up included)",
+            rows_mc,
+            ["workers", "runs", "wall [s]", "per run [ms]", "speed-up", "success"],
+        )
+    )
     return "\n\n".join(out)
 
 

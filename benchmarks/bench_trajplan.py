@@ -37,7 +37,7 @@ from pathlib import Path as FsPath
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _timing import interleaved, machine, table  # noqa: E402
+from _timing import interleaved, machine, table
 
 ROOT = FsPath(__file__).resolve().parents[1]
 SEED = 2026
@@ -68,8 +68,17 @@ def _problem():
 def _plan(ex, robot, lattice):
     import roughnav
 
-    return roughnav.plan(ex.terrain, robot, ex.landmarks, ex.start, ex.goal, cost=ex.cost, sensor=ex.sensor,
-                         uncertainty=ex.uncertainty, lattice=lattice)
+    return roughnav.plan(
+        ex.terrain,
+        robot,
+        ex.landmarks,
+        ex.start,
+        ex.goal,
+        cost=ex.cost,
+        sensor=ex.sensor,
+        uncertainty=ex.uncertainty,
+        lattice=lattice,
+    )
 
 
 # ---------------------------------------------------------------------- 1) end to end
@@ -88,17 +97,26 @@ def end_to_end(quick: bool) -> str:
     rows = [{"stage": k, "median [s]": statistics.median(v)} for k, v in stages.items()]
     rows.append({"stage": "plan() wall, warm", "median [s]": statistics.median(walls)})
     # cold: a fresh process, numba cache warm (the warm run above filled it)
-    code = ("import roughnav; ex = roughnav.two_landmarks(); "
-            "roughnav.plan(ex.terrain, roughnav.Robot(), ex.landmarks, ex.start, ex.goal, cost=ex.cost, "
-            "sensor=ex.sensor, uncertainty=ex.uncertainty)")
+    code = (
+        "import roughnav; ex = roughnav.two_landmarks(); "
+        "roughnav.plan(ex.terrain, roughnav.Robot(), ex.landmarks, ex.start, ex.goal, cost=ex.cost, "
+        "sensor=ex.sensor, uncertainty=ex.uncertainty)"
+    )
     py = sys.executable
     cli = os.path.join(os.path.dirname(py), "roughnav")
     colds = {"python -c 'roughnav.plan(...)', cold": [py, "-c", code]}
     problem = ROOT / "examples" / "two-landmarks" / "problem.toml"
     if os.path.exists(cli) and problem.exists():
         out = tempfile.mkdtemp(prefix="roughnav-bench-")
-        colds["roughnav plan two-landmarks --no-figures, cold"] = [cli, "plan", str(problem), "--out", out,
-                                                                    "--no-figures", "--quiet"]
+        colds["roughnav plan two-landmarks --no-figures, cold"] = [
+            cli,
+            "plan",
+            str(problem),
+            "--out",
+            out,
+            "--no-figures",
+            "--quiet",
+        ]
     for name, cmd in colds.items():
         subprocess.run(cmd, check=True, capture_output=True)  # fill the cache for this entry point
         ts = []
@@ -113,12 +131,18 @@ def end_to_end(quick: bool) -> str:
         elif "cold" in r["stage"]:
             r["target [s]"] = 5.0
     tr = p.trajectory
-    rows.append({"stage": f"trajectory: {len(tr)} configurations, {len(tr.portions)} portions, "
-                          f"{sum(s.expansions for s in tr.portions)} expansions, "
-                          f"{sum(s.placements for s in tr.portions)} placements + "
-                          f"{sum(s.validity_checks for s in tr.portions)} validity checks", "median [s]": ""})
-    return table("Built-in example end to end (two_landmarks, 300x300 at 0.1 m)", rows,
-                 ["stage", "median [s]", "target [s]"])
+    rows.append(
+        {
+            "stage": f"trajectory: {len(tr)} configurations, {len(tr.portions)} portions, "
+            f"{sum(s.expansions for s in tr.portions)} expansions, "
+            f"{sum(s.placements for s in tr.portions)} placements + "
+            f"{sum(s.validity_checks for s in tr.portions)} validity checks",
+            "median [s]": "",
+        }
+    )
+    return table(
+        "Built-in example end to end (two_landmarks, 300x300 at 0.1 m)", rows, ["stage", "median [s]", "target [s]"]
+    )
 
 
 # ---------------------------------------------------------------------- 2) precomputed vs on demand
@@ -145,21 +169,33 @@ def precompute_vs_on_demand(quick: bool) -> str:
     TH = np.tile(th, x.size)
     n_cfg = X.size
     searched = sum(s.time for s in tr.portions[: len(areas)])
-    res = interleaved({
-        "precompute is_valid": lambda: roughnav.is_valid(robot, t, X, Y, TH),
-        "on-demand search": lambda: _plan(ex, robot, lattice),
-    }, repeats=1 if quick else 3)
+    res = interleaved(
+        {
+            "precompute is_valid": lambda: roughnav.is_valid(robot, t, X, Y, TH),
+            "on-demand search": lambda: _plan(ex, robot, lattice),
+        },
+        repeats=1 if quick else 3,
+    )
     rows = [
-        {"variant": f"precompute: is_valid on every (cell, bin) of {len(areas)} area(s)", "configurations": n_cfg,
-         "time [s]": res["precompute is_valid"]},
-        {"variant": "on demand: the lattice searches of those portions (inside plan())",
-         "configurations": sum(s.placements + s.validity_checks for s in tr.portions[: len(areas)]),
-         "time [s]": searched},
-        {"variant": "ratio precompute / on demand", "configurations": "",
-         "time [s]": res["precompute is_valid"] / max(searched, 1e-9)},
+        {
+            "variant": f"precompute: is_valid on every (cell, bin) of {len(areas)} area(s)",
+            "configurations": n_cfg,
+            "time [s]": res["precompute is_valid"],
+        },
+        {
+            "variant": "on demand: the lattice searches of those portions (inside plan())",
+            "configurations": sum(s.placements + s.validity_checks for s in tr.portions[: len(areas)]),
+            "time [s]": searched,
+        },
+        {
+            "variant": "ratio precompute / on demand",
+            "configurations": "",
+            "time [s]": res["precompute is_valid"] / max(searched, 1e-9),
+        },
     ]
-    return table("Placements: precomputed over the planning areas vs on demand", rows,
-                 ["variant", "configurations", "time [s]"])
+    return table(
+        "Placements: precomputed over the planning areas vs on demand", rows, ["variant", "configurations", "time [s]"]
+    )
 
 
 # ---------------------------------------------------------------------- 3) OMPL per portion
@@ -173,11 +209,19 @@ def _dense_roughnav(t, tr, sel_arcs):
     import roughnav
 
     r = roughnav.Robot().bounding_radius
-    xs, ys = [tr.x[sel_arcs[0]:sel_arcs[0] + 1]], [tr.y[sel_arcs[0]:sel_arcs[0] + 1]]
+    xs, ys = [tr.x[sel_arcs[0] : sel_arcs[0] + 1]], [tr.y[sel_arcs[0] : sel_arcs[0] + 1]]
     cnt = roughnav.arc_sample_count(tr.length[sel_arcs], tr.turn[sel_arcs], t.resolution, r)
     n = int(cnt.max())
-    ax, ay, _ = roughnav.arc_samples(tr.x[sel_arcs], tr.y[sel_arcs], tr.theta[sel_arcs], tr.curvature[sel_arcs],
-                                     tr.length[sel_arcs], tr.turn[sel_arcs], n, cnt)
+    ax, ay, _ = roughnav.arc_samples(
+        tr.x[sel_arcs],
+        tr.y[sel_arcs],
+        tr.theta[sel_arcs],
+        tr.curvature[sel_arcs],
+        tr.length[sel_arcs],
+        tr.turn[sel_arcs],
+        n,
+        cnt,
+    )
     xs.append(ax.reshape(-1))
     ys.append(ay.reshape(-1))
     return np.concatenate(xs), np.concatenate(ys)
@@ -199,9 +243,13 @@ def _ompl_problem(ob, og, t, area, q0, q1, valid, max_curvature):
     si = ss.getSpaceInformation()
     si.setStateValidityCheckingResolution(0.5 * t.resolution / space.getMaximumExtent())
     s = space.allocState()
-    s.setX(q0[0]); s.setY(q0[1]); s.setYaw(q0[2])  # noqa: E702
+    s.setX(q0[0])
+    s.setY(q0[1])
+    s.setYaw(q0[2])
     g = space.allocState()
-    g.setX(q1[0]); g.setY(q1[1]); g.setYaw(q1[2])  # noqa: E702
+    g.setX(q1[0])
+    g.setY(q1[1])
+    g.setYaw(q1[2])
     ss.setStartAndGoalStates(s, g)
     ss.setPlanner(og.RRTConnect(si))
     return ss
@@ -226,7 +274,9 @@ def ompl_per_portion(quick: bool) -> str:
     t = ex.terrain
     p = _plan(ex, robot, lattice)
     tr = p.trajectory
-    gamma = np.where(np.isfinite(p.costmap.cost), p.costmap.cost, lattice.forbidden_cost).clip(1, lattice.forbidden_cost)
+    gamma = np.where(np.isfinite(p.costmap.cost), p.costmap.cost, lattice.forbidden_cost).clip(
+        1, lattice.forbidden_cost
+    )
     lms = {lm.name: np.asarray(lm.position(t)) for lm in ex.landmarks}
     pmin, pmax, tmin, tmax = _sensor_limits(robot)
     runs = 4 if quick else 20
@@ -260,14 +310,32 @@ def ompl_per_portion(quick: bool) -> str:
                 f, left, up = (float(v @ pl.sensor_axes[i]) for i in range(3))
                 d = math.sqrt(f * f + left * left + up * up)
                 pan, tilt = math.atan2(left, f), math.atan2(up, math.hypot(f, left))
-                if (ex.sensor.d_min <= d <= ex.sensor.d_max and pmin <= pan <= pmax and tmin <= tilt <= tmax
-                        and bool(roughnav.line_of_sight(t, pl.sensor[None], lms[n], margin=ex.sensor.margin)[0])):
+                if (
+                    ex.sensor.d_min <= d <= ex.sensor.d_max
+                    and pmin <= pan <= pmax
+                    and tmin <= tilt <= tmax
+                    and bool(roughnav.line_of_sight(t, pl.sensor[None], lms[n], margin=ex.sensor.margin)[0])
+                ):
                     return True
             return False
 
-        problems.append(dict(k=k, area=area, q0=q0, q1=q1, valid=valid, names=names,
-                             ours_cost=_weighted_length(t, gamma, dx, dy), ours=[], solve=[], total=[], raw=[],
-                             simp=[], ok=0))
+        problems.append(
+            dict(
+                k=k,
+                area=area,
+                q0=q0,
+                q1=q1,
+                valid=valid,
+                names=names,
+                ours_cost=_weighted_length(t, gamma, dx, dy),
+                ours=[],
+                solve=[],
+                total=[],
+                raw=[],
+                simp=[],
+                ok=0,
+            )
+        )
     # interleaved: one roughnav plan, then one OMPL run per portion, repeated
     for _ in range(runs):
         pl = _plan(ex, robot, lattice)
@@ -292,19 +360,41 @@ def ompl_per_portion(quick: bool) -> str:
     rows = []
     for pr in problems:
         ours = med(pr["ours"])
-        rows.append({
-            "portion": pr["k"], "landmarks": ", ".join(pr["names"]) or "-", "area cells": pr["area"].cells,
-            "roughnav [s]": ours, "roughnav ∫Γds [m]": pr["ours_cost"], f"OMPL ok /{runs}": pr["ok"],
-            "OMPL solve [s]": med(pr["solve"]), "OMPL raw ∫Γds [m]": med(pr["raw"]),
-            "OMPL solve+simplify [s]": med(pr["total"]), "OMPL simplified ∫Γds [m]": med(pr["simp"]),
-            "speed-up vs solve": med(pr["solve"]) / max(ours, 1e-9),
-            "speed-up vs solve+simplify": med(pr["total"]) / max(ours, 1e-9),
-        })
-    cols = ["portion", "landmarks", "area cells", "roughnav [s]", "roughnav ∫Γds [m]", f"OMPL ok /{runs}",
-            "OMPL solve [s]", "OMPL raw ∫Γds [m]", "OMPL solve+simplify [s]", "OMPL simplified ∫Γds [m]",
-            "speed-up vs solve", "speed-up vs solve+simplify"]
-    return table(f"Per portion: roughnav lattice A* vs OMPL RRTConnect (Reeds-Shepp, {budget:g} s budget), "
-                 "interleaved runs", rows, cols)
+        rows.append(
+            {
+                "portion": pr["k"],
+                "landmarks": ", ".join(pr["names"]) or "-",
+                "area cells": pr["area"].cells,
+                "roughnav [s]": ours,
+                "roughnav ∫Γds [m]": pr["ours_cost"],
+                f"OMPL ok /{runs}": pr["ok"],
+                "OMPL solve [s]": med(pr["solve"]),
+                "OMPL raw ∫Γds [m]": med(pr["raw"]),
+                "OMPL solve+simplify [s]": med(pr["total"]),
+                "OMPL simplified ∫Γds [m]": med(pr["simp"]),
+                "speed-up vs solve": med(pr["solve"]) / max(ours, 1e-9),
+                "speed-up vs solve+simplify": med(pr["total"]) / max(ours, 1e-9),
+            }
+        )
+    cols = [
+        "portion",
+        "landmarks",
+        "area cells",
+        "roughnav [s]",
+        "roughnav ∫Γds [m]",
+        f"OMPL ok /{runs}",
+        "OMPL solve [s]",
+        "OMPL raw ∫Γds [m]",
+        "OMPL solve+simplify [s]",
+        "OMPL simplified ∫Γds [m]",
+        "speed-up vs solve",
+        "speed-up vs solve+simplify",
+    ]
+    return table(
+        f"Per portion: roughnav lattice A* vs OMPL RRTConnect (Reeds-Shepp, {budget:g} s budget), interleaved runs",
+        rows,
+        cols,
+    )
 
 
 SECTIONS = {"end-to-end": end_to_end, "precompute": precompute_vs_on_demand, "ompl": ompl_per_portion}

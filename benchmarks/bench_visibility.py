@@ -25,9 +25,8 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _timing import interleaved, table  # noqa: E402
-
-from roughnav import CostParams, Landmark, SensorParams, cost_map, synthetic_terrain, visibility_region  # noqa: E402
+from _timing import interleaved, table
+from roughnav import CostParams, Landmark, SensorParams, cost_map, synthetic_terrain, visibility_region
 
 RES = 0.1
 D_MAX_CELLS = 150
@@ -54,8 +53,9 @@ def _gdal_case(terrain, xl: float, yl: float, radius: float):
     band.WriteArray(terrain.elevation[::-1])
 
     def run():
-        out = gdal.ViewshedGenerate(band, "MEM", "", [], xl, yl, LANDMARK_HEIGHT, H_S, 255, 0, 2, 3, 0.0,
-                                    gdal.GVM_Edge, radius)
+        out = gdal.ViewshedGenerate(
+            band, "MEM", "", [], xl, yl, LANDMARK_HEIGHT, H_S, 255, 0, 2, 3, 0.0, gdal.GVM_Edge, radius
+        )
         return out.GetRasterBand(1).ReadAsArray()
 
     run.keep = src  # keep the dataset alive with the band
@@ -96,8 +96,12 @@ def main(quick: bool = False) -> str:
         # the slow exact method on its own
         times = interleaved(cases, repeats=repeats_fast)
         times.update(interleaved({"exact": lambda: visibility_region(t, cm, lm, sensor, "exact")}, repeats=repeats))
-        row = {"grid": f"{n}²", "sweep [s]": times["sweep"], "sweep + full-grid distance [s]": times["sweep_full"],
-               "exact [s]": times["exact"]}
+        row = {
+            "grid": f"{n}²",
+            "sweep [s]": times["sweep"],
+            "sweep + full-grid distance [s]": times["sweep_full"],
+            "exact [s]": times["exact"],
+        }
         if gd is not None:
             row["GDAL ViewshedGenerate [s]"] = times["gdal"]
             row["sweep / GDAL"] = times["sweep"] / times["gdal"]
@@ -108,14 +112,30 @@ def main(quick: bool = False) -> str:
         rows.append(row)
         xr_case = _xrspatial_case(t, c, c)
         if xr_case is not None and (not quick or n <= 256):
-            tx = interleaved({"sweep": cases["sweep"], "xrs": xr_case}, repeats=1 if n >= 1024 else max(1, repeats // 2))
-            rows_xrs.append({"grid": f"{n}²", "xarray-spatial viewshed [s] (whole grid, no radius)": tx["xrs"],
-                             "sweep [s]": tx["sweep"], "sweep / xarray-spatial": tx["sweep"] / tx["xrs"]})
+            tx = interleaved(
+                {"sweep": cases["sweep"], "xrs": xr_case}, repeats=1 if n >= 1024 else max(1, repeats // 2)
+            )
+            rows_xrs.append(
+                {
+                    "grid": f"{n}²",
+                    "xarray-spatial viewshed [s] (whole grid, no radius)": tx["xrs"],
+                    "sweep [s]": tx["sweep"],
+                    "sweep / xarray-spatial": tx["sweep"] / tx["xrs"],
+                }
+            )
     out = table(
         f"Visibility region (d_max = {D_MAX_CELLS} cells) vs GDAL ViewshedGenerate (same radius), median of interleaved runs",
         rows,
-        ["grid", "sweep [s]", "sweep + full-grid distance [s]", "exact [s]", "GDAL ViewshedGenerate [s]",
-         "sweep / GDAL", "sweep + full grid / GDAL", "exact / GDAL"],
+        [
+            "grid",
+            "sweep [s]",
+            "sweep + full-grid distance [s]",
+            "exact [s]",
+            "GDAL ViewshedGenerate [s]",
+            "sweep / GDAL",
+            "sweep + full grid / GDAL",
+            "exact / GDAL",
+        ],
     )
     if rows_xrs:
         out += "\n" + table(

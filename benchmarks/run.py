@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _timing import machine  # noqa: E402
+from _timing import machine
 
 
 def main(argv: list[str]) -> int:

@@ -51,11 +51,12 @@ try:
 except ImportError:  # pragma: no cover - the random engine needs no atheris
     atheris = None
 
+import tomllib._parser
+
 import numpy as np
 
 import roughnav.io.problem
 import roughnav.terrain.rasters
-import tomllib._parser
 
 logging.getLogger("tifffile").setLevel(logging.CRITICAL)  # tifffile logs every malformed tag
 
@@ -73,6 +74,7 @@ def _instrument() -> int:
                     atheris.instrument_func(f)
                     n += 1
     return n
+
 
 from roughnav import Terrain
 from roughnav.io.problem import Problem
@@ -144,7 +146,7 @@ def one_input(data: bytes) -> None:
         _STATS["clean"] += 1
     except ValueError:
         _STATS["refused"] += 1
-    except Exception as exc:  # noqa: BLE001 - every other exception is a finding
+    except Exception as exc:
         sig = f"{target}:{_signature(exc)}"
         if sig not in _SEEN:
             _SEEN.add(sig)
@@ -152,14 +154,20 @@ def one_input(data: bytes) -> None:
             CRASHES.mkdir(exist_ok=True)
             name = f"{target.strip('.')}-{hashlib.sha1(data).hexdigest()[:12]}.bin"
             (CRASHES / name).write_bytes(data)
-            print(f"\nFINDING {sig}: {type(exc).__name__}: {str(exc)[:200]} -> fuzz/crashes/{name}",
-                  file=sys.stderr, flush=True)
+            print(
+                f"\nFINDING {sig}: {type(exc).__name__}: {str(exc)[:200]} -> fuzz/crashes/{name}",
+                file=sys.stderr,
+                flush=True,
+            )
 
 
 def _summary() -> None:
-    print(f"\n\nroughnav fuzz: {_STATS['executions']} executions, {_STATS['clean']} loaded, "
-          f"{_STATS['refused']} refused with ValueError, {_STATS['findings']} findings\n", file=sys.stderr,
-          flush=True)
+    print(
+        f"\n\nroughnav fuzz: {_STATS['executions']} executions, {_STATS['clean']} loaded, "
+        f"{_STATS['refused']} refused with ValueError, {_STATS['findings']} findings\n",
+        file=sys.stderr,
+        flush=True,
+    )
 
 
 # ---------------------------------------------------------------------- seed corpus
@@ -176,8 +184,11 @@ def make_corpus() -> list[Path]:
     full = Terrain(np.nan_to_num(z), 0.25)
     tmp = Path(tempfile.mkdtemp())
     writers = {
-        ".npy": lambda p: write_npy(t, p), ".npz": lambda p: write_npz(t, p), ".asc": lambda p: write_asc(t, p),
-        ".tif": lambda p: write_geotiff(t, p), ".png": lambda p: write_png_heightmap(t, p, z_scale=0.01),
+        ".npy": lambda p: write_npy(t, p),
+        ".npz": lambda p: write_npz(t, p),
+        ".asc": lambda p: write_asc(t, p),
+        ".tif": lambda p: write_geotiff(t, p),
+        ".png": lambda p: write_png_heightmap(t, p, z_scale=0.01),
         ".pgm": lambda p: write_pgm(full, p, z_scale=0.01, bit_depth=8),
     }
     out = []
@@ -284,14 +295,29 @@ def _mutate(rng: random.Random, data: bytes, pool: list[bytes]) -> bytes:
             b[i:i] = bytes(rng.randrange(256) for _ in range(rng.randint(1, 8)))
         elif op == 3 and n > 1:  # delete a range
             i = rng.randrange(n)
-            del b[i: i + rng.randint(1, max(1, n // 8))]
+            del b[i : i + rng.randint(1, max(1, n // 8))]
         elif op == 4 and n > 1:  # truncate
-            del b[rng.randrange(1, n):]
+            del b[rng.randrange(1, n) :]
         elif op == 5 and n:  # interesting values
             i = rng.randrange(n)
-            v = rng.choice([b"\x00", b"\xff", b"\x7f", b"\x80", b"\xff\xff\xff\xff", b"\x00\x00\x00\x00", b"-1",
-                            b"0", b"nan", b"inf", b"1e308", b"-0", b"99999999999"])
-            b[i: i + len(v)] = v
+            v = rng.choice(
+                [
+                    b"\x00",
+                    b"\xff",
+                    b"\x7f",
+                    b"\x80",
+                    b"\xff\xff\xff\xff",
+                    b"\x00\x00\x00\x00",
+                    b"-1",
+                    b"0",
+                    b"nan",
+                    b"inf",
+                    b"1e308",
+                    b"-0",
+                    b"99999999999",
+                ]
+            )
+            b[i : i + len(v)] = v
         elif op == 6 and n > 2:  # duplicate a chunk
             i = rng.randrange(n)
             j = min(n, i + rng.randint(1, 64))
@@ -340,9 +366,19 @@ def main(argv: list[str] | None = None) -> int:
         CRASHES.mkdir(exist_ok=True)
         # libFuzzer writes its own findings (oom-*, timeout-*, crash-*) into fuzz/crashes/ too
         _DEADLINE[0] = time.monotonic() + args.seconds
-        fuzz_args = [sys.argv[0], f"-max_total_time={int(args.seconds) + 30}", "-timeout=20", "-rss_limit_mb=4096",
-                     f"-seed={args.seed or 1}", "-print_final_stats=1", "-max_len=16384",
-                     f"-artifact_prefix={CRASHES}/", *rest, str(work_corpus), str(CORPUS)]
+        fuzz_args = [
+            sys.argv[0],
+            f"-max_total_time={int(args.seconds) + 30}",
+            "-timeout=20",
+            "-rss_limit_mb=4096",
+            f"-seed={args.seed or 1}",
+            "-print_final_stats=1",
+            "-max_len=16384",
+            f"-artifact_prefix={CRASHES}/",
+            *rest,
+            str(work_corpus),
+            str(CORPUS),
+        ]
         atheris.Setup(fuzz_args, one_input)
         atheris.Fuzz()  # exits the process at the end of the budget (the summary runs at exit)
         return 0

@@ -10,11 +10,11 @@ from __future__ import annotations
 import numpy as np
 
 from roughnav.cost.costmap import cost_map
-from roughnav.planning.path.search import propagate
-from roughnav.robot.three_axle.placement import place
-from roughnav.planning.pipeline import Plan
 from roughnav.io.problem import Problem
+from roughnav.planning.path.search import propagate
+from roughnav.planning.pipeline import Plan
 from roughnav.planning.trajectory.search import PortionStats, Trajectory
+from roughnav.robot.three_axle.placement import place
 from roughnav.sensing.visibility import distance_stack, visibility_regions
 
 
@@ -35,9 +35,18 @@ def fake_plan(problem: Problem) -> Plan:
     cm = cost_map(t, problem.cost)
     regions = tuple(visibility_regions(t, cm, problem.landmarks, problem.sensor))
     cells = [t.nearest_cell(q[0], q[1]) for q in (problem.q_start, problem.q_goal)]
-    wf = propagate(cm.cost, t.resolution, cells[0], cells[1], distances=distance_stack(regions),
-                   d_max=problem.sensor.d_max, uncertainty=problem.uncertainty, heuristic=True, origin=t.origin,
-                   landmark_names=[lm.name for lm in problem.landmarks])
+    wf = propagate(
+        cm.cost,
+        t.resolution,
+        cells[0],
+        cells[1],
+        distances=distance_stack(regions),
+        d_max=problem.sensor.d_max,
+        uncertainty=problem.uncertainty,
+        heuristic=True,
+        origin=t.origin,
+        landmark_names=[lm.name for lm in problem.landmarks],
+    )
     path = wf.path
     assert path is not None
     x, y = path.x, path.y
@@ -46,20 +55,48 @@ def fake_plan(problem: Problem) -> Plan:
     m = len(x)
     portion = np.zeros(m, dtype=np.int64)
     for k, p in enumerate(path.portions):
-        portion[p.start:p.end] = k
+        portion[p.start : p.end] = k
     landmark = np.array([names[0] if names else "" for names in path.landmarks])
     nan = np.full(m, np.nan)
     steps = np.hypot(np.diff(x), np.diff(y))
     tr = Trajectory(
-        x=x, y=y, theta=th, placement=pl, landmark=landmark, pan=np.where(landmark != "", 0.1, nan),
-        tilt=np.where(landmark != "", 0.05, nan), distance=np.where(landmark != "", 2.0, nan), portion=portion,
-        control=np.zeros(m - 1, dtype=np.int64), curvature=np.zeros(m - 1), length=steps, turn=np.zeros(m - 1),
-        arc_cost=steps, hidden_fraction=np.zeros(m - 1), cost=float(steps.sum()),
+        x=x,
+        y=y,
+        theta=th,
+        placement=pl,
+        landmark=landmark,
+        pan=np.where(landmark != "", 0.1, nan),
+        tilt=np.where(landmark != "", 0.05, nan),
+        distance=np.where(landmark != "", 2.0, nan),
+        portion=portion,
+        control=np.zeros(m - 1, dtype=np.int64),
+        curvature=np.zeros(m - 1),
+        length=steps,
+        turn=np.zeros(m - 1),
+        arc_cost=steps,
+        hidden_fraction=np.zeros(m - 1),
+        cost=float(steps.sum()),
         portions=tuple(PortionStats(p.landmarks, 10, 0.01, 100, 0, 1.0, 0.0, 50) for p in path.portions),
     )
     timings = {"costmap": 0.1, "visibility": 0.01, "propagation": 0.02, "trajectory": 0.3, "total": 0.5}
-    return Plan(t, problem.robot, problem.landmarks, problem.q_start, problem.q_goal, cm, regions, wf, path, tr,
-                timings, problem.cost, problem.sensor, problem.uncertainty, problem.lattice, "exact")
+    return Plan(
+        t,
+        problem.robot,
+        problem.landmarks,
+        problem.q_start,
+        problem.q_goal,
+        cm,
+        regions,
+        wf,
+        path,
+        tr,
+        timings,
+        problem.cost,
+        problem.sensor,
+        problem.uncertainty,
+        problem.lattice,
+        "exact",
+    )
 
 
 def flat_hill(shape=(60, 80), res=0.1) -> np.ndarray:

@@ -159,18 +159,30 @@ def settle(ch: Chassis, x: float, y: float, theta: float, seconds: float = 2.0, 
     m, d = ch.model, ch.data
     mujoco.mj_resetData(m, d)
     zmax = ch.terrain.height(
-        x + np.array([1, 1, 0, 0, -1, -1]) * 0.6 * math.cos(theta) - np.array([1, -1, 1, -1, 1, -1]) * 0.4 * math.sin(theta),
-        y + np.array([1, 1, 0, 0, -1, -1]) * 0.6 * math.sin(theta) + np.array([1, -1, 1, -1, 1, -1]) * 0.4 * math.cos(theta),
+        x
+        + np.array([1, 1, 0, 0, -1, -1]) * 0.6 * math.cos(theta)
+        - np.array([1, -1, 1, -1, 1, -1]) * 0.4 * math.sin(theta),
+        y
+        + np.array([1, 1, 0, 0, -1, -1]) * 0.6 * math.sin(theta)
+        + np.array([1, -1, 1, -1, 1, -1]) * 0.4 * math.cos(theta),
     )
     d.qpos[0:3] = [x, y, float(np.nanmax(zmax)) + ch.robot.wheel_radius + drop]
     d.qpos[3:7] = [math.cos(theta / 2), 0.0, 0.0, math.sin(theta / 2)]
     steps = int(round(seconds / m.opt.timestep))
     mujoco.mj_step(m, d, steps)
     yaw, pitch, roll = _zyx(d.qpos[3:7])
-    q = {name: float(d.qpos[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)]])
-         for name in ("pitch_front", "pitch_rear", "roll_front", "roll_rear")}
+    q = {
+        name: float(d.qpos[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)]])
+        for name in ("pitch_front", "pitch_rear", "roll_front", "roll_rear")
+    }
     return Settled(
-        x=float(d.qpos[0]), y=float(d.qpos[1]), yaw=yaw, z=float(d.qpos[2]), roll=roll, pitch=pitch,
-        roll_joints=(q["roll_front"], q["roll_rear"]), pitch_joint=q["pitch_front"] - q["pitch_rear"],
+        x=float(d.qpos[0]),
+        y=float(d.qpos[1]),
+        yaw=yaw,
+        z=float(d.qpos[2]),
+        roll=roll,
+        pitch=pitch,
+        roll_joints=(q["roll_front"], q["roll_rear"]),
+        pitch_joint=q["pitch_front"] - q["pitch_rear"],
         speed=float(np.linalg.norm(d.qvel)),
     )

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from roughnav.io.builtin import BUILTIN_NAMES, BuiltinExample, builtin, two_landmarks
 from roughnav.cost.costmap import cost_map
 from roughnav.errors import NoPathError
+from roughnav.io.builtin import BUILTIN_NAMES, BuiltinExample, builtin, two_landmarks
 from roughnav.planning.path.search import evaluate_path, plan_path
 from roughnav.sensing.visibility import distance_stack, visibility_regions
 
@@ -72,8 +72,9 @@ def test_fig6_landmarks_make_the_goal_reachable(example):
         # the path enters each visibility region
         for reg in regions:
             assert reg.mask[p.cells[:, 0], p.cells[:, 1]].any()
-        ev = evaluate_path(p.cells, cm.cost, ex.terrain.resolution, distance_stack(regions), ex.sensor.d_max,
-                           ex.uncertainty)
+        ev = evaluate_path(
+            p.cells, cm.cost, ex.terrain.resolution, distance_stack(regions), ex.sensor.d_max, ex.uncertainty
+        )
         assert ev.valid
         np.testing.assert_allclose(ev.potential, p.potential, rtol=1e-9)
         np.testing.assert_allclose(ev.uncertainty, p.uncertainty, rtol=1e-9)
@@ -88,8 +89,16 @@ def test_path_figures_are_written(example, tmp_path):
     blind = plan_wavefront(ex.terrain, ex.start, ex.goal, (), **kw)
     aware = plan_wavefront(ex.terrain, ex.start, ex.goal, ex.landmarks, regions=regions, **kw)
     assert blind.path is None and aware.path is not None
-    plot_wavefronts(blind, aware, ex.terrain, tmp_path / "wf.png", regions=regions, start=ex.start, goal=ex.goal,
-                    uncertainty=ex.uncertainty)
+    plot_wavefronts(
+        blind,
+        aware,
+        ex.terrain,
+        tmp_path / "wf.png",
+        regions=regions,
+        start=ex.start,
+        goal=ex.goal,
+        uncertainty=ex.uncertainty,
+    )
     plot_path(aware.path, ex.terrain, regions, tmp_path / "path.png")
     plot_path_uncertainty(aware.path, ex.uncertainty, tmp_path / "unc.png")
     for name in ("wf.png", "path.png", "unc.png"):

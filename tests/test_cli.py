@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from roughnav.cli.app import main
-
 from test_problem import GOOD, MISTAKES, _edit, _write_dem
 
 
@@ -43,8 +42,9 @@ def test_check_good_problem(problem_file: Path, capsys: pytest.CaptureFixture[st
 
 
 @pytest.mark.parametrize("name, edit, key", MISTAKES, ids=[m[0] for m in MISTAKES])
-def test_check_mistake_exits_2_with_one_line(problem_file: Path, name: str, edit: tuple[str, str], key: str,
-                                             capsys: pytest.CaptureFixture[str]) -> None:
+def test_check_mistake_exits_2_with_one_line(
+    problem_file: Path, name: str, edit: tuple[str, str], key: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     problem_file.write_text(_edit(GOOD, edit))
     assert main(["check", str(problem_file)]) == 2
     cap = capsys.readouterr()
@@ -116,10 +116,11 @@ def test_figures_needs_a_plan(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert "plan.json" in capsys.readouterr().err
 
 
-def test_figures_detects_a_changed_terrain(problem_file: Path, tmp_path: Path,
-                                           capsys: pytest.CaptureFixture[str]) -> None:
-    from roughnav.io import outputs as rio
+def test_figures_detects_a_changed_terrain(
+    problem_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     from roughnav.errors import NoPathError
+    from roughnav.io import outputs as rio
     from roughnav.io.problem import Problem
 
     out = tmp_path / "out"
@@ -131,8 +132,9 @@ def test_figures_detects_a_changed_terrain(problem_file: Path, tmp_path: Path,
     assert "sha256" in capsys.readouterr().err
 
 
-def test_interrupt_exits_130_without_outputs(problem_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-                                             capsys: pytest.CaptureFixture[str]) -> None:
+def test_interrupt_exits_130_without_outputs(
+    problem_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     import roughnav.cli.app as cli
 
     def interrupted(problem):
@@ -145,8 +147,9 @@ def test_interrupt_exits_130_without_outputs(problem_file: Path, tmp_path: Path,
     assert list(out.iterdir()) == []
 
 
-def test_progress_only_on_a_terminal(problem_file: Path, monkeypatch: pytest.MonkeyPatch,
-                                     capsys: pytest.CaptureFixture[str]) -> None:
+def test_progress_only_on_a_terminal(
+    problem_file: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     import roughnav.cli.app as cli
 
     monkeypatch.setattr(cli, "_isatty", lambda stream: True)
@@ -161,14 +164,26 @@ def test_demo_writes_the_figures_and_outputs(tmp_path: Path, capsys: pytest.Capt
     assert main(["demo", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "no landmarks NO PATH (uncertainty)" in text and "portions" in text
-    for name in ("plan.json", "path.csv", "trajectory.csv", "plan.geojson", "terrain.png", "costmap.png",
-                 "visibility.png", "wavefronts.png", "path.png", "path_uncertainty.png", "trajectory.png"):
+    for name in (
+        "plan.json",
+        "path.csv",
+        "trajectory.csv",
+        "plan.geojson",
+        "terrain.png",
+        "costmap.png",
+        "visibility.png",
+        "wavefronts.png",
+        "path.png",
+        "path_uncertainty.png",
+        "trajectory.png",
+    ):
         assert (out / name).is_file(), name
     assert len(text.splitlines()) <= 24  # one screen
 
 
-def test_internal_error_exits_3_with_one_line(problem_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-                                              capsys: pytest.CaptureFixture[str]) -> None:
+def test_internal_error_exits_3_with_one_line(
+    problem_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     import roughnav.cli.app as cli
 
     def broken(problem):
@@ -180,8 +195,9 @@ def test_internal_error_exits_3_with_one_line(problem_file: Path, tmp_path: Path
     assert len(err) == 1 and "internal error (RuntimeError): kernel exploded" in err[0] and "--debug" in err[0]
 
 
-def test_simulate_writes_both_success_rates(problem_file: Path, tmp_path: Path,
-                                            capsys: pytest.CaptureFixture[str]) -> None:
+def test_simulate_writes_both_success_rates(
+    problem_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     out = tmp_path / "sim"
     code = main(["simulate", str(problem_file), "--runs", "3", "--out", str(out), "--no-figures"])
     cap = capsys.readouterr()

@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from conftest import gaussian_hill, plane, step, twisted
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from conftest import gaussian_hill, plane, step, twisted
 from roughnav import Terrain, fractal_surface
 from roughnav.cost.costmap import CostMap, CostParams, DilatedCost, cost_map, dilate_cost, disc_offsets
 

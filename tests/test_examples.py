@@ -70,7 +70,7 @@ def test_real_terrain_needs_its_landmarks(tmp_path: Path, planned: dict[str, Pat
     assert {n for p in doc["portions"] for n in p["landmarks"]}
     # without the beacons, dead reckoning cannot reach the goal
     text = (EXAMPLES / "real-terrain" / "problem.toml").read_text()
-    blind = text[: text.index("[[landmarks]]")] + text[text.index("[sensor]"):]
+    blind = text[: text.index("[[landmarks]]")] + text[text.index("[sensor]") :]
     f = tmp_path / "blind.toml"
     f.write_text(blind)
     assert main(["--quiet", "plan", str(f), "--out", str(tmp_path / "out"), "--no-figures"]) == 1
@@ -83,7 +83,7 @@ def test_real_terrain_is_a_similarity_model() -> None:
     rt = jacksboro(peaks=4)
     z, meta = jacksboro_source()
     r0, c0, nr, nc = JACKSBORO_CROP
-    src = z[r0:r0 + nr, c0:c0 + nc]
+    src = z[r0 : r0 + nr, c0 : c0 + nc]
     # 1:scale in all three axes: the relief and the size shrink by the same factor
     assert float(rt.terrain.elevation.max()) == pytest.approx(float(src.max() - src.min()) / JACKSBORO_SCALE, rel=0.02)
     assert rt.terrain.size[0] == pytest.approx((nc - 1) * meta["dx"] / JACKSBORO_SCALE, abs=0.1)

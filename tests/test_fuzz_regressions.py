@@ -15,10 +15,10 @@ import pytest
 
 FUZZ = Path(__file__).resolve().parents[1] / "fuzz"
 sys.path.insert(0, str(FUZZ))
-import fuzz_loaders  # noqa: E402
+import fuzz_loaders
 
-from roughnav import Terrain  # noqa: E402
-from roughnav.terrain.rasters import write_asc  # noqa: E402
+from roughnav import Terrain
+from roughnav.terrain.rasters import write_asc
 
 CRASHES = sorted(p for p in (FUZZ / "crashes").iterdir() if p.is_file() and not p.name.startswith("."))
 SEEDS = sorted(p for p in (FUZZ / "corpus").iterdir() if p.is_file())

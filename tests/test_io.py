@@ -14,24 +14,76 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from roughnav.io import outputs as rio
+from _plan_fixture import fake_plan, flat_hill, small_problem_dict
 from roughnav.errors import NoPathError
+from roughnav.io import outputs as rio
 from roughnav.io.problem import Problem
 
-from _plan_fixture import fake_plan, flat_hill, small_problem_dict
-
 #: Every field docs/outputs.md documents at the top level of plan.json, and inside its objects.
-PLAN_FIELDS = ["schema", "roughnav_version", "problem_file", "status", "reason", "message", "problem", "terrain",
-               "landmarks", "path", "portions", "trajectory", "search", "timings"]
+PLAN_FIELDS = [
+    "schema",
+    "roughnav_version",
+    "problem_file",
+    "status",
+    "reason",
+    "message",
+    "problem",
+    "terrain",
+    "landmarks",
+    "path",
+    "portions",
+    "trajectory",
+    "search",
+    "timings",
+]
 TERRAIN_FIELDS = ["path", "shape", "resolution_m", "origin_m", "extent_m", "crs", "known_fraction", "sha256"]
-PATH_FIELDS = ["cells", "length_m", "total_potential_m", "goal_uncertainty_m", "row", "col", "x_m", "y_m", "gamma",
-               "potential_m", "uncertainty_m", "portion", "landmarks"]
-PORTION_FIELDS = ["index", "start", "end", "landmarks", "dead_reckoning", "start_uncertainty_m", "end_uncertainty_m",
-                  "trajectory"]
-TRAJECTORY_FIELDS = ["configurations", "cost_m", "distance_travelled_m", "x_m", "y_m", "theta_rad", "z_m", "roll_rad",
-                     "pitch_rad", "roll_joint_front_rad", "roll_joint_rear_rad", "pitch_joint_rad",
-                     "tipover_margin_rad", "clearance_m", "portion", "landmark", "pan_rad", "tilt_rad", "distance_m",
-                     "arcs"]
+PATH_FIELDS = [
+    "cells",
+    "length_m",
+    "total_potential_m",
+    "goal_uncertainty_m",
+    "row",
+    "col",
+    "x_m",
+    "y_m",
+    "gamma",
+    "potential_m",
+    "uncertainty_m",
+    "portion",
+    "landmarks",
+]
+PORTION_FIELDS = [
+    "index",
+    "start",
+    "end",
+    "landmarks",
+    "dead_reckoning",
+    "start_uncertainty_m",
+    "end_uncertainty_m",
+    "trajectory",
+]
+TRAJECTORY_FIELDS = [
+    "configurations",
+    "cost_m",
+    "distance_travelled_m",
+    "x_m",
+    "y_m",
+    "theta_rad",
+    "z_m",
+    "roll_rad",
+    "pitch_rad",
+    "roll_joint_front_rad",
+    "roll_joint_rear_rad",
+    "pitch_joint_rad",
+    "tipover_margin_rad",
+    "clearance_m",
+    "portion",
+    "landmark",
+    "pan_rad",
+    "tilt_rad",
+    "distance_m",
+    "arcs",
+]
 ARC_FIELDS = ["control", "curvature_per_m", "length_m", "turn_rad", "cost_m", "hidden_fraction"]
 SEARCH_FIELDS = ["mode", "expanded", "labels", "trajectory_expansions"]
 TIMING_FIELDS = ["costmap_s", "visibility_s", "propagation_s", "trajectory_s", "total_s"]
@@ -101,14 +153,16 @@ def test_csv_headers_and_rows(planned) -> None:
     rows = list(csv.reader(io.StringIO(rio.path_csv(plan.path))))
     assert tuple(rows[0]) == rio.PATH_CSV_COLUMNS
     assert len(rows) == len(plan.path) + 1
-    assert float(rows[-1][rio.PATH_CSV_COLUMNS.index("potential_m")]) == pytest.approx(plan.path.total_potential,
-                                                                                        rel=1e-9)
+    assert float(rows[-1][rio.PATH_CSV_COLUMNS.index("potential_m")]) == pytest.approx(
+        plan.path.total_potential, rel=1e-9
+    )
     rows = list(csv.reader(io.StringIO(rio.trajectory_csv(plan.trajectory))))
     assert tuple(rows[0]) == rio.TRAJECTORY_CSV_COLUMNS
     assert len(rows) == len(plan.trajectory) + 1
     assert rows[1][rio.TRAJECTORY_CSV_COLUMNS.index("arc_length_m")] == ""
     assert float(rows[2][rio.TRAJECTORY_CSV_COLUMNS.index("arc_length_m")]) == pytest.approx(
-        plan.trajectory.length[0], rel=1e-9)
+        plan.trajectory.length[0], rel=1e-9
+    )
 
 
 def test_geojson_features(planned, tmp_path: Path) -> None:
@@ -120,9 +174,15 @@ def test_geojson_features(planned, tmp_path: Path) -> None:
     for f in doc["features"]:
         assert f["type"] == "Feature"
         kinds.setdefault(f["properties"]["kind"], set()).add(f["geometry"]["type"])
-    assert kinds == {"start": {"Point"}, "goal": {"Point"}, "landmark": {"Point"},
-                     "visibility_region": {"MultiPolygon"}, "path": {"LineString"}, "portion": {"LineString"},
-                     "trajectory": {"LineString"}}
+    assert kinds == {
+        "start": {"Point"},
+        "goal": {"Point"},
+        "landmark": {"Point"},
+        "visibility_region": {"MultiPolygon"},
+        "path": {"LineString"},
+        "portion": {"LineString"},
+        "trajectory": {"LineString"},
+    }
     for f in doc["features"]:
         g = f["geometry"]
         if g["type"] == "MultiPolygon":
@@ -205,9 +265,18 @@ def test_outline_areas_count_cells(mask: np.ndarray) -> None:
 
 def test_every_field_is_documented() -> None:
     doc = (Path(__file__).resolve().parents[1] / "docs" / "outputs.md").read_text()
-    names = (PLAN_FIELDS + TERRAIN_FIELDS + PATH_FIELDS + PORTION_FIELDS + TRAJECTORY_FIELDS + SEARCH_FIELDS
-             + TIMING_FIELDS + ["failure", "best_goal_uncertainty_m", "visible_cells"]
-             + list(rio.PATH_CSV_COLUMNS) + list(rio.TRAJECTORY_CSV_COLUMNS))
+    names = (
+        PLAN_FIELDS
+        + TERRAIN_FIELDS
+        + PATH_FIELDS
+        + PORTION_FIELDS
+        + TRAJECTORY_FIELDS
+        + SEARCH_FIELDS
+        + TIMING_FIELDS
+        + ["failure", "best_goal_uncertainty_m", "visible_cells"]
+        + list(rio.PATH_CSV_COLUMNS)
+        + list(rio.TRAJECTORY_CSV_COLUMNS)
+    )
     for name in names:
         assert f"`{name}`" in doc or f"`{name}`," in doc or f", `{name}`" in doc, name
     for name in ARC_FIELDS:
@@ -215,8 +284,9 @@ def test_every_field_is_documented() -> None:
     assert '"roughnav.plan/1"' in doc
 
 
-def test_interrupted_write_outputs_leaves_the_directory_unchanged(planned, tmp_path: Path,
-                                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+def test_interrupted_write_outputs_leaves_the_directory_unchanged(
+    planned, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     _, problem, plan = planned
     (tmp_path / "plan.json").write_text("previous\n")
     real_fsync = os.fsync

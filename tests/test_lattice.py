@@ -34,8 +34,15 @@ def test_default_controls():
 
 @pytest.mark.parametrize(
     "kwargs",
-    [dict(step=0), dict(heading_bins=3), dict(backward_penalty=0.5), dict(goal_tolerance=(0.1, 0.1)),
-     dict(curvatures=()), dict(batch=0), dict(forbidden_cost=float("inf"))],
+    [
+        dict(step=0),
+        dict(heading_bins=3),
+        dict(backward_penalty=0.5),
+        dict(goal_tolerance=(0.1, 0.1)),
+        dict(curvatures=()),
+        dict(batch=0),
+        dict(forbidden_cost=float("inf")),
+    ],
 )
 def test_bad_params_rejected(kwargs):
     with pytest.raises(ValueError, match="LatticeParams"):
@@ -100,7 +107,9 @@ def test_broadcasting_many_states():
     c = control_set(LatticeParams(), 0.1, 0.9)
     rng = np.random.default_rng(0)
     x, y, t = rng.uniform(-5, 5, (3, 7))
-    xs, ys, ts = arc_samples(x[:, None], y[:, None], t[:, None], c.curvature, c.length, c.turn, c.max_samples, c.samples)
+    xs, ys, ts = arc_samples(
+        x[:, None], y[:, None], t[:, None], c.curvature, c.length, c.turn, c.max_samples, c.samples
+    )
     assert xs.shape == (7, len(c), c.max_samples)
     one = arc_samples(x[3], y[3], t[3], c.curvature, c.length, c.turn, c.max_samples, c.samples)
     assert np.array_equal(xs[3], one[0]) and np.array_equal(ts[3], one[2])

@@ -16,10 +16,9 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
-from conftest import plane, sine  # noqa: E402
-from mujoco_chassis import build, ray_height, settle  # noqa: E402
-
-from roughnav import Robot, place  # noqa: E402
+from conftest import plane, sine
+from mujoco_chassis import build, ray_height, settle
+from roughnav import Robot, place
 
 ROBOT = Robot()
 WAVELENGTH = 4.0 * ROBOT.wheelbase + 0.2
@@ -57,12 +56,24 @@ def test_settled_chassis_agrees_with_place():
             p = place(ROBOT, terrain, s.x, s.y, s.yaw)
             assert bool(p.valid)
             dz.append(abs(s.z - float(p.z)))
-            dang.append(max(abs(s.roll - float(p.roll)), abs(s.pitch - float(p.pitch)),
-                            abs(s.roll_joints[0] - float(p.roll_joints[0])),
-                            abs(s.roll_joints[1] - float(p.roll_joints[1])),
-                            abs(s.pitch_joint - float(p.pitch_joint))))
-        rows.append((name, float(np.median(dz)), float(np.max(dz)),
-                     math.degrees(float(np.median(dang))), math.degrees(float(np.max(dang)))))
+            dang.append(
+                max(
+                    abs(s.roll - float(p.roll)),
+                    abs(s.pitch - float(p.pitch)),
+                    abs(s.roll_joints[0] - float(p.roll_joints[0])),
+                    abs(s.roll_joints[1] - float(p.roll_joints[1])),
+                    abs(s.pitch_joint - float(p.pitch_joint)),
+                )
+            )
+        rows.append(
+            (
+                name,
+                float(np.median(dz)),
+                float(np.max(dz)),
+                math.degrees(float(np.median(dang))),
+                math.degrees(float(np.max(dang))),
+            )
+        )
     print("\ncase               median |dz| [m]  max |dz| [m]  median |d angle| [deg]  max |d angle| [deg]")
     for name, mz, xz, ma, xa in rows:
         print(f"{name:18s} {mz:15.4f} {xz:13.4f} {ma:23.3f} {xa:20.3f}")

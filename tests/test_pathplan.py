@@ -50,9 +50,9 @@ def graph(cost, res):
     idx = np.arange(h * w).reshape(h, w)
     rows, cols, vals = [], [], []
     for dr, dc in NEIGHBOURS:
-        a = idx[max(0, -dr): h - max(0, dr), max(0, -dc): w - max(0, dc)]
-        b = idx[max(0, dr): h - max(0, -dr) or None, max(0, dc): w - max(0, -dc) or None]
-        b = idx[max(0, dr): h + min(0, dr), max(0, dc): w + min(0, dc)]
+        a = idx[max(0, -dr) : h - max(0, dr), max(0, -dc) : w - max(0, dc)]
+        b = idx[max(0, dr) : h - max(0, -dr) or None, max(0, dc) : w - max(0, -dc) or None]
+        b = idx[max(0, dr) : h + min(0, dr), max(0, dc) : w + min(0, dc)]
         ga = cost.reshape(-1)[a.reshape(-1)]
         gb = cost.reshape(-1)[b.reshape(-1)]
         ok = np.isfinite(ga) & np.isfinite(gb)
@@ -228,7 +228,10 @@ def test_exact_matches_exhaustive_label_search():
     assert len(CASES) >= 200
     # the set is informative: feasible and infeasible cases, and bounds that change the answer
     assert n_feasible >= 40 and n_infeasible >= 20 and n_constraint_binds >= 20, (
-        n_feasible, n_infeasible, n_constraint_binds)
+        n_feasible,
+        n_infeasible,
+        n_constraint_binds,
+    )
 
 
 def test_branch_and_bound_keeps_the_optimum_and_prunes():
@@ -363,8 +366,11 @@ def test_portions_and_landmark_names():
     p = wf.path
     assert p.landmarks[4] == ("a",) and p.landmarks[5] == ("a", "b") and p.landmarks[0] == ()
     assert p.portions == (
-        Portion(0, 3, frozenset()), Portion(3, 5, frozenset({"a"})), Portion(5, 6, frozenset({"a", "b"})),
-        Portion(6, 8, frozenset({"b"})), Portion(8, 12, frozenset()),
+        Portion(0, 3, frozenset()),
+        Portion(3, 5, frozenset({"a"})),
+        Portion(5, 6, frozenset({"a", "b"})),
+        Portion(6, 8, frozenset({"b"})),
+        Portion(8, 12, frozenset()),
     )
     assert p.portions[0].dead_reckoning and not p.portions[1].dead_reckoning
     np.testing.assert_allclose(p.x, 0.1 * np.arange(12))
@@ -377,8 +383,9 @@ def test_portions_and_landmark_names():
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 10**6), mode=st.sampled_from(["exact", "paper"]), heuristic=st.booleans(),
-       dilate=st.booleans())
+@given(
+    seed=st.integers(0, 10**6), mode=st.sampled_from(["exact", "paper"]), heuristic=st.booleans(), dilate=st.booleans()
+)
 def test_path_properties(seed, mode, heuristic, dilate):
     rng = np.random.default_rng(seed)
     shape = (int(rng.integers(8, 20)), int(rng.integers(8, 20)))
@@ -391,8 +398,18 @@ def test_path_properties(seed, mode, heuristic, dilate):
     distances = random_regions(rng, shape, int(rng.integers(0, 3)), d_max)
     u = UncertaintyParams(k=0.1, initial=0.02, max=0.5, goal_max=0.3, floor=0.01, dilate_cost=dilate)
     dil = dilate_cost(cost, res, u.max) if dilate else None
-    wf = propagate(cost, res, start, goal, distances=distances, d_max=d_max, uncertainty=u, mode=mode,
-                   heuristic=heuristic, dilated=dil)
+    wf = propagate(
+        cost,
+        res,
+        start,
+        goal,
+        distances=distances,
+        d_max=d_max,
+        uncertainty=u,
+        mode=mode,
+        heuristic=heuristic,
+        dilated=dil,
+    )
     if wf.path is None:
         assert wf.reason in ("blocked", "uncertainty")
         return

@@ -37,10 +37,10 @@ from hypothesis import strategies as st
 from roughnav import Robot, synthetic_terrain
 from roughnav.cost.costmap import CostParams, cost_map
 from roughnav.errors import NoPathError
-from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.planning.path.search import evaluate_path, plan_path
-from roughnav.robot.three_axle.placement import place
 from roughnav.planning.pipeline import plan
+from roughnav.planning.trajectory.lattice import LatticeParams
+from roughnav.robot.three_axle.placement import place
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.sensing.visibility import Landmark, SensorParams, distance_stack, visibility_regions
 
@@ -67,8 +67,12 @@ def problems(draw: st.DrawFn, min_cells: int = 30, max_cells: int = 40, res=(0.1
     goal = draw(xy)
     n_lm = draw(st.integers(0, 2))
     landmarks = tuple(
-        Landmark(draw(st.floats(0.0, lx)), draw(st.floats(0.0, ly)), name=f"L{i}",
-                 height=draw(st.sampled_from([0.0, 0.5, 1.5])))
+        Landmark(
+            draw(st.floats(0.0, lx)),
+            draw(st.floats(0.0, ly)),
+            name=f"L{i}",
+            height=draw(st.sampled_from([0.0, 0.5, 1.5])),
+        )
         for i in range(n_lm)
     )
     k = draw(st.sampled_from([0.0, 0.02, 0.05, 0.2]))
@@ -84,9 +88,18 @@ def problems(draw: st.DrawFn, min_cells: int = 30, max_cells: int = 40, res=(0.1
     d_min = draw(st.sampled_from([0.0, 0.5]))
     sensor = SensorParams(d_min=d_min, d_max=draw(st.sampled_from([2.0, 4.0, 10.0])))
     cost = CostParams(slope_max=math.radians(draw(st.sampled_from([15.0, 25.0, 40.0]))))
-    return dict(terrain=t, start=start, goal=goal, landmarks=landmarks, uncertainty=unc, sensor=sensor, cost=cost,
-                mode=draw(st.sampled_from(["exact", "paper"])), heuristic=draw(st.booleans()),
-                max_labels=draw(st.sampled_from([None, None, 50, 5000])))
+    return dict(
+        terrain=t,
+        start=start,
+        goal=goal,
+        landmarks=landmarks,
+        uncertainty=unc,
+        sensor=sensor,
+        cost=cost,
+        mode=draw(st.sampled_from(["exact", "paper"])),
+        heuristic=draw(st.booleans()),
+        max_labels=draw(st.sampled_from([None, None, 50, 5000])),
+    )
 
 
 def _check_path(path, cmap, dist, pb: dict, start_cell, goal_cell) -> None:
@@ -123,8 +136,15 @@ def test_path_is_valid_or_no_path_has_a_reason(pb: dict) -> None:
     sc, gc = _cells(t, pb)
     assume(sc != gc)  # start and goal in one cell is refused as bad input (test_reliability)
     forbidden = not (np.isfinite(cmap.cost[sc]) and np.isfinite(cmap.cost[gc]))
-    kwargs = dict(sensor=pb["sensor"], uncertainty=pb["uncertainty"], mode=pb["mode"], heuristic=pb["heuristic"],
-                  costmap=cmap, regions=regions, max_labels=pb["max_labels"])
+    kwargs = dict(
+        sensor=pb["sensor"],
+        uncertainty=pb["uncertainty"],
+        mode=pb["mode"],
+        heuristic=pb["heuristic"],
+        costmap=cmap,
+        regions=regions,
+        max_labels=pb["max_labels"],
+    )
     if forbidden:
         event("start or goal forbidden")
         with pytest.raises(ValueError, match="forbidden"):
@@ -146,8 +166,10 @@ _SMALL_LATTICE = LatticeParams(max_expansions=1500, time_budget=5.0, heading_bin
 
 
 @settings(max_examples=PLAN_EXAMPLES, deadline=None, suppress_health_check=_HC)
-@given(pb=problems(min_cells=36, max_cells=40, res=(0.15, 0.2)),
-       th=st.tuples(st.floats(-math.pi, math.pi), st.floats(-math.pi, math.pi)))
+@given(
+    pb=problems(min_cells=36, max_cells=40, res=(0.15, 0.2)),
+    th=st.tuples(st.floats(-math.pi, math.pi), st.floats(-math.pi, math.pi)),
+)
 def test_plan_is_valid_or_no_path_has_a_reason(pb: dict, th: tuple[float, float]) -> None:
     t = pb["terrain"]
     robot = Robot()
@@ -156,12 +178,25 @@ def test_plan_is_valid_or_no_path_has_a_reason(pb: dict, th: tuple[float, float]
     sc, gc = _cells(t, pb)
     assume(sc != gc)
     try:
-        p = plan(t, robot, pb["landmarks"], qs, qg, cost=pb["cost"], sensor=pb["sensor"],
-                 uncertainty=pb["uncertainty"], lattice=_SMALL_LATTICE, mode=pb["mode"],
-                 heuristic=pb["heuristic"], max_labels=pb["max_labels"])
+        p = plan(
+            t,
+            robot,
+            pb["landmarks"],
+            qs,
+            qg,
+            cost=pb["cost"],
+            sensor=pb["sensor"],
+            uncertainty=pb["uncertainty"],
+            lattice=_SMALL_LATTICE,
+            mode=pb["mode"],
+            heuristic=pb["heuristic"],
+            max_labels=pb["max_labels"],
+        )
     except NoPathError as exc:
-        event(f"no path: {exc.reason}" + (" (start/goal placement)" if exc.reason == "trajectory" and
-                                          exc.portion is None else ""))
+        event(
+            f"no path: {exc.reason}"
+            + (" (start/goal placement)" if exc.reason == "trajectory" and exc.portion is None else "")
+        )
         assert exc.reason in REASONS, exc.reason
         return
     event("plan")

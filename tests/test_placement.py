@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from conftest import plane, twisted
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from conftest import plane, twisted
 from roughnav import Reason, Robot, Terrain, is_valid, place, placement_bounds, synthetic_terrain
 
 ROBOT = Robot()
@@ -46,9 +46,12 @@ def test_flat_ground_is_level_and_valid(theta):
     left = np.array([-math.sin(theta), math.cos(theta)])
     hw = ROBOT.track / 2
     expected = [
-        ROBOT.front_spacing * f + hw * left, ROBOT.front_spacing * f - hw * left,
-        hw * left, -hw * left,
-        -ROBOT.rear_spacing * f + hw * left, -ROBOT.rear_spacing * f - hw * left,
+        ROBOT.front_spacing * f + hw * left,
+        ROBOT.front_spacing * f - hw * left,
+        hw * left,
+        -hw * left,
+        -ROBOT.rear_spacing * f + hw * left,
+        -ROBOT.rear_spacing * f - hw * left,
     ]
     np.testing.assert_allclose(p.wheel_centres[:, :2], np.array([3.2, 3.1]) + np.array(expected), atol=1e-12)
     np.testing.assert_allclose(p.contacts[:, :2], p.wheel_centres[:, :2], atol=1e-12)
@@ -103,7 +106,9 @@ def test_planes_give_their_attitude_and_straight_joints(gx, gy, theta):
     normal = np.array([-gx, -gy, 1.0]) / math.sqrt(1 + gx * gx + gy * gy)
     np.testing.assert_allclose(p.sensor_axes[2], normal, atol=1e-6)
     # a disc in the heading's vertical plane sits R sqrt(1 + sf^2) above the plane
-    assert float(p.z) == pytest.approx(float(t.height(4.0, 4.1)) + ROBOT.wheel_radius * math.sqrt(1 + sf * sf), abs=1e-9)
+    assert float(p.z) == pytest.approx(
+        float(t.height(4.0, 4.1)) + ROBOT.wheel_radius * math.sqrt(1 + sf * sf), abs=1e-9
+    )
     np.testing.assert_allclose(p.contacts[:, 2], t.height(p.contacts[:, 0], p.contacts[:, 1]), atol=1e-9)
     np.testing.assert_allclose(np.linalg.norm(p.wheel_centres - p.contacts, axis=-1), ROBOT.wheel_radius, atol=1e-9)
     axes = p.sensor_axes
@@ -327,8 +332,9 @@ def test_valid_means_no_reason_and_is_valid_agrees():
     r = p.reason[known]
     assert np.array_equal((r & Reason.TILT) != 0, p.tilt[known] > ROBOT.tilt_limit)
     assert np.array_equal((r & Reason.PITCH_JOINT_LIMIT) != 0, np.abs(p.pitch_joint[known]) > ROBOT.pitch_joint_limit)
-    assert np.array_equal((r & Reason.ROLL_JOINT_LIMIT) != 0,
-                          np.abs(p.roll_joints[known]).max(axis=-1) > ROBOT.roll_joint_limit)
+    assert np.array_equal(
+        (r & Reason.ROLL_JOINT_LIMIT) != 0, np.abs(p.roll_joints[known]).max(axis=-1) > ROBOT.roll_joint_limit
+    )
     assert np.array_equal((r & Reason.STABILITY) != 0, p.tipover_margin[known] < ROBOT.min_tipover_margin)
     assert np.array_equal((r & Reason.BODY_COLLISION) != 0, p.clearance[known] < 0)
 

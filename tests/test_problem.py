@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from roughnav.cost.costmap import CostParams
-from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.io.problem import TABLES, PlannerSettings, Problem, ProblemError
+from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.robot.three_axle.robot import Robot
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.sensing.visibility import SensorParams
@@ -82,9 +82,14 @@ MISTAKES = [
     ("bool expected", ("spot_turn_angle_deg = 30.0", 'backward = "yes"'), "backward"),
     ("start equals goal", ("x_m = 6.5\ny_m = 4.5", "x_m = 1.5\ny_m = 1.5"), "x_m"),
     ("z and height", ("height_m = 0.8", "height_m = 0.8\nz_m = 2.0"), "height_m"),
-    ("duplicate landmark", ('name = "mast"\nx_m = 4.0\ny_m = 3.0\nheight_m = 0.8',
-                            'name = "mast"\nx_m = 4.0\ny_m = 3.0\n[[landmarks]]\nname = "mast"\nx_m = 5.0\ny_m = 3.0'),
-     "name"),
+    (
+        "duplicate landmark",
+        (
+            'name = "mast"\nx_m = 4.0\ny_m = 3.0\nheight_m = 0.8',
+            'name = "mast"\nx_m = 4.0\ny_m = 3.0\n[[landmarks]]\nname = "mast"\nx_m = 5.0\ny_m = 3.0',
+        ),
+        "name",
+    ),
     ("landmarks not an array", ("[[landmarks]]", "[landmarks]"), "landmarks"),
     ("nan value", ("k_m_per_m = 0.05", "k_m_per_m = nan"), "k_m_per_m"),
     ("inf value", ("track_m = 0.8", "track_m = inf"), "track_m"),
@@ -186,8 +191,20 @@ def test_error_pickles() -> None:
 def test_to_dict_round_trip(problem_dir: Path) -> None:
     p = Problem.load(problem_dir / "problem.toml")
     d = p.to_dict()
-    assert list(d) == ["name", "description", "terrain", "robot", "landmarks", "sensor", "cost", "uncertainty",
-                       "lattice", "start", "goal", "planner"]
+    assert list(d) == [
+        "name",
+        "description",
+        "terrain",
+        "robot",
+        "landmarks",
+        "sensor",
+        "cost",
+        "uncertainty",
+        "lattice",
+        "start",
+        "goal",
+        "planner",
+    ]
     # every parameter, defaults included
     for table, keys in TABLES.items():
         if table in ("", "landmarks", "terrain"):
@@ -202,9 +219,17 @@ def test_to_dict_round_trip(problem_dir: Path) -> None:
     assert np.array_equal(q.terrain.elevation, p.terrain.elevation)
 
 
-@pytest.mark.parametrize("cls, table", [(Robot, "robot"), (CostParams, "cost"), (SensorParams, "sensor"),
-                                        (UncertaintyParams, "uncertainty"), (LatticeParams, "lattice"),
-                                        (PlannerSettings, "planner")])
+@pytest.mark.parametrize(
+    "cls, table",
+    [
+        (Robot, "robot"),
+        (CostParams, "cost"),
+        (SensorParams, "sensor"),
+        (UncertaintyParams, "uncertainty"),
+        (LatticeParams, "lattice"),
+        (PlannerSettings, "planner"),
+    ],
+)
 def test_tables_cover_every_field(cls: type, table: str) -> None:
     fields = {f.name for f in dataclasses.fields(cls)}
     mapped = {k.field.split("[")[0] for k in TABLES[table]}
@@ -222,11 +247,22 @@ def test_units_in_key_names() -> None:
 
 def test_crop_resample_origin(problem_dir: Path) -> None:
     f = problem_dir / "problem.toml"
-    f.write_text(_edit(GOOD, ("resolution_m = 0.1", "resolution_m = 0.1\norigin_m = [100.0, 200.0]\n"
-                              "crop_m = [100.5, 107.5, 200.5, 205.5]\nresample_m = 0.2")))
+    f.write_text(
+        _edit(
+            GOOD,
+            (
+                "resolution_m = 0.1",
+                "resolution_m = 0.1\norigin_m = [100.0, 200.0]\n"
+                "crop_m = [100.5, 107.5, 200.5, 205.5]\nresample_m = 0.2",
+            ),
+        )
+    )
     text = f.read_text()
-    for old, new in (("x_m = 1.5\ny_m = 1.5", "x_m = 101.5\ny_m = 201.5"), ("x_m = 6.5\ny_m = 4.5", "x_m = 106.5\ny_m = 204.5"),
-                     ("x_m = 4.0\ny_m = 3.0", "x_m = 104.0\ny_m = 203.0")):
+    for old, new in (
+        ("x_m = 1.5\ny_m = 1.5", "x_m = 101.5\ny_m = 201.5"),
+        ("x_m = 6.5\ny_m = 4.5", "x_m = 106.5\ny_m = 204.5"),
+        ("x_m = 4.0\ny_m = 3.0", "x_m = 104.0\ny_m = 203.0"),
+    ):
         text = text.replace(old, new)
     f.write_text(text)
     p = Problem.load(f)
@@ -256,8 +292,12 @@ def test_documented_example_loads_and_every_key_is_documented(tmp_path: Path) ->
     f.write_text(block)
     p = Problem.load(f)
     assert [lm.name for lm in p.landmarks] == ["west peak", "east peak"]
-    assert p.robot == Robot(roll_joint_limit=math.radians(20.05), pitch_joint_limit=math.radians(28.65),
-                            tilt_limit=math.radians(29.79), min_tipover_margin=math.radians(9.74))
+    assert p.robot == Robot(
+        roll_joint_limit=math.radians(20.05),
+        pitch_joint_limit=math.radians(28.65),
+        tilt_limit=math.radians(29.79),
+        min_tipover_margin=math.radians(9.74),
+    )
     for table, keys in TABLES.items():
         for k in keys:
             assert f"`{k.name}`" in doc, (table, k.name)

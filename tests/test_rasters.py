@@ -176,10 +176,7 @@ def test_z_scale_applies_to_every_format(tmp_path):
 # ====================================================================== orientation and georeferencing
 def test_asc_north_row_first_and_nodata(tmp_path):
     p = tmp_path / "hand.asc"
-    p.write_text(
-        "NCOLS 3\nNROWS 2\nXLLCORNER 100\nYLLCORNER 200\nCELLSIZE 2\nNODATA_VALUE -9999\n"
-        "1 2 3\n4 -9999 6\n"
-    )
+    p.write_text("NCOLS 3\nNROWS 2\nXLLCORNER 100\nYLLCORNER 200\nCELLSIZE 2\nNODATA_VALUE -9999\n1 2 3\n4 -9999 6\n")
     t = Terrain.load(p)
     # row 0 is the southern (last) file row; the corner is half a cell off the centre
     np.testing.assert_array_equal(t.elevation, [[4.0, np.nan, 6.0], [1.0, 2.0, 3.0]])
@@ -416,7 +413,9 @@ def test_three_d_data_refused(tmp_path):
         Terrain.load(p)
     p = tmp_path / "rgb.tif"
     tifffile.imwrite(
-        p, np.zeros((4, 5, 3), np.uint8), photometric="rgb",
+        p,
+        np.zeros((4, 5, 3), np.uint8),
+        photometric="rgb",
         extratags=[(33550, "d", 3, (1.0, 1.0, 0.0), True), (33922, "d", 6, (0, 0, 0, 0, 0, 0), True)],
     )
     with pytest.raises(ValueError, match=_esc(p) + ".*2-D.*\\(4, 5, 3\\)"):
@@ -431,7 +430,9 @@ def test_three_d_data_refused(tmp_path):
 def test_single_band_tiff_is_accepted(tmp_path):
     p = tmp_path / "band.tif"
     tifffile.imwrite(
-        p, np.ones((1, 4, 5), np.float32), photometric="minisblack",
+        p,
+        np.ones((1, 4, 5), np.float32),
+        photometric="minisblack",
         extratags=[(33550, "d", 3, (1.0, 1.0, 0.0), True), (33922, "d", 6, (0, 0, 0, 0, 0, 0), True)],
     )
     assert Terrain.load(p).shape == (4, 5)
@@ -444,7 +445,8 @@ def test_non_square_cells(tmp_path):
         Terrain.load(p)
     p = tmp_path / "ns.tif"
     tifffile.imwrite(
-        p, np.ones((3, 3), np.float32),
+        p,
+        np.ones((3, 3), np.float32),
         extratags=[(33550, "d", 3, (1.0, 2.0, 0.0), True), (33922, "d", 6, (0, 0, 0, 0, 0, 0), True)],
     )
     with pytest.raises(ValueError, match=_esc(p) + ".*non-square cells.*x=1.0 m, y=2.0 m"):
@@ -477,7 +479,9 @@ def test_bad_arguments_and_tiny_grid(tmp_path):
         Terrain.load(p, resolution=1.0)
     with pytest.raises(ValueError, match=_esc(p) + ".*z_scale"):
         Terrain.load(p, resolution=1.0, z_scale=0.0)
-    with pytest.raises(ValueError, match=_esc(p) + ".*resolution must be positive|" + _esc(p) + ".*resolution must be a positive"):
+    with pytest.raises(
+        ValueError, match=_esc(p) + ".*resolution must be positive|" + _esc(p) + ".*resolution must be a positive"
+    ):
         Terrain.load(p, resolution=-1.0)
 
 

@@ -15,25 +15,22 @@ import json
 import math
 import os
 import re
-import struct
 import subprocess
 import sys
-import zlib
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 import pytest
 
 from roughnav import Robot, Terrain
 from roughnav.cli.app import main
-from roughnav.planning.path.search import plan_path
-from roughnav.robot.three_axle.placement import place
-from roughnav.planning.pipeline import plan
 from roughnav.io.problem import Problem, ProblemError
-from roughnav.terrain.rasters import write_asc, write_npz, write_pgm, write_png_heightmap
+from roughnav.planning.path.search import plan_path
+from roughnav.planning.pipeline import plan
+from roughnav.robot.three_axle.placement import place
 from roughnav.sensing.visibility import Landmark
-
+from roughnav.terrain.rasters import write_asc, write_png_heightmap
 from test_problem import GOOD, _edit, _write_dem
 
 ROUGHNAV = str(Path(sys.executable).parent / "roughnav")
@@ -47,6 +44,7 @@ def _has_all(text: str, words: tuple[str, ...]) -> None:
 
 
 # ====================================================================== rasters: Terrain.load
+
 
 def _npy(a: np.ndarray) -> Callable[[Path], None]:
     return lambda p: np.save(p, a, allow_pickle=True)
@@ -97,8 +95,7 @@ RASTER_CASES = [
     ("no extension", "dem", _raw(b"1 2 3"), {}, ("extension",)),
     ("truncated npy", "t.npy", _truncated_npy, {"resolution": 0.1}, (".npy",)),
     ("random bytes npy", "r.npy", _raw(b"\x00garbage" * 10), {"resolution": 0.1}, (".npy",)),
-    ("object npy (pickle)", "o.npy", _npy(np.array([[{}, 1], [2, 3]], dtype=object)), {"resolution": 0.1},
-     ("pickle",)),
+    ("object npy (pickle)", "o.npy", _npy(np.array([[{}, 1], [2, 3]], dtype=object)), {"resolution": 0.1}, ("pickle",)),
     ("string npy", "s.npy", _npy(np.array([["a", "b"], ["c", "d"]])), {"resolution": 0.1}, ("numeric", "dtype")),
     ("complex npy", "c.npy", _npy(np.ones((3, 3), dtype=complex)), {"resolution": 0.1}, ("numeric",)),
     ("1-D npy", "v.npy", _npy(np.zeros(10)), {"resolution": 0.1}, ("2-d",)),
@@ -118,14 +115,34 @@ RASTER_CASES = [
     ("NaN z_scale", "zn.npy", _npy(np.zeros((5, 5))), {"resolution": 0.1, "z_scale": math.nan}, ("z_scale",)),
     ("corrupt npz", "c.npz", _raw(b"PK\x03\x04 not really a zip"), {}, (".npz",)),
     ("npz without elevation", "ne.npz", _npz(height=np.zeros((3, 3))), {}, ("elevation",)),
-    ("npz negative cell size", "nc.npz", _npz(elevation=np.zeros((3, 3)), resolution=np.float64(-1.0)), {},
-     ("cell size",)),
-    ("npz NaN cell size", "nn.npz", _npz(elevation=np.zeros((3, 3)), resolution=np.float64(np.nan)), {},
-     ("cell size",)),
-    ("npz contradicting resolution", "cr.npz", _npz(elevation=np.zeros((3, 3)), resolution=np.float64(0.5)),
-     {"resolution": 0.25}, ("contradicts",)),
-    ("npz origin of 3 numbers", "o3.npz", _npz(elevation=np.zeros((3, 3)), resolution=np.float64(0.5),
-                                                origin=np.zeros(3)), {}, ("origin",)),
+    (
+        "npz negative cell size",
+        "nc.npz",
+        _npz(elevation=np.zeros((3, 3)), resolution=np.float64(-1.0)),
+        {},
+        ("cell size",),
+    ),
+    (
+        "npz NaN cell size",
+        "nn.npz",
+        _npz(elevation=np.zeros((3, 3)), resolution=np.float64(np.nan)),
+        {},
+        ("cell size",),
+    ),
+    (
+        "npz contradicting resolution",
+        "cr.npz",
+        _npz(elevation=np.zeros((3, 3)), resolution=np.float64(0.5)),
+        {"resolution": 0.25},
+        ("contradicts",),
+    ),
+    (
+        "npz origin of 3 numbers",
+        "o3.npz",
+        _npz(elevation=np.zeros((3, 3)), resolution=np.float64(0.5), origin=np.zeros(3)),
+        {},
+        ("origin",),
+    ),
     ("truncated asc", "t.asc", _asc(_ASC_OK, "1 2\n3"), {}, ("expected nrows*ncols", "truncated")),
     ("asc without header", "h.asc", _asc("", "1 2\n3 4\n"), {}, ("ncols",)),
     ("asc zero cellsize", "z.asc", _asc(_ASC_OK.replace("0.5", "0")), {}, ("cell size",)),
@@ -133,8 +150,13 @@ RASTER_CASES = [
     ("asc NaN cellsize", "nan.asc", _asc(_ASC_OK.replace("0.5", "nan")), {}, ("cell size",)),
     ("asc negative ncols", "nc.asc", _asc(_ASC_OK.replace("ncols 2", "ncols -2")), {}, ("ncols",)),
     ("asc 1x1", "one.asc", _asc(_ASC_OK.replace("ncols 2\nnrows 2", "ncols 1\nnrows 1"), "5\n"), {}, ("2x2",)),
-    ("asc all NODATA", "nd.asc", _asc(_ASC_OK + "NODATA_value -9999\n", "-9999 -9999\n-9999 -9999\n"), {},
-     ("no known cell",)),
+    (
+        "asc all NODATA",
+        "nd.asc",
+        _asc(_ASC_OK + "NODATA_value -9999\n", "-9999 -9999\n-9999 -9999\n"),
+        {},
+        ("no known cell",),
+    ),
     ("asc binary", "b.asc", _raw(b"\xff\xfe\x00\x01"), {}, ("ascii",)),
     ("tiff random bytes", "r.tif", _raw(b"II*\x00" + b"\x13" * 64), {}, ("tiff",)),
     ("png content in a .tif", "png.tif", _png_as_tif, {}, ("tiff",)),
@@ -147,8 +169,9 @@ RASTER_CASES = [
 
 
 @pytest.mark.parametrize("name, fname, make, kwargs, words", RASTER_CASES, ids=[c[0] for c in RASTER_CASES])
-def test_terrain_load_refuses_bad_file(tmp_path: Path, name: str, fname: str, make, kwargs: dict,
-                                       words: tuple[str, ...]) -> None:
+def test_terrain_load_refuses_bad_file(
+    tmp_path: Path, name: str, fname: str, make, kwargs: dict, words: tuple[str, ...]
+) -> None:
     p = tmp_path / fname
     if make is not None:
         make(p)
@@ -178,31 +201,49 @@ def test_terrain_load_fifo_does_not_block(tmp_path: Path) -> None:
 
 # ====================================================================== Terrain and Landmark objects
 
-@pytest.mark.parametrize("elevation, resolution, words", [
-    (np.zeros((0, 0)), 0.1, ("2x2",)),
-    (np.zeros((1, 1)), 0.1, ("2x2",)),
-    (np.zeros((2, 2, 2)), 0.1, ("2-d",)),
-    (np.zeros((3, 3)), None, ("resolution", "none")),
-    (np.zeros((3, 3)), "abc", ("resolution", "abc")),
-    (np.zeros((3, 3)), True, ("resolution",)),
-    (np.zeros((3, 3)), -1.0, ("resolution",)),
-    (np.ones((3, 3)) * 1j, 0.1, ("elevation", "complex")),
-    (np.array([["1", "2"], ["3", "4"]]), 0.1, ("elevation", "dtype")),
-    (np.array([[None, 1.0], [2.0, 3.0]], dtype=object), 0.1, ("elevation", "object")),
-], ids=["empty", "1x1", "3-D", "resolution None", "resolution str", "resolution bool", "resolution < 0",
-        "complex", "strings", "objects"])
+
+@pytest.mark.parametrize(
+    "elevation, resolution, words",
+    [
+        (np.zeros((0, 0)), 0.1, ("2x2",)),
+        (np.zeros((1, 1)), 0.1, ("2x2",)),
+        (np.zeros((2, 2, 2)), 0.1, ("2-d",)),
+        (np.zeros((3, 3)), None, ("resolution", "none")),
+        (np.zeros((3, 3)), "abc", ("resolution", "abc")),
+        (np.zeros((3, 3)), True, ("resolution",)),
+        (np.zeros((3, 3)), -1.0, ("resolution",)),
+        (np.ones((3, 3)) * 1j, 0.1, ("elevation", "complex")),
+        (np.array([["1", "2"], ["3", "4"]]), 0.1, ("elevation", "dtype")),
+        (np.array([[None, 1.0], [2.0, 3.0]], dtype=object), 0.1, ("elevation", "object")),
+    ],
+    ids=[
+        "empty",
+        "1x1",
+        "3-D",
+        "resolution None",
+        "resolution str",
+        "resolution bool",
+        "resolution < 0",
+        "complex",
+        "strings",
+        "objects",
+    ],
+)
 def test_terrain_constructor_refuses(elevation, resolution, words: tuple[str, ...]) -> None:
     with pytest.raises(ValueError) as info:
         Terrain(elevation, resolution)
     _has_all(str(info.value), words)
 
 
-@pytest.mark.parametrize("kwargs, words", [
-    ({"x": "a", "y": 1.0}, ("x", "number")),
-    ({"x": 1.0, "y": math.nan}, ("y", "finite")),
-    ({"x": 1.0, "y": 1.0, "z": math.inf}, ("z", "finite")),
-    ({"x": 1.0, "y": 1.0, "height": None}, ("height", "number")),
-])
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        ({"x": "a", "y": 1.0}, ("x", "number")),
+        ({"x": 1.0, "y": math.nan}, ("y", "finite")),
+        ({"x": 1.0, "y": 1.0, "z": math.inf}, ("z", "finite")),
+        ({"x": 1.0, "y": 1.0, "height": None}, ("height", "number")),
+    ],
+)
 def test_landmark_refuses(kwargs: dict, words: tuple[str, ...]) -> None:
     with pytest.raises(ValueError) as info:
         Landmark(**kwargs)
@@ -235,8 +276,14 @@ def test_plan_refuses(name: str, kwargs: dict, words: tuple[str, ...]) -> None:
     args = dict(terrain=FLAT, robot=Robot(), landmarks=(), q_start=QS, q_goal=QG)
     args.update(kwargs)
     with pytest.raises(ValueError) as info:
-        plan(args.pop("terrain"), args.pop("robot"), args.pop("landmarks"), args.pop("q_start"),
-             args.pop("q_goal"), **args)
+        plan(
+            args.pop("terrain"),
+            args.pop("robot"),
+            args.pop("landmarks"),
+            args.pop("q_start"),
+            args.pop("q_goal"),
+            **args,
+        )
     _has_all(str(info.value), words)
 
 
@@ -244,12 +291,14 @@ PLAN_PATH_CASES = [
     ("start off the map", dict(start_xy=(100.0, 2.0)), ("start", "outside the map")),
     ("start NaN", dict(start_xy=(math.nan, 2.0)), ("start",)),
     ("goal on unknown terrain", dict(terrain=HOLE, goal_xy=(6.5, 2.0)), ("goal", "forbidden")),
-    ("start on an all-NaN map", dict(terrain=Terrain(np.full((20, 20), np.nan), 0.1), start_xy=(0.5, 0.5),
-                                     goal_xy=(1.5, 1.5)), ("start", "forbidden")),
+    (
+        "start on an all-NaN map",
+        dict(terrain=Terrain(np.full((20, 20), np.nan), 0.1), start_xy=(0.5, 0.5), goal_xy=(1.5, 1.5)),
+        ("start", "forbidden"),
+    ),
     ("unknown mode", dict(mode="fastest"), ("mode", "fastest")),
     ("max_labels 0", dict(max_labels=0), ("max_labels",)),
-    ("regions for other landmarks", dict(landmarks=(Landmark(3.0, 2.0),), regions=()),
-     ("regions", "landmarks")),
+    ("regions for other landmarks", dict(landmarks=(Landmark(3.0, 2.0),), regions=()), ("regions", "landmarks")),
 ]
 
 
@@ -271,8 +320,13 @@ def test_place_refuses_malformed_arrays() -> None:
 
 def test_place_marks_off_map_and_non_finite_configurations_invalid() -> None:
     # place() is vectorised: a bad configuration is an invalid placement with a reason, not an exception
-    pl = place(Robot(), FLAT, np.array([100.0, math.nan, 2.0, 2.0]), np.array([2.0, 2.0, 2.0, 2.0]),
-               np.array([0.0, 0.0, math.inf, 0.0]))
+    pl = place(
+        Robot(),
+        FLAT,
+        np.array([100.0, math.nan, 2.0, 2.0]),
+        np.array([2.0, 2.0, 2.0, 2.0]),
+        np.array([0.0, 0.0, math.inf, 0.0]),
+    )
     assert pl.valid.tolist() == [False, False, False, True]
     assert np.all(pl.reason[:3] != 0)
 
@@ -319,6 +373,7 @@ def test_infinite_i_max_with_dilation_is_refused_up_front() -> None:
 
 # ====================================================================== Problem.load and the CLI
 
+
 def _holes_dem(d: Path) -> None:
     h, w = 60, 80
     z = np.zeros((h, w))
@@ -333,17 +388,29 @@ PROBLEM_CASES = [
     ("unterminated string", ('source = "dem.npy"', 'source = "dem.npy'), ("toml syntax error",)),
     ("duplicate key", ("k_m_per_m = 0.05", "k_m_per_m = 0.05\nk_m_per_m = 0.06"), ("toml syntax error",)),
     ("top-level wrong type", ('name = "small"', "name = 5"), ("name", "a string")),
-    ("start is an array", ("[start]\nx_m = 1.5\ny_m = 1.5\ntheta_deg = 0.0", "start = [1.5, 1.5]"),
-     ("start", "belongs at the top level")),
+    (
+        "start is an array",
+        ("[start]\nx_m = 1.5\ny_m = 1.5\ntheta_deg = 0.0", "start = [1.5, 1.5]"),
+        ("start", "belongs at the top level"),
+    ),
     ("landmark x as string", ("x_m = 4.0", 'x_m = "4"'), ("landmarks[0]", "x_m", "wrong type")),
-    ("landmark on unknown terrain", (('source = "dem.npy"', 'source = "holes.npy"'), ("x_m = 4.0", "x_m = 7.0")),
-     ("landmarks[0]", "unknown terrain")),
-    ("goal on unknown terrain", (('source = "dem.npy"', 'source = "holes.npy"'), ("x_m = 6.5", "x_m = 7.0")),
-     ("[goal]", "unknown terrain")),
+    (
+        "landmark on unknown terrain",
+        (('source = "dem.npy"', 'source = "holes.npy"'), ("x_m = 4.0", "x_m = 7.0")),
+        ("landmarks[0]", "unknown terrain"),
+    ),
+    (
+        "goal on unknown terrain",
+        (('source = "dem.npy"', 'source = "holes.npy"'), ("x_m = 6.5", "x_m = 7.0")),
+        ("[goal]", "unknown terrain"),
+    ),
     ("all-NaN terrain file", ('source = "dem.npy"', 'source = "nan.npy"'), ("[terrain] source", "no known cell")),
     ("1x1 terrain file", ('source = "dem.npy"', 'source = "one.npy"'), ("[terrain] source", "2x2")),
-    ("absolute path missing", ('source = "dem.npy"', 'source = "/nonexistent/dem.npy"'),
-     ("[terrain] source", "no such file")),
+    (
+        "absolute path missing",
+        ('source = "dem.npy"', 'source = "/nonexistent/dem.npy"'),
+        ("[terrain] source", "no such file"),
+    ),
     ("empty source", ('source = "dem.npy"', 'source = " "'), ("source", "empty path")),
     ("negative resolution", ("resolution_m = 0.1", "resolution_m = -0.1"), ("resolution_m", "> 0")),
     ("inf resolution", ("resolution_m = 0.1", "resolution_m = inf"), ("resolution_m", "finite")),
@@ -396,13 +463,17 @@ def test_problem_load_refuses(problem_dir: Path, name: str, edit, words: tuple[s
     _has_all(msg, words)
 
 
-@pytest.mark.parametrize("name, make, words", [
-    ("missing", None, ("no such file",)),
-    ("directory", lambda p: p.mkdir(), ("directory",)),
-    ("FIFO", lambda p: os.mkfifo(p), ("not a regular file",)),
-    ("not UTF-8", lambda p: p.write_bytes(b"name = \"\xff\xfe\"\n"), ("utf-8", "byte")),
-    ("too large", lambda p: p.write_bytes(b"# " + b"x" * (5 * 2**20) + b"\n"), ("mib",)),
-], ids=["missing", "directory", "FIFO", "not UTF-8", "too large"])
+@pytest.mark.parametrize(
+    "name, make, words",
+    [
+        ("missing", None, ("no such file",)),
+        ("directory", lambda p: p.mkdir(), ("directory",)),
+        ("FIFO", lambda p: os.mkfifo(p), ("not a regular file",)),
+        ("not UTF-8", lambda p: p.write_bytes(b'name = "\xff\xfe"\n'), ("utf-8", "byte")),
+        ("too large", lambda p: p.write_bytes(b"# " + b"x" * (5 * 2**20) + b"\n"), ("mib",)),
+    ],
+    ids=["missing", "directory", "FIFO", "not UTF-8", "too large"],
+)
 def test_problem_load_refuses_bad_file(tmp_path: Path, name: str, make, words: tuple[str, ...]) -> None:
     f = tmp_path / "problem.toml"
     if make is not None:
@@ -429,8 +500,9 @@ def _one_error_line(err: str) -> str:
 
 
 @pytest.mark.parametrize("name, edit, words", PROBLEM_CASES, ids=[c[0] for c in PROBLEM_CASES])
-def test_cli_check_exits_2_with_one_line(problem_dir: Path, name: str, edit, words: tuple[str, ...],
-                                         capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_check_exits_2_with_one_line(
+    problem_dir: Path, name: str, edit, words: tuple[str, ...], capsys: pytest.CaptureFixture[str]
+) -> None:
     f = problem_dir / "problem.toml"
     f.write_text(_problem_text(edit))
     assert main(["check", str(f)]) == 2
@@ -441,8 +513,9 @@ def test_cli_check_exits_2_with_one_line(problem_dir: Path, name: str, edit, wor
     assert cap.out == ""
 
 
-@pytest.mark.parametrize("name", ["all-NaN terrain file", "TOML syntax error", "goal on unknown terrain",
-                                  "max_labels fractional"])
+@pytest.mark.parametrize(
+    "name", ["all-NaN terrain file", "TOML syntax error", "goal on unknown terrain", "max_labels fractional"]
+)
 def test_cli_plan_exits_2_and_writes_nothing(problem_dir: Path, name: str, capsys: pytest.CaptureFixture[str]) -> None:
     edit = {c[0]: c[1] for c in PROBLEM_CASES}[name]
     f = problem_dir / "problem.toml"
@@ -453,13 +526,21 @@ def test_cli_plan_exits_2_and_writes_nothing(problem_dir: Path, name: str, capsy
     assert not out.exists() or list(out.iterdir()) == []
 
 
-@pytest.mark.parametrize("argv, words", [
-    (["plan", "missing.toml"], ("missing.toml", "no such file")),
-    (["check", "."], ("directory",)),
-    (["figures", "nowhere"], ("nowhere",)),
-])
-def test_cli_bad_paths_exit_2(argv: list[str], words: tuple[str, ...], tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-                              capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["plan", "missing.toml"], ("missing.toml", "no such file")),
+        (["check", "."], ("directory",)),
+        (["figures", "nowhere"], ("nowhere",)),
+    ],
+)
+def test_cli_bad_paths_exit_2(
+    argv: list[str],
+    words: tuple[str, ...],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
     monkeypatch.chdir(tmp_path)
     assert main(argv) == 2
     _has_all(_one_error_line(capsys.readouterr().err), words)
@@ -477,8 +558,7 @@ def test_cli_out_is_a_file_exits_2(problem_dir: Path, capsys: pytest.CaptureFixt
 def test_cli_in_a_real_process_prints_no_traceback(problem_dir: Path) -> None:
     f = problem_dir / "problem.toml"
     f.write_text(_edit(GOOD, ('source = "dem.npy"', 'source = "nan.npy"')))
-    r = subprocess.run([ROUGHNAV, "check", str(f)], capture_output=True, text=True,
-                       timeout=120)
+    r = subprocess.run([ROUGHNAV, "check", str(f)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2, r.stderr
     line = _one_error_line(r.stderr)
     _has_all(line, (str(f), "[terrain] source", "no known cell"))
@@ -490,6 +570,7 @@ def test_at_least_thirty_distinct_bad_inputs() -> None:
 
 
 # ====================================================================== security
+
 
 def _sources() -> list[Path]:
     return sorted(SRC.rglob("*.py"))
@@ -503,7 +584,7 @@ def test_no_pickle_loading_and_no_eval() -> None:
         assert not re.search(r"\bpickle\.loads?\s*\(|\bmarshal\.loads?\s*\(|\bshelve\.", code), f"unpickling in {f}"
         assert "allow_pickle=True" not in code, f"allow_pickle=True in {f}"
         for m in re.finditer(r"\bnp\.load\s*\(", code):
-            call = code[m.start(): m.start() + 200]
+            call = code[m.start() : m.start() + 200]
             assert "allow_pickle=False" in call, f"np.load without allow_pickle=False in {f}: {call[:80]}"
         assert not re.search(r"\byaml\.load\s*\(|\btorch\.load\s*\(|subprocess.*shell\s*=\s*True", code), f
 
@@ -548,8 +629,9 @@ def det_problem(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return f
 
 
-def test_plan_json_is_byte_identical_across_runs(det_problem: Path, tmp_path: Path,
-                                                 capsys: pytest.CaptureFixture[str]) -> None:
+def test_plan_json_is_byte_identical_across_runs(
+    det_problem: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     a = _plan_json(det_problem, tmp_path / "a", "--no-timings")
     b = _plan_json(det_problem, tmp_path / "b", "--no-timings")
     assert a == b
@@ -558,8 +640,7 @@ def test_plan_json_is_byte_identical_across_runs(det_problem: Path, tmp_path: Pa
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
 
 
-def test_timings_are_the_only_difference(det_problem: Path, tmp_path: Path,
-                                         capsys: pytest.CaptureFixture[str]) -> None:
+def test_timings_are_the_only_difference(det_problem: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     with_t = json.loads(_plan_json(det_problem, tmp_path / "t"))
     without = json.loads(_plan_json(det_problem, tmp_path / "n", "--no-timings"))
     assert set(with_t["timings"]) >= {"costmap_s", "visibility_s", "propagation_s", "trajectory_s", "total_s"}
@@ -568,37 +649,46 @@ def test_timings_are_the_only_difference(det_problem: Path, tmp_path: Path,
     assert with_t == without
 
 
-def test_plan_json_is_byte_identical_across_processes(det_problem: Path, tmp_path: Path,
-                                                      capsys: pytest.CaptureFixture[str]) -> None:
+def test_plan_json_is_byte_identical_across_processes(
+    det_problem: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     here = _plan_json(det_problem, tmp_path / "here", "--no-timings")
     env = dict(os.environ, PYTHONHASHSEED="12345")
     out = tmp_path / "there"
-    r = subprocess.run([ROUGHNAV, "plan", str(det_problem), "--out", str(out),
-                        "--no-figures", "--quiet", "--no-timings"], env=env, capture_output=True, text=True,
-                       timeout=300)
+    r = subprocess.run(
+        [ROUGHNAV, "plan", str(det_problem), "--out", str(out), "--no-figures", "--quiet", "--no-timings"],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr
     assert (out / "plan.json").read_bytes() == here
 
 
 # ====================================================================== budgets
 
-from roughnav import LatticeParams, NoPathError, UncertaintyParams, cost_map, plan_trajectory, propagate  # noqa: E402
-from roughnav.planning.budget import (MemoryBudgetError, check_memory, estimate_memory,  # noqa: E402
-                             estimate_problem_memory)
-from roughnav.cost.costmap import CostParams, dilate_cost  # noqa: E402
+from roughnav import LatticeParams, NoPathError, UncertaintyParams, cost_map, plan_trajectory, propagate
+from roughnav.cost.costmap import CostParams, dilate_cost
+from roughnav.planning.budget import MemoryBudgetError, check_memory, estimate_memory, estimate_problem_memory
 
 
 @pytest.mark.parametrize("budget", [1, 10, 100, 1000])
 def test_label_budget_is_honoured(budget: int) -> None:
-    wf = propagate(np.ones((80, 80)), 0.1, (0, 0), (79, 79), max_labels=budget,
-                   uncertainty=UncertaintyParams(k=0.01, max=1.0, goal_max=1.0))
+    wf = propagate(
+        np.ones((80, 80)),
+        0.1,
+        (0, 0),
+        (79, 79),
+        max_labels=budget,
+        uncertainty=UncertaintyParams(k=0.01, max=1.0, goal_max=1.0),
+    )
     assert wf.reason == "budget" and wf.path is None
     assert wf.labels <= budget and wf.expanded <= wf.labels
     if budget > 100:
         return  # plan_path below reaches its goal with fewer labels
     with pytest.raises(NoPathError) as info:
-        plan_path(FLAT, QS[:2], QG[:2], max_labels=budget, uncertainty=UncertaintyParams(k=0.01, max=1.0,
-                                                                                         goal_max=1.0))
+        plan_path(FLAT, QS[:2], QG[:2], max_labels=budget, uncertainty=UncertaintyParams(k=0.01, max=1.0, goal_max=1.0))
     assert info.value.reason == "budget" and info.value.expanded <= budget
 
 
@@ -607,8 +697,13 @@ def _unreachable_heading() -> tuple:
     t = Terrain(np.zeros((60, 120)), 0.1)
     cm = cost_map(t, CostParams())
     path = plan_path(t, (2.0, 3.0), (10.0, 3.0), costmap=cm)
-    base = dict(spot_turn=False, backward=False, goal_tolerance=(0.05, 0.05, math.radians(1.0)), final_shot=False,
-                max_curvature=0.3)
+    base = dict(
+        spot_turn=False,
+        backward=False,
+        goal_tolerance=(0.05, 0.05, math.radians(1.0)),
+        final_shot=False,
+        max_curvature=0.3,
+    )
     return t, cm, path, base
 
 
@@ -636,8 +731,9 @@ def test_time_budget_is_honoured_within_ten_percent() -> None:
     budget = 0.5
     t0 = time.perf_counter()
     with pytest.raises(NoPathError) as info:
-        plan_trajectory(t, cm, Robot(), path, q0, q1,
-                        params=LatticeParams(**base, max_expansions=10**8, time_budget=budget))
+        plan_trajectory(
+            t, cm, Robot(), path, q0, q1, params=LatticeParams(**base, max_expansions=10**8, time_budget=budget)
+        )
     elapsed = time.perf_counter() - t0
     assert "time budget of 0.5 s" in str(info.value) and info.value.reason == "budget"
     # one budget for the whole trajectory: the retry of the portion starts past the deadline
@@ -647,8 +743,9 @@ def test_time_budget_is_honoured_within_ten_percent() -> None:
 def test_trajectory_budget_exhaustion_says_budget() -> None:
     t, cm, path, base = _unreachable_heading()
     with pytest.raises(NoPathError) as info:
-        plan_trajectory(t, cm, Robot(), path, (2.0, 3.0, 0.0), (10.0, 3.0, math.pi),
-                        params=LatticeParams(**base, max_expansions=10))
+        plan_trajectory(
+            t, cm, Robot(), path, (2.0, 3.0, 0.0), (10.0, 3.0, math.pi), params=LatticeParams(**base, max_expansions=10)
+        )
     assert info.value.reason == "budget"
 
 
@@ -674,8 +771,9 @@ def test_memory_guard_refuses_with_the_estimate() -> None:
         check_memory(e, limit_mb=0)
 
 
-def test_cli_plan_refuses_over_the_memory_limit_before_writing(problem_dir: Path,
-                                                                capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_plan_refuses_over_the_memory_limit_before_writing(
+    problem_dir: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     f = problem_dir / "problem.toml"
     f.write_text(GOOD)
     out = problem_dir / "out"
@@ -686,8 +784,9 @@ def test_cli_plan_refuses_over_the_memory_limit_before_writing(problem_dir: Path
     assert not out.exists()
 
 
-def test_cli_memory_limit_from_the_environment(problem_dir: Path, monkeypatch: pytest.MonkeyPatch,
-                                               capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_memory_limit_from_the_environment(
+    problem_dir: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     f = problem_dir / "problem.toml"
     f.write_text(GOOD)
     monkeypatch.setenv("ROUGHNAV_MEMORY_LIMIT_MB", "1")
@@ -708,10 +807,17 @@ def test_library_plan_has_a_memory_guard() -> None:
 
 # ====================================================================== interruption
 
-_SLOW_PROBLEM = _edit(_edit(GOOD, ("spot_turn_angle_deg = 30.0",
-                                    "spot_turn = false\nbackward = false\nfinal_shot = false\nmax_curvature_per_m = 0.3\n"
-                                    "goal_tolerance_theta_deg = 1.0\ntime_budget_s = 30.0\nmax_expansions = 1000000")),
-                      ("theta_deg = 90.0", "theta_deg = 180.0"))
+_SLOW_PROBLEM = _edit(
+    _edit(
+        GOOD,
+        (
+            "spot_turn_angle_deg = 30.0",
+            "spot_turn = false\nbackward = false\nfinal_shot = false\nmax_curvature_per_m = 0.3\n"
+            "goal_tolerance_theta_deg = 1.0\ntime_budget_s = 30.0\nmax_expansions = 1000000",
+        ),
+    ),
+    ("theta_deg = 90.0", "theta_deg = 180.0"),
+)
 
 
 def test_sigint_during_plan_exits_130_and_leaves_no_file(problem_dir: Path) -> None:
@@ -721,8 +827,12 @@ def test_sigint_during_plan_exits_130_and_leaves_no_file(problem_dir: Path) -> N
     f = problem_dir / "problem.toml"
     f.write_text(_SLOW_PROBLEM)
     out = problem_dir / "out"
-    proc = subprocess.Popen([ROUGHNAV, "plan", str(f), "--out", str(out), "--no-figures"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [ROUGHNAV, "plan", str(f), "--out", str(out), "--no-figures"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         t0 = time.monotonic()
         while not out.exists() and proc.poll() is None and time.monotonic() - t0 < 60:
@@ -742,15 +852,20 @@ def test_sigint_during_plan_exits_130_and_leaves_no_file(problem_dir: Path) -> N
 # ====================================================================== roughnav figures on a damaged plan.json
 
 
-@pytest.mark.parametrize("damage, words", [
-    (lambda d: "garbage{", ("not json",)),
-    (lambda d: "[1, 2]", ("schema",)),
-    (lambda d: json.dumps({k: v for k, v in d.items() if k != "problem"}), ("missing 'problem'",)),
-    (lambda d: json.dumps({k: v for k, v in d.items() if k != "portions"}), ("missing 'portions'",)),
-    (lambda d: json.dumps({**d, "path": {**d["path"], "row": "12"}}), ("inconsistent",)),
-], ids=["not JSON", "not an object", "no problem", "no portions", "row not a list"])
-def test_cli_figures_on_a_damaged_plan_json_exits_2(det_problem: Path, tmp_path: Path, damage, words,
-                                                    capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize(
+    "damage, words",
+    [
+        (lambda d: "garbage{", ("not json",)),
+        (lambda d: "[1, 2]", ("schema",)),
+        (lambda d: json.dumps({k: v for k, v in d.items() if k != "problem"}), ("missing 'problem'",)),
+        (lambda d: json.dumps({k: v for k, v in d.items() if k != "portions"}), ("missing 'portions'",)),
+        (lambda d: json.dumps({**d, "path": {**d["path"], "row": "12"}}), ("inconsistent",)),
+    ],
+    ids=["not JSON", "not an object", "no problem", "no portions", "row not a list"],
+)
+def test_cli_figures_on_a_damaged_plan_json_exits_2(
+    det_problem: Path, tmp_path: Path, damage, words, capsys: pytest.CaptureFixture[str]
+) -> None:
     out = tmp_path / "plan"
     doc = json.loads(_plan_json(det_problem, out, "--no-timings"))
     (out / "plan.json").write_text(damage(doc))

@@ -91,7 +91,7 @@ def test_flat_terrain_predicted_I_bounds_the_quantile(flat_plan):
         # I(s) bounds the q-quantile of the radial error ...
         assert observed <= predicted, (d, observed, predicted)
         # ... tightly: the bias-driven part alone has the quantile sqrt(I_0² + (k s)²)
-        assert observed >= 0.75 * math.sqrt(0.1 ** 2 + (predicted - 0.1) ** 2), (d, observed, predicted)
+        assert observed >= 0.75 * math.sqrt(0.1**2 + (predicted - 0.1) ** 2), (d, observed, predicted)
 
 
 def test_same_seed_same_results_and_seeds_differ(mast_plan):
@@ -127,8 +127,15 @@ def test_single_run_is_run_zero_of_its_seed(mast_plan):
 
 def test_dead_reckoning_without_tracked_landmark(mast_plan):
     # a plan that tracks nothing runs on odometry alone, unless fixes are opportunistic
-    blind = plan(mast_plan.terrain, Robot(), (), mast_plan.q_start, mast_plan.q_goal,
-                 sensor=mast_plan.sensor, uncertainty=blind_uncertainty(mast_plan.uncertainty))
+    blind = plan(
+        mast_plan.terrain,
+        Robot(),
+        (),
+        mast_plan.q_start,
+        mast_plan.q_goal,
+        sensor=mast_plan.sensor,
+        uncertainty=blind_uncertainty(mast_plan.uncertainty),
+    )
     lms = mast_plan.landmarks
     r = simulate_run(scenario(blind, landmarks=lms, goal_tolerance=0.6), seed=1)
     assert r.fixes == 0
@@ -172,20 +179,33 @@ def test_bad_arguments_raise(mast_plan):
     with pytest.raises(ValueError, match="runs"):
         monte_carlo(mast_plan, runs=0)
     with pytest.raises(ValueError, match="goal tolerance"):
-        blind = plan(mast_plan.terrain, Robot(), (), mast_plan.q_start, mast_plan.q_goal,
-                     uncertainty=blind_uncertainty(mast_plan.uncertainty))
+        blind = plan(
+            mast_plan.terrain,
+            Robot(),
+            (),
+            mast_plan.q_start,
+            mast_plan.q_goal,
+            uncertainty=blind_uncertainty(mast_plan.uncertainty),
+        )
         scenario(blind)
 
 
 def test_simulate_command_writes_json_and_figures(mast_plan, tmp_path, capsys):
     import json
 
-    from roughnav.io.problem import Problem
     from roughnav.cli.simulate import simulate_command
+    from roughnav.io.problem import Problem
 
     p = mast_plan
-    problem = Problem(terrain=p.terrain, robot=p.robot, landmarks=p.landmarks, q_start=p.q_start, q_goal=p.q_goal,
-                      sensor=p.sensor, uncertainty=p.uncertainty)
+    problem = Problem(
+        terrain=p.terrain,
+        robot=p.robot,
+        landmarks=p.landmarks,
+        q_start=p.q_start,
+        q_goal=p.q_goal,
+        sensor=p.sensor,
+        uncertainty=p.uncertainty,
+    )
     code = simulate_command(problem, 3, tmp_path / "out", seed=1, workers=1, progress=False)
     assert code == 0
     doc = json.loads((tmp_path / "out" / "simulate.json").read_text())

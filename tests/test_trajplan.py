@@ -12,18 +12,18 @@ from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
 
 from roughnav import Terrain
-from roughnav.io.builtin import two_landmarks
 from roughnav.cost.costmap import CostParams, cost_map
 from roughnav.errors import NoPathError
-from roughnav.planning.trajectory.lattice import LatticeParams, arc_sample_count, arc_samples, wrap_angle
+from roughnav.io.builtin import two_landmarks
 from roughnav.planning.path.search import Path, Portion
-from roughnav.robot.three_axle.placement import place
 from roughnav.planning.pipeline import plan
-from roughnav.robot.three_axle.robot import Robot
-from roughnav.terrain.synthetic import synthetic_terrain
+from roughnav.planning.trajectory.lattice import LatticeParams, arc_sample_count, arc_samples, wrap_angle
 from roughnav.planning.trajectory.search import evaluate_trajectory, plan_trajectory, planning_area
+from roughnav.robot.three_axle.placement import place
+from roughnav.robot.three_axle.robot import Robot
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.sensing.visibility import Landmark, SensorParams, line_of_sight
+from roughnav.terrain.synthetic import synthetic_terrain
 
 ROBOT = Robot()
 LATTICE = LatticeParams()
@@ -52,8 +52,19 @@ def polyline_path(terrain: Terrain, points, uncertainty: float, portions) -> Pat
         b = n if b is None else b
         por.append(Portion(a, b, frozenset(lms)))
         names[a:b] = [tuple(sorted(lms))] * (b - a)
-    return Path(cells, x, y, np.ones(n), np.cumsum(step), np.full(n, uncertainty), tuple(names), tuple(por),
-                float(step.sum()), uncertainty, terrain.resolution)
+    return Path(
+        cells,
+        x,
+        y,
+        np.ones(n),
+        np.cumsum(step),
+        np.full(n, uncertainty),
+        tuple(names),
+        tuple(por),
+        float(step.sum()),
+        uncertainty,
+        terrain.resolution,
+    )
 
 
 def flat(shape, res=0.1) -> Terrain:
@@ -86,8 +97,13 @@ def sees(terrain, robot, sensor, pl, landmark) -> np.ndarray:
     d = np.linalg.norm(v, axis=-1)
     pan = np.arctan2(left, f)
     tilt = np.arctan2(up, np.hypot(f, left))
-    ok = ((d >= sensor.d_min) & (d <= sensor.d_max) & (np.abs(pan) <= robot.sensor_pan_limit)
-          & (tilt >= robot.sensor_tilt_min) & (tilt <= robot.sensor_tilt_max))
+    ok = (
+        (d >= sensor.d_min)
+        & (d <= sensor.d_max)
+        & (np.abs(pan) <= robot.sensor_pan_limit)
+        & (tilt >= robot.sensor_tilt_min)
+        & (tilt <= robot.sensor_tilt_max)
+    )
     return ok & line_of_sight(terrain, pl.sensor, target, margin=sensor.margin)
 
 
@@ -140,15 +156,17 @@ def check_contract(terrain, costmap, path, traj, q_start, q_goal, landmarks, sen
     cost = np.where(np.isfinite(costmap.cost), costmap.cost, params.forbidden_cost).clip(1.0, params.forbidden_cost)
     cnt = arc_sample_count(traj.length, traj.turn, res, ROBOT.bounding_radius)
     for i in range(len(traj) - 1):
-        xs, ys, ts = arc_samples(traj.x[i], traj.y[i], traj.theta[i], traj.curvature[i], traj.length[i],
-                                 traj.turn[i], int(cnt[i]))
+        xs, ys, ts = arc_samples(
+            traj.x[i], traj.y[i], traj.theta[i], traj.curvature[i], traj.length[i], traj.turn[i], int(cnt[i])
+        )
         # the arc ends at the next configuration
         assert math.hypot(xs[-1] - traj.x[i + 1], ys[-1] - traj.y[i + 1]) < 1e-9
         assert abs(float(wrap_angle(ts[-1] - traj.theta[i + 1]))) < 1e-9
         r, c = terrain.nearest_cell(xs, ys)
         u, dt = traj.length[i], traj.turn[i]
-        base = (abs(u) * (params.backward_penalty if u < 0 else 1.0) + params.spot_turn_penalty * abs(dt)) \
-            * cost[r, c].mean()
+        base = (abs(u) * (params.backward_penalty if u < 0 else 1.0) + params.spot_turn_penalty * abs(dt)) * cost[
+            r, c
+        ].mean()
         expect = base * (1 + params.visibility_weight * traj.hidden_fraction[i])
         assert math.isclose(traj.arc_cost[i], expect, rel_tol=1e-9, abs_tol=1e-12)
     assert math.isclose(traj.cost, traj.arc_cost.sum(), rel_tol=1e-12)
@@ -167,8 +185,18 @@ def builtin():
 def test_contract_builtin_example(builtin, mode, unc):
     ex = builtin
     u = UncertaintyParams(**{**ex.uncertainty.__dict__, **unc})
-    p = plan(ex.terrain, ROBOT, ex.landmarks, ex.start, ex.goal, cost=ex.cost, sensor=ex.sensor, uncertainty=u,
-             lattice=LATTICE, mode=mode)
+    p = plan(
+        ex.terrain,
+        ROBOT,
+        ex.landmarks,
+        ex.start,
+        ex.goal,
+        cost=ex.cost,
+        sensor=ex.sensor,
+        uncertainty=u,
+        lattice=LATTICE,
+        mode=mode,
+    )
     assert any(por.landmarks for por in p.path.portions)
     check_contract(ex.terrain, p.costmap, p.path, p.trajectory, ex.start, ex.goal, ex.landmarks, ex.sensor, LATTICE)
     assert set(p.timings) == {"costmap", "visibility", "propagation", "trajectory", "total"}
@@ -181,14 +209,22 @@ def test_contract_builtin_example(builtin, mode, unc):
 def test_contract_rough_terrain_dead_reckoning(mode):
     syn = synthetic_terrain((100, 140), 0.1, seed=7, roughness=0.04, rocks=6)
     q0, q1 = (1.5, 1.5, 0.0), (12.5, 8.5, math.pi / 2)
-    p = plan(syn.terrain, ROBOT, (), q0, q1, uncertainty=UncertaintyParams(k=0.02, max=5.0, goal_max=5.0,
-                                                                           dilate_cost=False),
-             lattice=LATTICE, mode=mode)
+    p = plan(
+        syn.terrain,
+        ROBOT,
+        (),
+        q0,
+        q1,
+        uncertainty=UncertaintyParams(k=0.02, max=5.0, goal_max=5.0, dilate_cost=False),
+        lattice=LATTICE,
+        mode=mode,
+    )
     check_contract(syn.terrain, p.costmap, p.path, p.trajectory, q0, q1, (), SensorParams(), LATTICE)
 
 
-@pytest.mark.parametrize("params", [LATTICE, LatticeParams(backward=False,
-                                                           spot_turn=False, goal_tolerance=(0.3, 0.3, 0.4))])
+@pytest.mark.parametrize(
+    "params", [LATTICE, LatticeParams(backward=False, spot_turn=False, goal_tolerance=(0.3, 0.3, 0.4))]
+)
 def test_contract_landmark_behind_a_ridge(params):
     t, post, sensor = ridge_problem()
     path = polyline_path(t, [(1.0, 4.4), (11.0, 4.4)], 0.8, [(0, 20, ()), (20, 80, ("post",)), (80, None, ())])
@@ -272,8 +308,7 @@ def test_unknown_landmark_name_rejected():
     t = flat((40, 60))
     path = polyline_path(t, [(1.0, 2.0), (5.0, 2.0)], 0.2, [(0, None, ("ghost",))])
     with pytest.raises(ValueError, match="ghost"):
-        plan_trajectory(t, cost_map(t, CostParams()), ROBOT, path, (1.0, 2.0, 0.0), (5.0, 2.0, 0.0), (),
-                        params=LATTICE)
+        plan_trajectory(t, cost_map(t, CostParams()), ROBOT, path, (1.0, 2.0, 0.0), (5.0, 2.0, 0.0), (), params=LATTICE)
 
 
 # ---------------------------------------------------------------------- planning area and potential
@@ -284,12 +319,23 @@ def test_planning_area_and_potential_against_dijkstra():
     cost[rng.random(t.shape) < 0.05] = np.inf
     unc = np.linspace(0.1, 0.6, 57)
     path = polyline_path(t, [(1.0, 1.0), (4.0, 4.0), (7.0, 4.0)], 0.0, [(0, 25, ()), (25, None, ())])
-    path = Path(path.cells, path.x, path.y, path.gamma, path.potential, unc[: len(path)], path.landmarks,
-                path.portions, path.total_potential, path.goal_uncertainty, path.resolution)
+    path = Path(
+        path.cells,
+        path.x,
+        path.y,
+        path.gamma,
+        path.potential,
+        unc[: len(path)],
+        path.landmarks,
+        path.portions,
+        path.total_potential,
+        path.goal_uncertainty,
+        path.resolution,
+    )
     params = LatticeParams(area_alpha=1.5, join_length=0.5, forbidden_cost=8.0)
     area = planning_area(t, cost, path, 0, 0.5, params=params)
     full = area.full_mask(t.shape)
-    rr, cc = np.mgrid[0:t.shape[0], 0:t.shape[1]]
+    rr, cc = np.mgrid[0 : t.shape[0], 0 : t.shape[1]]
     # cells within r + alpha*I of a portion cell (or a joined cell) are in; cells beyond every disc are out
     lo, hi = 0, 25 + 5 + 1
     d = np.full(t.shape, np.inf)
@@ -318,8 +364,9 @@ def test_planning_area_and_potential_against_dijkstra():
             rows.append(idx[ii, jj])
             cols.append(idx[ni, nj])
             vals.append(0.1 * math.hypot(di, dj) * gam[ni, nj])  # moving (i,j) -> (ni,nj) pays the entered cell
-    g = scipy.sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                                shape=(full.sum(), full.sum()))
+    g = scipy.sparse.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(full.sum(), full.sum())
+    )
     end = idx[area.end_cell]
     oracle = dijkstra(g.T, indices=end)  # distances *to* the end
     pot = area.full_potential(t.shape)[full]
@@ -333,12 +380,15 @@ def test_figures_are_written(tmp_path):
     t, post, sensor = ridge_problem()
     cm = cost_map(t, CostParams())
     path = polyline_path(t, [(1.0, 4.4), (11.0, 4.4)], 0.8, [(0, 20, ()), (20, 80, ("post",)), (80, None, ())])
-    traj = plan_trajectory(t, cm, ROBOT, path, (1.0, 4.4, 0.0), (11.0, 4.4, 0.0), (post,), sensor=sensor,
-                           params=LATTICE)
+    traj = plan_trajectory(
+        t, cm, ROBOT, path, (1.0, 4.4, 0.0), (11.0, 4.4, 0.0), (post,), sensor=sensor, params=LATTICE
+    )
     assert len(traj.areas) == 3 and all(a.cells > 0 for a in traj.areas)
-    for name, fn in (("traj.png", lambda p: plot_trajectory(traj, t, p, path=path)),
-                     ("areas.png", lambda p: plot_planning_areas(traj, t, p, path=path)),
-                     ("fig9.png", lambda p: plot_fig9(traj, t, p, path=path))):
+    for name, fn in (
+        ("traj.png", lambda p: plot_trajectory(traj, t, p, path=path)),
+        ("areas.png", lambda p: plot_planning_areas(traj, t, p, path=path)),
+        ("fig9.png", lambda p: plot_fig9(traj, t, p, path=path)),
+    ):
         fn(tmp_path / name)
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

@@ -32,8 +32,9 @@ def test_params_defaults_and_validation():
 
 def test_drift():
     assert float(drift(0.1, 2.0, 1.5, 0.05)) == pytest.approx(0.25, abs=1e-15)
-    np.testing.assert_allclose(drift([0.0, 1.0], [0.1, 0.1 * math.sqrt(2)], [1.0, 2.0], 0.1),
-                               [0.01, 1.0 + 0.02 * math.sqrt(2)], rtol=1e-15)
+    np.testing.assert_allclose(
+        drift([0.0, 1.0], [0.1, 0.1 * math.sqrt(2)], [1.0, 2.0], 0.1), [0.01, 1.0 + 0.02 * math.sqrt(2)], rtol=1e-15
+    )
 
 
 def test_localization_factor_formula():
@@ -42,10 +43,10 @@ def test_localization_factor_formula():
     f, loc = localization_factor(d, d_max)
     assert loc.tolist() == [[True, True, True, False]]
     want = [
-        1.0 - math.sqrt(1.0),                                  # d = 0: a perfect fix
-        (1.0 - math.sqrt(0.5)) * 1.0,                          # d = d_max gives factor 1
+        1.0 - math.sqrt(1.0),  # d = 0: a perfect fix
+        (1.0 - math.sqrt(0.5)) * 1.0,  # d = d_max gives factor 1
         1.0 * (1.0 - math.sqrt(0.75)),
-        1.0,                                                   # nothing visible
+        1.0,  # nothing visible
     ]
     np.testing.assert_allclose(f[0], want, rtol=1e-15, atol=1e-15)
     # beyond d_max the ratio is clipped: no information, not a negative root
@@ -63,8 +64,13 @@ def test_localize_floor():
 
 
 @settings(max_examples=100, deadline=None)
-@given(i=st.floats(0, 5), d=st.sampled_from([0.1, 0.1 * math.sqrt(2)]), g=st.floats(1, 10),
-       dist=st.floats(0, 12), floor=st.floats(0, 0.5))
+@given(
+    i=st.floats(0, 5),
+    d=st.sampled_from([0.1, 0.1 * math.sqrt(2)]),
+    g=st.floats(1, 10),
+    dist=st.floats(0, 12),
+    floor=st.floats(0, 0.5),
+)
 def test_monotone_in_uncertainty(i, d, g, dist, floor):
     """The step update never inverts the order of two uncertainties (needed for exact dominance)."""
     f, loc = localization_factor(np.array([[dist]]), 12.0)

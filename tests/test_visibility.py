@@ -7,10 +7,10 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from conftest import plane
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from conftest import plane
 from roughnav import Hill, Terrain, synthetic_terrain
 from roughnav.sensing.visibility import (
     Landmark,
@@ -103,12 +103,14 @@ def test_sensor_positions_on_tilted_plane():
 def test_line_of_sight_basics():
     t = Terrain(np.zeros((60, 60)), 0.1)
     target = np.array([3.0, 3.0, 0.0])
-    pts = np.array([
-        [0.5, 0.5, 1.0],   # above flat ground: clear
-        [0.5, 0.5, -0.1],  # below the ground: blocked
-        [-1.0, 3.0, 1.0],  # starts off the map: blocked
-        [np.nan, 1.0, 1.0],
-    ])
+    pts = np.array(
+        [
+            [0.5, 0.5, 1.0],  # above flat ground: clear
+            [0.5, 0.5, -0.1],  # below the ground: blocked
+            [-1.0, 3.0, 1.0],  # starts off the map: blocked
+            [np.nan, 1.0, 1.0],
+        ]
+    )
     assert line_of_sight(t, pts, target, margin=0.1).tolist() == [True, False, False, False]
     # the target sits on the ground: without a margin the grazing end still clears (target not tested)
     assert bool(line_of_sight(t, [1.0, 1.0, 1.0], target))
@@ -214,8 +216,12 @@ def brute_force_region(terrain, normal, plane_height, landmark_xyz, h_s, d_min, 
         r0 = min(int(r), h - 2)
         c0 = min(int(c), w - 2)
         fr, fc = r - r0, c - c0
-        return (z[r0, c0] * (1 - fr) * (1 - fc) + z[r0, c0 + 1] * (1 - fr) * fc
-                + z[r0 + 1, c0] * fr * (1 - fc) + z[r0 + 1, c0 + 1] * fr * fc)
+        return (
+            z[r0, c0] * (1 - fr) * (1 - fc)
+            + z[r0, c0 + 1] * (1 - fr) * fc
+            + z[r0 + 1, c0] * fr * (1 - fc)
+            + z[r0 + 1, c0 + 1] * fr * fc
+        )
 
     mask = np.zeros((h, w), dtype=bool)
     for i in range(h):
@@ -252,12 +258,17 @@ def test_exact_matches_brute_force(seed):
     z[rng.integers(0, 24, 3), rng.integers(0, 28, 3)] = np.nan  # unknown cells block
     t = t.with_elevation(z)
     cm = gradient_planes(t)
-    sensor = SensorParams(h_s=float(rng.uniform(0.2, 0.8)), d_min=0.3, d_max=float(rng.uniform(1.0, 2.5)),
-                          margin=float(rng.uniform(0.0, 0.3)))
+    sensor = SensorParams(
+        h_s=float(rng.uniform(0.2, 0.8)),
+        d_min=0.3,
+        d_max=float(rng.uniform(1.0, 2.5)),
+        margin=float(rng.uniform(0.0, 0.3)),
+    )
     lm = Landmark(float(rng.uniform(0.3, 2.4)), float(rng.uniform(0.3, 2.0)), z=float(rng.uniform(0.0, 0.6)))
     r = visibility_region(t, cm, lm, sensor, "exact")
-    ref = brute_force_region(t, cm.normal, cm.plane_height, lm.position(t), sensor.h_s, sensor.d_min, sensor.d_max,
-                             sensor.margin)
+    ref = brute_force_region(
+        t, cm.normal, cm.plane_height, lm.position(t), sensor.h_s, sensor.d_min, sensor.d_max, sensor.margin
+    )
     assert np.array_equal(r.mask, ref)
     assert np.array_equal(np.isfinite(r.distance), ref)
 
@@ -368,8 +379,9 @@ def test_agrees_with_gdal_viewshed():
     src = gdal.GetDriverByName("MEM").Create("", w, h, 1, gdal.GDT_Float64)
     src.SetGeoTransform((t.origin[0] - res / 2, res, 0.0, t.origin[1] + (h - 0.5) * res, 0.0, -res))
     src.GetRasterBand(1).WriteArray(t.elevation[::-1])
-    out = gdal.ViewshedGenerate(src.GetRasterBand(1), "MEM", "", [], xl, yl, hl, hs, 255, 0, 2, 3, 0.0,
-                                gdal.GVM_Edge, radius)
+    out = gdal.ViewshedGenerate(
+        src.GetRasterBand(1), "MEM", "", [], xl, yl, hl, hs, 255, 0, 2, 3, 0.0, gdal.GVM_Edge, radius
+    )
     # GDAL writes the window of the radius only; place it on our grid (row 0 = north there)
     gt = out.GetGeoTransform()
     j0 = round((gt[0] - (t.origin[0] - res / 2)) / res)

@@ -1,18 +1,35 @@
-"""Exceptions shared by the planning stages.
+"""Exceptions of roughnav, one hierarchy for the library and the command line.
 
-:class:`NoPathError` is raised by the path planner (the wavefront finds no
-path within the uncertainty bounds) and by the trajectory planner (a portion
-of the path cannot be followed by the chassis).
+* :class:`RoughnavError` is the base of everything roughnav raises on purpose.
+* :class:`InputError` (also a :class:`ValueError`) is a mistake the user can
+  fix: a problem file, an argument, a raster, a request that would not fit the
+  memory or time budget. The command line answers it with exit 2 and one line.
+* :class:`NoPathError` says that no plan exists for a valid request, and why
+  (exit 1).
+
+Anything else that escapes is a bug in roughnav (exit 3, "internal error").
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["NoPathError"]
+__all__ = ["InputError", "NoPathError", "RoughnavError"]
 
 
-class NoPathError(Exception):
+class RoughnavError(Exception):
+    """Base class of the errors roughnav raises on purpose."""
+
+
+class InputError(RoughnavError, ValueError):
+    """Bad input the user can fix (problem file, argument, raster, budget refusal).
+
+    Subclasses :class:`ValueError` so that callers catching ``ValueError`` keep
+    working; the message names the file, key or argument and what was expected.
+    """
+
+
+class NoPathError(RoughnavError):
     """No plan exists for the request, with the reason why.
 
     Parameters

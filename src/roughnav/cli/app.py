@@ -27,10 +27,11 @@ import os
 import sys
 import time
 import traceback
+from collections.abc import Callable, Sequence
 from pathlib import Path as FsPath
-from typing import Any, Callable, Sequence
+from typing import Any
 
-__all__ = ["main", "EXIT_OK", "EXIT_NO_PATH", "EXIT_BAD_INPUT", "EXIT_INTERNAL", "EXIT_INTERRUPTED"]
+__all__ = ["EXIT_BAD_INPUT", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_NO_PATH", "EXIT_OK", "main"]
 
 #: Exit status: a plan was made (or the check passed, or the figures were drawn).
 EXIT_OK = 0
@@ -99,18 +100,29 @@ def _demo_problem() -> tuple[Any, Any]:
     from roughnav.robot.three_axle.robot import Robot
 
     ex = two_landmarks()
-    problem = Problem(ex.terrain, getattr(ex, "robot", None) or Robot(), ex.landmarks, ex.start, ex.goal,
-                      cost=ex.cost, sensor=ex.sensor, uncertainty=ex.uncertainty, planner=PlannerSettings(),
-                      terrain_spec=TerrainSpec("builtin:two_landmarks"), source="builtin:two_landmarks",
-                      name="two-landmarks (roughnav demo)", description=ex.description)
+    problem = Problem(
+        ex.terrain,
+        getattr(ex, "robot", None) or Robot(),
+        ex.landmarks,
+        ex.start,
+        ex.goal,
+        cost=ex.cost,
+        sensor=ex.sensor,
+        uncertainty=ex.uncertainty,
+        planner=PlannerSettings(),
+        terrain_spec=TerrainSpec("builtin:two_landmarks"),
+        source="builtin:two_landmarks",
+        name="two-landmarks (roughnav demo)",
+        description=ex.description,
+    )
     return ex, problem
 
 
 def _cmd_demo(args: argparse.Namespace, progress: _Progress) -> int:
     import numpy as np
 
-    from roughnav.io import outputs as rio
     from roughnav.errors import NoPathError
+    from roughnav.io import outputs as rio
     from roughnav.planning.path.search import plan_path
 
     out = FsPath(args.out)
@@ -137,8 +149,16 @@ def _cmd_demo(args: argparse.Namespace, progress: _Progress) -> int:
         cmap = cost_map(terrain, problem.cost)
         regions = tuple(visibility_regions(terrain, cmap, problem.landmarks, problem.sensor))
         try:
-            path = plan_path(terrain, ex.start, ex.goal, ex.landmarks, costmap=cmap, regions=regions,
-                             sensor=ex.sensor, uncertainty=ex.uncertainty)
+            path = plan_path(
+                terrain,
+                ex.start,
+                ex.goal,
+                ex.landmarks,
+                costmap=cmap,
+                regions=regions,
+                sensor=ex.sensor,
+                uncertainty=ex.uncertainty,
+            )
         except NoPathError:
             path = None
         aware = _aware_wavefront(terrain, cmap, regions, ex)
@@ -148,8 +168,9 @@ def _cmd_demo(args: argparse.Namespace, progress: _Progress) -> int:
     blind_error: NoPathError | None = None
     blind_path = None
     try:
-        blind_path = plan_path(terrain, ex.start, ex.goal, (), costmap=cmap, sensor=ex.sensor,
-                               uncertainty=ex.uncertainty)
+        blind_path = plan_path(
+            terrain, ex.start, ex.goal, (), costmap=cmap, sensor=ex.sensor, uncertainty=ex.uncertainty
+        )
     except NoPathError as exc:
         blind_error = exc
     t_blind = time.perf_counter() - t0
@@ -165,8 +186,14 @@ def _cmd_demo(args: argparse.Namespace, progress: _Progress) -> int:
     written += _plan_figures(out, problem, cmap, regions, path, result.trajectory if result is not None else None)
     blind_wf = getattr(blind_error, "wavefront", None)
     if blind_wf is not None and aware is not None and hasattr(plotting, "plot_wavefronts"):
-        _figure(out, "wavefronts.png", written, lambda p: plotting.plot_wavefronts(
-            blind_wf, aware, terrain, p, regions=regions, start=ex.start, goal=ex.goal, uncertainty=ex.uncertainty))
+        _figure(
+            out,
+            "wavefronts.png",
+            written,
+            lambda p: plotting.plot_wavefronts(
+                blind_wf, aware, terrain, p, regions=regions, start=ex.start, goal=ex.goal, uncertainty=ex.uncertainty
+            ),
+        )
 
     u = problem.uncertainty
     lines = [
@@ -179,26 +206,36 @@ def _cmd_demo(args: argparse.Namespace, progress: _Progress) -> int:
         f"  cost map     {100.0 * float(cmap.traversable.mean()):.0f} % of the cells traversable",
     ]
     for lm, reg in zip(problem.landmarks, regions):
-        lines.append(f"  landmark     {lm.name!r} at ({lm.x:.1f}, {lm.y:.1f}) m: visible from "
-                     f"{int(reg.mask.sum())} cells")
+        lines.append(
+            f"  landmark     {lm.name!r} at ({lm.x:.1f}, {lm.y:.1f}) m: visible from {int(reg.mask.sum())} cells"
+        )
     if blind_error is not None:
         best = blind_error.best_goal_uncertainty
-        lines.append(f"  no landmarks NO PATH ({blind_error.reason}): "
-                     + (f"best goal uncertainty {best:.3f} m" if math.isfinite(best)
-                        else "the wavefront never reaches the goal within I_max")
-                     + f", {blind_error.expanded} labels expanded ({t_blind:.2f} s)")
+        lines.append(
+            f"  no landmarks NO PATH ({blind_error.reason}): "
+            + (
+                f"best goal uncertainty {best:.3f} m"
+                if math.isfinite(best)
+                else "the wavefront never reaches the goal within I_max"
+            )
+            + f", {blind_error.expanded} labels expanded ({t_blind:.2f} s)"
+        )
     elif blind_path is not None:
         lines.append(f"  no landmarks path found, goal uncertainty {blind_path.goal_uncertainty:.3f} m")
     if path is not None:
         kinds = " | ".join(", ".join(sorted(p.landmarks)) or "dead reckoning" for p in path.portions)
-        lines.append(f"  landmarks    path of {len(path)} cells, {path.length:.1f} m, Π = {path.total_potential:.1f} m, "
-                     f"goal uncertainty {path.goal_uncertainty:.3f} m")
+        lines.append(
+            f"  landmarks    path of {len(path)} cells, {path.length:.1f} m, Π = {path.total_potential:.1f} m, "
+            f"goal uncertainty {path.goal_uncertainty:.3f} m"
+        )
         lines.append(f"  portions     {kinds}")
     if result is not None:
         tr = result.trajectory
         n_valid = int(np.count_nonzero(np.asarray(tr.placement.valid)))
-        lines.append(f"  trajectory   {len(tr)} configurations, {tr.distance_travelled:.1f} m driven, "
-                     f"cost {tr.cost:.1f} m, {n_valid} of {len(tr)} placements valid")
+        lines.append(
+            f"  trajectory   {len(tr)} configurations, {tr.distance_travelled:.1f} m driven, "
+            f"cost {tr.cost:.1f} m, {n_valid} of {len(tr)} placements valid"
+        )
         lines.append("  timings      " + ", ".join(f"{k} {v:.2f} s" for k, v in result.timings.items()))
     elif failure is not None:
         lines.append(f"  plan         NO PATH: {_no_path_text(failure)}: {_one_line(str(failure))}")
@@ -213,9 +250,19 @@ def _aware_wavefront(terrain: Any, cmap: Any, regions: Any, ex: Any) -> Any:
     from roughnav.sensing.visibility import distance_stack
 
     cells = [terrain.nearest_cell(q[0], q[1]) for q in (ex.start, ex.goal)]
-    return propagate(cmap.cost, terrain.resolution, cells[0], cells[1], distances=distance_stack(regions),
-                     d_max=ex.sensor.d_max, uncertainty=ex.uncertainty, mode="exact", heuristic=True,
-                     origin=terrain.origin, landmark_names=[lm.name for lm in ex.landmarks])
+    return propagate(
+        cmap.cost,
+        terrain.resolution,
+        cells[0],
+        cells[1],
+        distances=distance_stack(regions),
+        d_max=ex.sensor.d_max,
+        uncertainty=ex.uncertainty,
+        mode="exact",
+        heuristic=True,
+        origin=terrain.origin,
+        landmark_names=[lm.name for lm in ex.landmarks],
+    )
 
 
 # ---------------------------------------------------------------------- plan / check / figures
@@ -235,9 +282,20 @@ def _load_problem(path: str, mode: str | None = None) -> Any:
 def _run_plan(problem: Any) -> Any:
     from roughnav.planning.pipeline import plan
 
-    return plan(problem.terrain, problem.robot, problem.landmarks, problem.q_start, problem.q_goal,
-                cost=problem.cost, sensor=problem.sensor, uncertainty=problem.uncertainty, lattice=problem.lattice,
-                mode=problem.planner.mode, heuristic=problem.planner.heuristic, max_labels=problem.planner.max_labels)
+    return plan(
+        problem.terrain,
+        problem.robot,
+        problem.landmarks,
+        problem.q_start,
+        problem.q_goal,
+        cost=problem.cost,
+        sensor=problem.sensor,
+        uncertainty=problem.uncertainty,
+        lattice=problem.lattice,
+        mode=problem.planner.mode,
+        heuristic=problem.planner.heuristic,
+        max_labels=problem.planner.max_labels,
+    )
 
 
 def _no_path_text(exc: Any) -> str:
@@ -245,8 +303,11 @@ def _no_path_text(exc: Any) -> str:
     reason = exc.reason
     if reason == "uncertainty":
         best = exc.best_goal_uncertainty
-        extra = (f"best reachable goal uncertainty {best:.3g} m" if math.isfinite(best)
-                 else "the wavefront never reached the goal within I_max")
+        extra = (
+            f"best reachable goal uncertainty {best:.3g} m"
+            if math.isfinite(best)
+            else "the wavefront never reached the goal within I_max"
+        )
         return f"uncertainty ({extra})"
     if reason == "trajectory":
         return "trajectory" + (f" (portion {exc.portion})" if exc.portion is not None else " (start or goal placement)")
@@ -256,9 +317,8 @@ def _no_path_text(exc: Any) -> str:
 
 
 def _cmd_plan(args: argparse.Namespace, progress: _Progress) -> int:
-    from roughnav.io import outputs as rio
     from roughnav.errors import NoPathError
-
+    from roughnav.io import outputs as rio
     from roughnav.planning.budget import check_memory, estimate_problem_memory
 
     progress.stage(f"reading {args.problem}")
@@ -269,8 +329,10 @@ def _cmd_plan(args: argparse.Namespace, progress: _Progress) -> int:
     out = FsPath(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t = problem.terrain
-    progress.stage(f"planning on {t.shape[1]} x {t.shape[0]} cells ({problem.planner.mode} mode): cost map, "
-                   "visibility regions, path, trajectory")
+    progress.stage(
+        f"planning on {t.shape[1]} x {t.shape[0]} cells ({problem.planner.mode} mode): cost map, "
+        "visibility regions, path, trajectory"
+    )
     t0 = time.perf_counter()
     try:
         result = _run_plan(problem)
@@ -328,18 +390,34 @@ def _plan_figures(out: FsPath, problem: Any, cmap: Any, regions: Any, path: Any,
     if hasattr(plotting, "plot_visibility_regions") and regions:
         _figure(out, "visibility.png", written, lambda p: plotting.plot_visibility_regions(terrain, regions, p))
     if path is not None and hasattr(plotting, "plot_path"):
-        _figure(out, "path.png", written, lambda p: plotting.plot_path(
-            path, terrain, regions, p, start=problem.q_start, goal=problem.q_goal))
+        _figure(
+            out,
+            "path.png",
+            written,
+            lambda p: plotting.plot_path(path, terrain, regions, p, start=problem.q_start, goal=problem.q_goal),
+        )
     if path is not None and hasattr(plotting, "plot_path_uncertainty"):
         names = [lm.name for lm in problem.landmarks]
-        _figure(out, "path_uncertainty.png", written, lambda p: plotting.plot_path_uncertainty(
-            path, problem.uncertainty, p, landmark_names=names))
+        _figure(
+            out,
+            "path_uncertainty.png",
+            written,
+            lambda p: plotting.plot_path_uncertainty(path, problem.uncertainty, p, landmark_names=names),
+        )
     if trajectory is not None and hasattr(plotting, "plot_trajectory"):
-        _figure(out, "trajectory.png", written, lambda p: plotting.plot_trajectory(
-            trajectory, terrain, p, path=path, regions=regions))
+        _figure(
+            out,
+            "trajectory.png",
+            written,
+            lambda p: plotting.plot_trajectory(trajectory, terrain, p, path=path, regions=regions),
+        )
     if trajectory is not None and getattr(trajectory, "areas", ()) and hasattr(plotting, "plot_planning_areas"):
-        _figure(out, "planning_areas.png", written, lambda p: plotting.plot_planning_areas(
-            trajectory, terrain, p, path=path))
+        _figure(
+            out,
+            "planning_areas.png",
+            written,
+            lambda p: plotting.plot_planning_areas(trajectory, terrain, p, path=path),
+        )
     return written
 
 
@@ -368,8 +446,10 @@ def _cmd_check(args: argparse.Namespace, progress: _Progress) -> int:
 
     est = estimate_problem_memory(problem)
     limit = memory_limit_mb()
-    lines.append(f"memory       planning needs about {est.describe()}; limit {limit:g} MiB"
-                 + ("" if est.total_mb <= limit else " (roughnav plan would REFUSE it)"))
+    lines.append(
+        f"memory       planning needs about {est.describe()}; limit {limit:g} MiB"
+        + ("" if est.total_mb <= limit else " (roughnav plan would REFUSE it)")
+    )
     progress.stage("cost map")
     cmap = cost_map(t, problem.cost)
     qs, qg = problem.q_start, problem.q_goal
@@ -381,8 +461,10 @@ def _cmd_check(args: argparse.Namespace, progress: _Progress) -> int:
         valid = bool(np.asarray(pl.valid)[i])
         where = f"{what:<12} ({q[0]:g}, {q[1]:g}) m, heading {math.degrees(q[2]):.1f} deg:"
         if valid:
-            text = (f"placement valid (tilt {math.degrees(float(np.asarray(pl.tilt)[i])):.1f} deg, tip-over margin "
-                    f"{math.degrees(float(np.asarray(pl.tipover_margin)[i])):.1f} deg)")
+            text = (
+                f"placement valid (tilt {math.degrees(float(np.asarray(pl.tilt)[i])):.1f} deg, tip-over margin "
+                f"{math.degrees(float(np.asarray(pl.tipover_margin)[i])):.1f} deg)"
+            )
         else:
             text = f"placement INVALID ({Reason(int(np.asarray(pl.reason)[i]))})"
             status = EXIT_NO_PATH
@@ -392,10 +474,15 @@ def _cmd_check(args: argparse.Namespace, progress: _Progress) -> int:
             text += ", on a FORBIDDEN cell of the cost map"
             status = EXIT_NO_PATH
         lines.append(f"{where} {text}")
-    lines.append(f"distance     {math.dist(qs[:2], qg[:2]):.1f} m start to goal; dead reckoning alone would reach "
-                 f"I_max = {problem.uncertainty.max:g} m after about "
-                 + (f"{(problem.uncertainty.max - problem.uncertainty.initial) / problem.uncertainty.k:.1f} m on Γ = 1 ground"
-                    if problem.uncertainty.k > 0 else "never (k = 0)"))
+    lines.append(
+        f"distance     {math.dist(qs[:2], qg[:2]):.1f} m start to goal; dead reckoning alone would reach "
+        f"I_max = {problem.uncertainty.max:g} m after about "
+        + (
+            f"{(problem.uncertainty.max - problem.uncertainty.initial) / problem.uncertainty.k:.1f} m on Γ = 1 ground"
+            if problem.uncertainty.k > 0
+            else "never (k = 0)"
+        )
+    )
     lines.append("result       " + ("ok" if status == EXIT_OK else "the start or the goal cannot be used (exit 1)"))
     print("\n".join(lines))
     return status
@@ -413,8 +500,10 @@ def _cmd_figures(args: argparse.Namespace, progress: _Progress) -> int:
         if isinstance(exc, ValueError) and str(exc).startswith(str(out)):
             raise  # already names the file (ProblemError of the problem table, terrain file errors)
         what = f"missing {exc.args[0]!r}" if isinstance(exc, KeyError) and exc.args else f"{type(exc).__name__}: {exc}"
-        raise ValueError(f"{out / 'plan.json'}: incomplete or inconsistent document ({what}); expected a complete "
-                         "roughnav.plan/1 document as written by roughnav plan") from exc
+        raise ValueError(
+            f"{out / 'plan.json'}: incomplete or inconsistent document ({what}); expected a complete "
+            "roughnav.plan/1 document as written by roughnav plan"
+        ) from exc
     written = _plan_figures(out, problem, cmap, regions, path, trajectory)
     print(f"roughnav figures: redrew {out}/: {', '.join(written)}")
     return EXIT_OK
@@ -450,8 +539,8 @@ def _rebuild(doc: dict[str, Any], out: FsPath, progress: _Progress) -> tuple[Any
     import numpy as np
 
     from roughnav.cost.costmap import cost_map
-    from roughnav.planning.path.search import Path, Portion
     from roughnav.io.problem import Problem, ProblemError
+    from roughnav.planning.path.search import Path, Portion
     from roughnav.sensing.visibility import visibility_regions
 
     d = copy.deepcopy(doc["problem"])
@@ -462,9 +551,14 @@ def _rebuild(doc: dict[str, Any], out: FsPath, progress: _Progress) -> tuple[Any
     problem = Problem.from_dict(d, out, source=str(out / "plan.json"))
     got = problem.terrain_info()["sha256"]
     if info.get("sha256") and got != info["sha256"]:
-        raise ProblemError("the terrain differs from the one planned on (sha256 mismatch)", file=str(out / "plan.json"),
-                           table="terrain", key="source", value=d["terrain"]["source"],
-                           expected="the unchanged elevation file")
+        raise ProblemError(
+            "the terrain differs from the one planned on (sha256 mismatch)",
+            file=str(out / "plan.json"),
+            table="terrain",
+            key="source",
+            value=d["terrain"]["source"],
+            expected="the unchanged elevation file",
+        )
     progress.stage("cost map and visibility regions")
     cmap = cost_map(problem.terrain, problem.cost)
     regions = visibility_regions(problem.terrain, cmap, problem.landmarks, problem.sensor) if problem.landmarks else ()
@@ -475,28 +569,45 @@ def _rebuild(doc: dict[str, Any], out: FsPath, progress: _Progress) -> tuple[Any
         portions = tuple(Portion(p["start"], p["end"], frozenset(p["landmarks"])) for p in doc["portions"])
         path = Path(
             cells=np.column_stack([np.asarray(pd["row"], dtype=np.int64), np.asarray(pd["col"], dtype=np.int64)]),
-            x=f("x_m"), y=f("y_m"), gamma=f("gamma"), potential=f("potential_m"), uncertainty=f("uncertainty_m"),
-            landmarks=tuple(tuple(n) for n in pd["landmarks"]), portions=portions,
-            total_potential=float(pd["total_potential_m"]), goal_uncertainty=float(pd["goal_uncertainty_m"]),
+            x=f("x_m"),
+            y=f("y_m"),
+            gamma=f("gamma"),
+            potential=f("potential_m"),
+            uncertainty=f("uncertainty_m"),
+            landmarks=tuple(tuple(n) for n in pd["landmarks"]),
+            portions=portions,
+            total_potential=float(pd["total_potential_m"]),
+            goal_uncertainty=float(pd["goal_uncertainty_m"]),
             resolution=problem.terrain.resolution,
         )
     trajectory = None
     td = doc.get("trajectory")
     if td:
-        from roughnav.robot.three_axle.placement import place
         from roughnav.planning.trajectory.search import PortionStats, Trajectory
+        from roughnav.robot.three_axle.placement import place
 
         g = lambda key, src=td: np.array([np.nan if v is None else v for v in src[key]], dtype=np.float64)  # noqa: E731
         arcs = td["arcs"]
         x, y, th = g("x_m"), g("y_m"), g("theta_rad")
         stats = tuple(_portion_stats(PortionStats, p) for p in doc["portions"] if p.get("trajectory"))
         trajectory = Trajectory(
-            x=x, y=y, theta=th, placement=place(problem.robot, problem.terrain, x, y, th),
-            landmark=np.array(td["landmark"], dtype=str), pan=g("pan_rad"), tilt=g("tilt_rad"),
-            distance=g("distance_m"), portion=np.asarray(td["portion"], dtype=np.int64),
-            control=np.asarray(arcs["control"], dtype=np.int64), curvature=g("curvature_per_m", arcs),
-            length=g("length_m", arcs), turn=g("turn_rad", arcs), arc_cost=g("cost_m", arcs),
-            hidden_fraction=g("hidden_fraction", arcs), cost=float(td["cost_m"]), portions=stats,
+            x=x,
+            y=y,
+            theta=th,
+            placement=place(problem.robot, problem.terrain, x, y, th),
+            landmark=np.array(td["landmark"], dtype=str),
+            pan=g("pan_rad"),
+            tilt=g("tilt_rad"),
+            distance=g("distance_m"),
+            portion=np.asarray(td["portion"], dtype=np.int64),
+            control=np.asarray(arcs["control"], dtype=np.int64),
+            curvature=g("curvature_per_m", arcs),
+            length=g("length_m", arcs),
+            turn=g("turn_rad", arcs),
+            arc_cost=g("cost_m", arcs),
+            hidden_fraction=g("hidden_fraction", arcs),
+            cost=float(td["cost_m"]),
+            portions=stats,
         )
     return problem, cmap, regions, path, trajectory
 
@@ -542,26 +653,39 @@ def _cmd_simulate(args: argparse.Namespace, progress: _Progress) -> int:
         raise ValueError(f"--workers must be a positive number of processes, got {args.workers}")
     progress.stage(f"reading {args.problem}")
     problem = _load_problem(args.problem)
-    return simulate_command(problem, args.runs, args.out, seed=args.seed, workers=args.workers,
-                            progress=progress.enabled, figures=not args.no_figures)
+    return simulate_command(
+        problem,
+        args.runs,
+        args.out,
+        seed=args.seed,
+        workers=args.workers,
+        progress=progress.enabled,
+        figures=not args.no_figures,
+    )
 
 
 def _parser() -> argparse.ArgumentParser:
     # the options are accepted before and after the command; SUPPRESS keeps a subcommand from resetting them
     common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show the traceback of an error")
-    common.add_argument("--quiet", "-q", action="store_true", default=argparse.SUPPRESS,
-                        help="no progress messages on stderr")
+    common.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help="show the traceback of an error"
+    )
+    common.add_argument(
+        "--quiet", "-q", action="store_true", default=argparse.SUPPRESS, help="no progress messages on stderr"
+    )
 
     parser = argparse.ArgumentParser(
-        prog="roughnav", description=_DESCRIPTION,
+        prog="roughnav",
+        description=_DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog=("examples:\n  roughnav demo --out results\n"
-                "  roughnav check examples/two-landmarks/problem.toml\n"
-                "  roughnav plan examples/two-landmarks/problem.toml --out results/two-landmarks\n"
-                "  roughnav figures results/two-landmarks\n"
-                "  roughnav simulate examples/two-landmarks/problem.toml --runs 200\n\n"
-                "exit codes: 0 planned, 1 no path, 2 bad input, 3 internal error, 130 interrupted"),
+        epilog=(
+            "examples:\n  roughnav demo --out results\n"
+            "  roughnav check examples/two-landmarks/problem.toml\n"
+            "  roughnav plan examples/two-landmarks/problem.toml --out results/two-landmarks\n"
+            "  roughnav figures results/two-landmarks\n"
+            "  roughnav simulate examples/two-landmarks/problem.toml --runs 200\n\n"
+            "exit codes: 0 planned, 1 no path, 2 bad input, 3 internal error, 130 interrupted"
+        ),
     )
     from roughnav import __version__
 
@@ -570,51 +694,84 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"roughnav {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
-    p = sub.add_parser("demo", parents=[common], help="plan the built-in example and draw its figures",
-                       description="Plan the built-in two-landmark example (paper §5) and draw its figures.",
-                       epilog=_DEMO_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = sub.add_parser(
+        "demo",
+        parents=[common],
+        help="plan the built-in example and draw its figures",
+        description="Plan the built-in two-landmark example (paper §5) and draw its figures.",
+        epilog=_DEMO_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("--out", default="results", metavar="DIR", help="output directory (default: results)")
     p.set_defaults(run=_cmd_demo)
 
-    p = sub.add_parser("plan", parents=[common], help="plan a problem file and write the outputs",
-                       description="Plan a problem file: path, then trajectory. Writes plan.json, path.csv, "
-                                   "trajectory.csv, plan.geojson and the figures into DIR.",
-                       epilog=_PLAN_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = sub.add_parser(
+        "plan",
+        parents=[common],
+        help="plan a problem file and write the outputs",
+        description="Plan a problem file: path, then trajectory. Writes plan.json, path.csv, "
+        "trajectory.csv, plan.geojson and the figures into DIR.",
+        epilog=_PLAN_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("problem", metavar="PROBLEM.toml", help="the problem file (see docs/problem-format.md)")
     p.add_argument("--out", default="results", metavar="DIR", help="output directory (default: results)")
-    p.add_argument("--mode", choices=("exact", "paper"), default=None,
-                   help="path-planning mode (overrides [planner] mode)")
+    p.add_argument(
+        "--mode", choices=("exact", "paper"), default=None, help="path-planning mode (overrides [planner] mode)"
+    )
     p.add_argument("--no-figures", action="store_true", help="write the data files only")
     p.add_argument("--json", action="store_true", help="print plan.json on stdout instead of the summary")
-    p.add_argument("--no-timings", action="store_true",
-                   help="leave the wall-clock timings out of plan.json (byte-identical output for the same input)")
-    p.add_argument("--memory-limit-mb", type=float, default=None, metavar="MB",
-                   help="refuse (exit 2, before planning) a problem estimated to need more memory "
-                        "(default: $ROUGHNAV_MEMORY_LIMIT_MB or 8192)")
+    p.add_argument(
+        "--no-timings",
+        action="store_true",
+        help="leave the wall-clock timings out of plan.json (byte-identical output for the same input)",
+    )
+    p.add_argument(
+        "--memory-limit-mb",
+        type=float,
+        default=None,
+        metavar="MB",
+        help="refuse (exit 2, before planning) a problem estimated to need more memory "
+        "(default: $ROUGHNAV_MEMORY_LIMIT_MB or 8192)",
+    )
     p.set_defaults(run=_cmd_plan)
 
-    p = sub.add_parser("check", parents=[common], help="validate and summarise a problem file without planning",
-                       description="Validate a problem file and summarise it: map size and resolution, landmarks, "
-                                   "start and goal placement validity. Exit 0 when usable, 1 when the start or "
-                                   "the goal cannot be used, 2 on a mistake in the file.",
-                       epilog=_CHECK_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = sub.add_parser(
+        "check",
+        parents=[common],
+        help="validate and summarise a problem file without planning",
+        description="Validate a problem file and summarise it: map size and resolution, landmarks, "
+        "start and goal placement validity. Exit 0 when usable, 1 when the start or "
+        "the goal cannot be used, 2 on a mistake in the file.",
+        epilog=_CHECK_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("problem", metavar="PROBLEM.toml", help="the problem file")
     p.set_defaults(run=_cmd_check)
 
-    p = sub.add_parser("figures", parents=[common], help="redraw the figures of a finished plan",
-                       description="Redraw the figures of a finished plan from DIR/plan.json (the terrain is "
-                                   "re-read from its source and checked against the recorded sha256).",
-                       epilog=_FIGURES_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = sub.add_parser(
+        "figures",
+        parents=[common],
+        help="redraw the figures of a finished plan",
+        description="Redraw the figures of a finished plan from DIR/plan.json (the terrain is "
+        "re-read from its source and checked against the recorded sha256).",
+        epilog=_FIGURES_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("dir", metavar="DIR", help="output directory of roughnav plan (holding plan.json)")
     p.set_defaults(run=_cmd_figures)
 
-    p = sub.add_parser("simulate", parents=[common],
-                       help="simulate executions of the landmark-aware and landmark-blind plans",
-                       description="Plan PROBLEM.toml with its landmarks and without them (uncertainty bounds lifted), "
-                                   "execute each plan N times on the same seeds (odometry drift, landmark fixes, EKF, "
-                                   "pure pursuit) and print both success rates. Writes simulate.json and figures "
-                                   "into DIR.",
-                       epilog=_SIMULATE_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = sub.add_parser(
+        "simulate",
+        parents=[common],
+        help="simulate executions of the landmark-aware and landmark-blind plans",
+        description="Plan PROBLEM.toml with its landmarks and without them (uncertainty bounds lifted), "
+        "execute each plan N times on the same seeds (odometry drift, landmark fixes, EKF, "
+        "pure pursuit) and print both success rates. Writes simulate.json and figures "
+        "into DIR.",
+        epilog=_SIMULATE_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("problem", metavar="PROBLEM.toml", help="the problem file")
     p.add_argument("--runs", type=int, default=200, metavar="N", help="runs per plan (default: 200)")
     p.add_argument("--out", default="results", metavar="DIR", help="output directory (default: results)")
@@ -655,7 +812,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("roughnav: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-    except Exception as exc:  # noqa: BLE001 - every failure becomes one line and an exit code
+    except Exception as exc:
         return _report(exc, args.debug)
 
 
@@ -671,8 +828,10 @@ def _report(exc: BaseException, debug: bool) -> int:
     if isinstance(exc, (ValueError, OSError)):
         print(f"roughnav: error: {_one_line(str(exc) or type(exc).__name__)}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    print(f"roughnav: internal error ({type(exc).__name__}): {_one_line(str(exc))} (run with --debug for the "
-          "traceback)", file=sys.stderr)
+    print(
+        f"roughnav: internal error ({type(exc).__name__}): {_one_line(str(exc))} (run with --debug for the traceback)",
+        file=sys.stderr,
+    )
     return EXIT_INTERNAL
 
 

@@ -11,18 +11,25 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable
 from os import PathLike
 from pathlib import Path as FsPath
-from typing import Any, Callable
+from typing import Any
 
 from roughnav.sim.simulate import Comparison, SimParams, compare
 
 __all__ = ["simulate_command", "simulate_problem"]
 
 
-def simulate_problem(problem: Any, *, runs: int = 200, seed: int = 0, workers: int = 1,
-                     params: SimParams = SimParams(), progress: bool | Callable[[int, int, str], None] = False
-                     ) -> Comparison:
+def simulate_problem(
+    problem: Any,
+    *,
+    runs: int = 200,
+    seed: int = 0,
+    workers: int = 1,
+    params: SimParams = SimParams(),
+    progress: bool | Callable[[int, int, str], None] = False,
+) -> Comparison:
     """Compare landmark-aware and landmark-blind execution of a :class:`~roughnav.problem.Problem`.
 
     Parameters
@@ -44,12 +51,30 @@ def simulate_problem(problem: Any, *, runs: int = 200, seed: int = 0, workers: i
     planner = getattr(problem, "planner", None)
     if planner is not None:
         kw.update(mode=planner.mode, heuristic=planner.heuristic, max_labels=planner.max_labels)
-    return compare(problem.terrain, problem.robot, problem.landmarks, problem.q_start, problem.q_goal, runs=runs,
-                   seed=seed, params=params, workers=workers, progress=progress, plan_kwargs=kw)
+    return compare(
+        problem.terrain,
+        problem.robot,
+        problem.landmarks,
+        problem.q_start,
+        problem.q_goal,
+        runs=runs,
+        seed=seed,
+        params=params,
+        workers=workers,
+        progress=progress,
+        plan_kwargs=kw,
+    )
 
 
-def simulate_command(problem: Any, runs: int, out_dir: str | PathLike[str], seed: int = 0, workers: int = 1,
-                     progress: bool = True, figures: bool = True) -> int:
+def simulate_command(
+    problem: Any,
+    runs: int,
+    out_dir: str | PathLike[str],
+    seed: int = 0,
+    workers: int = 1,
+    progress: bool = True,
+    figures: bool = True,
+) -> int:
     """Run ``roughnav simulate``: both Monte Carlos, ``simulate.json``, figures, a summary on stdout.
 
     Parameters
@@ -78,8 +103,9 @@ def simulate_command(problem: Any, runs: int, out_dir: str | PathLike[str], seed
     out = FsPath(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if progress:
-        print(f"roughnav: planning the landmark-aware and the landmark-blind plan, then {runs} runs each",
-              file=sys.stderr)
+        print(
+            f"roughnav: planning the landmark-aware and the landmark-blind plan, then {runs} runs each", file=sys.stderr
+        )
     t0 = time.perf_counter()
     cmp = simulate_problem(problem, runs=runs, seed=seed, workers=workers, progress=progress)
     doc = cmp.to_dict()
@@ -96,6 +122,8 @@ def simulate_command(problem: Any, runs: int, out_dir: str | PathLike[str], seed
         written += ["simulate_fans.png", "simulate_error.png"]
     print(f"landmark-aware: {cmp.aware.summary.line()}")
     print(f"landmark-blind: {cmp.blind.summary.line()}")
-    print(f"goal tolerance {cmp.aware.summary.goal_tolerance:g} m, seed {seed}, "
-          f"{time.perf_counter() - t0:.1f} s; wrote {', '.join(str(out / w) for w in written)}")
+    print(
+        f"goal tolerance {cmp.aware.summary.goal_tolerance:g} m, seed {seed}, "
+        f"{time.perf_counter() - t0:.1f} s; wrote {', '.join(str(out / w) for w in written)}"
+    )
     return 0

@@ -54,7 +54,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from roughnav.terrain.grid import Terrain
 
-__all__ = ["CostParams", "CostMap", "cost_map", "DilatedCost", "dilate_cost", "disc_offsets"]
+__all__ = ["CostMap", "CostParams", "DilatedCost", "cost_map", "dilate_cost", "disc_offsets"]
 
 # Relative tolerance on the squared radius when deciding which cell centres
 # lie within a disc: a centre at exactly r (up to rounding of r / resolution)
@@ -431,7 +431,9 @@ def _mask_moments_row(mask, i, run_di, run_hw, s0, su, sv, suu, suv, svv):  # pr
 
 
 @njit(cache=True, parallel=True)
-def _fit_planes(zc, known, mask, complete, zmom, di, dj, run_di, run_hw, res, zref, smax, rmax_, ws, wr):  # pragma: no cover - compiled
+def _fit_planes(
+    zc, known, mask, complete, zmom, di, dj, run_di, run_hw, res, zref, smax, rmax_, ws, wr
+):  # pragma: no cover - compiled
     """Plane fit, residuals and layers of every cell.
 
     ``zmom``: (Σz, Σz·u, Σz·v) per cell. ``mask``: known cells as 1.0 / 0.0,

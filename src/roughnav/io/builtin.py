@@ -16,12 +16,12 @@ import math
 from dataclasses import dataclass
 
 from roughnav.cost.costmap import CostParams
-from roughnav.terrain.synthetic import Hill, Rock, Step, synthetic_terrain
-from roughnav.terrain.grid import Terrain
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.sensing.visibility import Landmark, SensorParams
+from roughnav.terrain.grid import Terrain
+from roughnav.terrain.synthetic import Hill, Rock, Step, synthetic_terrain
 
-__all__ = ["BuiltinExample", "BUILTIN_NAMES", "builtin", "two_landmarks"]
+__all__ = ["BUILTIN_NAMES", "BuiltinExample", "builtin", "two_landmarks"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,7 +96,8 @@ def two_landmarks() -> BuiltinExample:
         + _ledge(20.0, 22.0, math.radians(-30.0), 0.3, length=5.0, width=1.0),
     )
     landmarks = tuple(
-        Landmark(px, py, z=pz + 0.3, name=name) for name, (px, py, pz) in sorted(syn.peaks.items(), key=lambda kv: kv[1][0])
+        Landmark(px, py, z=pz + 0.3, name=name)
+        for name, (px, py, pz) in sorted(syn.peaks.items(), key=lambda kv: kv[1][0])
     )
     return BuiltinExample(
         name="two_landmarks",

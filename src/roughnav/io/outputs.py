@@ -22,29 +22,30 @@ import json
 import math
 import os
 import tempfile
+from collections.abc import Iterable, Mapping, Sequence
 from os import PathLike
 from pathlib import Path as FsPath
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
-    "SCHEMA",
     "FLOAT_DIGITS",
     "PATH_CSV_COLUMNS",
+    "SCHEMA",
     "TRAJECTORY_CSV_COLUMNS",
     "atomic_write",
-    "plan_document",
-    "failure_document",
     "dumps_json",
-    "write_json",
-    "read_plan",
+    "failure_document",
     "path_csv",
-    "trajectory_csv",
+    "plan_document",
     "plan_geojson",
+    "read_plan",
     "region_outlines",
+    "trajectory_csv",
+    "write_json",
     "write_outputs",
 ]
 
@@ -54,15 +55,44 @@ SCHEMA = "roughnav.plan/1"
 FLOAT_DIGITS = 10
 
 #: Columns of ``path.csv`` (name with its unit suffix).
-PATH_CSV_COLUMNS = ("index", "row", "col", "x_m", "y_m", "gamma", "potential_m", "uncertainty_m", "portion",
-                    "landmarks")
+PATH_CSV_COLUMNS = (
+    "index",
+    "row",
+    "col",
+    "x_m",
+    "y_m",
+    "gamma",
+    "potential_m",
+    "uncertainty_m",
+    "portion",
+    "landmarks",
+)
 #: Columns of ``trajectory.csv``; the ``arc_*`` columns describe the arc arriving at the configuration
 #: (empty on the first row).
 TRAJECTORY_CSV_COLUMNS = (
-    "index", "x_m", "y_m", "theta_rad", "z_m", "roll_rad", "pitch_rad", "roll_joint_front_rad",
-    "roll_joint_rear_rad", "pitch_joint_rad", "tipover_margin_rad", "clearance_m", "portion", "landmark",
-    "pan_rad", "tilt_rad", "distance_m", "arc_control", "arc_curvature_per_m", "arc_length_m", "arc_turn_rad",
-    "arc_cost_m", "arc_hidden_fraction",
+    "index",
+    "x_m",
+    "y_m",
+    "theta_rad",
+    "z_m",
+    "roll_rad",
+    "pitch_rad",
+    "roll_joint_front_rad",
+    "roll_joint_rear_rad",
+    "pitch_joint_rad",
+    "tipover_margin_rad",
+    "clearance_m",
+    "portion",
+    "landmark",
+    "pan_rad",
+    "tilt_rad",
+    "distance_m",
+    "arc_control",
+    "arc_curvature_per_m",
+    "arc_length_m",
+    "arc_turn_rad",
+    "arc_cost_m",
+    "arc_hidden_fraction",
 )
 
 
@@ -203,9 +233,9 @@ def write_json(path: str | PathLike[str], obj: Any) -> None:
 def _path_dict(path: Any) -> dict[str, Any]:
     portion = np.zeros(len(path), dtype=np.int64)
     for k, p in enumerate(path.portions):
-        portion[p.start:p.end] = k
+        portion[p.start : p.end] = k
     return {
-        "cells": int(len(path)),
+        "cells": len(path),
         "length_m": path.length,
         "total_potential_m": path.total_potential,
         "goal_uncertainty_m": path.goal_uncertainty,
@@ -240,8 +270,11 @@ def _portions_list(path: Any, trajectory: Any = None) -> list[dict[str, Any]]:
         }
         if k < len(stats):
             # every field of PortionStats but the wall time (timings are kept apart)
-            d["trajectory"] = {_STAT_NAMES.get(f.name, f.name): getattr(stats[k], f.name)
-                               for f in dataclasses.fields(stats[k]) if f.name not in ("landmarks", "time")}
+            d["trajectory"] = {
+                _STAT_NAMES.get(f.name, f.name): getattr(stats[k], f.name)
+                for f in dataclasses.fields(stats[k])
+                if f.name not in ("landmarks", "time")
+            }
         out.append(d)
     return out
 
@@ -250,7 +283,7 @@ def _trajectory_dict(tr: Any) -> dict[str, Any]:
     pl = tr.placement
     rj = np.asarray(pl.roll_joints)
     return {
-        "configurations": int(len(tr)),
+        "configurations": len(tr),
         "cost_m": tr.cost,
         "distance_travelled_m": tr.distance_travelled,
         "x_m": tr.x,
@@ -332,8 +365,7 @@ def plan_document(problem: Any, plan: Any, *, timings: bool = True) -> dict[str,
     return doc
 
 
-def failure_document(problem: Any, error: Any, *, timings: bool = True, elapsed: float | None = None
-                     ) -> dict[str, Any]:
+def failure_document(problem: Any, error: Any, *, timings: bool = True, elapsed: float | None = None) -> dict[str, Any]:
     """The ``plan.json`` document when there is no plan (:class:`~roughnav.errors.NoPathError`).
 
     Same header, ``problem`` and ``terrain`` as :func:`plan_document`;
@@ -351,8 +383,12 @@ def failure_document(problem: Any, error: Any, *, timings: bool = True, elapsed:
     doc["path"] = None
     doc["portions"] = None
     doc["trajectory"] = None
-    doc["search"] = {"mode": problem.planner.mode, "expanded": error.expanded, "labels": None,
-                     "trajectory_expansions": None}
+    doc["search"] = {
+        "mode": problem.planner.mode,
+        "expanded": error.expanded,
+        "labels": None,
+        "trajectory_expansions": None,
+    }
     doc["failure"] = {
         "best_goal_uncertainty_m": error.best_goal_uncertainty,
         "expanded": error.expanded,
@@ -444,8 +480,18 @@ def path_csv(path: Any) -> str:
     separated by ``;`` (empty: dead reckoning).
     """
     d = _path_dict(path)
-    rows = zip(range(len(path)), d["row"], d["col"], d["x_m"], d["y_m"], d["gamma"], d["potential_m"],
-               d["uncertainty_m"], d["portion"], (";".join(n) for n in d["landmarks"]))
+    rows = zip(
+        range(len(path)),
+        d["row"],
+        d["col"],
+        d["x_m"],
+        d["y_m"],
+        d["gamma"],
+        d["potential_m"],
+        d["uncertainty_m"],
+        d["portion"],
+        (";".join(n) for n in d["landmarks"]),
+    )
     return _csv(PATH_CSV_COLUMNS, rows)
 
 
@@ -463,11 +509,31 @@ def trajectory_csv(trajectory: Any) -> str:
         return None if i == 0 else arcs[col][i - 1]
 
     rows = (
-        (i, d["x_m"][i], d["y_m"][i], d["theta_rad"][i], d["z_m"][i], d["roll_rad"][i], d["pitch_rad"][i],
-         d["roll_joint_front_rad"][i], d["roll_joint_rear_rad"][i], d["pitch_joint_rad"][i],
-         d["tipover_margin_rad"][i], d["clearance_m"][i], d["portion"][i], d["landmark"][i], d["pan_rad"][i],
-         d["tilt_rad"][i], d["distance_m"][i], arc("control", i), arc("curvature_per_m", i), arc("length_m", i),
-         arc("turn_rad", i), arc("cost_m", i), arc("hidden_fraction", i))
+        (
+            i,
+            d["x_m"][i],
+            d["y_m"][i],
+            d["theta_rad"][i],
+            d["z_m"][i],
+            d["roll_rad"][i],
+            d["pitch_rad"][i],
+            d["roll_joint_front_rad"][i],
+            d["roll_joint_rear_rad"][i],
+            d["pitch_joint_rad"][i],
+            d["tipover_margin_rad"][i],
+            d["clearance_m"][i],
+            d["portion"][i],
+            d["landmark"][i],
+            d["pan_rad"][i],
+            d["tilt_rad"][i],
+            d["distance_m"][i],
+            arc("control", i),
+            arc("curvature_per_m", i),
+            arc("length_m", i),
+            arc("turn_rad", i),
+            arc("cost_m", i),
+            arc("hidden_fraction", i),
+        )
         for i in range(n)
     )
     return _csv(TRAJECTORY_CSV_COLUMNS, rows)
@@ -477,8 +543,9 @@ def trajectory_csv(trajectory: Any) -> str:
 
 
 @njit(cache=True)
-def _chain_rings(sv: NDArray[np.int64], ev: NDArray[np.int64], dirs: NDArray[np.int64], nv: int
-                 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:  # pragma: no cover - compiled
+def _chain_rings(
+    sv: NDArray[np.int64], ev: NDArray[np.int64], dirs: NDArray[np.int64], nv: int
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:  # pragma: no cover - compiled
     """Chain directed boundary edges into closed rings (interior on the left).
 
     At a vertex with two outgoing edges (cells touching at a corner only)
@@ -527,11 +594,12 @@ def _chain_rings(sv: NDArray[np.int64], ev: NDArray[np.int64], dirs: NDArray[np.
             cur = nxt
         nrings += 1
         offsets[nrings] = nverts
-    return verts[:nverts].copy(), offsets[:nrings + 1].copy()
+    return verts[:nverts].copy(), offsets[: nrings + 1].copy()
 
 
-def region_outlines(mask: ArrayLike, origin: Sequence[float] = (0.0, 0.0), resolution: float = 1.0
-                    ) -> list[list[NDArray[np.float64]]]:
+def region_outlines(
+    mask: ArrayLike, origin: Sequence[float] = (0.0, 0.0), resolution: float = 1.0
+) -> list[list[NDArray[np.float64]]]:
     """Polygon outlines of a boolean grid mask along the cell boundaries.
 
     Parameters
@@ -569,10 +637,10 @@ def region_outlines(mask: ArrayLike, origin: Sequence[float] = (0.0, 0.0), resol
     parts = []
     # (outside neighbour test, start corner (di, dj), end corner, direction 0:+x 1:+y 2:-x 3:-y)
     for nb, (si, sj), (ei, ej), d in (
-        (pad[:-2, 1:-1], (0, 0), (0, 1), 0),   # bottom edge, +x
-        (pad[1:-1, 2:], (0, 1), (1, 1), 1),    # right edge, +y
-        (pad[2:, 1:-1], (1, 1), (1, 0), 2),    # top edge, -x
-        (pad[1:-1, :-2], (1, 0), (0, 0), 3),   # left edge, -y
+        (pad[:-2, 1:-1], (0, 0), (0, 1), 0),  # bottom edge, +x
+        (pad[1:-1, 2:], (0, 1), (1, 1), 1),  # right edge, +y
+        (pad[2:, 1:-1], (1, 1), (1, 0), 2),  # top edge, -x
+        (pad[1:-1, :-2], (1, 0), (0, 0), 3),  # left edge, -y
     ):
         ii, jj = np.nonzero(inner & ~nb)
         parts.append(((ii + si) * (w + 1) + jj + sj, (ii + ei) * (w + 1) + jj + ej, np.full(ii.size, d)))
@@ -649,29 +717,49 @@ def plan_geojson(problem: Any, plan: Any = None, regions: Sequence[Any] | None =
         feats.append(_feature({"type": "Point", "coordinates": [x, y, z]}, {"kind": "landmark", "name": lm.name}))
     regs = regions if regions is not None else (plan.regions if plan is not None else ())
     for reg in regs:
-        feats.append(_feature(
-            {"type": "MultiPolygon", "coordinates": region_outlines(reg.mask, t.origin, t.resolution)},
-            {"kind": "visibility_region", "landmark": reg.landmark.name, "cells": int(np.count_nonzero(reg.mask))},
-        ))
+        feats.append(
+            _feature(
+                {"type": "MultiPolygon", "coordinates": region_outlines(reg.mask, t.origin, t.resolution)},
+                {"kind": "visibility_region", "landmark": reg.landmark.name, "cells": int(np.count_nonzero(reg.mask))},
+            )
+        )
     if plan is not None:
         path = plan.path
-        feats.append(_feature(
-            {"type": "LineString", "coordinates": np.column_stack([path.x, path.y])},
-            {"kind": "path", "cells": len(path), "length_m": path.length, "total_potential_m": path.total_potential,
-             "goal_uncertainty_m": path.goal_uncertainty},
-        ))
+        feats.append(
+            _feature(
+                {"type": "LineString", "coordinates": np.column_stack([path.x, path.y])},
+                {
+                    "kind": "path",
+                    "cells": len(path),
+                    "length_m": path.length,
+                    "total_potential_m": path.total_potential,
+                    "goal_uncertainty_m": path.goal_uncertainty,
+                },
+            )
+        )
         for k, p in enumerate(path.portions):
             end = min(p.end + 1, len(path))  # include the first cell of the next portion: no gaps
-            feats.append(_feature(
-                {"type": "LineString", "coordinates": np.column_stack([path.x[p.start:end], path.y[p.start:end]])},
-                {"kind": "portion", "index": k, "landmarks": sorted(p.landmarks),
-                 "dead_reckoning": bool(p.dead_reckoning)},
-            ))
+            feats.append(
+                _feature(
+                    {
+                        "type": "LineString",
+                        "coordinates": np.column_stack([path.x[p.start : end], path.y[p.start : end]]),
+                    },
+                    {
+                        "kind": "portion",
+                        "index": k,
+                        "landmarks": sorted(p.landmarks),
+                        "dead_reckoning": bool(p.dead_reckoning),
+                    },
+                )
+            )
         tr = plan.trajectory
-        feats.append(_feature(
-            {"type": "LineString", "coordinates": np.column_stack([tr.x, tr.y])},
-            {"kind": "trajectory", "configurations": len(tr), "cost_m": tr.cost},
-        ))
+        feats.append(
+            _feature(
+                {"type": "LineString", "coordinates": np.column_stack([tr.x, tr.y])},
+                {"kind": "trajectory", "configurations": len(tr), "cost_m": tr.cost},
+            )
+        )
     doc: dict[str, Any] = {"type": "FeatureCollection"}
     if t.crs:
         doc["crs"] = {"type": "name", "properties": {"name": t.crs}}

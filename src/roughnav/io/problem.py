@@ -44,28 +44,30 @@ import hashlib
 import math
 import os
 import tomllib
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path as FsPath
-from typing import Any, Callable, Mapping
+from typing import Any
 
 import numpy as np
 
 from roughnav.cost.costmap import CostParams
+from roughnav.errors import InputError
 from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.robot.three_axle.robot import Robot
-from roughnav.terrain.grid import Terrain
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.sensing.visibility import Landmark, SensorParams
+from roughnav.terrain.grid import Terrain
 
 __all__ = [
-    "ProblemError",
-    "Key",
-    "TABLES",
-    "PlannerSettings",
-    "TerrainSpec",
-    "Problem",
     "BUILTIN_TERRAINS",
+    "TABLES",
+    "Key",
+    "PlannerSettings",
+    "Problem",
+    "ProblemError",
+    "TerrainSpec",
     "builtin_terrain",
     "keys_markdown",
 ]
@@ -76,7 +78,7 @@ _MISSING: Any = object()
 _MAX_PROBLEM_BYTES = 4 * 2**20
 
 
-class ProblemError(ValueError):
+class ProblemError(InputError):
     """A mistake in a planning problem, with where it is and what was expected.
 
     Parameters
@@ -139,16 +141,31 @@ class ProblemError(ValueError):
         return text
 
     def __reduce__(self) -> tuple[Any, ...]:
-        return (_rebuild_problem_error, (self.message, self.file, self.table, self.key,
-                                         self.value if self.has_value else _MISSING_TOKEN, self.expected))
+        return (
+            _rebuild_problem_error,
+            (
+                self.message,
+                self.file,
+                self.table,
+                self.key,
+                self.value if self.has_value else _MISSING_TOKEN,
+                self.expected,
+            ),
+        )
 
 
 _MISSING_TOKEN = "__roughnav_missing__"
 
 
 def _rebuild_problem_error(message: str, file: Any, table: Any, key: Any, value: Any, expected: Any) -> ProblemError:
-    return ProblemError(message, file=file, table=table, key=key,
-                        value=_MISSING if value == _MISSING_TOKEN else value, expected=expected)
+    return ProblemError(
+        message,
+        file=file,
+        table=table,
+        key=key,
+        value=_MISSING if value == _MISSING_TOKEN else value,
+        expected=expected,
+    )
 
 
 def _show(value: Any) -> str:
@@ -215,10 +232,18 @@ def _deg(name: str, fld: str, doc: str, check: str = "angle") -> Key:
 
 
 _TERRAIN_KEYS = (
-    Key("source", "source", "str", "", 1.0,
-        'elevation file (.npy .npz .asc .tif .tiff .png .pgm), relative to the problem file, or "builtin:<name>"'),
+    Key(
+        "source",
+        "source",
+        "str",
+        "",
+        1.0,
+        'elevation file (.npy .npz .asc .tif .tiff .png .pgm), relative to the problem file, or "builtin:<name>"',
+    ),
     _m("resolution_m", "resolution", "cell size; required for .npy/.png/.pgm, overrides the file's otherwise"),
-    Key("origin_m", "origin", "xy", "m", 1.0, "world position [x, y] of the centre of cell (0, 0); overrides the file's"),
+    Key(
+        "origin_m", "origin", "xy", "m", 1.0, "world position [x, y] of the centre of cell (0, 0); overrides the file's"
+    ),
     Key("z_scale", "z_scale", "float", "m per stored unit", 1.0, "multiplies every elevation value", ">0"),
     Key("crop_m", "crop", "floats", "m", 1.0, "[xmin, xmax, ymin, ymax]: keep the cells whose centres lie inside"),
     _m("resample_m", "resample", "resample (bilinear) to this cell size after cropping"),
@@ -242,8 +267,12 @@ _ROBOT_KEYS = (
     _deg("sensor_pan_limit_deg", "sensor_pan_limit", "sensor pans within ±this", "angle180"),
     _deg("sensor_tilt_min_deg", "sensor_tilt_min", "lowest sensor tilt (negative: down)", "tilt"),
     _deg("sensor_tilt_max_deg", "sensor_tilt_max", "highest sensor tilt", "tilt"),
-    _deg("roll_joint_limit_deg", "roll_joint_limit", "largest roll of an outer axle relative to the middle one",
-         "angle90"),
+    _deg(
+        "roll_joint_limit_deg",
+        "roll_joint_limit",
+        "largest roll of an outer axle relative to the middle one",
+        "angle90",
+    ),
     _deg("pitch_joint_limit_deg", "pitch_joint_limit", "largest pitch between the two links", "angle90"),
     _deg("tilt_limit_deg", "tilt_limit", "largest tilt of the body from the vertical", "angle90"),
     _deg("min_tipover_margin_deg", "min_tipover_margin", "smallest force-angle tip-over margin", "margin"),
@@ -285,13 +314,22 @@ _UNCERTAINTY_KEYS = (
 _LATTICE_KEYS = (
     _m("step_m", "step", "arc length δ of one control"),
     Key("max_curvature_per_m", "max_curvature", "float", "1/m", 1.0, "largest arc curvature κ_max", ">0"),
-    Key("curvatures_per_m", "curvatures", "floats", "1/m", 1.0, "explicit arc curvatures (default 0, ±κ_max/2, ±κ_max)"),
+    Key(
+        "curvatures_per_m", "curvatures", "floats", "1/m", 1.0, "explicit arc curvatures (default 0, ±κ_max/2, ±κ_max)"
+    ),
     Key("backward", "backward", "bool", "", 1.0, "allow backward arcs"),
     Key("backward_penalty", "backward_penalty", "float", "", 1.0, "cost multiplier of a backward arc", ">=1"),
     Key("spot_turn", "spot_turn", "bool", "", 1.0, "allow turns on the spot"),
     _deg("spot_turn_angle_deg", "spot_turn_angle", "heading change of one turn on the spot", "angle180"),
-    Key("spot_turn_penalty_m_per_rad", "spot_turn_penalty", "float", "m/rad", 1.0,
-        "cost of turning on the spot per radian", ">=0"),
+    Key(
+        "spot_turn_penalty_m_per_rad",
+        "spot_turn_penalty",
+        "float",
+        "m/rad",
+        1.0,
+        "cost of turning on the spot per radian",
+        ">=0",
+    ),
     Key("heading_bins", "heading_bins", "int", "", 1.0, "heading bins merging search states", ">=4"),
     _m("portion_tolerance_x_m", "portion_tolerance[0]", "a portion stops within dx of its end"),
     _m("portion_tolerance_y_m", "portion_tolerance[1]", "... and dy"),
@@ -301,8 +339,15 @@ _LATTICE_KEYS = (
     _deg("goal_tolerance_theta_deg", "goal_tolerance[2]", "... and dθ", "angle180"),
     Key("visibility_weight", "visibility_weight", "float", "", 1.0, "penalty weight of hidden landmark samples", ">=0"),
     Key("area_alpha", "area_alpha", "float", "", 1.0, "planning-area width factor α", ">=0"),
-    Key("area_retry_factor", "area_retry_factor", "float", "", 1.0, "area growth of the retry of a failed portion",
-        ">=1"),
+    Key(
+        "area_retry_factor",
+        "area_retry_factor",
+        "float",
+        "",
+        1.0,
+        "area growth of the retry of a failed portion",
+        ">=1",
+    ),
     _m("join_length_m", "join_length", "neighbouring portions' path joined to an area", ">=0"),
     Key("forbidden_cost", "forbidden_cost", "float", "", 1.0, "Γ used where the cost map says inf", ">=1"),
     Key("heuristic_weight", "heuristic_weight", "float", "", 1.0, "weight of the potential in the A* priority", ">=0"),
@@ -310,10 +355,32 @@ _LATTICE_KEYS = (
     Key("final_shot", "final_shot", "bool", "", 1.0, "try an analytic connection to the goal"),
     _m("final_shot_radius_m", "final_shot_radius", "distance from the goal within which it is tried"),
     Key("max_expansions", "max_expansions", "int", "", 1.0, "expansion budget per portion attempt", ">=1"),
-    Key("time_budget_s", "time_budget", "float", "s", 1.0, "wall-time budget of the whole trajectory planning (all portions and retries)", ">0"),
-    Key("bounds_precheck", "bounds_precheck", "bool", "", 1.0,
-        "certify placements with the conservative bounds first (same result, faster)"),
-    Key("search_threads", "search_threads", "int", "", 1.0, "numba threads of the search's placements (0: numba's current setting)", ">=0"),
+    Key(
+        "time_budget_s",
+        "time_budget",
+        "float",
+        "s",
+        1.0,
+        "wall-time budget of the whole trajectory planning (all portions and retries)",
+        ">0",
+    ),
+    Key(
+        "bounds_precheck",
+        "bounds_precheck",
+        "bool",
+        "",
+        1.0,
+        "certify placements with the conservative bounds first (same result, faster)",
+    ),
+    Key(
+        "search_threads",
+        "search_threads",
+        "int",
+        "",
+        1.0,
+        "numba threads of the search's placements (0: numba's current setting)",
+        ">=0",
+    ),
 )
 
 _POSE_KEYS = (
@@ -323,8 +390,15 @@ _POSE_KEYS = (
 )
 
 _PLANNER_KEYS = (
-    Key("mode", "mode", "str", "", 1.0, 'path-planning mode: "exact" (Pareto labels) or "paper" (one node per cell)',
-        "choice:exact|paper"),
+    Key(
+        "mode",
+        "mode",
+        "str",
+        "",
+        1.0,
+        'path-planning mode: "exact" (Pareto labels) or "paper" (one node per cell)',
+        "choice:exact|paper",
+    ),
     Key("heuristic", "heuristic", "bool", "", 1.0, "A* ordering of the propagation (same result in exact mode)"),
     Key("max_labels", "max_labels", "int", "", 1.0, "label budget of the propagation (default: none)", ">=1"),
 )
@@ -349,8 +423,7 @@ TABLES: dict[str, tuple[Key, ...]] = {
     "planner": _PLANNER_KEYS,
 }
 
-_TABLE_ORDER = ("terrain", "robot", "landmarks", "sensor", "cost", "uncertainty", "lattice", "start", "goal",
-                "planner")
+_TABLE_ORDER = ("terrain", "robot", "landmarks", "sensor", "cost", "uncertainty", "lattice", "start", "goal", "planner")
 
 
 # ---------------------------------------------------------------------- settings and terrain spec
@@ -489,7 +562,7 @@ class Problem:
 
     # ------------------------------------------------------------------ reading
     @classmethod
-    def load(cls, path: str | PathLike[str]) -> "Problem":
+    def load(cls, path: str | PathLike[str]) -> Problem:
         """Read and check a TOML problem file.
 
         Parameters
@@ -520,8 +593,11 @@ class Problem:
             with open(p, "rb") as f:
                 raw = f.read(_MAX_PROBLEM_BYTES + 1)
             if len(raw) > _MAX_PROBLEM_BYTES:
-                raise ProblemError(f"larger than {_MAX_PROBLEM_BYTES // 2**20} MiB (expected a TOML problem file; "
-                                   "the elevation belongs in its own file)", file=shown)
+                raise ProblemError(
+                    f"larger than {_MAX_PROBLEM_BYTES // 2**20} MiB (expected a TOML problem file; "
+                    "the elevation belongs in its own file)",
+                    file=shown,
+                )
         except FileNotFoundError:
             raise ProblemError("no such file (expected a TOML problem file)", file=shown) from None
         except IsADirectoryError:
@@ -531,8 +607,9 @@ class Problem:
         try:
             text = raw.decode("utf-8")
         except UnicodeDecodeError as exc:
-            raise ProblemError(f"not UTF-8 text at byte {exc.start} (expected a TOML problem file)",
-                               file=shown) from None
+            raise ProblemError(
+                f"not UTF-8 text at byte {exc.start} (expected a TOML problem file)", file=shown
+            ) from None
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
@@ -540,8 +617,7 @@ class Problem:
         return cls.from_dict(data, p.resolve().parent, source=shown)
 
     @classmethod
-    def from_dict(cls, d: Mapping[str, Any], base_dir: str | PathLike[str] = ".", *,
-                  source: str = "<dict>") -> "Problem":
+    def from_dict(cls, d: Mapping[str, Any], base_dir: str | PathLike[str] = ".", *, source: str = "<dict>") -> Problem:
         """Build and check a problem from a parsed TOML document.
 
         Parameters
@@ -594,8 +670,7 @@ class Problem:
         out["terrain"] = terrain
         out["robot"] = _table_values(_ROBOT_KEYS, self.robot)
         out["landmarks"] = [
-            {"name": lm.name, "x_m": lm.x, "y_m": lm.y, "z_m": lm.z, "height_m": lm.height}
-            for lm in self.landmarks
+            {"name": lm.name, "x_m": lm.x, "y_m": lm.y, "z_m": lm.z, "height_m": lm.height} for lm in self.landmarks
         ]
         out["sensor"] = _table_values(_SENSOR_KEYS, self.sensor)
         out["cost"] = _table_values(_COST_KEYS, self.cost)
@@ -669,8 +744,14 @@ class _Reader:
         self.file = file
         self.base_dir = base_dir
 
-    def error(self, message: str, table: str | None = None, key: str | None = None, value: Any = _MISSING,
-              expected: str | None = None) -> ProblemError:
+    def error(
+        self,
+        message: str,
+        table: str | None = None,
+        key: str | None = None,
+        value: Any = _MISSING,
+        expected: str | None = None,
+    ) -> ProblemError:
         return ProblemError(message, file=self.file, table=table or None, key=key, value=value, expected=expected)
 
     # ---- generic helpers
@@ -681,8 +762,12 @@ class _Reader:
             return {}
         t = d[name]
         if not isinstance(t, Mapping):
-            raise self.error("must be a table", key=name, value=t,
-                             expected=f"a [{name}] table" + (f" ({_TABLE_EXPECT[name]})" if name in _TABLE_EXPECT else ""))
+            raise self.error(
+                "must be a table",
+                key=name,
+                value=t,
+                expected=f"a [{name}] table" + (f" ({_TABLE_EXPECT[name]})" if name in _TABLE_EXPECT else ""),
+            )
         return dict(t)
 
     def unknown(self, t: Mapping[str, Any], table: str, keys: tuple[Key, ...]) -> None:
@@ -692,8 +777,10 @@ class _Reader:
                 hint = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
                 if key in _TABLE_ORDER or key in ("name", "description"):
                     # TOML puts every key after a [table] header into that table
-                    msg = (f"unknown key; {key!r} belongs at the top level or in its own [{key}] table, "
-                           f"not under [{table.split('[')[0]}]")
+                    msg = (
+                        f"unknown key; {key!r} belongs at the top level or in its own [{key}] table, "
+                        f"not under [{table.split('[')[0]}]"
+                    )
                 else:
                     msg = f"unknown key; did you mean {hint[0]!r}?" if hint else "unknown key"
                 raise self.error(msg, table, str(key), expected="one of " + ", ".join(known))
@@ -739,8 +826,9 @@ class _Reader:
             raise self.error("wrong type", table, k.name, shown, _kind_text(k) + (f" [{k.unit}]" if k.unit else ""))
         x = float(v)
         if not math.isfinite(x):
-            raise self.error("not a finite number", table, k.name, shown, "a finite number" +
-                             (f" [{k.unit}]" if k.unit else ""))
+            raise self.error(
+                "not a finite number", table, k.name, shown, "a finite number" + (f" [{k.unit}]" if k.unit else "")
+            )
         return x
 
     def check_range(self, table: str, k: Key, x: float, shown: Any) -> None:
@@ -819,10 +907,13 @@ class _Reader:
             if key not in allowed:
                 known = [t for t in _TABLE_ORDER] + ["name", "description"]
                 hint = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
-                raise self.error(f"unknown table or key; did you mean {hint[0]!r}?" if hint else
-                                 "unknown table or key", key=str(key),
-                                 expected="one of the tables " + ", ".join(f"[{t}]" for t in _TABLE_ORDER) +
-                                 " or the keys name, description")
+                raise self.error(
+                    f"unknown table or key; did you mean {hint[0]!r}?" if hint else "unknown table or key",
+                    key=str(key),
+                    expected="one of the tables "
+                    + ", ".join(f"[{t}]" for t in _TABLE_ORDER)
+                    + " or the keys name, description",
+                )
         name = self.top_string(d, "name")
         description = self.top_string(d, "description")
         terrain, spec = self.terrain(self.table(d, "terrain", required=True))
@@ -837,10 +928,29 @@ class _Reader:
         q_start = self.pose(self.table(d, "start", required=True), "start", terrain)
         q_goal = self.pose(self.table(d, "goal", required=True), "goal", terrain)
         if math.hypot(q_goal[0] - q_start[0], q_goal[1] - q_start[1]) < terrain.resolution:
-            raise self.error("the goal lies within one cell of the start", "goal", "x_m", d["goal"].get("x_m"),
-                             f"a goal at least one cell ({terrain.resolution:g} m) away from the start")
-        return Problem(terrain, robot, landmarks, q_start, q_goal, cost, sensor, uncertainty, lattice, planner,
-                       spec, self.file, name, description)
+            raise self.error(
+                "the goal lies within one cell of the start",
+                "goal",
+                "x_m",
+                d["goal"].get("x_m"),
+                f"a goal at least one cell ({terrain.resolution:g} m) away from the start",
+            )
+        return Problem(
+            terrain,
+            robot,
+            landmarks,
+            q_start,
+            q_goal,
+            cost,
+            sensor,
+            uncertainty,
+            lattice,
+            planner,
+            spec,
+            self.file,
+            name,
+            description,
+        )
 
     def top_string(self, d: Mapping[str, Any], key: str) -> str:
         if key not in d:
@@ -853,20 +963,28 @@ class _Reader:
     def terrain(self, t: dict[str, Any]) -> tuple[Terrain, TerrainSpec]:
         table = "terrain"
         if "source" not in t:
-            raise self.error("missing key", table, "source",
-                             expected='an elevation file path or "builtin:<name>" (' + ", ".join(BUILTIN_TERRAINS) + ")")
+            raise self.error(
+                "missing key",
+                table,
+                "source",
+                expected='an elevation file path or "builtin:<name>" (' + ", ".join(BUILTIN_TERRAINS) + ")",
+            )
         vals = self.values(t, table, _TERRAIN_KEYS)
         source: str = vals["source"]
         res = vals.get("resolution_m")
         z_scale = vals.get("z_scale", 1.0)
         path: str | None = None
         if source.startswith("builtin:"):
-            name = source[len("builtin:"):]
+            name = source[len("builtin:") :]
             if name not in _BUILTIN_TERRAINS:
                 hint = difflib.get_close_matches(name, BUILTIN_TERRAINS, n=1, cutoff=0.5)
-                raise self.error("unknown built-in terrain" + (f"; did you mean 'builtin:{hint[0]}'?" if hint else ""),
-                                 table, "source", source,
-                                 expected="one of " + ", ".join(f"'builtin:{n}'" for n in BUILTIN_TERRAINS))
+                raise self.error(
+                    "unknown built-in terrain" + (f"; did you mean 'builtin:{hint[0]}'?" if hint else ""),
+                    table,
+                    "source",
+                    source,
+                    expected="one of " + ", ".join(f"'builtin:{n}'" for n in BUILTIN_TERRAINS),
+                )
             terrain = builtin_terrain(name)
             if z_scale != 1.0:
                 terrain = terrain.with_elevation(terrain.elevation * z_scale)
@@ -886,13 +1004,23 @@ class _Reader:
         if crop is not None:
             xmin, xmax, ymin, ymax = crop
             if not (xmin < xmax and ymin < ymax):
-                raise self.error("empty box", table, "crop_m", t["crop_m"], "[xmin, xmax, ymin, ymax] with xmin < xmax "
-                                 "and ymin < ymax")
+                raise self.error(
+                    "empty box",
+                    table,
+                    "crop_m",
+                    t["crop_m"],
+                    "[xmin, xmax, ymin, ymax] with xmin < xmax and ymin < ymax",
+                )
             try:
                 terrain = terrain.crop(xmin, xmax, ymin, ymax)
             except ValueError as exc:
-                raise self.error(f"cannot crop: {exc}", table, "crop_m", t["crop_m"],
-                                 f"a box overlapping the terrain (extent {_extent_text(terrain)})") from None
+                raise self.error(
+                    f"cannot crop: {exc}",
+                    table,
+                    "crop_m",
+                    t["crop_m"],
+                    f"a box overlapping the terrain (extent {_extent_text(terrain)})",
+                ) from None
         resample = vals.get("resample_m")
         if resample is not None:
             try:
@@ -900,8 +1028,9 @@ class _Reader:
             except ValueError as exc:
                 raise self.error(f"cannot resample: {exc}", table, "resample_m", t["resample_m"]) from None
         if not terrain.known.any():
-            raise self.error("the terrain has no known cell (all NaN)", table, "source", source,
-                             "an elevation grid with known cells")
+            raise self.error(
+                "the terrain has no known cell (all NaN)", table, "source", source, "an elevation grid with known cells"
+            )
         spec = TerrainSpec(source, path, res, vals.get("origin_m"), z_scale, crop, resample)
         return terrain, spec
 
@@ -913,31 +1042,43 @@ class _Reader:
         except ValueError as exc:
             msg = str(exc)
             if "carries no cell size" not in msg:
-                raise self.error(f"cannot read the elevation file: {_strip_path(msg, p)}", "terrain", "source",
-                                 t["source"]) from None
+                raise self.error(
+                    f"cannot read the elevation file: {_strip_path(msg, p)}", "terrain", "source", t["source"]
+                ) from None
             if res is None:
-                raise self.error("the elevation file carries no cell size", "terrain", "resolution_m",
-                                 expected="resolution_m = <metres per cell> for this format") from None
+                raise self.error(
+                    "the elevation file carries no cell size",
+                    "terrain",
+                    "resolution_m",
+                    expected="resolution_m = <metres per cell> for this format",
+                ) from None
             try:
                 terrain = read_raster(p, resolution=res, z_scale=z_scale)
             except ValueError as exc2:
-                raise self.error(f"cannot read the elevation file: {_strip_path(str(exc2), p)}", "terrain", "source",
-                                 t["source"]) from None
+                raise self.error(
+                    f"cannot read the elevation file: {_strip_path(str(exc2), p)}", "terrain", "source", t["source"]
+                ) from None
             return terrain
         except OSError as exc:
-            raise self.error(f"cannot read the elevation file: {exc.strerror or exc}", "terrain", "source",
-                             t["source"]) from None
+            raise self.error(
+                f"cannot read the elevation file: {exc.strerror or exc}", "terrain", "source", t["source"]
+            ) from None
         if res is not None and res != terrain.resolution:
             terrain = Terrain(terrain.elevation, res, terrain.origin, terrain.crs)
         return terrain
 
     def landmarks(self, items: Any, terrain: Terrain) -> tuple[Landmark, ...]:
         if isinstance(items, Mapping):
-            raise self.error("must be an array of tables", key="landmarks", value=items,
-                             expected="[[landmarks]] entries (double brackets), one per landmark")
+            raise self.error(
+                "must be an array of tables",
+                key="landmarks",
+                value=items,
+                expected="[[landmarks]] entries (double brackets), one per landmark",
+            )
         if not isinstance(items, list):
-            raise self.error("must be an array of tables", key="landmarks", value=items,
-                             expected="[[landmarks]] entries")
+            raise self.error(
+                "must be an array of tables", key="landmarks", value=items, expected="[[landmarks]] entries"
+            )
         out: list[Landmark] = []
         seen: dict[str, int] = {}
         for i, t in enumerate(items):
@@ -949,22 +1090,38 @@ class _Reader:
                 if key not in vals:
                     raise self.error("missing key", table, key, expected="the landmark's position [m]")
             if "z_m" in vals and "height_m" in vals:
-                raise self.error("give z_m or height_m, not both", table, "height_m", t["height_m"],
-                                 "z_m (absolute) or height_m (above the terrain)")
+                raise self.error(
+                    "give z_m or height_m, not both",
+                    table,
+                    "height_m",
+                    t["height_m"],
+                    "z_m (absolute) or height_m (above the terrain)",
+                )
             name = vals.get("name", f"L{i}")
             if not name.strip():
                 raise self.error("empty name", table, "name", name, "a non-empty name")
             if name in seen:
-                raise self.error(f"duplicate name (also landmarks[{seen[name]}])", table, "name", name,
-                                 "a unique name per landmark")
+                raise self.error(
+                    f"duplicate name (also landmarks[{seen[name]}])", table, "name", name, "a unique name per landmark"
+                )
             seen[name] = i
             x, y = vals["x_m"], vals["y_m"]
             if not bool(terrain.contains(x, y)):
-                raise self.error(f"the landmark ({x:g}, {y:g}) m is outside the map", table, "x_m", t["x_m"],
-                                 f"a position within the terrain extent {_extent_text(terrain)}")
+                raise self.error(
+                    f"the landmark ({x:g}, {y:g}) m is outside the map",
+                    table,
+                    "x_m",
+                    t["x_m"],
+                    f"a position within the terrain extent {_extent_text(terrain)}",
+                )
             if "z_m" not in vals and not np.isfinite(terrain.height(x, y)):
-                raise self.error(f"the landmark ({x:g}, {y:g}) m stands on unknown terrain and has no z_m", table,
-                                 "x_m", t["x_m"], "a position on known terrain, or an absolute z_m")
+                raise self.error(
+                    f"the landmark ({x:g}, {y:g}) m stands on unknown terrain and has no z_m",
+                    table,
+                    "x_m",
+                    t["x_m"],
+                    "a position on known terrain, or an absolute z_m",
+                )
             try:
                 out.append(Landmark(x, y, vals.get("z_m"), name, vals.get("height_m", 0.0)))
             except ValueError as exc:
@@ -978,12 +1135,18 @@ class _Reader:
                 raise self.error("missing key", table, key, expected=f"the {table} position [m]")
         x, y, th = vals["x_m"], vals["y_m"], vals.get("theta_deg", 0.0)
         if not bool(terrain.contains(x, y)):
-            raise self.error(f"({x:g}, {y:g}) m is outside the map", table, "x_m", t["x_m"],
-                             f"a position within the terrain extent {_extent_text(terrain)}")
+            raise self.error(
+                f"({x:g}, {y:g}) m is outside the map",
+                table,
+                "x_m",
+                t["x_m"],
+                f"a position within the terrain extent {_extent_text(terrain)}",
+            )
         r, c = terrain.nearest_cell(x, y)
         if not bool(terrain.known[r, c]):
-            raise self.error(f"({x:g}, {y:g}) m lies on unknown terrain", table, "x_m", t["x_m"],
-                             "a position on known terrain")
+            raise self.error(
+                f"({x:g}, {y:g}) m lies on unknown terrain", table, "x_m", t["x_m"], "a position on known terrain"
+            )
         th = math.remainder(th, 2.0 * math.pi)
         return (x, y, th)
 
@@ -1023,14 +1186,24 @@ def _strip_path(msg: str, p: FsPath) -> str:
     """A raster error message without its leading path (the location says it)."""
     for prefix in (f"{p}: ", f"{p.resolve()}: "):
         if msg.startswith(prefix):
-            return msg[len(prefix):] + f" ({p})"
+            return msg[len(prefix) :] + f" ({p})"
     return msg
 
 
 # ---------------------------------------------------------------------- documentation
 
-_RANGE_TEXT = {"": "any finite", ">0": "> 0", ">=0": ">= 0", ">=1": ">= 1", ">=4": ">= 4", "angle": "(0, 90)",
-               "angle90": "(0, 90]", "angle180": "(0, 180]", "tilt": "[-90, 90]", "margin": "[0, 90)"}
+_RANGE_TEXT = {
+    "": "any finite",
+    ">0": "> 0",
+    ">=0": ">= 0",
+    ">=1": ">= 1",
+    ">=4": ">= 4",
+    "angle": "(0, 90)",
+    "angle90": "(0, 90]",
+    "angle180": "(0, 180]",
+    "tilt": "[-90, 90]",
+    "margin": "[0, 90)",
+}
 
 
 def keys_markdown() -> str:
@@ -1042,9 +1215,14 @@ def keys_markdown() -> str:
         Markdown: one table per TOML table with key, unit, dataclass field,
         default (in file units), checked range and meaning.
     """
-    defaults: dict[str, Any] = {"robot": Robot(), "sensor": SensorParams(), "cost": CostParams(),
-                                "uncertainty": UncertaintyParams(), "lattice": LatticeParams(),
-                                "planner": PlannerSettings()}
+    defaults: dict[str, Any] = {
+        "robot": Robot(),
+        "sensor": SensorParams(),
+        "cost": CostParams(),
+        "uncertainty": UncertaintyParams(),
+        "lattice": LatticeParams(),
+        "planner": PlannerSettings(),
+    }
 
     def fmt(v: Any) -> str:
         if v is None:

@@ -35,16 +35,18 @@ import os
 from dataclasses import dataclass
 from typing import Any
 
+from roughnav.errors import InputError
+
 __all__ = [
     "COSTMAP_BYTES_PER_CELL",
-    "LABEL_BYTES",
     "DEFAULT_MEMORY_LIMIT_MB",
-    "MemoryEstimate",
+    "LABEL_BYTES",
     "MemoryBudgetError",
+    "MemoryEstimate",
+    "check_memory",
     "estimate_memory",
     "estimate_plan_memory",
     "estimate_problem_memory",
-    "check_memory",
     "memory_limit_mb",
 ]
 
@@ -96,13 +98,17 @@ class MemoryEstimate:
 
     def describe(self) -> str:
         """One line: the total and its largest parts, in MiB."""
-        parts = [("cost map", self.costmap), (f"dilated cost ({self.levels} levels)", self.dilation),
-                 ("visibility", self.visibility), (f"labels ({self.labels_bound})", self.labels),
-                 ("trajectory search", self.trajectory)]
+        parts = [
+            ("cost map", self.costmap),
+            (f"dilated cost ({self.levels} levels)", self.dilation),
+            ("visibility", self.visibility),
+            (f"labels ({self.labels_bound})", self.labels),
+            ("trajectory search", self.trajectory),
+        ]
         return f"{self.total_mb:.0f} MiB (" + ", ".join(f"{n} {b / 2**20:.0f}" for n, b in parts) + " MiB)"
 
 
-class MemoryBudgetError(ValueError):
+class MemoryBudgetError(InputError):
     """A request whose estimated memory exceeds the bound (the message gives the estimate).
 
     Attributes
@@ -188,8 +194,9 @@ def estimate_memory(
     return MemoryEstimate(cells * COSTMAP_BYTES_PER_CELL, dilation, visibility, labels, trajectory, levels, bound)
 
 
-def estimate_plan_memory(terrain: Any, landmarks: Any, uncertainty: Any, lattice: Any, mode: str = "exact",
-                         max_labels: int | None = None) -> MemoryEstimate:
+def estimate_plan_memory(
+    terrain: Any, landmarks: Any, uncertainty: Any, lattice: Any, mode: str = "exact", max_labels: int | None = None
+) -> MemoryEstimate:
     """:func:`estimate_memory` of the arguments of :func:`roughnav.plan`.
 
     Parameters
@@ -209,18 +216,32 @@ def estimate_plan_memory(terrain: Any, landmarks: Any, uncertainty: Any, lattice
 
     try:
         n_controls = len(control_set(lattice, terrain.resolution, 1.0))
-    except Exception:  # noqa: BLE001 - an estimate; the planner reports a bad lattice itself
+    except Exception:
         n_controls = 12
-    return estimate_memory(terrain.shape, terrain.resolution, i_max=uncertainty.max,
-                           dilate_cost=uncertainty.dilate_cost, n_landmarks=len(landmarks), mode=mode,
-                           max_labels=max_labels, max_expansions=lattice.max_expansions, controls=n_controls,
-                           heading_bins=lattice.heading_bins)
+    return estimate_memory(
+        terrain.shape,
+        terrain.resolution,
+        i_max=uncertainty.max,
+        dilate_cost=uncertainty.dilate_cost,
+        n_landmarks=len(landmarks),
+        mode=mode,
+        max_labels=max_labels,
+        max_expansions=lattice.max_expansions,
+        controls=n_controls,
+        heading_bins=lattice.heading_bins,
+    )
 
 
 def estimate_problem_memory(problem: Any) -> MemoryEstimate:
     """:func:`estimate_memory` of a :class:`~roughnav.problem.Problem`."""
-    return estimate_plan_memory(problem.terrain, problem.landmarks, problem.uncertainty, problem.lattice,
-                                problem.planner.mode, problem.planner.max_labels)
+    return estimate_plan_memory(
+        problem.terrain,
+        problem.landmarks,
+        problem.uncertainty,
+        problem.lattice,
+        problem.planner.mode,
+        problem.planner.max_labels,
+    )
 
 
 def memory_limit_mb(limit_mb: float | None = None) -> float:

@@ -10,19 +10,20 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
 from roughnav.cost.costmap import CostMap, CostParams, cost_map
 from roughnav.errors import NoPathError
-from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.planning.path.search import Path, Wavefront, no_path_error, propagate
-from roughnav.terrain.grid import Terrain
+from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.planning.trajectory.search import Trajectory, plan_trajectory
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.sensing.visibility import Landmark, SensorParams, VisibilityRegion, distance_stack, visibility_regions
+from roughnav.terrain.grid import Terrain
 
 __all__ = ["Plan", "plan"]
 
@@ -180,14 +181,17 @@ def plan(
         raise TypeError(f"robot must be a roughnav.Robot, got {type(robot).__name__}")
     if mode not in ("exact", "paper"):
         raise ValueError(f"mode must be 'exact' or 'paper', got {mode!r}")
-    if max_labels is not None and (isinstance(max_labels, bool) or not isinstance(max_labels, (int, np.integer))
-                                   or max_labels < 1):
+    if max_labels is not None and (
+        isinstance(max_labels, bool) or not isinstance(max_labels, (int, np.integer)) or max_labels < 1
+    ):
         raise ValueError(f"max_labels must be a positive whole number of labels or None, got {max_labels!r}")
     qs = _configuration(q_start, "q_start", terrain)
     qg = _configuration(q_goal, "q_goal", terrain)
     if terrain.nearest_cell(qs[0], qs[1]) == terrain.nearest_cell(qg[0], qg[1]):
-        raise ValueError(f"q_goal ({qg[0]:g}, {qg[1]:g}) m lies in the same grid cell as q_start "
-                         f"({qs[0]:g}, {qs[1]:g}) m: nothing to plan")
+        raise ValueError(
+            f"q_goal ({qg[0]:g}, {qg[1]:g}) m lies in the same grid cell as q_start "
+            f"({qs[0]:g}, {qs[1]:g}) m: nothing to plan"
+        )
     landmarks = tuple(landmarks)
     check_memory(estimate_plan_memory(terrain, landmarks, uncertainty, lattice, mode, max_labels), memory_limit_mb)
     timings: dict[str, float] = {}
@@ -201,7 +205,10 @@ def plan(
             why = flag.name or str(int(flag))
             raise NoPathError(
                 f"{what} ({q[0]:g}, {q[1]:g} m, {math.degrees(q[2]):.1f} deg) has no valid placement of the "
-                f"chassis: {why}", reason="trajectory", portion=None)
+                f"chassis: {why}",
+                reason="trajectory",
+                portion=None,
+            )
 
     # 1) cost map
     t0 = time.perf_counter()
@@ -214,7 +221,9 @@ def plan(
         if not np.isfinite(cmap.cost[r, c]):
             raise NoPathError(
                 f"{what} ({q[0]:g}, {q[1]:g}) m lies on a forbidden cell {(r, c)} of the cost map "
-                "(too steep, too rough or unknown terrain within r_cd)", reason="blocked")
+                "(too steep, too rough or unknown terrain within r_cd)",
+                reason="blocked",
+            )
         cells.append((r, c))
 
     # 2) visibility regions
@@ -226,9 +235,18 @@ def plan(
     t0 = time.perf_counter()
     names = [lm.name or f"L{i}" for i, lm in enumerate(landmarks)]
     wf = propagate(
-        cmap.cost, terrain.resolution, cells[0], cells[1],
-        distances=distance_stack(regions) if regions else None, d_max=sensor.d_max, uncertainty=uncertainty,
-        mode=mode, heuristic=heuristic, max_labels=max_labels, origin=terrain.origin, landmark_names=names,
+        cmap.cost,
+        terrain.resolution,
+        cells[0],
+        cells[1],
+        distances=distance_stack(regions) if regions else None,
+        d_max=sensor.d_max,
+        uncertainty=uncertainty,
+        mode=mode,
+        heuristic=heuristic,
+        max_labels=max_labels,
+        origin=terrain.origin,
+        landmark_names=names,
     )
     timings["propagation"] = time.perf_counter() - t0
     if wf.path is None:
@@ -239,5 +257,21 @@ def plan(
     traj = plan_trajectory(terrain, cmap, robot, wf.path, qs, qg, landmarks, sensor=sensor, params=lattice)
     timings["trajectory"] = time.perf_counter() - t0
     timings["total"] = time.perf_counter() - t_all
-    return Plan(terrain, robot, landmarks, qs, qg, cmap, tuple(regions), wf, wf.path, traj, timings,
-                cost, sensor, uncertainty, lattice, mode)
+    return Plan(
+        terrain,
+        robot,
+        landmarks,
+        qs,
+        qg,
+        cmap,
+        tuple(regions),
+        wf,
+        wf.path,
+        traj,
+        timings,
+        cost,
+        sensor,
+        uncertainty,
+        lattice,
+        mode,
+    )

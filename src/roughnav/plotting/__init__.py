@@ -7,11 +7,41 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-from roughnav.plotting.terrain import draw_terrain, hillshade, plot_cost_map, plot_terrain, terrain_extent  # noqa: E402
-from roughnav.plotting.visibility import draw_visibility, plot_visibility, plot_visibility_regions  # noqa: E402
-from roughnav.plotting.path import draw_path, draw_wavefront, plot_path, plot_path_uncertainty, plot_wavefronts  # noqa: E402
-from roughnav.plotting.placement import plot_placement  # noqa: E402
-from roughnav.plotting.trajectory import draw_planning_areas, draw_trajectory, plot_fig9, plot_planning_areas, plot_trajectory  # noqa: E402
-from roughnav.plotting.simulate import draw_error_growth, draw_execution_fan, plot_error_growth, plot_execution_fans  # noqa: E402
+from roughnav.plotting.path import draw_path, draw_wavefront, plot_path, plot_path_uncertainty, plot_wavefronts
+from roughnav.plotting.placement import plot_placement
+from roughnav.plotting.simulate import draw_error_growth, draw_execution_fan, plot_error_growth, plot_execution_fans
+from roughnav.plotting.terrain import draw_terrain, hillshade, plot_cost_map, plot_terrain, terrain_extent
+from roughnav.plotting.trajectory import (
+    draw_planning_areas,
+    draw_trajectory,
+    plot_fig9,
+    plot_planning_areas,
+    plot_trajectory,
+)
+from roughnav.plotting.visibility import draw_visibility, plot_visibility, plot_visibility_regions
 
-__all__: list[str] = ["hillshade", "terrain_extent", "draw_terrain", "plot_terrain", "plot_cost_map", "draw_wavefront", "draw_path", "plot_wavefronts", "plot_path", "plot_path_uncertainty", "draw_visibility", "plot_visibility", "plot_visibility_regions", "draw_planning_areas", "draw_trajectory", "plot_planning_areas", "plot_trajectory", "plot_fig9", "plot_placement", "draw_execution_fan", "plot_execution_fans", "draw_error_growth", "plot_error_growth"]
+__all__: list[str] = [
+    "draw_error_growth",
+    "draw_execution_fan",
+    "draw_path",
+    "draw_planning_areas",
+    "draw_terrain",
+    "draw_trajectory",
+    "draw_visibility",
+    "draw_wavefront",
+    "hillshade",
+    "plot_cost_map",
+    "plot_error_growth",
+    "plot_execution_fans",
+    "plot_fig9",
+    "plot_path",
+    "plot_path_uncertainty",
+    "plot_placement",
+    "plot_planning_areas",
+    "plot_terrain",
+    "plot_trajectory",
+    "plot_visibility",
+    "plot_visibility_regions",
+    "plot_wavefronts",
+    "terrain_extent",
+]

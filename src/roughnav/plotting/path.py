@@ -4,8 +4,9 @@ on the terrain with the visibility regions (Fig. 6-d) and the uncertainty along 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from os import PathLike
-from typing import Any, Sequence
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -13,11 +14,11 @@ from matplotlib.axes import Axes
 from matplotlib.colors import Colormap
 
 from roughnav.planning.path.search import Path, Wavefront
-from roughnav.terrain.grid import Terrain
-from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.plotting.terrain import draw_terrain, terrain_extent
+from roughnav.sensing.uncertainty import UncertaintyParams
+from roughnav.terrain.grid import Terrain
 
-__all__ = ["draw_wavefront", "draw_path", "plot_wavefronts", "plot_path", "plot_path_uncertainty"]
+__all__ = ["draw_path", "draw_wavefront", "plot_path", "plot_path_uncertainty", "plot_wavefronts"]
 
 _REGION_COLOURS = ("tab:orange", "tab:purple", "tab:cyan", "tab:olive", "tab:pink", "tab:brown")
 
@@ -25,8 +26,9 @@ _REGION_COLOURS = ("tab:orange", "tab:purple", "tab:cyan", "tab:olive", "tab:pin
 def _mark_ends(ax: Axes, terrain: Terrain, start: Sequence[float] | None, goal: Sequence[float] | None) -> None:
     for q, marker, label in ((start, "o", "start"), (goal, "*", "goal")):
         if q is not None:
-            ax.plot([q[0]], [q[1]], marker, color="white", mec="black", ms=11 if marker == "*" else 8,
-                    label=label, zorder=5)
+            ax.plot(
+                [q[0]], [q[1]], marker, color="white", mec="black", ms=11 if marker == "*" else 8, label=label, zorder=5
+            )
 
 
 def _draw_regions(ax: Axes, terrain: Terrain, regions: Sequence[Any]) -> None:
@@ -43,8 +45,9 @@ def _draw_regions(ax: Axes, terrain: Terrain, regions: Sequence[Any]) -> None:
             ax.annotate(lm.name, (lm.x, lm.y), xytext=(5, 5), textcoords="offset points", fontsize=8, zorder=5)
 
 
-def draw_wavefront(ax: Axes, wavefront: Wavefront, terrain: Terrain, *, vmax: float | None = None,
-                   cmap: str | Colormap = "Greys") -> Any:
+def draw_wavefront(
+    ax: Axes, wavefront: Wavefront, terrain: Terrain, *, vmax: float | None = None, cmap: str | Colormap = "Greys"
+) -> Any:
     """Draw a wavefront's uncertainty map over the terrain (light: low I, dark: high I).
 
     Parameters
@@ -66,9 +69,16 @@ def draw_wavefront(ax: Axes, wavefront: Wavefront, terrain: Terrain, *, vmax: fl
     """
     draw_terrain(ax, terrain, shade=0.8, alpha=0.5)
     unc = np.where(wavefront.reached, wavefront.min_uncertainty, np.nan)
-    im = ax.imshow(unc, origin="lower", extent=terrain_extent(terrain), cmap=cmap, vmin=0.0,
-                   vmax=vmax if vmax is not None else (np.nanmax(unc) if np.isfinite(unc).any() else 1.0),
-                   interpolation="nearest", zorder=1)
+    im = ax.imshow(
+        unc,
+        origin="lower",
+        extent=terrain_extent(terrain),
+        cmap=cmap,
+        vmin=0.0,
+        vmax=vmax if vmax is not None else (np.nanmax(unc) if np.isfinite(unc).any() else 1.0),
+        interpolation="nearest",
+        zorder=1,
+    )
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal")
@@ -90,8 +100,9 @@ def _portion_colour(names: list[str], landmarks: frozenset[str]) -> str:
     return _REGION_COLOURS[first % len(_REGION_COLOURS)]
 
 
-def draw_path(ax: Axes, path: Path, *, colour_by_portion: bool = True,
-              landmark_names: Sequence[str] | None = None) -> None:
+def draw_path(
+    ax: Axes, path: Path, *, colour_by_portion: bool = True, landmark_names: Sequence[str] | None = None
+) -> None:
     """Draw a path: dead-reckoning portions in black, landmark portions in colour.
 
     Parameters
@@ -154,8 +165,15 @@ def plot_wavefronts(
         im = draw_wavefront(ax, wf, terrain, vmax=vmax)
         if wf is aware:
             for i, reg in enumerate(regions):
-                ax.contour(terrain.x, terrain.y, np.asarray(reg.mask, dtype=float), levels=[0.5],
-                           colors=[_REGION_COLOURS[i % len(_REGION_COLOURS)]], linewidths=1.0, zorder=2)
+                ax.contour(
+                    terrain.x,
+                    terrain.y,
+                    np.asarray(reg.mask, dtype=float),
+                    levels=[0.5],
+                    colors=[_REGION_COLOURS[i % len(_REGION_COLOURS)]],
+                    linewidths=1.0,
+                    zorder=2,
+                )
         if wf.path is not None:
             draw_path(ax, wf.path, colour_by_portion=False)
         _mark_ends(ax, terrain, start, goal)
@@ -194,13 +212,18 @@ def plot_path(
     draw_terrain(ax, terrain)
     _draw_regions(ax, terrain, regions)
     draw_path(ax, path, landmark_names=[getattr(getattr(r, "landmark", None), "name", "") for r in regions])
-    _mark_ends(ax, terrain, start if start is not None else (path.x[0], path.y[0]),
-               goal if goal is not None else (path.x[-1], path.y[-1]))
+    _mark_ends(
+        ax,
+        terrain,
+        start if start is not None else (path.x[0], path.y[0]),
+        goal if goal is not None else (path.x[-1], path.y[-1]),
+    )
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal")
-    ax.set_title(title or f"Path: {path.length:.1f} m, Π = {path.total_potential:.1f} m, "
-                 f"I_goal = {path.goal_uncertainty:.2f} m")
+    ax.set_title(
+        title or f"Path: {path.length:.1f} m, Π = {path.total_potential:.1f} m, I_goal = {path.goal_uncertainty:.2f} m"
+    )
     fig.savefig(path_png, dpi=110)
     plt.close(fig)
 
@@ -233,8 +256,14 @@ def plot_path_uncertainty(
         if not p.dead_reckoning:
             colour = _portion_colour(names, p.landmarks)
             ax.axvspan(s[p.start], s[min(p.end, len(path) - 1)], color=colour, alpha=0.25, lw=0)
-            ax.text((s[p.start] + s[min(p.end, len(path) - 1)]) / 2, 0.02, "+".join(sorted(p.landmarks)),
-                    transform=ax.get_xaxis_transform(), ha="center", fontsize=8)
+            ax.text(
+                (s[p.start] + s[min(p.end, len(path) - 1)]) / 2,
+                0.02,
+                "+".join(sorted(p.landmarks)),
+                transform=ax.get_xaxis_transform(),
+                ha="center",
+                fontsize=8,
+            )
     ax.plot(s, path.uncertainty, "-", color="black", lw=1.8, label="I along the path")
     if np.isfinite(uncertainty.max):
         ax.axhline(uncertainty.max, color="tab:red", ls="--", lw=1.2, label="I_max")

@@ -19,9 +19,27 @@ _WHEEL_NAMES = ("FL", "FR", "ML", "MR", "RL", "RR")
 
 
 def _pick(p: Placement, index: tuple[int, ...] | int) -> dict[str, np.ndarray]:
-    names = ("x", "y", "theta", "contacts", "wheel_centres", "axle_z", "link_pitch", "z", "roll", "pitch",
-             "roll_joints", "pitch_joint", "tilt", "mass_centre", "sensor", "sensor_axes", "tipover_margin",
-             "clearance", "reason")
+    names = (
+        "x",
+        "y",
+        "theta",
+        "contacts",
+        "wheel_centres",
+        "axle_z",
+        "link_pitch",
+        "z",
+        "roll",
+        "pitch",
+        "roll_joints",
+        "pitch_joint",
+        "tilt",
+        "mass_centre",
+        "sensor",
+        "sensor_axes",
+        "tipover_margin",
+        "clearance",
+        "reason",
+    )
     return {n: np.asarray(getattr(p, n))[index] for n in names}
 
 
@@ -65,8 +83,16 @@ def _title(q: dict[str, np.ndarray], robot: Robot) -> str:
     return f"{head}\n{details}"
 
 
-def plot_placement(robot: Robot, terrain: Terrain, placement: Placement, path: str | PathLike[str],
-                   index: tuple[int, ...] | int = (), *, span: float | None = None, dpi: int = 120) -> None:
+def plot_placement(
+    robot: Robot,
+    terrain: Terrain,
+    placement: Placement,
+    path: str | PathLike[str],
+    index: tuple[int, ...] | int = (),
+    *,
+    span: float | None = None,
+    dpi: int = 120,
+) -> None:
     """Write a PNG with the side and top views of one placement.
 
     Top view: the terrain around the robot (shaded heights), wheel footprints,
@@ -121,8 +147,8 @@ def plot_placement(robot: Robot, terrain: Terrain, placement: Placement, path: s
             ax_top.add_patch(Polygon(corners, closed=True, fc="0.2", ec="k", alpha=0.8))
             ax_top.annotate(_WHEEL_NAMES[k], c, color="w", fontsize=7, ha="center", va="center")
         for link, (a_idx, b_idx) in enumerate(((0, 1), (1, 2))):
-            ca = np.mean(wc[2 * a_idx:2 * a_idx + 2, :2], axis=0)
-            cb = np.mean(wc[2 * b_idx:2 * b_idx + 2, :2], axis=0)
+            ca = np.mean(wc[2 * a_idx : 2 * a_idx + 2, :2], axis=0)
+            cb = np.mean(wc[2 * b_idx : 2 * b_idx + 2, :2], axis=0)
             mid = (ca + cb) / 2
             d = (ca - cb) / max(np.linalg.norm(ca - cb), 1e-9)
             lft = np.array([-d[1], d[0]])
@@ -154,6 +180,7 @@ def plot_placement(robot: Robot, terrain: Terrain, placement: Placement, path: s
         py = y + s * f[1] + off * left[1]
         ax_side.plot(s, terrain.height(px, py), style, color="saddlebrown", lw=1.2, label=lab)
     if np.all(np.isfinite(wc)):
+
         def long(p3: np.ndarray) -> np.ndarray:
             return (p3[..., 0] - x) * f[0] + (p3[..., 1] - y) * f[1]
 
@@ -161,7 +188,7 @@ def plot_placement(robot: Robot, terrain: Terrain, placement: Placement, path: s
             ls = "-" if k % 2 == 0 else "--"
             ax_side.add_patch(Circle((long(wc[k]), wc[k, 2]), robot.wheel_radius, fill=False, ls=ls, ec="0.2"))
         ax_side.plot(long(ct), ct[:, 2], "o", color="tab:red", ms=5, label="contacts")
-        axle = np.array([np.mean(wc[2 * a:2 * a + 2], axis=0) for a in range(3)])
+        axle = np.array([np.mean(wc[2 * a : 2 * a + 2], axis=0) for a in range(3)])
         ax_side.plot(long(axle), axle[:, 2], "-o", color="navy", lw=2.5, label="links")
         for a_idx, b_idx in ((0, 1), (1, 2)):
             pa, pb = axle[a_idx], axle[b_idx]

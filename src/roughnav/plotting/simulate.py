@@ -4,8 +4,9 @@ estimation error against distance with the planner's predicted uncertainty I(s).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from os import PathLike
-from typing import Any, Sequence
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -14,7 +15,7 @@ from matplotlib.patches import Circle
 
 from roughnav.plotting.terrain import draw_terrain
 
-__all__ = ["draw_execution_fan", "plot_execution_fans", "draw_error_growth", "plot_error_growth"]
+__all__ = ["draw_error_growth", "draw_execution_fan", "plot_error_growth", "plot_execution_fans"]
 
 _RUN_COLOURS = {True: "tab:blue", False: "tab:red"}
 
@@ -47,16 +48,24 @@ def draw_execution_fan(ax: Axes, mc: Any, *, max_runs: int = 200, title: str | N
     s = mc.summary
     lo, hi = s.success_interval
     ax.set_title(title if title is not None else "", fontsize=10)
-    ax.text(0.02, 0.98, f"success {100 * s.success_rate:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]\n"
-            f"{s.runs} runs", transform=ax.transAxes, va="top", ha="left", fontsize=9,
-            bbox=dict(facecolor="white", alpha=0.8, lw=0))
+    ax.text(
+        0.02,
+        0.98,
+        f"success {100 * s.success_rate:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]\n{s.runs} runs",
+        transform=ax.transAxes,
+        va="top",
+        ha="left",
+        fontsize=9,
+        bbox=dict(facecolor="white", alpha=0.8, lw=0),
+    )
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal")
 
 
-def plot_execution_fans(results: Sequence[tuple[str, Any]], path_png: str | PathLike[str], *,
-                        max_runs: int = 200) -> None:
+def plot_execution_fans(
+    results: Sequence[tuple[str, Any]], path_png: str | PathLike[str], *, max_runs: int = 200
+) -> None:
     """Write a PNG with one execution fan per Monte Carlo, side by side.
 
     Parameters
@@ -76,8 +85,9 @@ def plot_execution_fans(results: Sequence[tuple[str, Any]], path_png: str | Path
     plt.close(fig)
 
 
-def draw_error_growth(ax: Axes, mc: Any, *, colour: str = "tab:blue", label: str = "", max_runs: int = 40,
-                      bins: int = 40) -> None:
+def draw_error_growth(
+    ax: Axes, mc: Any, *, colour: str = "tab:blue", label: str = "", max_runs: int = 40, bins: int = 40
+) -> None:
     """Draw the estimation error of the runs against distance, with the planner's I(s).
 
     Thin lines: ``|true - estimate|`` of the first ``max_runs`` runs; thick
@@ -115,8 +125,7 @@ def draw_error_growth(ax: Axes, mc: Any, *, colour: str = "tab:blue", label: str
     ax.set_ylabel("position error |true - estimate| [m]")
 
 
-def plot_error_growth(results: Sequence[tuple[str, Any]], path_png: str | PathLike[str], *,
-                      max_runs: int = 40) -> None:
+def plot_error_growth(results: Sequence[tuple[str, Any]], path_png: str | PathLike[str], *, max_runs: int = 40) -> None:
     """Write a PNG of the estimation error against distance for each Monte Carlo, with I(s).
 
     Parameters

@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 from roughnav.cost.costmap import CostMap
 from roughnav.terrain.grid import Terrain
 
-__all__ = ["hillshade", "terrain_extent", "draw_terrain", "plot_terrain", "plot_cost_map"]
+__all__ = ["draw_terrain", "hillshade", "plot_cost_map", "plot_terrain", "terrain_extent"]
 
 #: Colour of unknown terrain.
 UNKNOWN_COLOUR = (0.85, 0.85, 0.85, 1.0)
@@ -209,7 +209,10 @@ def plot_cost_map(
         )
         fig.colorbar(ScalarMappable(norm=norm, cmap=cm), ax=ax1, label="cost Γ", shrink=0.85)
         ax1.legend(
-            handles=[Patch(color=FORBIDDEN_COLOUR, label="forbidden (Γ = ∞)"), Patch(color=UNKNOWN_COLOUR, label="unknown")],
+            handles=[
+                Patch(color=FORBIDDEN_COLOUR, label="forbidden (Γ = ∞)"),
+                Patch(color=UNKNOWN_COLOUR, label="unknown"),
+            ],
             loc="upper right",
             fontsize=8,
             framealpha=0.8,

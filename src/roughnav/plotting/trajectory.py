@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from os import PathLike
-from typing import Any, Sequence
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -11,12 +12,12 @@ from matplotlib.axes import Axes
 from matplotlib.collections import PolyCollection
 from matplotlib.lines import Line2D
 
-from roughnav.terrain.grid import Terrain
 from roughnav.planning.trajectory.search import Trajectory
 from roughnav.plotting.terrain import draw_terrain, terrain_extent
 from roughnav.plotting.visibility import REGION_COLOURS, draw_visibility
+from roughnav.terrain.grid import Terrain
 
-__all__ = ["draw_planning_areas", "draw_trajectory", "plot_planning_areas", "plot_trajectory", "plot_fig9"]
+__all__ = ["draw_planning_areas", "draw_trajectory", "plot_fig9", "plot_planning_areas", "plot_trajectory"]
 
 # wheel order of Placement.contacts: FL, FR, ML, MR, RL, RR -> outline FL, ML, RL, RR, MR, FR
 _OUTLINE = [0, 2, 4, 5, 3, 1]
@@ -65,12 +66,22 @@ def draw_planning_areas(ax: Axes, trajectory: Trajectory, terrain: Terrain, *, c
             q = p[m] / max(float(p[m].max()), 1e-12)
             # where areas overlap keep the portion drawn last (the later one, nearer to the goal)
             pot[m] = q
-    return ax.imshow(np.ma.masked_invalid(pot), origin="lower", extent=terrain_extent(terrain), cmap=cmap,
-                     vmin=0.0, vmax=1.0, alpha=0.85, zorder=2, interpolation="nearest")
+    return ax.imshow(
+        np.ma.masked_invalid(pot),
+        origin="lower",
+        extent=terrain_extent(terrain),
+        cmap=cmap,
+        vmin=0.0,
+        vmax=1.0,
+        alpha=0.85,
+        zorder=2,
+        interpolation="nearest",
+    )
 
 
-def draw_trajectory(ax: Axes, trajectory: Trajectory, *, every: int = 4,
-                    colours: dict[str, str] | None = None) -> list[Line2D]:
+def draw_trajectory(
+    ax: Axes, trajectory: Trajectory, *, every: int = 4, colours: dict[str, str] | None = None
+) -> list[Line2D]:
     """Draw a trajectory: its line and the chassis footprint every few configurations.
 
     The footprint is the outline of the six wheel contacts of each drawn
@@ -104,8 +115,7 @@ def draw_trajectory(ax: Axes, trajectory: Trajectory, *, every: int = 4,
     hx = np.cos(trajectory.theta[idx])
     hy = np.sin(trajectory.theta[idx])
     ax.quiver(trajectory.x[idx], trajectory.y[idx], hx, hy, color=face, scale=40, width=0.003, zorder=8)
-    handles = [Line2D([], [], color=c, lw=2, label=f"tracking {n}") for n, c in colours.items()
-               if n in set(names)]
+    handles = [Line2D([], [], color=c, lw=2, label=f"tracking {n}") for n, c in colours.items() if n in set(names)]
     handles.append(Line2D([], [], color=_NONE_COLOUR, lw=2, label="no landmark"))
     return handles
 
@@ -124,8 +134,14 @@ def _ends(ax: Axes, trajectory: Trajectory) -> None:
     ax.plot([trajectory.x[-1]], [trajectory.y[-1]], "*", color="gold", mec="black", ms=14, zorder=9)
 
 
-def plot_planning_areas(trajectory: Trajectory, terrain: Terrain, path_png: str | PathLike[str], *,
-                        path: Any = None, title: str | None = None) -> None:
+def plot_planning_areas(
+    trajectory: Trajectory,
+    terrain: Terrain,
+    path_png: str | PathLike[str],
+    *,
+    path: Any = None,
+    title: str | None = None,
+) -> None:
     """Write a PNG of the planning areas and their potential along the path (paper Fig. 9-a).
 
     Parameters
@@ -151,9 +167,16 @@ def plot_planning_areas(trajectory: Trajectory, terrain: Terrain, path_png: str 
     plt.close(fig)
 
 
-def plot_trajectory(trajectory: Trajectory, terrain: Terrain, path_png: str | PathLike[str], *,
-                    path: Any = None, regions: Sequence[Any] | None = None, every: int = 4,
-                    title: str | None = None) -> None:
+def plot_trajectory(
+    trajectory: Trajectory,
+    terrain: Terrain,
+    path_png: str | PathLike[str],
+    *,
+    path: Any = None,
+    regions: Sequence[Any] | None = None,
+    every: int = 4,
+    title: str | None = None,
+) -> None:
     """Write a PNG of the final trajectory with the chassis footprint (paper Fig. 9-b).
 
     Parameters
@@ -186,8 +209,15 @@ def plot_trajectory(trajectory: Trajectory, terrain: Terrain, path_png: str | Pa
     plt.close(fig)
 
 
-def plot_fig9(trajectory: Trajectory, terrain: Terrain, path_png: str | PathLike[str], *, path: Any = None,
-              regions: Sequence[Any] | None = None, every: int = 4) -> None:
+def plot_fig9(
+    trajectory: Trajectory,
+    terrain: Terrain,
+    path_png: str | PathLike[str],
+    *,
+    path: Any = None,
+    regions: Sequence[Any] | None = None,
+    every: int = 4,
+) -> None:
     """Write paper Fig. 9 as one PNG: (a) planning areas with the potential, (b) the trajectory.
 
     Parameters

@@ -15,9 +15,9 @@ from matplotlib import colors
 from matplotlib.axes import Axes
 from matplotlib.patches import Patch
 
-from roughnav.terrain.grid import Terrain
-from roughnav.sensing.visibility import VisibilityRegion
 from roughnav.plotting.terrain import draw_terrain, terrain_extent
+from roughnav.sensing.visibility import VisibilityRegion
+from roughnav.terrain.grid import Terrain
 
 __all__ = ["draw_visibility", "plot_visibility", "plot_visibility_regions"]
 
@@ -25,7 +25,9 @@ __all__ = ["draw_visibility", "plot_visibility", "plot_visibility_regions"]
 REGION_COLOURS = ("#1f77b4", "#ff7f0e", "#9467bd", "#d62728", "#17becf", "#e377c2", "#8c564b", "#bcbd22")
 
 
-def draw_visibility(ax: Axes, terrain: Terrain, regions: Sequence[VisibilityRegion], *, alpha: float = 0.35) -> list[Patch]:
+def draw_visibility(
+    ax: Axes, terrain: Terrain, regions: Sequence[VisibilityRegion], *, alpha: float = 0.35
+) -> list[Patch]:
     """Draw visibility regions over an axes in world coordinates.
 
     Each region is filled in its own translucent colour with its outline;
@@ -53,17 +55,31 @@ def draw_visibility(ax: Axes, terrain: Terrain, regions: Sequence[VisibilityRegi
         rgba[reg.mask] = colors.to_rgba(colour, alpha)
         ax.imshow(rgba, origin="lower", extent=extent, interpolation="nearest", zorder=2)
         if reg.mask.any():
-            ax.contour(terrain.x, terrain.y, reg.mask.astype(float), levels=[0.5], colors=[colour], linewidths=0.8,
-                       zorder=3)
+            ax.contour(
+                terrain.x, terrain.y, reg.mask.astype(float), levels=[0.5], colors=[colour], linewidths=0.8, zorder=3
+            )
         lm = reg.landmark
         name = lm.name or f"L{k + 1}"
         ax.plot([lm.x], [lm.y], "^", color=colour, mec="black", ms=10, zorder=5)
-        ax.annotate(name, (lm.x, lm.y), xytext=(6, 6), textcoords="offset points", fontsize=9, weight="bold",
-                    color="black", zorder=5,
-                    bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.7})
+        ax.annotate(
+            name,
+            (lm.x, lm.y),
+            xytext=(6, 6),
+            textcoords="offset points",
+            fontsize=9,
+            weight="bold",
+            color="black",
+            zorder=5,
+            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.7},
+        )
         share = np.count_nonzero(reg.mask) / reg.mask.size
-        handles.append(Patch(facecolor=colors.to_rgba(colour, alpha), edgecolor=colour,
-                             label=f"{name} ({reg.method}, {100 * share:.1f} % of the map)"))
+        handles.append(
+            Patch(
+                facecolor=colors.to_rgba(colour, alpha),
+                edgecolor=colour,
+                label=f"{name} ({reg.method}, {100 * share:.1f} % of the map)",
+            )
+        )
     return handles
 
 

@@ -90,16 +90,18 @@ class UncertaintyParams:
         if self.initial > self.max:
             raise ValueError(f"UncertaintyParams.initial ({self.initial} m) must not exceed max ({self.max} m)")
         if self.floor > self.goal_max:
-            raise ValueError(
-                f"UncertaintyParams.floor ({self.floor} m) must not exceed goal_max ({self.goal_max} m)"
-            )
+            raise ValueError(f"UncertaintyParams.floor ({self.floor} m) must not exceed goal_max ({self.goal_max} m)")
         if self.epsilon >= 1e-3:
-            raise ValueError(f"UncertaintyParams.epsilon must be a small relative tolerance (< 1e-3), got {self.epsilon}")
+            raise ValueError(
+                f"UncertaintyParams.epsilon must be a small relative tolerance (< 1e-3), got {self.epsilon}"
+            )
         object.__setattr__(self, "dilate_cost", bool(self.dilate_cost))
         if self.dilate_cost and math.isinf(self.max):
             # Γ(P, I) needs a dilation stack up to I_max: an unbounded one cannot be built
-            raise ValueError("UncertaintyParams.max must be finite when dilate_cost is True (the dilated cost "
-                             "Γ(P, I) is precomputed up to I_max); set dilate_cost=False for an unbounded I_max")
+            raise ValueError(
+                "UncertaintyParams.max must be finite when dilate_cost is True (the dilated cost "
+                "Γ(P, I) is precomputed up to I_max); set dilate_cost=False for an unbounded I_max"
+            )
 
 
 def drift(uncertainty: ArrayLike, step: ArrayLike, gamma: ArrayLike, k: float) -> NDArray[np.float64]:
@@ -131,8 +133,9 @@ def drift(uncertainty: ArrayLike, step: ArrayLike, gamma: ArrayLike, k: float) -
     )
 
 
-def localization_factor(distances: ArrayLike | None, d_max: float, shape: tuple[int, ...] | None = None
-                        ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+def localization_factor(
+    distances: ArrayLike | None, d_max: float, shape: tuple[int, ...] | None = None
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """Localization factor ``F = Π_i (1 − sqrt(1 − d_i/d_max))`` per cell.
 
     Parameters
@@ -181,8 +184,9 @@ def localization_factor(distances: ArrayLike | None, d_max: float, shape: tuple[
     return factor, localized
 
 
-def localize(uncertainty_prime: ArrayLike, factor: ArrayLike, localized: ArrayLike, floor: float = 0.0
-             ) -> NDArray[np.float64]:
+def localize(
+    uncertainty_prime: ArrayLike, factor: ArrayLike, localized: ArrayLike, floor: float = 0.0
+) -> NDArray[np.float64]:
     """Uncertainty after the localization step of a cell.
 
     Parameters

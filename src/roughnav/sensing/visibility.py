@@ -85,11 +85,11 @@ __all__ = [
     "Landmark",
     "SensorParams",
     "VisibilityRegion",
-    "sensor_positions",
+    "distance_stack",
     "line_of_sight",
+    "sensor_positions",
     "visibility_region",
     "visibility_regions",
-    "distance_stack",
 ]
 
 Method = Literal["sweep", "exact"]
@@ -135,8 +135,11 @@ class Landmark:
             if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
                 raise ValueError(f"landmark {self.name!r}: {key} must be a number [m], got {v!r}")
             if not np.isfinite(v):
-                raise ValueError(f"landmark {self.name!r}: {key} must be finite" + (" or None" if key == "z" else "")
-                                 + f", got {v!r}")
+                raise ValueError(
+                    f"landmark {self.name!r}: {key} must be finite"
+                    + (" or None" if key == "z" else "")
+                    + f", got {v!r}"
+                )
 
     def position(self, terrain: Terrain) -> tuple[float, float, float]:
         """World position ``(x, y, z)`` [m] of the landmark on ``terrain``.
@@ -353,7 +356,9 @@ def _los_points(z, x0, y0, res, pts, target, margin, step):  # pragma: no cover 
 
 
 @njit(cache=True)
-def _region_exact(z, x0, y0, res, normal, ph, h_s, lx, ly, lz, d_min, d_max, margin, i0, j0, dist, step):  # pragma: no cover
+def _region_exact(
+    z, x0, y0, res, normal, ph, h_s, lx, ly, lz, d_min, d_max, margin, i0, j0, dist, step
+):  # pragma: no cover
     """|SL| of the visible cells of the window starting at cell (i0, j0) into ``dist`` (NaN-filled)."""
     for i in range(i0, i0 + dist.shape[0]):
         for j in range(j0, j0 + dist.shape[1]):
@@ -516,8 +521,19 @@ def _horizon_field(z, rl, cl, zl, margin_cells, kmax, radius):  # pragma: no cov
                 for dj in range(lo, hi + 1):
                     qc = dj - t * (dj - lc)
                     c0 = min(max(int(math.floor(qc)), -mk), mk - 1)
-                    _extend(f, z, i, jc + dj, kmax + di, kmax + dj, f[qrow, kmax + c0], f[qrow, kmax + c0 + 1],
-                            qc - c0, zl, sc)
+                    _extend(
+                        f,
+                        z,
+                        i,
+                        jc + dj,
+                        kmax + di,
+                        kmax + dj,
+                        f[qrow, kmax + c0],
+                        f[qrow, kmax + c0 + 1],
+                        qc - c0,
+                        zl,
+                        sc,
+                    )
             else:  # columns dj = -k, +k; di = -k+1 .. k-1
                 dj = -k if side == 2 else k
                 j = jc + dj
@@ -535,8 +551,19 @@ def _horizon_field(z, rl, cl, zl, margin_cells, kmax, radius):  # pragma: no cov
                 for di in range(lo, hi + 1):
                     qr = di - t * (di - lr)
                     r0 = min(max(int(math.floor(qr)), -mk), mk - 1)
-                    _extend(f, z, ic + di, j, kmax + di, kmax + dj, f[kmax + r0, qcol], f[kmax + r0 + 1, qcol],
-                            qr - r0, zl, sc)
+                    _extend(
+                        f,
+                        z,
+                        ic + di,
+                        j,
+                        kmax + di,
+                        kmax + dj,
+                        f[kmax + r0, qcol],
+                        f[kmax + r0 + 1, qcol],
+                        qr - r0,
+                        zl,
+                        sc,
+                    )
     return f, ic, jc
 
 
@@ -615,8 +642,10 @@ def _shadow_field(z, rl, cl, margin_cells, kmax, radius):  # pragma: no cover - 
                         has = False  # the shadow no longer reaches this cell
                 if unknown:
                     for corner in range(4):
-                        m = _wrap(math.atan2(er + (1.0 if corner < 2 else -1.0), ec + (1.0 if corner % 2 == 0 else -1.0))
-                                  - theta)
+                        m = _wrap(
+                            math.atan2(er + (1.0 if corner < 2 else -1.0), ec + (1.0 if corner % 2 == 0 else -1.0))
+                            - theta
+                        )
                         lo_a = m if not has else min(lo_a, m)
                         hi_a = m if not has else max(hi_a, m)
                         has = True
@@ -698,8 +727,9 @@ def _region_sweep(z, x0, y0, res, normal, ph, h_s, lx, ly, lz, d_min, d_max, mar
                 continue  # beyond F's window (only when the map is smaller than the range)
             fr = rs - r0
             fc = cs - c0
-            acc = ((f[a0, b0] * (1.0 - fc) + f[a0, b0 + 1] * fc) * (1.0 - fr)
-                   + (f[a0 + 1, b0] * (1.0 - fc) + f[a0 + 1, b0 + 1] * fc) * fr)
+            acc = (f[a0, b0] * (1.0 - fc) + f[a0, b0 + 1] * fc) * (1.0 - fr) + (
+                f[a0 + 1, b0] * (1.0 - fc) + f[a0 + 1, b0 + 1] * fc
+            ) * fr
             if not sz > acc:
                 continue
             if unknown:
@@ -768,7 +798,9 @@ def line_of_sight(
     if not (np.isfinite(step) and step > 0):
         raise ValueError(f"step must be a positive number of metres, got {step!r}")
     flat = np.ascontiguousarray(pts.reshape(-1, 3))
-    out = _los_points(terrain.elevation, terrain.origin[0], terrain.origin[1], terrain.resolution, flat, tgt, float(margin), step)
+    out = _los_points(
+        terrain.elevation, terrain.origin[0], terrain.origin[1], terrain.resolution, flat, tgt, float(margin), step
+    )
     return out.reshape(pts.shape[:-1])
 
 
@@ -840,14 +872,32 @@ def visibility_region(
     c1 = min(w, int(np.ceil((lx - x0 + reach) / res)) + 1)
     dist = np.full((r1 - r0, c1 - c0), np.nan)
     # 2) the compiled method writes |SL| of the visible cells
-    args = (terrain.elevation, x0, y0, res, normal, plane_height, float(sensor.h_s), lx, ly, lz,
-            float(sensor.d_min), float(sensor.d_max), float(sensor.margin), r0, c0, dist)
+    args = (
+        terrain.elevation,
+        x0,
+        y0,
+        res,
+        normal,
+        plane_height,
+        float(sensor.h_s),
+        lx,
+        ly,
+        lz,
+        float(sensor.d_min),
+        float(sensor.d_max),
+        float(sensor.margin),
+        r0,
+        c0,
+        dist,
+    )
     if method == "exact":
         _region_exact(*args, res / 2.0)
     else:
         _region_sweep(*args)
     dist.setflags(write=False)
-    return VisibilityRegion(landmark=landmark, method=method, shape=(h, w), window=(r0, r1, c0, c1), window_distance=dist)
+    return VisibilityRegion(
+        landmark=landmark, method=method, shape=(h, w), window=(r0, r1, c0, c1), window_distance=dist
+    )
 
 
 def visibility_regions(

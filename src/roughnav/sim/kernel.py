@@ -17,9 +17,31 @@ from numba import njit
 __all__: list[str] = []
 
 # parameter vector layout (filled by roughnav.simulate._param_vector)
-(P_STEP, P_TURN_STEP, P_LOOKAHEAD, P_KAPPA_MAX, P_SPOT_ANGLE, P_SIG_BIAS, P_SIG_WHITE, P_SIG_HEAD,
- P_SIG_TURN, P_FILTER_LC, P_RANGE_A, P_RANGE_B, P_BEARING, P_FIX_SPACING, P_HS, P_DMIN, P_DMAX,
- P_PAN_MIN, P_PAN_MAX, P_TILT_MIN, P_TILT_MAX, P_GAMMA_CAP, P_END_TOL) = range(23)
+(
+    P_STEP,
+    P_TURN_STEP,
+    P_LOOKAHEAD,
+    P_KAPPA_MAX,
+    P_SPOT_ANGLE,
+    P_SIG_BIAS,
+    P_SIG_WHITE,
+    P_SIG_HEAD,
+    P_SIG_TURN,
+    P_FILTER_LC,
+    P_RANGE_A,
+    P_RANGE_B,
+    P_BEARING,
+    P_FIX_SPACING,
+    P_HS,
+    P_DMIN,
+    P_DMAX,
+    P_PAN_MIN,
+    P_PAN_MAX,
+    P_TILT_MIN,
+    P_TILT_MAX,
+    P_GAMMA_CAP,
+    P_END_TOL,
+) = range(23)
 N_PARAMS = 23
 
 # outcome codes of a run (mirrored by roughnav.simulate.Outcome)
@@ -104,10 +126,36 @@ def _nees(xt, xe, P):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def run_kernel(gamma, x0, y0, res, vis, normal, plane_h, lms,
-               px, py, pth, pmask, leg_kind, leg_start, leg_end,
-               q_true0, q_est0, P0, bias, noise, prm,
-               out_true, out_est, out_idx, out_dist, out_fix, out_nees, out_pvar):  # pragma: no cover - compiled
+def run_kernel(
+    gamma,
+    x0,
+    y0,
+    res,
+    vis,
+    normal,
+    plane_h,
+    lms,
+    px,
+    py,
+    pth,
+    pmask,
+    leg_kind,
+    leg_start,
+    leg_end,
+    q_true0,
+    q_est0,
+    P0,
+    bias,
+    noise,
+    prm,
+    out_true,
+    out_est,
+    out_idx,
+    out_dist,
+    out_fix,
+    out_nees,
+    out_pvar,
+):  # pragma: no cover - compiled
     """Run one execution; returns (steps recorded, outcome code).
 
     gamma (H, W) cost map (inf allowed); vis (L, H, W) uint8 visibility of
@@ -293,7 +341,12 @@ def run_kernel(gamma, x0, y0, res, vis, normal, plane_h, lms,
                         u_ = vx * nx + vy * ny + vz * nz
                         pan = math.atan2(l_, f_)
                         tilt = math.atan2(u_, math.sqrt(f_ * f_ + l_ * l_))
-                        if pan < prm[P_PAN_MIN] or pan > prm[P_PAN_MAX] or tilt < prm[P_TILT_MIN] or tilt > prm[P_TILT_MAX]:
+                        if (
+                            pan < prm[P_PAN_MIN]
+                            or pan > prm[P_PAN_MAX]
+                            or tilt < prm[P_TILT_MIN]
+                            or tilt > prm[P_TILT_MAX]
+                        ):
                             continue
                         # range and bearing in the horizontal plane, from the robot's (x, y)
                         dx = lms[m, 0] - xt[0]

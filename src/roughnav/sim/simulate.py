@@ -73,36 +73,37 @@ import math
 import multiprocessing
 import sys
 import time
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from roughnav.sim import kernel as K
 from roughnav.planning.trajectory.lattice import arc_samples
-from roughnav.terrain.grid import Terrain
 from roughnav.planning.trajectory.search import Trajectory
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.sensing.visibility import Landmark, SensorParams, line_of_sight, visibility_region
+from roughnav.sim import kernel as K
+from roughnav.terrain.grid import Terrain
 
 __all__ = [
-    "SimParams",
+    "Comparison",
+    "MonteCarlo",
     "Outcome",
     "RunResult",
-    "Summary",
-    "MonteCarlo",
-    "Comparison",
     "Scenario",
-    "scenario",
-    "simulate_run",
-    "monte_carlo",
-    "summarize",
-    "wilson_interval",
+    "SimParams",
+    "Summary",
     "blind_uncertainty",
     "compare",
+    "monte_carlo",
     "rayleigh_factor",
+    "scenario",
+    "simulate_run",
+    "summarize",
+    "wilson_interval",
 ]
 
 
@@ -222,9 +223,9 @@ class SimParams:
 class Outcome(str, enum.Enum):
     """How a run ended."""
 
-    DONE = "done"          # every leg of the plan executed
-    TIMEOUT = "timeout"    # the step budget ran out
-    OFF_MAP = "off_map"    # the true pose left the map
+    DONE = "done"  # every leg of the plan executed
+    TIMEOUT = "timeout"  # the step budget ran out
+    OFF_MAP = "off_map"  # the true pose left the map
 
 
 _OUTCOMES = {K.DONE: Outcome.DONE, K.TIMEOUT: Outcome.TIMEOUT, K.OFF_MAP: Outcome.OFF_MAP}
@@ -304,10 +305,18 @@ class RunResult:
     def to_dict(self) -> dict[str, Any]:
         """The scalar fields, JSON-ready."""
         return {
-            "index": self.index, "outcome": self.outcome.value, "success": self.success, "reached": self.reached,
-            "all_valid": self.all_valid, "invalid_poses": self.invalid_poses, "invalid_reasons": self.invalid_reasons,
-            "final_error_m": self.final_error, "final_estimate_error_m": self.final_estimate_error,
-            "max_deviation_m": self.max_deviation, "fixes": self.fixes, "fixes_confirmed": self.fixes_confirmed,
+            "index": self.index,
+            "outcome": self.outcome.value,
+            "success": self.success,
+            "reached": self.reached,
+            "all_valid": self.all_valid,
+            "invalid_poses": self.invalid_poses,
+            "invalid_reasons": self.invalid_reasons,
+            "final_error_m": self.final_error,
+            "final_estimate_error_m": self.final_estimate_error,
+            "max_deviation_m": self.max_deviation,
+            "fixes": self.fixes,
+            "fixes_confirmed": self.fixes_confirmed,
             "distance_m": self.distance,
         }
 
@@ -357,10 +366,12 @@ class Summary:
     def line(self) -> str:
         """One line: success rate with its interval and the final error."""
         lo, hi = self.success_interval
-        return (f"success {self.successes}/{self.runs} = {100 * self.success_rate:.1f} % "
-                f"(95 % CI {100 * lo:.1f}-{100 * hi:.1f} %), final error median "
-                f"{self.final_error['median']:.2f} m, p95 {self.final_error['p95']:.2f} m, "
-                f"placements valid {100 * self.valid_rate:.1f} %")
+        return (
+            f"success {self.successes}/{self.runs} = {100 * self.success_rate:.1f} % "
+            f"(95 % CI {100 * lo:.1f}-{100 * hi:.1f} %), final error median "
+            f"{self.final_error['median']:.2f} m, p95 {self.final_error['p95']:.2f} m, "
+            f"placements valid {100 * self.valid_rate:.1f} %"
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -381,7 +392,7 @@ class MonteCarlo:
 
     runs: tuple[RunResult, ...]
     summary: Summary
-    scenario: "Scenario"
+    scenario: Scenario
     seed: int
     elapsed: float
 
@@ -572,8 +583,13 @@ def _legs(traj: Trajectory, ends: NDArray[np.int64]) -> tuple[NDArray[np.int64],
     return kind[first], starts.astype(np.int64), ends[last].astype(np.int64)
 
 
-def scenario(plan: Any, params: SimParams = SimParams(), *, landmarks: Sequence[Landmark] | None = None,
-             goal_tolerance: float | None = None) -> Scenario:
+def scenario(
+    plan: Any,
+    params: SimParams = SimParams(),
+    *,
+    landmarks: Sequence[Landmark] | None = None,
+    goal_tolerance: float | None = None,
+) -> Scenario:
     """Prepare the simulation of a plan's trajectory.
 
     Parameters
@@ -608,8 +624,10 @@ def scenario(plan: Any, params: SimParams = SimParams(), *, landmarks: Sequence[
     tol = goal_tolerance if goal_tolerance is not None else params.goal_tolerance
     tol = float(unc.goal_max if tol is None else tol)
     if not math.isfinite(tol):
-        raise ValueError("the goal tolerance is not finite: give SimParams.goal_tolerance (the plan's "
-                         "UncertaintyParams.goal_max is inf)")
+        raise ValueError(
+            "the goal tolerance is not finite: give SimParams.goal_tolerance (the plan's "
+            "UncertaintyParams.goal_max is inf)"
+        )
     k = float(unc.k if params.k is None else params.k)
     i0 = float(unc.initial if params.initial is None else params.initial)
 
@@ -675,10 +693,31 @@ def scenario(plan: Any, params: SimParams = SimParams(), *, landmarks: Sequence[
     prm[K.P_TILT_MAX] = float(getattr(robot, "sensor_tilt_max", math.pi / 2))
     prm[K.P_GAMMA_CAP] = params.gamma_cap
     prm[K.P_END_TOL] = params.end_tolerance
-    budget = (float(np.abs(traj.length).sum()) / params.step + float(np.abs(traj.turn).sum()) / params.turn_step)
+    budget = float(np.abs(traj.length).sum()) / params.step + float(np.abs(traj.turn).sum()) / params.turn_step
     max_steps = int(params.max_steps_factor * budget) + 400
-    return Scenario(terrain, robot, traj, lms, xyz, sensor, params, tuple(float(v) for v in plan.q_goal), tol, k, i0,
-                    dense, predicted, mask, (kind, starts, stops), gamma, vis, normal, plane_h, max_steps, prm)
+    return Scenario(
+        terrain,
+        robot,
+        traj,
+        lms,
+        xyz,
+        sensor,
+        params,
+        tuple(float(v) for v in plan.q_goal),
+        tol,
+        k,
+        i0,
+        dense,
+        predicted,
+        mask,
+        (kind, starts, stops),
+        gamma,
+        vis,
+        normal,
+        plane_h,
+        max_steps,
+        prm,
+    )
 
 
 # ---------------------------------------------------------------------- one run
@@ -709,10 +748,35 @@ def _run(sc: Scenario, index: int, seed_seq: np.random.SeedSequence) -> RunResul
     t = sc.terrain
     kind, starts, stops = sc.legs
     n, code = K.run_kernel(
-        sc.gamma, float(t.origin[0]), float(t.origin[1]), float(t.resolution), sc.vis, sc.normal, sc.plane_height,
-        sc.landmark_xyz, np.ascontiguousarray(sc.dense[:, 0]), np.ascontiguousarray(sc.dense[:, 1]),
-        np.ascontiguousarray(sc.dense[:, 2]), sc.mask, kind, starts, stops, q_true, q_est, P0, bias, noise, sc.prm,
-        out_true, out_est, out_idx, out_dist, out_fix, out_nees, out_pvar)
+        sc.gamma,
+        float(t.origin[0]),
+        float(t.origin[1]),
+        float(t.resolution),
+        sc.vis,
+        sc.normal,
+        sc.plane_height,
+        sc.landmark_xyz,
+        np.ascontiguousarray(sc.dense[:, 0]),
+        np.ascontiguousarray(sc.dense[:, 1]),
+        np.ascontiguousarray(sc.dense[:, 2]),
+        sc.mask,
+        kind,
+        starts,
+        stops,
+        q_true,
+        q_est,
+        P0,
+        bias,
+        noise,
+        sc.prm,
+        out_true,
+        out_est,
+        out_idx,
+        out_dist,
+        out_fix,
+        out_nees,
+        out_pvar,
+    )
     tr = out_true[:n].copy()
     es = out_est[:n].copy()
     fix = out_fix[:n].copy()
@@ -740,18 +804,36 @@ def _run(sc: Scenario, index: int, seed_seq: np.random.SeedSequence) -> RunResul
     reached = final_error <= sc.goal_tolerance
     all_valid = bool(valid.all())
     return RunResult(
-        index=index, outcome=outcome, success=bool(reached and all_valid and outcome is Outcome.DONE),
-        reached=bool(reached), all_valid=all_valid, invalid_poses=int((~valid).sum()),
+        index=index,
+        outcome=outcome,
+        success=bool(reached and all_valid and outcome is Outcome.DONE),
+        reached=bool(reached),
+        all_valid=all_valid,
+        invalid_poses=int((~valid).sum()),
         invalid_reasons=int(np.bitwise_or.reduce(reasons)) if reasons.size else 0,
-        final_error=final_error, final_estimate_error=float(err[-1]), max_deviation=float(dev.max()),
-        fixes=int(np.count_nonzero(fix)), fixes_confirmed=confirmed, distance=float(out_dist[n - 1]),
-        true=tr, estimate=es, travelled=out_dist[:n].copy(), error=err, predicted=sc.predicted[out_idx[:n]],
-        nees=out_nees[:n].copy(), fix=fix,
+        final_error=final_error,
+        final_estimate_error=float(err[-1]),
+        max_deviation=float(dev.max()),
+        fixes=int(np.count_nonzero(fix)),
+        fixes_confirmed=confirmed,
+        distance=float(out_dist[n - 1]),
+        true=tr,
+        estimate=es,
+        travelled=out_dist[:n].copy(),
+        error=err,
+        predicted=sc.predicted[out_idx[:n]],
+        nees=out_nees[:n].copy(),
+        fix=fix,
     )
 
 
-def simulate_run(plan_or_scenario: Any, seed: int | np.random.SeedSequence = 0, params: SimParams = SimParams(), *,
-             landmarks: Sequence[Landmark] | None = None) -> RunResult:
+def simulate_run(
+    plan_or_scenario: Any,
+    seed: int | np.random.SeedSequence = 0,
+    params: SimParams = SimParams(),
+    *,
+    landmarks: Sequence[Landmark] | None = None,
+) -> RunResult:
     """Simulate one execution of a plan's trajectory.
 
     Parameters
@@ -779,8 +861,11 @@ def simulate_run(plan_or_scenario: Any, seed: int | np.random.SeedSequence = 0, 
     >>> simulate_run(p, seed=1).success  # doctest: +SKIP
     True
     """
-    sc = plan_or_scenario if isinstance(plan_or_scenario, Scenario) else scenario(plan_or_scenario, params,
-                                                                                   landmarks=landmarks)
+    sc = (
+        plan_or_scenario
+        if isinstance(plan_or_scenario, Scenario)
+        else scenario(plan_or_scenario, params, landmarks=landmarks)
+    )
     ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(int(seed))
     return _run(sc, 0, ss)
 
@@ -789,8 +874,12 @@ def simulate_run(plan_or_scenario: Any, seed: int | np.random.SeedSequence = 0, 
 def _stats(v: NDArray[np.float64]) -> dict[str, float]:
     if v.size == 0:
         return {"mean": math.nan, "median": math.nan, "p95": math.nan, "max": math.nan}
-    return {"mean": float(v.mean()), "median": float(np.median(v)), "p95": float(np.quantile(v, 0.95)),
-            "max": float(v.max())}
+    return {
+        "mean": float(v.mean()),
+        "median": float(np.median(v)),
+        "p95": float(np.quantile(v, 0.95)),
+        "max": float(v.max()),
+    }
 
 
 def summarize(runs: Sequence[RunResult], goal_tolerance: float) -> Summary:
@@ -812,12 +901,17 @@ def summarize(runs: Sequence[RunResult], goal_tolerance: float) -> Summary:
     md = np.array([r.max_deviation for r in runs])
     outcomes = {o.value: sum(r.outcome is o for r in runs) for o in Outcome}
     return Summary(
-        runs=n, successes=int(succ), success_rate=succ / n if n else math.nan,
+        runs=n,
+        successes=int(succ),
+        success_rate=succ / n if n else math.nan,
         success_interval=wilson_interval(int(succ), n),
         reached_rate=sum(r.reached for r in runs) / n if n else math.nan,
         valid_rate=sum(r.all_valid for r in runs) / n if n else math.nan,
-        outcomes=outcomes, final_error=_stats(fe), max_deviation=_stats(md),
-        fixes_mean=float(np.mean([r.fixes for r in runs])) if n else math.nan, goal_tolerance=float(goal_tolerance),
+        outcomes=outcomes,
+        final_error=_stats(fe),
+        max_deviation=_stats(md),
+        fixes_mean=float(np.mean([r.fixes for r in runs])) if n else math.nan,
+        goal_tolerance=float(goal_tolerance),
     )
 
 
@@ -847,9 +941,18 @@ def _default_progress(done: int, total: int, label: str) -> None:
     sys.stderr.flush()
 
 
-def monte_carlo(plan_or_scenario: Any, runs: int = 200, seed: int = 0, params: SimParams = SimParams(), *,
-                workers: int = 1, progress: bool | Callable[[int, int, str], None] = False, label: str = "",
-                landmarks: Sequence[Landmark] | None = None, goal_tolerance: float | None = None) -> MonteCarlo:
+def monte_carlo(
+    plan_or_scenario: Any,
+    runs: int = 200,
+    seed: int = 0,
+    params: SimParams = SimParams(),
+    *,
+    workers: int = 1,
+    progress: bool | Callable[[int, int, str], None] = False,
+    label: str = "",
+    landmarks: Sequence[Landmark] | None = None,
+    goal_tolerance: float | None = None,
+) -> MonteCarlo:
     """Repeat simulated executions of a plan and summarise them.
 
     Parameters
@@ -885,8 +988,11 @@ def monte_carlo(plan_or_scenario: Any, runs: int = 200, seed: int = 0, params: S
     if int(workers) < 1:
         raise ValueError(f"workers must be >= 1, got {workers!r}")
     t_start = time.perf_counter()
-    sc = plan_or_scenario if isinstance(plan_or_scenario, Scenario) else scenario(
-        plan_or_scenario, params, landmarks=landmarks, goal_tolerance=goal_tolerance)
+    sc = (
+        plan_or_scenario
+        if isinstance(plan_or_scenario, Scenario)
+        else scenario(plan_or_scenario, params, landmarks=landmarks, goal_tolerance=goal_tolerance)
+    )
     seeds = np.random.SeedSequence(int(seed)).spawn(int(runs))
     items = list(enumerate(seeds))
     report: Callable[[int, int, str], None] | None
@@ -902,8 +1008,9 @@ def monte_carlo(plan_or_scenario: Any, runs: int = 200, seed: int = 0, params: S
         chunks = [items[j::nchunks] for j in range(nchunks)]
         # spawn, not fork: the compiled kernels may already run OpenMP threads in this process
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=int(workers), mp_context=ctx, initializer=_init_worker,
-                                 initargs=(sc,)) as pool:
+        with ProcessPoolExecutor(
+            max_workers=int(workers), mp_context=ctx, initializer=_init_worker, initargs=(sc,)
+        ) as pool:
             futures = [pool.submit(_worker_chunk, c) for c in chunks]
             done = 0
             for fut in as_completed(futures):
@@ -913,16 +1020,28 @@ def monte_carlo(plan_or_scenario: Any, runs: int = 200, seed: int = 0, params: S
                 if report is not None:
                     report(done, len(items), label)
         results.sort(key=lambda r: r.index)
-    return MonteCarlo(tuple(results), summarize(results, sc.goal_tolerance), sc, int(seed),
-                      time.perf_counter() - t_start)
+    return MonteCarlo(
+        tuple(results), summarize(results, sc.goal_tolerance), sc, int(seed), time.perf_counter() - t_start
+    )
 
 
 # ---------------------------------------------------------------------- the comparison
-def compare(terrain: Terrain, robot: Any, landmarks: Sequence[Landmark], q_start: Sequence[float],
-            q_goal: Sequence[float], *, runs: int = 200, seed: int = 0, params: SimParams = SimParams(),
-            workers: int = 1, progress: bool | Callable[[int, int, str], None] = False,
-            plan_kwargs: dict[str, Any] | None = None, aware_plan: Any = None, blind_plan: Any = None
-            ) -> Comparison:
+def compare(
+    terrain: Terrain,
+    robot: Any,
+    landmarks: Sequence[Landmark],
+    q_start: Sequence[float],
+    q_goal: Sequence[float],
+    *,
+    runs: int = 200,
+    seed: int = 0,
+    params: SimParams = SimParams(),
+    workers: int = 1,
+    progress: bool | Callable[[int, int, str], None] = False,
+    plan_kwargs: dict[str, Any] | None = None,
+    aware_plan: Any = None,
+    blind_plan: Any = None,
+) -> Comparison:
     """Execute the landmark-aware and the landmark-blind plan of one problem on the same seeds.
 
     The landmark-blind plan is the same planner with no landmarks and the
@@ -961,8 +1080,18 @@ def compare(terrain: Terrain, robot: Any, landmarks: Sequence[Landmark], q_start
         kb = dict(kw, uncertainty=blind_uncertainty(unc))
         blind_plan = plan(terrain, robot, (), q_start, q_goal, **kb)
     tol = params.goal_tolerance if params.goal_tolerance is not None else unc.goal_max
-    a = monte_carlo(aware_plan, runs, seed, params, workers=workers, progress=progress, label="landmark-aware",
-                    goal_tolerance=tol)
-    b = monte_carlo(blind_plan, runs, seed, params, workers=workers, progress=progress, label="landmark-blind",
-                    landmarks=tuple(landmarks), goal_tolerance=tol)
+    a = monte_carlo(
+        aware_plan, runs, seed, params, workers=workers, progress=progress, label="landmark-aware", goal_tolerance=tol
+    )
+    b = monte_carlo(
+        blind_plan,
+        runs,
+        seed,
+        params,
+        workers=workers,
+        progress=progress,
+        label="landmark-blind",
+        landmarks=tuple(landmarks),
+        goal_tolerance=tol,
+    )
     return Comparison(a, b, aware_plan, blind_plan)

@@ -81,7 +81,9 @@ class Terrain:
         try:
             res = float(self.resolution)
         except (TypeError, ValueError):
-            raise ValueError(f"resolution must be a positive finite number of metres, got {self.resolution!r}") from None
+            raise ValueError(
+                f"resolution must be a positive finite number of metres, got {self.resolution!r}"
+            ) from None
         if isinstance(self.resolution, (bool, np.bool_)) or not np.isfinite(res) or res <= 0.0:
             raise ValueError(f"resolution must be a positive finite number of metres, got {self.resolution!r}")
         try:
@@ -236,7 +238,7 @@ class Terrain:
         return float(out) if out.ndim == 0 else out
 
     # ------------------------------------------------------------------ derived maps
-    def resample(self, resolution: float) -> "Terrain":
+    def resample(self, resolution: float) -> Terrain:
         """Bilinear resampling to another cell size.
 
         The new grid starts at the same origin and covers the span of the old
@@ -259,9 +261,7 @@ class Terrain:
         w = int(np.floor(lx / res + 1e-9)) + 1
         h = int(np.floor(ly / res + 1e-9)) + 1
         if w < 2 or h < 2:
-            raise ValueError(
-                f"resample resolution {res} m leaves fewer than 2x2 cells on a {lx:g} m x {ly:g} m map"
-            )
+            raise ValueError(f"resample resolution {res} m leaves fewer than 2x2 cells on a {lx:g} m x {ly:g} m map")
         f = res / self.resolution
         rows = np.arange(h) * f
         cols = np.arange(w) * f
@@ -269,7 +269,7 @@ class Terrain:
         z = _bilinear(self.elevation, rr, cc)
         return Terrain(z, res, self.origin, self.crs)
 
-    def crop(self, xmin: float, xmax: float, ymin: float, ymax: float) -> "Terrain":
+    def crop(self, xmin: float, xmax: float, ymin: float, ymax: float) -> Terrain:
         """The sub-grid of the cells whose centres lie in a world rectangle.
 
         Parameters
@@ -293,7 +293,7 @@ class Terrain:
             )
         return self.crop_index(r0i, r1i + 1, c0i, c1i + 1)
 
-    def crop_index(self, row0: int, row1: int, col0: int, col1: int) -> "Terrain":
+    def crop_index(self, row0: int, row1: int, col0: int, col1: int) -> Terrain:
         """The sub-grid ``elevation[row0:row1, col0:col1]`` with its origin.
 
         Parameters
@@ -308,7 +308,7 @@ class Terrain:
         x, y = self.index_to_world(row0, col0)
         return Terrain(self.elevation[row0:row1, col0:col1], self.resolution, (x, y), self.crs)
 
-    def with_elevation(self, elevation: ArrayLike) -> "Terrain":
+    def with_elevation(self, elevation: ArrayLike) -> Terrain:
         """A terrain with the same geometry and another elevation array."""
         z = np.asarray(elevation, dtype=np.float64)
         if z.shape != self.shape:
@@ -323,7 +323,7 @@ class Terrain:
         *,
         resolution: float | None = None,
         z_scale: float = 1.0,
-    ) -> "Terrain":
+    ) -> Terrain:
         """Read an elevation file.
 
         Supported: ``.npy``; ``.npz`` (keys ``elevation``, optional
@@ -390,5 +390,5 @@ def _bilinear(z: NDArray[np.float64], r: NDArray[np.float64], c: NDArray[np.floa
     z01 = z[r0, c0 + 1]
     z10 = z[r0 + 1, c0]
     z11 = z[r0 + 1, c0 + 1]
-    out = (z00 * (1 - fr) * (1 - fc) + z01 * (1 - fr) * fc + z10 * fr * (1 - fc) + z11 * fr * fc)
+    out = z00 * (1 - fr) * (1 - fc) + z01 * (1 - fr) * fc + z10 * fr * (1 - fc) + z11 * fr * fc
     return np.where(inside, out, np.nan)

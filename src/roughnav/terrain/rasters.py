@@ -57,14 +57,14 @@ from numpy.typing import NDArray
 from roughnav.terrain.grid import Terrain
 
 __all__ = [
-    "read_raster",
     "MAX_CELLS",
-    "write_npz",
-    "write_npy",
+    "read_raster",
     "write_asc",
     "write_geotiff",
-    "write_png_heightmap",
+    "write_npy",
+    "write_npz",
     "write_pgm",
+    "write_png_heightmap",
 ]
 
 _RTOL = 1e-9  # relative tolerance when a file's resolution meets the caller's
@@ -145,8 +145,7 @@ def read_raster(
     reader = _READERS.get(ext)
     if reader is None:
         raise ValueError(
-            f"{p}: unknown elevation file extension {p.suffix!r}; expected one of "
-            f"{', '.join(sorted(_READERS))}"
+            f"{p}: unknown elevation file extension {p.suffix!r}; expected one of {', '.join(sorted(_READERS))}"
         )
     if not p.exists():
         raise ValueError(f"{p}: no such file (expected an elevation file)")
@@ -160,8 +159,9 @@ def read_raster(
     except ValueError as exc:
         raise ValueError(f"{p}: {exc}") from exc
     if not terrain.known.any():
-        raise ValueError(f"{p}: no known cell (every value is NaN, infinite or NODATA); expected an elevation grid "
-                         "with known cells")
+        raise ValueError(
+            f"{p}: no known cell (every value is NaN, infinite or NODATA); expected an elevation grid with known cells"
+        )
     return terrain
 
 
@@ -229,10 +229,12 @@ def _read_npy(p: Path) -> _Raw:
         cells = int(np.prod(shape, dtype=np.float64)) if shape else 1
         _check_cells(p, cells, shape)
         if dtype.itemsize and cells * dtype.itemsize > len(raw) - f.tell():
-            raise ValueError(f"truncated: the header declares {shape} of {dtype} ({cells * dtype.itemsize} bytes), "
-                             f"the file holds {len(raw) - f.tell()}")
+            raise ValueError(
+                f"truncated: the header declares {shape} of {dtype} ({cells * dtype.itemsize} bytes), "
+                f"the file holds {len(raw) - f.tell()}"
+            )
         a = np.load(io.BytesIO(raw), allow_pickle=False)
-    except Exception as exc:  # noqa: BLE001 - numpy's header parser raises SyntaxError, TokenError, ...
+    except Exception as exc:
         if isinstance(exc, MemoryError):
             raise ValueError(f"{p}: the .npy header declares an array too large to allocate") from None
         raise ValueError(
@@ -244,8 +246,10 @@ def _read_npy(p: Path) -> _Raw:
 
 def _check_cells(p: Path, cells: float, shape: Any) -> None:
     if cells > MAX_CELLS:
-        raise ValueError(f"{p}: the file declares a grid of shape {tuple(shape)}, more than the {MAX_CELLS} cells "
-                         "roughnav reads (crop or resample it first)")
+        raise ValueError(
+            f"{p}: the file declares a grid of shape {tuple(shape)}, more than the {MAX_CELLS} cells "
+            "roughnav reads (crop or resample it first)"
+        )
 
 
 def _numeric_2d(p: Path, a: Any, what: str) -> NDArray[Any]:
@@ -264,18 +268,22 @@ def _read_npz(p: Path) -> _Raw:
                 # the inflated sizes bound what numpy will allocate (zipfile stops at file_size)
                 inflated = sum(i.file_size for i in z.infolist())
             if inflated > 8 * MAX_CELLS + 2**20:
-                raise ValueError(f"{p}: the .npz archive inflates to {inflated} bytes, more than the {MAX_CELLS} "
-                                 "float64 cells roughnav reads")
+                raise ValueError(
+                    f"{p}: the .npz archive inflates to {inflated} bytes, more than the {MAX_CELLS} "
+                    "float64 cells roughnav reads"
+                )
         f = np.load(io.BytesIO(raw), allow_pickle=False)
     except ValueError as exc:
         if str(exc).startswith(str(p)):
             raise
         raise ValueError(f"{p}: not a readable .npz archive of numeric arrays: {exc}") from exc
-    except Exception as exc:  # noqa: BLE001 - zipfile and numpy's header parser raise many types
+    except Exception as exc:
         raise ValueError(f"{p}: not a readable .npz archive of numeric arrays: {exc}") from exc
     if not isinstance(f, np.lib.npyio.NpzFile):
-        raise ValueError(f"{p}: expected an .npz archive (keys elevation, optional resolution, origin, crs), "
-                         "found a single .npy array")
+        raise ValueError(
+            f"{p}: expected an .npz archive (keys elevation, optional resolution, origin, crs), "
+            "found a single .npy array"
+        )
     try:
         keys = set(f.files)
         if "elevation" not in keys:
@@ -291,7 +299,7 @@ def _read_npz(p: Path) -> _Raw:
         if str(exc).startswith(str(p)):
             raise
         raise ValueError(f"{p}: .npz archive holds an unreadable array (pickled objects are refused): {exc}") from exc
-    except Exception as exc:  # noqa: BLE001 - a corrupt member: zlib, zipfile, numpy's header parser...
+    except Exception as exc:
         raise ValueError(f"{p}: corrupt .npz archive: {exc}") from exc
     finally:
         f.close()
@@ -320,8 +328,16 @@ def _read_npz(p: Path) -> _Raw:
 
 # ---------------------------------------------------------------------- ESRI ASCII grid
 _ASC_KEYS = {
-    "ncols", "nrows", "xllcorner", "xllcenter", "yllcorner", "yllcenter",
-    "cellsize", "dx", "dy", "nodata_value",
+    "ncols",
+    "nrows",
+    "xllcorner",
+    "xllcenter",
+    "yllcorner",
+    "yllcenter",
+    "cellsize",
+    "dx",
+    "dy",
+    "nodata_value",
 }
 _ASC_HEADER_RE = re.compile(r"\s*([A-Za-z_]+)[ \t]+(\S+)[ \t]*(?:\r?\n|$)")
 
@@ -363,7 +379,9 @@ def _read_asc(p: Path) -> _Raw:
             raise ValueError(f"{p}: ESRI ASCII grid header lacks {key} (truncated or not an .asc file?)")
     ncols, nrows = num("ncols"), num("nrows")
     if ncols != int(ncols) or nrows != int(nrows) or ncols < 1 or nrows < 1:
-        raise ValueError(f"{p}: ESRI ASCII grid ncols={header['ncols']}, nrows={header['nrows']} must be positive integers")
+        raise ValueError(
+            f"{p}: ESRI ASCII grid ncols={header['ncols']}, nrows={header['nrows']} must be positive integers"
+        )
     w, h = int(ncols), int(nrows)
     # 2) cell size: cellsize, or dx and dy that must be equal
     if "cellsize" in header:
@@ -374,8 +392,7 @@ def _read_asc(p: Path) -> _Raw:
         dx, dy = num("dx"), num("dy")
         if abs(dx - dy) > _RTOL * max(abs(dx), abs(dy)):
             raise ValueError(
-                f"{p}: non-square cells dx={dx!r} m, dy={dy!r} m; roughnav needs square cells "
-                "(resample the grid first)"
+                f"{p}: non-square cells dx={dx!r} m, dy={dy!r} m; roughnav needs square cells (resample the grid first)"
             )
         res = dx
     else:
@@ -416,14 +433,18 @@ def _read_geotiff(p: Path) -> _Raw:
             page = tif.pages[0]
             tags = {t.code: t.value for t in page.tags.values()}
             if page.size > MAX_CELLS:
-                raise _TooLarge(f"the file declares a grid of shape {page.shape}, more than the {MAX_CELLS} cells "
-                                "roughnav reads (crop or resample it first)")
+                raise _TooLarge(
+                    f"the file declares a grid of shape {page.shape}, more than the {MAX_CELLS} cells "
+                    "roughnav reads (crop or resample it first)"
+                )
             held = int(sum(page.databytecounts))
             if page.compression == 1 and held < page.nbytes:
                 # uncompressed strips shorter than the image: tifffile would pad them, a tiny file then
                 # "holds" gigabytes
-                raise _TooLarge(f"truncated TIFF: the image of shape {page.shape} ({page.dtype}) needs {page.nbytes} "
-                                f"bytes, its strips or tiles hold {held}")
+                raise _TooLarge(
+                    f"truncated TIFF: the image of shape {page.shape} ({page.dtype}) needs {page.nbytes} "
+                    f"bytes, its strips or tiles hold {held}"
+                )
             data = page.asarray()
     except _TooLarge as exc:
         raise ValueError(f"{p}: {exc}") from None
@@ -552,7 +573,7 @@ def _decode_png(p: Path, raw: bytes) -> NDArray[np.float64]:
     channels = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}.get(ctype_)
     if channels is None or comp != 0 or filt != 0:
         raise ValueError(f"{p}: unsupported PNG (colour type {ctype_}, compression {comp}, filter {filt})")
-    if ctype_ == 3 and depth != 8 or ctype_ != 3 and depth not in (8, 16):
+    if (ctype_ == 3 and depth != 8) or (ctype_ != 3 and depth not in (8, 16)):
         raise ValueError(f"{p}: expected an 8- or 16-bit PNG heightmap, got bit depth {depth}")
     if interlace != 0:
         raise ValueError(f"{p}: interlaced PNG is not supported; expected a non-interlaced heightmap")
@@ -562,8 +583,10 @@ def _decode_png(p: Path, raw: bytes) -> NDArray[np.float64]:
     _check_cells(p, float(w) * float(h), (h, w))
     expected = h * (stride + 1)
     if expected > _PNG_MAX_BYTES:
-        raise ValueError(f"{p}: PNG of {w}x{h} pixels needs {expected} bytes of image data, more than the "
-                         f"{_PNG_MAX_BYTES // 2**30} GiB roughnav reads; expected a smaller heightmap")
+        raise ValueError(
+            f"{p}: PNG of {w}x{h} pixels needs {expected} bytes of image data, more than the "
+            f"{_PNG_MAX_BYTES // 2**30} GiB roughnav reads; expected a smaller heightmap"
+        )
     try:
         # bounded inflate: a few kB of IDAT must not expand to gigabytes (decompression bomb)
         data = zlib.decompressobj().decompress(b"".join(idat), expected + 1)
@@ -866,12 +889,16 @@ def write_geotiff(
     _atomic_write(path, write)
 
 
-def _levels(terrain: Terrain, path: str | PathLike[str], z_scale: float, bit_depth: int, allow_nan: bool) -> NDArray[Any]:
+def _levels(
+    terrain: Terrain, path: str | PathLike[str], z_scale: float, bit_depth: int, allow_nan: bool
+) -> NDArray[Any]:
     """Heights [m] -> integer grey levels, north row first."""
     if bit_depth not in (8, 16):
         raise ValueError(f"{os.fspath(path)}: bit_depth must be 8 or 16, got {bit_depth!r}")
     if not np.isfinite(z_scale) or z_scale <= 0.0:
-        raise ValueError(f"{os.fspath(path)}: z_scale must be a positive number of metres per grey level, got {z_scale!r}")
+        raise ValueError(
+            f"{os.fspath(path)}: z_scale must be a positive number of metres per grey level, got {z_scale!r}"
+        )
     z = np.asarray(terrain.elevation, dtype=np.float64)
     unknown = np.isnan(z)
     if unknown.any() and not allow_nan:
@@ -932,10 +959,7 @@ def write_png_heightmap(
 
     ihdr = struct.pack(">IIBBBBB", w, h, bit_depth, colour_type, 0, 0, 0)
     blob = (
-        _PNG_SIGNATURE
-        + chunk(b"IHDR", ihdr)
-        + chunk(b"IDAT", zlib.compress(scan.tobytes(), 6))
-        + chunk(b"IEND", b"")
+        _PNG_SIGNATURE + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(scan.tobytes(), 6)) + chunk(b"IEND", b"")
     )
     _atomic_write(path, lambda f: f.write(blob))
 

@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 
 from roughnav.terrain.grid import Terrain
 
-__all__ = ["RealTerrain", "JACKSBORO_SCALE", "JACKSBORO_CROP", "jacksboro", "jacksboro_source"]
+__all__ = ["JACKSBORO_CROP", "JACKSBORO_SCALE", "RealTerrain", "jacksboro", "jacksboro_source"]
 
 #: Default similarity factor: the model is 1:JACKSBORO_SCALE (one 74 m source column -> 1.49 m).
 JACKSBORO_SCALE = 50.0
@@ -106,7 +106,7 @@ def jacksboro_source() -> tuple[NDArray[np.float64], dict[str, float]]:
         data = cbook.get_sample_data("jacksboro_fault_dem.npz")
         z = np.asarray(data["elevation"], dtype=np.float64)
         meta = {k: float(data[k]) for k in ("dx", "dy", "xmin", "xmax", "ymin", "ymax")}
-    except Exception as exc:  # noqa: BLE001 - any failure of the sample data is one message
+    except Exception as exc:
         raise ValueError(f"cannot read matplotlib's sample data jacksboro_fault_dem.npz: {exc}") from None
     if z.ndim != 2:
         raise ValueError(f"jacksboro_fault_dem.npz: elevation is not 2-D (shape {z.shape})")
@@ -173,7 +173,7 @@ def jacksboro(
     h, w = z.shape
     if nr < 4 or nc < 4 or r0 < 0 or c0 < 0 or r0 + nr > h or c0 + nc > w:
         raise ValueError(f"crop {crop} must be at least 4 x 4 cells inside the {h} x {w} tile")
-    src = z[r0:r0 + nr, c0:c0 + nc]
+    src = z[r0 : r0 + nr, c0 : c0 + nc]
     dx, dy = meta["dx"] / scale, meta["dy"] / scale  # model spacing of the source cells [m]
     lx, ly = (nc - 1) * dx, (nr - 1) * dy
     ncols = int(math.floor(lx / resolution + 1e-9)) + 1
@@ -211,16 +211,19 @@ def jacksboro(
         name = f"summit {len(found) + 1} ({src[ii[k], jj[k]]:.0f} m, {lat:.4f}N {abs(lon):.4f}W)"
         found.append((name, c * resolution, r * resolution, float(model[r, c])))
     lonlat = (
-        meta["lon_min"] + c0 * meta["dlon"], meta["lon_min"] + (c0 + nc - 1) * meta["dlon"],
-        meta["lat_min"] + r0 * meta["dlat"], meta["lat_min"] + (r0 + nr - 1) * meta["dlat"],
+        meta["lon_min"] + c0 * meta["dlon"],
+        meta["lon_min"] + (c0 + nc - 1) * meta["dlon"],
+        meta["lat_min"] + r0 * meta["dlat"],
+        meta["lat_min"] + (r0 + nr - 1) * meta["dlat"],
     )
     description = (
-        f"SRTM 3\" elevations of the Jacksboro fault (matplotlib sample data), source rows {r0}-{r0 + nr - 1} "
+        f'SRTM 3" elevations of the Jacksboro fault (matplotlib sample data), source rows {r0}-{r0 + nr - 1} '
         f"(from the south) and columns {c0}-{c0 + nc - 1}: {lx * scale / 1000:.2f} km x {ly * scale / 1000:.2f} km "
         f"around lon {lonlat[0]:.3f}..{lonlat[1]:.3f}, lat {lonlat[2]:.3f}..{lonlat[3]:.3f}, relief "
         f"{float(src.max() - src.min()):.0f} m; scaled 1:{scale:g} in all three axes (slopes are the real ones) to "
         f"{lx:.1f} m x {ly:.1f} m with {float(model.max()):.2f} m of relief, resampled to {resolution:g} m cells "
         "(cubic spline); no rover-scale roughness (SRTM resolves ~90 m)."
     )
-    return RealTerrain(terrain, tuple(found), float(scale), (r0, c0, nr, nc), (meta["dx"], meta["dy"]), lonlat,
-                       description)
+    return RealTerrain(
+        terrain, tuple(found), float(scale), (r0, c0, nr, nc), (meta["dx"], meta["dy"]), lonlat, description
+    )

@@ -185,7 +185,11 @@ def synthetic_terrain(
     x = origin[0] + resolution * np.arange(w)
     y = origin[1] + resolution * np.arange(h)
     xx, yy = np.meshgrid(x, y)
-    z = fractal_surface(shape, resolution, amplitude=roughness, beta=beta, seed=seed) if roughness > 0 else np.zeros(shape)
+    z = (
+        fractal_surface(shape, resolution, amplitude=roughness, beta=beta, seed=seed)
+        if roughness > 0
+        else np.zeros(shape)
+    )
     for hill in hills:
         z += hill.height * np.exp(-((xx - hill.x) ** 2 + (yy - hill.y) ** 2) / (2.0 * hill.sigma**2))
     if isinstance(rocks, (int, np.integer)):

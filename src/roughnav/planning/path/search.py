@@ -52,9 +52,10 @@ Paper §3.1.3 (uncertainty), §3.2 (propagation), §3.3 (example).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Literal, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numba import njit
@@ -67,6 +68,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from roughnav.terrain.grid import Terrain
 
 __all__ = [
+    "NoPathError",
     "Path",
     "PathEvaluation",
     "Portion",
@@ -76,7 +78,6 @@ __all__ = [
     "plan_path",
     "plan_wavefront",
     "propagate",
-    "NoPathError",
 ]
 
 Reason = Literal["blocked", "uncertainty", "budget"]
@@ -702,8 +703,15 @@ def _min_uncertainty_kernel(stack, radii, fac, h, w, resolution, start, goal, k,
 
 
 @njit(cache=True, nogil=True)
-def _cost_to_go(cost: NDArray[np.float64], h: int, w: int, resolution: float, sources: NDArray[np.int64],
-                init: NDArray[np.float64], limit: float) -> NDArray[np.float64]:
+def _cost_to_go(
+    cost: NDArray[np.float64],
+    h: int,
+    w: int,
+    resolution: float,
+    sources: NDArray[np.int64],
+    init: NDArray[np.float64],
+    limit: float,
+) -> NDArray[np.float64]:
     """Lowest ``init[s] + Σ d·Γ_B`` from every cell to a source s (reverse Dijkstra on the step graph).
 
     Edge A -> B costs d·Γ_B as in the search; the search stops once the
@@ -767,8 +775,14 @@ def _cost_to_go(cost: NDArray[np.float64], h: int, w: int, resolution: float, so
 
 
 @njit(cache=True)
-def _path_gamma(stack: NDArray[np.float64], radii: NDArray[np.float64], n: int, cells: NDArray[np.int64],
-                unc: NDArray[np.float64], i_initial: float) -> NDArray[np.float64]:
+def _path_gamma(
+    stack: NDArray[np.float64],
+    radii: NDArray[np.float64],
+    n: int,
+    cells: NDArray[np.int64],
+    unc: NDArray[np.float64],
+    i_initial: float,
+) -> NDArray[np.float64]:
     """Γ paid on entering each path cell: Γ(cell_j, I_{j-1})."""
     m = cells.shape[0]
     out = np.empty(m)
@@ -810,8 +824,9 @@ def _evaluate_kernel(stack, radii, n, w, cells, resolution, factor, localized, k
 # ---------------------------------------------------------------------- helpers
 
 
-def _dilation(cost: NDArray[np.float64], resolution: float, uncertainty: UncertaintyParams, dilated: Any
-              ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def _dilation(
+    cost: NDArray[np.float64], resolution: float, uncertainty: UncertaintyParams, dilated: Any
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(radii, flattened stack) of Γ(P, I); one layer of radius inf without dilation."""
     if not uncertainty.dilate_cost:
         return np.array([np.inf]), np.ascontiguousarray(cost, dtype=np.float64).reshape(-1)
@@ -830,8 +845,9 @@ def _dilation(cost: NDArray[np.float64], resolution: float, uncertainty: Uncerta
     return radii, stack.reshape(-1)
 
 
-def _octile_bound(cost: NDArray[np.float64], shape: tuple[int, int], res: float, goal: tuple[int, int]
-                  ) -> NDArray[np.float64]:
+def _octile_bound(
+    cost: NDArray[np.float64], shape: tuple[int, int], res: float, goal: tuple[int, int]
+) -> NDArray[np.float64]:
     """Octile distance to the goal × the lowest finite Γ × resolution, per cell (admissible, consistent)."""
     finite = cost[np.isfinite(cost)]
     scale = float(finite.min()) * res if finite.size else 0.0
@@ -840,9 +856,14 @@ def _octile_bound(cost: NDArray[np.float64], shape: tuple[int, int], res: float,
     return (scale * (np.maximum(dr, dc) + (math.sqrt(2.0) - 1.0) * np.minimum(dr, dc))).reshape(-1)
 
 
-def _cost_bound(radii: NDArray[np.float64], stack: NDArray[np.float64], shape: tuple[int, int], res: float,
-                goal: int, fac: NDArray[np.float64] | None = None
-                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def _cost_bound(
+    radii: NDArray[np.float64],
+    stack: NDArray[np.float64],
+    shape: tuple[int, int],
+    res: float,
+    goal: int,
+    fac: NDArray[np.float64] | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Lower bounds of the potential still to pay to the goal: ``hg`` (any path) and ``hv`` (via a region).
 
     A reverse Dijkstra run (:func:`_cost_to_go`) on the undilated cost, the
@@ -876,15 +897,15 @@ def _cost_bound(radii: NDArray[np.float64], stack: NDArray[np.float64], shape: t
     return hg * (1.0 - 1e-9), _via_bound(lb, shape, res, fac, hg)
 
 
-def _bound_layer(radii: NDArray[np.float64], stack: NDArray[np.float64], shape: tuple[int, int]
-                 ) -> NDArray[np.float64]:
+def _bound_layer(radii: NDArray[np.float64], stack: NDArray[np.float64], shape: tuple[int, int]) -> NDArray[np.float64]:
     """The lowest layer of Γ(P, I) per cell, flat (dilation never lowers Γ)."""
     n = shape[0] * shape[1]
     return stack.reshape(radii.shape[0], n).min(axis=0) if radii.shape[0] > 1 else stack
 
 
-def _via_bound(lb: NDArray[np.float64], shape: tuple[int, int], res: float, fac: NDArray[np.float64],
-               hg: NDArray[np.float64]) -> NDArray[np.float64]:
+def _via_bound(
+    lb: NDArray[np.float64], shape: tuple[int, int], res: float, fac: NDArray[np.float64], hg: NDArray[np.float64]
+) -> NDArray[np.float64]:
     """``hv`` of :func:`_cost_bound` from the unscaled ``hg`` (scaled by ``1 − 1e-9`` as well)."""
     near = np.isfinite(lb) & _near_region(fac <= 1.0, shape)
     src = np.flatnonzero(near).astype(np.int64)
@@ -898,8 +919,9 @@ def _near_region(loc: NDArray[np.bool_], shape: tuple[int, int]) -> NDArray[np.b
     return ndimage.binary_dilation(loc.reshape(shape), structure=np.ones((3, 3), dtype=bool)).reshape(-1)
 
 
-def _factor_maps(distances: ArrayLike | None, d_max: float | None, shape: tuple[int, int]
-                 ) -> tuple[NDArray[np.float64], NDArray[np.uint8], NDArray[np.float64] | None]:
+def _factor_maps(
+    distances: ArrayLike | None, d_max: float | None, shape: tuple[int, int]
+) -> tuple[NDArray[np.float64], NDArray[np.uint8], NDArray[np.float64] | None]:
     if distances is None:
         f, loc = localization_factor(None, 1.0, shape)
         return f.reshape(-1), loc.reshape(-1).astype(np.uint8), None
@@ -944,8 +966,9 @@ def _connected(cost: NDArray[np.float64], start: tuple[int, int], goal: tuple[in
     return bool(lab[start] != 0 and lab[start] == lab[goal])
 
 
-def _landmark_sets(d: NDArray[np.float64] | None, flat_cells: NDArray[np.int64], names: Sequence[str]
-                   ) -> tuple[tuple[tuple[str, ...], ...], tuple[Portion, ...]]:
+def _landmark_sets(
+    d: NDArray[np.float64] | None, flat_cells: NDArray[np.int64], names: Sequence[str]
+) -> tuple[tuple[tuple[str, ...], ...], tuple[Portion, ...]]:
     """Landmarks visible at each path cell and the maximal runs of equal sets."""
     m = flat_cells.shape[0]
     if d is None or d.shape[0] == 0:
@@ -1122,10 +1145,22 @@ def propagate(
         with ThreadPoolExecutor(max_workers=1) as pool:
             # feasibility first: the lowest I reachable at the goal decides whether any path meets
             # the bounds, and the path of that arrival (when within I_goal_max) is an incumbent
-            mi_job = pool.submit(_min_uncertainty_kernel, stack, radii, fac, shape[0], shape[1], res,
-                                 s[0] * shape[1] + s[1], gidx, u.k, u.initial, u.max, u.floor)
-            hg_raw = _cost_to_go(lb, shape[0], shape[1], res, np.array([gidx], dtype=np.int64), np.zeros(1),
-                                 np.inf)
+            mi_job = pool.submit(
+                _min_uncertainty_kernel,
+                stack,
+                radii,
+                fac,
+                shape[0],
+                shape[1],
+                res,
+                s[0] * shape[1] + s[1],
+                gidx,
+                u.k,
+                u.initial,
+                u.max,
+                u.floor,
+            )
+            hg_raw = _cost_to_go(lb, shape[0], shape[1], res, np.array([gidx], dtype=np.int64), np.zeros(1), np.inf)
             mi_unc, mi_pot, mi_chain, mi_pops, mi_pushes = mi_job.result()
             if not mi_unc[gidx] <= u.goal_max:
                 return _infeasible(c, s, g, shape, mi_unc, mi_pot, int(mi_pops), int(mi_pushes), mode)
@@ -1133,24 +1168,88 @@ def propagate(
             hg = hg_raw * (1.0 - 1e-9)
             # an incumbent for the branch and bound: the paper mode's A* run is cheap and any
             # path it finds meets both bounds, so its Π bounds the optimum from above
-            inc = _propagate_kernel(stack, radii, fac, region, shape[0], shape[1], res, s[0] * shape[1] + s[1],
-                                    gidx, u.k, u.initial, u.max, u.goal_max, u.floor, u.epsilon, _MODES["paper"],
-                                    hg, np.zeros(1), True, False, np.inf, min(budget, n_cells))
+            inc = _propagate_kernel(
+                stack,
+                radii,
+                fac,
+                region,
+                shape[0],
+                shape[1],
+                res,
+                s[0] * shape[1] + s[1],
+                gidx,
+                u.k,
+                u.initial,
+                u.max,
+                u.goal_max,
+                u.floor,
+                u.epsilon,
+                _MODES["paper"],
+                hg,
+                np.zeros(1),
+                True,
+                False,
+                np.inf,
+                min(budget, n_cells),
+            )
             hv = hv_job.result()
         if mi_chain.size:
-            ev = _evaluate_kernel(stack, radii, n_cells, shape[1], mi_chain, res, fac, (fac <= 1.0).astype(np.uint8),
-                                  u.k, u.initial, u.floor)
+            ev = _evaluate_kernel(
+                stack,
+                radii,
+                n_cells,
+                shape[1],
+                mi_chain,
+                res,
+                fac,
+                (fac <= 1.0).astype(np.uint8),
+                u.k,
+                u.initial,
+                u.floor,
+            )
             if ev[3] and np.all(ev[2] <= u.max) and ev[2][-1] <= u.goal_max and np.isfinite(ev[1][-1]):
                 ub0 = float(ev[1][-1])
         if inc[0] == 0:
             ub0 = min(ub0, float(inc[4][-1]))
-    args = (stack, radii, fac, region, shape[0], shape[1], res, s[0] * shape[1] + s[1], gidx,
-            u.k, u.initial, u.max, u.goal_max, u.floor, u.epsilon, _MODES[mode], hg, hv, bool(heuristic))
+    args = (
+        stack,
+        radii,
+        fac,
+        region,
+        shape[0],
+        shape[1],
+        res,
+        s[0] * shape[1] + s[1],
+        gidx,
+        u.k,
+        u.initial,
+        u.max,
+        u.goal_max,
+        u.floor,
+        u.epsilon,
+        _MODES[mode],
+        hg,
+        hv,
+        bool(heuristic),
+    )
     # without a path meeting both bounds there is no incumbent and nothing is pruned: the maps
     # and the best goal uncertainty of a failure describe everything reachable within I_max
     if n_lm == 0 and radii.shape[0] == 1:
-        out = _dijkstra_kernel(stack, shape[0], shape[1], res, s[0] * shape[1] + s[1], gidx, u.k, u.initial,
-                               u.max, u.goal_max, hg if heuristic else np.zeros(1), bool(heuristic), budget)
+        out = _dijkstra_kernel(
+            stack,
+            shape[0],
+            shape[1],
+            res,
+            s[0] * shape[1] + s[1],
+            gidx,
+            u.k,
+            u.initial,
+            u.max,
+            u.goal_max,
+            hg if heuristic else np.zeros(1),
+            bool(heuristic),
+            budget,
+        )
     else:
         out = _propagate_kernel(*args, pruning, ub0, budget)
     status, expanded, nl, chain, ch_pi, ch_i, ch_cell, pot, low_i, min_i = out
@@ -1183,8 +1282,17 @@ def propagate(
     )
 
 
-def _infeasible(cost: NDArray[np.float64], s: tuple[int, int], g: tuple[int, int], shape: tuple[int, int],
-                unc: NDArray[np.float64], pot: NDArray[np.float64], pops: int, pushes: int, mode: str) -> Wavefront:
+def _infeasible(
+    cost: NDArray[np.float64],
+    s: tuple[int, int],
+    g: tuple[int, int],
+    shape: tuple[int, int],
+    unc: NDArray[np.float64],
+    pot: NDArray[np.float64],
+    pops: int,
+    pushes: int,
+    mode: str,
+) -> Wavefront:
     """The Wavefront of a search proven infeasible by the lowest-uncertainty pass."""
     reached = np.isfinite(unc)
     gi = g[0] * shape[1] + g[1]
@@ -1202,9 +1310,17 @@ def _infeasible(cost: NDArray[np.float64], s: tuple[int, int], g: tuple[int, int
     )
 
 
-def _make_path(flat: NDArray[np.int64], gam: NDArray[np.float64], pot: NDArray[np.float64],
-               unc: NDArray[np.float64], shape: tuple[int, int], res: float, origin: tuple[float, float],
-               d: NDArray[np.float64] | None, names: Sequence[str]) -> Path:
+def _make_path(
+    flat: NDArray[np.int64],
+    gam: NDArray[np.float64],
+    pot: NDArray[np.float64],
+    unc: NDArray[np.float64],
+    shape: tuple[int, int],
+    res: float,
+    origin: tuple[float, float],
+    d: NDArray[np.float64] | None,
+    names: Sequence[str],
+) -> Path:
     rows, cols = np.divmod(flat, shape[1])
     cells = np.stack([rows, cols], axis=1).astype(np.int64)
     per_cell, portions = _landmark_sets(d, flat, names)
@@ -1278,15 +1394,24 @@ def evaluate_path(
     flat = cl[:, 0] * shape[1] + cl[:, 1]
     u = uncertainty
     gam, pot, unc, neighbours = _evaluate_kernel(
-        stack, radii, shape[0] * shape[1], shape[1], flat, float(resolution), factor, localized,
-        u.k, u.initial, u.floor,
+        stack,
+        radii,
+        shape[0] * shape[1],
+        shape[1],
+        flat,
+        float(resolution),
+        factor,
+        localized,
+        u.k,
+        u.initial,
+        u.floor,
     )
     valid = bool(neighbours and np.all(np.isfinite(gam[1:])) and np.all(unc <= u.max))
     return PathEvaluation(gamma=gam, potential=pot, uncertainty=unc, valid=valid)
 
 
 def plan_wavefront(
-    terrain: "Terrain",
+    terrain: Terrain,
     start_xy: Sequence[float],
     goal_xy: Sequence[float],
     landmarks: Sequence[Any] = (),
@@ -1342,8 +1467,9 @@ def plan_wavefront(
             )
         cells.append((r, cidx))
     if cells[0] == cells[1]:
-        raise ValueError(f"goal {tuple(goal_xy)!r} m lies in the same grid cell {cells[1]} as the start: "
-                         "nothing to plan")
+        raise ValueError(
+            f"goal {tuple(goal_xy)!r} m lies in the same grid cell {cells[1]} as the start: nothing to plan"
+        )
     landmarks = tuple(landmarks)
     if regions is None:
         regions = visibility_regions(terrain, costmap, landmarks, sensor) if landmarks else ()
@@ -1357,15 +1483,29 @@ def plan_wavefront(
         names.append(name or f"L{i}")
     distances = distance_stack(regions) if regions else None
     wf = propagate(
-        costmap.cost, terrain.resolution, cells[0], cells[1],
-        distances=distances, d_max=sensor.d_max, uncertainty=uncertainty, mode=mode,
-        heuristic=heuristic, max_labels=max_labels, origin=terrain.origin, landmark_names=names,
+        costmap.cost,
+        terrain.resolution,
+        cells[0],
+        cells[1],
+        distances=distances,
+        d_max=sensor.d_max,
+        uncertainty=uncertainty,
+        mode=mode,
+        heuristic=heuristic,
+        max_labels=max_labels,
+        origin=terrain.origin,
+        landmark_names=names,
     )
     return wf
 
 
-def no_path_error(wf: Wavefront, start_xy: Sequence[float], goal_xy: Sequence[float],
-                  uncertainty: UncertaintyParams, max_labels: int | None) -> NoPathError:
+def no_path_error(
+    wf: Wavefront,
+    start_xy: Sequence[float],
+    goal_xy: Sequence[float],
+    uncertainty: UncertaintyParams,
+    max_labels: int | None,
+) -> NoPathError:
     """The :class:`NoPathError` that explains a wavefront without a path.
 
     Parameters
@@ -1397,12 +1537,15 @@ def no_path_error(wf: Wavefront, start_xy: Sequence[float], goal_xy: Sequence[fl
     }.get(reason, reason)
     return NoPathError(
         f"no path from {tuple(start_xy[:2])} to {tuple(goal_xy[:2])}: {msg}",
-        reason=reason, best_goal_uncertainty=wf.best_goal_uncertainty, expanded=wf.expanded, wavefront=wf,
+        reason=reason,
+        best_goal_uncertainty=wf.best_goal_uncertainty,
+        expanded=wf.expanded,
+        wavefront=wf,
     )
 
 
 def plan_path(
-    terrain: "Terrain",
+    terrain: Terrain,
     start_xy: Sequence[float],
     goal_xy: Sequence[float],
     landmarks: Sequence[Any] = (),
@@ -1464,8 +1607,18 @@ def plan_path(
     Paper §3 (path planning).
     """
     wf = plan_wavefront(
-        terrain, start_xy, goal_xy, landmarks, cost=cost, sensor=sensor, uncertainty=uncertainty, mode=mode,
-        heuristic=heuristic, costmap=costmap, regions=regions, max_labels=max_labels,
+        terrain,
+        start_xy,
+        goal_xy,
+        landmarks,
+        cost=cost,
+        sensor=sensor,
+        uncertainty=uncertainty,
+        mode=mode,
+        heuristic=heuristic,
+        costmap=costmap,
+        regions=regions,
+        max_labels=max_labels,
     )
     if wf.path is None:
         raise no_path_error(wf, start_xy, goal_xy, uncertainty, max_labels)

@@ -26,11 +26,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
-    "LatticeParams",
     "Controls",
-    "control_set",
-    "arc_samples",
+    "LatticeParams",
     "arc_sample_count",
+    "arc_samples",
+    "control_set",
     "heading_bin",
     "wrap_angle",
 ]
@@ -178,7 +178,9 @@ class LatticeParams:
         if self.curvatures is not None:
             ks = tuple(float(k) for k in self.curvatures)
             if not ks or not all(math.isfinite(k) for k in ks):
-                raise ValueError(f"LatticeParams.curvatures must be a non-empty tuple of finite numbers, got {self.curvatures!r}")
+                raise ValueError(
+                    f"LatticeParams.curvatures must be a non-empty tuple of finite numbers, got {self.curvatures!r}"
+                )
             object.__setattr__(self, "curvatures", ks)
 
     @property
@@ -280,8 +282,9 @@ def arc_sample_count(length: ArrayLike, turn: ArrayLike, resolution: float, swee
     ndarray of int (>= 1)
     """
     half = 0.5 * float(resolution)
-    travel = np.maximum(np.abs(np.asarray(length, dtype=np.float64)),
-                        float(sweep_radius) * np.abs(np.asarray(turn, dtype=np.float64)))
+    travel = np.maximum(
+        np.abs(np.asarray(length, dtype=np.float64)), float(sweep_radius) * np.abs(np.asarray(turn, dtype=np.float64))
+    )
     return np.maximum(1, np.ceil(travel / half - 1e-9)).astype(np.int64)
 
 

@@ -66,27 +66,36 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any
 
 import numba
 import numpy as np
 from numba import njit
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from roughnav.errors import NoPathError
-from roughnav.planning.trajectory.lattice import Controls, LatticeParams, arc_sample_count, arc_samples, control_set, heading_bin, wrap_angle
+from roughnav.planning.trajectory.lattice import (
+    Controls,
+    LatticeParams,
+    arc_sample_count,
+    control_set,
+    heading_bin,
+    wrap_angle,
+)
+from roughnav.sensing.sensor import SensorModel
+from roughnav.sensing.visibility import Landmark, SensorParams
 from roughnav.terrain.grid import Terrain
-from roughnav.sensing.visibility import Landmark, SensorParams, line_of_sight
 
 __all__ = [
     "PlanningArea",
     "PortionStats",
     "Trajectory",
     "TrajectoryEvaluation",
-    "planning_area",
-    "plan_trajectory",
     "evaluate_trajectory",
+    "plan_trajectory",
+    "planning_area",
 ]
 
 
@@ -127,14 +136,14 @@ class PlanningArea:
         """The area as a mask over the whole grid of ``shape``."""
         out = np.zeros(shape, dtype=bool)
         h, w = self.mask.shape
-        out[self.row0:self.row0 + h, self.col0:self.col0 + w] = self.mask
+        out[self.row0 : self.row0 + h, self.col0 : self.col0 + w] = self.mask
         return out
 
     def full_potential(self, shape: tuple[int, int]) -> NDArray[np.float64]:
         """The potential over the whole grid of ``shape`` (inf outside the area)."""
         out = np.full(shape, np.inf)
         h, w = self.mask.shape
-        out[self.row0:self.row0 + h, self.col0:self.col0 + w] = self.potential
+        out[self.row0 : self.row0 + h, self.col0 : self.col0 + w] = self.potential
         return out
 
 
@@ -401,9 +410,35 @@ def _repush(ids, g, h, hf, hid, hsize, wh):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _relax(keys, g, h, ok, parent, ctrl, x, y, th, hidden, sees,
-           closed, best, nx, ny, nth, ng, npar, nctrl, nhid, nsees, nkey, nsize,
-           hf, hid, hsize, wh):  # pragma: no cover - compiled
+def _relax(
+    keys,
+    g,
+    h,
+    ok,
+    parent,
+    ctrl,
+    x,
+    y,
+    th,
+    hidden,
+    sees,
+    closed,
+    best,
+    nx,
+    ny,
+    nth,
+    ng,
+    npar,
+    nctrl,
+    nhid,
+    nsees,
+    nkey,
+    nsize,
+    hf,
+    hid,
+    hsize,
+    wh,
+):  # pragma: no cover - compiled
     """Add the successors that improve on the best state of their (cell, heading bin)."""
     n = nsize[0]
     size = hsize[0]
@@ -457,7 +492,7 @@ class _Context:
     """What every arc evaluation of one trajectory plan needs."""
 
     terrain: Terrain
-    gamma: NDArray[np.float64]          # Γ̃ over the whole grid (finite, >= 1)
+    gamma: NDArray[np.float64]  # Γ̃ over the whole grid (finite, >= 1)
     robot: Any
     sensor: SensorParams
     params: LatticeParams
@@ -478,8 +513,8 @@ class _Placed:
     """Validity of flat samples, with the sensor pose where it was computed."""
 
     valid: NDArray[np.bool_]
-    sensor: NDArray[np.float64]   # (n, 3), NaN where not placed
-    axes: NDArray[np.float64]     # (n, 3, 3)
+    sensor: NDArray[np.float64]  # (n, 3), NaN where not placed
+    axes: NDArray[np.float64]  # (n, 3, 3)
 
 
 def _check_samples(ctx: _Context, x, y, th, need_sensor: NDArray[np.bool_]) -> _Placed:
@@ -506,65 +541,36 @@ def _check_samples(ctx: _Context, x, y, th, need_sensor: NDArray[np.bool_]) -> _
         idx = np.flatnonzero(rest)
         ctx.checks += int(idx.size)
         ctx.calls += 1
-        valid[idx] = np.asarray(pm.is_valid(ctx.robot, ctx.terrain, x[idx], y[idx], th[idx],
-                                            use_bounds=ctx.params.bounds_precheck), dtype=bool).reshape(-1)
+        valid[idx] = np.asarray(
+            pm.is_valid(ctx.robot, ctx.terrain, x[idx], y[idx], th[idx], use_bounds=ctx.params.bounds_precheck),
+            dtype=bool,
+        ).reshape(-1)
     return _Placed(valid, sensor, axes)
 
 
-def _sight(ctx: _Context, sensor: NDArray[np.float64], axes: NDArray[np.float64], valid: NDArray[np.bool_],
-           names: Sequence[str]) -> tuple[NDArray[np.bool_], NDArray[np.int64], NDArray[np.float64],
-                                          NDArray[np.float64], NDArray[np.float64]]:
-    """Which of the landmarks ``names`` each sensor pose sees, and the nearest one seen.
-
-    A landmark is seen when it lies within ``[d_min, d_max]`` of the sensor,
-    within the pan/tilt limits of the head relative to the body axes, and in
-    line of sight (terrain not within ``margin`` of the landmark).
-
-    Returns (seen_any (m,), index into names or -1, distance, pan, tilt).
-    """
-    s = sensor.reshape(-1, 3)
-    ax = axes.reshape(-1, 3, 3)
-    ok = valid.reshape(-1) & np.isfinite(s).all(axis=1)
-    m = s.shape[0]
-    best_i = np.full(m, -1, dtype=np.int64)
-    best_d = np.full(m, np.inf)
-    best_pan = np.full(m, np.nan)
-    best_tilt = np.full(m, np.nan)
-    pmin, pmax, tmin, tmax = ctx.limits
-    for li, name in enumerate(names):  # a portion tracks one or two landmarks
-        target = ctx.landmarks[name]
-        v = target[None, :] - s
-        f = np.einsum("mk,mk->m", v, ax[:, 0, :])
-        lft = np.einsum("mk,mk->m", v, ax[:, 1, :])
-        up = np.einsum("mk,mk->m", v, ax[:, 2, :])
-        with np.errstate(invalid="ignore"):
-            d = np.sqrt(f * f + lft * lft + up * up)
-            pan = np.arctan2(lft, f)
-            tilt = np.arctan2(up, np.hypot(f, lft))
-            cand = (ok & (d >= ctx.sensor.d_min) & (d <= ctx.sensor.d_max) & (pan >= pmin) & (pan <= pmax)
-                    & (tilt >= tmin) & (tilt <= tmax) & (d < best_d))
-        if cand.any():
-            idx = np.flatnonzero(cand)
-            clear = line_of_sight(ctx.terrain, s[idx], target, margin=ctx.sensor.margin)
-            idx = idx[clear]
-            best_i[idx] = li
-            best_d[idx] = d[idx]
-            best_pan[idx] = pan[idx]
-            best_tilt[idx] = tilt[idx]
-    best_d[best_i < 0] = np.nan
-    return best_i >= 0, best_i, best_d, best_pan, best_tilt
+def _sight(
+    ctx: _Context,
+    sensor: NDArray[np.float64],
+    axes: NDArray[np.float64],
+    valid: NDArray[np.bool_],
+    names: Sequence[str],
+) -> tuple[NDArray[np.bool_], NDArray[np.int64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Which of the landmarks ``names`` each sensor pose sees (see :meth:`SensorModel.sight`)."""
+    _, pan, tmin, tmax = ctx.limits
+    model = SensorModel(ctx.sensor, pan, tmin, tmax)
+    return model.sight(ctx.terrain, sensor, axes, valid, [ctx.landmarks[name] for name in names])
 
 
 @dataclass
 class _Arcs:
     """Samples of a set of arcs and what does not need a placement."""
 
-    xs: NDArray[np.float64]       # (m, n) samples
+    xs: NDArray[np.float64]  # (m, n) samples
     ys: NDArray[np.float64]
     ts: NDArray[np.float64]
-    real: NDArray[np.bool_]       # (m, n) sample j < count
-    alive: NDArray[np.bool_]      # (m,) on the map and inside the area
-    base: NDArray[np.float64]     # (m,) cost without the visibility penalty
+    real: NDArray[np.bool_]  # (m, n) sample j < count
+    alive: NDArray[np.bool_]  # (m,) on the map and inside the area
+    base: NDArray[np.float64]  # (m,) cost without the visibility penalty
     count: NDArray[np.int64]
 
 
@@ -583,12 +589,30 @@ def _arcs(ctx: _Context, area: PlanningArea | None, x0, y0, th0, kappa, length, 
     ts = np.empty((m, nmax))
     alive = np.empty(m, dtype=np.bool_)
     base = np.empty(m)
-    _arc_kernel(np.ascontiguousarray(x0, dtype=np.float64), np.ascontiguousarray(y0, dtype=np.float64),
-                np.ascontiguousarray(th0, dtype=np.float64), np.ascontiguousarray(kappa, dtype=np.float64),
-                np.ascontiguousarray(length, dtype=np.float64), np.ascontiguousarray(turn, dtype=np.float64),
-                np.ascontiguousarray(count, dtype=np.int64), float(t.origin[0]), float(t.origin[1]),
-                float(t.resolution), ctx.gamma, mask, int(r0), int(c0), area is None,
-                float(p.backward_penalty), float(p.spot_turn_penalty), xs, ys, ts, alive, base)
+    _arc_kernel(
+        np.ascontiguousarray(x0, dtype=np.float64),
+        np.ascontiguousarray(y0, dtype=np.float64),
+        np.ascontiguousarray(th0, dtype=np.float64),
+        np.ascontiguousarray(kappa, dtype=np.float64),
+        np.ascontiguousarray(length, dtype=np.float64),
+        np.ascontiguousarray(turn, dtype=np.float64),
+        np.ascontiguousarray(count, dtype=np.int64),
+        float(t.origin[0]),
+        float(t.origin[1]),
+        float(t.resolution),
+        ctx.gamma,
+        mask,
+        int(r0),
+        int(c0),
+        area is None,
+        float(p.backward_penalty),
+        float(p.spot_turn_penalty),
+        xs,
+        ys,
+        ts,
+        alive,
+        base,
+    )
     real = np.arange(nmax)[None, :] < count[:, None]
     return _Arcs(xs, ys, ts, real, alive, base, count)
 
@@ -597,8 +621,30 @@ _ALL = np.ones((1, 1), dtype=np.bool_)
 
 
 @njit(cache=True)
-def _arc_kernel(x0, y0, th0, kappa, length, turn, count, ox, oy, res, gamma, mask, r0, c0, whole_map,
-                back_pen, spot_pen, xs, ys, ts, alive, base):  # pragma: no cover - compiled
+def _arc_kernel(
+    x0,
+    y0,
+    th0,
+    kappa,
+    length,
+    turn,
+    count,
+    ox,
+    oy,
+    res,
+    gamma,
+    mask,
+    r0,
+    c0,
+    whole_map,
+    back_pen,
+    spot_pen,
+    xs,
+    ys,
+    ts,
+    alive,
+    base,
+):  # pragma: no cover - compiled
     """The samples of :func:`roughnav.lattice.arc_samples` (same formulas), their cells, the area test, the base cost."""
     hgt, wid = gamma.shape
     ah, aw = mask.shape
@@ -643,8 +689,9 @@ def _arc_kernel(x0, y0, th0, kappa, length, turn, count, ox, oy, res, gamma, mas
         base[a] = (abs(u) * pen + spot_pen * abs(turn[a])) * (gsum / n)
 
 
-def _arc_verdicts(ctx: _Context, arcs: _Arcs, sel: NDArray[np.bool_], placed: _Placed,
-                  names: Sequence[str]) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
+def _arc_verdicts(
+    ctx: _Context, arcs: _Arcs, sel: NDArray[np.bool_], placed: _Placed, names: Sequence[str]
+) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
     """(ok, cost, hidden fraction) of arcs from the checked samples ``sel`` (an (m, n) mask, flat order)."""
     m, n = arcs.xs.shape
     valid = np.zeros((m, n), dtype=bool)
@@ -660,13 +707,13 @@ def _arc_verdicts(ctx: _Context, arcs: _Arcs, sel: NDArray[np.bool_], placed: _P
     return ok, arcs.base * (1.0 + ctx.params.visibility_weight * hidden), hidden
 
 
-def _evaluate_arcs(ctx: _Context, area: PlanningArea | None, x0, y0, th0, kappa, length, turn, count,
-                   names: Sequence[str]) -> tuple[_Arcs, NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
+def _evaluate_arcs(
+    ctx: _Context, area: PlanningArea | None, x0, y0, th0, kappa, length, turn, count, names: Sequence[str]
+) -> tuple[_Arcs, NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
     """Check and cost whole arcs, all samples of all arcs in one placement call."""
     arcs = _arcs(ctx, area, x0, y0, th0, kappa, length, turn, count)
     sel = arcs.alive[:, None] & arcs.real
-    placed = _check_samples(ctx, arcs.xs[sel], arcs.ys[sel], arcs.ts[sel],
-                            np.full(int(sel.sum()), bool(names)))
+    placed = _check_samples(ctx, arcs.xs[sel], arcs.ys[sel], arcs.ts[sel], np.full(int(sel.sum()), bool(names)))
     ok, cost, hidden = _arc_verdicts(ctx, arcs, sel, placed, names)
     return arcs, ok, cost, hidden
 
@@ -832,10 +879,18 @@ def _shot_pieces(p: LatticeParams, x, y, th, goal: tuple[float, float, float]):
     return cx, cy, cth, length, turn, owner, tot
 
 
-def _search_portion(ctx: _Context, area: PlanningArea, controls: Controls, q0: tuple[float, float, float],
-                    target: tuple[float, float, float], tol: tuple[float, float, float],
-                    names: Sequence[str], next_names: Sequence[str], final: bool,
-                    deadline: float = math.inf) -> _PortionResult:
+def _search_portion(
+    ctx: _Context,
+    area: PlanningArea,
+    controls: Controls,
+    q0: tuple[float, float, float],
+    target: tuple[float, float, float],
+    tol: tuple[float, float, float],
+    names: Sequence[str],
+    next_names: Sequence[str],
+    final: bool,
+    deadline: float = math.inf,
+) -> _PortionResult:
     """Lazy A* over (x, y, θ) merged by (cell, heading bin), until ``deadline`` (``time.perf_counter()``).
 
     A successor is created when the end of its arc is valid; the rest of
@@ -894,9 +949,35 @@ def _search_portion(ctx: _Context, area: PlanningArea, controls: Controls, q0: t
         s0 = _sight(ctx, pl.sensor, pl.axes, pl.valid, next_names)[0]
     elif next_names:
         s0 = np.zeros(1, dtype=bool)
-    _relax(k0, np.zeros(1), h0, np.ones(1, dtype=bool), np.full(1, -1, dtype=np.int64), np.full(1, -1, dtype=np.int64),
-           x0, y0, th0, np.zeros(1), s0, closed, best, nx, ny, nth, ng, npar, nctrl, nhid, nsees, nkey, nsize,
-           hf, hid, hsize, wh)
+    _relax(
+        k0,
+        np.zeros(1),
+        h0,
+        np.ones(1, dtype=bool),
+        np.full(1, -1, dtype=np.int64),
+        np.full(1, -1, dtype=np.int64),
+        x0,
+        y0,
+        th0,
+        np.zeros(1),
+        s0,
+        closed,
+        best,
+        nx,
+        ny,
+        nth,
+        ng,
+        npar,
+        nctrl,
+        nhid,
+        nsees,
+        nkey,
+        nsize,
+        hf,
+        hid,
+        hsize,
+        wh,
+    )
     nval[0] = True
     expansions = 0
     t0 = time.perf_counter()
@@ -913,12 +994,29 @@ def _search_portion(ctx: _Context, area: PlanningArea, controls: Controls, q0: t
         # 2) one sample set: the whole arcs into the lazy states, and every arc end out of every popped state
         pid = npar[ids[lazy]]
         ctl_in = nctrl[ids[lazy]]
-        arcs_in = _arcs(ctx, area, nx[pid], ny[pid], nth[pid], controls.curvature[ctl_in], controls.length[ctl_in],
-                        controls.turn[ctl_in], controls.samples[ctl_in])
+        arcs_in = _arcs(
+            ctx,
+            area,
+            nx[pid],
+            ny[pid],
+            nth[pid],
+            controls.curvature[ctl_in],
+            controls.length[ctl_in],
+            controls.turn[ctl_in],
+            controls.samples[ctl_in],
+        )
         sel_in = arcs_in.alive[:, None] & arcs_in.real
-        arcs_out = _arcs(ctx, area, np.repeat(bx, nctl), np.repeat(by, nctl), np.repeat(bth, nctl),
-                         np.tile(controls.curvature, n), np.tile(controls.length, n), np.tile(controls.turn, n),
-                         np.tile(controls.samples, n))
+        arcs_out = _arcs(
+            ctx,
+            area,
+            np.repeat(bx, nctl),
+            np.repeat(by, nctl),
+            np.repeat(bth, nctl),
+            np.tile(controls.curvature, n),
+            np.tile(controls.length, n),
+            np.tile(controls.turn, n),
+            np.tile(controls.samples, n),
+        )
         ex = arcs_out.xs[np.arange(n * nctl), arcs_out.count - 1]
         ey = arcs_out.ys[np.arange(n * nctl), arcs_out.count - 1]
         eth = arcs_out.ts[np.arange(n * nctl), arcs_out.count - 1]
@@ -931,12 +1029,14 @@ def _search_portion(ctx: _Context, area: PlanningArea, controls: Controls, q0: t
             np.concatenate([arcs_in.xs[sel_in], ex[out_ok]]),
             np.concatenate([arcs_in.ys[sel_in], ey[out_ok]]),
             np.concatenate([arcs_in.ts[sel_in], eth[out_ok]]),
-            np.concatenate([np.full(n_in, bool(names)), box[out_ok] & bool(next_names)]))
+            np.concatenate([np.full(n_in, bool(names)), box[out_ok] & bool(next_names)]),
+        )
         # 3) verdicts on the lazy states: dropped, penalised (back into the queue) or confirmed
         keep = np.ones(n, dtype=bool)
         if lazy.any():
-            ok, cost, hidden = _arc_verdicts(ctx, arcs_in, sel_in, _Placed(placed.valid[:n_in], placed.sensor[:n_in],
-                                                                            placed.axes[:n_in]), names)
+            ok, cost, hidden = _arc_verdicts(
+                ctx, arcs_in, sel_in, _Placed(placed.valid[:n_in], placed.sensor[:n_in], placed.axes[:n_in]), names
+            )
             lz = ids[lazy]
             keep_lz = ok.copy()
             g_new = ng[pid] + cost
@@ -966,8 +1066,9 @@ def _search_portion(ctx: _Context, area: PlanningArea, controls: Controls, q0: t
                 cx, cy, cth, cl, ct, owner, tot = _shot_pieces(p, bx[cand], by[cand], bth[cand], target)
                 if owner.size:
                     cnt = arc_sample_count(cl, ct, t.resolution, sweep)
-                    arcs, ok, cost, hidden = _evaluate_arcs(ctx, area, cx, cy, cth, np.zeros_like(cl), cl, ct, cnt,
-                                                            names)
+                    arcs, ok, cost, hidden = _evaluate_arcs(
+                        ctx, area, cx, cy, cth, np.zeros_like(cl), cl, ct, cnt, names
+                    )
                     okshot = np.ones(cand.shape[0], dtype=bool)
                     np.logical_and.at(okshot, owner, ok)
                     okshot &= tot > 0
@@ -979,16 +1080,25 @@ def _search_portion(ctx: _Context, area: PlanningArea, controls: Controls, q0: t
                         sel = owner == w
                         last = arcs.count[sel] - 1
                         rows = np.flatnonzero(sel)
-                        shot = (cl[sel], ct[sel], cost[sel], hidden[sel],
-                                arcs.xs[rows, last], arcs.ys[rows, last], arcs.ts[rows, last])
+                        shot = (
+                            cl[sel],
+                            ct[sel],
+                            cost[sel],
+                            hidden[sel],
+                            arcs.xs[rows, last],
+                            arcs.ys[rows, last],
+                            arcs.ts[rows, last],
+                        )
                         sol = int(ids[cand[w]])
                         break
         if expansions >= p.max_expansions:
-            raise _SearchFailed(f"the lattice search hit its budget of {p.max_expansions} expansions", expansions,
-                                budget=True)
+            raise _SearchFailed(
+                f"the lattice search hit its budget of {p.max_expansions} expansions", expansions, budget=True
+            )
         if time.perf_counter() > deadline:
-            raise _SearchFailed(f"trajectory planning hit its time budget of {p.time_budget:g} s", expansions,
-                                budget=True)
+            raise _SearchFailed(
+                f"trajectory planning hit its time budget of {p.time_budget:g} s", expansions, budget=True
+            )
         # 6) successors of the confirmed states whose arc end is valid
         end_valid = np.zeros(n * nctl, dtype=bool)
         end_valid[out_ok] = placed.valid[n_in:]
@@ -998,14 +1108,41 @@ def _search_portion(ctx: _Context, area: PlanningArea, controls: Controls, q0: t
             idx = np.flatnonzero(out_ok)
             sub = box[out_ok]
             if sub.any():
-                s_ok = _sight(ctx, placed.sensor[n_in:][sub], placed.axes[n_in:][sub], placed.valid[n_in:][sub],
-                              next_names)[0]
+                s_ok = _sight(
+                    ctx, placed.sensor[n_in:][sub], placed.axes[n_in:][sub], placed.valid[n_in:][sub], next_names
+                )[0]
                 seen[idx[sub]] = s_ok
         succ_ok = end_valid & np.repeat(keep, nctl)
         g = np.repeat(ng[ids], nctl) + arcs_out.base
-        _relax(keys, g, hh, succ_ok, np.repeat(ids, nctl), np.tile(np.arange(nctl, dtype=np.int64), n),
-               ex, ey, eth, np.zeros(n * nctl), seen, closed, best, nx, ny, nth, ng, npar, nctrl, nhid, nsees, nkey,
-               nsize, hf, hid, hsize, wh)
+        _relax(
+            keys,
+            g,
+            hh,
+            succ_ok,
+            np.repeat(ids, nctl),
+            np.tile(np.arange(nctl, dtype=np.int64), n),
+            ex,
+            ey,
+            eth,
+            np.zeros(n * nctl),
+            seen,
+            closed,
+            best,
+            nx,
+            ny,
+            nth,
+            ng,
+            npar,
+            nctrl,
+            nhid,
+            nsees,
+            nkey,
+            nsize,
+            hf,
+            hid,
+            hsize,
+            wh,
+        )
     # 7) chain back
     chain = []
     v = sol
@@ -1018,15 +1155,32 @@ def _search_portion(ctx: _Context, area: PlanningArea, controls: Controls, q0: t
     xs, ys, ths = nx[chain], ny[chain], nth[chain]
     cost = np.diff(ng[chain])
     hidden = nhid[arcs_idx]
-    res = _PortionResult(xs, ys, ths, ctl.copy(), controls.curvature[ctl], controls.length[ctl], controls.turn[ctl],
-                         cost, hidden, expansions)
+    res = _PortionResult(
+        xs,
+        ys,
+        ths,
+        ctl.copy(),
+        controls.curvature[ctl],
+        controls.length[ctl],
+        controls.turn[ctl],
+        cost,
+        hidden,
+        expansions,
+    )
     if shot is not None:
         cl, ct, sc, sh, ex, ey, eth = shot
         res = _PortionResult(
-            np.concatenate([xs, ex]), np.concatenate([ys, ey]), np.concatenate([ths, eth]),
+            np.concatenate([xs, ex]),
+            np.concatenate([ys, ey]),
+            np.concatenate([ths, eth]),
             np.concatenate([res.control, np.full(cl.shape, -1, dtype=np.int64)]),
-            np.concatenate([res.curvature, np.zeros_like(cl)]), np.concatenate([res.length, cl]),
-            np.concatenate([res.turn, ct]), np.concatenate([cost, sc]), np.concatenate([hidden, sh]), expansions)
+            np.concatenate([res.curvature, np.zeros_like(cl)]),
+            np.concatenate([res.length, cl]),
+            np.concatenate([res.turn, ct]),
+            np.concatenate([cost, sc]),
+            np.concatenate([hidden, sh]),
+            expansions,
+        )
     return res
 
 
@@ -1124,9 +1278,17 @@ def plan_trajectory(
         numba.set_num_threads(threads)
 
 
-def _plan_trajectory(terrain: Terrain, costmap: Any, robot: Any, path: Any, qs: tuple[float, float, float],
-                     qg: tuple[float, float, float], landmarks: Sequence[Landmark], sensor: SensorParams,
-                     params: LatticeParams) -> Trajectory:
+def _plan_trajectory(
+    terrain: Terrain,
+    costmap: Any,
+    robot: Any,
+    path: Any,
+    qs: tuple[float, float, float],
+    qg: tuple[float, float, float],
+    landmarks: Sequence[Landmark],
+    sensor: SensorParams,
+    params: LatticeParams,
+) -> Trajectory:
     pm = _placement_module()
     by_name = {lm.name: np.asarray(lm.position(terrain), dtype=np.float64) for lm in landmarks}
     for k, por in enumerate(path.portions):
@@ -1138,13 +1300,17 @@ def _plan_trajectory(terrain: Terrain, costmap: Any, robot: Any, path: Any, qs: 
         pl = pm.place(robot, terrain, np.array([q[0]]), np.array([q[1]]), np.array([q[2]]))
         if not bool(np.asarray(pl.valid).reshape(-1)[0]):
             why = _reason_text(np.asarray(pl.reason).reshape(-1)[0], pm)
-            raise NoPathError(f"{which} ({q[0]:g}, {q[1]:g}, {math.degrees(q[2]):.1f} deg) has no valid placement: {why}",
-                              reason="trajectory", portion=k)
+            raise NoPathError(
+                f"{which} ({q[0]:g}, {q[1]:g}, {math.degrees(q[2]):.1f} deg) has no valid placement: {why}",
+                reason="trajectory",
+                portion=k,
+            )
     cost = np.asarray(getattr(costmap, "cost", costmap), dtype=np.float64)
     # one wall-time budget for every portion and retry of this trajectory
     deadline = time.perf_counter() + params.time_budget
-    ctx = _Context(terrain, _gamma_tilde(cost, params.forbidden_cost), robot, sensor, params, _sensor_limits(robot),
-                   by_name)
+    ctx = _Context(
+        terrain, _gamma_tilde(cost, params.forbidden_cost), robot, sensor, params, _sensor_limits(robot), by_name
+    )
     r_robot = _bounding_radius(robot)
     controls = control_set(params, terrain.resolution, r_robot)
     pieces: list[_PortionResult] = []
@@ -1179,8 +1345,9 @@ def _plan_trajectory(terrain: Terrain, costmap: Any, robot: Any, path: Any, qs: 
         out_of_budget = False
         for attempt in range(2):
             widen = 1.0 if attempt == 0 else params.area_retry_factor
-            area = planning_area(terrain, cost, path, k, r_robot, params=params, widen=widen,
-                                 start_xy=(q[0], q[1]), end_xy=end_xy)
+            area = planning_area(
+                terrain, cost, path, k, r_robot, params=params, widen=widen, start_xy=(q[0], q[1]), end_xy=end_xy
+            )
             try:
                 result = _search_portion(ctx, area, controls, q, target, tol, names, next_names, final, deadline)
                 expansions += result.expansions
@@ -1195,12 +1362,25 @@ def _plan_trajectory(terrain: Terrain, costmap: Any, robot: Any, path: Any, qs: 
                 f"trajectory planning failed on portion {k} of {nport} "
                 f"({'landmarks ' + ', '.join(names) if names else 'dead reckoning'}): {why}, "
                 f"also with an area {params.area_retry_factor:g}x wider",
-                reason="budget" if out_of_budget else "trajectory", portion=k, expanded=expansions)
+                reason="budget" if out_of_budget else "trajectory",
+                portion=k,
+                expanded=expansions,
+            )
         areas.append(area)
         hid = float(result.hidden.mean()) if result.hidden.size else 0.0
-        stats.append(PortionStats(frozenset(names), expansions, time.perf_counter() - t0, area.cells, attempt,
-                                  float(result.cost.sum()), hid, ctx.placements - placed0,
-                                  ctx.checks - checked0))
+        stats.append(
+            PortionStats(
+                frozenset(names),
+                expansions,
+                time.perf_counter() - t0,
+                area.cells,
+                attempt,
+                float(result.cost.sum()),
+                hid,
+                ctx.placements - placed0,
+                ctx.checks - checked0,
+            )
+        )
         pieces.append(result)
         q = (float(result.x[-1]), float(result.y[-1]), float(result.th[-1]))
     return _assemble(ctx, pieces, stats, areas, path)
@@ -1211,12 +1391,13 @@ def _reason_text(reason: Any, pm: Any) -> str:
     try:
         flag = pm.Reason(int(reason))
         return flag.name or str(int(reason))
-    except Exception:  # noqa: BLE001 - a message, not control flow
+    except Exception:
         return f"reason flags {int(reason)}"
 
 
-def _assemble(ctx: _Context, pieces: list[_PortionResult], stats: list[PortionStats], areas: list[PlanningArea],
-              path: Any) -> Trajectory:
+def _assemble(
+    ctx: _Context, pieces: list[_PortionResult], stats: list[PortionStats], areas: list[PlanningArea], path: Any
+) -> Trajectory:
     xs = [pieces[0].x[:1]]
     ys = [pieces[0].y[:1]]
     ths = [pieces[0].th[:1]]
@@ -1238,7 +1419,8 @@ def _assemble(ctx: _Context, pieces: list[_PortionResult], stats: list[PortionSt
         bad = np.flatnonzero(~valid)
         raise RuntimeError(
             f"internal error: {bad.size} planned configurations fail their exact placement "
-            f"(first at index {bad[0]}: ({x[bad[0]]:.3f}, {y[bad[0]]:.3f}, {th[bad[0]]:.3f}))")
+            f"(first at index {bad[0]}: ({x[bad[0]]:.3f}, {y[bad[0]]:.3f}, {th[bad[0]]:.3f}))"
+        )
     m = x.shape[0]
     lm_name = np.full(m, "", dtype=object)
     pan = np.full(m, np.nan)
@@ -1249,7 +1431,9 @@ def _assemble(ctx: _Context, pieces: list[_PortionResult], stats: list[PortionSt
         sel = np.flatnonzero(por == k)
         if not names or sel.size == 0:
             continue
-        vis, idx, d, pa, ti = _sight(ctx, np.asarray(pl.sensor)[sel], np.asarray(pl.sensor_axes)[sel], valid[sel], names)
+        vis, idx, d, pa, ti = _sight(
+            ctx, np.asarray(pl.sensor)[sel], np.asarray(pl.sensor_axes)[sel], valid[sel], names
+        )
         nm = np.asarray(names, dtype=object)
         lm_name[sel[vis]] = nm[idx[vis]]
         pan[sel] = pa
@@ -1257,10 +1441,25 @@ def _assemble(ctx: _Context, pieces: list[_PortionResult], stats: list[PortionSt
         dist[sel] = d
     arc_cost = cat("cost")
     return Trajectory(
-        x=x, y=y, theta=th, placement=pl, landmark=lm_name.astype(str), pan=pan, tilt=tilt, distance=dist,
-        portion=por, control=cat("control"), curvature=cat("curvature"), length=cat("length"), turn=cat("turn"),
-        arc_cost=arc_cost, hidden_fraction=cat("hidden"), cost=float(arc_cost.sum()), portions=tuple(stats),
-        areas=tuple(areas))
+        x=x,
+        y=y,
+        theta=th,
+        placement=pl,
+        landmark=lm_name.astype(str),
+        pan=pan,
+        tilt=tilt,
+        distance=dist,
+        portion=por,
+        control=cat("control"),
+        curvature=cat("curvature"),
+        length=cat("length"),
+        turn=cat("turn"),
+        arc_cost=arc_cost,
+        hidden_fraction=cat("hidden"),
+        cost=float(arc_cost.sum()),
+        portions=tuple(stats),
+        areas=tuple(areas),
+    )
 
 
 def evaluate_trajectory(
@@ -1295,8 +1494,9 @@ def evaluate_trajectory(
     """
     cost = np.asarray(getattr(costmap, "cost", costmap), dtype=np.float64)
     by_name = {lm.name: np.asarray(lm.position(terrain), dtype=np.float64) for lm in landmarks}
-    ctx = _Context(terrain, _gamma_tilde(cost, params.forbidden_cost), robot, sensor, params, _sensor_limits(robot),
-                   by_name)
+    ctx = _Context(
+        terrain, _gamma_tilde(cost, params.forbidden_cost), robot, sensor, params, _sensor_limits(robot), by_name
+    )
     tr = trajectory
     na = tr.x.shape[0] - 1
     cnt = arc_sample_count(tr.length, tr.turn, terrain.resolution, _bounding_radius(robot))
@@ -1309,8 +1509,18 @@ def evaluate_trajectory(
         sel = np.flatnonzero(tr.portion[1:] == k)
         if sel.size == 0:
             continue
-        arcs, ok, c, hid = _evaluate_arcs(ctx, None, tr.x[sel], tr.y[sel], tr.theta[sel], tr.curvature[sel],
-                                          tr.length[sel], tr.turn[sel], cnt[sel], tuple(sorted(p.landmarks)))
+        arcs, ok, c, hid = _evaluate_arcs(
+            ctx,
+            None,
+            tr.x[sel],
+            tr.y[sel],
+            tr.theta[sel],
+            tr.curvature[sel],
+            tr.length[sel],
+            tr.turn[sel],
+            cnt[sel],
+            tuple(sorted(p.landmarks)),
+        )
         arc_cost[sel] = c
         hidden[sel] = hid
         valid[sel] = ok

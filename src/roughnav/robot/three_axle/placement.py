@@ -76,7 +76,7 @@ from numpy.typing import ArrayLike, NDArray
 from roughnav.robot.three_axle.robot import Robot
 from roughnav.terrain.grid import Terrain
 
-__all__ = ["Reason", "PlacementParams", "Placement", "place", "Bounds", "placement_bounds", "is_valid"]
+__all__ = ["Bounds", "Placement", "PlacementParams", "Reason", "is_valid", "place", "placement_bounds"]
 
 
 class Reason(enum.IntFlag):
@@ -119,7 +119,9 @@ class PlacementParams:
         if not self.tolerance >= 0.0:
             raise ValueError(f"tolerance must be a non-negative angle in radians, got {self.tolerance!r}")
         if not 0.0 < self.wheel_spacing <= 0.5:
-            raise ValueError(f"wheel_spacing must lie in (0, 0.5] (fraction of the resolution), got {self.wheel_spacing!r}")
+            raise ValueError(
+                f"wheel_spacing must lie in (0, 0.5] (fraction of the resolution), got {self.wheel_spacing!r}"
+            )
 
 
 @dataclass(frozen=True, eq=False)
@@ -214,13 +216,28 @@ _G_RJ, _G_PJ, _G_TL, _G_MM = range(13, 17)
 
 
 def _geometry(robot: Robot) -> NDArray[np.float64]:
-    return np.array([
-        robot.wheel_radius, robot.track / 2, robot.front_spacing, robot.rear_spacing,
-        robot.body_length, robot.body_width, robot.body_clearance,
-        robot.mass_height, robot.mass_offset, robot.mass_lateral,
-        robot.sensor_x, robot.sensor_y, robot.sensor_height,
-        robot.roll_joint_limit, robot.pitch_joint_limit, robot.tilt_limit, robot.min_tipover_margin,
-    ], dtype=np.float64)
+    return np.array(
+        [
+            robot.wheel_radius,
+            robot.track / 2,
+            robot.front_spacing,
+            robot.rear_spacing,
+            robot.body_length,
+            robot.body_width,
+            robot.body_clearance,
+            robot.mass_height,
+            robot.mass_offset,
+            robot.mass_lateral,
+            robot.sensor_x,
+            robot.sensor_y,
+            robot.sensor_height,
+            robot.roll_joint_limit,
+            robot.pitch_joint_limit,
+            robot.tilt_limit,
+            robot.min_tipover_margin,
+        ],
+        dtype=np.float64,
+    )
 
 
 def _samples(robot: Robot, terrain: Terrain, params: PlacementParams):
@@ -237,6 +254,7 @@ def _samples(robot: Robot, terrain: Terrain, params: PlacementParams):
 # reciprocals and signed zeros (about 5 % faster, outputs move by rounding only). Not
 # "nnan"/"ninf": the kernels test for NaN (unknown terrain) and use infinities.
 _FASTMATH = {"contract", "reassoc", "arcp", "nsz"}
+
 
 @nb.njit(cache=True, fastmath=_FASTMATH, inline="always")
 def _height(z, x0, y0, inv_res, px, py):
@@ -289,7 +307,7 @@ def _wheel(z, x0, y0, inv_res, wx, wy, fx, fy, soff, srise, refine):
     cb = ca + (n - 1) * dc
     rb = ra + (n - 1) * dr
     # strictly inside, so that every sample's cell (r0, c0) has r0 <= hgt - 2 and c0 <= wid - 2
-    inside = (min(ca, cb) >= 0.0 and max(ca, cb) < wid - 1 and min(ra, rb) >= 0.0 and max(ra, rb) < hgt - 1)
+    inside = min(ca, cb) >= 0.0 and max(ca, cb) < wid - 1 and min(ra, rb) >= 0.0 and max(ra, rb) < hgt - 1
     one = np.uint64(1)
     for j in range(n):
         if inside:
@@ -394,8 +412,7 @@ def _roll(dz, track, tp_new, cp_new, sp_old, sr_old, cr_old):
 @nb.njit(cache=True, fastmath=_FASTMATH)
 def _cross(hull, i, k, q):
     """z of (P_k - P_i) x (P_q - P_i), horizontal: > 0 when q is left of i -> k."""
-    return ((hull[k, 0] - hull[i, 0]) * (hull[q, 1] - hull[i, 1])
-            - (hull[k, 1] - hull[i, 1]) * (hull[q, 0] - hull[i, 0]))
+    return (hull[k, 0] - hull[i, 0]) * (hull[q, 1] - hull[i, 1]) - (hull[k, 1] - hull[i, 1]) * (hull[q, 0] - hull[i, 0])
 
 
 @nb.njit(cache=True, fastmath=_FASTMATH)
@@ -541,9 +558,35 @@ def _body_clearance(z, x0, y0, inv_res, cx, cy, cz, fx, fy, lx, ly, xl0, xl2, yl
 
 
 @nb.njit(cache=True, fastmath=_FASTMATH)
-def _place_one(z, x0, y0, inv_res, g, soff, srise, x, y, th, max_iter, tol, early,
-               contacts, centres, axle_z, axle_roll, link_pitch, body, joints, sensor, axes, com, scal, hull, order,
-               j):
+def _place_one(
+    z,
+    x0,
+    y0,
+    inv_res,
+    g,
+    soff,
+    srise,
+    x,
+    y,
+    th,
+    max_iter,
+    tol,
+    early,
+    contacts,
+    centres,
+    axle_z,
+    axle_roll,
+    link_pitch,
+    body,
+    joints,
+    sensor,
+    axes,
+    com,
+    scal,
+    hull,
+    order,
+    j,
+):
     """Place one configuration; write the results at index ``j`` of the output arrays.
 
     ``body[j] = (z, roll, pitch)``, ``joints[j] = (roll_front, roll_rear, pitch)``,
@@ -772,8 +815,7 @@ def _place_one(z, x0, y0, inv_res, g, soff, srise, x, y, th, max_iter, tol, earl
         mz = zm + sign * 0.5 * length * se + bc * zl2
         cx = x + mf * fx + ml * lx
         cy = y + mf * fy + ml * ly
-        r_, st_ = _body_clearance(z, x0, y0, inv_res, cx, cy, mz, fx, fy, lx, ly,
-                                  xl0, xl2, yl0, yl1, yl2, hbl, hbw)
+        r_, st_ = _body_clearance(z, x0, y0, inv_res, cx, cy, mz, fx, fy, lx, ly, xl0, xl2, yl0, yl1, yl2, hbl, hbw)
         reason |= st_
         if r_ < clear:
             clear = r_
@@ -790,9 +832,33 @@ def _place_one(z, x0, y0, inv_res, g, soff, srise, x, y, th, max_iter, tol, earl
 
 
 @nb.njit(cache=True, fastmath=_FASTMATH, parallel=True)
-def _place_kernel(z, x0, y0, inv_res, g, soff, srise, xs, ys, ths, max_iter, tol, full,
-                  contacts, centres, axle_z, axle_roll, link_pitch, body, joints, sensor, axes, com, scal,
-                  reason_out):
+def _place_kernel(
+    z,
+    x0,
+    y0,
+    inv_res,
+    g,
+    soff,
+    srise,
+    xs,
+    ys,
+    ths,
+    max_iter,
+    tol,
+    full,
+    contacts,
+    centres,
+    axle_z,
+    axle_roll,
+    link_pitch,
+    body,
+    joints,
+    sensor,
+    axes,
+    com,
+    scal,
+    reason_out,
+):
     n = xs.shape[0]
     nchunk = min(n, 256)
     for c in nb.prange(nchunk):
@@ -802,9 +868,35 @@ def _place_kernel(z, x0, y0, inv_res, g, soff, srise, xs, ys, ths, max_iter, tol
         order = np.empty(6, dtype=np.int64)
         if full:
             for i in range(start, stop):
-                _place_one(z, x0, y0, inv_res, g, soff, srise, xs[i], ys[i], ths[i], max_iter, tol, False,
-                           contacts, centres, axle_z, axle_roll, link_pitch, body, joints, sensor, axes, com,
-                           scal, hull, order, i)
+                _place_one(
+                    z,
+                    x0,
+                    y0,
+                    inv_res,
+                    g,
+                    soff,
+                    srise,
+                    xs[i],
+                    ys[i],
+                    ths[i],
+                    max_iter,
+                    tol,
+                    False,
+                    contacts,
+                    centres,
+                    axle_z,
+                    axle_roll,
+                    link_pitch,
+                    body,
+                    joints,
+                    sensor,
+                    axes,
+                    com,
+                    scal,
+                    hull,
+                    order,
+                    i,
+                )
                 reason_out[i] = np.int64(scal[i, 3])
         else:
             s_contacts = np.empty((1, 6, 3))
@@ -818,18 +910,52 @@ def _place_kernel(z, x0, y0, inv_res, g, soff, srise, xs, ys, ths, max_iter, tol
             s_axes = np.empty((1, 3, 3))
             s_com = np.empty((1, 3))
             for i in range(start, stop):
-                _place_one(z, x0, y0, inv_res, g, soff, srise, xs[i], ys[i], ths[i], max_iter, tol, True,
-                           s_contacts, s_centres, s_axle_z, s_axle_roll, s_link, s_body, s_joints, s_sensor,
-                           s_axes, s_com, scal[i:i + 1], hull, order, 0)
+                _place_one(
+                    z,
+                    x0,
+                    y0,
+                    inv_res,
+                    g,
+                    soff,
+                    srise,
+                    xs[i],
+                    ys[i],
+                    ths[i],
+                    max_iter,
+                    tol,
+                    True,
+                    s_contacts,
+                    s_centres,
+                    s_axle_z,
+                    s_axle_roll,
+                    s_link,
+                    s_body,
+                    s_joints,
+                    s_sensor,
+                    s_axes,
+                    s_com,
+                    scal[i : i + 1],
+                    hull,
+                    order,
+                    0,
+                )
                 reason_out[i] = np.int64(scal[i, 3])
 
 
 def _flat_configs(x: ArrayLike, y: ArrayLike, theta: ArrayLike):
-    xa, ya, ta = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64),
-                                     np.asarray(theta, dtype=np.float64))
+    xa, ya, ta = np.broadcast_arrays(
+        np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64), np.asarray(theta, dtype=np.float64)
+    )
     shape = xa.shape
-    return (shape, np.ascontiguousarray(xa).ravel(), np.ascontiguousarray(ya).ravel(),
-            np.ascontiguousarray(ta).ravel(), xa, ya, ta)
+    return (
+        shape,
+        np.ascontiguousarray(xa).ravel(),
+        np.ascontiguousarray(ya).ravel(),
+        np.ascontiguousarray(ta).ravel(),
+        xa,
+        ya,
+        ta,
+    )
 
 
 def _kernel_terrain(terrain: Terrain):
@@ -858,8 +984,14 @@ def _output(shape: tuple[int, ...], dtype=np.float64) -> NDArray:
     return np.frombuffer(mmap.mmap(-1, nbytes), dtype=dt).reshape(shape)
 
 
-def place(robot: Robot, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: ArrayLike,
-          params: PlacementParams = PlacementParams()) -> Placement:
+def place(
+    robot: Robot,
+    terrain: Terrain,
+    x: ArrayLike,
+    y: ArrayLike,
+    theta: ArrayLike,
+    params: PlacementParams = PlacementParams(),
+) -> Placement:
     """Place the chassis at configurations ``(x, y, theta)`` and check its validity.
 
     Parameters
@@ -913,22 +1045,60 @@ def place(robot: Robot, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: Arr
     scal = _output((n, 4))
     reason = _output((n,), np.int64)
     if n:
-        _place_kernel(z, x0, y0, inv_res, g, soff, srise, xs, ys, ts, int(params.max_iterations),
-                      float(params.tolerance), True, contacts, centres, axle_z, axle_roll, link_pitch, body,
-                      joints, sensor, axes, com, scal, reason)
+        _place_kernel(
+            z,
+            x0,
+            y0,
+            inv_res,
+            g,
+            soff,
+            srise,
+            xs,
+            ys,
+            ts,
+            int(params.max_iterations),
+            float(params.tolerance),
+            True,
+            contacts,
+            centres,
+            axle_z,
+            axle_roll,
+            link_pitch,
+            body,
+            joints,
+            sensor,
+            axes,
+            com,
+            scal,
+            reason,
+        )
 
     def s(a: NDArray, tail: tuple[int, ...] = ()) -> NDArray:
         return a.reshape(shape + tail)
 
     return Placement(
-        x=xa.copy(), y=ya.copy(), theta=ta.copy(),
-        contacts=s(contacts, (6, 3)), wheel_centres=s(centres, (6, 3)),
-        axle_z=s(axle_z, (3,)), axle_roll=s(axle_roll, (3,)), link_pitch=s(link_pitch, (2,)),
-        z=s(body[:, 0].copy()), roll=s(body[:, 1].copy()), pitch=s(body[:, 2].copy()), yaw=ta.copy(),
-        roll_joints=s(joints[:, :2].copy(), (2,)), pitch_joint=s(joints[:, 2].copy()),
-        tilt=s(scal[:, 0].copy()), mass_centre=s(com, (3,)), sensor=s(sensor, (3,)),
-        sensor_axes=s(axes, (3, 3)), tipover_margin=s(scal[:, 1].copy()), clearance=s(scal[:, 2].copy()),
-        valid=s(reason == 0), reason=s(reason),
+        x=xa.copy(),
+        y=ya.copy(),
+        theta=ta.copy(),
+        contacts=s(contacts, (6, 3)),
+        wheel_centres=s(centres, (6, 3)),
+        axle_z=s(axle_z, (3,)),
+        axle_roll=s(axle_roll, (3,)),
+        link_pitch=s(link_pitch, (2,)),
+        z=s(body[:, 0].copy()),
+        roll=s(body[:, 1].copy()),
+        pitch=s(body[:, 2].copy()),
+        yaw=ta.copy(),
+        roll_joints=s(joints[:, :2].copy(), (2,)),
+        pitch_joint=s(joints[:, 2].copy()),
+        tilt=s(scal[:, 0].copy()),
+        mass_centre=s(com, (3,)),
+        sensor=s(sensor, (3,)),
+        sensor_axes=s(axes, (3, 3)),
+        tipover_margin=s(scal[:, 1].copy()),
+        clearance=s(scal[:, 2].copy()),
+        valid=s(reason == 0),
+        reason=s(reason),
     )
 
 
@@ -943,16 +1113,57 @@ def _verdicts(robot: Robot, terrain: Terrain, xs, ys, ts, params: PlacementParam
     d3 = np.empty((1, 6, 3))
     d1 = np.empty((1, 3))
     if n:
-        _place_kernel(z, x0, y0, inv_res, g, soff, srise, xs, ys, ts, int(params.max_iterations),
-                      float(params.tolerance), False, d3, d3, d1, d1, np.empty((1, 2)), d1, d1, d1,
-                      np.empty((1, 3, 3)), d1, scal, reason)
+        _place_kernel(
+            z,
+            x0,
+            y0,
+            inv_res,
+            g,
+            soff,
+            srise,
+            xs,
+            ys,
+            ts,
+            int(params.max_iterations),
+            float(params.tolerance),
+            False,
+            d3,
+            d3,
+            d1,
+            d1,
+            np.empty((1, 2)),
+            d1,
+            d1,
+            d1,
+            np.empty((1, 3, 3)),
+            d1,
+            scal,
+            reason,
+        )
     return reason, scal
 
 
 # --------------------------------------------------------------------------- conservative bounds
 # Columns of the bounds kernel's output.
-(_B_STATE, _B_ZLO, _B_ZHI, _B_RLO, _B_RHI, _B_PLO, _B_PHI, _B_RJ0LO, _B_RJ0HI, _B_RJ1LO, _B_RJ1HI,
- _B_PJLO, _B_PJHI, _B_TLO, _B_THI, _B_MARGIN, _B_CLEAR) = range(17)
+(
+    _B_STATE,
+    _B_ZLO,
+    _B_ZHI,
+    _B_RLO,
+    _B_RHI,
+    _B_PLO,
+    _B_PHI,
+    _B_RJ0LO,
+    _B_RJ0HI,
+    _B_RJ1LO,
+    _B_RJ1HI,
+    _B_PJLO,
+    _B_PJHI,
+    _B_TLO,
+    _B_THI,
+    _B_MARGIN,
+    _B_CLEAR,
+) = range(17)
 _B_COLS = 17
 
 
@@ -1113,14 +1324,16 @@ def _bounds_one(z, x0, y0, inv_res, g, rise_max, s_mid, rise_mid, x, y, th, cap_
             else:
                 l_lo = -hw
                 l_hi = -lat_in
-            lo, hi, ok = _region(z, x0, y0, inv_res, x, y, fx, fy, lx, ly,
-                                 d_lo - along - R, d_hi + along + R, l_lo, l_hi)
+            lo, hi, ok = _region(
+                z, x0, y0, inv_res, x, y, fx, fy, lx, ly, d_lo - along - R, d_hi + along + R, l_lo, l_hi
+            )
             if not ok:
                 out[i, _B_STATE] = -1.0
                 return True
             # the disc rests at least as high as on its middle sample, which stays in a small box
-            lo_m, _, ok = _region(z, x0, y0, inv_res, x, y, fx, fy, lx, ly,
-                                  d_lo - along + s_mid, d_hi + along + s_mid, l_lo, l_hi)
+            lo_m, _, ok = _region(
+                z, x0, y0, inv_res, x, y, fx, fy, lx, ly, d_lo - along + s_mid, d_hi + along + s_mid, l_lo, l_hi
+            )
             if not ok:
                 lo_m = lo
             hlo[k] = lo - eps
@@ -1314,8 +1527,13 @@ def _bounds_one(z, x0, y0, inv_res, g, rise_max, s_mid, rise_mid, x, y, th, cap_
             break
         # underside height: zm + sign L/2 sin e + s sin e + t cos p sin r + c cos p cos r
         s_lo = sign * 0.5 * length * (sl_ if sign > 0 else sh_)
-        low = (zm_lo + s_lo - hbl * max(abs(sl_), abs(sh_)) - hbw * math.sin(rm_abs)
-               + (bc * cpl_lo * math.cos(rm_abs) if bc >= 0 else bc))
+        low = (
+            zm_lo
+            + s_lo
+            - hbl * max(abs(sl_), abs(sh_))
+            - hbw * math.sin(rm_abs)
+            + (bc * cpl_lo * math.cos(rm_abs) if bc >= 0 else bc)
+        )
         c = low - hi - eps
         if c < clear:
             clear = c
@@ -1334,8 +1552,24 @@ def _bounds_kernel(z, x0, y0, inv_res, g, rise_max, s_mid, rise_mid, xs, ys, ths
             for c in range(1, _B_COLS):
                 out[i, c] = np.nan
             for level in range(caps_e.shape[0]):
-                if _bounds_one(z, x0, y0, inv_res, g, rise_max, s_mid, rise_mid, xs[i], ys[i], ths[i], caps_e[level],
-                               caps_r[level], out, i, sc):
+                if _bounds_one(
+                    z,
+                    x0,
+                    y0,
+                    inv_res,
+                    g,
+                    rise_max,
+                    s_mid,
+                    rise_mid,
+                    xs[i],
+                    ys[i],
+                    ths[i],
+                    caps_e[level],
+                    caps_r[level],
+                    out,
+                    i,
+                    sc,
+                ):
                     break
 
 
@@ -1353,21 +1587,44 @@ def _bounds_flat(robot: Robot, terrain: Terrain, xs, ys, ts, params: PlacementPa
     caps_r = np.array([min(0.3, r_full), r_full])
     out = _output((n, _B_COLS))
     if n:
-        _bounds_kernel(z, x0, y0, inv_res, g, float(srise.max()), float(soff[mid]), float(srise[mid]), xs, ys, ts,
-                       caps_e, caps_r, out)
+        _bounds_kernel(
+            z,
+            x0,
+            y0,
+            inv_res,
+            g,
+            float(srise.max()),
+            float(soff[mid]),
+            float(srise[mid]),
+            xs,
+            ys,
+            ts,
+            caps_e,
+            caps_r,
+            out,
+        )
     ok = out[:, _B_STATE] == 1.0
     eps = 1e-9
     with np.errstate(invalid="ignore"):
         rj_max = np.maximum.reduce([np.abs(out[:, c]) for c in (_B_RJ0LO, _B_RJ0HI, _B_RJ1LO, _B_RJ1HI)])
-        rj_min = np.maximum(_abs_min_np(out[:, _B_RJ0LO], out[:, _B_RJ0HI]),
-                            _abs_min_np(out[:, _B_RJ1LO], out[:, _B_RJ1HI]))
+        rj_min = np.maximum(
+            _abs_min_np(out[:, _B_RJ0LO], out[:, _B_RJ0HI]), _abs_min_np(out[:, _B_RJ1LO], out[:, _B_RJ1HI])
+        )
         pj_max = np.maximum(np.abs(out[:, _B_PJLO]), np.abs(out[:, _B_PJHI]))
         pj_min = _abs_min_np(out[:, _B_PJLO], out[:, _B_PJHI])
-        certain_invalid = ok & ((rj_min > robot.roll_joint_limit + eps) | (pj_min > robot.pitch_joint_limit + eps)
-                                | (out[:, _B_TLO] > robot.tilt_limit + eps))
-        certain_valid = (ok & (rj_max < robot.roll_joint_limit - eps) & (pj_max < robot.pitch_joint_limit - eps)
-                         & (out[:, _B_THI] < robot.tilt_limit - eps)
-                         & (out[:, _B_MARGIN] > robot.min_tipover_margin + eps) & (out[:, _B_CLEAR] > eps))
+        certain_invalid = ok & (
+            (rj_min > robot.roll_joint_limit + eps)
+            | (pj_min > robot.pitch_joint_limit + eps)
+            | (out[:, _B_TLO] > robot.tilt_limit + eps)
+        )
+        certain_valid = (
+            ok
+            & (rj_max < robot.roll_joint_limit - eps)
+            & (pj_max < robot.pitch_joint_limit - eps)
+            & (out[:, _B_THI] < robot.tilt_limit - eps)
+            & (out[:, _B_MARGIN] > robot.min_tipover_margin + eps)
+            & (out[:, _B_CLEAR] > eps)
+        )
     return out, certain_valid, certain_invalid
 
 
@@ -1375,8 +1632,14 @@ def _abs_min_np(lo: NDArray, hi: NDArray) -> NDArray:
     return np.where((lo <= 0) & (hi >= 0), 0.0, np.minimum(np.abs(lo), np.abs(hi)))
 
 
-def placement_bounds(robot: Robot, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: ArrayLike,
-                     params: PlacementParams = PlacementParams()) -> Bounds:
+def placement_bounds(
+    robot: Robot,
+    terrain: Terrain,
+    x: ArrayLike,
+    y: ArrayLike,
+    theta: ArrayLike,
+    params: PlacementParams = PlacementParams(),
+) -> Bounds:
     """Conservative bounds on the placement, certifying verdicts without placing the chassis.
 
     In the manner of JPL's Approximate Clearance Evaluation (Mars 2020): the
@@ -1420,16 +1683,29 @@ def placement_bounds(robot: Robot, terrain: Terrain, x: ArrayLike, y: ArrayLike,
         return np.stack([out[:, lo], out[:, hi]], axis=-1).reshape(shape + (2,))
 
     return Bounds(
-        certain_valid=cv.reshape(shape), certain_invalid=ci.reshape(shape),
-        z=pair(_B_ZLO, _B_ZHI), roll=pair(_B_RLO, _B_RHI), pitch=pair(_B_PLO, _B_PHI),
+        certain_valid=cv.reshape(shape),
+        certain_invalid=ci.reshape(shape),
+        z=pair(_B_ZLO, _B_ZHI),
+        roll=pair(_B_RLO, _B_RHI),
+        pitch=pair(_B_PLO, _B_PHI),
         roll_joints=np.stack([pair(_B_RJ0LO, _B_RJ0HI), pair(_B_RJ1LO, _B_RJ1HI)], axis=-2),
-        pitch_joint=pair(_B_PJLO, _B_PJHI), tilt=pair(_B_TLO, _B_THI),
-        tipover_margin_min=out[:, _B_MARGIN].reshape(shape).copy(), clearance_min=out[:, _B_CLEAR].reshape(shape).copy(),
+        pitch_joint=pair(_B_PJLO, _B_PJHI),
+        tilt=pair(_B_TLO, _B_THI),
+        tipover_margin_min=out[:, _B_MARGIN].reshape(shape).copy(),
+        clearance_min=out[:, _B_CLEAR].reshape(shape).copy(),
     )
 
 
-def is_valid(robot: Robot, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: ArrayLike,
-             params: PlacementParams = PlacementParams(), *, use_bounds: bool = True) -> NDArray[np.bool_]:
+def is_valid(
+    robot: Robot,
+    terrain: Terrain,
+    x: ArrayLike,
+    y: ArrayLike,
+    theta: ArrayLike,
+    params: PlacementParams = PlacementParams(),
+    *,
+    use_bounds: bool = True,
+) -> NDArray[np.bool_]:
     """Whether the chassis is validly placed at each configuration (same verdict as :func:`place`).
 
     The conservative :func:`placement_bounds` decide first; the exact

@@ -136,8 +136,15 @@ class Robot:
             if not math.isfinite(v):
                 raise ValueError(f"{name} must be finite, got {value!r}")
             object.__setattr__(self, name, v)
-        for name in ("wheel_radius", "wheel_width", "track", "front_spacing", "rear_spacing",
-                     "body_length", "body_width"):
+        for name in (
+            "wheel_radius",
+            "wheel_width",
+            "track",
+            "front_spacing",
+            "rear_spacing",
+            "body_length",
+            "body_width",
+        ):
             if getattr(self, name) <= 0.0:
                 raise ValueError(f"{name} must be a positive length in metres, got {getattr(self, name)!r}")
         if self.body_width > self.track - self.wheel_width + 1e-12:
@@ -187,5 +194,6 @@ class Robot:
         long = max(self.front_spacing, self.rear_spacing) + self.wheel_radius
         lat = self.track / 2 + self.wheel_width / 2
         body_long = max(self.front_spacing, self.rear_spacing) / 2 + self.body_length / 2
-        return max(math.hypot(long, lat), math.hypot(body_long, self.body_width / 2),
-                   abs(self.sensor_x) + abs(self.sensor_y))
+        return max(
+            math.hypot(long, lat), math.hypot(body_long, self.body_width / 2), abs(self.sensor_x) + abs(self.sensor_y)
+        )
