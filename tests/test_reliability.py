@@ -364,6 +364,61 @@ def test_plan_refuses_a_missing_robot() -> None:
         plan(FLAT, None, (), QS, QG)
 
 
+# ---- the one check of the start and the goal (planning.endpoints.validate_endpoints)
+
+
+@pytest.mark.parametrize(
+    "start, goal, words",
+    [
+        ((1.5, 2.0), QG, ("q_start", "three finite numbers")),
+        (QS, ("a", 2.0, 0.0), ("q_goal", "(x [m], y [m], theta [rad])")),
+        ((-1.0, 2.0, 0.0), QG, ("q_start", "outside the map")),
+        (QS, (7.0, 2.0, 0.0), ("q_goal", "unknown terrain")),
+        (QS, (1.52, 2.0, 0.0), ("q_goal", "same grid cell")),
+    ],
+    ids=["one number short", "not a number", "off the map", "unknown terrain", "same cell"],
+)
+def test_validate_endpoints_refuses_bad_input(start, goal, words: tuple[str, ...]) -> None:
+    from roughnav.errors import InputError, NoPathError
+    from roughnav.planning.endpoints import validate_endpoints
+
+    with pytest.raises(InputError) as info:
+        validate_endpoints(HOLE, start, goal)
+    assert not isinstance(info.value, NoPathError)
+    _has_all(str(info.value), words)
+
+
+def test_validate_endpoints_forbidden_cell_and_placement() -> None:
+    import pickle
+
+    from roughnav.cost.costmap import CostParams, cost_map
+    from roughnav.errors import EndpointError, NoPathError
+    from roughnav.planning.endpoints import validate_endpoints
+
+    ends = validate_endpoints(FLAT, QS, QG)
+    assert ends.start == QS and ends.goal_cell == FLAT.nearest_cell(QG[0], QG[1])
+    cmap = cost_map(FLAT, CostParams())
+    # the border is forbidden (the disc CD leaves the map): a no-path that is also bad input
+    with pytest.raises(EndpointError, match="q_goal .*forbidden") as info:
+        validate_endpoints(FLAT, QS, (0.05, 0.05, 0.0), costmap=cmap)
+    assert info.value.reason == "blocked"
+    assert isinstance(info.value, NoPathError) and isinstance(info.value, ValueError)
+    again = pickle.loads(pickle.dumps(info.value))
+    assert type(again) is EndpointError and again.reason == "blocked" and str(again) == str(info.value)
+    # the same check behind plan() (at the border the chassis does not even stand)
+    with pytest.raises(EndpointError, match="q_goal"):
+        plan(FLAT, Robot(), (), QS, (0.05, 0.05, 0.0))
+    # a 40 degree slope: the chassis cannot stand at the goal
+    x = 0.1 * np.arange(100)
+    z = np.where(x > 6.0, (x - 6.0) * math.tan(math.radians(40.0)), 0.0)[None, :] * np.ones((60, 1))
+    steep = Terrain(z, 0.1)
+    with pytest.raises(EndpointError, match="q_goal .* no valid placement") as info:
+        validate_endpoints(steep, (1.5, 3.0, 0.0), (8.0, 3.0, 0.0), robot=Robot(), portions=(0, 3))
+    assert info.value.reason == "trajectory" and info.value.portion == 3
+    # and positions without a heading, as the path planner takes them
+    assert validate_endpoints(FLAT, QS[:2], QG[:2], heading=False).goal == QG[:2]
+
+
 def test_infinite_i_max_with_dilation_is_refused_up_front() -> None:
     from roughnav.sensing.uncertainty import UncertaintyParams
 
@@ -840,7 +895,7 @@ def test_sigint_during_plan_exits_130_and_leaves_no_file(problem_dir: Path) -> N
         assert proc.poll() is None, proc.communicate()
         time.sleep(1.0)  # well into the trajectory search (30 s budget per attempt)
         proc.send_signal(signal.SIGINT)
-        stdout, stderr = proc.communicate(timeout=20)
+        _stdout, stderr = proc.communicate(timeout=20)
     finally:
         if proc.poll() is None:
             proc.kill()

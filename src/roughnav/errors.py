@@ -6,6 +6,9 @@
   memory or time budget. The command line answers it with exit 2 and one line.
 * :class:`NoPathError` says that no plan exists for a valid request, and why
   (exit 1).
+* :class:`EndpointError` is both: the start or the goal cannot be used (on a
+  forbidden cell, or the chassis cannot stand there). No plan exists (exit 1,
+  like every :class:`NoPathError`), and the start or the goal is what to change.
 
 Anything else that escapes is a bug in roughnav (exit 3, "internal error").
 """
@@ -14,7 +17,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["InputError", "NoPathError", "RoughnavError"]
+__all__ = ["EndpointError", "InputError", "NoPathError", "RoughnavError"]
 
 
 class RoughnavError(Exception):
@@ -47,7 +50,7 @@ class NoPathError(RoughnavError):
     expanded : int
         Number of search labels (or lattice states) expanded.
     wavefront : object, optional
-        The path planner's :class:`~roughnav.pathplan.Wavefront`, for figures.
+        The path planner's :class:`~roughnav.planning.path.search.Wavefront`, for figures.
     portion : int, optional
         Index of the path portion that failed (trajectory planner).
     """
@@ -73,11 +76,37 @@ class NoPathError(RoughnavError):
         # keep the keyword-only attributes through pickling (multiprocessing, Dask)
         return (
             _rebuild,
-            (str(self), self.reason, self.best_goal_uncertainty, self.expanded, self.wavefront, self.portion),
+            (
+                type(self),
+                str(self),
+                self.reason,
+                self.best_goal_uncertainty,
+                self.expanded,
+                self.wavefront,
+                self.portion,
+            ),
         )
 
 
-def _rebuild(message: str, reason: str, best: float, expanded: int, wavefront: Any, portion: int | None) -> NoPathError:
-    return NoPathError(
+class EndpointError(NoPathError, InputError):
+    """The start or the goal cannot be used: a :class:`NoPathError` and an :class:`InputError`.
+
+    Raised by :func:`roughnav.planning.endpoints.validate_endpoints` with
+    ``reason="blocked"`` (on a forbidden cell of the cost map) or
+    ``reason="trajectory"`` (no valid placement of the chassis there).
+    Parameters as in :class:`NoPathError`.
+    """
+
+
+def _rebuild(
+    cls: type[NoPathError],
+    message: str,
+    reason: str,
+    best: float,
+    expanded: int,
+    wavefront: Any,
+    portion: int | None,
+) -> NoPathError:
+    return cls(
         message, reason=reason, best_goal_uncertainty=best, expanded=expanded, wavefront=wavefront, portion=portion
     )

@@ -3,10 +3,10 @@
 The large allocations of :func:`roughnav.plan` are known from the problem
 alone, before any of them is made:
 
-* cost map (:func:`~roughnav.costmap.cost_map`): about
+* cost map (:func:`~roughnav.cost.costmap.cost_map`): about
   :data:`COSTMAP_BYTES_PER_CELL` bytes per cell (slope, roughness, normal,
   plane-fit sums and the cost itself);
-* dilated cost stack Γ(P, I) (:func:`~roughnav.costmap.dilate_cost`):
+* dilated cost stack Γ(P, I) (:func:`~roughnav.cost.costmap.dilate_cost`):
   R·H·W·8 bytes, R the number of dilation levels (``I_max`` / resolution + 1,
   at most 64);
 * visibility: one distance layer per landmark, n·H·W·8 bytes, plus the
@@ -20,12 +20,12 @@ alone, before any of them is made:
   planning area (bounded by the map) and about 100 bytes per possible state
   (``max_expansions`` × controls, ``max_expansions`` capped at 2 000 000
   like the search's own arrays), as documented in
-  :func:`~roughnav.trajplan.plan_trajectory`.
+  :func:`~roughnav.planning.trajectory.search.plan_trajectory`.
 
 The estimate is an upper-bound style figure (to within a factor of about 2),
 meant to refuse, up front and with the numbers, a request that would exhaust
 the machine: :func:`check_memory` raises :class:`MemoryBudgetError` (a
-:class:`ValueError`, so the command line exits 2 with one line).
+:class:`~roughnav.errors.InputError`, so the command line exits 2 with one line).
 """
 
 from __future__ import annotations
@@ -233,7 +233,7 @@ def estimate_plan_memory(
 
 
 def estimate_problem_memory(problem: Any) -> MemoryEstimate:
-    """:func:`estimate_memory` of a :class:`~roughnav.problem.Problem`."""
+    """:func:`estimate_memory` of a :class:`~roughnav.io.problem.Problem`."""
     return estimate_plan_memory(
         problem.terrain,
         problem.landmarks,
@@ -249,7 +249,7 @@ def memory_limit_mb(limit_mb: float | None = None) -> float:
 
     Raises
     ------
-    ValueError
+    InputError
         If the bound is not a positive number.
     """
     source = "limit_mb"
@@ -261,10 +261,10 @@ def memory_limit_mb(limit_mb: float | None = None) -> float:
         try:
             limit_mb = float(env)
         except ValueError:
-            raise ValueError(f"{source} = {env!r} is not a number of MiB") from None
+            raise InputError(f"{source} = {env!r} is not a number of MiB") from None
     v = float(limit_mb)
     if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{source} must be a positive number of MiB, got {limit_mb!r}")
+        raise InputError(f"{source} must be a positive number of MiB, got {limit_mb!r}")
     return v
 
 

@@ -1,31 +1,45 @@
 """The two planning steps end to end: cost map, visibility, path, trajectory (paper §2.2).
 
-:func:`plan` runs the stages in order on plain inputs and keeps every
-intermediate product (cost map, visibility regions, wavefront, path,
-trajectory) and the wall time of each stage, for figures, outputs and
-benchmarks. It is a pure function of its arguments.
+:func:`plan` checks the request (:func:`~roughnav.planning.endpoints.validate_endpoints`,
+the memory estimate of :mod:`roughnav.planning.budget`), then composes the
+stage functions, each of which is public and callable on its own:
+
+1. :func:`roughnav.cost.costmap.cost_map` (paper §3.1.1);
+2. :func:`roughnav.sensing.visibility.visibility_regions` (§3.1.2);
+3. :func:`roughnav.planning.path.search.plan_wavefront` (§3.2);
+4. :func:`roughnav.planning.trajectory.search.plan_trajectory` (§4).
+
+It keeps every intermediate product (cost map, visibility regions,
+wavefront, path, trajectory) and the wall time of each stage, for figures,
+outputs and benchmarks, and is a pure function of its arguments.
+:func:`plan_problem` plans a :class:`~roughnav.io.problem.Problem` (what the
+command line, the simulator and the README use); :func:`plan_path_stages`
+runs stages 1–3 only and does not raise when no path exists (for figures of
+a failed plan).
 """
 
 from __future__ import annotations
 
-import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
 from roughnav.cost.costmap import CostMap, CostParams, cost_map
-from roughnav.errors import NoPathError
-from roughnav.planning.path.search import Path, Wavefront, no_path_error, propagate
+from roughnav.errors import InputError
+from roughnav.planning.endpoints import validate_endpoints
+from roughnav.planning.path.search import Path, Wavefront, no_path_error, plan_wavefront
 from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.planning.trajectory.search import Trajectory, plan_trajectory
 from roughnav.sensing.uncertainty import UncertaintyParams
-from roughnav.sensing.visibility import Landmark, SensorParams, VisibilityRegion, distance_stack, visibility_regions
+from roughnav.sensing.visibility import Landmark, SensorParams, VisibilityRegion, visibility_regions
 from roughnav.terrain.grid import Terrain
 
-__all__ = ["Plan", "plan"]
+__all__ = ["PathStages", "Plan", "plan", "plan_path_stages", "plan_problem"]
+
+_T = TypeVar("_T")
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,21 +86,6 @@ class Plan:
     mode: str = "exact"
 
 
-def _configuration(q: Sequence[float], what: str, terrain: Terrain) -> tuple[float, float, float]:
-    try:
-        vals = tuple(float(v) for v in q)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{what} must be (x [m], y [m], theta [rad]), got {q!r}") from exc
-    if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
-        raise ValueError(f"{what} must be three finite numbers (x [m], y [m], theta [rad]), got {q!r}")
-    if not terrain.contains(vals[0], vals[1]):
-        raise ValueError(f"{what} ({vals[0]:g}, {vals[1]:g}) m is outside the map (extent {terrain.extent})")
-    r, c = terrain.nearest_cell(vals[0], vals[1])
-    if not terrain.known[r, c]:
-        raise ValueError(f"{what} ({vals[0]:g}, {vals[1]:g}) m lies on unknown terrain (cell {(r, c)})")
-    return vals  # type: ignore[return-value]
-
-
 def plan(
     terrain: Terrain,
     robot: Any,
@@ -112,24 +111,30 @@ def plan(
     Parameters
     ----------
     terrain : Terrain
+        The elevation map (cell size and elevations in m).
     robot : Robot
+        The chassis.
     landmarks : sequence of Landmark
         Landmarks the robot can localize on (empty: dead reckoning only).
     q_start, q_goal : sequence of 3 float
         Configurations ``(x [m], y [m], θ [rad])``.
     cost : CostParams
+        Cost map parameters (their units on the fields).
     sensor : SensorParams
+        Landmark sensor (ranges in m, angles in rad).
     uncertainty : UncertaintyParams
+        Drift k [m/m] and the bounds I_max, I_goal_max [m].
     lattice : LatticeParams
+        Trajectory search parameters.
     mode : {"exact", "paper"}
-        Path-planning mode (see :func:`roughnav.pathplan.propagate`).
+        Path-planning mode (see :func:`roughnav.planning.path.search.propagate`).
     heuristic : bool
         A* ordering of the propagation.
     max_labels : int, optional
-        Label budget of the propagation.
+        Label budget of the propagation [labels].
     memory_limit_mb : float, optional
-        Memory bound [MiB] checked against :func:`roughnav.budget.estimate_plan_memory`
-        before any work starts (default: :func:`roughnav.budget.memory_limit_mb`,
+        Memory bound [MiB] checked against :func:`~roughnav.planning.budget.estimate_plan_memory`
+        before any work starts (default: :func:`~roughnav.planning.budget.memory_limit_mb`,
         i.e. ``ROUGHNAV_MEMORY_LIMIT_MB`` or 8192 MiB).
 
     Returns
@@ -140,17 +145,20 @@ def plan(
     ------
     TypeError
         If ``robot`` is not a :class:`~roughnav.robot.Robot`.
-    ValueError
-        If q_start or q_goal is malformed, off the map, on unknown terrain,
-        or both in the same cell; if ``max_labels`` is not a positive whole
-        number.
+    InputError
+        (a ValueError) If q_start or q_goal is malformed, off the map, on
+        unknown terrain, or both in the same cell; if ``mode`` is unknown or
+        ``max_labels`` is not a positive whole number.
     MemoryBudgetError
-        (a ValueError) If the estimated memory exceeds ``memory_limit_mb``.
+        (an InputError) If the estimated memory exceeds ``memory_limit_mb``.
+    EndpointError
+        (a NoPathError) ``reason="trajectory"`` when q_start or q_goal has
+        no valid placement (``portion`` None); ``"blocked"`` when either lies
+        on a forbidden cell of the cost map.
     NoPathError
-        ``reason="trajectory"`` when q_start or q_goal has no valid
-        placement (``portion`` None) or a portion cannot be followed
-        (``portion`` k); ``"blocked"`` when either lies on a forbidden cell
-        of the cost map or no traversable route joins them;
+        ``reason="trajectory"`` when a portion cannot be followed
+        (``portion`` k); ``"blocked"`` when no traversable route joins
+        q_start and q_goal;
         ``"uncertainty"`` or ``"budget"`` from the propagation.
 
     Examples
@@ -174,97 +182,64 @@ def plan(
     ['east peak', 'west peak']
     """
     from roughnav.planning.budget import check_memory, estimate_plan_memory
-    from roughnav.robot.three_axle.placement import Reason, place
     from roughnav.robot.three_axle.robot import Robot
 
     if not isinstance(robot, Robot):
         raise TypeError(f"robot must be a roughnav.Robot, got {type(robot).__name__}")
     if mode not in ("exact", "paper"):
-        raise ValueError(f"mode must be 'exact' or 'paper', got {mode!r}")
+        raise InputError(f"mode must be 'exact' or 'paper', got {mode!r}")
     if max_labels is not None and (
         isinstance(max_labels, bool) or not isinstance(max_labels, (int, np.integer)) or max_labels < 1
     ):
-        raise ValueError(f"max_labels must be a positive whole number of labels or None, got {max_labels!r}")
-    qs = _configuration(q_start, "q_start", terrain)
-    qg = _configuration(q_goal, "q_goal", terrain)
-    if terrain.nearest_cell(qs[0], qs[1]) == terrain.nearest_cell(qg[0], qg[1]):
-        raise ValueError(
-            f"q_goal ({qg[0]:g}, {qg[1]:g}) m lies in the same grid cell as q_start "
-            f"({qs[0]:g}, {qs[1]:g}) m: nothing to plan"
-        )
+        raise InputError(f"max_labels must be a positive whole number of labels or None, got {max_labels!r}")
+    ends = validate_endpoints(terrain, q_start, q_goal)
+    qs, qg = ends.start, ends.goal
     landmarks = tuple(landmarks)
     check_memory(estimate_plan_memory(terrain, landmarks, uncertainty, lattice, mode, max_labels), memory_limit_mb)
     timings: dict[str, float] = {}
     t_all = time.perf_counter()
-
     # 0) the chassis must stand at both ends
-    pl = place(robot, terrain, np.array([qs[0], qg[0]]), np.array([qs[1], qg[1]]), np.array([qs[2], qg[2]]))
-    for i, (what, q) in enumerate((("q_start", qs), ("q_goal", qg))):
-        if not bool(np.asarray(pl.valid)[i]):
-            flag = Reason(int(np.asarray(pl.reason)[i]))
-            why = flag.name or str(int(flag))
-            raise NoPathError(
-                f"{what} ({q[0]:g}, {q[1]:g} m, {math.degrees(q[2]):.1f} deg) has no valid placement of the "
-                f"chassis: {why}",
-                reason="trajectory",
-                portion=None,
-            )
-
-    # 1) cost map
-    t0 = time.perf_counter()
-    cmap = cost_map(terrain, cost)
-    timings["costmap"] = time.perf_counter() - t0
-
-    cells = []
-    for what, q in (("q_start", qs), ("q_goal", qg)):
-        r, c = terrain.nearest_cell(q[0], q[1])
-        if not np.isfinite(cmap.cost[r, c]):
-            raise NoPathError(
-                f"{what} ({q[0]:g}, {q[1]:g}) m lies on a forbidden cell {(r, c)} of the cost map "
-                "(too steep, too rough or unknown terrain within r_cd)",
-                reason="blocked",
-            )
-        cells.append((r, c))
-
+    ends.check_placement(robot)
+    # 1) cost map; neither end on a forbidden cell
+    cmap = _timed(timings, "costmap", lambda: cost_map(terrain, cost))
+    ends.check_cost(cmap)
     # 2) visibility regions
-    t0 = time.perf_counter()
-    regions = visibility_regions(terrain, cmap, landmarks, sensor) if landmarks else ()
-    timings["visibility"] = time.perf_counter() - t0
-
+    regions = _timed(timings, "visibility", lambda: _regions(terrain, cmap, landmarks, sensor))
     # 3) path: the uncertainty-aware propagation
-    t0 = time.perf_counter()
-    names = [lm.name or f"L{i}" for i, lm in enumerate(landmarks)]
-    wf = propagate(
-        cmap.cost,
-        terrain.resolution,
-        cells[0],
-        cells[1],
-        distances=distance_stack(regions) if regions else None,
-        d_max=sensor.d_max,
-        uncertainty=uncertainty,
-        mode=mode,
-        heuristic=heuristic,
-        max_labels=max_labels,
-        origin=terrain.origin,
-        landmark_names=names,
+    wf = _timed(
+        timings,
+        "propagation",
+        lambda: plan_wavefront(
+            terrain,
+            qs,
+            qg,
+            landmarks,
+            sensor=sensor,
+            uncertainty=uncertainty,
+            mode=mode,
+            heuristic=heuristic,
+            costmap=cmap,
+            regions=regions,
+            max_labels=max_labels,
+        ),
     )
-    timings["propagation"] = time.perf_counter() - t0
     if wf.path is None:
         raise no_path_error(wf, qs, qg, uncertainty, max_labels)
-
     # 4) trajectory along the path
-    t0 = time.perf_counter()
-    traj = plan_trajectory(terrain, cmap, robot, wf.path, qs, qg, landmarks, sensor=sensor, params=lattice)
-    timings["trajectory"] = time.perf_counter() - t0
+    traj = _timed(
+        timings,
+        "trajectory",
+        lambda: plan_trajectory(terrain, cmap, robot, wf.path, qs, qg, landmarks, sensor=sensor, params=lattice),
+    )
     timings["total"] = time.perf_counter() - t_all
+    q3 = (qs[0], qs[1], qs[2]), (qg[0], qg[1], qg[2])
     return Plan(
         terrain,
         robot,
         landmarks,
-        qs,
-        qg,
+        *q3,
         cmap,
-        tuple(regions),
+        regions,
         wf,
         wf.path,
         traj,
@@ -275,3 +250,131 @@ def plan(
         lattice,
         mode,
     )
+
+
+def _timed(timings: dict[str, float], stage: str, run: Callable[[], _T]) -> _T:
+    """``run()``, its wall time [s] recorded in ``timings[stage]``."""
+    t0 = time.perf_counter()
+    result = run()
+    timings[stage] = time.perf_counter() - t0
+    return result
+
+
+def _regions(
+    terrain: Terrain, cmap: CostMap, landmarks: tuple[Landmark, ...], sensor: SensorParams
+) -> tuple[VisibilityRegion, ...]:
+    """Stage 2: the landmarks' visibility regions (none without landmarks)."""
+    return tuple(visibility_regions(terrain, cmap, landmarks, sensor)) if landmarks else ()
+
+
+def plan_problem(problem: Any, *, memory_limit_mb: float | None = None) -> Plan:
+    """:func:`plan` of a :class:`~roughnav.io.problem.Problem`: its terrain, robot, landmarks and every setting.
+
+    Parameters
+    ----------
+    problem : Problem
+        The request (a :class:`~roughnav.io.problem.Problem`, or any object
+        with its attributes; without ``planner`` the defaults of :func:`plan`).
+    memory_limit_mb : float, optional
+        Memory bound [MiB] (see :func:`plan`).
+
+    Returns
+    -------
+    Plan
+
+    Raises
+    ------
+    InputError, NoPathError
+        As :func:`plan`.
+
+    Examples
+    --------
+    >>> from roughnav import Problem, builtin
+    >>> ex = builtin("two_landmarks")
+    >>> pb = Problem(ex.terrain, ex.robot, ex.landmarks, ex.start, ex.goal, cost=ex.cost, sensor=ex.sensor,
+    ...              uncertainty=ex.uncertainty)
+    >>> len(plan_problem(pb).path.portions) > 1
+    True
+    """
+    return plan(
+        problem.terrain,
+        problem.robot,
+        problem.landmarks,
+        problem.q_start,
+        problem.q_goal,
+        cost=problem.cost,
+        sensor=problem.sensor,
+        uncertainty=problem.uncertainty,
+        lattice=problem.lattice,
+        memory_limit_mb=memory_limit_mb,
+        **_planner_settings(problem),
+    )
+
+
+def _planner_settings(problem: Any) -> dict[str, Any]:
+    """``mode``, ``heuristic`` and ``max_labels`` of a problem's ``[planner]`` table (none: the defaults)."""
+    planner = getattr(problem, "planner", None)
+    if planner is None:
+        return {}
+    return {"mode": planner.mode, "heuristic": planner.heuristic, "max_labels": planner.max_labels}
+
+
+@dataclass(frozen=True, eq=False)
+class PathStages:
+    """Stages 1–3 of a plan: what path planning made, whether or not it found a path.
+
+    Attributes
+    ----------
+    costmap : CostMap
+    regions : tuple of VisibilityRegion
+        One per landmark, in order.
+    wavefront : Wavefront
+        The propagation; its ``path`` is None (and ``reason`` says why) when
+        no path meets the bounds.
+    """
+
+    costmap: CostMap
+    regions: tuple[VisibilityRegion, ...]
+    wavefront: Wavefront
+
+    @property
+    def path(self) -> Path | None:
+        """The path found, or None."""
+        return self.wavefront.path
+
+
+def plan_path_stages(problem: Any) -> PathStages:
+    """The cost map, the visibility regions and the wavefront of a problem (stages 1–3 of :func:`plan`).
+
+    Unlike :func:`plan` it returns when no path exists (``wavefront.path``
+    None), so that the figures of a failed plan can still be drawn.
+
+    Parameters
+    ----------
+    problem : Problem
+        The request (see :func:`plan_problem`).
+
+    Returns
+    -------
+    PathStages
+
+    Raises
+    ------
+    InputError
+        If the start or the goal is off the map or on a forbidden cell.
+    """
+    settings = _planner_settings(problem)
+    cmap = cost_map(problem.terrain, problem.cost)
+    regions = tuple(visibility_regions(problem.terrain, cmap, problem.landmarks, problem.sensor))
+    wf = plan_wavefront(
+        problem.terrain,
+        problem.q_start,
+        problem.q_goal,
+        problem.landmarks,
+        sensor=problem.sensor,
+        uncertainty=problem.uncertainty,
+        costmap=cmap,
+        regions=regions,
+        **settings,
+    )
+    return PathStages(cmap, regions, wf)
