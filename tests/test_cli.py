@@ -135,12 +135,12 @@ def test_figures_detects_a_changed_terrain(
 def test_interrupt_exits_130_without_outputs(
     problem_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    import roughnav.cli.app as cli
+    import roughnav.cli.plan as cli
 
-    def interrupted(problem):
+    def interrupted(problem, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli, "_run_plan", interrupted)
+    monkeypatch.setattr(cli, "plan_problem", interrupted)
     out = tmp_path / "out"
     assert main(["plan", str(problem_file), "--out", str(out)]) == 130
     assert "interrupted" in capsys.readouterr().err
@@ -150,7 +150,7 @@ def test_interrupt_exits_130_without_outputs(
 def test_progress_only_on_a_terminal(
     problem_file: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    import roughnav.cli.app as cli
+    import roughnav.cli._shared as cli
 
     monkeypatch.setattr(cli, "_isatty", lambda stream: True)
     assert main(["check", str(problem_file)]) == 0
@@ -184,15 +184,46 @@ def test_demo_writes_the_figures_and_outputs(tmp_path: Path, capsys: pytest.Capt
 def test_internal_error_exits_3_with_one_line(
     problem_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    import roughnav.cli.app as cli
+    import roughnav.cli.plan as cli
 
-    def broken(problem):
+    def broken(problem, **kwargs):
         raise RuntimeError("kernel exploded")
 
-    monkeypatch.setattr(cli, "_run_plan", broken)
+    monkeypatch.setattr(cli, "plan_problem", broken)
     assert main(["plan", str(problem_file), "--out", str(tmp_path / "o")]) == 3
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "internal error (RuntimeError): kernel exploded" in err[0] and "--debug" in err[0]
+
+
+def test_a_plain_value_error_is_a_bug_not_bad_input(
+    problem_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # numpy raises a plain ValueError for mismatched shapes: that is roughnav's fault, not the user's
+    import roughnav.planning.pipeline as pipeline
+
+    def broken(terrain, params):
+        raise ValueError("operands could not be broadcast together with shapes (60,80) (61,80)")
+
+    monkeypatch.setattr(pipeline, "cost_map", broken)
+    assert main(["plan", str(problem_file), "--out", str(tmp_path / "o"), "--no-figures"]) == 3
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "internal error (ValueError): operands could not be broadcast" in err[0]
+    assert main(["--debug", "plan", str(problem_file), "--out", str(tmp_path / "o"), "--no-figures"]) == 3
+    assert "Traceback" in capsys.readouterr().err
+
+
+def test_an_input_error_is_bad_input(
+    problem_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import roughnav.cli.plan as cli
+    from roughnav.errors import InputError
+
+    def refused(problem, **kwargs):
+        raise InputError("the request names a landmark twice")
+
+    monkeypatch.setattr(cli, "plan_problem", refused)
+    assert main(["plan", str(problem_file), "--out", str(tmp_path / "o"), "--no-figures"]) == 2
+    assert capsys.readouterr().err.strip() == "roughnav: error: the request names a landmark twice"
 
 
 def test_simulate_writes_both_success_rates(

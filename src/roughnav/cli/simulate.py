@@ -1,69 +1,30 @@
-"""The ``roughnav simulate`` command: landmark-aware against landmark-blind execution of a problem.
+"""``roughnav simulate PROBLEM.toml``: landmark-aware against landmark-blind execution of a problem.
 
 :func:`simulate_command` is what ``roughnav simulate PROBLEM.toml [--runs N]
-[--out DIR] [--seed S] [--workers W]`` runs: it plans the problem twice (with
-its landmarks; without them and with the uncertainty bounds lifted), runs the
-same seeds on both plans, writes ``simulate.json`` and two figures into DIR
-and prints both success rates.
+[--out DIR] [--seed S] [--workers W]`` runs: it calls
+:func:`roughnav.sim.problem.simulate_problem` (both plans, the same seeds on
+each), writes ``simulate.json`` and two figures into DIR and prints both
+success rates.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
-from collections.abc import Callable
 from os import PathLike
 from pathlib import Path as FsPath
 from typing import Any
 
-from roughnav.sim.simulate import Comparison, SimParams, compare
+from roughnav.cli._shared import EXIT_OK, Progress, add_command, load_problem
+from roughnav.errors import InputError
+from roughnav.sim.problem import simulate_problem
 
-__all__ = ["simulate_command", "simulate_problem"]
+__all__ = ["add_parser", "run", "simulate_command", "simulate_problem"]
 
-
-def simulate_problem(
-    problem: Any,
-    *,
-    runs: int = 200,
-    seed: int = 0,
-    workers: int = 1,
-    params: SimParams = SimParams(),
-    progress: bool | Callable[[int, int, str], None] = False,
-) -> Comparison:
-    """Compare landmark-aware and landmark-blind execution of a :class:`~roughnav.problem.Problem`.
-
-    Parameters
-    ----------
-    problem : Problem
-    runs, seed, workers, params, progress
-        See :func:`roughnav.simulate.monte_carlo`.
-
-    Returns
-    -------
-    Comparison
-
-    Raises
-    ------
-    NoPathError
-        When a plan fails.
-    """
-    kw = dict(cost=problem.cost, sensor=problem.sensor, uncertainty=problem.uncertainty, lattice=problem.lattice)
-    planner = getattr(problem, "planner", None)
-    if planner is not None:
-        kw.update(mode=planner.mode, heuristic=planner.heuristic, max_labels=planner.max_labels)
-    return compare(
-        problem.terrain,
-        problem.robot,
-        problem.landmarks,
-        problem.q_start,
-        problem.q_goal,
-        runs=runs,
-        seed=seed,
-        params=params,
-        workers=workers,
-        progress=progress,
-        plan_kwargs=kw,
-    )
+_EPILOG = """example:
+  roughnav simulate examples/two-landmarks/problem.toml --runs 200 --out results/simulate/two-landmarks
+"""
 
 
 def simulate_command(
@@ -80,13 +41,15 @@ def simulate_command(
     Parameters
     ----------
     problem : Problem
+        The planning request.
     runs : int
-        Runs per plan.
+        Runs per plan [runs].
     out_dir : path-like
         Output directory (created).
     seed : int
+        Monte Carlo seed.
     workers : int
-        Processes.
+        Processes [processes].
     progress : bool
         Progress on stderr.
     figures : bool
@@ -126,4 +89,45 @@ def simulate_command(
         f"goal tolerance {cmp.aware.summary.goal_tolerance:g} m, seed {seed}, "
         f"{time.perf_counter() - t0:.1f} s; wrote {', '.join(str(out / w) for w in written)}"
     )
-    return 0
+    return EXIT_OK
+
+
+def run(args: argparse.Namespace, progress: Progress) -> int:
+    """Run ``roughnav simulate`` from its arguments."""
+    if args.runs < 1:
+        raise InputError(f"--runs must be a positive number of runs, got {args.runs}")
+    if args.workers < 1:
+        raise InputError(f"--workers must be a positive number of processes, got {args.workers}")
+    progress.stage(f"reading {args.problem}")
+    problem = load_problem(args.problem)
+    return simulate_command(
+        problem,
+        args.runs,
+        args.out,
+        seed=args.seed,
+        workers=args.workers,
+        progress=progress.enabled,
+        figures=not args.no_figures,
+    )
+
+
+def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
+    """The ``simulate`` subcommand."""
+    p = add_command(
+        sub,
+        "simulate",
+        common,
+        run,
+        help="simulate executions of the landmark-aware and landmark-blind plans",
+        description="Plan PROBLEM.toml with its landmarks and without them (uncertainty bounds lifted), "
+        "execute each plan N times on the same seeds (odometry drift, landmark fixes, EKF, "
+        "pure pursuit) and print both success rates. Writes simulate.json and figures "
+        "into DIR.",
+        epilog=_EPILOG,
+    )
+    p.add_argument("problem", metavar="PROBLEM.toml", help="the problem file")
+    p.add_argument("--runs", type=int, default=200, metavar="N", help="runs per plan (default: 200)")
+    p.add_argument("--out", default="results", metavar="DIR", help="output directory (default: results)")
+    p.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (default: 0)")
+    p.add_argument("--workers", type=int, default=1, help="processes (default: 1)")
+    p.add_argument("--no-figures", action="store_true", help="write simulate.json only")

@@ -1,0 +1,118 @@
+"""What the command modules share: exit codes, progress on stderr, loading a problem, one-line messages."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_INTERNAL",
+    "EXIT_INTERRUPTED",
+    "EXIT_NO_PATH",
+    "EXIT_OK",
+    "Progress",
+    "add_command",
+    "load_problem",
+    "no_path_text",
+    "one_line",
+]
+
+#: Exit status: a plan was made (or the check passed, or the figures were drawn).
+EXIT_OK = 0
+#: Exit status: the problem is well formed but has no plan (the reason is printed).
+EXIT_NO_PATH = 1
+#: Exit status: bad input (problem file, terrain file, arguments).
+EXIT_BAD_INPUT = 2
+#: Exit status: an internal error (a bug: please report it with the ``--debug`` traceback).
+EXIT_INTERNAL = 3
+#: Exit status: interrupted (SIGINT), as the shell reports it.
+EXIT_INTERRUPTED = 130
+
+
+class Progress:
+    """Stage messages on stderr, only when stderr is a terminal and not ``--quiet``.
+
+    Parameters
+    ----------
+    quiet : bool
+        No messages at all.
+    """
+
+    def __init__(self, quiet: bool) -> None:
+        self.enabled = (not quiet) and _isatty(sys.stderr)
+        self._t0 = time.perf_counter()
+
+    def stage(self, name: str) -> None:
+        """Print ``name`` with the time [s] since the command started."""
+        if self.enabled:
+            print(f"roughnav: [{time.perf_counter() - self._t0:6.1f} s] {name}", file=sys.stderr, flush=True)
+
+
+def _isatty(stream: Any) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):
+        return False
+
+
+def load_problem(path: str, mode: str | None = None) -> Any:
+    """The :class:`~roughnav.io.problem.Problem` of a problem file, ``[planner] mode`` overridden by ``mode``."""
+    import dataclasses
+
+    from roughnav.io.problem import Problem
+
+    problem = Problem.load(path)
+    if mode is not None:
+        problem = dataclasses.replace(problem, planner=dataclasses.replace(problem.planner, mode=mode))
+    return problem
+
+
+def no_path_text(exc: Any) -> str:
+    """The reason of a NoPathError, for the one line on stderr."""
+    reason = exc.reason
+    if reason == "uncertainty":
+        best = exc.best_goal_uncertainty
+        extra = (
+            f"best reachable goal uncertainty {best:.3g} m"
+            if math.isfinite(best)
+            else "the wavefront never reached the goal within I_max"
+        )
+        return f"uncertainty ({extra})"
+    if reason == "trajectory":
+        return "trajectory" + (f" (portion {exc.portion})" if exc.portion is not None else " (start or goal placement)")
+    if reason == "budget":
+        return f"budget ({exc.expanded} expansions)"
+    return str(reason)
+
+
+def one_line(text: str) -> str:
+    """``text`` with every run of whitespace (newlines included) made one space."""
+    return " ".join(text.split())
+
+
+def add_command(
+    sub: Any,
+    name: str,
+    common: argparse.ArgumentParser,
+    run: Callable[[argparse.Namespace, Progress], int],
+    *,
+    help: str,
+    description: str,
+    epilog: str,
+) -> argparse.ArgumentParser:
+    """Add the subcommand ``name`` (with the common options) whose ``run`` executes it."""
+    p: argparse.ArgumentParser = sub.add_parser(
+        name,
+        parents=[common],
+        help=help,
+        description=description,
+        epilog=epilog,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.set_defaults(run=run)
+    return p

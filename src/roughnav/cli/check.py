@@ -1,0 +1,115 @@
+"""``roughnav check PROBLEM.toml``: validate and summarise a problem without planning."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+import numpy as np
+
+from roughnav.cli._shared import EXIT_NO_PATH, EXIT_OK, Progress, add_command, load_problem
+
+__all__ = ["add_parser", "run"]
+
+_EPILOG = """example:
+  roughnav check examples/real-terrain/problem.toml
+"""
+
+
+def run(args: argparse.Namespace, progress: Progress) -> int:
+    """Run ``roughnav check``: the problem's summary, then whether its start and goal can be used."""
+    from roughnav.cost.costmap import cost_map
+    from roughnav.planning.endpoints import validate_endpoints
+
+    problem = load_problem(args.problem)
+    ends = validate_endpoints(problem.terrain, problem.q_start, problem.q_goal)
+    lines = _summary(problem)
+    progress.stage("cost map")
+    cmap = cost_map(problem.terrain, problem.cost)
+    end_lines, status = _endpoint_lines(ends, cmap, problem.robot)
+    lines += end_lines
+    lines.append(_drift_line(problem))
+    lines.append("result       " + ("ok" if status == EXIT_OK else "the start or the goal cannot be used (exit 1)"))
+    print("\n".join(lines))
+    return status
+
+
+def _summary(problem: Any) -> list[str]:
+    """Problem, terrain, landmarks and memory lines."""
+    from roughnav.planning.budget import estimate_problem_memory, memory_limit_mb
+
+    t = problem.terrain
+    spec = problem.terrain_spec
+    xmin, xmax, ymin, ymax = t.extent
+    lines = [
+        f"problem      {problem.source}" + (f" ({problem.name})" if problem.name else ""),
+        f"terrain      {spec.source}: {t.shape[1]} x {t.shape[0]} cells at {t.resolution:g} m "
+        f"({t.size[0]:g} m x {t.size[1]:g} m; x in [{xmin:g}, {xmax:g}], y in [{ymin:g}, {ymax:g}] m), "
+        f"{100.0 * float(t.known.mean()):.0f} % known, CRS {t.crs or 'none'}",
+    ]
+    for lm in problem.landmarks:
+        x, y, z = lm.position(t)
+        lines.append(f"landmark     {lm.name!r} at ({x:g}, {y:g}, {z:.2f}) m: on the map")
+    if not problem.landmarks:
+        lines.append("landmarks    none (dead reckoning only)")
+    est = estimate_problem_memory(problem)
+    limit = memory_limit_mb()
+    lines.append(
+        f"memory       planning needs about {est.describe()}; limit {limit:g} MiB"
+        + ("" if est.total_mb <= limit else " (roughnav plan would REFUSE it)")
+    )
+    return lines
+
+
+def _endpoint_lines(ends: Any, cmap: Any, robot: Any) -> tuple[list[str], int]:
+    """One line each for the start and the goal (placement, cost); exit 1 when either cannot be used."""
+    from roughnav.robot.three_axle.placement import Reason
+
+    pl = ends.placement(robot)
+    status = EXIT_OK
+    lines = []
+    for i, (what, q, gamma) in enumerate(zip(("start", "goal"), (ends.start, ends.goal), ends.costs(cmap))):
+        where = f"{what:<12} ({q[0]:g}, {q[1]:g}) m, heading {math.degrees(q[2]):.1f} deg:"
+        if bool(np.asarray(pl.valid)[i]):
+            text = (
+                f"placement valid (tilt {math.degrees(float(np.asarray(pl.tilt)[i])):.1f} deg, tip-over margin "
+                f"{math.degrees(float(np.asarray(pl.tipover_margin)[i])):.1f} deg)"
+            )
+        else:
+            text = f"placement INVALID ({Reason(int(np.asarray(pl.reason)[i]))})"
+            status = EXIT_NO_PATH
+        if math.isfinite(gamma):
+            text += f", cost Γ = {gamma:.2f}"
+        else:
+            text += ", on a FORBIDDEN cell of the cost map"
+            status = EXIT_NO_PATH
+        lines.append(f"{where} {text}")
+    return lines, status
+
+
+def _drift_line(problem: Any) -> str:
+    """How far dead reckoning alone goes before I_max."""
+    u = problem.uncertainty
+    qs, qg = problem.q_start, problem.q_goal
+    return (
+        f"distance     {math.dist(qs[:2], qg[:2]):.1f} m start to goal; dead reckoning alone would reach "
+        f"I_max = {u.max:g} m after about "
+        + (f"{(u.max - u.initial) / u.k:.1f} m on Γ = 1 ground" if u.k > 0 else "never (k = 0)")
+    )
+
+
+def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
+    """The ``check`` subcommand."""
+    p = add_command(
+        sub,
+        "check",
+        common,
+        run,
+        help="validate and summarise a problem file without planning",
+        description="Validate a problem file and summarise it: map size and resolution, landmarks, "
+        "start and goal placement validity. Exit 0 when usable, 1 when the start or "
+        "the goal cannot be used, 2 on a mistake in the file.",
+        epilog=_EPILOG,
+    )
+    p.add_argument("problem", metavar="PROBLEM.toml", help="the problem file")

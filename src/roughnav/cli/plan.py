@@ -1,0 +1,125 @@
+"""``roughnav plan PROBLEM.toml``: plan a problem file and write the outputs and figures."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path as FsPath
+from typing import Any
+
+from roughnav.cli._shared import EXIT_NO_PATH, EXIT_OK, Progress, add_command, load_problem, no_path_text, one_line
+from roughnav.cli.figures import plan_figures
+from roughnav.errors import NoPathError
+from roughnav.planning.pipeline import plan_problem
+
+__all__ = ["add_parser", "run"]
+
+_EPILOG = """example:
+  roughnav plan examples/two-landmarks/problem.toml --out results/two-landmarks
+      plans the example and writes plan.json, path.csv, trajectory.csv, plan.geojson and PNGs
+
+exit codes: 0 planned, 1 no path (reason printed; plan.json records it), 2 bad input
+"""
+
+
+def run(args: argparse.Namespace, progress: Progress) -> int:
+    """Run ``roughnav plan``: refuse over the memory bound, plan, write, draw, summarise."""
+    from roughnav.io import outputs as rio
+    from roughnav.planning.budget import check_memory, estimate_problem_memory
+
+    progress.stage(f"reading {args.problem}")
+    problem = load_problem(args.problem, args.mode)
+    # refuse up front (nothing written) a problem whose planning would exceed the memory bound
+    est = check_memory(estimate_problem_memory(problem), args.memory_limit_mb)
+    progress.stage(f"memory estimate {est.describe()}")
+    out = FsPath(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t = problem.terrain
+    progress.stage(
+        f"planning on {t.shape[1]} x {t.shape[0]} cells ({problem.planner.mode} mode): cost map, "
+        "visibility regions, path, trajectory"
+    )
+    t0 = time.perf_counter()
+    try:
+        result = plan_problem(problem, memory_limit_mb=args.memory_limit_mb)
+    except NoPathError as exc:
+        doc = rio.failure_document(problem, exc, timings=not args.no_timings, elapsed=time.perf_counter() - t0)
+        rio.write_json(out / "plan.json", doc)
+        if args.json:
+            sys.stdout.write(rio.dumps_json(doc))
+        print(f"roughnav: no path: {no_path_text(exc)}: {one_line(str(exc))}", file=sys.stderr)
+        return EXIT_NO_PATH
+    _stage_report(progress, result)
+    progress.stage(f"writing {out}/")
+    written = rio.write_outputs(out, problem, result, timings=not args.no_timings)
+    if not args.no_figures:
+        progress.stage("figures")
+        written += plan_figures(out, problem, result.costmap, result.regions, result.path, result.trajectory)
+    if args.json:
+        sys.stdout.write((out / "plan.json").read_text(encoding="utf-8"))
+    else:
+        print(summary(problem, result, out, written))
+    return EXIT_OK
+
+
+def _stage_report(progress: Progress, result: Any) -> None:
+    """One progress line per stage: its wall time and work."""
+    for stage in ("costmap", "visibility", "propagation", "trajectory"):
+        if stage in result.timings:
+            extra = ""
+            if stage == "propagation":
+                extra = f", {result.wavefront.expanded} labels expanded"
+            elif stage == "trajectory":
+                extra = f", {sum(p.expansions for p in result.trajectory.portions)} states expanded"
+            progress.stage(f"{stage}: {result.timings[stage]:.2f} s{extra}")
+
+
+def summary(problem: Any, result: Any, out: FsPath, written: list[str]) -> str:
+    """The few lines ``roughnav plan`` prints: path, portions, trajectory, timings, files."""
+    path, tr = result.path, result.trajectory
+    kinds = " | ".join(", ".join(sorted(p.landmarks)) or "dead reckoning" for p in path.portions)
+    lines = [
+        f"roughnav plan: {problem.name or problem.source}",
+        f"  path         {len(path)} cells, {path.length:.1f} m, Π = {path.total_potential:.1f} m, "
+        f"goal uncertainty {path.goal_uncertainty:.3f} m ({problem.planner.mode} mode)",
+        f"  portions     {kinds}",
+        f"  trajectory   {len(tr)} configurations, {tr.distance_travelled:.1f} m driven, cost {tr.cost:.1f} m",
+        "  timings      " + ", ".join(f"{k} {v:.2f} s" for k, v in result.timings.items()),
+        f"  wrote        {out}/: {', '.join(written)}",
+    ]
+    return "\n".join(lines)
+
+
+def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
+    """The ``plan`` subcommand."""
+    p = add_command(
+        sub,
+        "plan",
+        common,
+        run,
+        help="plan a problem file and write the outputs",
+        description="Plan a problem file: path, then trajectory. Writes plan.json, path.csv, "
+        "trajectory.csv, plan.geojson and the figures into DIR.",
+        epilog=_EPILOG,
+    )
+    p.add_argument("problem", metavar="PROBLEM.toml", help="the problem file (see docs/problem-format.md)")
+    p.add_argument("--out", default="results", metavar="DIR", help="output directory (default: results)")
+    p.add_argument(
+        "--mode", choices=("exact", "paper"), default=None, help="path-planning mode (overrides [planner] mode)"
+    )
+    p.add_argument("--no-figures", action="store_true", help="write the data files only")
+    p.add_argument("--json", action="store_true", help="print plan.json on stdout instead of the summary")
+    p.add_argument(
+        "--no-timings",
+        action="store_true",
+        help="leave the wall-clock timings out of plan.json (byte-identical output for the same input)",
+    )
+    p.add_argument(
+        "--memory-limit-mb",
+        type=float,
+        default=None,
+        metavar="MB",
+        help="refuse (exit 2, before planning) a problem estimated to need more memory "
+        "(default: $ROUGHNAV_MEMORY_LIMIT_MB or 8192)",
+    )
