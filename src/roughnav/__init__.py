@@ -7,7 +7,7 @@ with an exact search mode, a physics cross-check and an execution simulator.
 """
 
 from roughnav.cost.costmap import CostMap, CostParams, DilatedCost, cost_map, dilate_cost
-from roughnav.errors import InputError, NoPathError, RoughnavError
+from roughnav.errors import EndpointError, InputError, NoPathError, RoughnavError
 from roughnav.io.builtin import BUILTIN_NAMES, BuiltinExample, builtin, two_landmarks
 from roughnav.io.problem import PlannerSettings, Problem, ProblemError, TerrainSpec
 from roughnav.planning.budget import (
@@ -27,7 +27,8 @@ from roughnav.planning.path.search import (
     plan_wavefront,
     propagate,
 )
-from roughnav.planning.pipeline import Plan, plan
+from roughnav.planning.endpoints import Endpoints, validate_endpoints
+from roughnav.planning.pipeline import PathStages, Plan, plan, plan_path_stages, plan_problem
 from roughnav.planning.trajectory.lattice import (
     Controls,
     LatticeParams,
@@ -99,6 +100,8 @@ __all__ = [
     "BuiltinExample",
     "Comparison",
     "Controls",
+    "EndpointError",
+    "Endpoints",
     "CostMap",
     "CostParams",
     "DilatedCost",
@@ -114,6 +117,7 @@ __all__ = [
     "Outcome",
     "Path",
     "PathEvaluation",
+    "PathStages",
     "Placement",
     "PlacementParams",
     "Plan",
@@ -166,6 +170,8 @@ __all__ = [
     "placement_bounds",
     "plan",
     "plan_path",
+    "plan_path_stages",
+    "plan_problem",
     "plan_trajectory",
     "plan_wavefront",
     "planning_area",
@@ -175,6 +181,7 @@ __all__ = [
     "simulate_run",
     "synthetic_terrain",
     "two_landmarks",
+    "validate_endpoints",
     "visibility_region",
     "visibility_regions",
     "wrap_angle",

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
-from collections.abc import Callable
-from typing import Any
+from typing import Any, NamedTuple
 
 __all__ = [
     "EXIT_BAD_INPUT",
@@ -15,8 +13,8 @@ __all__ = [
     "EXIT_INTERRUPTED",
     "EXIT_NO_PATH",
     "EXIT_OK",
+    "Command",
     "Progress",
-    "add_command",
     "load_problem",
     "no_path_text",
     "one_line",
@@ -32,6 +30,15 @@ EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 3
 #: Exit status: interrupted (SIGINT), as the shell reports it.
 EXIT_INTERRUPTED = 130
+
+
+class Command(NamedTuple):
+    """What the parser shows of a subcommand (each command module has one, ``COMMAND``)."""
+
+    name: str
+    help: str
+    description: str
+    epilog: str
 
 
 class Progress:
@@ -93,26 +100,3 @@ def no_path_text(exc: Any) -> str:
 def one_line(text: str) -> str:
     """``text`` with every run of whitespace (newlines included) made one space."""
     return " ".join(text.split())
-
-
-def add_command(
-    sub: Any,
-    name: str,
-    common: argparse.ArgumentParser,
-    run: Callable[[argparse.Namespace, Progress], int],
-    *,
-    help: str,
-    description: str,
-    epilog: str,
-) -> argparse.ArgumentParser:
-    """Add the subcommand ``name`` (with the common options) whose ``run`` executes it."""
-    p: argparse.ArgumentParser = sub.add_parser(
-        name,
-        parents=[common],
-        help=help,
-        description=description,
-        epilog=epilog,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    p.set_defaults(run=run)
-    return p

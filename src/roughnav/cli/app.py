@@ -73,8 +73,18 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress messages on stderr")
     parser.add_argument("--version", action="version", version=f"roughnav {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for command in (demo, plan, check, figures, simulate):
-        command.add_parser(sub, common)
+    for module in (demo, plan, check, figures, simulate):
+        name, summary, description, epilog = module.COMMAND
+        p = sub.add_parser(
+            name,
+            parents=[common],
+            help=summary,
+            description=description,
+            epilog=epilog,
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+        module.arguments(p)
+        p.set_defaults(run=module.run)
     return parser
 
 

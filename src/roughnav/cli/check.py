@@ -8,13 +8,22 @@ from typing import Any
 
 import numpy as np
 
-from roughnav.cli._shared import EXIT_NO_PATH, EXIT_OK, Progress, add_command, load_problem
+from roughnav.cli._shared import EXIT_NO_PATH, EXIT_OK, Command, Progress, load_problem
 
-__all__ = ["add_parser", "run"]
+__all__ = ["COMMAND", "arguments", "run"]
+
+_DESCRIPTION = (
+    "Validate a problem file and summarise it: map size and resolution, landmarks, "
+    "start and goal placement validity. Exit 0 when usable, 1 when the start or "
+    "the goal cannot be used, 2 on a mistake in the file."
+)
 
 _EPILOG = """example:
   roughnav check examples/real-terrain/problem.toml
 """
+
+#: ``roughnav check``: name, help line, description and epilog of the subcommand.
+COMMAND = Command("check", "validate and summarise a problem file without planning", _DESCRIPTION, _EPILOG)
 
 
 def run(args: argparse.Namespace, progress: Progress) -> int:
@@ -99,17 +108,6 @@ def _drift_line(problem: Any) -> str:
     )
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
-    """The ``check`` subcommand."""
-    p = add_command(
-        sub,
-        "check",
-        common,
-        run,
-        help="validate and summarise a problem file without planning",
-        description="Validate a problem file and summarise it: map size and resolution, landmarks, "
-        "start and goal placement validity. Exit 0 when usable, 1 when the start or "
-        "the goal cannot be used, 2 on a mistake in the file.",
-        epilog=_EPILOG,
-    )
+def arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``roughnav check``."""
     p.add_argument("problem", metavar="PROBLEM.toml", help="the problem file")

@@ -10,16 +10,21 @@ from typing import Any
 
 import numpy as np
 
-from roughnav.cli._shared import EXIT_NO_PATH, EXIT_OK, Progress, add_command, no_path_text, one_line
+from roughnav.cli._shared import EXIT_NO_PATH, EXIT_OK, Command, Progress, no_path_text, one_line
 from roughnav.cli.figures import figure, plan_figures, plotting
 from roughnav.errors import NoPathError
 
-__all__ = ["add_parser", "demo_problem", "run"]
+__all__ = ["COMMAND", "arguments", "demo_problem", "run"]
+
+_DESCRIPTION = "Plan the built-in two-landmark example (paper §5) and draw its figures."
 
 _EPILOG = """example:
   roughnav demo --out results
       plans the built-in two-landmark example and writes its figures into results/
 """
+
+#: ``roughnav demo``: name, help line, description and epilog of the subcommand.
+COMMAND = Command("demo", "plan the built-in example and draw its figures", _DESCRIPTION, _EPILOG)
 
 
 def demo_problem() -> tuple[Any, Any]:
@@ -167,15 +172,6 @@ def _outcome(result: Any, failure: NoPathError | None) -> list[str]:
     return []
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
-    """The ``demo`` subcommand."""
-    p = add_command(
-        sub,
-        "demo",
-        common,
-        run,
-        help="plan the built-in example and draw its figures",
-        description="Plan the built-in two-landmark example (paper §5) and draw its figures.",
-        epilog=_EPILOG,
-    )
+def arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``roughnav demo``."""
     p.add_argument("--out", default="results", metavar="DIR", help="output directory (default: results)")

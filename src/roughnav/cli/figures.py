@@ -11,13 +11,21 @@ from collections.abc import Callable
 from pathlib import Path as FsPath
 from typing import Any
 
-from roughnav.cli._shared import EXIT_OK, Progress, add_command
+from roughnav.cli._shared import EXIT_OK, Command, Progress
 
-__all__ = ["add_parser", "figure", "plan_figures", "plotting", "run"]
+__all__ = ["COMMAND", "arguments", "figure", "plan_figures", "plotting", "run"]
+
+_DESCRIPTION = (
+    "Redraw the figures of a finished plan from DIR/plan.json (the terrain is "
+    "re-read from its source and checked against the recorded sha256)."
+)
 
 _EPILOG = """example:
   roughnav figures results/two-landmarks
 """
+
+#: ``roughnav figures``: name, help line, description and epilog of the subcommand.
+COMMAND = Command("figures", "redraw the figures of a finished plan", _DESCRIPTION, _EPILOG)
 
 
 def plotting() -> Any:
@@ -83,16 +91,6 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
     return EXIT_OK
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
-    """The ``figures`` subcommand."""
-    p = add_command(
-        sub,
-        "figures",
-        common,
-        run,
-        help="redraw the figures of a finished plan",
-        description="Redraw the figures of a finished plan from DIR/plan.json (the terrain is "
-        "re-read from its source and checked against the recorded sha256).",
-        epilog=_EPILOG,
-    )
+def arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``roughnav figures``."""
     p.add_argument("dir", metavar="DIR", help="output directory of roughnav plan (holding plan.json)")

@@ -8,12 +8,17 @@ import time
 from pathlib import Path as FsPath
 from typing import Any
 
-from roughnav.cli._shared import EXIT_NO_PATH, EXIT_OK, Progress, add_command, load_problem, no_path_text, one_line
+from roughnav.cli._shared import EXIT_NO_PATH, EXIT_OK, Command, Progress, load_problem, no_path_text, one_line
 from roughnav.cli.figures import plan_figures
 from roughnav.errors import NoPathError
 from roughnav.planning.pipeline import plan_problem
 
-__all__ = ["add_parser", "run"]
+__all__ = ["COMMAND", "arguments", "run"]
+
+_DESCRIPTION = (
+    "Plan a problem file: path, then trajectory. Writes plan.json, path.csv, "
+    "trajectory.csv, plan.geojson and the figures into DIR."
+)
 
 _EPILOG = """example:
   roughnav plan examples/two-landmarks/problem.toml --out results/two-landmarks
@@ -21,6 +26,9 @@ _EPILOG = """example:
 
 exit codes: 0 planned, 1 no path (reason printed; plan.json records it), 2 bad input
 """
+
+#: ``roughnav plan``: name, help line, description and epilog of the subcommand.
+COMMAND = Command("plan", "plan a problem file and write the outputs", _DESCRIPTION, _EPILOG)
 
 
 def run(args: argparse.Namespace, progress: Progress) -> int:
@@ -91,18 +99,8 @@ def summary(problem: Any, result: Any, out: FsPath, written: list[str]) -> str:
     return "\n".join(lines)
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
-    """The ``plan`` subcommand."""
-    p = add_command(
-        sub,
-        "plan",
-        common,
-        run,
-        help="plan a problem file and write the outputs",
-        description="Plan a problem file: path, then trajectory. Writes plan.json, path.csv, "
-        "trajectory.csv, plan.geojson and the figures into DIR.",
-        epilog=_EPILOG,
-    )
+def arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``roughnav plan``."""
     p.add_argument("problem", metavar="PROBLEM.toml", help="the problem file (see docs/problem-format.md)")
     p.add_argument("--out", default="results", metavar="DIR", help="output directory (default: results)")
     p.add_argument(

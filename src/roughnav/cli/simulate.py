@@ -16,15 +16,27 @@ from os import PathLike
 from pathlib import Path as FsPath
 from typing import Any
 
-from roughnav.cli._shared import EXIT_OK, Progress, add_command, load_problem
+from roughnav.cli._shared import EXIT_OK, Command, Progress, load_problem
 from roughnav.errors import InputError
 from roughnav.sim.problem import simulate_problem
 
-__all__ = ["add_parser", "run", "simulate_command", "simulate_problem"]
+__all__ = ["COMMAND", "arguments", "run", "simulate_command", "simulate_problem"]
+
+_DESCRIPTION = (
+    "Plan PROBLEM.toml with its landmarks and without them (uncertainty bounds lifted), "
+    "execute each plan N times on the same seeds (odometry drift, landmark fixes, EKF, "
+    "pure pursuit) and print both success rates. Writes simulate.json and figures "
+    "into DIR."
+)
 
 _EPILOG = """example:
   roughnav simulate examples/two-landmarks/problem.toml --runs 200 --out results/simulate/two-landmarks
 """
+
+#: ``roughnav simulate``: name, help line, description and epilog of the subcommand.
+COMMAND = Command(
+    "simulate", "simulate executions of the landmark-aware and landmark-blind plans", _DESCRIPTION, _EPILOG
+)
 
 
 def simulate_command(
@@ -111,20 +123,8 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
     )
 
 
-def add_parser(sub: Any, common: argparse.ArgumentParser) -> None:
-    """The ``simulate`` subcommand."""
-    p = add_command(
-        sub,
-        "simulate",
-        common,
-        run,
-        help="simulate executions of the landmark-aware and landmark-blind plans",
-        description="Plan PROBLEM.toml with its landmarks and without them (uncertainty bounds lifted), "
-        "execute each plan N times on the same seeds (odometry drift, landmark fixes, EKF, "
-        "pure pursuit) and print both success rates. Writes simulate.json and figures "
-        "into DIR.",
-        epilog=_EPILOG,
-    )
+def arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``roughnav simulate``."""
     p.add_argument("problem", metavar="PROBLEM.toml", help="the problem file")
     p.add_argument("--runs", type=int, default=200, metavar="N", help="runs per plan (default: 200)")
     p.add_argument("--out", default="results", metavar="DIR", help="output directory (default: results)")

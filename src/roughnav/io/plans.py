@@ -104,11 +104,7 @@ def rebuild_plan(
     Returns
     -------
     PlanRecord
-
-    Raises
-    ------
-    InputError
-        As in :func:`read_plan`.
+        As :func:`read_plan`, which raises what this raises (:class:`~roughnav.errors.InputError`).
     """
     out = FsPath(os.fspath(directory))
     try:

@@ -29,7 +29,7 @@ import numpy as np
 
 from roughnav.cost.costmap import CostMap, CostParams, cost_map
 from roughnav.errors import InputError
-from roughnav.planning.endpoints import validate_endpoints
+from roughnav.planning.endpoints import Endpoints, validate_endpoints
 from roughnav.planning.path.search import Path, Wavefront, no_path_error, plan_wavefront
 from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.planning.trajectory.search import Trajectory, plan_trajectory
@@ -49,17 +49,23 @@ class Plan:
     Attributes
     ----------
     terrain : Terrain
+        The map planned on.
     robot : Robot
+        The chassis planned for.
     landmarks : tuple of Landmark
+        The landmarks it could localize on.
     q_start, q_goal : tuple of float
-        ``(x [m], y [m], θ [rad])``.
+        The checked configurations ``(x [m], y [m], θ [rad])`` planned between.
     costmap : CostMap
+        Stage 1.
     regions : tuple of VisibilityRegion
-        One per landmark, in order.
+        Stage 2, one per landmark, in order.
     wavefront : Wavefront
-        The path planner's propagation (for paper Fig. 6).
+        Stage 3: the path planner's propagation (for paper Fig. 6).
     path : Path
+        Stage 3: ``wavefront.path``.
     trajectory : Trajectory
+        Stage 4.
     timings : dict of str to float
         Wall time [s] of each stage: ``"costmap"``, ``"visibility"``,
         ``"propagation"``, ``"trajectory"``, and ``"total"``.
@@ -193,43 +199,24 @@ def plan(
     ):
         raise InputError(f"max_labels must be a positive whole number of labels or None, got {max_labels!r}")
     ends = validate_endpoints(terrain, q_start, q_goal)
-    qs, qg = ends.start, ends.goal
     landmarks = tuple(landmarks)
     check_memory(estimate_plan_memory(terrain, landmarks, uncertainty, lattice, mode, max_labels), memory_limit_mb)
     timings: dict[str, float] = {}
     t_all = time.perf_counter()
     # 0) the chassis must stand at both ends
     ends.check_placement(robot)
-    # 1) cost map; neither end on a forbidden cell
-    cmap = _timed(timings, "costmap", lambda: cost_map(terrain, cost))
-    ends.check_cost(cmap)
-    # 2) visibility regions
-    regions = _timed(timings, "visibility", lambda: _regions(terrain, cmap, landmarks, sensor))
-    # 3) path: the uncertainty-aware propagation
-    wf = _timed(
-        timings,
-        "propagation",
-        lambda: plan_wavefront(
-            terrain,
-            qs,
-            qg,
-            landmarks,
-            sensor=sensor,
-            uncertainty=uncertainty,
-            mode=mode,
-            heuristic=heuristic,
-            costmap=cmap,
-            regions=regions,
-            max_labels=max_labels,
-        ),
-    )
-    if wf.path is None:
-        raise no_path_error(wf, qs, qg, uncertainty, max_labels)
+    # 1)-3) cost map, visibility regions, path
+    stages = _path_stages(ends, landmarks, cost, sensor, uncertainty, mode, heuristic, max_labels, timings)
+    qs, qg = ends.start, ends.goal
+    if stages.path is None:
+        raise no_path_error(stages.wavefront, qs, qg, uncertainty, max_labels)
     # 4) trajectory along the path
     traj = _timed(
         timings,
         "trajectory",
-        lambda: plan_trajectory(terrain, cmap, robot, wf.path, qs, qg, landmarks, sensor=sensor, params=lattice),
+        lambda: plan_trajectory(
+            terrain, stages.costmap, robot, stages.path, qs, qg, landmarks, sensor=sensor, params=lattice
+        ),
     )
     timings["total"] = time.perf_counter() - t_all
     q3 = (qs[0], qs[1], qs[2]), (qg[0], qg[1], qg[2])
@@ -238,10 +225,10 @@ def plan(
         robot,
         landmarks,
         *q3,
-        cmap,
-        regions,
-        wf,
-        wf.path,
+        stages.costmap,
+        stages.regions,
+        stages.wavefront,
+        stages.path,
         traj,
         timings,
         cost,
@@ -260,11 +247,38 @@ def _timed(timings: dict[str, float], stage: str, run: Callable[[], _T]) -> _T:
     return result
 
 
-def _regions(
-    terrain: Terrain, cmap: CostMap, landmarks: tuple[Landmark, ...], sensor: SensorParams
-) -> tuple[VisibilityRegion, ...]:
-    """Stage 2: the landmarks' visibility regions (none without landmarks)."""
-    return tuple(visibility_regions(terrain, cmap, landmarks, sensor)) if landmarks else ()
+def _path_stages(
+    ends: Endpoints,
+    landmarks: tuple[Landmark, ...],
+    cost: CostParams,
+    sensor: SensorParams,
+    uncertainty: UncertaintyParams,
+    mode: str,
+    heuristic: bool,
+    max_labels: int | None,
+    timings: dict[str, float],
+) -> PathStages:
+    """Stages 1–3 between checked endpoints, each timed into ``timings``; neither end on a forbidden cell."""
+    terrain = ends.terrain
+    # 1) cost map; neither end on a forbidden cell
+    cmap = _timed(timings, "costmap", lambda: cost_map(terrain, cost))
+    ends.check_cost(cmap)
+    # 2) visibility regions (none without landmarks)
+    regions: tuple[VisibilityRegion, ...] = _timed(
+        timings,
+        "visibility",
+        lambda: tuple(visibility_regions(terrain, cmap, landmarks, sensor)) if landmarks else (),
+    )
+    # 3) path: the uncertainty-aware propagation
+    search: dict[str, Any] = {"mode": mode, "heuristic": heuristic, "max_labels": max_labels, "regions": regions}
+    wf = _timed(
+        timings,
+        "propagation",
+        lambda: plan_wavefront(
+            terrain, ends.start, ends.goal, landmarks, sensor=sensor, uncertainty=uncertainty, costmap=cmap, **search
+        ),
+    )
+    return PathStages(cmap, regions, wf)
 
 
 def plan_problem(problem: Any, *, memory_limit_mb: float | None = None) -> Plan:
@@ -281,6 +295,7 @@ def plan_problem(problem: Any, *, memory_limit_mb: float | None = None) -> Plan:
     Returns
     -------
     Plan
+        Every stage's product and wall time.
 
     Raises
     ------
@@ -289,25 +304,25 @@ def plan_problem(problem: Any, *, memory_limit_mb: float | None = None) -> Plan:
 
     Examples
     --------
-    >>> from roughnav import Problem, builtin
+    >>> from roughnav import Problem, Robot, builtin
     >>> ex = builtin("two_landmarks")
-    >>> pb = Problem(ex.terrain, ex.robot, ex.landmarks, ex.start, ex.goal, cost=ex.cost, sensor=ex.sensor,
+    >>> pb = Problem(ex.terrain, Robot(), ex.landmarks, ex.start, ex.goal, cost=ex.cost, sensor=ex.sensor,
     ...              uncertainty=ex.uncertainty)
     >>> len(plan_problem(pb).path.portions) > 1
     True
     """
+    params = {name: getattr(problem, name) for name in ("cost", "sensor", "uncertainty", "lattice")}
+    settings = _planner_settings(problem)
+    terrain, robot, landmarks = problem.terrain, problem.robot, problem.landmarks
     return plan(
-        problem.terrain,
-        problem.robot,
-        problem.landmarks,
+        terrain,
+        robot,
+        landmarks,
         problem.q_start,
         problem.q_goal,
-        cost=problem.cost,
-        sensor=problem.sensor,
-        uncertainty=problem.uncertainty,
-        lattice=problem.lattice,
         memory_limit_mb=memory_limit_mb,
-        **_planner_settings(problem),
+        **params,
+        **settings,
     )
 
 
@@ -326,11 +341,12 @@ class PathStages:
     Attributes
     ----------
     costmap : CostMap
+        Stage 1: the cost map.
     regions : tuple of VisibilityRegion
-        One per landmark, in order.
+        Stage 2: the landmarks' visibility regions, in order.
     wavefront : Wavefront
-        The propagation; its ``path`` is None (and ``reason`` says why) when
-        no path meets the bounds.
+        Stage 3: the propagation; its ``path`` is None (and ``reason`` says
+        why) when no path meets the bounds.
     """
 
     costmap: CostMap
@@ -347,7 +363,8 @@ def plan_path_stages(problem: Any) -> PathStages:
     """The cost map, the visibility regions and the wavefront of a problem (stages 1–3 of :func:`plan`).
 
     Unlike :func:`plan` it returns when no path exists (``wavefront.path``
-    None), so that the figures of a failed plan can still be drawn.
+    None), so that the figures of a failed plan can still be drawn; it
+    neither places the chassis nor checks the memory bound.
 
     Parameters
     ----------
@@ -361,20 +378,22 @@ def plan_path_stages(problem: Any) -> PathStages:
     Raises
     ------
     InputError
-        If the start or the goal is off the map or on a forbidden cell.
+        If the start or the goal is malformed, off the map, on unknown
+        terrain or in the goal's cell.
+    EndpointError
+        If either lies on a forbidden cell of the cost map.
     """
-    settings = _planner_settings(problem)
-    cmap = cost_map(problem.terrain, problem.cost)
-    regions = tuple(visibility_regions(problem.terrain, cmap, problem.landmarks, problem.sensor))
-    wf = plan_wavefront(
-        problem.terrain,
-        problem.q_start,
-        problem.q_goal,
-        problem.landmarks,
-        sensor=problem.sensor,
-        uncertainty=problem.uncertainty,
-        costmap=cmap,
-        regions=regions,
-        **settings,
+    s = {"mode": "exact", "heuristic": True, "max_labels": None, **_planner_settings(problem)}
+    ends = validate_endpoints(problem.terrain, problem.q_start, problem.q_goal)
+    unc = problem.uncertainty
+    return _path_stages(
+        ends,
+        tuple(problem.landmarks),
+        problem.cost,
+        problem.sensor,
+        unc,
+        s["mode"],
+        s["heuristic"],
+        s["max_labels"],
+        {},
     )
-    return PathStages(cmap, regions, wf)

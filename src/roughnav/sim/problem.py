@@ -47,11 +47,8 @@ def simulate_problem(
     Returns
     -------
     Comparison
-
-    Raises
-    ------
-    NoPathError
-        When a plan fails.
+        Both Monte Carlos and both plans. A plan that fails raises its
+        :class:`~roughnav.errors.NoPathError`.
     """
     from roughnav.planning.pipeline import plan_problem
 
