@@ -5,7 +5,10 @@ PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip
 OUT    ?= results
 
-.PHONY: demo test test-long bench bench-gdal examples simulate fuzz clean
+.PHONY: demo lint typecheck test test-long bench bench-gdal examples simulate fuzz clean
+
+# The Python trees ruff checks and formats (configured in pyproject.toml); mypy reads its files there too.
+LINT_PATHS := src tests benchmarks fuzz
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -27,11 +30,19 @@ $(VENV)/.stamp-bench: pyproject.toml | $(PY)
 demo: $(VENV)/.stamp-base
 	$(VENV)/bin/roughnav demo --out $(OUT)
 
-test: $(VENV)/.stamp-test
-	$(PY) -m pytest -q -m "not slow"
+lint: $(VENV)/.stamp-test
+	$(VENV)/bin/ruff check $(LINT_PATHS)
+	$(VENV)/bin/ruff format --check $(LINT_PATHS)
 
-test-long: $(VENV)/.stamp-test
-	ROUGHNAV_LONG=1 $(PY) -m pytest -q
+typecheck: $(VENV)/.stamp-test
+	$(VENV)/bin/mypy
+
+# Lint, format check and type check first, then the tests and the package's doctests.
+test: lint typecheck
+	$(PY) -m pytest -q -m "not slow" --doctest-modules src/roughnav tests
+
+test-long: lint typecheck
+	ROUGHNAV_LONG=1 $(PY) -m pytest -q --doctest-modules src/roughnav tests
 
 bench: $(VENV)/.stamp-bench
 	$(PY) benchmarks/run.py
