@@ -9,13 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from roughnav.cost.costmap import cost_map
 from roughnav.io.problem import Problem
-from roughnav.planning.path.search import propagate
-from roughnav.planning.pipeline import Plan
+from roughnav.planning.pipeline import Plan, plan_path_stages
 from roughnav.planning.trajectory.search import PortionStats, Trajectory
 from roughnav.robot.three_axle.placement import place
-from roughnav.sensing.visibility import distance_stack, visibility_regions
 
 
 def small_problem_dict(terrain_file: str) -> dict:
@@ -32,21 +29,8 @@ def small_problem_dict(terrain_file: str) -> dict:
 
 def fake_plan(problem: Problem) -> Plan:
     t = problem.terrain
-    cm = cost_map(t, problem.cost)
-    regions = tuple(visibility_regions(t, cm, problem.landmarks, problem.sensor))
-    cells = [t.nearest_cell(q[0], q[1]) for q in (problem.q_start, problem.q_goal)]
-    wf = propagate(
-        cm.cost,
-        t.resolution,
-        cells[0],
-        cells[1],
-        distances=distance_stack(regions),
-        d_max=problem.sensor.d_max,
-        uncertainty=problem.uncertainty,
-        heuristic=True,
-        origin=t.origin,
-        landmark_names=[lm.name for lm in problem.landmarks],
-    )
+    stages = plan_path_stages(problem)  # the real cost map, visibility regions and propagation
+    cm, regions, wf = stages.costmap, stages.regions, stages.wavefront
     path = wf.path
     assert path is not None
     x, y = path.x, path.y

@@ -4,7 +4,7 @@ Random small seeded terrains (:func:`roughnav.synthetic_terrain`, 30–40
 cells a side at 0.1–0.2 m), random landmarks and random uncertainty bounds.
 Two properties:
 
-* path level (:func:`roughnav.pathplan.plan_path`, cheap): 200 examples in
+* path level (:func:`roughnav.planning.path.search.plan_path`, cheap): 200 examples in
   ``make test``, 2000 in ``make test-long``;
 * full pipeline (:func:`roughnav.plan`, path then trajectory with a small
   lattice budget of 1500 expansions): 200 examples in ``make test``, 2000
@@ -212,3 +212,33 @@ def test_plan_is_valid_or_no_path_has_a_reason(pb: dict, th: tuple[float, float]
     assert np.all(again.valid), np.flatnonzero(~np.asarray(again.valid))
     assert np.all(np.asarray(tr.placement.valid))
     assert np.all(np.isfinite(tr.arc_cost)) and tr.cost == pytest.approx(float(np.sum(tr.arc_cost)), rel=1e-9)
+
+
+# ---------------------------------------------------------------------- one orchestration path
+
+
+def test_plan_problem_and_plan_path_stages_are_plan() -> None:
+    from roughnav import Problem, Terrain, plan, plan_path_stages, plan_problem
+
+    t = Terrain(np.zeros((40, 80)), 0.1)
+    pb = Problem(t, Robot(), (), (1.5, 2.0, 0.0), (6.5, 2.0, 0.0))
+    a = plan_problem(pb)
+    b = plan(t, Robot(), (), pb.q_start, pb.q_goal)
+    assert np.array_equal(a.path.cells, b.path.cells)
+    assert np.array_equal(a.trajectory.x, b.trajectory.x) and np.array_equal(a.trajectory.theta, b.trajectory.theta)
+    stages = plan_path_stages(pb)
+    assert stages.path is not None and np.array_equal(stages.path.cells, a.path.cells)
+    assert np.array_equal(stages.costmap.cost, a.costmap.cost) and stages.regions == ()
+
+
+def test_plan_path_stages_return_the_wavefront_when_no_path_exists() -> None:
+    from roughnav import Problem, Terrain, plan_path_stages, plan_problem
+    from roughnav.sensing.uncertainty import UncertaintyParams
+
+    t = Terrain(np.zeros((40, 80)), 0.1)
+    u = UncertaintyParams(k=0.2, initial=0.1, max=0.5, goal_max=0.4)  # dead reckoning drifts past I_max
+    pb = Problem(t, Robot(), (), (1.5, 2.0, 0.0), (6.5, 2.0, 0.0), uncertainty=u)
+    with pytest.raises(NoPathError) as info:
+        plan_problem(pb)
+    stages = plan_path_stages(pb)
+    assert stages.path is None and stages.wavefront.reason == info.value.reason == "uncertainty"

@@ -150,7 +150,7 @@ def plan(
     Raises
     ------
     TypeError
-        If ``robot`` is not a :class:`~roughnav.robot.Robot`.
+        If ``robot`` is not a :class:`~roughnav.robot.three_axle.robot.Robot`.
     InputError
         (a ValueError) If q_start or q_goal is malformed, off the map, on
         unknown terrain, or both in the same cell; if ``mode`` is unknown or
