@@ -17,6 +17,7 @@ from roughnav.planning.budget import (
     estimate_memory,
     estimate_problem_memory,
 )
+from roughnav.planning.endpoints import Endpoints, validate_endpoints
 from roughnav.planning.path.search import (
     Path,
     PathEvaluation,
@@ -27,7 +28,6 @@ from roughnav.planning.path.search import (
     plan_wavefront,
     propagate,
 )
-from roughnav.planning.endpoints import Endpoints, validate_endpoints
 from roughnav.planning.pipeline import PathStages, Plan, plan, plan_path_stages, plan_problem
 from roughnav.planning.trajectory.lattice import (
     Controls,
