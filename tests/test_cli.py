@@ -181,6 +181,26 @@ def test_demo_writes_the_figures_and_outputs(tmp_path: Path, capsys: pytest.Capt
     assert len(text.splitlines()) <= 24  # one screen
 
 
+def test_demo_keeps_the_path_figures_when_the_trajectory_fails(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import roughnav.planning.pipeline as pipeline
+    from roughnav.errors import NoPathError
+
+    def no_trajectory(problem, **kwargs):
+        raise NoPathError("trajectory planning failed on portion 1", reason="trajectory", portion=1)
+
+    monkeypatch.setattr(pipeline, "plan_problem", no_trajectory)
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out)]) == 1
+    text = capsys.readouterr().out
+    assert "plan         NO PATH: trajectory (portion 1)" in text and "landmarks    path of" in text
+    assert json.loads((out / "plan.json").read_text())["status"] == "no_path"
+    for name in ("path.png", "visibility.png", "wavefronts.png"):
+        assert (out / name).is_file(), name
+    assert not (out / "trajectory.png").exists()
+
+
 def test_internal_error_exits_3_with_one_line(
     problem_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
