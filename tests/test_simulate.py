@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from scipy import stats
 
 from roughnav import Landmark, Robot, SensorParams, Terrain, UncertaintyParams, plan
-from roughnav.sim.simulate import (
+from roughnav.sim import (
     Outcome,
     SimParams,
     blind_uncertainty,

@@ -56,6 +56,7 @@ from roughnav.robot.three_axle.placement import (
     placement_bounds,
 )
 from roughnav.robot.three_axle.robot import Robot
+from roughnav.sensing.sensor import SensorModel
 from roughnav.sensing.uncertainty import UncertaintyParams, drift, localization_factor, localize
 from roughnav.sensing.visibility import (
     Landmark,
@@ -67,7 +68,7 @@ from roughnav.sensing.visibility import (
     visibility_region,
     visibility_regions,
 )
-from roughnav.sim.simulate import (
+from roughnav.sim import (
     Comparison,
     MonteCarlo,
     Outcome,
@@ -103,14 +104,13 @@ __all__ = [
     "CostParams",
     "DilatedCost",
     "Hill",
+    "InputError",
     "Landmark",
     "LatticeParams",
     "MemoryBudgetError",
     "MemoryEstimate",
     "MonteCarlo",
     "NoPathError",
-    "InputError",
-    "RoughnavError",
     "Outcome",
     "Path",
     "PathEvaluation",
@@ -127,7 +127,9 @@ __all__ = [
     "Reason",
     "Robot",
     "Rock",
+    "RoughnavError",
     "RunResult",
+    "SensorModel",
     "SensorParams",
     "SimParams",
     "Step",

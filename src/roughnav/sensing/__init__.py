@@ -1,5 +1,6 @@
 """Sensing: the sensor model, landmark visibility regions (paper §3.1.2) and position uncertainty (§3.1.3)."""
 
+from roughnav.sensing.sensor import SensorModel
 from roughnav.sensing.uncertainty import UncertaintyParams, drift, localization_factor, localize
 from roughnav.sensing.visibility import (
     Landmark,
@@ -14,6 +15,7 @@ from roughnav.sensing.visibility import (
 
 __all__ = [
     "Landmark",
+    "SensorModel",
     "SensorParams",
     "UncertaintyParams",
     "VisibilityRegion",

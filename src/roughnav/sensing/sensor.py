@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from roughnav.sensing.visibility import SensorParams, line_of_sight
+from roughnav.sensing.los import line_of_sight
+from roughnav.sensing.visibility import SensorParams
 from roughnav.terrain.grid import Terrain
 
 __all__ = ["SensorModel", "Sight"]
@@ -75,6 +76,11 @@ class SensorModel:
             float(chassis.sensor_tilt_min),
             float(chassis.sensor_tilt_max),
         )
+
+    @property
+    def h_s(self) -> float:
+        """Mast height [m] over the fitted plane (the path step's sensor position)."""
+        return float(self.params.h_s)
 
     @property
     def d_min(self) -> float:
@@ -172,3 +178,49 @@ class SensorModel:
                 best_tilt[idx] = tilt[idx]
         best_d[best_i < 0] = np.nan
         return best_i >= 0, best_i, best_d, best_pan, best_tilt
+
+    def confirms(
+        self,
+        terrain: Terrain,
+        sensor: NDArray[np.float64],
+        valid: NDArray[np.bool_],
+        target: NDArray[np.float64],
+    ) -> NDArray[np.bool_]:
+        """Which exactly placed sensors have ``target`` in range and in line of sight (no head limits).
+
+        The execution simulator's check of a fix it has already fused. It
+        differs from :meth:`sight` on purpose, and the simulator's outcomes
+        depend on the difference:
+
+        * the pan/tilt limits are not tested: the simulator took the fix after
+          testing them on its own pose estimate (the true pose on the cell's
+          fitted plane), and this check asks only whether the exact sensor
+          pose of the placement could make the same measurement;
+        * each target is checked on its own, where :meth:`sight` keeps the
+          nearest of several;
+        * the range is the world-frame norm ``|target - sensor|``, where
+          :meth:`sight` takes it from the body-frame components (the two
+          differ in the last bits, which matters at ``d_min``/``d_max``).
+
+        Parameters
+        ----------
+        terrain : Terrain
+            The elevation map [m].
+        sensor : ndarray of shape (m, 3)
+            Sensor positions [m] (NaN where not placed).
+        valid : ndarray of bool, shape (m,)
+            Placements to consider.
+        target : ndarray of shape (3,)
+            Landmark position [m].
+
+        Returns
+        -------
+        ndarray of bool, shape (m,)
+            True where ``valid``, ``d_min <= |target - sensor| <= d_max`` and
+            the line of sight is clear (terrain not within ``margin`` of the
+            target).
+        """
+        d = np.linalg.norm(sensor - target, axis=1)
+        ok = valid & (d >= self.params.d_min) & (d <= self.params.d_max)
+        ok &= line_of_sight(terrain, sensor, target, margin=self.params.margin)
+        return ok

@@ -1,4 +1,4 @@
-"""Compiled step loop of the execution simulation (see :mod:`roughnav.simulate`).
+"""Compiled step loop of the execution simulation (see :mod:`roughnav.sim.simulate`).
 
 One call runs one execution: true motion with odometry error, dead
 reckoning and landmark range/bearing fixes fused by an EKF on (x, y, θ),
@@ -16,7 +16,7 @@ from numba import njit
 
 __all__: list[str] = []
 
-# parameter vector layout (filled by roughnav.simulate._param_vector)
+# parameter vector layout (filled by roughnav.sim.scenario._param_vector)
 (
     P_STEP,
     P_TURN_STEP,
@@ -44,7 +44,7 @@ __all__: list[str] = []
 ) = range(23)
 N_PARAMS = 23
 
-# outcome codes of a run (mirrored by roughnav.simulate.Outcome)
+# outcome codes of a run (mirrored by roughnav.sim.results.Outcome)
 DONE, TIMEOUT, OFF_MAP = 0, 1, 2
 
 
@@ -334,7 +334,7 @@ def run_kernel(
                         vy = lms[m, 1] - sy
                         vz = lms[m, 2] - sz
                         d3 = math.sqrt(vx * vx + vy * vy + vz * vz)
-                        if d3 < prm[P_DMIN] or d3 > prm[P_DMAX] or not (d3 == d3):
+                        if d3 < prm[P_DMIN] or d3 > prm[P_DMAX] or math.isnan(d3):
                             continue
                         f_ = vx * fx + vy * fy + vz * fz
                         l_ = vx * lx_ + vy * ly_ + vz * lz_

@@ -1,0 +1,229 @@
+"""Line of sight over the bilinear terrain surface, and the ``"exact"`` visibility method (paper §3.1.2).
+
+Line of sight is tested against the bilinear surface of the elevation grid.
+Unknown terrain (NaN, or any bilinear query touching an unknown cell) blocks
+a line of sight, and so does any sample of the segment that falls outside the
+map (the terrain there cannot be checked). The last ``margin`` metres of the
+segment next to the target are not tested: a landmark sits on a terrain
+feature (a rock, a peak) and a ray grazing it would otherwise always be
+blocked.
+
+The ``"exact"`` method of :func:`~roughnav.sensing.visibility.visibility_region`
+(:func:`region_exact`): for every cell in range, the segment from its sensor
+to the landmark is sampled at intervals of at most ``res/2`` (horizontal) and
+each sample is compared with the bilinear surface. Cost: O(cells in range x
+samples per segment).
+
+The kernels take the landmark and sensor settings packed in one float64
+vector (``V_*`` indices, built by :func:`region_settings`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from roughnav.terrain.grid import Terrain
+
+__all__ = ["line_of_sight"]
+
+
+@njit(cache=True)
+def _bilinear(z, r, c):  # pragma: no cover - compiled
+    """Bilinear value of grid ``z`` at fractional index (r, c); NaN outside or next to NaN."""
+    h, w = z.shape
+    if not (r >= 0.0 and r <= h - 1 and c >= 0.0 and c <= w - 1):
+        return np.nan
+    r0 = min(int(r), h - 2)
+    c0 = min(int(c), w - 2)
+    fr = r - r0
+    fc = c - c0
+    return (
+        z[r0, c0] * (1 - fr) * (1 - fc)
+        + z[r0, c0 + 1] * (1 - fr) * fc
+        + z[r0 + 1, c0] * fr * (1 - fc)
+        + z[r0 + 1, c0 + 1] * fr * fc
+    )
+
+
+@njit(cache=True)
+def _segment_clear(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin, step):  # pragma: no cover - compiled
+    """True when the segment S -> T stays strictly above the bilinear surface.
+
+    Samples at ``t_end * k / n`` (k = 0 .. n-1) along the segment, where
+    ``t_end = 1 - margin / |ST|`` and n is the smallest count giving a
+    horizontal spacing <= ``step``; the target itself is never tested.
+    """
+    dx = tx - sx
+    dy = ty - sy
+    dz = tz - sz
+    d = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if not d > margin:
+        return d <= margin  # NaN sensor -> False
+    t_end = 1.0 - margin / d
+    horiz = math.sqrt(dx * dx + dy * dy) * t_end
+    n = int(math.ceil(horiz / step))
+    if n < 1:
+        n = 1
+    inv = 1.0 / res
+    for k in range(n):
+        t = t_end * k / n
+        hz = _bilinear(z, (sy + t * dy - y0) * inv, (sx + t * dx - x0) * inv)
+        if not (sz + t * dz > hz):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _los_points(z, x0, y0, res, pts, target, margin, step):  # pragma: no cover - compiled
+    n = pts.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    for k in range(n):
+        out[k] = _segment_clear(
+            z, x0, y0, res, pts[k, 0], pts[k, 1], pts[k, 2], target[0], target[1], target[2], margin, step
+        )
+    return out
+
+
+# settings vector of the region kernels (filled by region_settings)
+(V_X0, V_Y0, V_RES, V_HS, V_LX, V_LY, V_LZ, V_DMIN, V_DMAX, V_MARGIN, V_STEP) = range(11)
+N_SETTINGS = 11
+
+
+def region_settings(
+    terrain: Terrain, landmark: tuple[float, float, float], h_s: float, d_min: float, d_max: float, margin: float
+) -> NDArray[np.float64]:
+    """The settings vector of :func:`region_exact` and :func:`~roughnav.sensing.viewshed.region_sweep`.
+
+    Parameters
+    ----------
+    terrain : Terrain
+        Gives the grid origin [m] and resolution [m].
+    landmark : (float, float, float)
+        Landmark position [m].
+    h_s : float
+        Mast height [m] along the fitted plane's normal.
+    d_min, d_max : float
+        Detection range [m].
+    margin : float
+        Occlusion margin [m] next to the landmark.
+
+    Returns
+    -------
+    ndarray of float64, shape (N_SETTINGS,)
+        Indexed by the ``V_*`` constants; ``V_STEP`` is the exact method's
+        sample spacing, ``resolution / 2`` [m].
+    """
+    prm = np.zeros(N_SETTINGS)
+    prm[V_X0], prm[V_Y0] = terrain.origin
+    prm[V_RES] = terrain.resolution
+    prm[V_HS] = h_s
+    prm[V_LX], prm[V_LY], prm[V_LZ] = landmark
+    prm[V_DMIN] = d_min
+    prm[V_DMAX] = d_max
+    prm[V_MARGIN] = margin
+    prm[V_STEP] = terrain.resolution / 2.0
+    return prm
+
+
+@njit(cache=True, inline="always")
+def sensor_in_range(normal, ph, prm, i, j):  # pragma: no cover - compiled
+    """Sensor (sx, sy, sz) of cell (i, j), its distance d to L, and whether d is within [d_min, d_max].
+
+    The sensor stands ``h_s`` along the fitted plane's normal above the
+    plane's point at the cell centre; a cell with an unknown plane is never
+    in range (d is NaN then).
+    """
+    p = ph[i, j]
+    nz = normal[i, j, 2]
+    if not (math.isfinite(p) and math.isfinite(nz)):
+        return 0.0, 0.0, 0.0, np.nan, False
+    res = prm[V_RES]
+    h_s = prm[V_HS]
+    sx = prm[V_X0] + j * res + h_s * normal[i, j, 0]
+    sy = prm[V_Y0] + i * res + h_s * normal[i, j, 1]
+    sz = p + h_s * nz
+    d = math.sqrt((prm[V_LX] - sx) ** 2 + (prm[V_LY] - sy) ** 2 + (prm[V_LZ] - sz) ** 2)
+    return sx, sy, sz, d, not (d < prm[V_DMIN] or d > prm[V_DMAX])
+
+
+@njit(cache=True)
+def region_exact(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compiled
+    """|SL| of the visible cells of the window starting at cell (i0, j0) into ``dist`` (NaN-filled).
+
+    ``prm``: the settings vector (``V_*``). Every segment from a sensor in
+    range to L is sampled at ``prm[V_STEP]`` against the bilinear surface.
+    """
+    x0 = prm[V_X0]
+    y0 = prm[V_Y0]
+    res = prm[V_RES]
+    lx = prm[V_LX]
+    ly = prm[V_LY]
+    lz = prm[V_LZ]
+    margin = prm[V_MARGIN]
+    step = prm[V_STEP]
+    for i in range(i0, i0 + dist.shape[0]):
+        for j in range(j0, j0 + dist.shape[1]):
+            sx, sy, sz, d, ok = sensor_in_range(normal, ph, prm, i, j)
+            if not ok:
+                continue
+            if _segment_clear(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin, step):
+                dist[i - i0, j - j0] = d
+
+
+def line_of_sight(
+    terrain: Terrain, points: ArrayLike, target: ArrayLike, *, margin: float = 0.0, step: float | None = None
+) -> NDArray[np.bool_]:
+    """Whether segments from ``points`` to ``target`` clear the terrain.
+
+    Each segment is sampled at horizontal intervals of at most ``step``
+    from the point towards the target; a sample blocks when it is not
+    strictly above the bilinear surface, when the surface there is unknown,
+    or when it lies outside the map. The last ``margin`` metres next to the
+    target (measured along the segment) and the target itself are not tested.
+
+    Parameters
+    ----------
+    terrain : Terrain
+    points : array_like of shape (..., 3)
+        Segment start points, e.g. sensor positions [m]. Points with a NaN
+        coordinate give False.
+    target : array_like of shape (3,)
+        The common end point, e.g. a landmark [m].
+    margin : float
+        Untested length next to the target [m].
+    step : float, optional
+        Largest horizontal sample spacing [m] (default: ``resolution / 2``).
+
+    Returns
+    -------
+    ndarray of bool, shape (...)
+        True where the line of sight is clear.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from roughnav import Terrain
+    >>> t = Terrain(np.zeros((50, 50)), 0.1)
+    >>> line_of_sight(t, [[0.5, 0.5, 1.0], [4.0, 4.0, -1.0]], [2.0, 2.0, 0.0], margin=0.2).tolist()
+    [True, False]
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.shape[-1:] != (3,):
+        raise ValueError(f"points must have shape (..., 3), got {pts.shape}")
+    tgt = np.asarray(target, dtype=np.float64).reshape(-1)
+    if tgt.shape != (3,) or not np.all(np.isfinite(tgt)):
+        raise ValueError(f"target must be 3 finite coordinates, got {target!r}")
+    if not (np.isfinite(margin) and margin >= 0):
+        raise ValueError(f"margin must be a finite number >= 0 m, got {margin!r}")
+    step = terrain.resolution / 2.0 if step is None else float(step)
+    if not (np.isfinite(step) and step > 0):
+        raise ValueError(f"step must be a positive number of metres, got {step!r}")
+    flat = np.ascontiguousarray(pts.reshape(-1, 3))
+    out = _los_points(
+        terrain.elevation, terrain.origin[0], terrain.origin[1], terrain.resolution, flat, tgt, float(margin), step
+    )
+    return out.reshape(pts.shape[:-1])

@@ -1,0 +1,411 @@
+"""The ``"sweep"`` visibility method: one horizon-height sweep outward from the landmark (paper §3.1.2).
+
+One outward sweep from the landmark L computes, for every cell within reach,
+the lowest height from which L is seen: the *horizon-height field* F (GDAL's
+viewshed calls the same quantity the "visible height"). Cells are processed
+ring by ring (Chebyshev rings around the cell nearest to L). The segment
+from a cell c to L enters the previous ring at a point Q between two already
+processed cells; F(Q) is interpolated linearly between them, the line from L
+through (Q, F(Q)) is extended to c, and ``F(c) = max(z(c), that height)``
+(Franklin & Ray; Wang et al.'s reference planes; the scheme of GDAL's
+``ViewshedGenerate``). A sensor sees L when its height exceeds F interpolated
+bilinearly at the sensor's own (x, y) -- which is offset from the cell
+centre by ``h_s (n_x, n_y)``. Cost: O(cells in range).
+
+The approximation: the horizon is carried along rays by linear interpolation
+between two cells of the previous ring instead of sampling the bilinear
+surface along each segment (the ``"exact"`` method of
+:mod:`roughnav.sensing.los`), so the sweep can differ from ``exact`` only
+where the line of sight grazes the terrain (clearance of the order of the
+height change over one cell). The margin is applied as a horizontal disc of
+radius ``margin`` around L (terrain there never occludes), where ``exact``
+measures it along the segment; the two agree for the nearly horizontal lines
+of sight of a ground robot.
+
+Unknown terrain cannot be carried by a height field (an infinite height
+mixed into the interpolation would widen its shadow by a cell at every
+ring), so a second sweep, the *shadow field* (:func:`_shadow_field`), run
+only when the window holds unknown cells, carries the directions from L
+hidden by unknown terrain as angular intervals; a sensor whose direction
+falls in one is not in the region.
+
+References
+----------
+W. R. Franklin and C. Ray, "Higher isn't necessarily better: visibility
+algorithms and experiments", 1994. J. Wang, G. J. Robinson and K. White,
+"Generating viewsheds without using sightlines", PE&RS 66(1), 2000. GDAL
+``gdal_viewshed``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from roughnav.sensing.los import V_DMAX, V_HS, V_LX, V_LY, V_LZ, V_MARGIN, V_RES, V_X0, V_Y0, sensor_in_range
+
+__all__: list[str] = []
+
+
+@njit(cache=True, inline="always")
+def _lerp_horizon(fa, fb, u):  # pragma: no cover - compiled
+    """Linear interpolation of two horizon heights; +inf (no data) wins, -inf (margin) yields."""
+    if math.isfinite(fa) and math.isfinite(fb):
+        return fa + u * (fb - fa)
+    if u <= 0.0:
+        return fa
+    if u >= 1.0:
+        return fb
+    if fa == np.inf or fb == np.inf:
+        return np.inf
+    if fa == -np.inf:
+        return fb
+    return fa
+
+
+@njit(cache=True, inline="always")
+def _q_cells(kmax, di, dj, lr, lc):  # pragma: no cover - compiled
+    """Where the segment from cell (di, dj) of ring k to L enters ring k - 1, general geometry.
+
+    Returns the window indices of the two ring-(k-1) cells a, b on either
+    side of the entry point Q, its fraction u from a to b, and the fraction
+    t of the segment from the cell to Q.
+    """
+    k = max(abs(di), abs(dj))
+    mk = k - 1
+    er = di - lr
+    ec = dj - lc
+    tr = 0.0
+    if di > mk:
+        tr = (di - mk) / er
+    elif di < -mk:
+        tr = (di + mk) / er
+    tc = 0.0
+    if dj > mk:
+        tc = (dj - mk) / ec
+    elif dj < -mk:
+        tc = (dj + mk) / ec
+    if mk == 0:
+        return kmax, kmax, kmax, kmax, 0.0, max(tr, tc)
+    if tr >= tc:
+        qc = dj - tr * ec
+        c0 = min(max(int(math.floor(qc)), -mk), mk - 1)
+        ai = kmax + (mk if di > 0 else -mk)
+        return ai, kmax + c0, ai, kmax + c0 + 1, qc - c0, tr
+    qr = di - tc * er
+    r0 = min(max(int(math.floor(qr)), -mk), mk - 1)
+    aj = kmax + (mk if dj > 0 else -mk)
+    return kmax + r0, aj, kmax + r0 + 1, aj, qr - r0, tc
+
+
+@njit(cache=True, inline="always")
+def _extend(f, z, i, j, wi, wj, fa, fb, u, zl, s):  # pragma: no cover - compiled
+    """F of cell (i, j) (window index (wi, wj)): F(Q) between fa and fb at u, extended by s, max'ed with z.
+
+    Unknown terrain does not raise F (it is handled by _shadow_field).
+    """
+    hc = zl + (_lerp_horizon(fa, fb, u) - zl) * s  # +-inf stays +-inf (s > 0)
+    zc = z[i, j]
+    f[wi, wj] = zc if zc > hc else hc  # NaN (unknown) -> hc
+
+
+@njit(cache=True, inline="always")
+def _horizon_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, m2):  # pragma: no cover - compiled
+    """F of cell (ic + di, jc + dj) in general geometry (small rings, corners)."""
+    er = di - lr
+    ec = dj - lc
+    if er * er + ec * ec <= m2:
+        f[kmax + di, kmax + dj] = -np.inf  # inside the margin: the terrain never occludes
+        return
+    ai, aj, bi, bj, u, t = _q_cells(kmax, di, dj, lr, lc)
+    if t < 1.0 - 1e-9:
+        _extend(f, z, ic + di, jc + dj, kmax + di, kmax + dj, f[ai, aj], f[bi, bj], u, zl, 1.0 / (1.0 - t))
+    else:  # Q is L itself (L on a cell centre, no margin): nothing lies between L and the cell
+        _extend(f, z, ic + di, jc + dj, kmax + di, kmax + dj, -np.inf, -np.inf, 0.0, zl, 1.0)
+
+
+@njit(cache=True, inline="always")
+def _side_span(lo, hi, base, centre, r2, offset, limit):  # pragma: no cover - compiled
+    """Indices lo..hi of a ring side clipped to the disc (offset^2 + (s - centre)^2 <= r2) and the map."""
+    rem = r2 - offset * offset
+    if rem < 0.0:
+        return 0, -1
+    half = math.sqrt(rem)
+    return max(lo, -base, int(math.ceil(centre - half))), min(hi, limit - 1 - base, int(math.floor(centre + half)))
+
+
+@njit(cache=True, inline="always")
+def _side_rule(f, z, kmax, ic, jc, k, fixed, lo, hi, centre, e, zl, rows):  # pragma: no cover - compiled
+    """F of the cells lo..hi of one side of ring k (a row ``di = fixed`` or, ``rows`` False, a column ``dj = fixed``).
+
+    Along a side the segments to L all enter ring k - 1 at the same fraction
+    t of their length, so the entry point moves linearly with the cell and
+    the extension factor 1 / (1 - t) is a constant. ``centre`` is L's
+    fractional offset along the side and ``e`` across it (cells).
+    """
+    mk = k - 1
+    t = (1.0 if fixed > 0 else -1.0) / e
+    sc = 1.0 / (1.0 - t)
+    q = kmax + (mk if fixed > 0 else -mk)
+    for s in range(lo, hi + 1):
+        qs = s - t * (s - centre)
+        s0 = min(max(int(math.floor(qs)), -mk), mk - 1)
+        if rows:
+            _extend(
+                f, z, ic + fixed, jc + s, kmax + fixed, kmax + s, f[q, kmax + s0], f[q, kmax + s0 + 1], qs - s0, zl, sc
+            )
+        else:
+            _extend(
+                f, z, ic + s, jc + fixed, kmax + s, kmax + fixed, f[kmax + s0, q], f[kmax + s0 + 1, q], qs - s0, zl, sc
+            )
+
+
+@njit(cache=True)
+def _horizon_field(z, rl, cl, zl, margin_cells, kmax, radius):  # pragma: no cover - compiled
+    """Horizon-height field F around the landmark at fractional index (rl, cl), height zl.
+
+    F is computed over the disc of ``radius`` cells around L, inside the
+    window of half-size ``kmax`` around L's nearest cell (ic, jc):
+    ``F[kmax + di, kmax + dj]`` belongs to cell ``(ic + di, jc + dj)``.
+    F = -inf within the margin disc (no occlusion) and +inf outside the
+    disc or the map. Unknown terrain does not enter F. Returns ``(F, ic, jc)``.
+
+    Along one side of ring k the segments to L all enter ring k - 1 at the
+    same fraction t of their length (the side is a straight line), so the
+    entry point moves linearly with the cell and the extension factor
+    1 / (1 - t) is a constant: the inner loops do no division.
+    """
+    h, w = z.shape
+    ic = int(math.floor(rl + 0.5))
+    jc = int(math.floor(cl + 0.5))
+    lr = rl - ic
+    lc = cl - jc
+    n = 2 * kmax + 1
+    f = np.full((n, n), np.inf)
+    m2 = margin_cells * margin_cells
+    r2 = radius * radius
+    # rings that may touch the margin disc (or are too small for the side rule) take the general path
+    k_general = int(margin_cells) + 2
+    # 1) the centre cell: inside the margin, or the terrain itself
+    zc = z[ic, jc]
+    f[kmax, kmax] = zc if (lr * lr + lc * lc > m2 and math.isfinite(zc)) else -np.inf
+    # 2) rings k = 1 .. kmax outward, each side clipped to the disc and the map
+    for k in range(1, kmax + 1):
+        general = k <= k_general
+        for side in range(4):
+            if side < 2:  # rows di = -k, +k; dj = -k .. k
+                fixed = -k if side == 0 else k
+                if ic + fixed < 0 or ic + fixed >= h:
+                    continue
+                lo, hi = _side_span(-k, k, jc, lc, r2, fixed - lr, w)
+            else:  # columns dj = -k, +k; di = -k+1 .. k-1
+                fixed = -k if side == 2 else k
+                if jc + fixed < 0 or jc + fixed >= w:
+                    continue
+                lo, hi = _side_span(-k + 1, k - 1, ic, lr, r2, fixed - lc, h)
+            if general:
+                for s in range(lo, hi + 1):
+                    di = fixed if side < 2 else s
+                    dj = s if side < 2 else fixed
+                    _horizon_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, m2)
+                continue
+            if side < 2:  # corners (|dj| = k) in general; the rest by the side rule
+                if lo == -k:
+                    _horizon_cell(f, z, kmax, ic, jc, fixed, -k, lr, lc, zl, m2)
+                    lo = -k + 1
+                if hi == k:
+                    _horizon_cell(f, z, kmax, ic, jc, fixed, k, lr, lc, zl, m2)
+                    hi = k - 1
+                _side_rule(f, z, kmax, ic, jc, k, fixed, lo, hi, lc, fixed - lr, zl, True)
+            else:
+                _side_rule(f, z, kmax, ic, jc, k, fixed, lo, hi, lr, fixed - lc, zl, False)
+    return f, ic, jc
+
+
+@njit(cache=True, inline="always")
+def _wrap(a):  # pragma: no cover - compiled
+    """Angle difference wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def _shadow_field(z, rl, cl, margin_cells, kmax, radius):  # pragma: no cover - compiled
+    """Directions from L hidden by unknown terrain, on the window and disc of _horizon_field.
+
+    A height field cannot carry unknown terrain: an infinitely high value
+    mixed into the linear interpolation widens its shadow by a cell each
+    ring. Instead each cell carries an angular interval of rays from L
+    (centre ``th``, half-width ``dl`` [rad]; ``dl < 0``: none) hidden by
+    unknown terrain. An unknown cell adds the angle that its 2 x 2-cell
+    neighbourhood subtends (where the bilinear surface is unknown); a cell
+    inherits the hull of the intervals of the two cells of the previous
+    ring beside Q while it overlaps the cell's own angular footprint, so a
+    shadow keeps its angle. Unknown terrain inside the margin is ignored.
+    Returns ``(th, dl)``.
+    """
+    h, w = z.shape
+    ic = int(math.floor(rl + 0.5))
+    jc = int(math.floor(cl + 0.5))
+    lr = rl - ic
+    lc = cl - jc
+    n = 2 * kmax + 1
+    th = np.zeros((n, n))
+    dl = np.full((n, n), -1.0)
+    m2 = margin_cells * margin_cells
+    r2 = radius * radius
+    for k in range(1, kmax + 1):
+        for side in range(4):
+            if side < 2:
+                di0 = -k if side == 0 else k
+                if ic + di0 < 0 or ic + di0 >= h:
+                    continue
+                lo, hi = _side_span(-k, k, jc, lc, r2, di0 - lr, w)
+            else:
+                dj0 = -k if side == 2 else k
+                if jc + dj0 < 0 or jc + dj0 >= w:
+                    continue
+                lo, hi = _side_span(-k + 1, k - 1, ic, lr, r2, dj0 - lc, h)
+            for s in range(lo, hi + 1):
+                di = di0 if side < 2 else s
+                dj = s if side < 2 else dj0
+                er = di - lr
+                ec = dj - lc
+                r_2 = er * er + ec * ec
+                if r_2 <= m2:
+                    continue
+                unknown = not math.isfinite(z[ic + di, jc + dj])
+                ai, aj, bi, bj, u, _t = _q_cells(kmax, di, dj, lr, lc)
+                if not (unknown or dl[ai, aj] >= 0.0 or dl[bi, bj] >= 0.0):
+                    continue
+                theta = math.atan2(er, ec)  # direction of the cell from L (row, column space)
+                has = False
+                lo_a = 0.0
+                hi_a = 0.0
+                for src in range(2):
+                    si = ai if src == 0 else bi
+                    sj = aj if src == 0 else bj
+                    d = dl[si, sj]
+                    if d < 0.0 or (src == 0 and u >= 1.0) or (src == 1 and u <= 0.0):
+                        continue
+                    m = _wrap(th[si, sj] - theta)
+                    lo_a = m - d if not has else min(lo_a, m - d)
+                    hi_a = m + d if not has else max(hi_a, m + d)
+                    has = True
+                if has:
+                    foot = 0.75 / math.sqrt(r_2)
+                    if hi_a < -foot or lo_a > foot:
+                        has = False  # the shadow no longer reaches this cell
+                if unknown:
+                    for corner in range(4):
+                        m = _wrap(
+                            math.atan2(er + (1.0 if corner < 2 else -1.0), ec + (1.0 if corner % 2 == 0 else -1.0))
+                            - theta
+                        )
+                        lo_a = m if not has else min(lo_a, m)
+                        hi_a = m if not has else max(hi_a, m)
+                        has = True
+                if has:
+                    th[kmax + di, kmax + dj] = theta + 0.5 * (lo_a + hi_a)
+                    dl[kmax + di, kmax + dj] = 0.5 * (hi_a - lo_a)
+    return th, dl
+
+
+@njit(cache=True)
+def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compiled
+    """|SL| of the visible cells of the window starting at cell (i0, j0) into ``dist`` (NaN-filled).
+
+    ``prm``: the settings vector of :func:`~roughnav.sensing.los.region_settings`
+    (``V_*``; the sample step is not used).
+    """
+    x0 = prm[V_X0]
+    y0 = prm[V_Y0]
+    res = prm[V_RES]
+    h_s = prm[V_HS]
+    lx = prm[V_LX]
+    ly = prm[V_LY]
+    lz = prm[V_LZ]
+    d_max = prm[V_DMAX]
+    margin = prm[V_MARGIN]
+    h, w = z.shape
+    rl = (ly - y0) / res
+    cl = (lx - x0) / res
+    # F is needed at sensor positions (within d_max of L horizontally) and their 4 cells;
+    # 3 cells of slack keep the +inf outside F's disc from reaching them
+    ic = int(math.floor(rl + 0.5))
+    jc = int(math.floor(cl + 0.5))
+    radius = d_max / res + 3.0
+    kmax = min(int(math.ceil(radius)), max(ic, h - 1 - ic, jc, w - 1 - jc))  # no ring beyond the map
+    f, ic, jc = _horizon_field(z, rl, cl, lz, margin / res, kmax, radius)
+    # 1) unknown terrain in the window: its shadow as hidden directions
+    unknown = False
+    for i in range(max(0, ic - kmax), min(h, ic + kmax + 1)):
+        for j in range(max(0, jc - kmax), min(w, jc + kmax + 1)):
+            if not math.isfinite(z[i, j]):
+                unknown = True
+    if unknown:
+        th, dl = _shadow_field(z, rl, cl, margin / res, kmax, radius)
+    else:
+        th = np.zeros((1, 1))
+        dl = np.full((1, 1), -1.0)
+    # 2) a sensor next to the margin disc compares with the terrain there (F = -inf inside it)
+    km = min(int(math.ceil(margin / res)) + 1, kmax)
+    for a in range(-km, km + 1):
+        for b in range(-km, km + 1):
+            if f[kmax + a, kmax + b] == -np.inf and 0 <= ic + a < h and 0 <= jc + b < w:
+                f[kmax + a, kmax + b] = z[ic + a, jc + b]
+    nf = 2 * kmax + 1
+    inv = 1.0 / res
+    # 3) the cells whose sensor may be in range: centre within d_max + h_s of L
+    reach = (d_max + h_s) / res
+    kr = int(math.ceil(reach))
+    for di in range(max(-kr, i0 - ic), min(kr, i0 + dist.shape[0] - 1 - ic) + 1):
+        i = ic + di
+        rem = reach * reach - (di - (rl - ic)) ** 2
+        if rem < 0.0:
+            continue
+        half = math.sqrt(rem)
+        lo = max(j0 - jc, int(math.ceil(cl - jc - half)))
+        hi = min(j0 + dist.shape[1] - 1 - jc, int(math.floor(cl - jc + half)))
+        for dj in range(lo, hi + 1):
+            j = jc + dj
+            sx, sy, sz, d, ok = sensor_in_range(normal, ph, prm, i, j)
+            if not ok:
+                continue
+            if d <= margin:
+                dist[i - i0, j - j0] = d
+                continue
+            # bilinear F at the sensor's own (x, y); like the bilinear surface, touching an
+            # unknown cell blocks (NaN terrain, or +inf beyond F's disc: 0 * inf = NaN)
+            rs = (sy - y0) * inv
+            cs = (sx - x0) * inv
+            if not (rs >= 0.0 and rs <= h - 1 and cs >= 0.0 and cs <= w - 1):
+                continue
+            r0 = min(int(rs), h - 2)
+            c0 = min(int(cs), w - 2)
+            a0 = kmax + r0 - ic
+            b0 = kmax + c0 - jc
+            if a0 < 0 or a0 >= nf - 1 or b0 < 0 or b0 >= nf - 1:
+                continue  # beyond F's window (only when the map is smaller than the range)
+            fr = rs - r0
+            fc = cs - c0
+            acc = (f[a0, b0] * (1.0 - fc) + f[a0, b0 + 1] * fc) * (1.0 - fr) + (
+                f[a0 + 1, b0] * (1.0 - fc) + f[a0 + 1, b0 + 1] * fc
+            ) * fr
+            if not sz > acc:
+                continue
+            if unknown:
+                if not math.isfinite(z[r0, c0] + z[r0, c0 + 1] + z[r0 + 1, c0] + z[r0 + 1, c0 + 1]):
+                    continue
+                # the sensor's direction from L in a hidden interval of one of its 4 cells
+                theta = math.atan2(rs - rl, cs - cl)
+                hidden = False
+                for a in range(2):
+                    for b in range(2):
+                        dd = dl[a0 + a, b0 + b]
+                        if dd >= 0.0 and abs(_wrap(theta - th[a0 + a, b0 + b])) <= dd:
+                            hidden = True
+                if hidden:
+                    continue
+            dist[i - i0, j - j0] = d
