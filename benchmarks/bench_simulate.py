@@ -19,7 +19,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _timing import interleaved, table
 from roughnav import Robot, place, plan, two_landmarks
 from roughnav.sim import kernel as K
-from roughnav.sim.simulate import monte_carlo, scenario, simulate_run
+from roughnav.sim import monte_carlo, scenario, simulate_run
 
 
 def _kernel_case(sc, py: bool):

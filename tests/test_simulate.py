@@ -10,7 +10,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import stats
 
+import roughnav.sim
 from roughnav import Landmark, Robot, SensorParams, Terrain, UncertaintyParams, plan
+from roughnav.sensing.sensor import SensorModel
 from roughnav.sim import (
     Outcome,
     SimParams,
@@ -219,3 +221,23 @@ def test_simulate_command_writes_json_and_figures(mast_plan, tmp_path, capsys):
         assert (tmp_path / "out" / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     out = capsys.readouterr().out
     assert "landmark-aware: success" in out and "landmark-blind: success" in out
+
+
+def test_sensor_model_of_the_plan_is_the_default(mast_plan):
+    # the scenario's sensor is the plan's sensor on the plan's robot; passing it changes nothing
+    model = SensorModel.of(mast_plan.sensor, mast_plan.robot)
+    sc = scenario(mast_plan)
+    assert sc.sensor == model
+    a = simulate_run(sc, seed=2)
+    b = simulate_run(mast_plan, seed=2, sensor=model)
+    np.testing.assert_array_equal(a.true, b.true)
+    assert a.fixes_confirmed == b.fixes_confirmed
+
+
+def test_names_stay_importable_from_the_simulate_module():
+    import roughnav.sim.simulate as old
+
+    for name in ("Scenario", "scenario", "simulate_run", "monte_carlo", "RunResult", "Comparison", "compare"):
+        assert getattr(old, name) is getattr(roughnav.sim, name)
+    with pytest.raises(AttributeError):
+        _ = old.no_such_name

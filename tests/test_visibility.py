@@ -12,9 +12,11 @@ from hypothesis import strategies as st
 
 from conftest import plane
 from roughnav import Hill, Terrain, synthetic_terrain
+from roughnav.sensing.sensor import SensorModel
 from roughnav.sensing.visibility import (
     Landmark,
     SensorParams,
+    as_sensor_model,
     distance_stack,
     line_of_sight,
     sensor_positions,
@@ -408,3 +410,32 @@ def test_plot_visibility_writes_png(tmp_path):
     out = tmp_path / "vis.png"
     plot_visibility(t, regs, out)
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
+
+
+# ---------------------------------------------------------------------- the sensor model
+@pytest.mark.parametrize("method", METHODS)
+def test_region_takes_the_sensor_model(method):
+    # a SensorModel gives the region of its parameters, whatever its head limits
+    t = synthetic_terrain((60, 60), 0.1, seed=1, rocks=6).terrain
+    planes = gradient_planes(t)
+    params = SensorParams(h_s=0.8, d_min=0.5, d_max=3.0, margin=0.2)
+    model = SensorModel(params, pan_limit=0.5, tilt_min=-0.1, tilt_max=0.1)
+    lm = Landmark(3.0, 3.0, height=0.5)
+    a = visibility_region(t, planes, lm, params, method)
+    b = visibility_region(t, planes, lm, model, method)
+    assert a.window == b.window
+    np.testing.assert_array_equal(a.window_distance, b.window_distance)
+    (c,) = visibility_regions(t, planes, [lm], model, method)
+    np.testing.assert_array_equal(c.window_distance, a.window_distance)
+    np.testing.assert_array_equal(sensor_positions(t, planes, model), sensor_positions(t, planes, params))
+    assert as_sensor_model(params) == SensorModel(params) and as_sensor_model(model) is model
+
+
+def test_confirms_is_range_and_line_of_sight():
+    t = Terrain(np.zeros((60, 60)), 0.1)
+    model = SensorModel(SensorParams(d_min=1.0, d_max=3.0, margin=0.2), pan_limit=0.1)
+    target = np.array([3.0, 3.0, 0.5])
+    s = np.array([[1.0, 3.0, 0.5], [2.5, 3.0, 0.5], [3.0, 0.5, -0.5], [np.nan, 3.0, 0.5], [3.0, 5.0, 0.5]])
+    valid = np.array([True, True, True, True, False])
+    # in range and clear; too close; below ground; not placed; not valid (head limits do not enter)
+    assert model.confirms(t, s, valid, target).tolist() == [True, False, False, False, False]
