@@ -130,6 +130,15 @@ def region_settings(
 
 
 @njit(cache=True, inline="always")
+def settings(prm):  # pragma: no cover - compiled
+    """The settings vector unpacked: (x0, y0, res, h_s, lx, ly, lz, d_min, d_max, margin, step)."""
+    return (
+        prm[V_X0], prm[V_Y0], prm[V_RES], prm[V_HS], prm[V_LX], prm[V_LY], prm[V_LZ],
+        prm[V_DMIN], prm[V_DMAX], prm[V_MARGIN], prm[V_STEP],
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
 def sensor_in_range(normal, ph, prm, i, j):  # pragma: no cover - compiled
     """Sensor (sx, sy, sz) of cell (i, j), its distance d to L, and whether d is within [d_min, d_max].
 
@@ -157,14 +166,7 @@ def region_exact(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
     ``prm``: the settings vector (``V_*``). Every segment from a sensor in
     range to L is sampled at ``prm[V_STEP]`` against the bilinear surface.
     """
-    x0 = prm[V_X0]
-    y0 = prm[V_Y0]
-    res = prm[V_RES]
-    lx = prm[V_LX]
-    ly = prm[V_LY]
-    lz = prm[V_LZ]
-    margin = prm[V_MARGIN]
-    step = prm[V_STEP]
+    x0, y0, res, _, lx, ly, lz, _, _, margin, step = settings(prm)
     for i in range(i0, i0 + dist.shape[0]):
         for j in range(j0, j0 + dist.shape[1]):
             sx, sy, sz, d, ok = sensor_in_range(normal, ph, prm, i, j)

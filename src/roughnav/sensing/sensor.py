@@ -78,11 +78,6 @@ class SensorModel:
         )
 
     @property
-    def h_s(self) -> float:
-        """Mast height [m] over the fitted plane (the path step's sensor position)."""
-        return float(self.params.h_s)
-
-    @property
     def d_min(self) -> float:
         """Shortest detection range [m]."""
         return float(self.params.d_min)
@@ -180,11 +175,7 @@ class SensorModel:
         return best_i >= 0, best_i, best_d, best_pan, best_tilt
 
     def confirms(
-        self,
-        terrain: Terrain,
-        sensor: NDArray[np.float64],
-        valid: NDArray[np.bool_],
-        target: NDArray[np.float64],
+        self, terrain: Terrain, sensor: NDArray[np.float64], valid: NDArray[np.bool_], target: NDArray[np.float64]
     ) -> NDArray[np.bool_]:
         """Which exactly placed sensors have ``target`` in range and in line of sight (no head limits).
 

@@ -44,9 +44,17 @@ import math
 import numpy as np
 from numba import njit
 
-from roughnav.sensing.los import V_DMAX, V_HS, V_LX, V_LY, V_LZ, V_MARGIN, V_RES, V_X0, V_Y0, sensor_in_range
+from roughnav.sensing.los import sensor_in_range, settings
 
 __all__: list[str] = []
+
+
+@njit(cache=True, inline="always")
+def _nearest_cell(rl, cl):  # pragma: no cover - compiled
+    """The cell (ic, jc) nearest to L at fractional index (rl, cl), and L's offset (lr, lc) from its centre."""
+    ic = int(math.floor(rl + 0.5))
+    jc = int(math.floor(cl + 0.5))
+    return ic, jc, rl - ic, cl - jc
 
 
 @njit(cache=True, inline="always")
@@ -137,6 +145,27 @@ def _side_span(lo, hi, base, centre, r2, offset, limit):  # pragma: no cover - c
 
 
 @njit(cache=True, inline="always")
+def _ring_side(k, side, ic, jc, lr, lc, r2, h, w):  # pragma: no cover - compiled
+    """Side ``side`` of ring k: rows ``di = -k, +k`` (sides 0, 1), columns ``dj = -k, +k`` (sides 2, 3).
+
+    Returns ``(on_map, fixed, lo, hi)``: whether the side's row or column is
+    on the map, its fixed offset, and the offsets ``lo..hi`` along it clipped
+    to the disc and the map (the columns leave the corners to the rows).
+    """
+    if side < 2:
+        fixed = -k if side == 0 else k
+        if ic + fixed < 0 or ic + fixed >= h:
+            return False, fixed, 0, -1
+        lo, hi = _side_span(-k, k, jc, lc, r2, fixed - lr, w)
+    else:
+        fixed = -k if side == 2 else k
+        if jc + fixed < 0 or jc + fixed >= w:
+            return False, fixed, 0, -1
+        lo, hi = _side_span(-k + 1, k - 1, ic, lr, r2, fixed - lc, h)
+    return True, fixed, lo, hi
+
+
+@njit(cache=True, inline="always")
 def _side_rule(f, z, kmax, ic, jc, k, fixed, lo, hi, centre, e, zl, rows):  # pragma: no cover - compiled
     """F of the cells lo..hi of one side of ring k (a row ``di = fixed`` or, ``rows`` False, a column ``dj = fixed``).
 
@@ -178,10 +207,7 @@ def _horizon_field(z, rl, cl, zl, margin_cells, kmax, radius):  # pragma: no cov
     1 / (1 - t) is a constant: the inner loops do no division.
     """
     h, w = z.shape
-    ic = int(math.floor(rl + 0.5))
-    jc = int(math.floor(cl + 0.5))
-    lr = rl - ic
-    lc = cl - jc
+    ic, jc, lr, lc = _nearest_cell(rl, cl)
     n = 2 * kmax + 1
     f = np.full((n, n), np.inf)
     m2 = margin_cells * margin_cells
@@ -195,16 +221,9 @@ def _horizon_field(z, rl, cl, zl, margin_cells, kmax, radius):  # pragma: no cov
     for k in range(1, kmax + 1):
         general = k <= k_general
         for side in range(4):
-            if side < 2:  # rows di = -k, +k; dj = -k .. k
-                fixed = -k if side == 0 else k
-                if ic + fixed < 0 or ic + fixed >= h:
-                    continue
-                lo, hi = _side_span(-k, k, jc, lc, r2, fixed - lr, w)
-            else:  # columns dj = -k, +k; di = -k+1 .. k-1
-                fixed = -k if side == 2 else k
-                if jc + fixed < 0 or jc + fixed >= w:
-                    continue
-                lo, hi = _side_span(-k + 1, k - 1, ic, lr, r2, fixed - lc, h)
+            on_map, fixed, lo, hi = _ring_side(k, side, ic, jc, lr, lc, r2, h, w)
+            if not on_map:
+                continue
             if general:
                 for s in range(lo, hi + 1):
                     di = fixed if side < 2 else s
@@ -246,10 +265,7 @@ def _shadow_field(z, rl, cl, margin_cells, kmax, radius):  # pragma: no cover - 
     Returns ``(th, dl)``.
     """
     h, w = z.shape
-    ic = int(math.floor(rl + 0.5))
-    jc = int(math.floor(cl + 0.5))
-    lr = rl - ic
-    lc = cl - jc
+    ic, jc, lr, lc = _nearest_cell(rl, cl)
     n = 2 * kmax + 1
     th = np.zeros((n, n))
     dl = np.full((n, n), -1.0)
@@ -257,19 +273,12 @@ def _shadow_field(z, rl, cl, margin_cells, kmax, radius):  # pragma: no cover - 
     r2 = radius * radius
     for k in range(1, kmax + 1):
         for side in range(4):
-            if side < 2:
-                di0 = -k if side == 0 else k
-                if ic + di0 < 0 or ic + di0 >= h:
-                    continue
-                lo, hi = _side_span(-k, k, jc, lc, r2, di0 - lr, w)
-            else:
-                dj0 = -k if side == 2 else k
-                if jc + dj0 < 0 or jc + dj0 >= w:
-                    continue
-                lo, hi = _side_span(-k + 1, k - 1, ic, lr, r2, dj0 - lc, h)
+            on_map, fixed, lo, hi = _ring_side(k, side, ic, jc, lr, lc, r2, h, w)
+            if not on_map:
+                continue
             for s in range(lo, hi + 1):
-                di = di0 if side < 2 else s
-                dj = s if side < 2 else dj0
+                di = fixed if side < 2 else s
+                dj = s if side < 2 else fixed
                 er = di - lr
                 ec = dj - lc
                 r_2 = er * er + ec * ec
@@ -319,22 +328,13 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
     ``prm``: the settings vector of :func:`~roughnav.sensing.los.region_settings`
     (``V_*``; the sample step is not used).
     """
-    x0 = prm[V_X0]
-    y0 = prm[V_Y0]
-    res = prm[V_RES]
-    h_s = prm[V_HS]
-    lx = prm[V_LX]
-    ly = prm[V_LY]
-    lz = prm[V_LZ]
-    d_max = prm[V_DMAX]
-    margin = prm[V_MARGIN]
+    x0, y0, res, h_s, lx, ly, lz, _, d_max, margin, _ = settings(prm)
     h, w = z.shape
     rl = (ly - y0) / res
     cl = (lx - x0) / res
     # F is needed at sensor positions (within d_max of L horizontally) and their 4 cells;
     # 3 cells of slack keep the +inf outside F's disc from reaching them
-    ic = int(math.floor(rl + 0.5))
-    jc = int(math.floor(cl + 0.5))
+    ic, jc, _, _ = _nearest_cell(rl, cl)
     radius = d_max / res + 3.0
     kmax = min(int(math.ceil(radius)), max(ic, h - 1 - ic, jc, w - 1 - jc))  # no ring beyond the map
     f, ic, jc = _horizon_field(z, rl, cl, lz, margin / res, kmax, radius)

@@ -272,7 +272,7 @@ def sensor_positions(
         fitted plane is unknown.
     """
     normal, plane_height = _costmap_fields(terrain, costmap)
-    return _sensor_positions(terrain, normal, plane_height, as_sensor_model(sensor).h_s)
+    return _sensor_positions(terrain, normal, plane_height, float(as_sensor_model(sensor).params.h_s))
 
 
 def as_sensor_model(sensor: SensorModel | SensorParams) -> SensorModel:
@@ -333,7 +333,7 @@ def visibility_region(
 
     References
     ----------
-    Paper §3.1.2.
+    Paper §3.1.2, the visibility region of a landmark.
 
     Examples
     --------
@@ -364,7 +364,7 @@ def visibility_region(
     c1 = min(w, int(np.ceil((lx - x0 + reach) / res)) + 1)
     dist = np.full((r1 - r0, c1 - c0), np.nan)
     # 2) the compiled method writes |SL| of the visible cells
-    prm = region_settings(terrain, (lx, ly, lz), model.h_s, model.d_min, model.d_max, model.margin)
+    prm = region_settings(terrain, (lx, ly, lz), float(model.params.h_s), model.d_min, model.d_max, model.margin)
     kernel = region_exact if method == "exact" else region_sweep
     kernel(terrain.elevation, normal, plane_height, prm, r0, c0, dist)
     dist.setflags(write=False)

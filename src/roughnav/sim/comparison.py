@@ -119,6 +119,7 @@ def compare(
     Returns
     -------
     Comparison
+        Both Monte Carlos and both plans.
 
     Raises
     ------

@@ -168,7 +168,7 @@ def _param_vector(params: SimParams, sensor: SensorModel, k: float) -> NDArray[n
     prm[K.P_RANGE_B] = sm * params.range_fraction
     prm[K.P_BEARING] = sm * params.bearing_sigma
     prm[K.P_FIX_SPACING] = params.fix_spacing
-    prm[K.P_HS] = sensor.h_s
+    prm[K.P_HS] = sensor.params.h_s
     prm[K.P_DMIN] = sensor.d_min
     prm[K.P_DMAX] = sensor.d_max
     prm[K.P_PAN_MIN], prm[K.P_PAN_MAX], prm[K.P_TILT_MIN], prm[K.P_TILT_MAX] = sensor.limits
