@@ -1,4 +1,4 @@
-"""Tests of the uncertainty model (roughnav.uncertainty)."""
+"""Tests of the uncertainty model (roughnav.sensing.uncertainty)."""
 
 from __future__ import annotations
 
