@@ -11,6 +11,23 @@ The path step places the sensor ``h_s`` above the fitted plane of the cell
 (:class:`~roughnav.sensing.visibility.SensorParams`); the trajectory step
 takes the sensor pose from the chassis placement. Both heights are kept as
 they are given today; the model is the place where they are to be unified.
+
+Who takes the model: the visibility regions
+(:func:`~roughnav.sensing.visibility.visibility_region`: range, margin and
+mast height), the trajectory search (:meth:`SensorModel.sight`) and the
+execution simulator (:func:`~roughnav.sim.scenario.scenario`). The simulator
+tests a fix twice, in two forms that differ from :meth:`SensorModel.sight`
+on purpose (the simulated outcomes are defined by them):
+
+* inside the compiled step loop (:mod:`roughnav.sim.kernel`), from the true
+  pose standing on the cell's fitted plane with the sensor ``h_s`` along its
+  normal (the path step's model, so no placement per step): the cell is in
+  the landmark's ``"exact"`` visibility region, the range is within
+  ``[d_min, d_max]`` and the pan/tilt within :attr:`SensorModel.limits` of
+  body axes built from the plane normal and the heading; every allowed
+  landmark in view is fused, not only the nearest;
+* after the run, from the exact sensor pose of each true pose's placement
+  (:meth:`SensorModel.confirms`): range and line of sight, no head limits.
 """
 
 from __future__ import annotations
