@@ -139,24 +139,23 @@ def settings(prm):  # pragma: no cover - compiled
 
 
 @njit(cache=True, inline="always")
-def sensor_in_range(normal, ph, prm, i, j):  # pragma: no cover - compiled
+def sensor_in_range(normal, ph, i, j, x0, y0, res, h_s, lx, ly, lz, d_min, d_max):  # pragma: no cover - compiled
     """Sensor (sx, sy, sz) of cell (i, j), its distance d to L, and whether d is within [d_min, d_max].
 
     The sensor stands ``h_s`` along the fitted plane's normal above the
     plane's point at the cell centre; a cell with an unknown plane is never
-    in range (d is NaN then).
+    in range (d is NaN then). The settings come as scalars, unpacked once by
+    the caller (reading them from the vector in the cell loop is slower).
     """
     p = ph[i, j]
     nz = normal[i, j, 2]
     if not (math.isfinite(p) and math.isfinite(nz)):
         return 0.0, 0.0, 0.0, np.nan, False
-    res = prm[V_RES]
-    h_s = prm[V_HS]
-    sx = prm[V_X0] + j * res + h_s * normal[i, j, 0]
-    sy = prm[V_Y0] + i * res + h_s * normal[i, j, 1]
+    sx = x0 + j * res + h_s * normal[i, j, 0]
+    sy = y0 + i * res + h_s * normal[i, j, 1]
     sz = p + h_s * nz
-    d = math.sqrt((prm[V_LX] - sx) ** 2 + (prm[V_LY] - sy) ** 2 + (prm[V_LZ] - sz) ** 2)
-    return sx, sy, sz, d, not (d < prm[V_DMIN] or d > prm[V_DMAX])
+    d = math.sqrt((lx - sx) ** 2 + (ly - sy) ** 2 + (lz - sz) ** 2)
+    return sx, sy, sz, d, not (d < d_min or d > d_max)
 
 
 @njit(cache=True)
@@ -166,10 +165,10 @@ def region_exact(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
     ``prm``: the settings vector (``V_*``). Every segment from a sensor in
     range to L is sampled at ``prm[V_STEP]`` against the bilinear surface.
     """
-    x0, y0, res, _, lx, ly, lz, _, _, margin, step = settings(prm)
+    x0, y0, res, h_s, lx, ly, lz, d_min, d_max, margin, step = settings(prm)
     for i in range(i0, i0 + dist.shape[0]):
         for j in range(j0, j0 + dist.shape[1]):
-            sx, sy, sz, d, ok = sensor_in_range(normal, ph, prm, i, j)
+            sx, sy, sz, d, ok = sensor_in_range(normal, ph, i, j, x0, y0, res, h_s, lx, ly, lz, d_min, d_max)
             if not ok:
                 continue
             if _segment_clear(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin, step):

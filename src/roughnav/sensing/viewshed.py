@@ -328,7 +328,7 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
     ``prm``: the settings vector of :func:`~roughnav.sensing.los.region_settings`
     (``V_*``; the sample step is not used).
     """
-    x0, y0, res, h_s, lx, ly, lz, _, d_max, margin, _ = settings(prm)
+    x0, y0, res, h_s, lx, ly, lz, d_min, d_max, margin, _ = settings(prm)
     h, w = z.shape
     rl = (ly - y0) / res
     cl = (lx - x0) / res
@@ -370,7 +370,7 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
         hi = min(j0 + dist.shape[1] - 1 - jc, int(math.floor(cl - jc + half)))
         for dj in range(lo, hi + 1):
             j = jc + dj
-            sx, sy, sz, d, ok = sensor_in_range(normal, ph, prm, i, j)
+            sx, sy, sz, d, ok = sensor_in_range(normal, ph, i, j, x0, y0, res, h_s, lx, ly, lz, d_min, d_max)
             if not ok:
                 continue
             if d <= margin:
