@@ -13,7 +13,6 @@ import math
 
 import numpy as np
 from numba import njit
-from numba.extending import register_jitable
 
 __all__: list[str] = []
 
@@ -126,176 +125,6 @@ def _nees(xt, xe, P):  # pragma: no cover - compiled
     return float(e @ np.linalg.solve(P, e))
 
 
-# The steps of run_kernel. register_jitable: compiled into (and inlined in) the kernel,
-# plain Python when the kernel runs as Python (run_kernel.py_func).
-@register_jitable(inline="always")
-def _control(kind, b, idx, px, py, pth, xe, prm):  # pragma: no cover - compiled
-    """1) The tracker's control from the estimated pose on a leg ending at dense index b.
-
-    Returns ``(done, idx, u, kappa, dth)``: the leg is done; the progress
-    index; the signed length u [m] and curvature κ [1/m] of a step along
-    the plan, or the heading change dth [rad] of a turn on the spot.
-    """
-    u = 0.0
-    kappa = 0.0
-    dth = 0.0
-    done = False
-    if kind == 0:
-        rem = _wrap(pth[b] - xe[2])
-        if abs(rem) < 1e-9:
-            done = True
-        else:
-            dth = min(abs(rem), prm[P_TURN_STEP])
-            if rem < 0.0:
-                dth = -dth
-        return done, idx, u, kappa, dth
-    # progress: nearest dense point ahead within a window
-    best = idx
-    bd = (px[idx] - xe[0]) ** 2 + (py[idx] - xe[1]) ** 2
-    jmax = min(b, idx + 40)
-    for j in range(idx + 1, jmax + 1):
-        d2 = (px[j] - xe[0]) ** 2 + (py[j] - xe[1]) ** 2
-        if d2 <= bd:
-            bd = d2
-            best = j
-    idx = best
-    ex = px[b] - xe[0]
-    ey = py[b] - xe[1]
-    dend = math.sqrt(ex * ex + ey * ey)
-    # passed the end along the plan's final direction of travel
-    hx = math.cos(pth[b]) * kind
-    hy = math.sin(pth[b]) * kind
-    along = -(ex * hx + ey * hy)
-    if dend < prm[P_END_TOL] or (along >= 0.0 and dend < prm[P_LOOKAHEAD]):
-        return True, idx, u, kappa, dth
-    la = prm[P_LOOKAHEAD]
-    j = idx
-    while j < b and (px[j] - xe[0]) ** 2 + (py[j] - xe[1]) ** 2 < la * la:
-        j += 1
-    tx = px[j] - xe[0]
-    ty = py[j] - xe[1]
-    L = math.sqrt(tx * tx + ty * ty)
-    heading = xe[2] if kind > 0 else xe[2] + math.pi
-    alpha = _wrap(math.atan2(ty, tx) - heading)
-    if abs(alpha) > prm[P_SPOT_ANGLE]:
-        dth = min(abs(alpha), prm[P_TURN_STEP])
-        if alpha < 0.0:
-            dth = -dth
-    else:
-        kf = 2.0 * math.sin(alpha) / max(L, 1e-6)
-        kf = max(-prm[P_KAPPA_MAX], min(prm[P_KAPPA_MAX], kf))
-        ds = min(prm[P_STEP], dend)
-        u = ds * kind
-        kappa = kf if kind > 0 else -kf
-    return done, idx, u, kappa, dth
-
-
-@register_jitable(inline="always")
-def _move(xt, xe, P, u, kappa, dth, gt, ge, z, bias, prm):  # pragma: no cover - compiled
-    """2) True motion with slip and drift growing with Γ (gt under the true pose), 3) dead reckoning.
-
-    Updates the true pose xt and the estimate xe in place; returns the
-    estimate's covariance after the step (ge: Γ under the estimate) and the
-    distance driven [m] (0 for a turn on the spot).
-    """
-    if u != 0.0:
-        au = abs(u)
-        sq = math.sqrt(au)
-        along = u * (1.0 + gt * bias[0]) + gt * prm[P_SIG_WHITE] * sq * z[0]
-        lat = au * gt * bias[1] + gt * prm[P_SIG_WHITE] * sq * z[1]
-        mt = xt[2] + 0.5 * kappa * u
-        xt[0] += along * math.cos(mt) - lat * math.sin(mt)
-        xt[1] += along * math.sin(mt) + lat * math.cos(mt)
-        xt[2] = _wrap(xt[2] + kappa * u + gt * prm[P_SIG_HEAD] * sq * z[2])
-        # the odometry reports the commanded motion
-        me = xe[2] + 0.5 * kappa * u
-        c = math.cos(me)
-        s = math.sin(me)
-        xe[0] += u * c
-        xe[1] += u * s
-        xe[2] = _wrap(xe[2] + kappa * u)
-        F = np.eye(3)
-        F[0, 2] = -u * s
-        F[1, 2] = u * c
-        va = ge * ge * (prm[P_SIG_BIAS] ** 2 * prm[P_FILTER_LC] + prm[P_SIG_WHITE] ** 2) * au
-        vt = ge * ge * prm[P_SIG_HEAD] ** 2 * au
-        Q = np.zeros((3, 3))
-        Q[0, 0] = va
-        Q[1, 1] = va  # isotropic in the plane: rotation-invariant
-        Q[2, 2] = vt
-        return F @ P @ F.T + Q, au
-    adt = abs(dth)
-    xt[2] = _wrap(xt[2] + dth + prm[P_SIG_TURN] * math.sqrt(adt) * z[2])
-    xe[2] = _wrap(xe[2] + dth)
-    P[2, 2] += prm[P_SIG_TURN] ** 2 * adt
-    return P, 0.0
-
-
-@register_jitable(inline="always")
-def _fixes(xt, xe, P, ci, cj, allowed, vis, normal, plane_h, lms, z, x0, y0, res, prm):  # pragma: no cover
-    """4) Range/bearing fixes on the allowed landmarks the true pose on cell (ci, cj) sees; returns their bitmask.
-
-    The sensor stands ``h_s`` along the normal of the cell's fitted plane
-    above the true (x, y) on that plane; a landmark is seen when the cell is
-    in its visibility region, it is within ``[d_min, d_max]`` of the sensor
-    and within the pan/tilt limits of the body axes (up: the plane normal,
-    forward: the heading projected on the plane). See
-    :mod:`roughnav.sensing.sensor` for how this differs from the trajectory's
-    sight test.
-    """
-    fixed = 0
-    nx = normal[ci, cj, 0]
-    ny = normal[ci, cj, 1]
-    nz = normal[ci, cj, 2]
-    xc = x0 + cj * res
-    yc = y0 + ci * res
-    zg = plane_h[ci, cj] - (nx * (xt[0] - xc) + ny * (xt[1] - yc)) / nz
-    sx = xt[0] + prm[P_HS] * nx
-    sy = xt[1] + prm[P_HS] * ny
-    sz = zg + prm[P_HS] * nz
-    # body axes: up = plane normal, forward = heading projected on the plane
-    hx = math.cos(xt[2])
-    hy = math.sin(xt[2])
-    hn = hx * nx + hy * ny
-    fx = hx - hn * nx
-    fy = hy - hn * ny
-    fz = -hn * nz
-    fl = math.sqrt(fx * fx + fy * fy + fz * fz)
-    fx /= fl
-    fy /= fl
-    fz /= fl
-    lx_ = ny * fz - nz * fy
-    ly_ = nz * fx - nx * fz
-    lz_ = nx * fy - ny * fx
-    for m in range(lms.shape[0]):
-        if not (allowed >> m) & 1 or vis[m, ci, cj] == 0:
-            continue
-        vx = lms[m, 0] - sx
-        vy = lms[m, 1] - sy
-        vz = lms[m, 2] - sz
-        d3 = math.sqrt(vx * vx + vy * vy + vz * vz)
-        if d3 < prm[P_DMIN] or d3 > prm[P_DMAX] or math.isnan(d3):
-            continue
-        f_ = vx * fx + vy * fy + vz * fz
-        l_ = vx * lx_ + vy * ly_ + vz * lz_
-        u_ = vx * nx + vy * ny + vz * nz
-        pan = math.atan2(l_, f_)
-        tilt = math.atan2(u_, math.sqrt(f_ * f_ + l_ * l_))
-        if pan < prm[P_PAN_MIN] or pan > prm[P_PAN_MAX] or tilt < prm[P_TILT_MIN] or tilt > prm[P_TILT_MAX]:
-            continue
-        # range and bearing in the horizontal plane, from the robot's (x, y)
-        dx = lms[m, 0] - xt[0]
-        dy = lms[m, 1] - xt[1]
-        rr = math.sqrt(dx * dx + dy * dy)
-        sr = prm[P_RANGE_A] + prm[P_RANGE_B] * rr
-        sbe = prm[P_BEARING]
-        zr = rr + sr * z[3 + 2 * m]
-        zb = _wrap(math.atan2(dy, dx) - xt[2] + sbe * z[4 + 2 * m])
-        _ekf_update(xe, P, zr, zb, lms[m, 0], lms[m, 1], max(sr, 1e-6), max(sbe, 1e-6))
-        fixed |= 1 << m
-    return fixed
-
-
 @njit(cache=True)
 def run_kernel(
     gamma,
@@ -341,7 +170,13 @@ def run_kernel(
     h, w = gamma.shape
     nl = lms.shape[0]
     smax = noise.shape[0]
+    step = prm[P_STEP]
     cap = prm[P_GAMMA_CAP]
+    sb2 = prm[P_SIG_BIAS] ** 2
+    sw2 = prm[P_SIG_WHITE] ** 2
+    sh2 = prm[P_SIG_HEAD] ** 2
+    st2 = prm[P_SIG_TURN] ** 2
+    lc = prm[P_FILTER_LC]
     xt = q_true0.copy()
     xe = q_est0.copy()
     P = P0.copy()
@@ -370,25 +205,159 @@ def run_kernel(
                 outcome = TIMEOUT
                 break
             # 1) control from the estimated pose
-            done, idx, u, kappa, dth = _control(kind, b, idx, px, py, pth, xe, prm)
+            u = 0.0
+            kappa = 0.0
+            dth = 0.0
+            done = False
+            if kind == 0:
+                rem = _wrap(pth[b] - xe[2])
+                if abs(rem) < 1e-9:
+                    done = True
+                else:
+                    dth = min(abs(rem), prm[P_TURN_STEP])
+                    if rem < 0.0:
+                        dth = -dth
+            else:
+                # progress: nearest dense point ahead within a window
+                best = idx
+                bd = (px[idx] - xe[0]) ** 2 + (py[idx] - xe[1]) ** 2
+                jmax = min(b, idx + 40)
+                for j in range(idx + 1, jmax + 1):
+                    d2 = (px[j] - xe[0]) ** 2 + (py[j] - xe[1]) ** 2
+                    if d2 <= bd:
+                        bd = d2
+                        best = j
+                idx = best
+                ex = px[b] - xe[0]
+                ey = py[b] - xe[1]
+                dend = math.sqrt(ex * ex + ey * ey)
+                # passed the end along the plan's final direction of travel
+                hx = math.cos(pth[b]) * kind
+                hy = math.sin(pth[b]) * kind
+                along = -(ex * hx + ey * hy)
+                if dend < prm[P_END_TOL] or (along >= 0.0 and dend < prm[P_LOOKAHEAD]):
+                    done = True
+                else:
+                    la = prm[P_LOOKAHEAD]
+                    j = idx
+                    while j < b and (px[j] - xe[0]) ** 2 + (py[j] - xe[1]) ** 2 < la * la:
+                        j += 1
+                    tx = px[j] - xe[0]
+                    ty = py[j] - xe[1]
+                    L = math.sqrt(tx * tx + ty * ty)
+                    heading = xe[2] if kind > 0 else xe[2] + math.pi
+                    alpha = _wrap(math.atan2(ty, tx) - heading)
+                    if abs(alpha) > prm[P_SPOT_ANGLE]:
+                        dth = min(abs(alpha), prm[P_TURN_STEP])
+                        if alpha < 0.0:
+                            dth = -dth
+                    else:
+                        kf = 2.0 * math.sin(alpha) / max(L, 1e-6)
+                        kf = max(-prm[P_KAPPA_MAX], min(prm[P_KAPPA_MAX], kf))
+                        ds = min(step, dend)
+                        u = ds * kind
+                        kappa = kf if kind > 0 else -kf
             if done:
                 break
             z = noise[n]
-            # 2) true motion and 3) dead reckoning
+            # 2) true motion: planned control with slip and drift growing with Γ under the true pose
             gt = _gamma_at(gamma, xt[0], xt[1], x0, y0, res, cap)
             ge = _gamma_at(gamma, xe[0], xe[1], x0, y0, res, cap)
-            P, ds = _move(xt, xe, P, u, kappa, dth, gt, ge, z, bias, prm)
             if u != 0.0:
-                dist += ds
-                since_fix += ds
+                au = abs(u)
+                sq = math.sqrt(au)
+                along = u * (1.0 + gt * bias[0]) + gt * prm[P_SIG_WHITE] * sq * z[0]
+                lat = au * gt * bias[1] + gt * prm[P_SIG_WHITE] * sq * z[1]
+                mt = xt[2] + 0.5 * kappa * u
+                xt[0] += along * math.cos(mt) - lat * math.sin(mt)
+                xt[1] += along * math.sin(mt) + lat * math.cos(mt)
+                xt[2] = _wrap(xt[2] + kappa * u + gt * prm[P_SIG_HEAD] * sq * z[2])
+                # 3) dead reckoning: the odometry reports the commanded motion
+                me = xe[2] + 0.5 * kappa * u
+                c = math.cos(me)
+                s = math.sin(me)
+                xe[0] += u * c
+                xe[1] += u * s
+                xe[2] = _wrap(xe[2] + kappa * u)
+                F = np.eye(3)
+                F[0, 2] = -u * s
+                F[1, 2] = u * c
+                va = ge * ge * (sb2 * lc + sw2) * au
+                vt = ge * ge * sh2 * au
+                Q = np.zeros((3, 3))
+                Q[0, 0] = va
+                Q[1, 1] = va  # isotropic in the plane: rotation-invariant
+                Q[2, 2] = vt
+                P = F @ P @ F.T + Q
+                dist += au
+                since_fix += au
+            else:
+                adt = abs(dth)
+                xt[2] = _wrap(xt[2] + dth + prm[P_SIG_TURN] * math.sqrt(adt) * z[2])
+                xe[2] = _wrap(xe[2] + dth)
+                P[2, 2] += st2 * adt
             n += 1
             # 4) landmark fixes from the true pose
             fixed = 0
             if since_fix >= prm[P_FIX_SPACING] and nl > 0:
                 since_fix = 0.0
                 ci, cj = _cell(xt[0], xt[1], x0, y0, res, h, w)
+                allowed = pmask[idx]
                 if ci >= 0:
-                    fixed = _fixes(xt, xe, P, ci, cj, pmask[idx], vis, normal, plane_h, lms, z, x0, y0, res, prm)
+                    nx = normal[ci, cj, 0]
+                    ny = normal[ci, cj, 1]
+                    nz = normal[ci, cj, 2]
+                    xc = x0 + cj * res
+                    yc = y0 + ci * res
+                    zg = plane_h[ci, cj] - (nx * (xt[0] - xc) + ny * (xt[1] - yc)) / nz
+                    sx = xt[0] + prm[P_HS] * nx
+                    sy = xt[1] + prm[P_HS] * ny
+                    sz = zg + prm[P_HS] * nz
+                    # body axes: up = plane normal, forward = heading projected on the plane
+                    hx = math.cos(xt[2])
+                    hy = math.sin(xt[2])
+                    hn = hx * nx + hy * ny
+                    fx = hx - hn * nx
+                    fy = hy - hn * ny
+                    fz = -hn * nz
+                    fl = math.sqrt(fx * fx + fy * fy + fz * fz)
+                    fx /= fl
+                    fy /= fl
+                    fz /= fl
+                    lx_ = ny * fz - nz * fy
+                    ly_ = nz * fx - nx * fz
+                    lz_ = nx * fy - ny * fx
+                    for m in range(nl):
+                        if not (allowed >> m) & 1 or vis[m, ci, cj] == 0:
+                            continue
+                        vx = lms[m, 0] - sx
+                        vy = lms[m, 1] - sy
+                        vz = lms[m, 2] - sz
+                        d3 = math.sqrt(vx * vx + vy * vy + vz * vz)
+                        if d3 < prm[P_DMIN] or d3 > prm[P_DMAX] or math.isnan(d3):
+                            continue
+                        f_ = vx * fx + vy * fy + vz * fz
+                        l_ = vx * lx_ + vy * ly_ + vz * lz_
+                        u_ = vx * nx + vy * ny + vz * nz
+                        pan = math.atan2(l_, f_)
+                        tilt = math.atan2(u_, math.sqrt(f_ * f_ + l_ * l_))
+                        if (
+                            pan < prm[P_PAN_MIN]
+                            or pan > prm[P_PAN_MAX]
+                            or tilt < prm[P_TILT_MIN]
+                            or tilt > prm[P_TILT_MAX]
+                        ):
+                            continue
+                        # range and bearing in the horizontal plane, from the robot's (x, y)
+                        dx = lms[m, 0] - xt[0]
+                        dy = lms[m, 1] - xt[1]
+                        rr = math.sqrt(dx * dx + dy * dy)
+                        sr = prm[P_RANGE_A] + prm[P_RANGE_B] * rr
+                        sbe = prm[P_BEARING]
+                        zr = rr + sr * z[3 + 2 * m]
+                        zb = _wrap(math.atan2(dy, dx) - xt[2] + sbe * z[4 + 2 * m])
+                        _ekf_update(xe, P, zr, zb, lms[m, 0], lms[m, 1], max(sr, 1e-6), max(sbe, 1e-6))
+                        fixed |= 1 << m
             out_true[n, :] = xt
             out_est[n, :] = xe
             out_idx[n] = idx
