@@ -13,10 +13,12 @@ import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
 
+from roughnav.sensing.sensor import SensorModel
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.sensing.visibility import Landmark
 from roughnav.sim import kernel as K
@@ -96,6 +98,7 @@ def compare(
     plan_kwargs: dict[str, Any] | None = None,
     aware_plan: Any = None,
     blind_plan: Any = None,
+    sensor: SensorModel | None = None,
 ) -> Comparison:
     """Execute the landmark-aware and the landmark-blind plan of one problem on the same seeds.
 
@@ -115,6 +118,9 @@ def compare(
         uncertainty, lattice, mode, ...), shared by both plans.
     aware_plan, blind_plan : Plan, optional
         Plans already made (skips planning).
+    sensor : SensorModel, optional
+        The sensor of both executions (range [m], margin [m], mast height
+        [m], head limits [rad]); default: each plan's sensor on ``robot``.
 
     Returns
     -------
@@ -136,18 +142,9 @@ def compare(
         kb = dict(kw, uncertainty=blind_uncertainty(unc))
         blind_plan = plan(terrain, robot, (), q_start, q_goal, **kb)
     tol = params.goal_tolerance if params.goal_tolerance is not None else unc.goal_max
-    a = monte_carlo(
-        aware_plan, runs, seed, params, workers=workers, progress=progress, label="landmark-aware", goal_tolerance=tol
+    run = partial(
+        monte_carlo, runs=runs, seed=seed, params=params, workers=workers, progress=progress, goal_tolerance=tol
     )
-    b = monte_carlo(
-        blind_plan,
-        runs,
-        seed,
-        params,
-        workers=workers,
-        progress=progress,
-        label="landmark-blind",
-        landmarks=tuple(landmarks),
-        goal_tolerance=tol,
-    )
+    a = run(aware_plan, label="landmark-aware", sensor=sensor)
+    b = run(blind_plan, label="landmark-blind", landmarks=tuple(landmarks), sensor=sensor)
     return Comparison(a, b, aware_plan, blind_plan)
