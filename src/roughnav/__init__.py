@@ -57,6 +57,7 @@ from roughnav.robot.three_axle.placement import (
     placement_bounds,
 )
 from roughnav.robot.three_axle.robot import Robot
+from roughnav.sensing.sensor import SensorModel
 from roughnav.sensing.uncertainty import UncertaintyParams, drift, localization_factor, localize
 from roughnav.sensing.visibility import (
     Landmark,
@@ -68,7 +69,7 @@ from roughnav.sensing.visibility import (
     visibility_region,
     visibility_regions,
 )
-from roughnav.sim.simulate import (
+from roughnav.sim import (
     Comparison,
     MonteCarlo,
     Outcome,
@@ -106,14 +107,13 @@ __all__ = [
     "CostParams",
     "DilatedCost",
     "Hill",
+    "InputError",
     "Landmark",
     "LatticeParams",
     "MemoryBudgetError",
     "MemoryEstimate",
     "MonteCarlo",
     "NoPathError",
-    "InputError",
-    "RoughnavError",
     "Outcome",
     "Path",
     "PathEvaluation",
@@ -131,7 +131,9 @@ __all__ = [
     "Reason",
     "Robot",
     "Rock",
+    "RoughnavError",
     "RunResult",
+    "SensorModel",
     "SensorParams",
     "SimParams",
     "Step",

@@ -11,6 +11,23 @@ The path step places the sensor ``h_s`` above the fitted plane of the cell
 (:class:`~roughnav.sensing.visibility.SensorParams`); the trajectory step
 takes the sensor pose from the chassis placement. Both heights are kept as
 they are given today; the model is the place where they are to be unified.
+
+Who takes the model: the visibility regions
+(:func:`~roughnav.sensing.visibility.visibility_region`: range, margin and
+mast height), the trajectory search (:meth:`SensorModel.sight`) and the
+execution simulator (:func:`~roughnav.sim.scenario.scenario`). The simulator
+tests a fix twice, in two forms that differ from :meth:`SensorModel.sight`
+on purpose (the simulated outcomes are defined by them):
+
+* inside the compiled step loop (:mod:`roughnav.sim.kernel`), from the true
+  pose standing on the cell's fitted plane with the sensor ``h_s`` along its
+  normal (the path step's model, so no placement per step): the cell is in
+  the landmark's ``"exact"`` visibility region, the range is within
+  ``[d_min, d_max]`` and the pan/tilt within :attr:`SensorModel.limits` of
+  body axes built from the plane normal and the heading; every allowed
+  landmark in view is fused, not only the nearest;
+* after the run, from the exact sensor pose of each true pose's placement
+  (:meth:`SensorModel.confirms`): range and line of sight, no head limits.
 """
 
 from __future__ import annotations
@@ -23,7 +40,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from roughnav.sensing.visibility import SensorParams, line_of_sight
+from roughnav.sensing.los import line_of_sight
+from roughnav.sensing.visibility import SensorParams
 from roughnav.terrain.grid import Terrain
 
 __all__ = ["SensorModel", "Sight"]
@@ -172,3 +190,45 @@ class SensorModel:
                 best_tilt[idx] = tilt[idx]
         best_d[best_i < 0] = np.nan
         return best_i >= 0, best_i, best_d, best_pan, best_tilt
+
+    def confirms(
+        self, terrain: Terrain, sensor: NDArray[np.float64], valid: NDArray[np.bool_], target: NDArray[np.float64]
+    ) -> NDArray[np.bool_]:
+        """Which exactly placed sensors have ``target`` in range and in line of sight (no head limits).
+
+        The execution simulator's check of a fix it has already fused. It
+        differs from :meth:`sight` on purpose, and the simulator's outcomes
+        depend on the difference:
+
+        * the pan/tilt limits are not tested: the simulator took the fix after
+          testing them on its own pose estimate (the true pose on the cell's
+          fitted plane), and this check asks only whether the exact sensor
+          pose of the placement could make the same measurement;
+        * each target is checked on its own, where :meth:`sight` keeps the
+          nearest of several;
+        * the range is the world-frame norm ``|target - sensor|``, where
+          :meth:`sight` takes it from the body-frame components (the two
+          differ in the last bits, which matters at ``d_min``/``d_max``).
+
+        Parameters
+        ----------
+        terrain : Terrain
+            The elevation map [m].
+        sensor : ndarray of shape (m, 3)
+            Sensor positions [m] (NaN where not placed).
+        valid : ndarray of bool, shape (m,)
+            Placements to consider.
+        target : ndarray of shape (3,)
+            Landmark position [m].
+
+        Returns
+        -------
+        ndarray of bool, shape (m,)
+            True where ``valid``, ``d_min <= |target - sensor| <= d_max`` and
+            the line of sight is clear (terrain not within ``margin`` of the
+            target).
+        """
+        d = np.linalg.norm(sensor - target, axis=1)
+        ok = valid & (d >= self.params.d_min) & (d <= self.params.d_max)
+        ok &= line_of_sight(terrain, sensor, target, margin=self.params.margin)
+        return ok
