@@ -363,3 +363,49 @@ def test_map_smaller_than_the_disc_fits_but_forbids_everything():
     cm = cost_map(t, CostParams(r_cd=0.8))
     np.testing.assert_allclose(cm.slope, math.atan(math.hypot(0.2, 0.1)), atol=1e-9)
     assert np.all(np.isinf(cm.cost))
+
+
+# ---------------------------------------------------------------------------- cost terms
+
+
+def test_cost_is_the_composition_of_its_terms_bit_for_bit():
+    from roughnav.cost.plane import fit_planes
+    from roughnav.cost.terms import DEFAULT_TERMS, compose_cost
+
+    z = fractal_surface((60, 70), 0.1, seed=3, amplitude=0.02)
+    z[20:23, 30:34] = np.nan
+    t = Terrain(z, 0.1)
+    params = CostParams(r_cd=0.5, w_slope=1.3, w_roughness=0.7)
+    cm = cost_map(t, params)
+    plane = fit_planes(t, params.r_cd)
+    manual = np.where(
+        plane.disc_full & (plane.slope <= params.slope_max) & (plane.roughness <= params.roughness_max),
+        1.0
+        + params.w_slope * plane.slope / params.slope_max
+        + params.w_roughness * plane.roughness / params.roughness_max,
+        np.inf,
+    )
+    assert np.array_equal(cm.cost, manual)
+    assert np.array_equal(compose_cost(plane, params, DEFAULT_TERMS), cm.cost)
+    assert np.isfinite(cm.cost).any() and np.isinf(cm.cost).any()
+
+
+def test_a_custom_term_shows_in_the_cost():
+    from roughnav.cost.terms import DEFAULT_TERMS, CostTerm
+
+    t = plane((50, 50), 0.1, 0.05, 0.02)
+    params = CostParams(r_cd=0.5)
+    penalty = np.zeros(t.shape)
+    penalty[10:20, 25:35] = 0.75
+    forbidden = np.zeros(t.shape, dtype=bool)
+    forbidden[30, 30] = True
+
+    def penalty_term(plane_fit, p):
+        return penalty, ~forbidden
+
+    base = cost_map(t, params)
+    with_term = cost_map(t, params, terms=DEFAULT_TERMS + (CostTerm("penalty", penalty_term),))
+    finite = np.isfinite(base.cost) & ~forbidden
+    np.testing.assert_allclose(with_term.cost[finite], base.cost[finite] + penalty[finite], rtol=0, atol=1e-12)
+    assert np.isinf(with_term.cost[30, 30]) and np.isfinite(base.cost[30, 30])
+    assert np.array_equal(with_term.slope, base.slope)
