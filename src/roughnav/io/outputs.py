@@ -21,8 +21,8 @@ import io as _io
 import json
 import math
 import os
-import tempfile
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path as FsPath
 from typing import Any
@@ -31,11 +31,16 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from roughnav.io.atomic import atomic_path, atomic_write, write_files
+
 __all__ = [
     "FLOAT_DIGITS",
+    "FORMATS",
     "PATH_CSV_COLUMNS",
     "SCHEMA",
     "TRAJECTORY_CSV_COLUMNS",
+    "OutputFormat",
+    "PlanOutputs",
     "atomic_write",
     "dumps_json",
     "failure_document",
@@ -44,7 +49,9 @@ __all__ = [
     "plan_geojson",
     "read_plan",
     "region_outlines",
+    "register_output",
     "trajectory_csv",
+    "write_figures",
     "write_json",
     "write_outputs",
 ]
@@ -96,56 +103,13 @@ TRAJECTORY_CSV_COLUMNS = (
 )
 
 
-# ---------------------------------------------------------------------- atomic files
-
-
-def _file_mode() -> int:
-    """Permissions of a new file under the current umask (``mkstemp`` would leave 0600)."""
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return 0o666 & ~mask
-
-
-def atomic_write(path: str | PathLike[str], data: bytes | str) -> None:
-    """Write ``data`` to ``path`` atomically (temporary file in the same directory, then rename).
-
-    Parameters
-    ----------
-    path : path-like
-        Destination; its directory must exist.
-    data : bytes or str
-        Content (str is encoded as UTF-8).
-
-    Raises
-    ------
-    OSError
-        When the directory is not writable; no file is left behind.
-    """
-    p = FsPath(os.fspath(path))
-    raw = data.encode("utf-8") if isinstance(data, str) else bytes(data)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(raw)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, _file_mode())
-        os.replace(tmp, p)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
 # ---------------------------------------------------------------------- JSON helpers
 
 
 def _num(x: Any) -> float | int | None:
     """A JSON number rounded to FLOAT_DIGITS significant digits; None for NaN or inf."""
     if isinstance(x, (bool, np.bool_)):
-        return bool(x)  # type: ignore[return-value]
+        return bool(x)
     if isinstance(x, (int, np.integer)):
         return int(x)
     v = float(x)
@@ -770,17 +734,139 @@ def plan_geojson(problem: Any, plan: Any = None, regions: Sequence[Any] | None =
 # ---------------------------------------------------------------------- everything at once
 
 
+# ---------------------------------------------------------------------- the registry of output formats
+
+
+@dataclass(frozen=True)
+class PlanOutputs:
+    """What the output writers read: a problem and what was planned for it.
+
+    Attributes
+    ----------
+    problem : Problem
+    plan : Plan or None
+        The planning result (None when only figures of partial results are drawn).
+    costmap : CostMap or None
+    regions : sequence of VisibilityRegion or None
+    path : Path or None
+    trajectory : Trajectory or None
+    timings : bool
+        Include wall-clock timings in ``plan.json``.
+    """
+
+    problem: Any
+    plan: Any = None
+    costmap: Any = None
+    regions: Any = None
+    path: Any = None
+    trajectory: Any = None
+    timings: bool = True
+
+    @classmethod
+    def of_plan(cls, problem: Any, plan: Any, *, timings: bool = True) -> PlanOutputs:
+        """The outputs of a full planning result (its cost map, regions, path and trajectory)."""
+        return cls(problem, plan, plan.costmap, plan.regions, plan.path, plan.trajectory, timings)
+
+
+@dataclass(frozen=True)
+class OutputFormat:
+    """One output file: its name and its writer.
+
+    Attributes
+    ----------
+    name : str
+        File name inside the output folder.
+    kind : {"document", "figure"}
+        A document writer returns the file's text (or bytes); a figure
+        writer draws into the file name it is given.
+    write : callable
+        ``write(outputs) -> str | bytes`` (document) or
+        ``write(outputs, path) -> None`` (figure).
+    applies : callable
+        ``applies(outputs) -> bool``: whether the file is written for these
+        outputs (e.g. no path figure without a path).
+    """
+
+    name: str
+    kind: str
+    write: Callable[..., Any]
+    applies: Callable[[PlanOutputs], bool]
+
+
+#: Every registered output format, in the order they are written (``plan.json`` last of the documents).
+FORMATS: list[OutputFormat] = []
+
+
+def _always(outputs: PlanOutputs) -> bool:
+    return True
+
+
+def register_output(
+    name: str, *, kind: str = "document", applies: Callable[[PlanOutputs], bool] = _always
+) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """Register a writer of the output file ``name`` (a decorator).
+
+    Parameters
+    ----------
+    name : str
+        File name inside the output folder (unique).
+    kind : {"document", "figure"}
+        ``"document"``: the writer takes a :class:`PlanOutputs` and returns
+        the file's content (str or bytes), written by :func:`write_outputs`.
+        ``"figure"``: the writer takes a :class:`PlanOutputs` and a file name
+        and draws into it, called by :func:`write_figures`.
+    applies : callable
+        ``applies(outputs) -> bool``: whether the file is written (default:
+        always).
+
+    Returns
+    -------
+    callable
+        The decorator (it returns the writer unchanged).
+    """
+    if kind not in ("document", "figure"):
+        raise ValueError(f"kind must be 'document' or 'figure', got {kind!r}")
+    if any(f.name == name for f in FORMATS):
+        raise ValueError(f"an output named {name!r} is already registered")
+
+    def decorate(write: Callable[..., Any]) -> Callable[..., Any]:
+        FORMATS.append(OutputFormat(name, kind, write, applies))
+        return write
+
+    return decorate
+
+
+@register_output("path.csv")
+def _write_path_csv(o: PlanOutputs) -> str:
+    return path_csv(o.plan.path)
+
+
+@register_output("trajectory.csv")
+def _write_trajectory_csv(o: PlanOutputs) -> str:
+    return trajectory_csv(o.plan.trajectory)
+
+
+@register_output("plan.geojson")
+def _write_plan_geojson(o: PlanOutputs) -> str:
+    return dumps_json(plan_geojson(o.problem, o.plan))
+
+
+@register_output("plan.json")
+def _write_plan_json(o: PlanOutputs) -> str:
+    return dumps_json(plan_document(o.problem, o.plan, timings=o.timings))
+
+
 def write_outputs(out_dir: str | PathLike[str], problem: Any, plan: Any, *, timings: bool = True) -> list[str]:
-    """Write ``plan.json``, ``path.csv``, ``trajectory.csv`` and ``plan.geojson`` into a directory.
+    """Write every registered document (``path.csv``, ``trajectory.csv``, ``plan.geojson``, ``plan.json``).
 
     Parameters
     ----------
     out_dir : path-like
-        Created when missing.
+        Output folder; created when missing.
     problem : Problem
     plan : Plan
     timings : bool
-        Include wall-clock timings in ``plan.json``.
+        Include wall-clock timings [s] in ``plan.json``.
 
     Returns
     -------
@@ -790,37 +876,106 @@ def write_outputs(out_dir: str | PathLike[str], problem: Any, plan: Any, *, timi
     Notes
     -----
     Every document is built in memory first and written to a temporary
-    file in ``out_dir``; only when all four are on disk are they renamed
-    over their destinations (``plan.json`` last). An error or an
-    interruption (SIGINT) before that leaves the directory as it was.
+    file in ``out_dir``; only when all are on disk are they renamed over
+    their destinations (``plan.json`` last), by
+    :func:`roughnav.io.atomic.write_files`. An error or an interruption
+    (SIGINT) before that leaves the folder as it was.
     """
     out = FsPath(os.fspath(out_dir))
     out.mkdir(parents=True, exist_ok=True)
-    docs = [
-        ("path.csv", path_csv(plan.path)),
-        ("trajectory.csv", trajectory_csv(plan.trajectory)),
-        ("plan.geojson", dumps_json(plan_geojson(problem, plan))),
-        ("plan.json", dumps_json(plan_document(problem, plan, timings=timings))),
-    ]
-    # 1) every file to a temporary name (removed on any failure or interruption), 2) rename them all
-    temps: list[tuple[str, FsPath]] = []
-    mode = _file_mode()
-    try:
-        for name, text in docs:
-            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=out)
-            temps.append((name, FsPath(tmp)))
-            with os.fdopen(fd, "wb") as f:
-                f.write(text.encode("utf-8"))
-                f.flush()
-                os.fsync(f.fileno())
-            os.chmod(tmp, mode)
-        for name, tmp in temps:
-            os.replace(tmp, out / name)
-    except BaseException:
-        for _, tmp in temps:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
-        raise
+    outputs = PlanOutputs.of_plan(problem, plan, timings=timings)
+    docs = [(f.name, f.write(outputs)) for f in FORMATS if f.kind == "document" and f.applies(outputs)]
+    write_files([(out / name, text) for name, text in docs])
     return [name for name, _ in docs]
+
+
+def write_figures(out_dir: str | PathLike[str], outputs: PlanOutputs) -> list[str]:
+    """Draw every registered figure that applies into ``out_dir``, each file atomically.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Output folder (must exist).
+    outputs : PlanOutputs
+        The problem and what was planned (parts may be None).
+
+    Returns
+    -------
+    list of str
+        The file names written, in order.
+    """
+    out = FsPath(os.fspath(out_dir))
+    written: list[str] = []
+    for f in FORMATS:
+        if f.kind == "figure" and f.applies(outputs):
+            with atomic_path(out / f.name) as tmp:
+                f.write(outputs, tmp)
+            written.append(f.name)
+    return written
+
+
+# ---------------------------------------------------------------------- the figure set
+
+
+def _plotting() -> Any:
+    """The plotting package (imported late: it loads matplotlib)."""
+    from roughnav import plotting
+
+    return plotting
+
+
+def _has_plot(name: str) -> bool:
+    return hasattr(_plotting(), name)
+
+
+def _title(o: PlanOutputs) -> str:
+    return o.problem.name or FsPath(o.problem.source).stem
+
+
+@register_output("terrain.png", kind="figure")
+def _fig_terrain(o: PlanOutputs, p: FsPath) -> None:
+    _plotting().plot_terrain(o.problem.terrain, p, title=f"{_title(o)}: terrain")
+
+
+@register_output("costmap.png", kind="figure")
+def _fig_costmap(o: PlanOutputs, p: FsPath) -> None:
+    _plotting().plot_cost_map(o.costmap, o.problem.terrain, p)
+
+
+@register_output(
+    "visibility.png", kind="figure", applies=lambda o: bool(o.regions) and _has_plot("plot_visibility_regions")
+)
+def _fig_visibility(o: PlanOutputs, p: FsPath) -> None:
+    _plotting().plot_visibility_regions(o.problem.terrain, o.regions, p)
+
+
+@register_output("path.png", kind="figure", applies=lambda o: o.path is not None and _has_plot("plot_path"))
+def _fig_path(o: PlanOutputs, p: FsPath) -> None:
+    pr = o.problem
+    _plotting().plot_path(o.path, pr.terrain, o.regions, p, start=pr.q_start, goal=pr.q_goal)
+
+
+@register_output(
+    "path_uncertainty.png", kind="figure", applies=lambda o: o.path is not None and _has_plot("plot_path_uncertainty")
+)
+def _fig_path_uncertainty(o: PlanOutputs, p: FsPath) -> None:
+    names = [lm.name for lm in o.problem.landmarks]
+    _plotting().plot_path_uncertainty(o.path, o.problem.uncertainty, p, landmark_names=names)
+
+
+@register_output(
+    "trajectory.png", kind="figure", applies=lambda o: o.trajectory is not None and _has_plot("plot_trajectory")
+)
+def _fig_trajectory(o: PlanOutputs, p: FsPath) -> None:
+    _plotting().plot_trajectory(o.trajectory, o.problem.terrain, p, path=o.path, regions=o.regions)
+
+
+@register_output(
+    "planning_areas.png",
+    kind="figure",
+    applies=lambda o: (
+        o.trajectory is not None and bool(getattr(o.trajectory, "areas", ())) and _has_plot("plot_planning_areas")
+    ),
+)
+def _fig_planning_areas(o: PlanOutputs, p: FsPath) -> None:
+    _plotting().plot_planning_areas(o.trajectory, o.problem.terrain, p, path=o.path)

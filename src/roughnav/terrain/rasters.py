@@ -42,7 +42,6 @@ import io
 import os
 import re
 import struct
-import tempfile
 import zipfile
 import zlib
 from collections.abc import Callable
@@ -54,6 +53,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from roughnav.io.atomic import atomic_write
 from roughnav.terrain.grid import Terrain
 
 __all__ = [
@@ -708,20 +708,9 @@ _READERS: dict[str, Callable[[Path], _Raw]] = {
 
 
 # ====================================================================== writing
-def _atomic_write(path: str | PathLike[str], write: Callable[[IO[bytes]], None]) -> None:
-    """Write through ``write(fileobj)`` to a temporary file, then rename it."""
-    p = Path(os.fspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent if str(p.parent) else ".")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-        os.replace(tmp, p)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+# Every writer goes through roughnav.io.atomic (temporary file, fsync, rename); raster files keep the
+# owner-only permissions (0600) of the temporary file, as they always had.
+_RASTER_MODE = None
 
 
 def write_npz(terrain: Terrain, path: str | PathLike[str]) -> None:
@@ -741,7 +730,7 @@ def write_npz(terrain: Terrain, path: str | PathLike[str]) -> None:
     }
     if terrain.crs is not None:
         arrays["crs"] = np.str_(terrain.crs)
-    _atomic_write(path, lambda f: np.savez_compressed(f, **arrays))
+    atomic_write(path, lambda f: np.savez_compressed(f, **arrays), mode=_RASTER_MODE)
 
 
 def write_npy(terrain: Terrain, path: str | PathLike[str]) -> None:
@@ -757,7 +746,7 @@ def write_npy(terrain: Terrain, path: str | PathLike[str]) -> None:
         Destination; written atomically.
     """
     z = np.asarray(terrain.elevation, dtype=np.float64)
-    _atomic_write(path, lambda f: np.save(f, z, allow_pickle=False))
+    atomic_write(path, lambda f: np.save(f, z, allow_pickle=False), mode=_RASTER_MODE)
 
 
 def write_asc(
@@ -807,7 +796,7 @@ def write_asc(
         f.write(head.encode("ascii"))
         np.savetxt(f, body, fmt="%.17g", delimiter=" ")
 
-    _atomic_write(path, write)
+    atomic_write(path, write, mode=_RASTER_MODE)
 
 
 def write_geotiff(
@@ -886,7 +875,7 @@ def write_geotiff(
         tifffile.imwrite(buf, data, photometric="minisblack", extratags=extratags)
         f.write(buf.getvalue())
 
-    _atomic_write(path, write)
+    atomic_write(path, write, mode=_RASTER_MODE)
 
 
 def _levels(
@@ -961,7 +950,7 @@ def write_png_heightmap(
     blob = (
         _PNG_SIGNATURE + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(scan.tobytes(), 6)) + chunk(b"IEND", b"")
     )
-    _atomic_write(path, lambda f: f.write(blob))
+    atomic_write(path, lambda f: f.write(blob), mode=_RASTER_MODE)
 
 
 def write_pgm(
@@ -1004,4 +993,4 @@ def write_pgm(
         else:
             f.write(lv.astype(">u2" if bit_depth == 16 else np.uint8).tobytes())
 
-    _atomic_write(path, write)
+    atomic_write(path, write, mode=_RASTER_MODE)
