@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from roughnav.cost.dilation import DEFAULT_MAX_LEVELS, DilatedCost, dilate_cost
 from roughnav.cost.plane import disc_offsets, fit_planes
 from roughnav.cost.terms import DEFAULT_TERMS, CostTerm, compose_cost
+from roughnav.params import param
 from roughnav.terrain.grid import Terrain
 
 __all__ = [
@@ -80,11 +81,11 @@ class CostParams:
     20
     """
 
-    r_cd: float = 0.8
-    slope_max: float = math.radians(20.0)
-    roughness_max: float = 0.25
-    w_slope: float = 1.0
-    w_roughness: float = 1.0
+    r_cd: float = param(0.8, unit="m", doc="radius of the disc CD of the plane fit", gt=0)
+    slope_max: float = param(math.radians(20.0), unit="rad", doc="largest admissible slope σ_max", gt=0, lt=90)
+    roughness_max: float = param(0.25, unit="m", doc="largest admissible roughness ρ_max", gt=0)
+    w_slope: float = param(1.0, unit="", doc="weight of the slope term of Γ", gt=0)
+    w_roughness: float = param(1.0, unit="", doc="weight of the roughness term of Γ", gt=0)
 
     def __post_init__(self) -> None:
         for name in ("r_cd", "slope_max", "roughness_max", "w_slope", "w_roughness"):

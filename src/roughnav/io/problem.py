@@ -54,6 +54,7 @@ import numpy as np
 
 from roughnav.cost.costmap import CostParams
 from roughnav.errors import InputError
+from roughnav.params import ParamInfo, info, param
 from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.robot.three_axle.robot import Robot
 from roughnav.sensing.uncertainty import UncertaintyParams
@@ -187,6 +188,11 @@ def _show(value: Any) -> str:
 class Key:
     """One key of a problem-file table and the dataclass field it sets.
 
+    The keys of the parameter tables are generated from the field metadata
+    (:func:`roughnav.params.param`); those of ``[terrain]``,
+    ``[[landmarks]]``, ``[start]``, ``[goal]`` and the top level are listed
+    here.
+
     Attributes
     ----------
     name : str
@@ -204,227 +210,75 @@ class Key:
         Library value = TOML value × scale (π/180 for degrees).
     doc : str
         One-line description.
-    check : str
-        The admissible range, checked on reading: ``""`` (any finite value),
-        ``">0"``, ``">=0"``, ``">=1"``, ``"angle"`` (0 < a < 90 degrees),
-        ``"angle180"`` (0 < a <= 180), ``"tilt"`` (-90 <= a <= 90),
-        ``"choice:a|b"``.
+    info : ParamInfo
+        Admissible range (in the TOML unit) and choices, checked on reading.
     """
 
     name: str
     field: str
-    kind: str = "float"
-    unit: str = ""
-    scale: float = 1.0
-    doc: str = ""
-    check: str = ""
+    kind: str
+    unit: str
+    scale: float
+    doc: str
+    info: ParamInfo
+
+    @classmethod
+    def of(cls, info: ParamInfo, field: str) -> Key:
+        """The key described by a field's (or a tuple element's) :class:`ParamInfo`."""
+        return cls(info.key, field, info.kind, info.file_unit, info.scale, info.doc, info)
 
 
-_DEG = math.pi / 180.0
+def _k(name: str, fld: str, doc: str, unit: str = "m", kind: str = "float", **bounds: Any) -> Key:
+    return Key.of(ParamInfo(unit, doc, name, kind, **bounds), fld)
 
 
-def _m(name: str, fld: str, doc: str, check: str = ">0") -> Key:
-    return Key(name, fld, "float", "m", 1.0, doc, check)
-
-
-def _deg(name: str, fld: str, doc: str, check: str = "angle") -> Key:
-    return Key(name, fld, "float", "deg", _DEG, doc, check)
+def _param_keys(cls: type) -> tuple[Key, ...]:
+    """The keys of a parameter dataclass, in field order, from the field metadata."""
+    keys: list[Key] = []
+    for f in dataclasses.fields(cls):
+        meta = info(f)
+        if meta is None:
+            continue
+        if meta.parts:
+            keys.extend(Key.of(p, f"{f.name}[{i}]") for i, p in enumerate(meta.parts))
+        elif meta.key:
+            keys.append(Key.of(meta, f.name))
+    return tuple(keys)
 
 
 _TERRAIN_KEYS = (
-    Key(
+    _k(
         "source",
         "source",
-        "str",
-        "",
-        1.0,
         'elevation file (.npy .npz .asc .tif .tiff .png .pgm), relative to the problem file, or "builtin:<name>"',
+        "",
+        "str",
     ),
-    _m("resolution_m", "resolution", "cell size; required for .npy/.png/.pgm, overrides the file's otherwise"),
-    Key(
-        "origin_m", "origin", "xy", "m", 1.0, "world position [x, y] of the centre of cell (0, 0); overrides the file's"
-    ),
-    Key("z_scale", "z_scale", "float", "m per stored unit", 1.0, "multiplies every elevation value", ">0"),
-    Key("crop_m", "crop", "floats", "m", 1.0, "[xmin, xmax, ymin, ymax]: keep the cells whose centres lie inside"),
-    _m("resample_m", "resample", "resample (bilinear) to this cell size after cropping"),
-)
-
-_ROBOT_KEYS = (
-    _m("wheel_radius_m", "wheel_radius", "wheel radius"),
-    _m("wheel_width_m", "wheel_width", "wheel width"),
-    _m("track_m", "track", "distance between the two wheel centres of an axle"),
-    _m("front_spacing_m", "front_spacing", "middle axle to front axle"),
-    _m("rear_spacing_m", "rear_spacing", "rear axle to middle axle"),
-    _m("body_length_m", "body_length", "length of each link's body footprint"),
-    _m("body_width_m", "body_width", "width of each link's body footprint"),
-    _m("body_clearance_m", "body_clearance", "underside of a body above its axle line", ""),
-    _m("mass_height_m", "mass_height", "mass centre above the middle axle", ""),
-    _m("mass_offset_m", "mass_offset", "mass centre forward of the middle axle", ""),
-    _m("mass_lateral_m", "mass_lateral", "mass centre left of the middle axle", ""),
-    _m("sensor_x_m", "sensor_x", "sensor mast foot forward of the middle axle", ""),
-    _m("sensor_y_m", "sensor_y", "sensor mast foot left of the middle axle", ""),
-    _m("sensor_height_m", "sensor_height", "sensor head above the middle axle", ""),
-    _deg("sensor_pan_limit_deg", "sensor_pan_limit", "sensor pans within ±this", "angle180"),
-    _deg("sensor_tilt_min_deg", "sensor_tilt_min", "lowest sensor tilt (negative: down)", "tilt"),
-    _deg("sensor_tilt_max_deg", "sensor_tilt_max", "highest sensor tilt", "tilt"),
-    _deg(
-        "roll_joint_limit_deg",
-        "roll_joint_limit",
-        "largest roll of an outer axle relative to the middle one",
-        "angle90",
-    ),
-    _deg("pitch_joint_limit_deg", "pitch_joint_limit", "largest pitch between the two links", "angle90"),
-    _deg("tilt_limit_deg", "tilt_limit", "largest tilt of the body from the vertical", "angle90"),
-    _deg("min_tipover_margin_deg", "min_tipover_margin", "smallest force-angle tip-over margin", "margin"),
+    _k("resolution_m", "resolution", "cell size; required for .npy/.png/.pgm, overrides the file's otherwise", gt=0),
+    _k("origin_m", "origin", "world position [x, y] of the centre of cell (0, 0); overrides the file's", kind="xy"),
+    _k("z_scale", "z_scale", "multiplies every elevation value", "m per stored unit", gt=0),
+    _k("crop_m", "crop", "[xmin, xmax, ymin, ymax]: keep the cells whose centres lie inside", kind="floats"),
+    _k("resample_m", "resample", "resample (bilinear) to this cell size after cropping", gt=0),
 )
 
 _LANDMARK_KEYS = (
-    Key("name", "name", "str", "", 1.0, "name used in messages, figures and outputs (unique)"),
-    _m("x_m", "x", "horizontal position", ""),
-    _m("y_m", "y", "horizontal position", ""),
-    _m("z_m", "z", "absolute height (give z_m or height_m, not both)", ""),
-    _m("height_m", "height", "height above the terrain at (x, y) (default 0)", ">=0"),
-)
-
-_SENSOR_KEYS = (
-    _m("mast_height_m", "h_s", "sensor height above the fitted ground plane, along its normal", ">=0"),
-    _m("d_min_m", "d_min", "shortest detection range", ">=0"),
-    _m("d_max_m", "d_max", "longest detection range (D_max of the localization factor)"),
-    _m("margin_m", "margin", "occlusion margin next to the landmark", ">=0"),
-)
-
-_COST_KEYS = (
-    _m("r_cd_m", "r_cd", "radius of the disc CD of the plane fit"),
-    _deg("slope_max_deg", "slope_max", "largest admissible slope σ_max"),
-    _m("roughness_max_m", "roughness_max", "largest admissible roughness ρ_max"),
-    Key("w_slope", "w_slope", "float", "", 1.0, "weight of the slope term of Γ", ">0"),
-    Key("w_roughness", "w_roughness", "float", "", 1.0, "weight of the roughness term of Γ", ">0"),
-)
-
-_UNCERTAINTY_KEYS = (
-    Key("k_m_per_m", "k", "float", "m/m", 1.0, "drift: uncertainty growth per metre on Γ = 1 terrain", ">=0"),
-    _m("initial_m", "initial", "uncertainty radius at the start", ">=0"),
-    _m("max_m", "max", "I_max: no search label with a larger uncertainty", ">=0"),
-    _m("goal_max_m", "goal_max", "I_goal_max: largest admissible uncertainty at the goal", ">=0"),
-    _m("floor_m", "floor", "I_floor: a localization never goes below this", ">=0"),
-    Key("dilate_cost", "dilate_cost", "bool", "", 1.0, "Γ(P, I) = max of Γ within I of P (false: Γ(P))"),
-    Key("epsilon", "epsilon", "float", "", 1.0, "relative tolerance of the label dominance test", ">=0"),
-)
-
-_LATTICE_KEYS = (
-    _m("step_m", "step", "arc length δ of one control"),
-    Key("max_curvature_per_m", "max_curvature", "float", "1/m", 1.0, "largest arc curvature κ_max", ">0"),
-    Key(
-        "curvatures_per_m", "curvatures", "floats", "1/m", 1.0, "explicit arc curvatures (default 0, ±κ_max/2, ±κ_max)"
-    ),
-    Key("backward", "backward", "bool", "", 1.0, "allow backward arcs"),
-    Key("backward_penalty", "backward_penalty", "float", "", 1.0, "cost multiplier of a backward arc", ">=1"),
-    Key("spot_turn", "spot_turn", "bool", "", 1.0, "allow turns on the spot"),
-    _deg("spot_turn_angle_deg", "spot_turn_angle", "heading change of one turn on the spot", "angle180"),
-    Key(
-        "spot_turn_penalty_m_per_rad",
-        "spot_turn_penalty",
-        "float",
-        "m/rad",
-        1.0,
-        "cost of turning on the spot per radian",
-        ">=0",
-    ),
-    Key("heading_bins", "heading_bins", "int", "", 1.0, "heading bins merging search states", ">=4"),
-    _m("portion_tolerance_x_m", "portion_tolerance[0]", "a portion stops within dx of its end"),
-    _m("portion_tolerance_y_m", "portion_tolerance[1]", "... and dy"),
-    _deg("portion_tolerance_theta_deg", "portion_tolerance[2]", "... and dθ", "angle180"),
-    _m("goal_tolerance_x_m", "goal_tolerance[0]", "the last portion stops within dx of the goal"),
-    _m("goal_tolerance_y_m", "goal_tolerance[1]", "... and dy"),
-    _deg("goal_tolerance_theta_deg", "goal_tolerance[2]", "... and dθ", "angle180"),
-    Key("visibility_weight", "visibility_weight", "float", "", 1.0, "penalty weight of hidden landmark samples", ">=0"),
-    Key("area_alpha", "area_alpha", "float", "", 1.0, "planning-area width factor α", ">=0"),
-    Key(
-        "area_retry_factor",
-        "area_retry_factor",
-        "float",
-        "",
-        1.0,
-        "area growth of the retry of a failed portion",
-        ">=1",
-    ),
-    _m("join_length_m", "join_length", "neighbouring portions' path joined to an area", ">=0"),
-    Key("forbidden_cost", "forbidden_cost", "float", "", 1.0, "Γ used where the cost map says inf", ">=1"),
-    Key("heuristic_weight", "heuristic_weight", "float", "", 1.0, "weight of the potential in the A* priority", ">=0"),
-    Key("batch", "batch", "int", "", 1.0, "states expanded together", ">=1"),
-    Key("final_shot", "final_shot", "bool", "", 1.0, "try an analytic connection to the goal"),
-    _m("final_shot_radius_m", "final_shot_radius", "distance from the goal within which it is tried"),
-    Key("max_expansions", "max_expansions", "int", "", 1.0, "expansion budget per portion attempt", ">=1"),
-    Key(
-        "time_budget_s",
-        "time_budget",
-        "float",
-        "s",
-        1.0,
-        "wall-time budget of the whole trajectory planning (all portions and retries)",
-        ">0",
-    ),
-    Key(
-        "bounds_precheck",
-        "bounds_precheck",
-        "bool",
-        "",
-        1.0,
-        "certify placements with the conservative bounds first (same result, faster)",
-    ),
-    Key(
-        "search_threads",
-        "search_threads",
-        "int",
-        "",
-        1.0,
-        "numba threads of the search's placements (0: numba's current setting)",
-        ">=0",
-    ),
+    _k("name", "name", "name used in messages, figures and outputs (unique)", "", "str"),
+    _k("x_m", "x", "horizontal position"),
+    _k("y_m", "y", "horizontal position"),
+    _k("z_m", "z", "absolute height (give z_m or height_m, not both)"),
+    _k("height_m", "height", "height above the terrain at (x, y) (default 0)", ge=0),
 )
 
 _POSE_KEYS = (
-    _m("x_m", "x", "position", ""),
-    _m("y_m", "y", "position", ""),
-    _deg("theta_deg", "theta", "heading, counter-clockwise from +x (default 0)", ""),
-)
-
-_PLANNER_KEYS = (
-    Key(
-        "mode",
-        "mode",
-        "str",
-        "",
-        1.0,
-        'path-planning mode: "exact" (Pareto labels) or "paper" (one node per cell)',
-        "choice:exact|paper",
-    ),
-    Key("heuristic", "heuristic", "bool", "", 1.0, "A* ordering of the propagation (same result in exact mode)"),
-    Key("max_labels", "max_labels", "int", "", 1.0, "label budget of the propagation (default: none)", ">=1"),
+    _k("x_m", "x", "position"),
+    _k("y_m", "y", "position"),
+    _k("theta_deg", "theta", "heading, counter-clockwise from +x (default 0)", "rad"),
 )
 
 _TOP_KEYS = (
-    Key("name", "name", "str", "", 1.0, "short name of the problem"),
-    Key("description", "description", "str", "", 1.0, "what the problem shows"),
+    _k("name", "name", "short name of the problem", "", "str"),
+    _k("description", "description", "what the problem shows", "", "str"),
 )
-
-#: Every table of a problem file: TOML table name -> its keys (``""``: top level).
-TABLES: dict[str, tuple[Key, ...]] = {
-    "": _TOP_KEYS,
-    "terrain": _TERRAIN_KEYS,
-    "robot": _ROBOT_KEYS,
-    "landmarks": _LANDMARK_KEYS,
-    "sensor": _SENSOR_KEYS,
-    "cost": _COST_KEYS,
-    "uncertainty": _UNCERTAINTY_KEYS,
-    "lattice": _LATTICE_KEYS,
-    "start": _POSE_KEYS,
-    "goal": _POSE_KEYS,
-    "planner": _PLANNER_KEYS,
-}
-
-_TABLE_ORDER = ("terrain", "robot", "landmarks", "sensor", "cost", "uncertainty", "lattice", "start", "goal", "planner")
-
 
 # ---------------------------------------------------------------------- settings and terrain spec
 
@@ -443,9 +297,19 @@ class PlannerSettings:
         Label budget of the propagation (None: unbounded).
     """
 
-    mode: str = "exact"
-    heuristic: bool = True
-    max_labels: int | None = None
+    mode: str = param(
+        "exact",
+        unit="",
+        doc='path-planning mode: "exact" (Pareto labels) or "paper" (one node per cell)',
+        choices=(
+            "exact",
+            "paper",
+        ),
+    )
+    heuristic: bool = param(True, unit="", doc="A* ordering of the propagation (same result in exact mode)")
+    max_labels: int | None = param(
+        None, unit="", doc="label budget of the propagation (default: none)", kind="int", ge=1
+    )
 
     def __post_init__(self) -> None:
         if self.mode not in ("exact", "paper"):
@@ -475,6 +339,31 @@ class TerrainSpec:
     z_scale: float = 1.0
     crop: tuple[float, float, float, float] | None = None
     resample: float | None = None
+
+
+_ROBOT_KEYS = _param_keys(Robot)
+_SENSOR_KEYS = _param_keys(SensorParams)
+_COST_KEYS = _param_keys(CostParams)
+_UNCERTAINTY_KEYS = _param_keys(UncertaintyParams)
+_LATTICE_KEYS = _param_keys(LatticeParams)
+_PLANNER_KEYS = _param_keys(PlannerSettings)
+
+#: Every table of a problem file: TOML table name -> its keys (``""``: top level).
+TABLES: dict[str, tuple[Key, ...]] = {
+    "": _TOP_KEYS,
+    "terrain": _TERRAIN_KEYS,
+    "robot": _ROBOT_KEYS,
+    "landmarks": _LANDMARK_KEYS,
+    "sensor": _SENSOR_KEYS,
+    "cost": _COST_KEYS,
+    "uncertainty": _UNCERTAINTY_KEYS,
+    "lattice": _LATTICE_KEYS,
+    "start": _POSE_KEYS,
+    "goal": _POSE_KEYS,
+    "planner": _PLANNER_KEYS,
+}
+
+_TABLE_ORDER = ("terrain", "robot", "landmarks", "sensor", "cost", "uncertainty", "lattice", "start", "goal", "planner")
 
 
 # ---------------------------------------------------------------------- built-in terrains
@@ -657,7 +546,6 @@ class Problem:
             Plain JSON/TOML-compatible values, tables in a fixed order.
         """
         spec = self.terrain_spec
-        t = self.terrain
         out: dict[str, Any] = {"name": self.name, "description": self.description}
         terrain: dict[str, Any] = {
             "source": spec.source,
@@ -793,10 +681,9 @@ class _Reader:
         if k.kind == "str":
             if not isinstance(v, str):
                 raise self.error("wrong type", table, k.name, v, "a string")
-            if k.check.startswith("choice:"):
-                choices = k.check[7:].split("|")
-                if v not in choices:
-                    raise self.error("not a valid choice", table, k.name, v, "one of " + ", ".join(map(repr, choices)))
+            choices = k.info.choices
+            if choices and v not in choices:
+                raise self.error("not a valid choice", table, k.name, v, "one of " + ", ".join(map(repr, choices)))
             return v
         if k.kind == "bool":
             if not isinstance(v, bool):
@@ -832,29 +719,8 @@ class _Reader:
         return x
 
     def check_range(self, table: str, k: Key, x: float, shown: Any) -> None:
-        c = k.check
-        unit = f" {k.unit}" if k.unit and k.unit != "deg" else (" degrees" if k.unit == "deg" else "")
-        bad = None
-        if c == ">0" and not x > 0:
-            bad = f"a number > 0{unit}"
-        elif c == ">=0" and not x >= 0:
-            bad = f"a number >= 0{unit}"
-        elif c == ">=1" and not x >= 1:
-            bad = "a number >= 1"
-        elif c == ">=4" and not x >= 4:
-            bad = "an integer >= 4"
-        elif c == "angle" and not 0 < x < 90:
-            bad = "an angle in (0, 90) degrees"
-        elif c == "angle90" and not 0 < x <= 90:
-            bad = "an angle in (0, 90] degrees"
-        elif c == "angle180" and not 0 < x <= 180:
-            bad = "an angle in (0, 180] degrees"
-        elif c == "tilt" and not -90 <= x <= 90:
-            bad = "an angle in [-90, 90] degrees"
-        elif c == "margin" and not 0 <= x < 90:
-            bad = "an angle in [0, 90) degrees"
-        if bad:
-            raise self.error("out of range", table, k.name, shown, bad)
+        if not k.info.admits(x):
+            raise self.error("out of range", table, k.name, shown, k.info.expected_text())
 
     def values(self, t: Mapping[str, Any], table: str, keys: tuple[Key, ...]) -> dict[str, Any]:
         """Checked library values of the keys present, by TOML key."""
@@ -896,7 +762,7 @@ class _Reader:
                 best, best_rank = k, rank
         if best is None:
             return self.error(f"invalid: {msg}", table)
-        return self.error(f"invalid: {msg}", table, best.name, t[best.name] if best.name in t else _MISSING)
+        return self.error(f"invalid: {msg}", table, best.name, t.get(best.name, _MISSING))
 
     # ---- the tables
     def problem(self, d: Mapping[str, Any]) -> Problem:
@@ -1192,19 +1058,6 @@ def _strip_path(msg: str, p: FsPath) -> str:
 
 # ---------------------------------------------------------------------- documentation
 
-_RANGE_TEXT = {
-    "": "any finite",
-    ">0": "> 0",
-    ">=0": ">= 0",
-    ">=1": ">= 1",
-    ">=4": ">= 4",
-    "angle": "(0, 90)",
-    "angle90": "(0, 90]",
-    "angle180": "(0, 180]",
-    "tilt": "[-90, 90]",
-    "margin": "[0, 90)",
-}
-
 
 def keys_markdown() -> str:
     """The key tables of ``docs/problem-format.md`` ("Every key"), generated from :data:`TABLES`.
@@ -1256,10 +1109,10 @@ def keys_markdown() -> str:
                 d = fmt(v)
             elif k.name == "z_scale":
                 d = "1"
-            if k.check.startswith("choice:"):
-                rng = " or ".join(f'"{c}"' for c in k.check[7:].split("|"))
+            if k.info.choices:
+                rng = " or ".join(f'"{c}"' for c in k.info.choices)
             elif k.kind in ("float", "int"):
-                rng = _RANGE_TEXT.get(k.check, k.check)
+                rng = k.info.range_text()
             else:
                 rng = ""
             doc = k.doc.replace("<name>", "NAME")

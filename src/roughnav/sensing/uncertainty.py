@@ -25,6 +25,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from roughnav.params import param
+
 __all__ = ["UncertaintyParams", "drift", "localization_factor", "localize"]
 
 
@@ -66,13 +68,13 @@ class UncertaintyParams:
     1.0
     """
 
-    k: float = 0.05
-    initial: float = 0.1
-    max: float = 2.0
-    goal_max: float = 1.0
-    floor: float = 0.0
-    dilate_cost: bool = True
-    epsilon: float = 1e-9
+    k: float = param(0.05, unit="m/m", doc="drift: uncertainty growth per metre on Γ = 1 terrain", ge=0)
+    initial: float = param(0.1, unit="m", doc="uncertainty radius at the start", ge=0)
+    max: float = param(2.0, unit="m", doc="I_max: no search label with a larger uncertainty", ge=0)
+    goal_max: float = param(1.0, unit="m", doc="I_goal_max: largest admissible uncertainty at the goal", ge=0)
+    floor: float = param(0.0, unit="m", doc="I_floor: a localization never goes below this", ge=0)
+    dilate_cost: bool = param(True, unit="", doc="Γ(P, I) = max of Γ within I of P (false: Γ(P))")
+    epsilon: float = param(1e-9, unit="", doc="relative tolerance of the label dominance test", ge=0)
 
     def __post_init__(self) -> None:
         for name in ("k", "initial", "floor", "epsilon"):

@@ -76,6 +76,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from roughnav.params import param
 from roughnav.terrain.grid import Terrain
 
 if TYPE_CHECKING:  # any object with the two layers will do (tests pass stand-ins)
@@ -177,10 +178,12 @@ class SensorParams:
         next to the landmark are not tested against the terrain.
     """
 
-    h_s: float = 1.2
-    d_min: float = 1.0
-    d_max: float = 12.0
-    margin: float = 0.3
+    h_s: float = param(
+        1.2, unit="m", doc="sensor height above the fitted ground plane, along its normal", key="mast_height_m", ge=0
+    )
+    d_min: float = param(1.0, unit="m", doc="shortest detection range", ge=0)
+    d_max: float = param(12.0, unit="m", doc="longest detection range (D_max of the localization factor)", gt=0)
+    margin: float = param(0.3, unit="m", doc="occlusion margin next to the landmark", ge=0)
 
     def __post_init__(self) -> None:
         for key in ("h_s", "d_min", "d_max", "margin"):

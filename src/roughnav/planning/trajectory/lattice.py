@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from roughnav.params import param, part
+
 __all__ = [
     "Controls",
     "LatticeParams",
@@ -119,30 +121,58 @@ class LatticeParams:
     (0.0, 0.4, -0.4, 0.8, -0.8)
     """
 
-    step: float = 0.4
-    max_curvature: float = 0.8
-    curvatures: tuple[float, ...] | None = None
-    backward: bool = True
-    backward_penalty: float = 2.0
-    spot_turn: bool = True
-    spot_turn_angle: float = math.radians(15.0)
-    spot_turn_penalty: float = 0.5
-    heading_bins: int = 72
-    portion_tolerance: tuple[float, float, float] = (0.5, 0.5, math.radians(45.0))
-    goal_tolerance: tuple[float, float, float] = (0.2, 0.2, math.radians(10.0))
-    visibility_weight: float = 2.0
-    area_alpha: float = 1.0
-    area_retry_factor: float = 2.0
-    join_length: float = 1.0
-    forbidden_cost: float = 10.0
-    heuristic_weight: float = 1.0
-    batch: int = 4
-    final_shot: bool = True
-    final_shot_radius: float = 2.0
-    bounds_precheck: bool = True
-    search_threads: int = 1
-    max_expansions: int = 20000
-    time_budget: float = 10.0
+    step: float = param(0.4, unit="m", doc="arc length δ of one control", gt=0)
+    max_curvature: float = param(0.8, unit="1/m", doc="largest arc curvature κ_max", gt=0)
+    curvatures: tuple[float, ...] | None = param(
+        None, unit="1/m", doc="explicit arc curvatures (default 0, ±κ_max/2, ±κ_max)", kind="floats"
+    )
+    backward: bool = param(True, unit="", doc="allow backward arcs")
+    backward_penalty: float = param(2.0, unit="", doc="cost multiplier of a backward arc", ge=1)
+    spot_turn: bool = param(True, unit="", doc="allow turns on the spot")
+    spot_turn_angle: float = param(
+        math.radians(15.0), unit="rad", doc="heading change of one turn on the spot", gt=0, le=180
+    )
+    spot_turn_penalty: float = param(0.5, unit="m/rad", doc="cost of turning on the spot per radian", ge=0)
+    heading_bins: int = param(72, unit="", doc="heading bins merging search states", ge=4, expected="an integer >= 4")
+    portion_tolerance: tuple[float, float, float] = param(
+        (0.5, 0.5, math.radians(45.0)),
+        unit="m, m, rad",
+        doc="tolerance (dx, dy, dθ) at the end of a portion",
+        parts=(
+            part("portion_tolerance_x_m", unit="m", doc="a portion stops within dx of its end", gt=0),
+            part("portion_tolerance_y_m", unit="m", doc="... and dy", gt=0),
+            part("portion_tolerance_theta_deg", unit="rad", doc="... and dθ", gt=0, le=180),
+        ),
+    )
+    goal_tolerance: tuple[float, float, float] = param(
+        (0.2, 0.2, math.radians(10.0)),
+        unit="m, m, rad",
+        doc="tolerance (dx, dy, dθ) of the last portion at the goal",
+        parts=(
+            part("goal_tolerance_x_m", unit="m", doc="the last portion stops within dx of the goal", gt=0),
+            part("goal_tolerance_y_m", unit="m", doc="... and dy", gt=0),
+            part("goal_tolerance_theta_deg", unit="rad", doc="... and dθ", gt=0, le=180),
+        ),
+    )
+    visibility_weight: float = param(2.0, unit="", doc="penalty weight of hidden landmark samples", ge=0)
+    area_alpha: float = param(1.0, unit="", doc="planning-area width factor α", ge=0)
+    area_retry_factor: float = param(2.0, unit="", doc="area growth of the retry of a failed portion", ge=1)
+    join_length: float = param(1.0, unit="m", doc="neighbouring portions' path joined to an area", ge=0)
+    forbidden_cost: float = param(10.0, unit="", doc="Γ used where the cost map says inf", ge=1)
+    heuristic_weight: float = param(1.0, unit="", doc="weight of the potential in the A* priority", ge=0)
+    batch: int = param(4, unit="", doc="states expanded together", ge=1)
+    final_shot: bool = param(True, unit="", doc="try an analytic connection to the goal")
+    final_shot_radius: float = param(2.0, unit="m", doc="distance from the goal within which it is tried", gt=0)
+    max_expansions: int = param(20000, unit="", doc="expansion budget per portion attempt", ge=1)
+    time_budget: float = param(
+        10.0, unit="s", doc="wall-time budget of the whole trajectory planning (all portions and retries)", gt=0
+    )
+    bounds_precheck: bool = param(
+        True, unit="", doc="certify placements with the conservative bounds first (same result, faster)"
+    )
+    search_threads: int = param(
+        1, unit="", doc="numba threads of the search's placements (0: numba's current setting)", ge=0
+    )
 
     def __post_init__(self) -> None:
         def positive(name: str) -> None:

@@ -20,6 +20,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from roughnav.params import param
+
 __all__ = ["Robot"]
 
 
@@ -104,27 +106,29 @@ class Robot:
     ValueError: body_width 0.5 m must not exceed track - wheel_width = 0.15 m (the body sits between the wheels)
     """
 
-    wheel_radius: float = 0.2
-    wheel_width: float = 0.15
-    track: float = 0.8
-    front_spacing: float = 0.6
-    rear_spacing: float = 0.6
-    body_length: float = 0.6
-    body_width: float = 0.5
-    body_clearance: float = 0.05
-    mass_height: float = 0.3
-    mass_offset: float = 0.0
-    mass_lateral: float = 0.0
-    sensor_x: float = 0.0
-    sensor_y: float = 0.0
-    sensor_height: float = 1.0
-    sensor_pan_limit: float = math.pi
-    sensor_tilt_min: float = -0.8
-    sensor_tilt_max: float = 0.5
-    roll_joint_limit: float = 0.35
-    pitch_joint_limit: float = 0.5
-    tilt_limit: float = 0.52
-    min_tipover_margin: float = 0.17
+    wheel_radius: float = param(0.2, unit="m", doc="wheel radius", gt=0)
+    wheel_width: float = param(0.15, unit="m", doc="wheel width", gt=0)
+    track: float = param(0.8, unit="m", doc="distance between the two wheel centres of an axle", gt=0)
+    front_spacing: float = param(0.6, unit="m", doc="middle axle to front axle", gt=0)
+    rear_spacing: float = param(0.6, unit="m", doc="rear axle to middle axle", gt=0)
+    body_length: float = param(0.6, unit="m", doc="length of each link's body footprint", gt=0)
+    body_width: float = param(0.5, unit="m", doc="width of each link's body footprint", gt=0)
+    body_clearance: float = param(0.05, unit="m", doc="underside of a body above its axle line")
+    mass_height: float = param(0.3, unit="m", doc="mass centre above the middle axle")
+    mass_offset: float = param(0.0, unit="m", doc="mass centre forward of the middle axle")
+    mass_lateral: float = param(0.0, unit="m", doc="mass centre left of the middle axle")
+    sensor_x: float = param(0.0, unit="m", doc="sensor mast foot forward of the middle axle")
+    sensor_y: float = param(0.0, unit="m", doc="sensor mast foot left of the middle axle")
+    sensor_height: float = param(1.0, unit="m", doc="sensor head above the middle axle")
+    sensor_pan_limit: float = param(math.pi, unit="rad", doc="sensor pans within ±this", gt=0, le=180)
+    sensor_tilt_min: float = param(-0.8, unit="rad", doc="lowest sensor tilt (negative: down)", ge=-90, le=90)
+    sensor_tilt_max: float = param(0.5, unit="rad", doc="highest sensor tilt", ge=-90, le=90)
+    roll_joint_limit: float = param(
+        0.35, unit="rad", doc="largest roll of an outer axle relative to the middle one", gt=0, le=90
+    )
+    pitch_joint_limit: float = param(0.5, unit="rad", doc="largest pitch between the two links", gt=0, le=90)
+    tilt_limit: float = param(0.52, unit="rad", doc="largest tilt of the body from the vertical", gt=0, le=90)
+    min_tipover_margin: float = param(0.17, unit="rad", doc="smallest force-angle tip-over margin", ge=0, lt=90)
 
     def __post_init__(self) -> None:
         for name in self.__dataclass_fields__:
