@@ -64,7 +64,7 @@ logging.getLogger("tifffile").setLevel(logging.CRITICAL)  # tifffile logs every 
 def _instrument() -> int:
     """Coverage instrumentation of the loaders' plain Python functions (numba kernels left alone)."""
     n = 0
-    for mod in (roughnav.problem, roughnav.rasters, tomllib._parser):
+    for mod in (roughnav.io.problem, roughnav.terrain.rasters, tomllib._parser):
         for obj in list(vars(mod).values()):
             funcs = [obj] if isinstance(obj, types.FunctionType) else []
             if inspect.isclass(obj) and obj.__module__ == mod.__name__:

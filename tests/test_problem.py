@@ -237,7 +237,7 @@ def test_tables_cover_every_field(cls: type, table: str) -> None:
 
 
 def test_units_in_key_names() -> None:
-    for table, keys in TABLES.items():
+    for keys in TABLES.values():
         for k in keys:
             if k.unit == "m":
                 assert k.name.endswith("_m"), k.name
@@ -309,3 +309,57 @@ def test_key_tables_in_the_docs_are_current() -> None:
     doc = (Path(__file__).resolve().parents[1] / "docs" / "problem-format.md").read_text()
     # regenerate with: python -c "from roughnav.io.problem import keys_markdown; print(keys_markdown())"
     assert keys_markdown() in doc
+
+
+def test_generated_key_tables_are_committed() -> None:
+    from roughnav.io.docgen import main, problem_format
+
+    path = Path(__file__).resolve().parents[1] / "docs" / "problem-format.md"
+    doc = path.read_text()
+    # regenerate with: python -m roughnav.io.docgen
+    assert problem_format(doc) == doc
+    assert main([str(path), "--check"]) == 0
+
+
+def test_documented_example_states_the_real_defaults() -> None:
+    """A value of the annotated example equals the default, or its comment says the default (which is real)."""
+    import re
+    import tomllib
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "problem-format.md").read_text()
+    block = doc.split("```toml\n", 1)[1].split("```", 1)[0]
+    defaults = {
+        "robot": Robot(),
+        "sensor": SensorParams(),
+        "cost": CostParams(),
+        "uncertainty": UncertaintyParams(),
+        "lattice": LatticeParams(),
+        "planner": PlannerSettings(),
+    }
+    by_key = {t: {k.name: k for k in TABLES[t]} for t in defaults}
+    table = ""
+    checked = 0
+    for line in block.splitlines():
+        m = re.match(r"^\[\[?(\w+)\]", line)
+        if m:
+            table = m.group(1)
+            continue
+        m = re.match(r"^(\w+) = ([^#]+?)\s*(?:#\s*(.*))?$", line)
+        if not m or table not in defaults:
+            continue
+        key, value, comment = m.group(1), tomllib.loads(f"v = {m.group(2)}")["v"], m.group(3) or ""
+        k = by_key[table][key]
+        name, _, idx = k.field.partition("[")
+        d = getattr(defaults[table], name)
+        if idx:
+            d = d[int(idx[:-1])]
+        if isinstance(d, float):
+            d = f"{d / k.scale:.6g}"
+            value = f"{float(value):.6g}"
+        stated = re.search(r"default ([^;( ]+)", comment)
+        if stated:
+            assert stated.group(1) == str(d).lower(), (table, key, stated.group(1), d)
+        else:
+            assert value == d, (table, key, value, d)
+        checked += 1
+    assert checked >= 30

@@ -295,7 +295,7 @@ def plan_document(problem: Any, plan: Any, *, timings: bool = True) -> dict[str,
     problem : Problem
         The request (its resolved parameters are recorded).
     plan : Plan
-        The result of :func:`roughnav.planner.plan`.
+        The result of :func:`roughnav.planning.pipeline.plan`.
     timings : bool
         Include the wall-time ``"timings"`` object (the only part that
         differs between runs).

@@ -12,22 +12,25 @@ Tables (see ``docs/problem-format.md`` for the annotated example):
     ``"builtin:<name>"``), ``resolution_m``, ``origin_m``, ``z_scale``,
     ``crop_m``, ``resample_m``.
 ``[robot]``
-    Overrides of the :class:`~roughnav.robot.Robot` defaults.
+    Overrides of the :class:`~roughnav.robot.three_axle.robot.Robot` defaults.
 ``[[landmarks]]``
     ``name``, ``x_m``, ``y_m`` and either ``z_m`` (absolute height) or
     ``height_m`` (above the terrain).
 ``[sensor]``, ``[cost]``, ``[uncertainty]``, ``[lattice]``
-    Overrides of :class:`~roughnav.visibility.SensorParams`,
-    :class:`~roughnav.costmap.CostParams`,
-    :class:`~roughnav.uncertainty.UncertaintyParams`,
-    :class:`~roughnav.lattice.LatticeParams`.
+    Overrides of :class:`~roughnav.sensing.visibility.SensorParams`,
+    :class:`~roughnav.cost.costmap.CostParams`,
+    :class:`~roughnav.sensing.uncertainty.UncertaintyParams`,
+    :class:`~roughnav.planning.trajectory.lattice.LatticeParams`.
 ``[start]``, ``[goal]``
     ``x_m``, ``y_m``, ``theta_deg``.
 ``[planner]``
     ``mode`` (``"exact"`` or ``"paper"``), ``heuristic``, ``max_labels``.
 
-The mapping of each key to its dataclass field and unit is explicit in
-:data:`TABLES` (the documentation lists it from there). Every mistake raises
+The mapping of each key to its dataclass field, unit and admissible range is
+:data:`TABLES`; for the parameter tables it is generated from the field
+metadata (:func:`roughnav.params.param`), and the key tables of
+``docs/problem-format.md`` are generated from it (regenerate them with
+``python -m roughnav.io.docgen``). Every mistake raises
 :class:`ProblemError`, which names the file, the table, the key, the value
 and what was expected; an unknown key gets a "did you mean" suggestion.
 
@@ -285,7 +288,7 @@ _TOP_KEYS = (
 
 @dataclass(frozen=True)
 class PlannerSettings:
-    """Settings of :func:`roughnav.planner.plan` that are not stage parameters.
+    """Settings of :func:`roughnav.planning.pipeline.plan` that are not stage parameters.
 
     Parameters
     ----------
