@@ -363,3 +363,21 @@ def test_documented_example_states_the_real_defaults() -> None:
             assert value == d, (table, key, value, d)
         checked += 1
     assert checked >= 30
+
+
+def test_every_parameter_field_has_unit_doc_and_range() -> None:
+    from roughnav.params import info
+    from roughnav.robot.three_axle.placement import PlacementParams
+    from roughnav.sim.simulate import SimParams
+
+    classes = (Robot, SensorParams, CostParams, UncertaintyParams, LatticeParams, PlannerSettings)
+    for cls in classes + (PlacementParams, SimParams):
+        for f in dataclasses.fields(cls):
+            meta = info(f)
+            assert meta is not None and meta.doc, (cls.__name__, f.name)
+            for m in meta.parts or (meta,):
+                d = f.default if not meta.parts else f.default[meta.parts.index(m)]
+                if isinstance(d, (int, float)) and not isinstance(d, bool):
+                    assert m.admits(d / m.scale if cls in classes else d), (cls.__name__, f.name, d)
+            if cls not in classes:
+                assert meta.key == "", (cls.__name__, f.name)

@@ -81,6 +81,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from roughnav.params import param
 from roughnav.planning.trajectory.lattice import arc_samples
 from roughnav.planning.trajectory.search import Trajectory
 from roughnav.sensing.uncertainty import UncertaintyParams
@@ -180,31 +181,35 @@ class SimParams:
         On a negative or non-finite value, or a quantile outside (0, 1).
     """
 
-    quantile: float = 0.95
-    k: float | None = None
-    initial: float | None = None
-    heading_initial: float = 0.0035
-    white: float = 0.01
-    heading_walk: float = 0.001
-    turn_sigma: float = 0.01
-    odometry_noise: float = 1.0
-    initial_noise: float = 1.0
-    measurement_noise: float = 1.0
-    range_sigma: float = 0.05
-    range_fraction: float = 0.01
-    bearing_sigma: float = 0.01
-    fix_spacing: float = 0.25
-    opportunistic: bool = False
-    filter_correlation: float = 20.0
-    step: float = 0.05
-    turn_step: float = 0.05
-    lookahead: float = 0.6
-    kappa_max: float = 2.0
-    spot_angle: float = math.radians(60.0)
-    end_tolerance: float = 0.02
-    gamma_cap: float = 3.0
-    goal_tolerance: float | None = None
-    max_steps_factor: float = 3.0
+    quantile: float = param(
+        0.95, unit="", doc="quantile q of the radial error that the radius I is", gt=0, lt=1, toml=False
+    )
+    k: float | None = param(None, unit="m/m", doc="drift per metre on Γ = 1 (None: the plan's)", ge=0, toml=False)
+    initial: float | None = param(None, unit="m", doc="initial radius I_0 (None: the plan's)", ge=0, toml=False)
+    heading_initial: float = param(0.0035, unit="rad", doc="spread of the initial heading error", ge=0, toml=False)
+    white: float = param(0.01, unit="m/√m", doc="white slip per √metre on Γ = 1", ge=0, toml=False)
+    heading_walk: float = param(0.001, unit="rad/√m", doc="heading random walk per √metre on Γ = 1", ge=0, toml=False)
+    turn_sigma: float = param(0.01, unit="rad/√rad", doc="heading error of turns on the spot", ge=0, toml=False)
+    odometry_noise: float = param(1.0, unit="", doc="scale of the odometry errors (0: off)", ge=0, toml=False)
+    initial_noise: float = param(1.0, unit="", doc="scale of the initial pose error (0: off)", ge=0, toml=False)
+    measurement_noise: float = param(1.0, unit="", doc="scale of the measurement noise (0: off)", ge=0, toml=False)
+    range_sigma: float = param(0.05, unit="m", doc="range noise at zero range", ge=0, toml=False)
+    range_fraction: float = param(0.01, unit="m/m", doc="range noise growth per metre of range", ge=0, toml=False)
+    bearing_sigma: float = param(0.01, unit="rad", doc="bearing noise", ge=0, toml=False)
+    fix_spacing: float = param(0.25, unit="m", doc="distance travelled between two fixes", gt=0, toml=False)
+    opportunistic: bool = param(False, unit="", doc="fix on any landmark in view (False: the plan's)", toml=False)
+    filter_correlation: float = param(20.0, unit="m", doc="correlation length L_c of the biases", ge=0, toml=False)
+    step: float = param(0.05, unit="m", doc="distance per simulation step", gt=0, toml=False)
+    turn_step: float = param(0.05, unit="rad", doc="heading change per step of a turn on the spot", gt=0, toml=False)
+    lookahead: float = param(0.6, unit="m", doc="pure-pursuit lookahead distance", gt=0, toml=False)
+    kappa_max: float = param(2.0, unit="1/m", doc="largest curvature the tracker commands", gt=0, toml=False)
+    spot_angle: float = param(math.radians(60.0), unit="rad", doc="turn on the spot beyond this", ge=0, toml=False)
+    end_tolerance: float = param(0.02, unit="m", doc="a leg ends this close to its end", ge=0, toml=False)
+    gamma_cap: float = param(3.0, unit="", doc="Γ of the odometry error on forbidden cells", ge=0, toml=False)
+    goal_tolerance: float | None = param(
+        None, unit="m", doc="reach radius (None: the plan's goal_max)", ge=0, toml=False
+    )
+    max_steps_factor: float = param(3.0, unit="", doc="step budget, in plan lengths", gt=0, toml=False)
 
     def __post_init__(self) -> None:
         if not 0.0 < float(self.quantile) < 1.0:

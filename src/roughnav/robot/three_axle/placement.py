@@ -73,6 +73,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from roughnav.params import param
 from roughnav.robot.three_axle.robot import Robot
 from roughnav.terrain.grid import Terrain
 
@@ -109,9 +110,11 @@ class PlacementParams:
         the terrain resolution (at most 0.5).
     """
 
-    max_iterations: int = 3
-    tolerance: float = 1e-7
-    wheel_spacing: float = 0.5
+    max_iterations: int = param(3, unit="", doc="most wheel evaluations of the fixed-point iteration", ge=1, toml=False)
+    tolerance: float = param(
+        1e-7, unit="rad", doc="the iteration ends below this pitch or roll change", ge=0, toml=False
+    )
+    wheel_spacing: float = param(0.5, unit="", doc="wheel sample spacing / resolution", gt=0, le=0.5, toml=False)
 
     def __post_init__(self) -> None:
         if int(self.max_iterations) < 1:
