@@ -393,19 +393,26 @@ def test_cost_is_the_composition_of_its_terms_bit_for_bit():
 def test_a_custom_term_shows_in_the_cost():
     from roughnav.cost.terms import DEFAULT_TERMS, CostTerm
 
-    t = plane((50, 50), 0.1, 0.05, 0.02)
+    t = plane((300, 200), 0.1, 0.05, 0.02)  # composed in more than one band of rows
     params = CostParams(r_cd=0.5)
     penalty = np.zeros(t.shape)
-    penalty[10:20, 25:35] = 0.75
+    penalty[100:250, 25:35] = 0.75
     forbidden = np.zeros(t.shape, dtype=bool)
-    forbidden[30, 30] = True
+    forbidden[200, 30] = True
+    bands = []
 
     def penalty_term(plane_fit, p):
-        return penalty, ~forbidden
+        bands.append(plane_fit.rows)
+        return penalty[plane_fit.rows], ~forbidden[plane_fit.rows]
 
     base = cost_map(t, params)
     with_term = cost_map(t, params, terms=DEFAULT_TERMS + (CostTerm("penalty", penalty_term),))
+    assert len(bands) > 1
     finite = np.isfinite(base.cost) & ~forbidden
     np.testing.assert_allclose(with_term.cost[finite], base.cost[finite] + penalty[finite], rtol=0, atol=1e-12)
-    assert np.isinf(with_term.cost[30, 30]) and np.isfinite(base.cost[30, 30])
+    assert np.isinf(with_term.cost[200, 30]) and np.isfinite(base.cost[200, 30])
     assert np.array_equal(with_term.slope, base.slope)
+    from roughnav.cost.plane import fit_planes
+
+    no_terms = cost_map(t, params, terms=()).cost
+    assert np.array_equal(no_terms, np.where(fit_planes(t, params.r_cd).disc_full, 1.0, np.inf))

@@ -303,3 +303,22 @@ def test_interrupted_write_outputs_leaves_the_directory_unchanged(
         rio.write_outputs(tmp_path, problem, plan)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.json"]
     assert (tmp_path / "plan.json").read_text() == "previous\n"
+
+
+def test_a_new_output_format_is_one_function_and_one_registration(
+    planned, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    _, problem, plan = planned
+    monkeypatch.setattr(rio, "FORMATS", list(rio.FORMATS))
+
+    @rio.register_output("summary.txt")
+    def _summary(o: rio.PlanOutputs) -> str:
+        return f"{len(o.plan.path)} cells\n"
+
+    with pytest.raises(ValueError, match="already registered"):
+        rio.register_output("summary.txt")(_summary)
+    names = rio.write_outputs(tmp_path, problem, plan)
+    assert names == ["path.csv", "trajectory.csv", "plan.geojson", "summary.txt", "plan.json"]
+    assert (tmp_path / "summary.txt").read_text() == f"{len(plan.path)} cells\n"
+    figures = [f.name for f in rio.FORMATS if f.kind == "figure"]
+    assert figures[:2] == ["terrain.png", "costmap.png"] and "trajectory.png" in figures

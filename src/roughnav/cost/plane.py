@@ -77,6 +77,10 @@ class PlaneFit(NamedTuple):
         Unit normal (n_x, n_y, n_z) of the fitted plane, n_z > 0.
     plane_height : ndarray of shape (H, W)
         Height of the fitted plane at the cell centre [m].
+    rows : slice
+        The rows of the map these layers are (``slice(None)``: all of
+        them; a band from :meth:`band` holds fewer). A cost term that reads a
+        layer of its own takes ``layer[plane.rows]``.
     """
 
     slope: NDArray[np.float64]
@@ -85,6 +89,31 @@ class PlaneFit(NamedTuple):
     disc_full: NDArray[np.bool_]
     normal: NDArray[np.float64]
     plane_height: NDArray[np.float64]
+    rows: slice = slice(None)
+
+    def band(self, start: int, stop: int) -> PlaneFit:
+        """The layers of rows ``start`` to ``stop - 1`` (views, no copy) of a whole-map fit.
+
+        Parameters
+        ----------
+        start, stop : int
+            First row and one past the last row (cells).
+
+        Returns
+        -------
+        PlaneFit
+            With ``rows == slice(start, stop)``.
+        """
+        r = slice(start, stop)
+        return PlaneFit(
+            self.slope[r],
+            self.roughness[r],
+            self.roughness_rms[r],
+            self.disc_full[r],
+            self.normal[r],
+            self.plane_height[r],
+            r,
+        )
 
 
 def disc_offsets(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:

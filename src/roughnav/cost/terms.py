@@ -14,9 +14,12 @@ Adding a term
 -------------
 A term is one function ``term(plane, params) -> (value, admissible)``:
 ``plane`` is the :class:`~roughnav.cost.plane.PlaneFit` of the terrain,
-``params`` the :class:`~roughnav.cost.costmap.CostParams`; ``value`` is an
-(H, W) float array added to the cost, ``admissible`` an (H, W) boolean array
-(or None: the term never forbids a cell). Give its parameter a field of
+``params`` the :class:`~roughnav.cost.costmap.CostParams`; ``value`` is a
+float array of the layers' shape added to the cost, ``admissible`` a boolean
+array of that shape (or None: the term never forbids a cell). The cost is
+composed band of rows by band of rows, so ``plane`` may hold only the rows
+``plane.rows`` of the map: a term with a layer of its own returns
+``layer[plane.rows]``. Give its parameter a field of
 ``CostParams`` (declared with :func:`roughnav.params.param`, so that the
 problem-file key and its documentation follow), and list the term in
 :data:`DEFAULT_TERMS`; or pass ``terms=DEFAULT_TERMS + (CostTerm("mine",
@@ -40,7 +43,7 @@ from roughnav.cost.plane import PlaneFit
 if TYPE_CHECKING:
     from roughnav.cost.costmap import CostParams
 
-__all__ = ["DEFAULT_TERMS", "CostTerm", "TermFunction", "compose_cost", "roughness_term", "slope_term"]
+__all__ = ["DEFAULT_TERMS", "CostTerm", "TermFunction", "compose_cost", "limited_ratio", "roughness_term", "slope_term"]
 
 #: A cost term: ``(plane, params) -> (value, admissible or None)``, arrays of shape (H, W).
 TermFunction = Callable[[PlaneFit, "CostParams"], tuple[NDArray[np.float64], NDArray[np.bool_] | None]]
@@ -61,44 +64,40 @@ class CostTerm(NamedTuple):
     function: TermFunction
 
 
-def slope_term(plane: PlaneFit, params: CostParams) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """The slope term ``w_s·σ/σ_max``, admissible where σ <= σ_max.
+def limited_ratio(
+    layer: NDArray[np.float64], weight: float, limit: float
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """The term ``weight·layer/limit``, admissible where ``layer <= limit`` (the shape of both paper terms).
 
     Parameters
     ----------
-    plane : PlaneFit
-        The fitted-plane layers (slope in rad).
-    params : CostParams
-        ``w_slope`` (dimensionless) and ``slope_max`` [rad].
+    layer : ndarray of shape (H, W)
+        A fitted-plane layer (in the unit of ``limit``; NaN where no plane).
+    weight : float
+        Weight of the term (dimensionless).
+    limit : float
+        Largest admissible value of the layer (same unit as ``layer``).
 
     Returns
     -------
     value : ndarray of shape (H, W)
-        The term (dimensionless; NaN where no plane was fitted).
+        ``weight * layer / limit`` (dimensionless).
     admissible : ndarray of bool, shape (H, W)
-        σ <= σ_max (False where no plane was fitted).
+        ``layer <= limit`` (False where the layer is NaN).
     """
-    return params.w_slope * plane.slope / params.slope_max, plane.slope <= params.slope_max
+    value = np.multiply(layer, weight)  # weight·layer (the product is exact-commutative), then / limit in place
+    np.divide(value, limit, out=value)
+    return value, np.less_equal(layer, limit)
+
+
+def slope_term(plane: PlaneFit, params: CostParams) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """The slope term ``w_s·σ/σ_max`` (σ [rad], weight ``w_slope``), admissible where σ <= σ_max [rad]."""
+    return limited_ratio(plane.slope, params.w_slope, params.slope_max)
 
 
 def roughness_term(plane: PlaneFit, params: CostParams) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """The roughness term ``w_r·ρ/ρ_max``, admissible where ρ <= ρ_max.
-
-    Parameters
-    ----------
-    plane : PlaneFit
-        The fitted-plane layers (roughness in m).
-    params : CostParams
-        ``w_roughness`` (dimensionless) and ``roughness_max`` [m].
-
-    Returns
-    -------
-    value : ndarray of shape (H, W)
-        The term (dimensionless; NaN where no plane was fitted).
-    admissible : ndarray of bool, shape (H, W)
-        ρ <= ρ_max (False where no plane was fitted).
-    """
-    return params.w_roughness * plane.roughness / params.roughness_max, plane.roughness <= params.roughness_max
+    """The roughness term ``w_r·ρ/ρ_max`` (ρ [m], weight ``w_roughness``), admissible where ρ <= ρ_max [m]."""
+    return limited_ratio(plane.roughness, params.w_roughness, params.roughness_max)
 
 
 #: The terms of the paper's cost, in the order they are added.
@@ -108,13 +107,21 @@ DEFAULT_TERMS: tuple[CostTerm, ...] = (
 )
 
 
+#: Cells per band of rows composed together (the band's layers stay in the processor's cache).
+_BAND_CELLS = 1 << 15
+
+
 def compose_cost(plane: PlaneFit, params: CostParams, terms: Sequence[CostTerm] = DEFAULT_TERMS) -> NDArray[np.float64]:
     """The cost Γ = 1 + Σ terms, inf where a term forbids the cell or the disc is not full.
+
+    The map is composed band of rows by band of rows (each term is called
+    with :meth:`PlaneFit.band` views, ``plane.rows`` telling which rows), so
+    that the terms' intermediate arrays stay in cache.
 
     Parameters
     ----------
     plane : PlaneFit
-        The fitted-plane layers of the terrain.
+        The fitted-plane layers of the whole terrain.
     params : CostParams
         Limits [rad, m] and weights (dimensionless) the terms read.
     terms : sequence of CostTerm
@@ -125,11 +132,26 @@ def compose_cost(plane: PlaneFit, params: CostParams, terms: Sequence[CostTerm] 
     ndarray of shape (H, W)
         Γ >= 1 where admissible, inf elsewhere.
     """
-    total: NDArray[np.float64] = np.full(plane.slope.shape, 1.0)
-    ok = plane.disc_full.copy()
-    for term in terms:
-        value, admissible = term.function(plane, params)
-        total = total + value
+    h, w = plane.slope.shape
+    cost = np.empty((h, w))
+    step = max(1, _BAND_CELLS // max(w, 1))
+    for r0 in range(0, h, step):
+        r1 = min(h, r0 + step)
+        _compose_band(plane.band(r0, r1), params, terms, cost[r0:r1])
+    return cost
+
+
+def _compose_band(band: PlaneFit, params: CostParams, terms: Sequence[CostTerm], out: NDArray[np.float64]) -> None:
+    """Γ of one band of rows into ``out``: 1 + the terms in order, inf where not admissible."""
+    ok = band.disc_full.copy()
+    if not terms:
+        out.fill(1.0)
+    for k, term in enumerate(terms):
+        value, admissible = term.function(band, params)
+        if k == 0:
+            np.add(value, 1.0, out=out)  # 1 + the first term (the sum is commutative to the bit) ...
+        else:
+            np.add(out, value, out=out)  # ... + the next ones, in order
         if admissible is not None:
-            ok &= admissible
-    return np.where(ok, total, np.inf)
+            np.logical_and(ok, admissible, out=ok)
+    np.copyto(out, np.inf, where=~ok)

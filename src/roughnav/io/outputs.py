@@ -793,7 +793,7 @@ class OutputFormat:
     applies: Callable[[PlanOutputs], bool]
 
 
-#: Every registered output format, in the order they are written (``plan.json`` last of the documents).
+#: Every registered output format, in the order they are written (``plan.json`` always last of the documents).
 FORMATS: list[OutputFormat] = []
 
 
@@ -885,6 +885,7 @@ def write_outputs(out_dir: str | PathLike[str], problem: Any, plan: Any, *, timi
     out.mkdir(parents=True, exist_ok=True)
     outputs = PlanOutputs.of_plan(problem, plan, timings=timings)
     docs = [(f.name, f.write(outputs)) for f in FORMATS if f.kind == "document" and f.applies(outputs)]
+    docs.sort(key=lambda doc: doc[0] == "plan.json")  # the file that says the set is complete goes last
     write_files([(out / name, text) for name, text in docs])
     return [name for name, _ in docs]
 
