@@ -130,7 +130,7 @@ def _random_rocks() -> tuple[Rock, ...]:
     import numpy as np
 
     rng = np.random.default_rng(7)
-    out = []
+    out: list[Rock] = []
     while len(out) < 26:
         x, y = rng.uniform(1.0, 29.0, 2)
         if math.hypot(x - 2.0, y - 2.0) < 2.0 or math.hypot(x - 28.0, y - 28.0) < 2.0:

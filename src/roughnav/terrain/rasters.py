@@ -47,7 +47,7 @@ import zlib
 from collections.abc import Callable
 from os import PathLike
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, cast
 
 import numpy as np
 from numba import njit
@@ -264,9 +264,9 @@ def _read_npz(p: Path) -> _Raw:
         # numpy leaks the handle of a path it fails to open as a zip; pass our own
         raw = _read_bytes(p)
         if zipfile.is_zipfile(io.BytesIO(raw)):
-            with zipfile.ZipFile(io.BytesIO(raw)) as z:
+            with zipfile.ZipFile(io.BytesIO(raw)) as archive:
                 # the inflated sizes bound what numpy will allocate (zipfile stops at file_size)
-                inflated = sum(i.file_size for i in z.infolist())
+                inflated = sum(i.file_size for i in archive.infolist())
             if inflated > 8 * MAX_CELLS + 2**20:
                 raise ValueError(
                     f"{p}: the .npz archive inflates to {inflated} bytes, more than the {MAX_CELLS} "
@@ -430,7 +430,7 @@ def _read_geotiff(p: Path) -> _Raw:
         with tifffile.TiffFile(p) as tif:
             if not tif.pages:
                 raise ValueError("no image in the file")
-            page = tif.pages[0]
+            page = cast(tifffile.TiffPage, tif.pages[0])  # the first page is a page, not a frame
             tags = {t.code: t.value for t in page.tags.values()}
             if page.size > MAX_CELLS:
                 raise _TooLarge(
@@ -453,7 +453,7 @@ def _read_geotiff(p: Path) -> _Raw:
     data = _check_2d(p, np.asarray(data), "TIFF image")
     if data.dtype.kind not in "biuf":
         raise ValueError(f"{p}: expected numeric TIFF samples, got dtype {data.dtype}")
-    h, w = data.shape
+    h = data.shape[0]
     z = data.astype(np.float64)
     # 1) NODATA (GDAL stores it as an ASCII string)
     if _TAG_GDAL_NODATA in tags:
@@ -845,7 +845,7 @@ def write_geotiff(
         raise ValueError(f"{os.fspath(path)}: nodata={nodata!r} occurs among the heights; choose another value")
     out = np.where(unknown, np.nan if nodata is None else nodata, z)[::-1]
     data = np.rint(out).astype(dt) if dt.kind in "iu" else out.astype(dt)
-    h, w = z.shape
+    h = z.shape[0]
     res = terrain.resolution
     x0, y0 = terrain.origin
     off = 0.0 if pixel_is_point else 0.5
@@ -862,7 +862,7 @@ def write_geotiff(
             else:
                 geokeys.append((_KEY_PROJECTED_TYPE, 0, 1, code))
     directory = [1, 1, 0, len(geokeys)] + [v for k in sorted(geokeys) for v in k]
-    extratags = [
+    extratags: list[tuple[int, str, int, Any, bool]] = [
         (_TAG_PIXEL_SCALE, "d", 3, (res, res, 0.0), True),
         (_TAG_TIEPOINT, "d", 6, tie, True),
         (_TAG_GEOKEYS, "H", len(directory), tuple(directory), True),

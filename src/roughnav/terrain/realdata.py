@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -103,7 +104,7 @@ def jacksboro_source() -> tuple[NDArray[np.float64], dict[str, float]]:
     from matplotlib import cbook
 
     try:
-        data = cbook.get_sample_data("jacksboro_fault_dem.npz")
+        data: Any = cbook.get_sample_data("jacksboro_fault_dem.npz")
         z = np.asarray(data["elevation"], dtype=np.float64)
         meta = {k: float(data[k]) for k in ("dx", "dy", "xmin", "xmax", "ymin", "ymax")}
     except Exception as exc:
