@@ -322,3 +322,30 @@ def test_a_new_output_format_is_one_function_and_one_registration(
     assert (tmp_path / "summary.txt").read_text() == f"{len(plan.path)} cells\n"
     figures = [f.name for f in rio.FORMATS if f.kind == "figure"]
     assert figures[:2] == ["terrain.png", "costmap.png"] and "trajectory.png" in figures
+
+
+def test_write_figures_draws_the_registered_figures_atomically(
+    planned, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import types
+
+    _, problem, plan = planned
+    drawn: list[str] = []
+
+    def plot(name: str):
+        def draw(*args, **kwargs) -> None:
+            target = next(a for a in args if isinstance(a, Path))
+            assert target.parent == tmp_path and target.name.startswith(".") and target.suffix == ".png"
+            target.write_bytes(b"png")
+            drawn.append(name)
+
+        return draw
+
+    names = ["terrain", "cost_map", "path", "path_uncertainty", "trajectory", "planning_areas"]
+    fake = types.SimpleNamespace(**{f"plot_{n}": plot(n) for n in names})
+    monkeypatch.setattr(rio, "_plotting", lambda: fake)
+    outputs = rio.PlanOutputs(problem, None, plan.costmap, (), plan.path, None)
+    written = rio.write_figures(tmp_path, outputs)
+    assert written == ["terrain.png", "costmap.png", "path.png", "path_uncertainty.png"]
+    assert drawn == ["terrain", "cost_map", "path", "path_uncertainty"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(written)
