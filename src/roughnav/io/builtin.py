@@ -31,14 +31,17 @@ class BuiltinExample:
     Attributes
     ----------
     name : str
+        Its name in ``builtin(name)`` and ``source = "builtin:<name>"``.
     terrain : Terrain
+        The elevation grid [m].
     landmarks : tuple of Landmark
+        The landmarks of the example.
     start, goal : (x, y, theta)
         Start and goal configurations [m, m, rad].
-    cost : CostParams
-    sensor : SensorParams
-    uncertainty : UncertaintyParams
+    cost, sensor, uncertainty : CostParams, SensorParams, UncertaintyParams
+        The parameters the example is meant to be planned with.
     description : str
+        What the example shows.
     """
 
     name: str

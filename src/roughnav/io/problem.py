@@ -421,15 +421,18 @@ class Problem:
     Attributes
     ----------
     terrain : Terrain
+        The elevation grid, after the ``[terrain]`` options.
     robot : Robot
+        The chassis (``[robot]``).
     landmarks : tuple of Landmark
+        One per ``[[landmarks]]`` table, in file order.
     q_start, q_goal : tuple of float
-        ``(x [m], y [m], θ [rad])``.
-    cost : CostParams
-    sensor : SensorParams
-    uncertainty : UncertaintyParams
-    lattice : LatticeParams
-    planner : PlannerSettings
+        Start and goal configurations ``(x [m], y [m], θ [rad])``.
+    cost, sensor, uncertainty, lattice, planner
+        The ``[cost]``, ``[sensor]``, ``[uncertainty]``, ``[lattice]`` and
+        ``[planner]`` tables: :class:`CostParams`, :class:`SensorParams`,
+        :class:`UncertaintyParams`, :class:`LatticeParams`,
+        :class:`PlannerSettings`.
     terrain_spec : TerrainSpec
         Where the terrain came from.
     source : str
@@ -466,6 +469,7 @@ class Problem:
         Returns
         -------
         Problem
+            The checked problem, its terrain read.
 
         Raises
         ------
@@ -525,11 +529,12 @@ class Problem:
         Returns
         -------
         Problem
+            The checked problem.
 
         Raises
         ------
         ProblemError
-            On the first mistake.
+            On the first mistake (naming table, key, value and what was expected).
         """
         return _Reader(source, FsPath(os.fspath(base_dir))).problem(d)
 
@@ -975,14 +980,7 @@ class _Reader:
                 )
             seen[name] = i
             x, y = vals["x_m"], vals["y_m"]
-            if not bool(terrain.contains(x, y)):
-                raise self.error(
-                    f"the landmark ({x:g}, {y:g}) m is outside the map",
-                    table,
-                    "x_m",
-                    t["x_m"],
-                    f"a position within the terrain extent {_extent_text(terrain)}",
-                )
+            self.on_map(terrain, x, y, table, t, "the landmark ")
             if "z_m" not in vals and not np.isfinite(terrain.height(x, y)):
                 raise self.error(
                     f"the landmark ({x:g}, {y:g}) m stands on unknown terrain and has no z_m",
@@ -997,20 +995,24 @@ class _Reader:
                 raise self.located(exc, table, _LANDMARK_KEYS, t) from None
         return tuple(out)
 
+    def on_map(self, terrain: Terrain, x: float, y: float, table: str, t: Mapping[str, Any], what: str = "") -> None:
+        """Raise the error of a position (x, y) [m] outside the map, attributed to the table's ``x_m``."""
+        if not bool(terrain.contains(x, y)):
+            raise self.error(
+                f"{what}({x:g}, {y:g}) m is outside the map",
+                table,
+                "x_m",
+                t["x_m"],
+                f"a position within the terrain extent {_extent_text(terrain)}",
+            )
+
     def pose(self, t: Mapping[str, Any], table: str, terrain: Terrain) -> tuple[float, float, float]:
         vals = self.values(t, table, _POSE_KEYS)
         for key in ("x_m", "y_m"):
             if key not in vals:
                 raise self.error("missing key", table, key, expected=f"the {table} position [m]")
         x, y, th = vals["x_m"], vals["y_m"], vals.get("theta_deg", 0.0)
-        if not bool(terrain.contains(x, y)):
-            raise self.error(
-                f"({x:g}, {y:g}) m is outside the map",
-                table,
-                "x_m",
-                t["x_m"],
-                f"a position within the terrain extent {_extent_text(terrain)}",
-            )
+        self.on_map(terrain, x, y, table, t)
         r, c = terrain.nearest_cell(x, y)
         if not bool(terrain.known[r, c]):
             raise self.error(

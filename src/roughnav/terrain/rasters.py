@@ -44,7 +44,8 @@ import re
 import struct
 import zipfile
 import zlib
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from os import PathLike
 from pathlib import Path
 from typing import IO, Any, cast
@@ -113,6 +114,7 @@ def read_raster(
     Returns
     -------
     Terrain
+        Elevation [m] (NaN where the file says no data), resolution, origin and CRS.
 
     Raises
     ------
@@ -259,8 +261,28 @@ def _numeric_2d(p: Path, a: Any, what: str) -> NDArray[Any]:
     return _check_2d(p, a, what)
 
 
-def _read_npz(p: Path) -> _Raw:
+@contextmanager
+def _npz_errors(p: Path, unreadable: str, other: str) -> Iterator[None]:
+    """Turn the errors of the block into ``ValueError("{p}: {what}: {error}")``.
+
+    A ValueError whose message already starts with the path passes as it is;
+    another ValueError gets ``unreadable``, any other exception ``other``.
+    """
     try:
+        yield
+    except ValueError as exc:
+        if str(exc).startswith(str(p)):
+            raise
+        raise ValueError(f"{p}: {unreadable}: {exc}") from exc
+    except Exception as exc:
+        raise ValueError(f"{p}: {other}: {exc}") from exc
+
+
+_NPZ_UNREADABLE = "not a readable .npz archive of numeric arrays"
+
+
+def _read_npz(p: Path) -> _Raw:
+    with _npz_errors(p, _NPZ_UNREADABLE, _NPZ_UNREADABLE):
         # numpy leaks the handle of a path it fails to open as a zip; pass our own
         raw = _read_bytes(p)
         if zipfile.is_zipfile(io.BytesIO(raw)):
@@ -273,34 +295,25 @@ def _read_npz(p: Path) -> _Raw:
                     "float64 cells roughnav reads"
                 )
         f = np.load(io.BytesIO(raw), allow_pickle=False)
-    except ValueError as exc:
-        if str(exc).startswith(str(p)):
-            raise
-        raise ValueError(f"{p}: not a readable .npz archive of numeric arrays: {exc}") from exc
-    except Exception as exc:
-        raise ValueError(f"{p}: not a readable .npz archive of numeric arrays: {exc}") from exc
     if not isinstance(f, np.lib.npyio.NpzFile):
         raise ValueError(
             f"{p}: expected an .npz archive (keys elevation, optional resolution, origin, crs), "
             "found a single .npy array"
         )
     try:
-        keys = set(f.files)
-        if "elevation" not in keys:
-            raise ValueError(
-                f"{p}: .npz archive has no 'elevation' array (found keys {sorted(keys)}); "
-                "expected keys elevation, optional resolution, origin, crs"
-            )
-        z = f["elevation"]
-        res = f["resolution"] if "resolution" in keys else None
-        origin = f["origin"] if "origin" in keys else None
-        crs = f["crs"] if "crs" in keys else None
-    except ValueError as exc:
-        if str(exc).startswith(str(p)):
-            raise
-        raise ValueError(f"{p}: .npz archive holds an unreadable array (pickled objects are refused): {exc}") from exc
-    except Exception as exc:
-        raise ValueError(f"{p}: corrupt .npz archive: {exc}") from exc
+        with _npz_errors(
+            p, ".npz archive holds an unreadable array (pickled objects are refused)", "corrupt .npz archive"
+        ):
+            keys = set(f.files)
+            if "elevation" not in keys:
+                raise ValueError(
+                    f"{p}: .npz archive has no 'elevation' array (found keys {sorted(keys)}); "
+                    "expected keys elevation, optional resolution, origin, crs"
+                )
+            z = f["elevation"]
+            res = f["resolution"] if "resolution" in keys else None
+            origin = f["origin"] if "origin" in keys else None
+            crs = f["crs"] if "crs" in keys else None
     finally:
         f.close()
     for name, member in (("elevation", z), ("resolution", res), ("origin", origin), ("crs", crs)):

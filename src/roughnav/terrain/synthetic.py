@@ -96,9 +96,9 @@ def fractal_surface(
     Parameters
     ----------
     shape : (H, W)
-        Grid shape.
+        Rows and columns of the grid [cells].
     resolution : float
-        Cell size [m].
+        Cell size [m] (sets the scale of ``cutoff``).
     amplitude : float
         Standard deviation of the returned relief [m].
     beta : float
