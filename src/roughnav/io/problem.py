@@ -304,10 +304,7 @@ class PlannerSettings:
         "exact",
         unit="",
         doc='path-planning mode: "exact" (Pareto labels) or "paper" (one node per cell)',
-        choices=(
-            "exact",
-            "paper",
-        ),
+        choices=("exact", "paper"),
     )
     heuristic: bool = param(True, unit="", doc="A* ordering of the propagation (same result in exact mode)")
     max_labels: int | None = param(
