@@ -379,7 +379,7 @@ def test_cost_is_the_composition_of_its_terms_bit_for_bit():
     cm = cost_map(t, params)
     plane = fit_planes(t, params.r_cd)
     manual = np.where(
-        plane.disc_full & (plane.slope <= params.slope_max) & (plane.roughness <= params.roughness_max),
+        (plane.base_cost == 1.0) & (plane.slope <= params.slope_max) & (plane.roughness <= params.roughness_max),
         1.0
         + params.w_slope * plane.slope / params.slope_max
         + params.w_roughness * plane.roughness / params.roughness_max,
@@ -415,4 +415,5 @@ def test_a_custom_term_shows_in_the_cost():
     from roughnav.cost.plane import fit_planes
 
     no_terms = cost_map(t, params, terms=()).cost
-    assert np.array_equal(no_terms, np.where(fit_planes(t, params.r_cd).disc_full, 1.0, np.inf))
+    assert np.array_equal(no_terms, fit_planes(t, params.r_cd).base_cost)
+    assert set(np.unique(no_terms)) == {1.0, np.inf}

@@ -70,9 +70,9 @@ class PlaneFit(NamedTuple):
         Largest absolute residual of the disc's known cells to the plane [m].
     roughness_rms : ndarray of shape (H, W)
         Root mean square of those residuals [m].
-    disc_full : ndarray of bool, shape (H, W)
-        True where the plane was fitted and every cell of the disc lies
-        inside the map on known terrain.
+    base_cost : ndarray of shape (H, W)
+        The cost before its terms: 1.0 where the plane was fitted and every
+        cell of the disc lies inside the map on known terrain, inf elsewhere.
     normal : ndarray of shape (H, W, 3)
         Unit normal (n_x, n_y, n_z) of the fitted plane, n_z > 0.
     plane_height : ndarray of shape (H, W)
@@ -86,7 +86,7 @@ class PlaneFit(NamedTuple):
     slope: NDArray[np.float64]
     roughness: NDArray[np.float64]
     roughness_rms: NDArray[np.float64]
-    disc_full: NDArray[np.bool_]
+    base_cost: NDArray[np.float64]
     normal: NDArray[np.float64]
     plane_height: NDArray[np.float64]
     rows: slice = slice(None)
@@ -109,7 +109,7 @@ class PlaneFit(NamedTuple):
             self.slope[r],
             self.roughness[r],
             self.roughness_rms[r],
-            self.disc_full[r],
+            self.base_cost[r],
             self.normal[r],
             self.plane_height[r],
             r,
@@ -159,8 +159,8 @@ def fit_planes(terrain: Terrain, r_cd: float) -> PlaneFit:
     Returns
     -------
     PlaneFit
-        Slope [rad], roughness [m], roughness RMS [m], the full-disc mask,
-        normal and plane height [m] per cell (writable arrays).
+        Slope [rad], roughness [m], roughness RMS [m], the base cost (1 or
+        inf), normal and plane height [m] per cell (writable arrays).
 
     Raises
     ------
@@ -341,7 +341,7 @@ def _fit_planes(zc, known, mask, complete, zmom, di, dj, run_di, run_hw, res, zr
     slope = np.full((h, w), np.nan)
     rough = np.full((h, w), np.nan)
     rms = np.full((h, w), np.nan)
-    disc_full = np.zeros((h, w), dtype=np.bool_)
+    base_cost = np.full((h, w), np.inf)
     normal = np.full((h, w, 3), np.nan)
     height = np.full((h, w), np.nan)
     suu_full = 0.0
@@ -465,5 +465,6 @@ def _fit_planes(zc, known, mask, complete, zmom, di, dj, run_di, run_hw, res, zr
             normal[i, j, 1] = -gy * inv
             normal[i, j, 2] = inv
             height[i, j] = a[j] + zref
-            disc_full[i, j] = full[j]
-    return slope, rough, rms, disc_full, normal, height
+            if full[j]:
+                base_cost[i, j] = 1.0
+    return slope, rough, rms, base_cost, normal, height

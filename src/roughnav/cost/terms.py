@@ -5,8 +5,8 @@ The cost of a cell is
     Γ = 1 + Σ_t term_t(plane, params),
 
 and Γ = inf (forbidden) where any term says the cell is not admissible, or
-where the disc CD is not wholly inside the map on known terrain
-(``PlaneFit.disc_full``). The built-in terms are the slope term
+where the disc CD is not wholly inside the map on known terrain (the sum
+starts from ``PlaneFit.base_cost``: 1 there, inf elsewhere). The built-in terms are the slope term
 ``w_s·σ/σ_max`` (admissible while σ <= σ_max) and the roughness term
 ``w_r·ρ/ρ_max`` (admissible while ρ <= ρ_max).
 
@@ -142,16 +142,17 @@ def compose_cost(plane: PlaneFit, params: CostParams, terms: Sequence[CostTerm] 
 
 
 def _compose_band(band: PlaneFit, params: CostParams, terms: Sequence[CostTerm], out: NDArray[np.float64]) -> None:
-    """Γ of one band of rows into ``out``: 1 + the terms in order, inf where not admissible."""
-    ok = band.disc_full.copy()
+    """Γ of one band of rows into ``out``: the base cost (1 or inf) + the terms in order, inf where not admissible."""
+    ok: NDArray[np.bool_] | None = None
     if not terms:
-        out.fill(1.0)
+        np.copyto(out, band.base_cost)
     for k, term in enumerate(terms):
         value, admissible = term.function(band, params)
         if k == 0:
-            np.add(value, 1.0, out=out)  # 1 + the first term (the sum is commutative to the bit) ...
+            np.add(band.base_cost, value, out=out)  # 1 + the first term (the sum is commutative to the bit) ...
         else:
             np.add(out, value, out=out)  # ... + the next ones, in order
         if admissible is not None:
-            np.logical_and(ok, admissible, out=ok)
-    np.copyto(out, np.inf, where=~ok)
+            ok = np.array(admissible, dtype=np.bool_) if ok is None else np.logical_and(ok, admissible, out=ok)
+    if ok is not None:
+        np.copyto(out, np.inf, where=~ok)
