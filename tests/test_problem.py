@@ -307,7 +307,7 @@ def test_key_tables_in_the_docs_are_current() -> None:
     from roughnav.io.problem import keys_markdown
 
     doc = (Path(__file__).resolve().parents[1] / "docs" / "problem-format.md").read_text()
-    # regenerate with: python -c "from roughnav.io.problem import keys_markdown; print(keys_markdown())"
+    # regenerate with: python -m roughnav.io.docgen
     assert keys_markdown() in doc
 
 
