@@ -237,7 +237,7 @@ def test_tables_cover_every_field(cls: type, table: str) -> None:
 
 
 def test_units_in_key_names() -> None:
-    for table, keys in TABLES.items():
+    for keys in TABLES.values():
         for k in keys:
             if k.unit == "m":
                 assert k.name.endswith("_m"), k.name
@@ -307,5 +307,77 @@ def test_key_tables_in_the_docs_are_current() -> None:
     from roughnav.io.problem import keys_markdown
 
     doc = (Path(__file__).resolve().parents[1] / "docs" / "problem-format.md").read_text()
-    # regenerate with: python -c "from roughnav.io.problem import keys_markdown; print(keys_markdown())"
+    # regenerate with: python -m roughnav.io.docgen
     assert keys_markdown() in doc
+
+
+def test_generated_key_tables_are_committed() -> None:
+    from roughnav.io.docgen import main, problem_format
+
+    path = Path(__file__).resolve().parents[1] / "docs" / "problem-format.md"
+    doc = path.read_text()
+    # regenerate with: python -m roughnav.io.docgen
+    assert problem_format(doc) == doc
+    assert main([str(path), "--check"]) == 0
+
+
+def test_documented_example_states_the_real_defaults() -> None:
+    """A value of the annotated example equals the default, or its comment says the default (which is real)."""
+    import re
+    import tomllib
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "problem-format.md").read_text()
+    block = doc.split("```toml\n", 1)[1].split("```", 1)[0]
+    defaults = {
+        "robot": Robot(),
+        "sensor": SensorParams(),
+        "cost": CostParams(),
+        "uncertainty": UncertaintyParams(),
+        "lattice": LatticeParams(),
+        "planner": PlannerSettings(),
+    }
+    by_key = {t: {k.name: k for k in TABLES[t]} for t in defaults}
+    table = ""
+    checked = 0
+    for line in block.splitlines():
+        m = re.match(r"^\[\[?(\w+)\]", line)
+        if m:
+            table = m.group(1)
+            continue
+        m = re.match(r"^(\w+) = ([^#]+?)\s*(?:#\s*(.*))?$", line)
+        if not m or table not in defaults:
+            continue
+        key, value, comment = m.group(1), tomllib.loads(f"v = {m.group(2)}")["v"], m.group(3) or ""
+        k = by_key[table][key]
+        name, _, idx = k.field.partition("[")
+        d = getattr(defaults[table], name)
+        if idx:
+            d = d[int(idx[:-1])]
+        if isinstance(d, float):
+            d = f"{d / k.scale:.6g}"
+            value = f"{float(value):.6g}"
+        stated = re.search(r"default ([^;( ]+)", comment)
+        if stated:
+            assert stated.group(1) == str(d).lower(), (table, key, stated.group(1), d)
+        else:
+            assert value == d, (table, key, value, d)
+        checked += 1
+    assert checked >= 30
+
+
+def test_every_parameter_field_has_unit_doc_and_range() -> None:
+    from roughnav.params import info
+    from roughnav.robot.three_axle.placement import PlacementParams
+    from roughnav.sim.simulate import SimParams
+
+    classes = (Robot, SensorParams, CostParams, UncertaintyParams, LatticeParams, PlannerSettings)
+    for cls in classes + (PlacementParams, SimParams):
+        for f in dataclasses.fields(cls):
+            meta = info(f)
+            assert meta is not None and meta.doc, (cls.__name__, f.name)
+            for m in meta.parts or (meta,):
+                d = f.default if not meta.parts else f.default[meta.parts.index(m)]
+                if isinstance(d, (int, float)) and not isinstance(d, bool):
+                    assert m.admits(d / m.scale if cls in classes else d), (cls.__name__, f.name, d)
+            if cls not in classes:
+                assert meta.key == "", (cls.__name__, f.name)

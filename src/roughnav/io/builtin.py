@@ -31,14 +31,17 @@ class BuiltinExample:
     Attributes
     ----------
     name : str
+        Its name in ``builtin(name)`` and ``source = "builtin:<name>"``.
     terrain : Terrain
+        The elevation grid [m].
     landmarks : tuple of Landmark
+        The landmarks of the example.
     start, goal : (x, y, theta)
         Start and goal configurations [m, m, rad].
-    cost : CostParams
-    sensor : SensorParams
-    uncertainty : UncertaintyParams
+    cost, sensor, uncertainty : CostParams, SensorParams, UncertaintyParams
+        The parameters the example is meant to be planned with.
     description : str
+        What the example shows.
     """
 
     name: str
@@ -130,7 +133,7 @@ def _random_rocks() -> tuple[Rock, ...]:
     import numpy as np
 
     rng = np.random.default_rng(7)
-    out = []
+    out: list[Rock] = []
     while len(out) < 26:
         x, y = rng.uniform(1.0, 29.0, 2)
         if math.hypot(x - 2.0, y - 2.0) < 2.0 or math.hypot(x - 28.0, y - 28.0) < 2.0:

@@ -46,6 +46,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from roughnav.params import param
 from roughnav.sensing.los import line_of_sight, region_exact, region_settings
 from roughnav.sensing.viewshed import region_sweep
 from roughnav.terrain.grid import Terrain
@@ -151,10 +152,12 @@ class SensorParams:
         next to the landmark are not tested against the terrain.
     """
 
-    h_s: float = 1.2
-    d_min: float = 1.0
-    d_max: float = 12.0
-    margin: float = 0.3
+    h_s: float = param(
+        1.2, unit="m", doc="sensor height above the fitted ground plane, along its normal", key="mast_height_m", ge=0
+    )
+    d_min: float = param(1.0, unit="m", doc="shortest detection range", ge=0)
+    d_max: float = param(12.0, unit="m", doc="longest detection range (D_max of the localization factor)", gt=0)
+    margin: float = param(0.3, unit="m", doc="occlusion margin next to the landmark", ge=0)
 
     def __post_init__(self) -> None:
         for key in ("h_s", "d_min", "d_max", "margin"):

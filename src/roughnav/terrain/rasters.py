@@ -42,18 +42,19 @@ import io
 import os
 import re
 import struct
-import tempfile
 import zipfile
 import zlib
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from os import PathLike
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, cast
 
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from roughnav.io.atomic import atomic_write
 from roughnav.terrain.grid import Terrain
 
 __all__ = [
@@ -113,6 +114,7 @@ def read_raster(
     Returns
     -------
     Terrain
+        Elevation [m] (NaN where the file says no data), resolution, origin and CRS.
 
     Raises
     ------
@@ -259,48 +261,59 @@ def _numeric_2d(p: Path, a: Any, what: str) -> NDArray[Any]:
     return _check_2d(p, a, what)
 
 
-def _read_npz(p: Path) -> _Raw:
+@contextmanager
+def _npz_errors(p: Path, unreadable: str, other: str) -> Iterator[None]:
+    """Turn the errors of the block into ``ValueError("{p}: {what}: {error}")``.
+
+    A ValueError whose message already starts with the path passes as it is;
+    another ValueError gets ``unreadable``, any other exception ``other``.
+    """
     try:
+        yield
+    except ValueError as exc:
+        if str(exc).startswith(str(p)):
+            raise
+        raise ValueError(f"{p}: {unreadable}: {exc}") from exc
+    except Exception as exc:
+        raise ValueError(f"{p}: {other}: {exc}") from exc
+
+
+_NPZ_UNREADABLE = "not a readable .npz archive of numeric arrays"
+
+
+def _read_npz(p: Path) -> _Raw:
+    with _npz_errors(p, _NPZ_UNREADABLE, _NPZ_UNREADABLE):
         # numpy leaks the handle of a path it fails to open as a zip; pass our own
         raw = _read_bytes(p)
         if zipfile.is_zipfile(io.BytesIO(raw)):
-            with zipfile.ZipFile(io.BytesIO(raw)) as z:
+            with zipfile.ZipFile(io.BytesIO(raw)) as archive:
                 # the inflated sizes bound what numpy will allocate (zipfile stops at file_size)
-                inflated = sum(i.file_size for i in z.infolist())
+                inflated = sum(i.file_size for i in archive.infolist())
             if inflated > 8 * MAX_CELLS + 2**20:
                 raise ValueError(
                     f"{p}: the .npz archive inflates to {inflated} bytes, more than the {MAX_CELLS} "
                     "float64 cells roughnav reads"
                 )
         f = np.load(io.BytesIO(raw), allow_pickle=False)
-    except ValueError as exc:
-        if str(exc).startswith(str(p)):
-            raise
-        raise ValueError(f"{p}: not a readable .npz archive of numeric arrays: {exc}") from exc
-    except Exception as exc:
-        raise ValueError(f"{p}: not a readable .npz archive of numeric arrays: {exc}") from exc
     if not isinstance(f, np.lib.npyio.NpzFile):
         raise ValueError(
             f"{p}: expected an .npz archive (keys elevation, optional resolution, origin, crs), "
             "found a single .npy array"
         )
     try:
-        keys = set(f.files)
-        if "elevation" not in keys:
-            raise ValueError(
-                f"{p}: .npz archive has no 'elevation' array (found keys {sorted(keys)}); "
-                "expected keys elevation, optional resolution, origin, crs"
-            )
-        z = f["elevation"]
-        res = f["resolution"] if "resolution" in keys else None
-        origin = f["origin"] if "origin" in keys else None
-        crs = f["crs"] if "crs" in keys else None
-    except ValueError as exc:
-        if str(exc).startswith(str(p)):
-            raise
-        raise ValueError(f"{p}: .npz archive holds an unreadable array (pickled objects are refused): {exc}") from exc
-    except Exception as exc:
-        raise ValueError(f"{p}: corrupt .npz archive: {exc}") from exc
+        with _npz_errors(
+            p, ".npz archive holds an unreadable array (pickled objects are refused)", "corrupt .npz archive"
+        ):
+            keys = set(f.files)
+            if "elevation" not in keys:
+                raise ValueError(
+                    f"{p}: .npz archive has no 'elevation' array (found keys {sorted(keys)}); "
+                    "expected keys elevation, optional resolution, origin, crs"
+                )
+            z = f["elevation"]
+            res = f["resolution"] if "resolution" in keys else None
+            origin = f["origin"] if "origin" in keys else None
+            crs = f["crs"] if "crs" in keys else None
     finally:
         f.close()
     for name, member in (("elevation", z), ("resolution", res), ("origin", origin), ("crs", crs)):
@@ -430,7 +443,7 @@ def _read_geotiff(p: Path) -> _Raw:
         with tifffile.TiffFile(p) as tif:
             if not tif.pages:
                 raise ValueError("no image in the file")
-            page = tif.pages[0]
+            page = cast(tifffile.TiffPage, tif.pages[0])  # the first page is a page, not a frame
             tags = {t.code: t.value for t in page.tags.values()}
             if page.size > MAX_CELLS:
                 raise _TooLarge(
@@ -453,7 +466,7 @@ def _read_geotiff(p: Path) -> _Raw:
     data = _check_2d(p, np.asarray(data), "TIFF image")
     if data.dtype.kind not in "biuf":
         raise ValueError(f"{p}: expected numeric TIFF samples, got dtype {data.dtype}")
-    h, w = data.shape
+    h = data.shape[0]
     z = data.astype(np.float64)
     # 1) NODATA (GDAL stores it as an ASCII string)
     if _TAG_GDAL_NODATA in tags:
@@ -708,20 +721,9 @@ _READERS: dict[str, Callable[[Path], _Raw]] = {
 
 
 # ====================================================================== writing
-def _atomic_write(path: str | PathLike[str], write: Callable[[IO[bytes]], None]) -> None:
-    """Write through ``write(fileobj)`` to a temporary file, then rename it."""
-    p = Path(os.fspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent if str(p.parent) else ".")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-        os.replace(tmp, p)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+# Every writer goes through roughnav.io.atomic (temporary file, fsync, rename); raster files keep the
+# owner-only permissions (0600) of the temporary file, as they always had.
+_RASTER_MODE = None
 
 
 def write_npz(terrain: Terrain, path: str | PathLike[str]) -> None:
@@ -741,7 +743,7 @@ def write_npz(terrain: Terrain, path: str | PathLike[str]) -> None:
     }
     if terrain.crs is not None:
         arrays["crs"] = np.str_(terrain.crs)
-    _atomic_write(path, lambda f: np.savez_compressed(f, **arrays))
+    atomic_write(path, lambda f: np.savez_compressed(f, **arrays), mode=_RASTER_MODE)
 
 
 def write_npy(terrain: Terrain, path: str | PathLike[str]) -> None:
@@ -757,7 +759,7 @@ def write_npy(terrain: Terrain, path: str | PathLike[str]) -> None:
         Destination; written atomically.
     """
     z = np.asarray(terrain.elevation, dtype=np.float64)
-    _atomic_write(path, lambda f: np.save(f, z, allow_pickle=False))
+    atomic_write(path, lambda f: np.save(f, z, allow_pickle=False), mode=_RASTER_MODE)
 
 
 def write_asc(
@@ -807,7 +809,7 @@ def write_asc(
         f.write(head.encode("ascii"))
         np.savetxt(f, body, fmt="%.17g", delimiter=" ")
 
-    _atomic_write(path, write)
+    atomic_write(path, write, mode=_RASTER_MODE)
 
 
 def write_geotiff(
@@ -856,7 +858,7 @@ def write_geotiff(
         raise ValueError(f"{os.fspath(path)}: nodata={nodata!r} occurs among the heights; choose another value")
     out = np.where(unknown, np.nan if nodata is None else nodata, z)[::-1]
     data = np.rint(out).astype(dt) if dt.kind in "iu" else out.astype(dt)
-    h, w = z.shape
+    h = z.shape[0]
     res = terrain.resolution
     x0, y0 = terrain.origin
     off = 0.0 if pixel_is_point else 0.5
@@ -873,7 +875,7 @@ def write_geotiff(
             else:
                 geokeys.append((_KEY_PROJECTED_TYPE, 0, 1, code))
     directory = [1, 1, 0, len(geokeys)] + [v for k in sorted(geokeys) for v in k]
-    extratags = [
+    extratags: list[tuple[int, str, int, Any, bool]] = [
         (_TAG_PIXEL_SCALE, "d", 3, (res, res, 0.0), True),
         (_TAG_TIEPOINT, "d", 6, tie, True),
         (_TAG_GEOKEYS, "H", len(directory), tuple(directory), True),
@@ -886,7 +888,7 @@ def write_geotiff(
         tifffile.imwrite(buf, data, photometric="minisblack", extratags=extratags)
         f.write(buf.getvalue())
 
-    _atomic_write(path, write)
+    atomic_write(path, write, mode=_RASTER_MODE)
 
 
 def _levels(
@@ -961,7 +963,7 @@ def write_png_heightmap(
     blob = (
         _PNG_SIGNATURE + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(scan.tobytes(), 6)) + chunk(b"IEND", b"")
     )
-    _atomic_write(path, lambda f: f.write(blob))
+    atomic_write(path, lambda f: f.write(blob), mode=_RASTER_MODE)
 
 
 def write_pgm(
@@ -1004,4 +1006,4 @@ def write_pgm(
         else:
             f.write(lv.astype(">u2" if bit_depth == 16 else np.uint8).tobytes())
 
-    _atomic_write(path, write)
+    atomic_write(path, write, mode=_RASTER_MODE)
