@@ -46,8 +46,8 @@ from roughnav.planning.trajectory.search import (
     plan_trajectory,
     planning_area,
 )
+from roughnav.robot.three_axle.bounds import Bounds
 from roughnav.robot.three_axle.placement import (
-    Bounds,
     Placement,
     PlacementParams,
     Reason,

@@ -1,7 +1,7 @@
 """The three-axle articulated rover (paper §2.1, like LAMA): geometry, placement and its bounds."""
 
+from roughnav.robot.three_axle.bounds import Bounds
 from roughnav.robot.three_axle.placement import (
-    Bounds,
     Placement,
     PlacementParams,
     Reason,

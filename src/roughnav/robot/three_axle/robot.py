@@ -20,6 +20,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from roughnav.robot.three_axle import placement as _placement
+from roughnav.terrain.grid import Terrain
+
 __all__ = ["Robot"]
 
 
@@ -197,3 +203,62 @@ class Robot:
         return max(
             math.hypot(long, lat), math.hypot(body_long, self.body_width / 2), abs(self.sensor_x) + abs(self.sensor_y)
         )
+
+    # ------------------------------------------------------------------ the Chassis protocol
+    def place(self, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: ArrayLike) -> _placement.Placement:
+        """Place the rover at configurations ``(x, y, theta)`` (:func:`~roughnav.robot.three_axle.placement.place`).
+
+        Parameters
+        ----------
+        terrain : Terrain
+            The elevation grid [m].
+        x, y : array_like
+            Horizontal position of the middle axle centre [m].
+        theta : array_like
+            Heading [rad] from +x, counter-clockwise.
+
+        Returns
+        -------
+        Placement
+        """
+        return _placement.place(self, terrain, x, y, theta)
+
+    def is_valid(
+        self, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: ArrayLike, *, use_bounds: bool = True
+    ) -> NDArray[np.bool_]:
+        """Whether the rover stands validly at each configuration (see :func:`.placement.is_valid`).
+
+        Parameters
+        ----------
+        terrain : Terrain
+            The elevation grid [m].
+        x, y : array_like
+            Horizontal position of the middle axle centre [m].
+        theta : array_like
+            Heading [rad].
+        use_bounds : bool
+            Let :func:`~roughnav.robot.three_axle.placement.placement_bounds` decide first.
+
+        Returns
+        -------
+        ndarray of bool
+        """
+        return _placement.is_valid(self, terrain, x, y, theta, use_bounds=use_bounds)
+
+    def describe_reason(self, reason: int) -> str:
+        """The :class:`~roughnav.robot.three_axle.placement.Reason` flag names of ``reason``, e.g. ``"TILT|STABILITY"``.
+
+        Parameters
+        ----------
+        reason : int
+            Reason flags of a placement.
+
+        Returns
+        -------
+        str
+        """
+        try:
+            flag = _placement.Reason(int(reason))
+            return flag.name or str(int(reason))
+        except Exception:
+            return f"reason flags {int(reason)}"
