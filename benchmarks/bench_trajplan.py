@@ -16,8 +16,8 @@
    process, so the runs are reproducible), median time and median
    cost-weighted length ∫Γ ds of the results (both sampled at res/2).
    OMPL is shown after its solve (2 s budget) and after its path
-   simplification (shortcutting, 2 s budget), with the cost of each. Its validity checker is a Python callback, one state per
-   call: that overhead is part of what a Python user of OMPL pays.
+   simplification (shortcutting, 2 s budget), with the cost of each. Its validity checker is a
+   Python callback, one state per call: that overhead is part of what a Python user of OMPL pays.
    Goal: >= 5x faster at lower cost.
 
 Run: ``.venv/bin/python benchmarks/bench_trajplan.py [--quick]``.
@@ -268,7 +268,7 @@ def ompl_per_portion(quick: bool) -> str:
         return "### OMPL comparison\n\nompl is not installed (pip install ompl: the bench extra); skipped.\n"
     ob, og = mods
     import roughnav
-    from roughnav.planning.trajectory.search import _sensor_limits  # the same visibility rule as the lattice
+    from roughnav.sensing.sensor import SensorModel  # the same visibility rule as the lattice
 
     ex, robot, lattice = _problem()
     t = ex.terrain
@@ -278,7 +278,7 @@ def ompl_per_portion(quick: bool) -> str:
         1, lattice.forbidden_cost
     )
     lms = {lm.name: np.asarray(lm.position(t)) for lm in ex.landmarks}
-    pmin, pmax, tmin, tmax = _sensor_limits(robot)
+    pmin, pmax, tmin, tmax = SensorModel.of(roughnav.SensorParams(), robot).limits
     runs = 4 if quick else 20
     budget = 2.0
     portions = list(range(len(tr.portions)) if not quick else range(min(2, len(tr.portions))))

@@ -13,7 +13,7 @@ from roughnav.cost.costmap import cost_map
 from roughnav.io.problem import Problem
 from roughnav.planning.path.search import propagate
 from roughnav.planning.pipeline import Plan
-from roughnav.planning.trajectory.search import PortionStats, Trajectory
+from roughnav.planning.trajectory.api import PortionStats, Trajectory
 from roughnav.robot.three_axle.placement import place
 from roughnav.sensing.visibility import distance_stack, visibility_regions
 

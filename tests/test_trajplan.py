@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -17,8 +18,9 @@ from roughnav.errors import NoPathError
 from roughnav.io.builtin import two_landmarks
 from roughnav.planning.path.search import Path, Portion
 from roughnav.planning.pipeline import plan
+from roughnav.planning.trajectory.api import evaluate_trajectory, plan_trajectory
+from roughnav.planning.trajectory.area import planning_area
 from roughnav.planning.trajectory.lattice import LatticeParams, arc_sample_count, arc_samples, wrap_angle
-from roughnav.planning.trajectory.search import evaluate_trajectory, plan_trajectory, planning_area
 from roughnav.robot.three_axle.placement import place
 from roughnav.robot.three_axle.robot import Robot
 from roughnav.sensing.uncertainty import UncertaintyParams
@@ -36,7 +38,7 @@ def polyline_path(terrain: Terrain, points, uncertainty: float, portions) -> Pat
     ``portions``: (start, end or None, landmark names) half-open index ranges.
     """
     cells = []
-    for (xa, ya), (xb, yb) in zip(points[:-1], points[1:]):
+    for (xa, ya), (xb, yb) in itertools.pairwise(points):
         ra, ca = terrain.nearest_cell(xa, ya)
         rb, cb = terrain.nearest_cell(xb, yb)
         n = max(abs(rb - ra), abs(cb - ca))

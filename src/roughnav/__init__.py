@@ -28,6 +28,14 @@ from roughnav.planning.path.search import (
     propagate,
 )
 from roughnav.planning.pipeline import Plan, plan
+from roughnav.planning.trajectory.api import (
+    PortionStats,
+    Trajectory,
+    TrajectoryEvaluation,
+    evaluate_trajectory,
+    plan_trajectory,
+)
+from roughnav.planning.trajectory.area import PlanningArea, planning_area
 from roughnav.planning.trajectory.lattice import (
     Controls,
     LatticeParams,
@@ -36,15 +44,6 @@ from roughnav.planning.trajectory.lattice import (
     control_set,
     heading_bin,
     wrap_angle,
-)
-from roughnav.planning.trajectory.search import (
-    PlanningArea,
-    PortionStats,
-    Trajectory,
-    TrajectoryEvaluation,
-    evaluate_trajectory,
-    plan_trajectory,
-    planning_area,
 )
 from roughnav.robot.three_axle.bounds import Bounds
 from roughnav.robot.three_axle.placement import (

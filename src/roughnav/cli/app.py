@@ -583,7 +583,7 @@ def _rebuild(doc: dict[str, Any], out: FsPath, progress: _Progress) -> tuple[Any
     trajectory = None
     td = doc.get("trajectory")
     if td:
-        from roughnav.planning.trajectory.search import PortionStats, Trajectory
+        from roughnav.planning.trajectory.api import PortionStats, Trajectory
         from roughnav.robot.three_axle.placement import place
 
         g = lambda key, src=td: np.array([np.nan if v is None else v for v in src[key]], dtype=np.float64)  # noqa: E731

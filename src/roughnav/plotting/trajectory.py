@@ -12,7 +12,7 @@ from matplotlib.axes import Axes
 from matplotlib.collections import PolyCollection
 from matplotlib.lines import Line2D
 
-from roughnav.planning.trajectory.search import Trajectory
+from roughnav.planning.trajectory.api import Trajectory
 from roughnav.plotting.terrain import draw_terrain, terrain_extent
 from roughnav.plotting.visibility import REGION_COLOURS, draw_visibility
 from roughnav.terrain.grid import Terrain

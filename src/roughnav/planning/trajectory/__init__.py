@@ -1,5 +1,21 @@
-"""Trajectory planning (paper §4): planning areas, the control lattice and the search along the path."""
+"""Trajectory planning (paper §4): planning areas, the control lattice and the search along the path.
 
+* :mod:`~roughnav.planning.trajectory.lattice` — controls, arcs, heading bins.
+* :mod:`~roughnav.planning.trajectory.area` — planning areas and their potential (§4.1).
+* :mod:`~roughnav.planning.trajectory.search` — the lattice A* of one portion (§4.2).
+* :mod:`~roughnav.planning.trajectory.api` — :func:`plan_trajectory`, :func:`evaluate_trajectory`
+  and the result types (§4.3).
+* :mod:`~roughnav.planning.trajectory.heap` — the compiled binary heap of both searches.
+"""
+
+from roughnav.planning.trajectory.api import (
+    PortionStats,
+    Trajectory,
+    TrajectoryEvaluation,
+    evaluate_trajectory,
+    plan_trajectory,
+)
+from roughnav.planning.trajectory.area import PlanningArea, planning_area
 from roughnav.planning.trajectory.lattice import (
     Controls,
     LatticeParams,
@@ -8,15 +24,6 @@ from roughnav.planning.trajectory.lattice import (
     control_set,
     heading_bin,
     wrap_angle,
-)
-from roughnav.planning.trajectory.search import (
-    PlanningArea,
-    PortionStats,
-    Trajectory,
-    TrajectoryEvaluation,
-    evaluate_trajectory,
-    plan_trajectory,
-    planning_area,
 )
 
 __all__ = [

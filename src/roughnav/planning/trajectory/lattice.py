@@ -94,7 +94,7 @@ class LatticeParams:
         Distance [m] from the goal within which the final shot is tried.
     bounds_precheck : bool
         Whether arc samples go through the conservative
-        :func:`~roughnav.placement.placement_bounds` before the exact
+        :func:`~roughnav.robot.three_axle.placement.placement_bounds` before the exact
         placement (only the undecided ones are placed).
     search_threads : int
         numba threads used by the placements of the search (0: numba's
@@ -313,10 +313,10 @@ def control_set(params: LatticeParams, resolution: float, sweep_radius: float) -
     (12, 8)
     """
     ks = np.asarray(params.curvature_set, dtype=np.float64)
-    curv = [ks]
-    length = [np.full(ks.shape, params.step)]
-    turn = [np.zeros(ks.shape)]
-    factor = [np.ones(ks.shape)]
+    curv: list[NDArray[np.float64]] = [ks]
+    length: list[NDArray[np.float64]] = [np.full(ks.shape, params.step)]
+    turn: list[NDArray[np.float64]] = [np.zeros(ks.shape)]
+    factor: list[NDArray[np.float64]] = [np.ones(ks.shape)]
     if params.backward:
         curv.append(ks)
         length.append(np.full(ks.shape, -params.step))
