@@ -45,6 +45,8 @@ from roughnav.planning.trajectory.lattice import (
     heading_bin,
     wrap_angle,
 )
+from roughnav.robot.chassis import Chassis
+from roughnav.robot.disc import DiscRobot
 from roughnav.robot.three_axle.bounds import Bounds
 from roughnav.robot.three_axle.placement import (
     Placement,
@@ -96,11 +98,13 @@ __all__ = [
     "BUILTIN_NAMES",
     "Bounds",
     "BuiltinExample",
+    "Chassis",
     "Comparison",
     "Controls",
     "CostMap",
     "CostParams",
     "DilatedCost",
+    "DiscRobot",
     "Hill",
     "Landmark",
     "LatticeParams",

@@ -18,13 +18,16 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from roughnav.sensing.visibility import SensorParams, line_of_sight
 from roughnav.terrain.grid import Terrain
+
+if TYPE_CHECKING:
+    from roughnav.robot.chassis import Chassis
 
 __all__ = ["SensorModel", "Sight"]
 
@@ -53,17 +56,18 @@ class SensorModel:
     tilt_max: float = math.pi / 2
 
     @classmethod
-    def of(cls, params: SensorParams, chassis: Any) -> SensorModel:
+    def of(cls, params: SensorParams, chassis: Chassis) -> SensorModel:
         """The sensor of ``params`` on the head of ``chassis``.
 
         Parameters
         ----------
         params : SensorParams
             Range [m], margin [m] and mast height [m].
-        chassis : object
-            Any chassis with ``sensor_pan_limit`` [rad], ``sensor_tilt_min``
-            [rad] and ``sensor_tilt_max`` [rad] (e.g.
-            :class:`~roughnav.robot.three_axle.robot.Robot`).
+        chassis : Chassis
+            Any :class:`~roughnav.robot.chassis.Chassis` (its
+            ``sensor_pan_limit`` [rad], ``sensor_tilt_min`` [rad] and
+            ``sensor_tilt_max`` [rad] are read), e.g.
+            :class:`~roughnav.robot.three_axle.robot.Robot`.
 
         Returns
         -------

@@ -1,0 +1,121 @@
+"""Tests of the Chassis protocol: the three-axle rover implements it, and a second chassis (the disc
+robot) plans the built-in example through the same trajectory planner."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import roughnav
+from roughnav import LatticeParams, Robot, Terrain
+from roughnav.planning.trajectory import plan_trajectory
+from roughnav.robot import Chassis
+from roughnav.robot.disc import DiscReason, DiscRobot
+from roughnav.sensing.sensor import SensorModel
+
+
+def test_both_robots_are_chassis():
+    assert isinstance(Robot(), Chassis)
+    assert isinstance(DiscRobot(), Chassis)
+    m = SensorModel.of(roughnav.SensorParams(), DiscRobot(sensor_pan_limit=1.0))
+    assert m.limits == (-1.0, 1.0, -0.8, 0.5)
+
+
+def test_robot_methods_delegate_to_its_placement():
+    t = Terrain(np.zeros((40, 40)), 0.1)
+    r = Robot()
+    x, y, th = np.array([2.0, 0.1]), np.array([2.0, 2.0]), np.array([0.3, 0.0])
+    a, b = r.place(t, x, y, th), roughnav.place(r, t, x, y, th)
+    for name in ("valid", "reason", "sensor", "sensor_axes"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert r.is_valid(t, x, y, th).tolist() == roughnav.is_valid(r, t, x, y, th).tolist() == [True, False]
+    assert r.describe_reason(int(a.reason[1])) == roughnav.Reason(int(a.reason[1])).name
+
+
+def test_disc_on_a_plane():
+    res = 0.1
+    yy, xx = np.mgrid[0:60, 0:60] * res
+    slope = 0.2
+    t = Terrain(slope * xx + 0.0 * yy, res)
+    d = DiscRobot()
+    p = d.place(t, [3.0, 3.0], [3.0, 3.0], [0.0, math.pi / 2])
+    assert p.valid.all()
+    np.testing.assert_allclose(p.z, slope * 3.0, atol=1e-9)
+    np.testing.assert_allclose(p.tilt, math.atan(slope), atol=1e-9)
+    np.testing.assert_allclose(p.deviation, 0.0, atol=1e-9)
+    up = p.sensor_axes[:, 2]
+    np.testing.assert_allclose(p.sensor - np.stack([p.x, p.y, p.z], axis=1), d.sensor_height * up, atol=1e-12)
+    # orthonormal axes; heading up the slope the forward axis climbs, heading across it stays level
+    ax = p.sensor_axes
+    np.testing.assert_allclose(np.einsum("nij,nkj->nik", ax, ax), np.broadcast_to(np.eye(3), (2, 3, 3)), atol=1e-12)
+    assert ax[0, 0, 2] > 0.0 and abs(ax[1, 0, 2]) < 1e-12
+    # too steep, a rock, off the map, unknown terrain
+    assert d.place(t, 3.0, 3.0, 0.0).valid
+    steep = DiscRobot(tilt_limit=0.1).place(t, 3.0, 3.0, 0.0)
+    assert int(steep.reason) == DiscReason.TILT
+    z = slope * xx
+    z[30, 31] += 0.5
+    assert int(d.place(Terrain(z, res), 3.0, 3.0, 0.0).reason) & DiscReason.CLEARANCE
+    assert int(d.place(t, 0.1, 3.0, 0.0).reason) == DiscReason.OUT_OF_MAP
+    z = slope * xx
+    z[30, 28] = np.nan
+    q = d.place(Terrain(z, res), 3.0, 3.0, 0.0)
+    assert int(q.reason) == DiscReason.UNKNOWN_TERRAIN and d.describe_reason(int(q.reason)) == "UNKNOWN_TERRAIN"
+    np.testing.assert_array_equal(d.is_valid(t, [3.0, 0.1], 3.0, 0.0), [True, False])
+    with pytest.raises(ValueError, match="radius"):
+        DiscRobot(radius=0.1).place(t, 3.0, 3.0, 0.0)
+    with pytest.raises(ValueError, match="tilt_limit"):
+        DiscRobot(tilt_limit=2.0)
+
+
+def test_disc_robot_plans_the_builtin_example():
+    ex = roughnav.two_landmarks()
+    cm = roughnav.cost_map(ex.terrain, ex.cost)
+    path = roughnav.plan_path(
+        ex.terrain,
+        ex.start[:2],
+        ex.goal[:2],
+        ex.landmarks,
+        cost=ex.cost,
+        sensor=ex.sensor,
+        uncertainty=ex.uncertainty,
+        costmap=cm,
+    )
+    assert any(por.landmarks for por in path.portions)
+    disc = DiscRobot()
+    lattice = LatticeParams()
+    tr = plan_trajectory(ex.terrain, cm, disc, path, ex.start, ex.goal, ex.landmarks, sensor=ex.sensor, params=lattice)
+    # starts at q_start, ends within the goal tolerance
+    assert np.allclose([tr.x[0], tr.y[0]], ex.start[:2], atol=1e-12)
+    dx, dy, _ = lattice.goal_tolerance
+    assert abs(tr.x[-1] - ex.goal[0]) <= dx + 1e-9 and abs(tr.y[-1] - ex.goal[1]) <= dy + 1e-9
+    # every configuration valid for the disc (the placement returned is the disc's own)
+    assert isinstance(tr.placement, roughnav.robot.disc.DiscPlacement)
+    assert tr.placement.valid.all()
+    assert disc.is_valid(ex.terrain, tr.x, tr.y, tr.theta).all()
+    # the arcs re-checked from the configurations and controls: all valid, same costs
+    ev = roughnav.evaluate_trajectory(ex.terrain, cm, disc, tr, ex.landmarks, path, sensor=ex.sensor, params=lattice)
+    assert ev.valid.all()
+    np.testing.assert_allclose(ev.arc_cost, tr.arc_cost, rtol=1e-9)
+    # landmarks tracked where the path localizes: every landmark portion sees its landmark somewhere,
+    # only its own, and with the disc's sensor model
+    model = SensorModel.of(ex.sensor, disc)
+    by_name = {lm.name: np.asarray(lm.position(ex.terrain)) for lm in ex.landmarks}
+    for k, por in enumerate(path.portions):
+        sel = np.flatnonzero(tr.portion == k)
+        names = sorted(por.landmarks)
+        seen = set(tr.landmark[sel]) - {""}
+        if not names:
+            assert not seen
+            continue
+        assert seen and seen <= set(names)
+        vis = model.sight(
+            ex.terrain,
+            tr.placement.sensor[sel],
+            tr.placement.sensor_axes[sel],
+            tr.placement.valid[sel],
+            [by_name[n] for n in names],
+        )[0]
+        np.testing.assert_array_equal(vis, tr.landmark[sel] != "")
