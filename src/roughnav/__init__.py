@@ -28,35 +28,34 @@ from roughnav.planning.path.search import (
     propagate,
 )
 from roughnav.planning.pipeline import Plan, plan
-from roughnav.planning.trajectory.api import (
+from roughnav.planning.trajectory import (
+    Controls,
+    LatticeParams,
+    PlanningArea,
     PortionStats,
     Trajectory,
     TrajectoryEvaluation,
-    evaluate_trajectory,
-    plan_trajectory,
-)
-from roughnav.planning.trajectory.area import PlanningArea, planning_area
-from roughnav.planning.trajectory.lattice import (
-    Controls,
-    LatticeParams,
     arc_sample_count,
     arc_samples,
     control_set,
+    evaluate_trajectory,
     heading_bin,
+    plan_trajectory,
+    planning_area,
     wrap_angle,
 )
 from roughnav.robot.chassis import Chassis
 from roughnav.robot.disc import DiscRobot
-from roughnav.robot.three_axle.bounds import Bounds
-from roughnav.robot.three_axle.placement import (
+from roughnav.robot.three_axle import (
+    Bounds,
     Placement,
     PlacementParams,
     Reason,
+    Robot,
     is_valid,
     place,
     placement_bounds,
 )
-from roughnav.robot.three_axle.robot import Robot
 from roughnav.sensing.uncertainty import UncertaintyParams, drift, localization_factor, localize
 from roughnav.sensing.visibility import (
     Landmark,

@@ -19,8 +19,8 @@ import numpy as np
 from roughnav.cost.costmap import CostMap, CostParams, cost_map
 from roughnav.errors import NoPathError
 from roughnav.planning.path.search import Path, Wavefront, no_path_error, propagate
-from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.planning.trajectory.api import Trajectory, plan_trajectory
+from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.sensing.visibility import Landmark, SensorParams, VisibilityRegion, distance_stack, visibility_regions
 from roughnav.terrain.grid import Terrain

@@ -121,22 +121,10 @@ class Chassis(Protocol):
     ) -> NDArray[np.bool_]:
         """Whether the chassis can stand at each configuration; the verdict of :meth:`place`, only cheaper.
 
-        Parameters
-        ----------
-        terrain : Terrain
-            The elevation grid [m].
-        x, y : array_like
-            Reference point [m]; broadcast with ``theta``.
-        theta : array_like
-            Heading [rad].
-        use_bounds : bool
-            Let a conservative pre-check decide first where the chassis has
-            one (the verdict must be the same either way).
-
-        Returns
-        -------
-        ndarray of bool
-            Of the broadcast shape.
+        ``terrain``, ``x`` [m], ``y`` [m] and ``theta`` [rad] are as for :meth:`place`.
+        With ``use_bounds`` a conservative pre-check may decide first where the
+        chassis has one (the verdict must be the same either way). Returns an
+        array of bool of the broadcast shape.
         """
         ...
 

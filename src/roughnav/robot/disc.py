@@ -71,8 +71,9 @@ class DiscPlacement:
     sensor_axes : ndarray of shape (..., 3, 3)
         Body axes in the world: forward, left, up (unit vectors).
     valid : ndarray of bool, shape (...)
+        Whether the disc rests there within its limits.
     reason : ndarray of int, shape (...)
-        :class:`DiscReason` flags of every failed constraint (0 when valid).
+        The :class:`DiscReason` flags that fail (0 where valid).
     """
 
     x: NDArray[np.float64]
@@ -99,7 +100,7 @@ class DiscRobot:
         Largest admissible vertical distance between the terrain under the
         footprint and the fitted plane [m].
     tilt_limit : float
-        Largest tilt of the plane from the horizontal [rad], in (0, pi/2).
+        Largest tilt of the plane from the horizontal [rad], in (0, pi/2].
     sensor_height : float
         Height of the sensor head above the footprint's centre, along the
         up axis [m].
@@ -112,7 +113,8 @@ class DiscRobot:
     Raises
     ------
     ValueError
-        If a length is not positive or an angle is out of its range.
+        If a length is not positive or an angle is out of its range (the
+        tilt range must be ordered).
 
     Examples
     --------
@@ -133,19 +135,22 @@ class DiscRobot:
     sensor_tilt_max: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in ("radius", "clearance", "sensor_height"):
+        half_pi = math.pi / 2
+        # name -> (lowest, highest, whether the lowest is admitted)
+        ranges = {
+            "radius": (0.0, math.inf, False),
+            "clearance": (0.0, math.inf, False),
+            "sensor_height": (0.0, math.inf, False),
+            "tilt_limit": (0.0, half_pi, False),
+            "sensor_pan_limit": (0.0, math.pi, True),
+            "sensor_tilt_min": (-half_pi, self.sensor_tilt_max, True),
+            "sensor_tilt_max": (-half_pi, half_pi, True),
+        }
+        for name, (lo, hi, closed) in ranges.items():
             v = float(getattr(self, name))
-            if not (math.isfinite(v) and v > 0.0):
-                raise ValueError(f"{name} must be a positive length in metres, got {getattr(self, name)!r}")
-        if not 0.0 < self.tilt_limit < math.pi / 2:
-            raise ValueError(f"tilt_limit must lie in (0, pi/2) rad, got {self.tilt_limit!r}")
-        if not 0.0 <= self.sensor_pan_limit <= math.pi:
-            raise ValueError(f"sensor_pan_limit must lie in [0, pi] rad, got {self.sensor_pan_limit!r}")
-        if not -math.pi / 2 <= self.sensor_tilt_min <= self.sensor_tilt_max <= math.pi / 2:
-            raise ValueError(
-                f"sensor tilt range [{self.sensor_tilt_min!r}, {self.sensor_tilt_max!r}] rad must be ordered "
-                "within [-pi/2, pi/2]"
-            )
+            if not (math.isfinite(v) and (lo <= v if closed else lo < v) and v <= hi):
+                interval = f"{'[' if closed else '('}{lo:g}, {hi:g}{']' if hi < math.inf else ')'}"
+                raise ValueError(f"{name} must lie in {interval}, got {v!r}")
 
     @property
     def bounding_radius(self) -> float:
@@ -157,12 +162,10 @@ class DiscRobot:
 
         Parameters
         ----------
-        terrain : Terrain
-            The elevation grid [m].
-        x, y : array_like
-            Centre of the footprint [m]; broadcast with ``theta``.
-        theta : array_like
-            Heading [rad] from +x, counter-clockwise.
+        terrain, x, y, theta
+            The elevation grid, the centre of the footprint [m] and the
+            heading [rad], broadcast together, as for
+            :meth:`roughnav.robot.chassis.Chassis.place`.
 
         Returns
         -------
@@ -259,37 +262,15 @@ class DiscRobot:
     def is_valid(
         self, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: ArrayLike, *, use_bounds: bool = True
     ) -> NDArray[np.bool_]:
-        """Whether the disc rests validly at each configuration (the verdict of :meth:`place`).
+        """Whether the disc rests validly at each configuration: the verdict of :meth:`place` alone.
 
-        Parameters
-        ----------
-        terrain : Terrain
-            The elevation grid [m].
-        x, y : array_like
-            Centre of the footprint [m].
-        theta : array_like
-            Heading [rad].
-        use_bounds : bool
-            Accepted for the :class:`~roughnav.robot.chassis.Chassis` protocol; the disc has no
-            pre-check, so it changes nothing.
-
-        Returns
-        -------
-        ndarray of bool
+        ``terrain``, ``x`` [m], ``y`` [m] and ``theta`` [rad] as for :meth:`place`;
+        ``use_bounds`` is accepted for the :class:`~roughnav.robot.chassis.Chassis`
+        protocol and changes nothing (the disc has no pre-check).
         """
         return self.place(terrain, x, y, theta).valid
 
     def describe_reason(self, reason: int) -> str:
-        """The :class:`DiscReason` flag names of ``reason``, e.g. ``"TILT|CLEARANCE"``.
-
-        Parameters
-        ----------
-        reason : int
-            Reason flags of a placement.
-
-        Returns
-        -------
-        str
-        """
+        """The :class:`DiscReason` flag names set in the int ``reason``, e.g. ``"TILT|CLEARANCE"``."""
         flag = DiscReason(int(reason) & 15)
         return flag.name or str(int(reason))

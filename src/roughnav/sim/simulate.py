@@ -81,8 +81,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from roughnav.planning.trajectory.lattice import arc_samples
 from roughnav.planning.trajectory.api import Trajectory
+from roughnav.planning.trajectory.lattice import arc_samples
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.sensing.visibility import Landmark, SensorParams, line_of_sight, visibility_region
 from roughnav.sim import kernel as K

@@ -67,6 +67,25 @@ from roughnav.terrain.grid import Terrain
 
 __all__: list[str] = []
 
+# Names this module held before trajectory planning was split (the layout commit's
+# ``roughnav.planning.trajectory.search``); they live in ``api`` now and are read from
+# there on first use (``api`` imports this module, so not at import time).
+_MOVED_TO_API = frozenset(
+    {"PortionStats", "Trajectory", "TrajectoryEvaluation", "evaluate_trajectory", "plan_trajectory"}
+)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _MOVED_TO_API:
+        from roughnav.planning.trajectory import api
+
+        return getattr(api, name)
+    if name == "planning_area":
+        from roughnav.planning.trajectory.area import planning_area
+
+        return planning_area
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 # ---------------------------------------------------------------------- compiled kernels of the search
 @njit(cache=True)
@@ -98,36 +117,15 @@ def _repush(ids, g, h, hf, hid, hsize, wh):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _relax(
-    keys,
-    g,
-    h,
-    ok,
-    parent,
-    ctrl,
-    x,
-    y,
-    th,
-    hidden,
-    sees,
-    closed,
-    best,
-    nx,
-    ny,
-    nth,
-    ng,
-    npar,
-    nctrl,
-    nhid,
-    nsees,
-    nkey,
-    nsize,
-    hf,
-    hid,
-    hsize,
-    wh,
-):  # pragma: no cover - compiled
-    """Add the successors that improve on the best state of their (cell, heading bin)."""
+def _relax(cand, closed, best, nodes, nsize, hf, hid, hsize, wh):  # pragma: no cover - compiled
+    """Add the successors that improve on the best state of their (cell, heading bin).
+
+    ``cand`` holds the candidates' keys, costs, heuristics, ok flags, parents, controls, x, y, θ,
+    hidden fractions and sight flags; ``nodes`` the state table (x, y, θ, cost, parent, control,
+    hidden fraction, sight flag, key) they are added to.
+    """
+    keys, g, h, ok, parent, ctrl, x, y, th, hidden, sees = cand
+    nx, ny, nth, ng, npar, nctrl, nhid, nsees, nkey = nodes
     n = nsize[0]
     size = hsize[0]
     cap = nx.shape[0]
@@ -311,21 +309,7 @@ _A_SIZE = 8
 
 @njit(cache=True)
 def _arc_kernel(
-    x0,
-    y0,
-    th0,
-    kappa,
-    length,
-    turn,
-    count,
-    settings,
-    gamma,
-    mask,
-    xs,
-    ys,
-    ts,
-    alive,
-    base,
+    x0, y0, th0, kappa, length, turn, count, settings, gamma, mask, xs, ys, ts, alive, base
 ):  # pragma: no cover - compiled
     """The samples of :func:`~roughnav.planning.trajectory.lattice.arc_samples` (same formulas), their cells,
     the area test and the base cost; scalar settings in ``settings`` (``_A_*``)."""
@@ -539,35 +523,9 @@ class _Search:
 
     def relax(self, keys, g, h, ok, parent, ctrl, x, y, th, hidden, sees) -> None:
         """Add the candidate states that improve on the best state of their key (compiled)."""
-        _relax(
-            keys,
-            g,
-            h,
-            ok,
-            parent,
-            ctrl,
-            x,
-            y,
-            th,
-            hidden,
-            sees,
-            self.closed,
-            self.best,
-            self.nx,
-            self.ny,
-            self.nth,
-            self.ng,
-            self.npar,
-            self.nctrl,
-            self.nhid,
-            self.nsees,
-            self.nkey,
-            self.nsize,
-            self.hf,
-            self.hid,
-            self.hsize,
-            self.wh,
-        )
+        cand = (keys, g, h, ok, parent, ctrl, x, y, th, hidden, sees)
+        nodes = (self.nx, self.ny, self.nth, self.ng, self.npar, self.nctrl, self.nhid, self.nsees, self.nkey)
+        _relax(cand, self.closed, self.best, nodes, self.nsize, self.hf, self.hid, self.hsize, self.wh)
 
 
 @dataclass
@@ -580,9 +538,7 @@ class _Batch:
     arcs_in: _Arcs
     sel_in: NDArray[np.bool_]  # (m, n) samples of arcs_in that were checked
     arcs_out: _Arcs
-    ex: NDArray[np.float64]  # (n·nctl,) arc ends
-    ey: NDArray[np.float64]
-    eth: NDArray[np.float64]
+    ends: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]  # (n·nctl,) arc ends x, y, θ
     keys: NDArray[np.int64]
     hh: NDArray[np.float64]  # potential at the arc ends
     out_ok: NDArray[np.bool_]  # arc ends on the map, in the area, not closed
@@ -665,7 +621,7 @@ def _sample_batch(s: _Search, ids: NDArray[np.int64], names: Sequence[str], next
         np.concatenate([arcs_in.ts[sel_in], eth[out_ok]]),
         np.concatenate([np.full(n_in, bool(names)), box[out_ok] & bool(next_names)]),
     )
-    return _Batch(ids, lazy, pid, arcs_in, sel_in, arcs_out, ex, ey, eth, keys, hh, out_ok, box, n_in, placed)
+    return _Batch(ids, lazy, pid, arcs_in, sel_in, arcs_out, (ex, ey, eth), keys, hh, out_ok, box, n_in, placed)
 
 
 def _lazy_verdicts(s: _Search, b: _Batch, names: Sequence[str]) -> NDArray[np.bool_]:
@@ -765,9 +721,7 @@ def _successors(s: _Search, b: _Batch, keep: NDArray[np.bool_], next_names: Sequ
         succ_ok,
         np.repeat(b.ids, nctl),
         np.tile(np.arange(nctl, dtype=np.int64), n),
-        b.ex,
-        b.ey,
-        b.eth,
+        *b.ends,
         np.zeros(n * nctl),
         seen,
     )

@@ -29,10 +29,7 @@ from roughnav.robot.three_axle.kernels import (
     _G_BC,
     _G_BL,
     _G_BW,
-    _G_HW,
     _G_IRES,
-    _G_LF,
-    _G_LR,
     _G_MH,
     _G_ML,
     _G_MO,
@@ -42,6 +39,7 @@ from roughnav.robot.three_axle.kernels import (
     _G_S_MID,
     _G_X0,
     _G_Y0,
+    _heading_frame,
     _kernel_terrain,
     _output,
     _settings,
@@ -192,8 +190,18 @@ def _region(z, x0, y0, inv_res, x, y, fx, fy, lx, ly, f_lo, f_hi, l_lo, l_hi):
     return lo, hi, True
 
 
+@nb.njit(cache=True, inline="always")
+def _axle_reach(a, lf, lr, e_front, e_rear):
+    """Range [m] of the forward offset of axle ``a`` (front, middle, rear) for link elevations up to ``e_*``."""
+    if a == 0:
+        return lf * math.cos(e_front), lf
+    if a == 1:
+        return 0.0, 0.0
+    return -lr, -lr * math.cos(e_rear)
+
+
 @nb.njit(cache=True)
-def _bounds_one(z, x0, y0, inv_res, g, rise_max, s_mid, rise_mid, x, y, th, cap_e, cap_r, out, i, sc):
+def _bounds_one(z, g, x, y, th, cap_e, cap_r, out, i, sc):
     """Bounds for one configuration assuming link pitches within cap_e and rolls within cap_r.
 
     Writes ``out[i]`` and returns True when the bounds stay within the caps
@@ -201,14 +209,10 @@ def _bounds_one(z, x0, y0, inv_res, g, rise_max, s_mid, rise_mid, x, y, th, cap_
     the terrain inside the boxes used here), False otherwise.
     """
     eps = 1e-9
+    x0, y0, inv_res = g[_G_X0], g[_G_Y0], g[_G_IRES]
+    rise_max, s_mid, rise_mid = g[_G_RISE_MAX], g[_G_S_MID], g[_G_RISE_MID]
     R = g[_G_R]
-    hw = g[_G_HW]
-    lf = g[_G_LF]
-    lr = g[_G_LR]
-    fx = math.cos(th)
-    fy = math.sin(th)
-    lx = -fy
-    ly = fx
+    hw, lf, lr, fx, fy, lx, ly = _heading_frame(g, th)
     along = hw * math.sin(cap_e) * math.sin(cap_r)
     lat_in = hw * math.cos(cap_r)
     # 1) wheel-centre height ranges over every footprint the iteration could use
@@ -217,15 +221,7 @@ def _bounds_one(z, x0, y0, inv_res, g, rise_max, s_mid, rise_mid, x, y, th, cap_
     hlo = sc[12:18]
     hhi = sc[18:24]
     for a in range(3):
-        if a == 0:
-            d_lo = lf * math.cos(cap_e)
-            d_hi = lf
-        elif a == 1:
-            d_lo = 0.0
-            d_hi = 0.0
-        else:
-            d_lo = -lr
-            d_hi = -lr * math.cos(cap_e)
+        d_lo, d_hi = _axle_reach(a, lf, lr, cap_e, cap_e)
         for side in range(2):
             k = 2 * a + side
             if side == 0:
@@ -335,15 +331,7 @@ def _bounds_one(z, x0, y0, inv_res, g, rise_max, s_mid, rise_mid, x, y, th, cap_
         pa = max(_abs_max(p_lo[a], p_hi[a]), 0.0)
         ra = _abs_max(r_lo[a], r_hi[a])
         al = hw * math.sin(pa) * math.sin(ra)
-        if a == 0:
-            d_lo = lf * math.cos(e_abs[0])
-            d_hi = lf
-        elif a == 1:
-            d_lo = 0.0
-            d_hi = 0.0
-        else:
-            d_lo = -lr
-            d_hi = -lr * math.cos(e_abs[2])
+        d_lo, d_hi = _axle_reach(a, lf, lr, e_abs[0], e_abs[2])
         for side in range(2):
             k = 2 * a + side
             c_lo_[k] = d_lo - al - R
@@ -454,12 +442,6 @@ def _bounds_one(z, x0, y0, inv_res, g, rise_max, s_mid, rise_mid, x, y, th, cap_
 @nb.njit(cache=True, parallel=True)
 def _bounds_kernel(z, g, xs, ys, ths, caps_e, caps_r, out):
     """Rows of the bounds table for ``(xs[i], ys[i], ths[i])``, settings ``g`` (``_G_*``), caps tried in order."""
-    x0 = g[_G_X0]
-    y0 = g[_G_Y0]
-    inv_res = g[_G_IRES]
-    rise_max = g[_G_RISE_MAX]
-    s_mid = g[_G_S_MID]
-    rise_mid = g[_G_RISE_MID]
     n = xs.shape[0]
     nchunk = min(n, 256)
     for ch in nb.prange(nchunk):
@@ -469,24 +451,7 @@ def _bounds_kernel(z, g, xs, ys, ths, caps_e, caps_r, out):
             for c in range(1, _B_COLS):
                 out[i, c] = np.nan
             for level in range(caps_e.shape[0]):
-                if _bounds_one(
-                    z,
-                    x0,
-                    y0,
-                    inv_res,
-                    g,
-                    rise_max,
-                    s_mid,
-                    rise_mid,
-                    xs[i],
-                    ys[i],
-                    ths[i],
-                    caps_e[level],
-                    caps_r[level],
-                    out,
-                    i,
-                    sc,
-                ):
+                if _bounds_one(z, g, xs[i], ys[i], ths[i], caps_e[level], caps_r[level], out, i, sc):
                     break
 
 

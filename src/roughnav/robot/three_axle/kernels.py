@@ -408,49 +408,30 @@ def _body_clearance(z, x0, y0, inv_res, cx, cy, cz, fx, fy, lx, ly, xl0, xl2, yl
     return best, status
 
 
-@nb.njit(cache=True, fastmath=_FASTMATH)
-def _place_one(
-    z,
-    x0,
-    y0,
-    inv_res,
-    g,
-    soff,
-    srise,
-    x,
-    y,
-    th,
-    max_iter,
-    tol,
-    early,
-    contacts,
-    centres,
-    axle_z,
-    axle_roll,
-    link_pitch,
-    body,
-    joints,
-    sensor,
-    axes,
-    com,
-    scal,
-    hull,
-    order,
-    j,
-    row,
-):
-    """Place one configuration; write the geometry at index ``j`` and the scalars at index ``row``.
-
-    ``body[j] = (z, roll, pitch)``, ``joints[j] = (roll_front, roll_rear, pitch)``,
-    ``scal[row] = (tilt, margin, clearance, reason)``.
-    """
-    hw = g[_G_HW]
-    lf = g[_G_LF]
-    lr = g[_G_LR]
+@nb.njit(cache=True, inline="always")
+def _heading_frame(g, th):
+    """Half track, link lengths [m] of ``g`` and the heading frame at ``th`` (forward fx, fy; left lx, ly)."""
     fx = math.cos(th)
     fy = math.sin(th)
-    lx = -fy
-    ly = fx
+    return g[_G_HW], g[_G_LF], g[_G_LR], fx, fy, -fy, fx
+
+
+@nb.njit(cache=True, fastmath=_FASTMATH)
+def _place_one(z, g, soff, srise, x, y, th, early, geo, scal, hull, order, j, row):
+    """Place one configuration; write the geometry at index ``j`` and the scalars at index ``row``.
+
+    ``geo`` holds the geometry outputs (contacts, wheel centres, axle heights, axle rolls,
+    link pitches, body, joints, sensor, axes, mass centre); ``body[j] = (z, roll, pitch)``,
+    ``joints[j] = (roll_front, roll_rear, pitch)``, ``scal[row] = (tilt, margin, clearance,
+    reason)``. With ``early`` a failed configuration stops at its first failed constraint.
+    """
+    x0 = g[_G_X0]
+    y0 = g[_G_Y0]
+    inv_res = g[_G_IRES]
+    max_iter = int(g[_G_ITER])
+    tol = g[_G_TOL]
+    contacts, centres, axle_z, axle_roll, link_pitch, body, joints, sensor, axes, com = geo
+    hw, lf, lr, fx, fy, lx, ly = _heading_frame(g, th)
     # link elevations (= -pitch), front and rear, and axle rolls (front, middle, rear), each
     # with its sine and cosine (carried through the iteration rather than recomputed)
     ef = 0.0
@@ -710,11 +691,6 @@ def _place_kernel(
     keeps only ``scal`` and ``reason_out``, places the geometry in per-thread
     scratch rows and stops a configuration at its first failed constraint.
     """
-    x0 = g[_G_X0]
-    y0 = g[_G_Y0]
-    inv_res = g[_G_IRES]
-    max_iter = int(g[_G_ITER])
-    tol = g[_G_TOL]
     full = g[_G_FULL] != 0.0
     n = xs.shape[0]
     nchunk = min(n, 256)
@@ -724,50 +700,22 @@ def _place_kernel(
         hull = np.empty((6, 3))
         order = np.empty(6, dtype=np.int64)
         if full:
-            o_contacts, o_centres, o_axle_z, o_axle_roll, o_link = contacts, centres, axle_z, axle_roll, link_pitch
-            o_body, o_joints, o_sensor, o_axes, o_com = body, joints, sensor, axes, com
+            geo = (contacts, centres, axle_z, axle_roll, link_pitch, body, joints, sensor, axes, com)
         else:
-            o_contacts = np.empty((1, 6, 3))
-            o_centres = np.empty((1, 6, 3))
-            o_axle_z = np.empty((1, 3))
-            o_axle_roll = np.empty((1, 3))
-            o_link = np.empty((1, 2))
-            o_body = np.empty((1, 3))
-            o_joints = np.empty((1, 3))
-            o_sensor = np.empty((1, 3))
-            o_axes = np.empty((1, 3, 3))
-            o_com = np.empty((1, 3))
-        for i in range(start, stop):
-            _place_one(
-                z,
-                x0,
-                y0,
-                inv_res,
-                g,
-                soff,
-                srise,
-                xs[i],
-                ys[i],
-                ths[i],
-                max_iter,
-                tol,
-                not full,
-                o_contacts,
-                o_centres,
-                o_axle_z,
-                o_axle_roll,
-                o_link,
-                o_body,
-                o_joints,
-                o_sensor,
-                o_axes,
-                o_com,
-                scal,
-                hull,
-                order,
-                i if full else 0,
-                i,
+            geo = (
+                np.empty((1, 6, 3)),
+                np.empty((1, 6, 3)),
+                np.empty((1, 3)),
+                np.empty((1, 3)),
+                np.empty((1, 2)),
+                np.empty((1, 3)),
+                np.empty((1, 3)),
+                np.empty((1, 3)),
+                np.empty((1, 3, 3)),
+                np.empty((1, 3)),
             )
+        for i in range(start, stop):
+            _place_one(z, g, soff, srise, xs[i], ys[i], ths[i], not full, geo, scal, hull, order, i if full else 0, i)
             reason_out[i] = np.int64(scal[i, 3])
 
 

@@ -206,16 +206,13 @@ class Robot:
 
     # ------------------------------------------------------------------ the Chassis protocol
     def place(self, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: ArrayLike) -> _placement.Placement:
-        """Place the rover at configurations ``(x, y, theta)`` (:func:`~roughnav.robot.three_axle.placement.place`).
+        """The rover's :func:`~roughnav.robot.three_axle.placement.place` with the default knobs.
 
         Parameters
         ----------
-        terrain : Terrain
-            The elevation grid [m].
-        x, y : array_like
-            Horizontal position of the middle axle centre [m].
-        theta : array_like
-            Heading [rad] from +x, counter-clockwise.
+        terrain, x, y, theta
+            The elevation grid, the middle axle centre [m] and the heading
+            [rad], as for :meth:`roughnav.robot.chassis.Chassis.place`.
 
         Returns
         -------
@@ -226,36 +223,18 @@ class Robot:
     def is_valid(
         self, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: ArrayLike, *, use_bounds: bool = True
     ) -> NDArray[np.bool_]:
-        """Whether the rover stands validly at each configuration (see :func:`.placement.is_valid`).
+        """The rover's :func:`~roughnav.robot.three_axle.placement.is_valid` with the default knobs.
 
-        Parameters
-        ----------
-        terrain : Terrain
-            The elevation grid [m].
-        x, y : array_like
-            Horizontal position of the middle axle centre [m].
-        theta : array_like
-            Heading [rad].
-        use_bounds : bool
-            Let :func:`~roughnav.robot.three_axle.placement.placement_bounds` decide first.
-
-        Returns
-        -------
-        ndarray of bool
+        ``terrain``, ``x`` [m], ``y`` [m], ``theta`` [rad] and ``use_bounds`` (the
+        :func:`~roughnav.robot.three_axle.placement.placement_bounds` pre-check) as for
+        :meth:`roughnav.robot.chassis.Chassis.is_valid`; returns the verdicts, of the broadcast shape.
         """
         return _placement.is_valid(self, terrain, x, y, theta, use_bounds=use_bounds)
 
     def describe_reason(self, reason: int) -> str:
-        """The :class:`~roughnav.robot.three_axle.placement.Reason` flag names of ``reason``, e.g. ``"TILT|STABILITY"``.
+        """The names of the :class:`~roughnav.robot.three_axle.placement.Reason` flags set in ``reason`` (an int).
 
-        Parameters
-        ----------
-        reason : int
-            Reason flags of a placement.
-
-        Returns
-        -------
-        str
+        E.g. ``"TILT|STABILITY"``; the number itself when it names no flag.
         """
         try:
             flag = _placement.Reason(int(reason))
