@@ -269,15 +269,18 @@ def _arcs(ctx: _Context, area: PlanningArea | None, x0, y0, th0, kappa, length, 
     ts = np.empty((m, nmax))
     alive = np.empty(m, dtype=np.bool_)
     base = np.empty(m)
-    settings = np.empty(_A_SIZE)
-    settings[_A_OX] = float(t.origin[0])
-    settings[_A_OY] = float(t.origin[1])
-    settings[_A_RES] = float(t.resolution)
-    settings[_A_R0] = int(r0)
-    settings[_A_C0] = int(c0)
-    settings[_A_WHOLE] = 1.0 if area is None else 0.0
-    settings[_A_BACK] = float(p.backward_penalty)
-    settings[_A_SPOT] = float(p.spot_turn_penalty)
+    settings = np.array(
+        [
+            float(t.origin[0]),
+            float(t.origin[1]),
+            float(t.resolution),
+            int(r0),
+            int(c0),
+            1.0 if area is None else 0.0,
+            float(p.backward_penalty),
+            float(p.spot_turn_penalty),
+        ]
+    )
     _arc_kernel(
         np.ascontiguousarray(x0, dtype=np.float64),
         np.ascontiguousarray(y0, dtype=np.float64),
@@ -304,7 +307,6 @@ _ALL = np.ones((1, 1), dtype=np.bool_)
 # area's corner cell (row, column), 1 to ignore the area (whole map), the backward penalty and
 # the spot-turn penalty [m/rad].
 _A_OX, _A_OY, _A_RES, _A_R0, _A_C0, _A_WHOLE, _A_BACK, _A_SPOT = range(8)
-_A_SIZE = 8
 
 
 @njit(cache=True)

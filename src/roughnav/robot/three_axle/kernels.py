@@ -18,6 +18,7 @@ D. Rey, ICRA 1996 (force-angle margin).
 
 from __future__ import annotations
 
+import functools
 import math
 import mmap
 from typing import TYPE_CHECKING
@@ -41,68 +42,68 @@ _G_RJ, _G_PJ, _G_TL, _G_MM = range(13, 17)
 # evaluations, angle tolerance [rad]), the output mode (1: full placement, 0: verdicts only) and
 # the wheel samples the bounds read (largest rise, middle offset and its rise [m]).
 _G_X0, _G_Y0, _G_IRES, _G_ITER, _G_TOL, _G_FULL, _G_RISE_MAX, _G_S_MID, _G_RISE_MID = range(17, 26)
-_G_SIZE = 26
 
 
-def _geometry(robot: Robot) -> NDArray[np.float64]:
+def _geometry(robot: Robot) -> list[float]:
     """The robot's numbers, in ``_G_*`` order (the first 17 entries of the settings vector)."""
-    return np.array(
-        [
-            robot.wheel_radius,
-            robot.track / 2,
-            robot.front_spacing,
-            robot.rear_spacing,
-            robot.body_length,
-            robot.body_width,
-            robot.body_clearance,
-            robot.mass_height,
-            robot.mass_offset,
-            robot.mass_lateral,
-            robot.sensor_x,
-            robot.sensor_y,
-            robot.sensor_height,
-            robot.roll_joint_limit,
-            robot.pitch_joint_limit,
-            robot.tilt_limit,
-            robot.min_tipover_margin,
-        ],
-        dtype=np.float64,
-    )
+    return [
+        robot.wheel_radius,
+        robot.track / 2,
+        robot.front_spacing,
+        robot.rear_spacing,
+        robot.body_length,
+        robot.body_width,
+        robot.body_clearance,
+        robot.mass_height,
+        robot.mass_offset,
+        robot.mass_lateral,
+        robot.sensor_x,
+        robot.sensor_y,
+        robot.sensor_height,
+        robot.roll_joint_limit,
+        robot.pitch_joint_limit,
+        robot.tilt_limit,
+        robot.min_tipover_margin,
+    ]
 
 
 def _settings(
     robot: Robot, terrain: Terrain, params: PlacementParams, *, full: bool
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """The settings vector of the kernels (``_G_*``), with the wheel sample offsets and rises [m]."""
-    soff, srise = _samples(robot, terrain, params)
-    _, x0, y0, inv_res = _kernel_terrain(terrain)
-    mid = soff.shape[0] // 2
-    g = np.empty(_G_SIZE)
-    g[:_G_X0] = _geometry(robot)
-    g[_G_X0] = x0
-    g[_G_Y0] = y0
-    g[_G_IRES] = inv_res
-    g[_G_ITER] = int(params.max_iterations)
-    g[_G_TOL] = float(params.tolerance)
-    g[_G_FULL] = 1.0 if full else 0.0
-    g[_G_RISE_MAX] = float(srise.max())
-    g[_G_S_MID] = float(soff[mid])
-    g[_G_RISE_MID] = float(srise[mid])
-    return g, soff, srise
+    soff, srise, rise_max, s_mid, rise_mid = _wheel_samples(
+        float(robot.wheel_radius), float(params.wheel_spacing), float(terrain.resolution)
+    )
+    g = _geometry(robot)
+    g += [
+        float(terrain.origin[0]),
+        float(terrain.origin[1]),
+        1.0 / terrain.resolution,
+        int(params.max_iterations),
+        float(params.tolerance),
+        1.0 if full else 0.0,
+        rise_max,
+        s_mid,
+        rise_mid,
+    ]
+    return np.array(g, dtype=np.float64), soff, srise
 
 
-def _samples(robot: Robot, terrain: Terrain, params: PlacementParams):
-    """Sample offsets along a wheel footprint and the disc's rise above each."""
-    r = robot.wheel_radius
-    n = max(int(math.ceil(2 * r / (params.wheel_spacing * terrain.resolution) - 1e-9)) + 1, 3)
+@functools.lru_cache(maxsize=32)
+def _wheel_samples(r: float, spacing: float, resolution: float):
+    """Sample offsets [m] along a wheel footprint of radius ``r`` [m], the disc's rise [m] above each,
+    the largest rise, the middle offset and its rise (kept: the planner places the same robot on the
+    same grid again and again; the arrays are never written)."""
+    n = max(int(math.ceil(2 * r / (spacing * resolution) - 1e-9)) + 1, 3)
     s = np.linspace(-r, r, n)
     rise = np.sqrt(np.maximum(r * r - s * s, 0.0))
-    return s, rise
+    mid = n // 2
+    return s, rise, float(rise.max()), float(s[mid]), float(rise[mid])
 
 
 # --------------------------------------------------------------------------- kernels
 # Floating-point licences of the placement kernels: fused multiply-adds, reassociation,
-# reciprocals and signed zeros (about 5 % faster, outputs move by rounding only). Not
+# reciprocals and signed zeros (faster; outputs move by rounding only). Not
 # "nnan"/"ninf": the kernels test for NaN (unknown terrain) and use infinities.
 _FASTMATH = {"contract", "reassoc", "arcp", "nsz"}
 
@@ -749,10 +750,10 @@ def _output(shape: tuple[int, ...], dtype=np.float64) -> NDArray:
 
     numpy asks the kernel for transparent huge pages on allocations of 4 MiB
     and more; on a long-running, busy host the kernel then compacts memory
-    when the kernels first write the outputs. At 10^6 configurations that
-    cost 1.2 us of system time per configuration, against 0.2 us on ordinary
-    pages (interleaved, the same process), a third of the whole placement.
-    An anonymous ``mmap`` gets ordinary pages; the array keeps it alive.
+    when the kernels first write the outputs, which costs several times the
+    system time of ordinary pages at 10^6 configurations (a large share of
+    the whole placement). An anonymous ``mmap`` gets ordinary pages; the
+    array keeps it alive.
     """
     dt = np.dtype(dtype)
     nbytes = math.prod(shape) * dt.itemsize

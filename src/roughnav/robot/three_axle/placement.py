@@ -313,6 +313,12 @@ def place(
     )
 
 
+# Trailing shapes of the kernel's geometry outputs (contacts ... mass centre, see _run), and the
+# outputs handed to it in verdict mode (one row each, never written).
+_GEOMETRY_TAILS = ((6, 3), (6, 3), (3,), (3,), (2,), (3,), (3,), (3,), (3, 3), (3,))
+_NO_GEOMETRY = tuple(np.empty((1, *tail)) for tail in _GEOMETRY_TAILS)
+
+
 def _run(
     robot: Robot, terrain: Terrain, xs: NDArray, ys: NDArray, ts: NDArray, params: PlacementParams, *, full: bool
 ) -> tuple[NDArray, ...]:
@@ -326,11 +332,8 @@ def _run(
     n = xs.shape[0]
     z = _kernel_terrain(terrain)[0]
     g, soff, srise = _settings(robot, terrain, params, full=full)
-    m = n if full else 1
-    geometry = tuple(
-        _output((m, *tail)) if full else np.empty((m, *tail))
-        for tail in ((6, 3), (6, 3), (3,), (3,), (2,), (3,), (3,), (3,), (3, 3), (3,))
-    )
+    # in verdict mode the kernel keeps the geometry in scratch rows of its own
+    geometry = tuple(_output((n, *tail)) for tail in _GEOMETRY_TAILS) if full else _NO_GEOMETRY
     scal = _output((n, 4))
     reason = _output((n,), np.int64)
     if n:

@@ -7,7 +7,17 @@ from the rear axle to the middle axle. The two links meet at the middle axle
 through a passive *pitch joint*; each outer axle turns about its link through
 a passive *roll joint*. The body frame is the middle axle's frame: its
 heading is the robot's, its pitch bisects the two links and it rolls with the
-middle axle. See :func:`roughnav.placement.place` for the placement model.
+middle axle. See :func:`roughnav.robot.three_axle.placement.place` for the
+placement model.
+
+:class:`Robot` implements the :class:`~roughnav.robot.chassis.Chassis`
+protocol: :meth:`~Robot.place`, :meth:`~Robot.is_valid` and
+:meth:`~Robot.describe_reason` delegate to
+:mod:`roughnav.robot.three_axle.placement` with the default
+:class:`~roughnav.robot.three_axle.placement.PlacementParams`. Methods rather
+than an adapter: every caller (``plan()``, problem files, the tests, users)
+already hands a ``Robot`` to the planner, and the fields stay plain numbers
+(equality, hashing and the problem-file round trip are unchanged).
 
 References
 ----------
