@@ -356,6 +356,11 @@ def ompl_per_portion(quick: bool) -> str:
                 pr["ok"] += 1
             else:
                 pr["total"].append(pr["solve"][-1])
+    return _ompl_table(problems, runs, budget)
+
+
+def _ompl_table(problems: list[dict], runs: int, budget: float) -> str:
+    """The per-portion table of :func:`ompl_per_portion` (medians over the interleaved runs)."""
     med = lambda v: statistics.median(v) if v else float("nan")  # noqa: E731
     rows = []
     for pr in problems:
