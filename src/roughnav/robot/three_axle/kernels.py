@@ -295,18 +295,15 @@ def _margin(hull, order, gx, gy, gz):
     FR, FL, (ML), RL, RR, (MR), the middle contacts only where they bulge out; when
     that polygon is not convex every pair is tested.
     """
-    n = 0
-    order[n] = 1
-    n += 1
-    order[n] = 0
-    n += 1
+    order[0] = 1
+    order[1] = 0
+    n = 2
     if _cross(hull, 0, 4, 2) < 0.0:
         order[n] = 2
         n += 1
     order[n] = 4
-    n += 1
-    order[n] = 5
-    n += 1
+    order[n + 1] = 5
+    n += 2
     if _cross(hull, 5, 1, 3) < 0.0:
         order[n] = 3
         n += 1
