@@ -11,7 +11,7 @@ import numpy as np
 
 from roughnav.io.problem import Problem
 from roughnav.planning.pipeline import Plan, plan_path_stages
-from roughnav.planning.trajectory.search import PortionStats, Trajectory
+from roughnav.planning.trajectory.api import PortionStats, Trajectory
 from roughnav.robot.three_axle.placement import place
 
 

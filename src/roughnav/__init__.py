@@ -29,34 +29,34 @@ from roughnav.planning.path.search import (
     propagate,
 )
 from roughnav.planning.pipeline import PathStages, Plan, plan, plan_path_stages, plan_problem
-from roughnav.planning.trajectory.lattice import (
+from roughnav.planning.trajectory import (
     Controls,
     LatticeParams,
-    arc_sample_count,
-    arc_samples,
-    control_set,
-    heading_bin,
-    wrap_angle,
-)
-from roughnav.planning.trajectory.search import (
     PlanningArea,
     PortionStats,
     Trajectory,
     TrajectoryEvaluation,
+    arc_sample_count,
+    arc_samples,
+    control_set,
     evaluate_trajectory,
+    heading_bin,
     plan_trajectory,
     planning_area,
+    wrap_angle,
 )
-from roughnav.robot.three_axle.placement import (
+from roughnav.robot.chassis import Chassis
+from roughnav.robot.disc import DiscRobot
+from roughnav.robot.three_axle import (
     Bounds,
     Placement,
     PlacementParams,
     Reason,
+    Robot,
     is_valid,
     place,
     placement_bounds,
 )
-from roughnav.robot.three_axle.robot import Robot
 from roughnav.sensing.sensor import SensorModel
 from roughnav.sensing.uncertainty import UncertaintyParams, drift, localization_factor, localize
 from roughnav.sensing.visibility import (
@@ -99,6 +99,7 @@ __all__ = [
     "BUILTIN_NAMES",
     "Bounds",
     "BuiltinExample",
+    "Chassis",
     "Comparison",
     "Controls",
     "EndpointError",
@@ -106,6 +107,7 @@ __all__ = [
     "CostMap",
     "CostParams",
     "DilatedCost",
+    "DiscRobot",
     "Hill",
     "InputError",
     "Landmark",

@@ -20,7 +20,7 @@ alone, before any of them is made:
   planning area (bounded by the map) and about 100 bytes per possible state
   (``max_expansions`` × controls, ``max_expansions`` capped at 2 000 000
   like the search's own arrays), as documented in
-  :func:`~roughnav.planning.trajectory.search.plan_trajectory`.
+  :func:`~roughnav.planning.trajectory.api.plan_trajectory`.
 
 The estimate is an upper-bound style figure (to within a factor of about 2),
 meant to refuse, up front and with the numbers, a request that would exhaust

@@ -7,7 +7,7 @@ stage functions, each of which is public and callable on its own:
 1. :func:`roughnav.cost.costmap.cost_map` (paper §3.1.1);
 2. :func:`roughnav.sensing.visibility.visibility_regions` (§3.1.2);
 3. :func:`roughnav.planning.path.search.plan_wavefront` (§3.2);
-4. :func:`roughnav.planning.trajectory.search.plan_trajectory` (§4).
+4. :func:`roughnav.planning.trajectory.api.plan_trajectory` (§4).
 
 It keeps every intermediate product (cost map, visibility regions,
 wavefront, path, trajectory) and the wall time of each stage, for figures,
@@ -31,8 +31,8 @@ from roughnav.cost.costmap import CostMap, CostParams, cost_map
 from roughnav.errors import InputError
 from roughnav.planning.endpoints import Endpoints, validate_endpoints
 from roughnav.planning.path.search import Path, Wavefront, no_path_error, plan_wavefront
+from roughnav.planning.trajectory.api import Trajectory, plan_trajectory
 from roughnav.planning.trajectory.lattice import LatticeParams
-from roughnav.planning.trajectory.search import Trajectory, plan_trajectory
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.sensing.visibility import Landmark, SensorParams, VisibilityRegion, visibility_regions
 from roughnav.terrain.grid import Terrain

@@ -7,7 +7,17 @@ from the rear axle to the middle axle. The two links meet at the middle axle
 through a passive *pitch joint*; each outer axle turns about its link through
 a passive *roll joint*. The body frame is the middle axle's frame: its
 heading is the robot's, its pitch bisects the two links and it rolls with the
-middle axle. See :func:`roughnav.placement.place` for the placement model.
+middle axle. See :func:`roughnav.robot.three_axle.placement.place` for the
+placement model.
+
+:class:`Robot` implements the :class:`~roughnav.robot.chassis.Chassis`
+protocol: :meth:`~Robot.place`, :meth:`~Robot.is_valid` and
+:meth:`~Robot.describe_reason` delegate to
+:mod:`roughnav.robot.three_axle.placement` with the default
+:class:`~roughnav.robot.three_axle.placement.PlacementParams`. Methods rather
+than an adapter: every caller (``plan()``, problem files, the tests, users)
+already hands a ``Robot`` to the planner, and the fields stay plain numbers
+(equality, hashing and the problem-file round trip are unchanged).
 
 References
 ----------
@@ -20,7 +30,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
 from roughnav.params import param
+from roughnav.robot.three_axle import placement as _placement
+from roughnav.terrain.grid import Terrain
 
 __all__ = ["Robot"]
 
@@ -201,3 +216,41 @@ class Robot:
         return max(
             math.hypot(long, lat), math.hypot(body_long, self.body_width / 2), abs(self.sensor_x) + abs(self.sensor_y)
         )
+
+    # ------------------------------------------------------------------ the Chassis protocol
+    def place(self, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: ArrayLike) -> _placement.Placement:
+        """The rover's :func:`~roughnav.robot.three_axle.placement.place` with the default knobs.
+
+        Parameters
+        ----------
+        terrain, x, y, theta
+            The elevation grid, the middle axle centre [m] and the heading
+            [rad], as for :meth:`roughnav.robot.chassis.Chassis.place`.
+
+        Returns
+        -------
+        Placement
+        """
+        return _placement.place(self, terrain, x, y, theta)
+
+    def is_valid(
+        self, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: ArrayLike, *, use_bounds: bool = True
+    ) -> NDArray[np.bool_]:
+        """The rover's :func:`~roughnav.robot.three_axle.placement.is_valid` with the default knobs.
+
+        ``terrain``, ``x`` [m], ``y`` [m], ``theta`` [rad] and ``use_bounds`` (the
+        :func:`~roughnav.robot.three_axle.placement.placement_bounds` pre-check) as for
+        :meth:`roughnav.robot.chassis.Chassis.is_valid`; returns the verdicts, of the broadcast shape.
+        """
+        return _placement.is_valid(self, terrain, x, y, theta, use_bounds=use_bounds)
+
+    def describe_reason(self, reason: int) -> str:
+        """The names of the :class:`~roughnav.robot.three_axle.placement.Reason` flags set in ``reason`` (an int).
+
+        E.g. ``"TILT|STABILITY"``; the number itself when it names no flag.
+        """
+        try:
+            flag = _placement.Reason(int(reason))
+            return flag.name or str(int(reason))
+        except Exception:
+            return f"reason flags {int(reason)}"
