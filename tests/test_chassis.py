@@ -119,3 +119,17 @@ def test_disc_robot_plans_the_builtin_example():
             [by_name[n] for n in names],
         )[0]
         np.testing.assert_array_equal(vis, tr.landmark[sel] != "")
+
+
+def test_plan_takes_any_chassis():
+    """The whole pipeline (endpoint checks, memory estimate, both stages) plans with the second chassis."""
+    ex = roughnav.two_landmarks()
+    disc = DiscRobot()
+    p = roughnav.plan(
+        ex.terrain, disc, ex.landmarks, ex.start, ex.goal, cost=ex.cost, sensor=ex.sensor, uncertainty=ex.uncertainty
+    )
+    assert isinstance(p.trajectory.placement, roughnav.robot.disc.DiscPlacement)
+    assert disc.is_valid(ex.terrain, p.trajectory.x, p.trajectory.y, p.trajectory.theta).all()
+    assert p.path.goal_uncertainty <= ex.uncertainty.goal_max
+    with pytest.raises(TypeError, match="Chassis"):
+        roughnav.plan(ex.terrain, object(), ex.landmarks, ex.start, ex.goal)

@@ -102,7 +102,7 @@ class Endpoints:
 
         Parameters
         ----------
-        robot : Robot
+        robot : Chassis
             The chassis; both ends need a heading θ [rad].
 
         Returns
@@ -110,17 +110,15 @@ class Endpoints:
         Placement
             Index 0 the start, 1 the goal.
         """
-        from roughnav.robot.three_axle.placement import place
-
         qs, qg = self._configurations()
-        return place(robot, self.terrain, np.array([qs[0], qg[0]]), np.array([qs[1], qg[1]]), np.array([qs[2], qg[2]]))
+        return robot.place(self.terrain, np.array([qs[0], qg[0]]), np.array([qs[1], qg[1]]), np.array([qs[2], qg[2]]))
 
     def check_placement(self, robot: Any, portions: tuple[int | None, int | None] = (None, None)) -> None:
         """Refuse a start or goal where the chassis has no valid placement.
 
         Parameters
         ----------
-        robot : Robot
+        robot : Chassis
             The chassis.
         portions : pair of int or None
             The path portion reported with a failure at the start and at the goal
@@ -131,14 +129,11 @@ class Endpoints:
         EndpointError
             ``reason="trajectory"``, naming the failed placement constraints.
         """
-        from roughnav.robot.three_axle.placement import Reason
-
         pl = self.placement(robot)
         valid, reason = np.asarray(pl.valid).reshape(-1), np.asarray(pl.reason).reshape(-1)
         for i, (what, q, _cell) in enumerate(self._ends()):
             if not bool(valid[i]):
-                flag = Reason(int(reason[i]))
-                why = flag.name or str(int(flag))
+                why = robot.describe_reason(int(reason[i]))
                 raise EndpointError(
                     f"{what} ({q[0]:g}, {q[1]:g} m, {math.degrees(q[2]):.1f} deg) has no valid placement of the "
                     f"chassis: {why}",

@@ -50,7 +50,7 @@ class Plan:
     ----------
     terrain : Terrain
         The map planned on.
-    robot : Robot
+    robot : Chassis
         The chassis planned for.
     landmarks : tuple of Landmark
         The landmarks it could localize on.
@@ -118,7 +118,7 @@ def plan(
     ----------
     terrain : Terrain
         The elevation map (cell size and elevations in m).
-    robot : Robot
+    robot : Chassis
         The chassis.
     landmarks : sequence of Landmark
         Landmarks the robot can localize on (empty: dead reckoning only).
@@ -150,7 +150,8 @@ def plan(
     Raises
     ------
     TypeError
-        If ``robot`` is not a :class:`~roughnav.robot.three_axle.robot.Robot`.
+        If ``robot`` is not a :class:`~roughnav.robot.chassis.Chassis` (e.g. a
+        :class:`~roughnav.robot.three_axle.robot.Robot`).
     InputError
         (a ValueError) If q_start or q_goal is malformed, off the map, on
         unknown terrain, or both in the same cell; if ``mode`` is unknown or
@@ -188,10 +189,10 @@ def plan(
     ['east peak', 'west peak']
     """
     from roughnav.planning.budget import check_memory, estimate_plan_memory
-    from roughnav.robot.three_axle.robot import Robot
+    from roughnav.robot.chassis import Chassis
 
-    if not isinstance(robot, Robot):
-        raise TypeError(f"robot must be a roughnav.Robot, got {type(robot).__name__}")
+    if not isinstance(robot, Chassis):
+        raise TypeError(f"robot must be a roughnav.Robot or another Chassis, got {type(robot).__name__}")
     if mode not in ("exact", "paper"):
         raise InputError(f"mode must be 'exact' or 'paper', got {mode!r}")
     if max_labels is not None and (

@@ -43,6 +43,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from roughnav.errors import NoPathError
+from roughnav.planning.endpoints import validate_endpoints
 from roughnav.planning.trajectory.area import PlanningArea, planning_area
 from roughnav.planning.trajectory.lattice import Controls, LatticeParams, arc_sample_count, control_set, wrap_angle
 from roughnav.planning.trajectory.search import (
@@ -303,21 +304,6 @@ def _landmark_positions(
     return by_name
 
 
-def _check_endpoints(
-    chassis: Chassis, terrain: Terrain, qs: tuple[float, float, float], qg: tuple[float, float, float], nport: int
-) -> None:
-    """Raise NoPathError when q_start or q_goal has no valid placement."""
-    for which, q, k in (("q_start", qs, 0), ("q_goal", qg, nport - 1)):
-        pl = chassis.place(terrain, np.array([q[0]]), np.array([q[1]]), np.array([q[2]]))
-        if not bool(np.asarray(pl.valid).reshape(-1)[0]):
-            why = chassis.describe_reason(int(np.asarray(pl.reason).reshape(-1)[0]))
-            raise NoPathError(
-                f"{which} ({q[0]:g}, {q[1]:g}, {math.degrees(q[2]):.1f} deg) has no valid placement: {why}",
-                reason="trajectory",
-                portion=k,
-            )
-
-
 def _end_heading(path: Any, idx: int, res: float) -> float:
     """Heading [rad] of the path around its cell ``idx`` (over about 0.5 m either side)."""
     n = len(path.cells)
@@ -428,7 +414,7 @@ def _plan_trajectory(
 ) -> Trajectory:
     """The portions followed one after the other from q_start, then joined (:func:`plan_trajectory`)."""
     by_name = _landmark_positions(terrain, landmarks, path)
-    _check_endpoints(chassis, terrain, qs, qg, len(path.portions))
+    validate_endpoints(terrain, qs, qg, robot=chassis, known=False, portions=(0, len(path.portions) - 1))
     cost = np.asarray(getattr(costmap, "cost", costmap), dtype=np.float64)
     # one wall-time budget for every portion and retry of this trajectory
     deadline = time.perf_counter() + params.time_budget
