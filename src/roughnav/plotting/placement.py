@@ -70,7 +70,7 @@ def _title(q: dict[str, np.ndarray], robot: Robot) -> str:
     if reason == Reason.NONE:
         head = "valid"
     else:
-        head = "invalid: " + ", ".join(f.name for f in Reason if f and f in reason)
+        head = "invalid: " + ", ".join(str(f.name) for f in Reason if f and (f & reason) == f)
     details = (
         f"roll {math.degrees(q['roll']):.1f}°, pitch {math.degrees(q['pitch']):.1f}°, "
         f"tilt {math.degrees(q['tilt']):.1f}° (≤ {math.degrees(robot.tilt_limit):.0f}°); "
@@ -146,7 +146,7 @@ def plot_placement(
             corners = [c + a * r * f + b * hwid * left for a, b in ((1, 1), (1, -1), (-1, -1), (-1, 1))]
             ax_top.add_patch(Polygon(corners, closed=True, fc="0.2", ec="k", alpha=0.8))
             ax_top.annotate(_WHEEL_NAMES[k], c, color="w", fontsize=7, ha="center", va="center")
-        for link, (a_idx, b_idx) in enumerate(((0, 1), (1, 2))):
+        for a_idx, b_idx in ((0, 1), (1, 2)):
             ca = np.mean(wc[2 * a_idx : 2 * a_idx + 2, :2], axis=0)
             cb = np.mean(wc[2 * b_idx : 2 * b_idx + 2, :2], axis=0)
             mid = (ca + cb) / 2
@@ -186,7 +186,9 @@ def plot_placement(
 
         for k in range(6):
             ls = "-" if k % 2 == 0 else "--"
-            ax_side.add_patch(Circle((long(wc[k]), wc[k, 2]), robot.wheel_radius, fill=False, ls=ls, ec="0.2"))
+            ax_side.add_patch(
+                Circle((float(long(wc[k])), float(wc[k, 2])), robot.wheel_radius, fill=False, ls=ls, ec="0.2")
+            )
         ax_side.plot(long(ct), ct[:, 2], "o", color="tab:red", ms=5, label="contacts")
         axle = np.array([np.mean(wc[2 * a : 2 * a + 2], axis=0) for a in range(3)])
         ax_side.plot(long(axle), axle[:, 2], "-o", color="navy", lw=2.5, label="links")

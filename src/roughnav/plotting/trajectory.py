@@ -108,10 +108,12 @@ def draw_trajectory(
     lm = np.asarray(trajectory.landmark)
     change = np.flatnonzero(lm[1:] != lm[:-1]) + 1  # every run of a tracked landmark shows
     idx = np.unique(np.r_[np.arange(0, len(trajectory), max(1, int(every))), change, len(trajectory) - 1])
-    contacts = np.asarray(trajectory.placement.contacts)[idx][:, _OUTLINE, :2]
     names = [str(trajectory.landmark[i]) for i in idx]
     face = [colours.get(n, _NONE_COLOUR) if n else _NONE_COLOUR for n in names]
-    ax.add_collection(PolyCollection(contacts, facecolors="none", edgecolors=face, linewidths=1.1, zorder=7))
+    contacts = getattr(trajectory.placement, "contacts", None)  # wheel contacts of the three-axle chassis
+    if contacts is not None:
+        outline = np.asarray(contacts)[idx][:, _OUTLINE, :2]
+        ax.add_collection(PolyCollection(outline, facecolors="none", edgecolors=face, linewidths=1.1, zorder=7))
     hx = np.cos(trajectory.theta[idx])
     hy = np.sin(trajectory.theta[idx])
     ax.quiver(trajectory.x[idx], trajectory.y[idx], hx, hy, color=face, scale=40, width=0.003, zorder=8)
@@ -195,7 +197,7 @@ def plot_trajectory(
     """
     fig, ax = plt.subplots(figsize=(6.6, 5.6), constrained_layout=True)
     draw_terrain(ax, terrain)
-    handles = []
+    handles: list[Any] = []
     if regions:
         handles += draw_visibility(ax, terrain, regions, alpha=0.25)
     if path is not None:
@@ -236,7 +238,7 @@ def plot_fig9(
     fig.colorbar(im, ax=a, shrink=0.8, label="potential (per portion, 0 at its end)")
     a.set_title("(a) planning areas and potential")
     draw_terrain(b, terrain)
-    handles = []
+    handles: list[Any] = []
     if regions:
         handles += draw_visibility(b, terrain, regions, alpha=0.25)
     handles += draw_trajectory(b, trajectory, every=every, colours=_landmark_colours(trajectory, regions))
