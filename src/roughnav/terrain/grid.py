@@ -25,6 +25,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from roughnav._kernels.grid import EDGE, bilinear_many, cells_of
+
 __all__ = ["Terrain"]
 
 
@@ -179,8 +181,10 @@ class Terrain:
     def nearest_cell(self, x: ArrayLike, y: ArrayLike) -> tuple[Any, Any]:
         """Index of the cell whose centre is nearest to each world point.
 
-        Points outside the grid give indices outside ``[0, H) x [0, W)``; use
-        :meth:`contains` to test for that.
+        A point half-way between two centres goes to the higher index. Points
+        outside the grid give indices outside ``[0, H) x [0, W)``; use
+        :meth:`contains` to test for that (a non-finite coordinate gives
+        ``-2**63``).
 
         Parameters
         ----------
@@ -191,12 +195,11 @@ class Terrain:
         -------
         row, col : int or ndarray of int
         """
-        r, c = self.world_to_index(x, y)
-        ri = np.floor(np.asarray(r) + 0.5).astype(np.int64)
-        ci = np.floor(np.asarray(c) + 0.5).astype(np.int64)
-        if ri.ndim == 0:
-            return int(ri), int(ci)
-        return ri, ci
+        xa, ya = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
+        ri, ci = cells_of(_flat(xa), _flat(ya), self.origin[0], self.origin[1], self.resolution)
+        if xa.ndim == 0:
+            return int(ri[0]), int(ci[0])
+        return ri.reshape(xa.shape), ci.reshape(xa.shape)
 
     def contains(self, x: ArrayLike, y: ArrayLike) -> Any:
         """Whether world points lie within the span of the cell centres.
@@ -214,7 +217,7 @@ class Terrain:
         h, w = self.shape
         r = np.asarray(r)
         c = np.asarray(c)
-        e = _EDGE
+        e = EDGE
         inside = (r >= -e) & (r <= h - 1 + e) & (c >= -e) & (c <= w - 1 + e)
         return bool(inside) if inside.ndim == 0 else inside
 
@@ -368,27 +371,12 @@ class Terrain:
         write_npz(self, path)
 
 
-#: Tolerance [cells] at the map's edge: a point on the last cell centre, up to the rounding of
-#: ``x0 + (W-1)*res``, is on the map.
-_EDGE = 1e-9
+def _flat(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``a`` as a contiguous 1-D array (a copy only when needed)."""
+    return np.ascontiguousarray(a).reshape(-1)
 
 
 def _bilinear(z: NDArray[np.float64], r: NDArray[np.float64], c: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Bilinear interpolation of ``z`` at fractional indices (NaN outside)."""
-    h, w = z.shape
+    """Bilinear interpolation of ``z`` at fractional indices of one shape (NaN outside or next to NaN)."""
     r = np.asarray(r, dtype=np.float64)
-    c = np.asarray(c, dtype=np.float64)
-    e = _EDGE
-    inside = (r >= -e) & (r <= h - 1 + e) & (c >= -e) & (c <= w - 1 + e)
-    rc = np.clip(np.where(inside, r, 0.0), 0.0, h - 1)
-    cc = np.clip(np.where(inside, c, 0.0), 0.0, w - 1)
-    r0 = np.minimum(np.floor(rc).astype(np.int64), h - 2)
-    c0 = np.minimum(np.floor(cc).astype(np.int64), w - 2)
-    fr = rc - r0
-    fc = cc - c0
-    z00 = z[r0, c0]
-    z01 = z[r0, c0 + 1]
-    z10 = z[r0 + 1, c0]
-    z11 = z[r0 + 1, c0 + 1]
-    out = z00 * (1 - fr) * (1 - fc) + z01 * (1 - fr) * fc + z10 * fr * (1 - fc) + z11 * fr * fc
-    return np.where(inside, out, np.nan)
+    return bilinear_many(z, _flat(r), _flat(np.asarray(c, dtype=np.float64))).reshape(r.shape)
