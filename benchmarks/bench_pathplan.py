@@ -43,7 +43,7 @@ import numpy as np
 sys.path.insert(0, str(FsPath(__file__).parent))
 from _timing import interleaved, machine, table
 from roughnav.cost.costmap import CostParams, cost_map
-from roughnav.planning.path.search import propagate
+from roughnav.planning.path import propagate
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.sensing.visibility import Landmark, SensorParams, distance_stack, visibility_regions
 from roughnav.terrain.synthetic import Hill, fractal_surface, synthetic_terrain

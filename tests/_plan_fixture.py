@@ -11,7 +11,7 @@ import numpy as np
 
 from roughnav.cost.costmap import cost_map
 from roughnav.io.problem import Problem
-from roughnav.planning.path.search import propagate
+from roughnav.planning.path import propagate
 from roughnav.planning.pipeline import Plan
 from roughnav.planning.trajectory.search import PortionStats, Trajectory
 from roughnav.robot.three_axle.placement import place

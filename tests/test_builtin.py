@@ -8,7 +8,7 @@ import pytest
 from roughnav.cost.costmap import cost_map
 from roughnav.errors import NoPathError
 from roughnav.io.builtin import BUILTIN_NAMES, BuiltinExample, builtin, two_landmarks
-from roughnav.planning.path.search import evaluate_path, plan_path
+from roughnav.planning.path import evaluate_path, plan_path
 from roughnav.sensing.visibility import distance_stack, visibility_regions
 
 
@@ -81,7 +81,7 @@ def test_fig6_landmarks_make_the_goal_reachable(example):
 
 
 def test_path_figures_are_written(example, tmp_path):
-    from roughnav.planning.path.search import plan_wavefront
+    from roughnav.planning.path import plan_wavefront
     from roughnav.plotting import plot_path, plot_path_uncertainty, plot_wavefronts
 
     ex, cm, regions = example

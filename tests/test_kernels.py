@@ -24,6 +24,7 @@ from roughnav._kernels.grid import (
     bilinear_many,
     cell_of,
     cells_of,
+    neighbour_cell,
     neighbours,
     step_length,
 )
@@ -100,6 +101,17 @@ def test_neighbour_table_is_row_major_without_the_centre():
     assert np.all(dd[diagonal] == 0.25 * math.sqrt(2.0))
     assert np.all(dd[~diagonal] == 0.25)
     assert step_length(True, 0.1) == 0.1 * math.sqrt(2.0) and step_length(False, 0.1) == 0.1
+
+
+def test_neighbour_cell_is_the_flat_offset_inside_and_minus_one_outside():
+    h, w = 4, 5
+    dr, dc, off, _ = neighbours(w, 1.0)
+    for q in range(8):
+        assert neighbour_cell(2, 2, q, dr, dc, h, w) == 2 * w + 2 + off[q]
+    # the corner (0, 0) keeps only the three neighbours towards the grid: right, below, below right
+    kept = [q for q in range(8) if neighbour_cell(0, 0, q, dr, dc, h, w) >= 0]
+    assert [(int(dr[q]), int(dc[q])) for q in kept] == [(0, 1), (1, 0), (1, 1)]
+    assert neighbour_cell(h - 1, w - 1, 7, dr, dc, h, w) == -1
 
 
 # ---------------------------------------------------------------------- world -> cell

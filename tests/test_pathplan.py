@@ -14,7 +14,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from roughnav.cost.costmap import dilate_cost
 from roughnav.errors import NoPathError
-from roughnav.planning.path.search import Path, Portion, evaluate_path, plan_path, propagate
+from roughnav.planning.path import Path, Portion, evaluate_path, plan_path, propagate
 from roughnav.sensing.uncertainty import UncertaintyParams
 
 NEIGHBOURS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]

@@ -37,7 +37,7 @@ from hypothesis import strategies as st
 from roughnav import Robot, synthetic_terrain
 from roughnav.cost.costmap import CostParams, cost_map
 from roughnav.errors import NoPathError
-from roughnav.planning.path.search import evaluate_path, plan_path
+from roughnav.planning.path import evaluate_path, plan_path
 from roughnav.planning.pipeline import plan
 from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.robot.three_axle.placement import place

@@ -26,7 +26,7 @@ import pytest
 from roughnav import Robot, Terrain
 from roughnav.cli.app import main
 from roughnav.io.problem import Problem, ProblemError
-from roughnav.planning.path.search import plan_path
+from roughnav.planning.path import plan_path
 from roughnav.planning.pipeline import plan
 from roughnav.robot.three_axle.placement import place
 from roughnav.sensing.visibility import Landmark

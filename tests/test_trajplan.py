@@ -15,7 +15,7 @@ from roughnav import Terrain
 from roughnav.cost.costmap import CostParams, cost_map
 from roughnav.errors import NoPathError
 from roughnav.io.builtin import two_landmarks
-from roughnav.planning.path.search import Path, Portion
+from roughnav.planning.path import Path, Portion
 from roughnav.planning.pipeline import plan
 from roughnav.planning.trajectory.lattice import LatticeParams, arc_sample_count, arc_samples, wrap_angle
 from roughnav.planning.trajectory.search import evaluate_trajectory, plan_trajectory, planning_area

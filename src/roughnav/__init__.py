@@ -17,7 +17,7 @@ from roughnav.planning.budget import (
     estimate_memory,
     estimate_problem_memory,
 )
-from roughnav.planning.path.search import (
+from roughnav.planning.path import (
     Path,
     PathEvaluation,
     Portion,

@@ -47,6 +47,7 @@ __all__ = [
     "bilinear_many",
     "cell_of",
     "cells_of",
+    "neighbour_cell",
     "neighbours",
     "step_length",
 ]
@@ -89,6 +90,16 @@ def neighbours(
         off[q] = dr[q] * w + dc[q]
         dd[q] = step_length(dr[q] != 0 and dc[q] != 0, resolution)
     return dr, dc, off, dd
+
+
+@njit(cache=True, inline="always")
+def neighbour_cell(r: int, c: int, q: int, dr: NDArray[np.int64], dc: NDArray[np.int64], h: int, w: int) -> int:
+    """Flat index of neighbour ``q`` (of the table ``dr``, ``dc``) of cell ``(r, c)`` in an h x w grid; -1 off it."""
+    rb = r + dr[q]
+    cb = c + dc[q]
+    if rb < 0 or rb >= h or cb < 0 or cb >= w:
+        return -1
+    return rb * w + cb
 
 
 @njit(cache=True, inline="always")

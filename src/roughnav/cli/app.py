@@ -123,7 +123,7 @@ def _cmd_demo(args: argparse.Namespace, progress: _Progress) -> int:
 
     from roughnav.errors import NoPathError
     from roughnav.io import outputs as rio
-    from roughnav.planning.path.search import plan_path
+    from roughnav.planning.path import plan_path
 
     out = FsPath(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -246,7 +246,7 @@ def _cmd_demo(args: argparse.Namespace, progress: _Progress) -> int:
 
 def _aware_wavefront(terrain: Any, cmap: Any, regions: Any, ex: Any) -> Any:
     """The landmark-aware wavefront of the built-in example (for paper Fig. 6-c)."""
-    from roughnav.planning.path.search import propagate
+    from roughnav.planning.path import propagate
     from roughnav.sensing.visibility import distance_stack
 
     cells = [terrain.nearest_cell(q[0], q[1]) for q in (ex.start, ex.goal)]
@@ -540,7 +540,7 @@ def _rebuild(doc: dict[str, Any], out: FsPath, progress: _Progress) -> tuple[Any
 
     from roughnav.cost.costmap import cost_map
     from roughnav.io.problem import Problem, ProblemError
-    from roughnav.planning.path.search import Path, Portion
+    from roughnav.planning.path import Path, Portion
     from roughnav.sensing.visibility import visibility_regions
 
     d = copy.deepcopy(doc["problem"])

@@ -18,7 +18,7 @@ import numpy as np
 
 from roughnav.cost.costmap import CostMap, CostParams, cost_map
 from roughnav.errors import NoPathError
-from roughnav.planning.path.search import Path, Wavefront, no_path_error, propagate
+from roughnav.planning.path import Path, Wavefront, no_path_error, propagate
 from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.planning.trajectory.search import Trajectory, plan_trajectory
 from roughnav.sensing.uncertainty import UncertaintyParams

@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.colors import Colormap
 
-from roughnav.planning.path.search import Path, Wavefront
+from roughnav.planning.path import Path, Wavefront
 from roughnav.plotting.terrain import draw_terrain, terrain_extent
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.terrain.grid import Terrain
