@@ -4,7 +4,7 @@ Random small seeded terrains (:func:`roughnav.synthetic_terrain`, 30–40
 cells a side at 0.1–0.2 m), random landmarks and random uncertainty bounds.
 Two properties:
 
-* path level (:func:`roughnav.planning.path.search.plan_path`, cheap): 200 examples in
+* path level (:func:`roughnav.planning.path.api.plan_path`, cheap): 200 examples in
   ``make test``, 2000 in ``make test-long``;
 * full pipeline (:func:`roughnav.plan`, path then trajectory with a small
   lattice budget of 1500 expansions): 200 examples in ``make test``, 2000
@@ -37,7 +37,7 @@ from hypothesis import strategies as st
 from roughnav import Robot, synthetic_terrain
 from roughnav.cost.costmap import CostParams, cost_map
 from roughnav.errors import NoPathError
-from roughnav.planning.path.search import evaluate_path, plan_path
+from roughnav.planning.path import evaluate_path, plan_path
 from roughnav.planning.pipeline import plan
 from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.robot.three_axle.placement import place

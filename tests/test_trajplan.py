@@ -16,7 +16,7 @@ from roughnav import Terrain
 from roughnav.cost.costmap import CostParams, cost_map
 from roughnav.errors import NoPathError
 from roughnav.io.builtin import two_landmarks
-from roughnav.planning.path.search import Path, Portion
+from roughnav.planning.path import Path, Portion
 from roughnav.planning.pipeline import plan
 from roughnav.planning.trajectory.api import evaluate_trajectory, plan_trajectory
 from roughnav.planning.trajectory.area import planning_area

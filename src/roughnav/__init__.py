@@ -18,7 +18,7 @@ from roughnav.planning.budget import (
     estimate_problem_memory,
 )
 from roughnav.planning.endpoints import Endpoints, validate_endpoints
-from roughnav.planning.path.search import (
+from roughnav.planning.path import (
     Path,
     PathEvaluation,
     Portion,

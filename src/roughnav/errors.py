@@ -50,7 +50,7 @@ class NoPathError(RoughnavError):
     expanded : int
         Number of search labels (or lattice states) expanded.
     wavefront : object, optional
-        The path planner's :class:`~roughnav.planning.path.search.Wavefront`, for figures.
+        The path planner's :class:`~roughnav.planning.path.results.Wavefront`, for figures.
     portion : int, optional
         Index of the path portion that failed (trajectory planner).
     """

@@ -55,7 +55,7 @@ def demo_problem() -> tuple[Any, Any]:
 def run(args: argparse.Namespace, progress: Progress) -> int:
     """Run ``roughnav demo``: plan with and without the landmarks, write, draw, summarise."""
     from roughnav.io import outputs as rio
-    from roughnav.planning.path.search import plan_path
+    from roughnav.planning.path import plan_path
     from roughnav.planning.pipeline import plan_path_stages, plan_problem
 
     out = FsPath(args.out)

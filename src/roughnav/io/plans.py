@@ -2,7 +2,7 @@
 
 :func:`read_plan` re-reads the problem recorded in a ``plan.json`` (its
 terrain checked against the recorded sha256), recomputes the cost map and the
-visibility regions, and rebuilds the :class:`~roughnav.planning.path.search.Path`
+visibility regions, and rebuilds the :class:`~roughnav.planning.path.results.Path`
 and the :class:`~roughnav.planning.trajectory.search.Trajectory` from the
 document (each configuration placed again, exactly). ``roughnav figures``
 draws from it.
@@ -158,7 +158,7 @@ def _floats(values: list[Any]) -> np.ndarray:
 
 
 def _path(doc: dict[str, Any], problem: Any) -> Any:
-    from roughnav.planning.path.search import Path, Portion
+    from roughnav.planning.path import Path, Portion
 
     pd = doc["path"]
     portions = tuple(Portion(p["start"], p["end"], frozenset(p["landmarks"])) for p in doc["portions"])

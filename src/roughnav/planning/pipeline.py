@@ -6,7 +6,7 @@ stage functions, each of which is public and callable on its own:
 
 1. :func:`roughnav.cost.costmap.cost_map` (paper §3.1.1);
 2. :func:`roughnav.sensing.visibility.visibility_regions` (§3.1.2);
-3. :func:`roughnav.planning.path.search.plan_wavefront` (§3.2);
+3. :func:`roughnav.planning.path.api.plan_wavefront` (§3.2);
 4. :func:`roughnav.planning.trajectory.api.plan_trajectory` (§4).
 
 It keeps every intermediate product (cost map, visibility regions,
@@ -30,7 +30,7 @@ import numpy as np
 from roughnav.cost.costmap import CostMap, CostParams, cost_map
 from roughnav.errors import InputError
 from roughnav.planning.endpoints import Endpoints, validate_endpoints
-from roughnav.planning.path.search import Path, Wavefront, no_path_error, plan_wavefront
+from roughnav.planning.path import Path, Wavefront, no_path_error, plan_wavefront
 from roughnav.planning.trajectory.api import Trajectory, plan_trajectory
 from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.sensing.uncertainty import UncertaintyParams
@@ -133,7 +133,7 @@ def plan(
     lattice : LatticeParams
         Trajectory search parameters.
     mode : {"exact", "paper"}
-        Path-planning mode (see :func:`roughnav.planning.path.search.propagate`).
+        Path-planning mode (see :func:`roughnav.planning.path.api.propagate`).
     heuristic : bool
         A* ordering of the propagation.
     max_labels : int, optional
