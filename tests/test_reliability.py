@@ -893,7 +893,7 @@ def test_sigint_during_plan_exits_130_and_leaves_no_file(problem_dir: Path) -> N
         while not out.exists() and proc.poll() is None and time.monotonic() - t0 < 60:
             time.sleep(0.05)  # the output directory appears when planning starts
         assert proc.poll() is None, proc.communicate()
-        time.sleep(1.0)  # well into the trajectory search (30 s budget per attempt)
+        time.sleep(0.3)  # into planning (the search exhausts its area about a second after the folder appears)
         proc.send_signal(signal.SIGINT)
         _stdout, stderr = proc.communicate(timeout=20)
     finally:

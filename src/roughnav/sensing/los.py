@@ -26,27 +26,10 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from roughnav._kernels.grid import bilinear
 from roughnav.terrain.grid import Terrain
 
 __all__ = ["line_of_sight"]
-
-
-@njit(cache=True)
-def _bilinear(z, r, c):  # pragma: no cover - compiled
-    """Bilinear value of grid ``z`` at fractional index (r, c); NaN outside or next to NaN."""
-    h, w = z.shape
-    if not (r >= 0.0 and r <= h - 1 and c >= 0.0 and c <= w - 1):
-        return np.nan
-    r0 = min(int(r), h - 2)
-    c0 = min(int(c), w - 2)
-    fr = r - r0
-    fc = c - c0
-    return (
-        z[r0, c0] * (1 - fr) * (1 - fc)
-        + z[r0, c0 + 1] * (1 - fr) * fc
-        + z[r0 + 1, c0] * fr * (1 - fc)
-        + z[r0 + 1, c0 + 1] * fr * fc
-    )
 
 
 @njit(cache=True)
@@ -71,7 +54,7 @@ def _segment_clear(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin, step):  # pra
     inv = 1.0 / res
     for k in range(n):
         t = t_end * k / n
-        hz = _bilinear(z, (sy + t * dy - y0) * inv, (sx + t * dx - x0) * inv)
+        hz = bilinear(z, (sy + t * dy - y0) * inv, (sx + t * dx - x0) * inv)
         if not (sz + t * dz > hz):
             return False
     return True

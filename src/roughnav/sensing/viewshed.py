@@ -44,6 +44,7 @@ import math
 import numpy as np
 from numba import njit
 
+from roughnav._kernels.angles import wrap
 from roughnav.sensing.los import sensor_in_range, settings
 
 __all__: list[str] = []
@@ -243,12 +244,6 @@ def _horizon_field(z, rl, cl, zl, margin_cells, kmax, radius):  # pragma: no cov
     return f, ic, jc
 
 
-@njit(cache=True, inline="always")
-def _wrap(a):  # pragma: no cover - compiled
-    """Angle difference wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
 @njit(cache=True)
 def _shadow_field(z, rl, cl, margin_cells, kmax, radius):  # pragma: no cover - compiled
     """Directions from L hidden by unknown terrain, on the window and disc of _horizon_field.
@@ -298,7 +293,7 @@ def _shadow_field(z, rl, cl, margin_cells, kmax, radius):  # pragma: no cover - 
                     d = dl[si, sj]
                     if d < 0.0 or (src == 0 and u >= 1.0) or (src == 1 and u <= 0.0):
                         continue
-                    m = _wrap(th[si, sj] - theta)
+                    m = wrap(th[si, sj] - theta)
                     lo_a = m - d if not has else min(lo_a, m - d)
                     hi_a = m + d if not has else max(hi_a, m + d)
                     has = True
@@ -308,7 +303,7 @@ def _shadow_field(z, rl, cl, margin_cells, kmax, radius):  # pragma: no cover - 
                         has = False  # the shadow no longer reaches this cell
                 if unknown:
                     for corner in range(4):
-                        m = _wrap(
+                        m = wrap(
                             math.atan2(er + (1.0 if corner < 2 else -1.0), ec + (1.0 if corner % 2 == 0 else -1.0))
                             - theta
                         )
@@ -404,7 +399,7 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
                 for a in range(2):
                     for b in range(2):
                         dd = dl[a0 + a, b0 + b]
-                        if dd >= 0.0 and abs(_wrap(theta - th[a0 + a, b0 + b])) <= dd:
+                        if dd >= 0.0 and abs(wrap(theta - th[a0 + a, b0 + b])) <= dd:
                             hidden = True
                 if hidden:
                     continue

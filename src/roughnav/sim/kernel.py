@@ -14,6 +14,8 @@ import math
 import numpy as np
 from numba import njit
 
+from roughnav._kernels.angles import wrap
+
 __all__: list[str] = []
 
 # parameter vector layout (filled by roughnav.sim.scenario._param_vector)
@@ -46,11 +48,6 @@ N_PARAMS = 23
 
 # outcome codes of a run (mirrored by roughnav.sim.results.Outcome)
 DONE, TIMEOUT, OFF_MAP = 0, 1, 2
-
-
-@njit(cache=True, inline="always")
-def _wrap(a):  # pragma: no cover - compiled
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @njit(cache=True, inline="always")
@@ -90,7 +87,7 @@ def _ekf_update(xe, P, zr, zb, lx, ly, sr, sb):  # pragma: no cover - compiled
     H[1, 1] = -dx / q
     H[1, 2] = -1.0
     nu0 = zr - r
-    nu1 = _wrap(zb - (math.atan2(dy, dx) - xe[2]))
+    nu1 = wrap(zb - (math.atan2(dy, dx) - xe[2]))
     S = H @ P @ H.T
     S[0, 0] += sr * sr
     S[1, 1] += sb * sb
@@ -105,7 +102,7 @@ def _ekf_update(xe, P, zr, zb, lx, ly, sr, sb):  # pragma: no cover - compiled
     K = P @ H.T @ Si
     xe[0] += K[0, 0] * nu0 + K[0, 1] * nu1
     xe[1] += K[1, 0] * nu0 + K[1, 1] * nu1
-    xe[2] = _wrap(xe[2] + K[2, 0] * nu0 + K[2, 1] * nu1)
+    xe[2] = wrap(xe[2] + K[2, 0] * nu0 + K[2, 1] * nu1)
     A = np.eye(3) - K @ H
     R = np.zeros((2, 2))
     R[0, 0] = sr * sr
@@ -121,7 +118,7 @@ def _nees(xt, xe, P):  # pragma: no cover - compiled
     e = np.empty(3)
     e[0] = xt[0] - xe[0]
     e[1] = xt[1] - xe[1]
-    e[2] = _wrap(xt[2] - xe[2])
+    e[2] = wrap(xt[2] - xe[2])
     return float(e @ np.linalg.solve(P, e))
 
 
@@ -210,7 +207,7 @@ def run_kernel(
             dth = 0.0
             done = False
             if kind == 0:
-                rem = _wrap(pth[b] - xe[2])
+                rem = wrap(pth[b] - xe[2])
                 if abs(rem) < 1e-9:
                     done = True
                 else:
@@ -246,7 +243,7 @@ def run_kernel(
                     ty = py[j] - xe[1]
                     L = math.sqrt(tx * tx + ty * ty)
                     heading = xe[2] if kind > 0 else xe[2] + math.pi
-                    alpha = _wrap(math.atan2(ty, tx) - heading)
+                    alpha = wrap(math.atan2(ty, tx) - heading)
                     if abs(alpha) > prm[P_SPOT_ANGLE]:
                         dth = min(abs(alpha), prm[P_TURN_STEP])
                         if alpha < 0.0:
@@ -271,14 +268,14 @@ def run_kernel(
                 mt = xt[2] + 0.5 * kappa * u
                 xt[0] += along * math.cos(mt) - lat * math.sin(mt)
                 xt[1] += along * math.sin(mt) + lat * math.cos(mt)
-                xt[2] = _wrap(xt[2] + kappa * u + gt * prm[P_SIG_HEAD] * sq * z[2])
+                xt[2] = wrap(xt[2] + kappa * u + gt * prm[P_SIG_HEAD] * sq * z[2])
                 # 3) dead reckoning: the odometry reports the commanded motion
                 me = xe[2] + 0.5 * kappa * u
                 c = math.cos(me)
                 s = math.sin(me)
                 xe[0] += u * c
                 xe[1] += u * s
-                xe[2] = _wrap(xe[2] + kappa * u)
+                xe[2] = wrap(xe[2] + kappa * u)
                 F = np.eye(3)
                 F[0, 2] = -u * s
                 F[1, 2] = u * c
@@ -293,8 +290,8 @@ def run_kernel(
                 since_fix += au
             else:
                 adt = abs(dth)
-                xt[2] = _wrap(xt[2] + dth + prm[P_SIG_TURN] * math.sqrt(adt) * z[2])
-                xe[2] = _wrap(xe[2] + dth)
+                xt[2] = wrap(xt[2] + dth + prm[P_SIG_TURN] * math.sqrt(adt) * z[2])
+                xe[2] = wrap(xe[2] + dth)
                 P[2, 2] += st2 * adt
             n += 1
             # 4) landmark fixes from the true pose
@@ -355,7 +352,7 @@ def run_kernel(
                         sr = prm[P_RANGE_A] + prm[P_RANGE_B] * rr
                         sbe = prm[P_BEARING]
                         zr = rr + sr * z[3 + 2 * m]
-                        zb = _wrap(math.atan2(dy, dx) - xt[2] + sbe * z[4 + 2 * m])
+                        zb = wrap(math.atan2(dy, dx) - xt[2] + sbe * z[4 + 2 * m])
                         _ekf_update(xe, P, zr, zb, lms[m, 0], lms[m, 1], max(sr, 1e-6), max(sbe, 1e-6))
                         fixed |= 1 << m
             out_true[n, :] = xt

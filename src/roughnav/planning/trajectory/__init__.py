@@ -5,7 +5,6 @@
 * :mod:`~roughnav.planning.trajectory.search` — the lattice A* of one portion (§4.2).
 * :mod:`~roughnav.planning.trajectory.api` — :func:`plan_trajectory`, :func:`evaluate_trajectory`
   and the result types (§4.3).
-* :mod:`~roughnav.planning.trajectory.heap` — the compiled binary heap of both searches.
 """
 
 from roughnav.planning.trajectory.api import (

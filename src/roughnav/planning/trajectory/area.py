@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from roughnav.planning.trajectory.heap import _hpop, _hpush
+from roughnav._kernels.heap import heap_pop, heap_push
 from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.terrain.grid import Terrain
 
@@ -109,12 +109,14 @@ def _dijkstra(gamma, mask, res, er, ec):  # pragma: no cover - compiled
     hid = np.empty(cap, dtype=np.int64)
     size = 0
     pot[er, ec] = 0.0
-    size = _hpush(hf, hid, size, 0.0, er * w + ec)
+    heap_push(hf, hid, size, 0.0, er * w + ec)
+    size += 1
     d2 = math.sqrt(2.0) * res
     while size > 0:
         f = hf[0]
         v = hid[0]
-        size = _hpop(hf, hid, size)
+        heap_pop(hf, hid, size)
+        size -= 1
         i = v // w
         j = v - i * w
         if done[i, j]:
@@ -135,7 +137,8 @@ def _dijkstra(gamma, mask, res, er, ec):  # pragma: no cover - compiled
                     pot[a, b] = nf
                     if size >= cap:
                         return pot
-                    size = _hpush(hf, hid, size, nf, a * w + b)
+                    heap_push(hf, hid, size, nf, a * w + b)
+                    size += 1
     return pot
 
 

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from roughnav._kernels.angles import wrap
 from roughnav.params import param, part
 
 __all__ = [
@@ -256,7 +257,7 @@ class Controls:
 
 
 def wrap_angle(theta: ArrayLike) -> NDArray[np.float64]:
-    """Angle(s) wrapped to ``[-π, π)`` [rad].
+    """Angle(s) wrapped to ``[-π, π)`` [rad] (:func:`roughnav._kernels.angles.wrap`).
 
     Examples
     --------
@@ -264,7 +265,8 @@ def wrap_angle(theta: ArrayLike) -> NDArray[np.float64]:
     -1.5707963267948966
     """
     t = np.asarray(theta, dtype=np.float64)
-    return (t + np.pi) % (2 * np.pi) - np.pi
+    out: NDArray[np.float64] = wrap(t.reshape(-1)).reshape(t.shape)  # the one wrap (roughnav._kernels.angles)
+    return out
 
 
 def heading_bin(theta: ArrayLike, bins: int) -> NDArray[np.int64]:

@@ -58,7 +58,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from roughnav.planning.trajectory.area import PlanningArea, _gamma_tilde
-from roughnav.planning.trajectory.heap import _hpop, _hpush
+from roughnav._kernels.heap import heap_pop, heap_push
 from roughnav.planning.trajectory.lattice import Controls, LatticeParams, arc_sample_count, heading_bin, wrap_angle
 from roughnav.robot.chassis import Chassis, ChassisPlacement
 from roughnav.sensing.sensor import SensorModel, Sight
@@ -95,7 +95,8 @@ def _pop_batch(hf, hid, hsize, closed, best, nkey, k, out):  # pragma: no cover 
     n = 0
     while size > 0 and n < k:
         v = hid[0]
-        size = _hpop(hf, hid, size)
+        heap_pop(hf, hid, size)
+        size -= 1
         key = nkey[v]
         if closed[key] or best[key] != v:
             continue
@@ -112,7 +113,8 @@ def _repush(ids, g, h, hf, hid, hsize, wh):  # pragma: no cover - compiled
     for m in range(ids.shape[0]):
         if size >= hf.shape[0]:
             break
-        size = _hpush(hf, hid, size, g[ids[m]] + wh * h[m], ids[m])
+        heap_push(hf, hid, size, g[ids[m]] + wh * h[m], ids[m])
+        size += 1
     hsize[0] = size
 
 
@@ -150,7 +152,8 @@ def _relax(cand, closed, best, nodes, nsize, hf, hid, hsize, wh):  # pragma: no 
         nsees[n] = sees[m]
         nkey[n] = key
         best[key] = n
-        size = _hpush(hf, hid, size, g[m] + wh * h[m], n)
+        heap_push(hf, hid, size, g[m] + wh * h[m], n)
+        size += 1
         n += 1
     nsize[0] = n
     hsize[0] = size
