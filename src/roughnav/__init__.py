@@ -6,10 +6,19 @@ trajectory planning of a three-axle articulated chassis along the path),
 with an exact search mode, a physics cross-check and an execution simulator.
 """
 
-from roughnav.cost.costmap import CostMap, CostParams, DilatedCost, cost_map, dilate_cost
-from roughnav.errors import EndpointError, InputError, NoPathError, RoughnavError
+# The public names of each stage, as its package exports them (see docs/architecture.md).
+from roughnav import cost as _cost
+from roughnav import errors as _errors
+from roughnav import robot as _robot
+from roughnav import sensing as _sensing
+from roughnav import sim as _sim
+from roughnav import terrain as _terrain
+from roughnav.cost import *
+from roughnav.errors import *
 from roughnav.io.builtin import BUILTIN_NAMES, BuiltinExample, builtin, two_landmarks
 from roughnav.io.problem import PlannerSettings, Problem, ProblemError, TerrainSpec
+from roughnav.planning import path as _path
+from roughnav.planning import trajectory as _trajectory
 from roughnav.planning.budget import (
     MemoryBudgetError,
     MemoryEstimate,
@@ -18,181 +27,24 @@ from roughnav.planning.budget import (
     estimate_problem_memory,
 )
 from roughnav.planning.endpoints import Endpoints, validate_endpoints
-from roughnav.planning.path import (
-    Path,
-    PathEvaluation,
-    Portion,
-    Wavefront,
-    evaluate_path,
-    plan_path,
-    plan_wavefront,
-    propagate,
-)
+from roughnav.planning.path import *
 from roughnav.planning.pipeline import PathStages, Plan, plan, plan_path_stages, plan_problem
-from roughnav.planning.trajectory import (
-    Controls,
-    LatticeParams,
-    PlanningArea,
-    PortionStats,
-    Trajectory,
-    TrajectoryEvaluation,
-    arc_sample_count,
-    arc_samples,
-    control_set,
-    evaluate_trajectory,
-    heading_bin,
-    plan_trajectory,
-    planning_area,
-    wrap_angle,
-)
-from roughnav.robot.chassis import Chassis
-from roughnav.robot.disc import DiscRobot
-from roughnav.robot.three_axle import (
-    Bounds,
-    Placement,
-    PlacementParams,
-    Reason,
-    Robot,
-    is_valid,
-    place,
-    placement_bounds,
-)
-from roughnav.sensing.sensor import SensorModel
-from roughnav.sensing.uncertainty import UncertaintyParams, drift, localization_factor, localize
-from roughnav.sensing.visibility import (
-    Landmark,
-    SensorParams,
-    VisibilityRegion,
-    distance_stack,
-    line_of_sight,
-    sensor_positions,
-    visibility_region,
-    visibility_regions,
-)
-from roughnav.sim import (
-    Comparison,
-    MonteCarlo,
-    Outcome,
-    RunResult,
-    SimParams,
-    Summary,
-    compare,
-    monte_carlo,
-    simulate_run,
-)
-from roughnav.terrain.grid import Terrain
-from roughnav.terrain.rasters import (
-    read_raster,
-    write_asc,
-    write_geotiff,
-    write_npy,
-    write_npz,
-    write_pgm,
-    write_png_heightmap,
-)
-from roughnav.terrain.realdata import RealTerrain, jacksboro
-from roughnav.terrain.synthetic import Hill, Rock, Step, SyntheticTerrain, fractal_surface, synthetic_terrain
+from roughnav.planning.trajectory import *
+from roughnav.robot import *
+from roughnav.robot import three_axle as _three_axle
+from roughnav.robot.three_axle import *
+from roughnav.sensing import *
+from roughnav.sim import *
+from roughnav.terrain import *
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "BUILTIN_NAMES",
-    "Bounds",
-    "BuiltinExample",
-    "Chassis",
-    "Comparison",
-    "Controls",
-    "EndpointError",
-    "Endpoints",
-    "CostMap",
-    "CostParams",
-    "DilatedCost",
-    "DiscRobot",
-    "Hill",
-    "InputError",
-    "Landmark",
-    "LatticeParams",
-    "MemoryBudgetError",
-    "MemoryEstimate",
-    "MonteCarlo",
-    "NoPathError",
-    "Outcome",
-    "Path",
-    "PathEvaluation",
-    "PathStages",
-    "Placement",
-    "PlacementParams",
-    "Plan",
-    "PlannerSettings",
-    "PlanningArea",
-    "Portion",
-    "PortionStats",
-    "Problem",
-    "ProblemError",
-    "RealTerrain",
-    "Reason",
-    "Robot",
-    "Rock",
-    "RoughnavError",
-    "RunResult",
-    "SensorModel",
-    "SensorParams",
-    "SimParams",
-    "Step",
-    "Summary",
-    "SyntheticTerrain",
-    "Terrain",
-    "TerrainSpec",
-    "Trajectory",
-    "TrajectoryEvaluation",
-    "UncertaintyParams",
-    "VisibilityRegion",
-    "Wavefront",
-    "arc_sample_count",
-    "arc_samples",
-    "builtin",
-    "check_memory",
-    "compare",
-    "control_set",
-    "cost_map",
-    "dilate_cost",
-    "distance_stack",
-    "drift",
-    "estimate_memory",
-    "estimate_problem_memory",
-    "evaluate_path",
-    "evaluate_trajectory",
-    "fractal_surface",
-    "heading_bin",
-    "is_valid",
-    "jacksboro",
-    "line_of_sight",
-    "localization_factor",
-    "localize",
-    "monte_carlo",
-    "place",
-    "placement_bounds",
-    "plan",
-    "plan_path",
-    "plan_path_stages",
-    "plan_problem",
-    "plan_trajectory",
-    "plan_wavefront",
-    "planning_area",
-    "propagate",
-    "read_raster",
-    "sensor_positions",
-    "simulate_run",
-    "synthetic_terrain",
-    "two_landmarks",
-    "validate_endpoints",
-    "visibility_region",
-    "visibility_regions",
-    "wrap_angle",
-    "write_asc",
-    "write_geotiff",
-    "write_npy",
-    "write_npz",
-    "write_pgm",
-    "write_png_heightmap",
-]
+_OWN = {
+    "BUILTIN_NAMES", "BuiltinExample", "builtin", "two_landmarks",
+    "PlannerSettings", "Problem", "ProblemError", "TerrainSpec",
+    "MemoryBudgetError", "MemoryEstimate", "check_memory", "estimate_memory", "estimate_problem_memory",
+    "Endpoints", "validate_endpoints",
+    "PathStages", "Plan", "plan", "plan_path_stages", "plan_problem",
+}  # fmt: skip
+_STAGES = (_terrain, _cost, _sensing, _robot, _three_axle, _path, _trajectory, _sim, _errors)
+__all__ = sorted(_OWN.union(*(stage.__all__ for stage in _STAGES)))

@@ -1,15 +1,8 @@
 """Terrain: grid geometry, raster files, synthetic terrains and real-data examples."""
 
+from roughnav.terrain import rasters as _rasters
 from roughnav.terrain.grid import Terrain
-from roughnav.terrain.rasters import (
-    read_raster,
-    write_asc,
-    write_geotiff,
-    write_npy,
-    write_npz,
-    write_pgm,
-    write_png_heightmap,
-)
+from roughnav.terrain.rasters import *  # noqa: F403
 from roughnav.terrain.realdata import RealTerrain, jacksboro
 from roughnav.terrain.synthetic import Hill, Rock, Step, SyntheticTerrain, fractal_surface, synthetic_terrain
 
@@ -22,12 +15,6 @@ __all__ = [
     "Terrain",
     "fractal_surface",
     "jacksboro",
-    "read_raster",
     "synthetic_terrain",
-    "write_asc",
-    "write_geotiff",
-    "write_npy",
-    "write_npz",
-    "write_pgm",
-    "write_png_heightmap",
+    *_rasters.__all__,
 ]
