@@ -5,10 +5,10 @@ PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip
 OUT    ?= results
 
-.PHONY: demo lint typecheck test test-long bench bench-gdal examples simulate fuzz clean
+.PHONY: demo docs lint typecheck test test-long bench bench-gdal examples simulate fuzz clean
 
 # The Python trees ruff checks and formats (configured in pyproject.toml); mypy reads its files there too.
-LINT_PATHS := src tests benchmarks fuzz
+LINT_PATHS := src tests benchmarks fuzz examples
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -29,6 +29,10 @@ $(VENV)/.stamp-bench: pyproject.toml | $(PY)
 
 demo: $(VENV)/.stamp-base
 	$(VENV)/bin/roughnav demo --out $(OUT)
+
+# Regenerate the key tables of docs/problem-format.md from the parameter metadata (a test checks them).
+docs: $(VENV)/.stamp-base
+	$(PY) -m roughnav.io.docgen
 
 lint: $(VENV)/.stamp-test
 	$(VENV)/bin/ruff check $(LINT_PATHS)

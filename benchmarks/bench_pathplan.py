@@ -163,10 +163,10 @@ def main(quick: bool = False) -> str:
         repeats = 5 if n <= 512 else 3 if n <= 1024 else 1
         g = _graph(cost)
         cases = {
-            "roughnav": lambda: propagate(cost, RES, (0, 0), goal, uncertainty=free),
+            "roughnav": lambda cost=cost, goal=goal: propagate(cost, RES, (0, 0), goal, uncertainty=free),
             "MCP_Geometric": _mcp(cost),
-            "dijkstra": lambda: dijkstra(g, indices=0),
-            "dijkstra+graph": lambda: dijkstra(_graph(cost), indices=0),
+            "dijkstra": lambda g=g: dijkstra(g, indices=0),
+            "dijkstra+graph": lambda cost=cost: dijkstra(_graph(cost), indices=0),
         }
         t = interleaved(cases, repeats=repeats, warmup=1 if n <= 1024 else 0)
         wf = propagate(cost, RES, (0, 0), goal, uncertainty=free)
@@ -245,7 +245,8 @@ def main(quick: bool = False) -> str:
             + [f"{k} {c}" for k in ("exact", "paper", "exact+A*") for c in ("[s]", "/ MCP", "labels", "result")]
             + ["Π/Π_free"],
         ),
-        f"Log-log slope of time against cells: landmark-free {slope:.3f}, exact with 5 landmarks (rover) {slope_exact:.3f}\n",
+        f"Log-log slope of time against cells: landmark-free {slope:.3f}, "
+        f"exact with 5 landmarks (rover) {slope_exact:.3f}\n",
     ]
     return "\n".join(out)
 

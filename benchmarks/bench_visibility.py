@@ -68,7 +68,6 @@ def _xrspatial_case(terrain, xl: float, yl: float):
         from xrspatial import viewshed
     except ImportError:
         return None
-    h, w = terrain.shape
     da = xr.DataArray(terrain.elevation, dims=("y", "x"), coords={"y": terrain.y, "x": terrain.x})
     return lambda: viewshed(da, x=xl, y=yl, observer_elev=LANDMARK_HEIGHT, target_elev=H_S)
 
@@ -124,7 +123,8 @@ def main(quick: bool = False) -> str:
                 }
             )
     out = table(
-        f"Visibility region (d_max = {D_MAX_CELLS} cells) vs GDAL ViewshedGenerate (same radius), median of interleaved runs",
+        f"Visibility region (d_max = {D_MAX_CELLS} cells) vs GDAL ViewshedGenerate (same radius), "
+        "median of interleaved runs",
         rows,
         [
             "grid",

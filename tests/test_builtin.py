@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -67,7 +69,7 @@ def test_fig6_landmarks_make_the_goal_reachable(example):
         names = [sorted(q.landmarks) for q in p.portions]
         # dead reckoning / landmark alternate, starting and ending in dead reckoning, both landmarks used
         assert names[0] == [] and names[-1] == []
-        assert all(bool(a) != bool(b) for a, b in zip(names, names[1:]))
+        assert all(bool(a) != bool(b) for a, b in itertools.pairwise(names))
         assert {n for s in names for n in s} == {lm.name for lm in ex.landmarks}
         # the path enters each visibility region
         for reg in regions:

@@ -94,10 +94,10 @@ def test_backward_undoes_forward(x, y, th, k, u):
 
 def test_padded_controls_repeat_their_end():
     c = control_set(LatticeParams(), 0.1, 0.9)
-    xs, ys, ts = arc_samples(0.0, 0.0, 0.0, c.curvature, c.length, c.turn, c.max_samples, c.samples)
+    xs, _ys, ts = arc_samples(0.0, 0.0, 0.0, c.curvature, c.length, c.turn, c.max_samples, c.samples)
     assert xs.shape == (len(c), c.max_samples)
     for i in range(len(c)):
-        own_x, own_y, own_t = arc_samples(0.0, 0.0, 0.0, c.curvature[i], c.length[i], c.turn[i], int(c.samples[i]))
+        own_x, _own_y, own_t = arc_samples(0.0, 0.0, 0.0, c.curvature[i], c.length[i], c.turn[i], int(c.samples[i]))
         n = int(c.samples[i])
         assert np.allclose(xs[i, :n], own_x) and np.allclose(ts[i, :n], own_t)
         assert np.all(xs[i, n:] == xs[i, n - 1]) and np.all(ts[i, n:] == ts[i, n - 1])
@@ -107,7 +107,7 @@ def test_broadcasting_many_states():
     c = control_set(LatticeParams(), 0.1, 0.9)
     rng = np.random.default_rng(0)
     x, y, t = rng.uniform(-5, 5, (3, 7))
-    xs, ys, ts = arc_samples(
+    xs, _ys, ts = arc_samples(
         x[:, None], y[:, None], t[:, None], c.curvature, c.length, c.turn, c.max_samples, c.samples
     )
     assert xs.shape == (7, len(c), c.max_samples)

@@ -57,8 +57,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from roughnav.planning.trajectory.area import PlanningArea, _gamma_tilde
 from roughnav._kernels.heap import heap_pop, heap_push
+from roughnav.planning.trajectory.area import PlanningArea, _gamma_tilde
 from roughnav.planning.trajectory.lattice import Controls, LatticeParams, arc_sample_count, heading_bin, wrap_angle
 from roughnav.robot.chassis import Chassis, ChassisPlacement
 from roughnav.sensing.sensor import SensorModel, Sight
