@@ -157,6 +157,14 @@ def plot_planning_areas(
     title : str, optional
     """
     fig, ax = plt.subplots(figsize=(6.6, 5.6), constrained_layout=True)
+    _areas_panel(fig, ax, trajectory, terrain, path)
+    ax.set_title(title or "Planning areas and potential (Fig. 9-a)")
+    fig.savefig(path_png, dpi=130)
+    plt.close(fig)
+
+
+def _areas_panel(fig: Any, ax: Axes, trajectory: Trajectory, terrain: Terrain, path: Any) -> None:
+    """The planning areas with their potential on the terrain, the path over them, a colour bar."""
     draw_terrain(ax, terrain)
     im = draw_planning_areas(ax, trajectory, terrain)
     if path is not None:
@@ -164,9 +172,22 @@ def plot_planning_areas(
     _ends(ax, trajectory)
     _zoom(ax, trajectory, terrain)
     fig.colorbar(im, ax=ax, shrink=0.8, label="potential (per portion, 0 at its end)")
-    ax.set_title(title or "Planning areas and potential (Fig. 9-a)")
-    fig.savefig(path_png, dpi=130)
-    plt.close(fig)
+
+
+def _trajectory_panel(
+    ax: Axes, trajectory: Trajectory, terrain: Terrain, regions: Sequence[Any] | None, every: int, path: Any = None
+) -> None:
+    """The trajectory with its footprints over the terrain and the regions (the path dashed, if given), a legend."""
+    draw_terrain(ax, terrain)
+    handles: list[Any] = []
+    if regions:
+        handles += draw_visibility(ax, terrain, regions, alpha=0.25)
+    if path is not None:
+        ax.plot(path.x, path.y, "--", color="white", lw=1.0, zorder=4)
+    handles += draw_trajectory(ax, trajectory, every=every, colours=_landmark_colours(trajectory, regions))
+    _ends(ax, trajectory)
+    _zoom(ax, trajectory, terrain)
+    ax.legend(handles=handles, loc="upper left", fontsize=7, framealpha=0.85)
 
 
 def plot_trajectory(
@@ -196,16 +217,7 @@ def plot_trajectory(
     title : str, optional
     """
     fig, ax = plt.subplots(figsize=(6.6, 5.6), constrained_layout=True)
-    draw_terrain(ax, terrain)
-    handles: list[Any] = []
-    if regions:
-        handles += draw_visibility(ax, terrain, regions, alpha=0.25)
-    if path is not None:
-        ax.plot(path.x, path.y, "--", color="white", lw=1.0, zorder=4)
-    handles += draw_trajectory(ax, trajectory, every=every, colours=_landmark_colours(trajectory, regions))
-    _ends(ax, trajectory)
-    _zoom(ax, trajectory, terrain)
-    ax.legend(handles=handles, loc="upper left", fontsize=7, framealpha=0.85)
+    _trajectory_panel(ax, trajectory, terrain, regions, every, path)
     ax.set_title(title or f"Trajectory: {len(trajectory)} configurations, cost {trajectory.cost:.1f} m (Fig. 9-b)")
     fig.savefig(path_png, dpi=130)
     plt.close(fig)
@@ -229,22 +241,9 @@ def plot_fig9(
     """
     fig, axes = plt.subplots(1, 2, figsize=(12.5, 5.6), constrained_layout=True)
     a, b = axes
-    draw_terrain(a, terrain)
-    im = draw_planning_areas(a, trajectory, terrain)
-    if path is not None:
-        a.plot(path.x, path.y, "-", color="white", lw=1.2, zorder=4)
-    _ends(a, trajectory)
-    _zoom(a, trajectory, terrain)
-    fig.colorbar(im, ax=a, shrink=0.8, label="potential (per portion, 0 at its end)")
+    _areas_panel(fig, a, trajectory, terrain, path)
     a.set_title("(a) planning areas and potential")
-    draw_terrain(b, terrain)
-    handles: list[Any] = []
-    if regions:
-        handles += draw_visibility(b, terrain, regions, alpha=0.25)
-    handles += draw_trajectory(b, trajectory, every=every, colours=_landmark_colours(trajectory, regions))
-    _ends(b, trajectory)
-    _zoom(b, trajectory, terrain)
-    b.legend(handles=handles, loc="upper left", fontsize=7, framealpha=0.85)
+    _trajectory_panel(b, trajectory, terrain, regions, every)
     b.set_title(f"(b) trajectory: {len(trajectory)} configurations, cost {trajectory.cost:.1f} m")
     fig.savefig(path_png, dpi=130)
     plt.close(fig)
