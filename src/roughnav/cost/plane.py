@@ -24,8 +24,9 @@ Implementation
   grid row in the innermost loop (SIMD). The second pass uses the fitted
   plane, so the RMS is free of the cancellation that Σz² − (fit)² would
   suffer; that is why the RMS is not formed from second moments of z.
-  The unmasked and masked residual kernels are kept apart on purpose: the
-  multiplication by the mask would slow the common, fully known map.
+  One residual kernel serves both maps, but its masked and unmasked inner
+  loops are kept apart on purpose: the multiplication by the mask would slow
+  the common, fully known map.
 
 References
 ----------
@@ -227,12 +228,13 @@ def _kernel_spectra(di, dj, weights, hp: int, wp: int) -> NDArray[np.complex128]
 
 
 @njit(cache=True, fastmath=True)
-def _residuals_row(zc, i, a, b, c, run_di, run_hw, j0, j1, mx, ssq, base):  # pragma: no cover - compiled
+def _residuals_row(zc, mask, masked, i, a, b, c, run_di, run_hw, j0, j1, mx, ssq, base):  # pragma: no cover - compiled
     """Largest |residual| and sum of squares for cells (i, j0..j1-1), discs inside the map.
 
     The disc is walked as horizontal runs (row offset d, half-width hw), the
     cells of the row in the innermost loop so that it runs over contiguous
     memory in SIMD lanes (slices let the compiler see that nothing aliases).
+    With ``masked``, unknown cells (``mask`` 0) are left out of the disc.
     """
     n = j1 - j0
     m = mx[j0:j1]
@@ -251,37 +253,17 @@ def _residuals_row(zc, i, a, b, c, run_di, run_hw, j0, j1, mx, ssq, base):  # pr
             bs[k] = aa[k] + cc[k] * d
         for e in range(-hw, hw + 1):
             zs = zc[i + d, j0 + e : j1 + e]
-            for k in range(n):
-                r = zs[k] - bs[k] - bb[k] * e
-                q[k] += r * r
-                m[k] = max(m[k], abs(r))
-
-
-@njit(cache=True, fastmath=True)
-def _residuals_row_masked(zc, mask, i, a, b, c, run_di, run_hw, j0, j1, mx, ssq, base):  # pragma: no cover - compiled
-    """As :func:`_residuals_row`, unknown cells (mask 0) left out of the disc."""
-    n = j1 - j0
-    m = mx[j0:j1]
-    q = ssq[j0:j1]
-    bs = base[j0:j1]
-    bb = b[j0:j1]
-    aa = a[j0:j1]
-    cc = c[j0:j1]
-    for k in range(n):
-        m[k] = 0.0
-        q[k] = 0.0
-    for t in range(run_di.shape[0]):
-        d = run_di[t]
-        hw = run_hw[t]
-        for k in range(n):
-            bs[k] = aa[k] + cc[k] * d
-        for e in range(-hw, hw + 1):
-            zs = zc[i + d, j0 + e : j1 + e]
-            ms = mask[i + d, j0 + e : j1 + e]
-            for k in range(n):
-                r = (zs[k] - bs[k] - bb[k] * e) * ms[k]
-                q[k] += r * r
-                m[k] = max(m[k], abs(r))
+            if masked:
+                ms = mask[i + d, j0 + e : j1 + e]
+                for k in range(n):
+                    r = (zs[k] - bs[k] - bb[k] * e) * ms[k]
+                    q[k] += r * r
+                    m[k] = max(m[k], abs(r))
+            else:
+                for k in range(n):
+                    r = zs[k] - bs[k] - bb[k] * e
+                    q[k] += r * r
+                    m[k] = max(m[k], abs(r))
 
 
 @njit(cache=True)
@@ -430,10 +412,7 @@ def _fit_planes(zc, known, mask, complete, zmom, di, dj, run_di, run_hw, res, zr
         j1 = w - rr
         row_inside = rr <= i < h - rr and j1 > j0
         if row_inside:
-            if masked:
-                _residuals_row_masked(zc, mask, i, a, b, c, run_di, run_hw, j0, j1, mx, ssq, base)
-            else:
-                _residuals_row(zc, i, a, b, c, run_di, run_hw, j0, j1, mx, ssq, base)
+            _residuals_row(zc, mask, masked, i, a, b, c, run_di, run_hw, j0, j1, mx, ssq, base)
         for j in range(w):
             if not valid[j]:
                 continue
