@@ -204,10 +204,8 @@ def plot_trajectory(
 
     Parameters
     ----------
-    trajectory : Trajectory
-    terrain : Terrain
-    path_png : path-like
-        Output file.
+    trajectory, terrain, path_png
+        As for :func:`plot_planning_areas`.
     path : Path, optional
         The path, drawn thin under the trajectory.
     regions : sequence of VisibilityRegion, optional
