@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -37,6 +38,20 @@ __all__ = [
     "heading_bin",
     "wrap_angle",
 ]
+
+
+def _tolerance(name: str, default: tuple[float, float, float], *, doc: str, x_doc: str) -> Any:
+    """A ``(dx [m], dy [m], dθ [rad])`` tolerance field, written as ``<name>_x_m``, ``_y_m``, ``_theta_deg``."""
+    return param(
+        default,
+        unit="m, m, rad",
+        doc=doc,
+        parts=(
+            part(f"{name}_x_m", unit="m", doc=x_doc, gt=0),
+            part(f"{name}_y_m", unit="m", doc="... and dy", gt=0),
+            part(f"{name}_theta_deg", unit="rad", doc="... and dθ", gt=0, le=180),
+        ),
+    )
 
 
 @dataclass(frozen=True)
@@ -135,25 +150,17 @@ class LatticeParams:
     )
     spot_turn_penalty: float = param(0.5, unit="m/rad", doc="cost of turning on the spot per radian", ge=0)
     heading_bins: int = param(72, unit="", doc="heading bins merging search states", ge=4, expected="an integer >= 4")
-    portion_tolerance: tuple[float, float, float] = param(
+    portion_tolerance: tuple[float, float, float] = _tolerance(
+        "portion_tolerance",
         (0.5, 0.5, math.radians(45.0)),
-        unit="m, m, rad",
         doc="tolerance (dx, dy, dθ) at the end of a portion",
-        parts=(
-            part("portion_tolerance_x_m", unit="m", doc="a portion stops within dx of its end", gt=0),
-            part("portion_tolerance_y_m", unit="m", doc="... and dy", gt=0),
-            part("portion_tolerance_theta_deg", unit="rad", doc="... and dθ", gt=0, le=180),
-        ),
+        x_doc="a portion stops within dx of its end",
     )
-    goal_tolerance: tuple[float, float, float] = param(
+    goal_tolerance: tuple[float, float, float] = _tolerance(
+        "goal_tolerance",
         (0.2, 0.2, math.radians(10.0)),
-        unit="m, m, rad",
         doc="tolerance (dx, dy, dθ) of the last portion at the goal",
-        parts=(
-            part("goal_tolerance_x_m", unit="m", doc="the last portion stops within dx of the goal", gt=0),
-            part("goal_tolerance_y_m", unit="m", doc="... and dy", gt=0),
-            part("goal_tolerance_theta_deg", unit="rad", doc="... and dθ", gt=0, le=180),
-        ),
+        x_doc="the last portion stops within dx of the goal",
     )
     visibility_weight: float = param(2.0, unit="", doc="penalty weight of hidden landmark samples", ge=0)
     area_alpha: float = param(1.0, unit="", doc="planning-area width factor α", ge=0)
