@@ -40,16 +40,12 @@ def _kernel_case(sc, py: bool):
         np.empty(S),
         np.empty(S),
     )
-    t = sc.terrain
     fn = K.run_kernel.py_func if py else K.run_kernel
     kind, starts, stops = sc.legs
 
     def run():
         return fn(
             sc.gamma,
-            float(t.origin[0]),
-            float(t.origin[1]),
-            float(t.resolution),
             sc.vis,
             sc.normal,
             sc.plane_height,

@@ -15,6 +15,7 @@ import numpy as np
 from numba import njit
 
 from roughnav._kernels.angles import wrap
+from roughnav._kernels.grid import cell_of
 
 __all__: list[str] = []
 
@@ -43,8 +44,11 @@ __all__: list[str] = []
     P_TILT_MAX,
     P_GAMMA_CAP,
     P_END_TOL,
-) = range(23)
-N_PARAMS = 23
+    P_X0,
+    P_Y0,
+    P_RES,
+) = range(26)
+N_PARAMS = 26
 
 # outcome codes of a run (mirrored by roughnav.sim.results.Outcome)
 DONE, TIMEOUT, OFF_MAP = 0, 1, 2
@@ -52,8 +56,7 @@ DONE, TIMEOUT, OFF_MAP = 0, 1, 2
 
 @njit(cache=True, inline="always")
 def _cell(x, y, x0, y0, res, h, w):  # pragma: no cover - compiled
-    j = int(math.floor((x - x0) / res + 0.5))
-    i = int(math.floor((y - y0) / res + 0.5))
+    i, j = cell_of(x, y, x0, y0, res)
     if i < 0 or j < 0 or i >= h or j >= w:
         return -1, -1
     return i, j
@@ -125,9 +128,6 @@ def _nees(xt, xe, P):  # pragma: no cover - compiled
 @njit(cache=True)
 def run_kernel(
     gamma,
-    x0,
-    y0,
-    res,
     vis,
     normal,
     plane_h,
@@ -167,6 +167,9 @@ def run_kernel(
     h, w = gamma.shape
     nl = lms.shape[0]
     smax = noise.shape[0]
+    x0 = prm[P_X0]  # the grid: centre of cell (0, 0) [m] and cell size [m]
+    y0 = prm[P_Y0]
+    res = prm[P_RES]
     step = prm[P_STEP]
     cap = prm[P_GAMMA_CAP]
     sb2 = prm[P_SIG_BIAS] ** 2

@@ -86,12 +86,10 @@ def _execute(
         np.empty(S),
         np.empty(S),
     )
-    t = sc.terrain
-    grid = (sc.gamma, float(t.origin[0]), float(t.origin[1]), float(t.resolution))
-    layers = (sc.vis, sc.normal, sc.plane_height, sc.landmark_xyz)
+    layers = (sc.gamma, sc.vis, sc.normal, sc.plane_height, sc.landmark_xyz)
     dense = tuple(np.ascontiguousarray(sc.dense[:, c]) for c in range(3))
     kernel: Callable[..., tuple[int, int]] = K.run_kernel  # numba's Dispatcher takes any arguments
-    n, code = kernel(*grid, *layers, *dense, sc.mask, *sc.legs, q_true, q_est, P0, bias, noise, sc.prm, *outs)
+    n, code = kernel(*layers, *dense, sc.mask, *sc.legs, q_true, q_est, P0, bias, noise, sc.prm, *outs)
     return int(n), int(code), outs
 
 

@@ -148,8 +148,8 @@ def _terrain_layers(
     return gamma, vis, xyz, normal, plane_h
 
 
-def _param_vector(params: SimParams, sensor: SensorModel, k: float) -> NDArray[np.float64]:
-    """The kernel's parameter vector (``kernel.P_*``) of ``params``, the sensor and the drift k [m/m]."""
+def _param_vector(params: SimParams, sensor: SensorModel, k: float, terrain: Terrain) -> NDArray[np.float64]:
+    """The kernel's parameter vector (``kernel.P_*``) of ``params``, the sensor, the drift k [m/m] and the grid."""
     cq = rayleigh_factor(params.quantile)
     so = float(params.odometry_noise)
     sm = float(params.measurement_noise)
@@ -174,6 +174,8 @@ def _param_vector(params: SimParams, sensor: SensorModel, k: float) -> NDArray[n
     prm[K.P_PAN_MIN], prm[K.P_PAN_MAX], prm[K.P_TILT_MIN], prm[K.P_TILT_MAX] = sensor.limits
     prm[K.P_GAMMA_CAP] = params.gamma_cap
     prm[K.P_END_TOL] = params.end_tolerance
+    prm[K.P_X0], prm[K.P_Y0] = float(terrain.origin[0]), float(terrain.origin[1])
+    prm[K.P_RES] = float(terrain.resolution)
     return prm
 
 
@@ -245,7 +247,7 @@ def scenario(
     gamma, vis, xyz, normal, plane_h = _terrain_layers(terrain, plan.costmap, lms, model)
 
     # 3) the parameter vector of the kernel, and the step budget
-    prm = _param_vector(params, model, k)
+    prm = _param_vector(params, model, k, terrain)
     budget = float(np.abs(traj.length).sum()) / params.step + float(np.abs(traj.turn).sum()) / params.turn_step
     max_steps = int(params.max_steps_factor * budget) + 400
     return Scenario(
