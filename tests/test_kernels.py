@@ -24,6 +24,7 @@ from roughnav._kernels.grid import (
     bilinear_many,
     cell_of,
     cells_of,
+    nearest_index,
     neighbour_cell,
     neighbours,
     step_length,
@@ -124,6 +125,7 @@ def test_cell_of_rounds_half_way_points_up_and_does_not_clip():
     assert cell_of(x0 - 0.25, y0 - 0.25, x0, y0, res) == (0, 0)  # -0.5 cell rounds up to 0
     assert cell_of(x0 - 0.2501, y0 - 0.26, x0, y0, res) == (-1, -1)  # off the grid: negative indices
     assert cell_of(x0 + 1000.0, y0, x0, y0, res) == (0, 2000)  # no upper bound either
+    assert [nearest_index(v) for v in (-0.5, -0.5000001, 0.4999999, 0.5, 2.5)] == [0, -1, 0, 1, 3]
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, 1e300])

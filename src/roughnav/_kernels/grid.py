@@ -14,7 +14,8 @@ Conventions of :class:`roughnav.terrain.grid.Terrain` (which calls these):
   ``floor((x - x0)/res + 0.5)``: a point half-way between two centres goes
   to the higher index. No bounds test: points off the grid give indices
   outside ``[0, H) x [0, W)``, and a non-finite or huge coordinate gives
-  :data:`OFF_GRID` (less than any index).
+  :data:`OFF_GRID` (less than any index). :func:`nearest_index` is the same
+  rounding of one fractional index.
 * :func:`bilinear`: the bilinear surface at a fractional index, NaN off
   the grid (beyond :data:`EDGE` cells past the outer centres) and wherever
   any of the four cells of the interpolation square is unknown (NaN),
@@ -47,6 +48,7 @@ __all__ = [
     "bilinear_many",
     "cell_of",
     "cells_of",
+    "nearest_index",
     "neighbour_cell",
     "neighbours",
     "step_length",
@@ -103,7 +105,8 @@ def neighbour_cell(r: int, c: int, q: int, dr: NDArray[np.int64], dc: NDArray[np
 
 
 @njit(cache=True, inline="always")
-def _nearest_index(v: float) -> int:
+def nearest_index(v: float) -> int:
+    """The index nearest to the fractional index ``v``, ``floor(v + 0.5)``; :data:`OFF_GRID` when not finite or huge."""
     if not abs(v) < _INDEX_MAX:  # NaN, inf or beyond any grid
         return OFF_GRID
     return int(math.floor(v + 0.5))
@@ -112,7 +115,7 @@ def _nearest_index(v: float) -> int:
 @njit(cache=True, inline="always")
 def cell_of(x: float, y: float, x0: float, y0: float, res: float) -> tuple[int, int]:
     """``(row, col)`` of the cell whose centre is nearest to the world point ``(x, y)`` [m] (no bounds test)."""
-    return _nearest_index((y - y0) / res), _nearest_index((x - x0) / res)
+    return nearest_index((y - y0) / res), nearest_index((x - x0) / res)
 
 
 @njit(cache=True)
