@@ -6,10 +6,11 @@ Conventions of :class:`roughnav.terrain.grid.Terrain` (which calls these):
 
 * :data:`NEIGHBOUR_DR`, :data:`NEIGHBOUR_DC`: the 8 neighbours in the one
   order every grid search scans them, row-major from ``(-1, -1)`` to
-  ``(1, 1)``. The order decides ties: of two arrivals of equal key, the
-  one pushed first wins, so another order returns another of the equally
-  short paths. :func:`neighbours` gives the table with the flat offsets
-  and the step lengths of a grid, :func:`step_length` one step's length.
+  ``(1, 1)``. The order decides ties: it is the order in which arrivals
+  of equal key enter the heap, so another order returns another of the
+  equally short paths. :func:`neighbours` gives the table with the flat
+  offsets and the step lengths of a grid, :func:`step_length` one step's
+  length, :func:`neighbour_cell` a neighbour's flat index (-1 off the grid).
 * :func:`cell_of`: the cell whose centre is nearest to a world point,
   ``floor((x - x0)/res + 0.5)``: a point half-way between two centres goes
   to the higher index. No bounds test: points off the grid give indices

@@ -183,8 +183,8 @@ class Terrain:
 
         A point half-way between two centres goes to the higher index. Points
         outside the grid give indices outside ``[0, H) x [0, W)``; use
-        :meth:`contains` to test for that (a non-finite coordinate gives
-        ``-2**63``).
+        :meth:`contains` to test for that (a non-finite or huge coordinate
+        gives ``-2**63``).
 
         Parameters
         ----------

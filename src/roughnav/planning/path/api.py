@@ -87,7 +87,7 @@ def propagate(
         stops with ``reason="budget"``.
     dilated : object, optional
         A prebuilt dilated cost (``radii`` (R,) ascending [m] and ``stack``
-        (R, H, W), as returned by :func:`roughnav.costmap.dilate_cost`) for
+        (R, H, W), as returned by :func:`roughnav.cost.costmap.dilate_cost`) for
         ``cost``; built from ``cost`` when omitted and
         ``uncertainty.dilate_cost`` is True. ``Γ(P, I)`` is the layer of the
         smallest radius >= I (I beyond the last radius: forbidden).
@@ -150,7 +150,8 @@ def propagate(
     if b.infeasible is not None:
         return _infeasible(c, s, g, b.infeasible, mode)
     # without a path meeting both bounds there is no incumbent and nothing is pruned: the maps
-    # and the best goal uncertainty of a failure describe everything reachable within I_max
+    # and the best goal uncertainty of a failure describe everything reachable within I_max.
+    # No landmark and no dilation: one label per cell is the answer (dijkstra.py, less work per label)
     if not names and radii.shape[0] == 1:
         out = _dijkstra_kernel(stack, m, b.hg, bool(heuristic), budget)
     else:
