@@ -93,10 +93,9 @@ def test_grow_keeps_rows_dtype_and_trailing_shape():
 def test_neighbour_table_is_row_major_without_the_centre():
     expected = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr, dc) != (0, 0)]
     assert list(zip(NEIGHBOUR_DR.tolist(), NEIGHBOUR_DC.tolist())) == expected
-    dr, dc, off, dd = neighbours(7, 0.25)
+    dr, dc, dd = neighbours(0.25)
     np.testing.assert_array_equal(dr, NEIGHBOUR_DR)
     np.testing.assert_array_equal(dc, NEIGHBOUR_DC)
-    np.testing.assert_array_equal(off, NEIGHBOUR_DR * 7 + NEIGHBOUR_DC)
     diagonal = (NEIGHBOUR_DR != 0) & (NEIGHBOUR_DC != 0)
     # the exact doubles the searches have always used: res·√2 and res
     assert np.all(dd[diagonal] == 0.25 * math.sqrt(2.0))
@@ -106,9 +105,9 @@ def test_neighbour_table_is_row_major_without_the_centre():
 
 def test_neighbour_cell_is_the_flat_offset_inside_and_minus_one_outside():
     h, w = 4, 5
-    dr, dc, off, _ = neighbours(w, 1.0)
+    dr, dc, _ = neighbours(1.0)
     for q in range(8):
-        assert neighbour_cell(2, 2, q, dr, dc, h, w) == 2 * w + 2 + off[q]
+        assert neighbour_cell(2, 2, q, dr, dc, h, w) == (2 + dr[q]) * w + 2 + dc[q]
     # the corner (0, 0) keeps only the three neighbours towards the grid: right, below, below right
     kept = [q for q in range(8) if neighbour_cell(0, 0, q, dr, dc, h, w) >= 0]
     assert [(int(dr[q]), int(dc[q])) for q in kept] == [(0, 1), (1, 0), (1, 1)]

@@ -8,9 +8,9 @@ Conventions of :class:`roughnav.terrain.grid.Terrain` (which calls these):
   order every grid search scans them, row-major from ``(-1, -1)`` to
   ``(1, 1)``. The order decides ties: it is the order in which arrivals
   of equal key enter the heap, so another order returns another of the
-  equally short paths. :func:`neighbours` gives the table with the flat
-  offsets and the step lengths of a grid, :func:`step_length` one step's
-  length, :func:`neighbour_cell` a neighbour's flat index (-1 off the grid).
+  equally short paths. :func:`neighbours` gives the table with the step
+  lengths of a grid, :func:`step_length` one step's length,
+  :func:`neighbour_cell` a neighbour's flat index (-1 off the grid).
 * :func:`cell_of`: the cell whose centre is nearest to a world point,
   ``floor((x - x0)/res + 0.5)``: a point half-way between two centres goes
   to the higher index. No bounds test: points off the grid give indices
@@ -77,22 +77,17 @@ def step_length(diagonal: bool, resolution: float) -> float:
 
 
 @njit(cache=True, inline="always")
-def neighbours(
-    w: int, resolution: float
-) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
-    """The neighbour table of a grid of ``w`` columns: ``(dr, dc, off, dd)``, 8 entries each in scan order.
+def neighbours(resolution: float) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
+    """The neighbour table: ``(dr, dc, dd)``, 8 entries each in scan order.
 
-    ``dr``, ``dc``: row and column offsets; ``off = dr*w + dc``: offset of
-    the flat index ``i*w + j``; ``dd``: step length [m].
+    ``dr``, ``dc``: row and column offsets; ``dd``: step length [m].
     """
     dr = NEIGHBOUR_DR.copy()
     dc = NEIGHBOUR_DC.copy()
-    off = np.empty(8, dtype=np.int64)
     dd = np.empty(8)
     for q in range(8):
-        off[q] = dr[q] * w + dc[q]
         dd[q] = step_length(dr[q] != 0 and dc[q] != 0, resolution)
-    return dr, dc, off, dd
+    return dr, dc, dd
 
 
 @njit(cache=True, inline="always")

@@ -241,7 +241,7 @@ def _min_uncertainty_kernel(stack, radii, fac, m):
     parent = np.full(n, -1, dtype=np.int32)
     hk = np.empty(max(16, 2 * n), dtype=np.float64)
     hv = np.empty(max(16, 2 * n), dtype=np.int32)
-    dr, dc, _, dd = neighbours(w, m.resolution)
+    dr, dc, dd = neighbours(m.resolution)
     unc[m.start] = m.i_initial
     pot[m.start] = 0.0
     hk[0] = m.i_initial

@@ -51,7 +51,7 @@ def _dijkstra_kernel(cost: NDArray[np.float64], m: StepModel, hg: NDArray[np.flo
     done = np.zeros(n, dtype=np.uint8)
     hk = np.empty(max(16, 2 * n), dtype=np.float64)
     hv = np.empty(max(16, 2 * n), dtype=np.int32)
-    dr, dc, _, dd = neighbours(w, m.resolution)
+    dr, dc, dd = neighbours(m.resolution)
     pot[m.start] = 0.0
     unc[m.start] = m.i_initial
     hk[0] = hg[m.start] if order_h else 0.0
@@ -142,7 +142,7 @@ def _cost_to_go(
             dist[s] = v0
             heap_push(hk, hv, hsize, v0, s)
             hsize += 1
-    dr, dc, _, dd = neighbours(w, resolution)
+    dr, dc, dd = neighbours(resolution)
     cut = False
     while hsize > 0:
         key = hk[0]

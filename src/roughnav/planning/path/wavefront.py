@@ -51,7 +51,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from roughnav._kernels.grid import neighbours
+from roughnav._kernels.grid import neighbour_cell, neighbours
 from roughnav._kernels.heap import grow, heap_pop, heap_push
 from roughnav.planning.path.model import StepModel, _chain, _layer
 from roughnav.sensing.uncertainty import _drift_nb, _localize_nb
@@ -114,7 +114,7 @@ def _propagate_kernel(
     # [lowest I settled (exact), lowest Π created, its I, lowest I created, its Π]
     cs = np.full((n, 5), np.inf)
 
-    dr, dc, off, dd = neighbours(w, m.resolution)
+    dr, dc, dd = neighbours(m.resolution)
     ub = ub0  # incumbent: lowest Π of a goal label created within I_goal_max
 
     # 1) the start label
@@ -165,14 +165,11 @@ def _propagate_kernel(
         base = kk * n
         ra = ca // w
         cca = ca - ra * w
-        interior = ra > 0 and ra < h - 1 and cca > 0 and cca < w - 1
         # 3) expand to the 8 neighbours
         for q in range(8):
-            rb = ra + dr[q]
-            cb = cca + dc[q]
-            if not interior and (rb < 0 or rb >= h or cb < 0 or cb >= w):
+            b = neighbour_cell(ra, cca, q, dr, dc, h, w)
+            if b < 0:
                 continue
-            b = ca + off[q]
             fb = fac[b]
             loc = fb <= 1.0
             # without a fix I only grows: a cell settled at no more than I_A is out of reach
