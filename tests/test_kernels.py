@@ -24,6 +24,7 @@ from roughnav._kernels.grid import (
     bilinear_many,
     cell_of,
     cells_of,
+    nearest_index,
     neighbour_cell,
     neighbours,
     step_length,
@@ -92,10 +93,9 @@ def test_grow_keeps_rows_dtype_and_trailing_shape():
 def test_neighbour_table_is_row_major_without_the_centre():
     expected = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr, dc) != (0, 0)]
     assert list(zip(NEIGHBOUR_DR.tolist(), NEIGHBOUR_DC.tolist())) == expected
-    dr, dc, off, dd = neighbours(7, 0.25)
+    dr, dc, dd = neighbours(0.25)
     np.testing.assert_array_equal(dr, NEIGHBOUR_DR)
     np.testing.assert_array_equal(dc, NEIGHBOUR_DC)
-    np.testing.assert_array_equal(off, NEIGHBOUR_DR * 7 + NEIGHBOUR_DC)
     diagonal = (NEIGHBOUR_DR != 0) & (NEIGHBOUR_DC != 0)
     # the exact doubles the searches have always used: res·√2 and res
     assert np.all(dd[diagonal] == 0.25 * math.sqrt(2.0))
@@ -105,9 +105,9 @@ def test_neighbour_table_is_row_major_without_the_centre():
 
 def test_neighbour_cell_is_the_flat_offset_inside_and_minus_one_outside():
     h, w = 4, 5
-    dr, dc, off, _ = neighbours(w, 1.0)
+    dr, dc, _ = neighbours(1.0)
     for q in range(8):
-        assert neighbour_cell(2, 2, q, dr, dc, h, w) == 2 * w + 2 + off[q]
+        assert neighbour_cell(2, 2, q, dr, dc, h, w) == (2 + dr[q]) * w + 2 + dc[q]
     # the corner (0, 0) keeps only the three neighbours towards the grid: right, below, below right
     kept = [q for q in range(8) if neighbour_cell(0, 0, q, dr, dc, h, w) >= 0]
     assert [(int(dr[q]), int(dc[q])) for q in kept] == [(0, 1), (1, 0), (1, 1)]
@@ -124,6 +124,7 @@ def test_cell_of_rounds_half_way_points_up_and_does_not_clip():
     assert cell_of(x0 - 0.25, y0 - 0.25, x0, y0, res) == (0, 0)  # -0.5 cell rounds up to 0
     assert cell_of(x0 - 0.2501, y0 - 0.26, x0, y0, res) == (-1, -1)  # off the grid: negative indices
     assert cell_of(x0 + 1000.0, y0, x0, y0, res) == (0, 2000)  # no upper bound either
+    assert [nearest_index(v) for v in (-0.5, -0.5000001, 0.4999999, 0.5, 2.5)] == [0, -1, 0, 1, 3]
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, 1e300])

@@ -6,15 +6,17 @@ Conventions of :class:`roughnav.terrain.grid.Terrain` (which calls these):
 
 * :data:`NEIGHBOUR_DR`, :data:`NEIGHBOUR_DC`: the 8 neighbours in the one
   order every grid search scans them, row-major from ``(-1, -1)`` to
-  ``(1, 1)``. The order decides ties: of two arrivals of equal key, the
-  one pushed first wins, so another order returns another of the equally
-  short paths. :func:`neighbours` gives the table with the flat offsets
-  and the step lengths of a grid, :func:`step_length` one step's length.
+  ``(1, 1)``. The order decides ties: it is the order in which arrivals
+  of equal key enter the heap, so another order returns another of the
+  equally short paths. :func:`neighbours` gives the table with the step
+  lengths of a grid, :func:`step_length` one step's length,
+  :func:`neighbour_cell` a neighbour's flat index (-1 off the grid).
 * :func:`cell_of`: the cell whose centre is nearest to a world point,
   ``floor((x - x0)/res + 0.5)``: a point half-way between two centres goes
   to the higher index. No bounds test: points off the grid give indices
   outside ``[0, H) x [0, W)``, and a non-finite or huge coordinate gives
-  :data:`OFF_GRID` (less than any index).
+  :data:`OFF_GRID` (less than any index). :func:`nearest_index` is the same
+  rounding of one fractional index.
 * :func:`bilinear`: the bilinear surface at a fractional index, NaN off
   the grid (beyond :data:`EDGE` cells past the outer centres) and wherever
   any of the four cells of the interpolation square is unknown (NaN),
@@ -47,6 +49,7 @@ __all__ = [
     "bilinear_many",
     "cell_of",
     "cells_of",
+    "nearest_index",
     "neighbour_cell",
     "neighbours",
     "step_length",
@@ -74,22 +77,17 @@ def step_length(diagonal: bool, resolution: float) -> float:
 
 
 @njit(cache=True, inline="always")
-def neighbours(
-    w: int, resolution: float
-) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
-    """The neighbour table of a grid of ``w`` columns: ``(dr, dc, off, dd)``, 8 entries each in scan order.
+def neighbours(resolution: float) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
+    """The neighbour table: ``(dr, dc, dd)``, 8 entries each in scan order.
 
-    ``dr``, ``dc``: row and column offsets; ``off = dr*w + dc``: offset of
-    the flat index ``i*w + j``; ``dd``: step length [m].
+    ``dr``, ``dc``: row and column offsets; ``dd``: step length [m].
     """
     dr = NEIGHBOUR_DR.copy()
     dc = NEIGHBOUR_DC.copy()
-    off = np.empty(8, dtype=np.int64)
     dd = np.empty(8)
     for q in range(8):
-        off[q] = dr[q] * w + dc[q]
         dd[q] = step_length(dr[q] != 0 and dc[q] != 0, resolution)
-    return dr, dc, off, dd
+    return dr, dc, dd
 
 
 @njit(cache=True, inline="always")
@@ -103,7 +101,8 @@ def neighbour_cell(r: int, c: int, q: int, dr: NDArray[np.int64], dc: NDArray[np
 
 
 @njit(cache=True, inline="always")
-def _nearest_index(v: float) -> int:
+def nearest_index(v: float) -> int:
+    """The index nearest to the fractional index ``v``, ``floor(v + 0.5)``; :data:`OFF_GRID` when not finite or huge."""
     if not abs(v) < _INDEX_MAX:  # NaN, inf or beyond any grid
         return OFF_GRID
     return int(math.floor(v + 0.5))
@@ -112,7 +111,7 @@ def _nearest_index(v: float) -> int:
 @njit(cache=True, inline="always")
 def cell_of(x: float, y: float, x0: float, y0: float, res: float) -> tuple[int, int]:
     """``(row, col)`` of the cell whose centre is nearest to the world point ``(x, y)`` [m] (no bounds test)."""
-    return _nearest_index((y - y0) / res), _nearest_index((x - x0) / res)
+    return nearest_index((y - y0) / res), nearest_index((x - x0) / res)
 
 
 @njit(cache=True)
