@@ -106,7 +106,8 @@ class Terrain:
     @property
     def shape(self) -> tuple[int, int]:
         """Grid shape ``(H, W)`` (rows along y, columns along x)."""
-        return self.elevation.shape  # type: ignore[return-value]
+        h, w = self.elevation.shape
+        return int(h), int(w)
 
     @property
     def known(self) -> NDArray[np.bool_]:
@@ -116,12 +117,12 @@ class Terrain:
     @property
     def x(self) -> NDArray[np.float64]:
         """World x [m] of each column's cell centre, shape (W,)."""
-        return self.origin[0] + self.resolution * np.arange(self.shape[1])
+        return np.asarray(self.origin[0] + self.resolution * np.arange(self.shape[1]), dtype=np.float64)
 
     @property
     def y(self) -> NDArray[np.float64]:
         """World y [m] of each row's cell centre, shape (H,)."""
-        return self.origin[1] + self.resolution * np.arange(self.shape[0])
+        return np.asarray(self.origin[1] + self.resolution * np.arange(self.shape[0]), dtype=np.float64)
 
     @property
     def extent(self) -> tuple[float, float, float, float]:

@@ -139,13 +139,13 @@ def _region_ids(d: NDArray[np.float64] | None, shape: tuple[int, int]) -> NDArra
         return np.zeros(n, dtype=np.int32)
     if d.shape[0] <= 30:
         # the bit set itself (bit i: landmark i visible); only equality and 0 matter
-        ids = np.zeros(n, dtype=np.int32)
+        bits = np.zeros(n, dtype=np.int32)
         for i in range(d.shape[0]):  # loop over landmarks, whole-array per landmark
-            ids |= np.isfinite(d[i].reshape(-1)).astype(np.int32) << i
-        return ids
+            bits |= np.isfinite(d[i].reshape(-1)).astype(np.int32) << i
+        return bits
     packed = np.packbits(np.isfinite(d.reshape(d.shape[0], -1)), axis=0)  # (ceil(n/8), cells)
-    _, ids = np.unique(packed.T, axis=0, return_inverse=True)
-    ids = np.asarray(ids, dtype=np.int32).reshape(-1)
+    _, inverse = np.unique(packed.T, axis=0, return_inverse=True)
+    ids = np.asarray(inverse, dtype=np.int32).reshape(-1)
     none = ids[np.flatnonzero(~packed.any(axis=0))[:1]]
     if none.size:  # renumber so that 0 means "no landmark"
         ids = np.where(ids == none[0], -1, ids) + 1
