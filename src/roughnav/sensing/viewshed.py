@@ -45,6 +45,7 @@ import numpy as np
 from numba import njit
 
 from roughnav._kernels.angles import wrap
+from roughnav._kernels.grid import nearest_index
 from roughnav.sensing.los import sensor_in_range, settings
 
 __all__: list[str] = []
@@ -53,8 +54,8 @@ __all__: list[str] = []
 @njit(cache=True, inline="always")
 def _nearest_cell(rl, cl):  # pragma: no cover - compiled
     """The cell (ic, jc) nearest to L at fractional index (rl, cl), and L's offset (lr, lc) from its centre."""
-    ic = int(math.floor(rl + 0.5))
-    jc = int(math.floor(cl + 0.5))
+    ic = nearest_index(rl)
+    jc = nearest_index(cl)
     return ic, jc, rl - ic, cl - jc
 
 

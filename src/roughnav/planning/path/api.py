@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from roughnav.errors import NoPathError
+from roughnav.planning.endpoints import validate_endpoints
 from roughnav.planning.path.bounds import LowestUncertainty, _search_bounds
 from roughnav.planning.path.dijkstra import _dijkstra_kernel
 from roughnav.planning.path.evaluate import _path_gamma
@@ -316,11 +317,10 @@ def plan_wavefront(
     sensor = SensorParams() if sensor is None else sensor
     if costmap is None:
         costmap = cost_map(terrain, CostParams() if cost is None else cost)
-    cells = [_world_cell(terrain, costmap.cost, what, p) for what, p in (("start", start_xy), ("goal", goal_xy))]
-    if cells[0] == cells[1]:
-        raise ValueError(
-            f"goal {tuple(goal_xy)!r} m lies in the same grid cell {cells[1]} as the start: nothing to plan"
-        )
+    ends = validate_endpoints(
+        terrain, start_xy, goal_xy, costmap=costmap.cost, names=("start", "goal"), heading=False, known=False
+    )
+    cells = [ends.start_cell, ends.goal_cell]
     landmarks = tuple(landmarks)
     if regions is None:
         regions = visibility_regions(terrain, costmap, landmarks, sensor) if landmarks else ()
@@ -341,28 +341,6 @@ def plan_wavefront(
         origin=terrain.origin,
         landmark_names=_region_names(landmarks, regions),
     )
-
-
-def _world_cell(terrain: Terrain, cost: NDArray[np.float64], what: str, p: Sequence[float]) -> tuple[int, int]:
-    """The cell of the world position ``p`` (``(x, y)`` or ``(x, y, θ)`` [m]), on the map and not forbidden."""
-    try:
-        vals = tuple(float(v) for v in p)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{what} must be (x [m], y [m]), got {p!r}") from exc
-    if len(vals) not in (2, 3):  # (x, y) or a configuration (x, y, θ)
-        raise ValueError(f"{what} must be (x [m], y [m]) or (x [m], y [m], θ [rad]), got {p!r}")
-    x, y = vals[0], vals[1]
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise ValueError(f"{what} must be finite (x [m], y [m]), got {p!r}")
-    if not terrain.contains(x, y):
-        raise ValueError(f"{what} ({x:g}, {y:g}) m is outside the map (extent {terrain.extent})")
-    r, c = terrain.nearest_cell(x, y)
-    if not np.isfinite(cost[r, c]):
-        raise ValueError(
-            f"{what} ({x:g}, {y:g}) m lies on a forbidden cell {(r, c)} of the cost map "
-            "(too steep, too rough or unknown terrain nearby)"
-        )
-    return r, c
 
 
 def _region_names(landmarks: Sequence[Any], regions: Sequence[Any]) -> list[str]:

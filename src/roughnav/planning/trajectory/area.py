@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from roughnav._kernels.grid import neighbours
 from roughnav._kernels.heap import heap_pop, heap_push
 from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.terrain.grid import Terrain
@@ -111,7 +112,7 @@ def _dijkstra(gamma, mask, res, er, ec):  # pragma: no cover - compiled
     pot[er, ec] = 0.0
     heap_push(hf, hid, size, 0.0, er * w + ec)
     size += 1
-    d2 = math.sqrt(2.0) * res
+    dr, dc, dd = neighbours(res)
     while size > 0:
         f = hf[0]
         v = hid[0]
@@ -122,23 +123,19 @@ def _dijkstra(gamma, mask, res, er, ec):  # pragma: no cover - compiled
         if done[i, j]:
             continue
         done[i, j] = True
-        for di in range(-1, 2):
-            for dj in range(-1, 2):
-                if di == 0 and dj == 0:
-                    continue
-                a = i + di
-                b = j + dj
-                if a < 0 or a >= h or b < 0 or b >= w or not mask[a, b] or done[a, b]:
-                    continue
-                d = d2 if (di != 0 and dj != 0) else res
-                # the robot moving from (a, b) towards (i, j) pays the cost of the cell it enters
-                nf = f + d * gamma[i, j]
-                if nf < pot[a, b]:
-                    pot[a, b] = nf
-                    if size >= cap:
-                        return pot
-                    heap_push(hf, hid, size, nf, a * w + b)
-                    size += 1
+        for q in range(8):  # the one neighbour order (roughnav._kernels.grid)
+            a = i + dr[q]
+            b = j + dc[q]
+            if a < 0 or a >= h or b < 0 or b >= w or not mask[a, b] or done[a, b]:
+                continue
+            # the robot moving from (a, b) towards (i, j) pays the cost of the cell it enters
+            nf = f + dd[q] * gamma[i, j]
+            if nf < pot[a, b]:
+                pot[a, b] = nf
+                if size >= cap:
+                    return pot
+                heap_push(hf, hid, size, nf, a * w + b)
+                size += 1
     return pot
 
 

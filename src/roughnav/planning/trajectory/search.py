@@ -57,6 +57,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from roughnav._kernels.grid import cell_of
 from roughnav._kernels.heap import heap_pop, heap_push
 from roughnav.planning.trajectory.area import PlanningArea, _gamma_tilde
 from roughnav.planning.trajectory.lattice import Controls, LatticeParams, arc_sample_count, heading_bin, wrap_angle
@@ -353,8 +354,7 @@ def _arc_kernel(
             ts[a, j] = th0[a] + (turn[a] * frac if u == 0.0 else ks)
             if j >= n:
                 continue
-            r = int(math.floor((y - oy) / res + 0.5))
-            c = int(math.floor((x - ox) / res + 0.5))
+            r, c = cell_of(x, y, ox, oy, res)
             if r < 0 or r >= hgt or c < 0 or c >= wid:
                 ok = False
                 continue
