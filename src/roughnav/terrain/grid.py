@@ -190,7 +190,7 @@ class Terrain:
         Parameters
         ----------
         x, y : array_like
-            World coordinates [m].
+            World coordinates [m] of the points (any shapes that broadcast together).
 
         Returns
         -------
