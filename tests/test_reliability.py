@@ -875,25 +875,41 @@ _SLOW_PROBLEM = _edit(
 )
 
 
-def test_sigint_during_plan_exits_130_and_leaves_no_file(problem_dir: Path) -> None:
-    import signal
+def _start_plan(f: Path, out: Path) -> tuple[subprocess.Popen[str], float]:
+    """``roughnav plan f --out out`` started; returns the process once its output folder exists (planning began)."""
     import time
 
-    f = problem_dir / "problem.toml"
-    f.write_text(_SLOW_PROBLEM)
-    out = problem_dir / "out"
     proc = subprocess.Popen(
         [ROUGHNAV, "plan", str(f), "--out", str(out), "--no-figures"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
+    t0 = time.monotonic()
+    while not out.exists() and proc.poll() is None and time.monotonic() - t0 < 60:
+        time.sleep(0.01)  # the output directory appears when planning starts
+    return proc, time.monotonic()
+
+
+def test_sigint_during_plan_exits_130_and_leaves_no_file(problem_dir: Path) -> None:
+    import signal
+    import time
+
+    f = problem_dir / "problem.toml"
+    f.write_text(_SLOW_PROBLEM)
+    # how long planning takes on this machine, now: runs without a signal (they end with no path); the
+    # shorter of two, as the first may compile the kernels
+    durations = []
+    for k in range(2):
+        proc, t_folder = _start_plan(f, problem_dir / f"unsignalled-{k}")
+        proc.communicate(timeout=300)
+        durations.append(time.monotonic() - t_folder)
+    planning = min(durations)
+    out = problem_dir / "out"
+    proc, _ = _start_plan(f, out)
     try:
-        t0 = time.monotonic()
-        while not out.exists() and proc.poll() is None and time.monotonic() - t0 < 60:
-            time.sleep(0.05)  # the output directory appears when planning starts
         assert proc.poll() is None, proc.communicate()
-        time.sleep(0.3)  # into planning (the search exhausts its area about a second after the folder appears)
+        time.sleep(planning / 3)  # well inside planning
         proc.send_signal(signal.SIGINT)
         _stdout, stderr = proc.communicate(timeout=20)
     finally:
