@@ -875,6 +875,12 @@ _SLOW_PROBLEM = _edit(
 )
 
 
+def _default_sigint() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start_plan(f: Path, out: Path) -> tuple[subprocess.Popen[str], float]:
     """``roughnav plan f --out out`` started; returns the process once its output folder exists (planning began)."""
     import time
@@ -884,6 +890,9 @@ def _start_plan(f: Path, out: Path) -> tuple[subprocess.Popen[str], float]:
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # as from a terminal: a job started in the background by a non-interactive shell (a CI runner)
+        # inherits SIGINT ignored, and Python then keeps it ignored
+        preexec_fn=_default_sigint,
     )
     t0 = time.monotonic()
     while not out.exists() and proc.poll() is None and time.monotonic() - t0 < 60:
