@@ -162,8 +162,14 @@ def main(quick: bool = False) -> str:
         goal = (n - 1, n - 1)
         repeats = 5 if n <= 512 else 3 if n <= 1024 else 1
         g = _graph(cost)
+        # the same search through the label kernel of the landmark searches (a landmark seen nowhere): what
+        # the one-label Dijkstra kernel that propagate uses without landmarks saves (docs/architecture.md)
+        nowhere = np.full((1, n, n), np.nan)
         cases = {
             "roughnav": lambda cost=cost, goal=goal: propagate(cost, RES, (0, 0), goal, uncertainty=free),
+            "label kernel": lambda cost=cost, goal=goal, nowhere=nowhere: propagate(
+                cost, RES, (0, 0), goal, distances=nowhere, d_max=1.0, uncertainty=free
+            ),
             "MCP_Geometric": _mcp(cost),
             "dijkstra": lambda g=g: dijkstra(g, indices=0),
             "dijkstra+graph": lambda cost=cost: dijkstra(_graph(cost), indices=0),
@@ -178,11 +184,13 @@ def main(quick: bool = False) -> str:
                 "dijkstra [s]": t["dijkstra"],
                 "dijkstra+graph [s]": t["dijkstra+graph"],
                 "roughnav / MCP": t["roughnav"] / t["MCP_Geometric"],
+                "label kernel [s]": t["label kernel"],
+                "label kernel / roughnav": t["label kernel"] / t["roughnav"],
                 "expanded": wf.expanded,
             }
         )
         t_ours.append(t["roughnav"])
-        del g
+        del g, nowhere
 
         del cost
         lm_cost, d, d_max, start, goal = rover_problem(n)
@@ -235,6 +243,8 @@ def main(quick: bool = False) -> str:
                 "dijkstra [s]",
                 "dijkstra+graph [s]",
                 "roughnav / MCP",
+                "label kernel [s]",
+                "label kernel / roughnav",
                 "expanded",
             ],
         ),

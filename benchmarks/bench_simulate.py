@@ -20,6 +20,7 @@ from _timing import interleaved, table
 from roughnav import Robot, place, plan, two_landmarks
 from roughnav.sim import kernel as K
 from roughnav.sim import monte_carlo, scenario, simulate_run
+from roughnav.sim.runs import kernel_args
 
 
 def _kernel_case(sc, py: bool):
@@ -30,41 +31,11 @@ def _kernel_case(sc, py: bool):
     q = np.array([sc.dense[0, 0], sc.dense[0, 1], sc.dense[0, 2]])
     P0 = np.diag([0.04**2, 0.04**2, 0.0035**2])
     bias = np.array([0.01, -0.01])
-    S = sc.max_steps
-    outs = (
-        np.empty((S, 3)),
-        np.empty((S, 3)),
-        np.empty(S, np.int64),
-        np.empty(S),
-        np.empty(S, np.int64),
-        np.empty(S),
-        np.empty(S),
-    )
     fn = K.run_kernel.py_func if py else K.run_kernel
-    kind, starts, stops = sc.legs
+    args, _ = kernel_args(sc, q + 0.02, q.copy(), P0, bias, noise)
 
     def run():
-        return fn(
-            sc.gamma,
-            sc.vis,
-            sc.normal,
-            sc.plane_height,
-            sc.landmark_xyz,
-            np.ascontiguousarray(sc.dense[:, 0]),
-            np.ascontiguousarray(sc.dense[:, 1]),
-            np.ascontiguousarray(sc.dense[:, 2]),
-            sc.mask,
-            kind,
-            starts,
-            stops,
-            q + 0.02,
-            q.copy(),
-            P0,
-            bias,
-            noise,
-            sc.prm,
-            *outs,
-        )
+        return fn(*args)
 
     return run
 

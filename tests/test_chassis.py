@@ -4,6 +4,7 @@ robot) plans the built-in example through the same trajectory planner."""
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -14,6 +15,7 @@ from roughnav.planning.trajectory import plan_trajectory
 from roughnav.robot import Chassis
 from roughnav.robot.disc import DiscReason, DiscRobot
 from roughnav.sensing.sensor import SensorModel
+from test_trajplan import sees
 
 
 def test_both_robots_are_chassis():
@@ -100,9 +102,10 @@ def test_disc_robot_plans_the_builtin_example():
     assert ev.valid.all()
     np.testing.assert_allclose(ev.arc_cost, tr.arc_cost, rtol=1e-9)
     # landmarks tracked where the path localizes: every landmark portion sees its landmark somewhere,
-    # only its own, and with the disc's sensor model
-    model = SensorModel.of(ex.sensor, disc)
-    by_name = {lm.name: np.asarray(lm.position(ex.terrain)) for lm in ex.landmarks}
+    # only its own, exactly where an independent sight test (test_trajplan.sees) on the disc
+    # placed anew sees one of them
+    again = disc.place(ex.terrain, tr.x, tr.y, tr.theta)
+    by_name = {lm.name: lm for lm in ex.landmarks}
     for k, por in enumerate(path.portions):
         sel = np.flatnonzero(tr.portion == k)
         names = sorted(por.landmarks)
@@ -111,14 +114,15 @@ def test_disc_robot_plans_the_builtin_example():
             assert not seen
             continue
         assert seen and seen <= set(names)
-        vis = model.sight(
-            ex.terrain,
-            tr.placement.sensor[sel],
-            tr.placement.sensor_axes[sel],
-            tr.placement.valid[sel],
-            [by_name[n] for n in names],
-        )[0]
+        vis = np.zeros(sel.size, dtype=bool)
+        for n in names:
+            vis |= sees(ex.terrain, disc, ex.sensor, _rows(again, sel), by_name[n])
         np.testing.assert_array_equal(vis, tr.landmark[sel] != "")
+
+
+def _rows(placement, sel):
+    """The sensor pose of the configurations ``sel`` of a placement (what ``sees`` reads)."""
+    return SimpleNamespace(sensor=placement.sensor[sel], sensor_axes=placement.sensor_axes[sel])
 
 
 def test_plan_takes_any_chassis():

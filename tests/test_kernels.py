@@ -30,6 +30,7 @@ from roughnav._kernels.grid import (
     step_length,
 )
 from roughnav._kernels.heap import grow, heap_pop, heap_push
+from roughnav.terrain.grid import Terrain
 
 # ---------------------------------------------------------------------- heap
 
@@ -144,6 +145,14 @@ def test_cells_of_is_the_formula_of_nearest_cell():
     np.testing.assert_array_equal(cols, np.floor((x - x0) / res + 0.5).astype(np.int64))
     np.testing.assert_array_equal(rows, np.floor((y - y0) / res + 0.5).astype(np.int64))
     assert [cell_of(a, b, x0, y0, res) for a, b in zip(x[:20], y[:20])] == list(zip(rows[:20], cols[:20]))
+    # Terrain.nearest_cell is that formula, over arrays of any shape and on scalars
+    t = Terrain(np.zeros((300, 300)), res, origin=(x0, y0))
+    r2, c2 = t.nearest_cell(x.reshape(40, 50), y.reshape(40, 50))
+    assert r2.shape == c2.shape == (40, 50)
+    np.testing.assert_array_equal(r2.reshape(-1), rows)
+    np.testing.assert_array_equal(c2.reshape(-1), cols)
+    r1, c1 = t.nearest_cell(float(x[0]), float(y[0]))
+    assert isinstance(r1, int) and isinstance(c1, int) and (r1, c1) == (rows[0], cols[0])
 
 
 # ---------------------------------------------------------------------- bilinear

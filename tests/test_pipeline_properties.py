@@ -218,17 +218,30 @@ def test_plan_is_valid_or_no_path_has_a_reason(pb: dict, th: tuple[float, float]
 
 
 def test_plan_problem_and_plan_path_stages_are_plan() -> None:
-    from roughnav import Problem, Terrain, plan, plan_path_stages, plan_problem
+    """plan_problem and plan_path_stages pass every part of the problem on to plan: landmarks, sensor,
+    cost, uncertainty and the planner's mode (the built-in example plans in exact mode, not in paper mode)."""
+    import dataclasses
 
-    t = Terrain(np.zeros((40, 80)), 0.1)
-    pb = Problem(t, Robot(), (), (1.5, 2.0, 0.0), (6.5, 2.0, 0.0))
+    from roughnav import PlannerSettings, Problem, builtin, plan, plan_path_stages, plan_problem
+
+    ex = builtin("two_landmarks")
+    parts = dict(cost=ex.cost, sensor=ex.sensor, uncertainty=ex.uncertainty)
+    pb = Problem(ex.terrain, Robot(), ex.landmarks, ex.start, ex.goal, **parts)
     a = plan_problem(pb)
-    b = plan(t, Robot(), (), pb.q_start, pb.q_goal)
-    assert np.array_equal(a.path.cells, b.path.cells)
+    b = plan(ex.terrain, Robot(), ex.landmarks, ex.start, ex.goal, **parts)
+    assert np.array_equal(a.path.cells, b.path.cells) and a.path.goal_uncertainty == b.path.goal_uncertainty
     assert np.array_equal(a.trajectory.x, b.trajectory.x) and np.array_equal(a.trajectory.theta, b.trajectory.theta)
     stages = plan_path_stages(pb)
     assert stages.path is not None and np.array_equal(stages.path.cells, a.path.cells)
-    assert np.array_equal(stages.costmap.cost, a.costmap.cost) and stages.regions == ()
+    assert np.array_equal(stages.costmap.cost, a.costmap.cost) and len(stages.regions) == len(ex.landmarks)
+    paper = dataclasses.replace(pb, planner=PlannerSettings(mode="paper"))
+    with pytest.raises(NoPathError) as mine:
+        plan_problem(paper)
+    with pytest.raises(NoPathError) as direct:
+        plan(ex.terrain, Robot(), ex.landmarks, ex.start, ex.goal, mode="paper", **parts)
+    assert mine.value.reason == direct.value.reason == "uncertainty"
+    assert mine.value.best_goal_uncertainty == direct.value.best_goal_uncertainty > ex.uncertainty.goal_max
+    assert plan_path_stages(paper).wavefront.reason == "uncertainty"
 
 
 def test_plan_path_stages_return_the_wavefront_when_no_path_exists() -> None:

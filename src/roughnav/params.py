@@ -111,11 +111,6 @@ class ParamInfo:
             or (self.le is not None and not x <= self.le)
         )
 
-    @property
-    def bounded(self) -> bool:
-        """Whether the value has a bound."""
-        return any(b is not None for b in (self.gt, self.ge, self.lt, self.le))
-
     def range_text(self) -> str:
         """The bounds as written in the documentation: ``"> 0"``, ``"(0, 90]"``, ``"any finite"``."""
         lo, lo_open = (self.gt, True) if self.gt is not None else (self.ge, False)

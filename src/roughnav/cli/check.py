@@ -73,8 +73,6 @@ def _summary(problem: Any) -> list[str]:
 
 def _endpoint_lines(ends: Any, cmap: Any, robot: Any) -> tuple[list[str], int]:
     """One line each for the start and the goal (placement, cost); exit 1 when either cannot be used."""
-    from roughnav.robot.three_axle.placement import Reason
-
     pl = ends.placement(robot)
     status = EXIT_OK
     lines = []
@@ -86,7 +84,7 @@ def _endpoint_lines(ends: Any, cmap: Any, robot: Any) -> tuple[list[str], int]:
                 f"{math.degrees(float(np.asarray(pl.tipover_margin)[i])):.1f} deg)"
             )
         else:
-            text = f"placement INVALID ({Reason(int(np.asarray(pl.reason)[i]))})"
+            text = f"placement INVALID ({robot.describe_reason(int(np.asarray(pl.reason)[i]))})"
             status = EXIT_NO_PATH
         if math.isfinite(gamma):
             text += f", cost Γ = {gamma:.2f}"

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from roughnav.cli._shared import EXIT_NO_PATH, EXIT_OK, Command, Progress, no_path_text, one_line
-from roughnav.cli.figures import figure, plan_figures, plotting
+from roughnav.cli.figures import figure, plan_figures
 from roughnav.errors import NoPathError
 
 __all__ = ["COMMAND", "arguments", "demo_problem", "run"]
@@ -94,8 +94,9 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
     progress.stage("figures")
     written += plan_figures(out, problem, cmap, regions, path, result.trajectory if result is not None else None)
     blind_wf = getattr(blind, "wavefront", None) if isinstance(blind, NoPathError) else None
-    pl = plotting()
-    if blind_wf is not None and aware is not None and hasattr(pl, "plot_wavefronts"):
+    from roughnav import plotting as pl  # late: it loads matplotlib
+
+    if blind_wf is not None and aware is not None:
         figure(
             out,
             "wavefronts.png",

@@ -14,7 +14,7 @@ from roughnav.cli._shared import EXIT_OK, Command, Progress
 from roughnav.io.atomic import atomic_path
 from roughnav.io.outputs import PlanOutputs, write_figures
 
-__all__ = ["COMMAND", "arguments", "figure", "plan_figures", "plotting", "run"]
+__all__ = ["COMMAND", "arguments", "figure", "plan_figures", "run"]
 
 _DESCRIPTION = (
     "Redraw the figures of a finished plan from DIR/plan.json (the terrain is "
@@ -27,13 +27,6 @@ _EPILOG = """example:
 
 #: ``roughnav figures``: name, help line, description and epilog of the subcommand.
 COMMAND = Command("figures", "redraw the figures of a finished plan", _DESCRIPTION, _EPILOG)
-
-
-def plotting() -> Any:
-    """The plotting package (imported late: it loads matplotlib)."""
-    from roughnav import plotting as package
-
-    return package
 
 
 def figure(out: FsPath, name: str, written: list[str], draw: Callable[[FsPath], None]) -> None:

@@ -13,7 +13,8 @@ import dataclasses
 from collections.abc import Callable
 from typing import Any
 
-from roughnav.sim.simulate import Comparison, SimParams, blind_uncertainty, compare
+from roughnav.sim.comparison import Comparison, blind_uncertainty, compare
+from roughnav.sim.simulate import SimParams
 
 __all__ = ["simulate_problem"]
 

@@ -76,6 +76,26 @@ def _execute(
     noise: NDArray[np.float64],
 ) -> tuple[int, int, _Outputs]:
     """The compiled step loop on the scenario; returns (steps recorded, outcome code, output arrays)."""
+    args, outs = kernel_args(sc, q_true, q_est, P0, bias, noise)
+    kernel: Callable[..., tuple[int, int]] = K.run_kernel  # numba's Dispatcher takes any arguments
+    n, code = kernel(*args)
+    return int(n), int(code), outs
+
+
+def kernel_args(
+    sc: Scenario,
+    q_true: NDArray[np.float64],
+    q_est: NDArray[np.float64],
+    P0: NDArray[np.float64],
+    bias: NDArray[np.float64],
+    noise: NDArray[np.float64],
+) -> tuple[tuple[Any, ...], _Outputs]:
+    """The arguments of :func:`roughnav.sim.kernel.run_kernel` for one run, and its output arrays among them.
+
+    ``q_true``, ``q_est``: true and estimated start poses (x [m], y [m], θ [rad]); ``P0``: the
+    filter's initial covariance [m², rad²]; ``bias``: slip and lateral drift ratios; ``noise``:
+    the standard normals of the run (see the kernel).
+    """
     S = sc.max_steps
     outs: _Outputs = (
         np.empty((S, 3)),
@@ -88,9 +108,7 @@ def _execute(
     )
     layers = (sc.gamma, sc.vis, sc.normal, sc.plane_height, sc.landmark_xyz)
     dense = tuple(np.ascontiguousarray(sc.dense[:, c]) for c in range(3))
-    kernel: Callable[..., tuple[int, int]] = K.run_kernel  # numba's Dispatcher takes any arguments
-    n, code = kernel(*layers, *dense, sc.mask, *sc.legs, q_true, q_est, P0, bias, noise, sc.prm, *outs)
-    return int(n), int(code), outs
+    return (*layers, *dense, sc.mask, *sc.legs, q_true, q_est, P0, bias, noise, sc.prm, *outs), outs
 
 
 def _confirmed(sc: Scenario, sensor: NDArray[np.float64], valid: NDArray[np.bool_], fix: NDArray[np.int64]) -> int:

@@ -97,8 +97,7 @@ def _search_bounds(
             _octile_bound(cost, (m.h, m.w), m.resolution, goal) if heuristic else none, none, math.inf, False, None
         )
     if not pruning:
-        hg, hv = _cost_bound(radii, stack, m, None) if heuristic else (none, none)
-        return SearchBounds(hg, hv, math.inf, False, None)
+        return SearchBounds(_cost_bound(radii, stack, m) if heuristic else none, none, math.inf, False, None)
     return _branch_and_bound(radii, stack, fac, region, m, budget)
 
 
@@ -154,13 +153,8 @@ def _octile_bound(
     return (scale * (np.maximum(dr, dc) + (math.sqrt(2.0) - 1.0) * np.minimum(dr, dc))).reshape(-1)
 
 
-def _cost_bound(
-    radii: NDArray[np.float64],
-    stack: NDArray[np.float64],
-    m: StepModel,
-    fac: NDArray[np.float64] | None = None,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Lower bounds of the potential still to pay to the goal: ``hg`` (any path) and ``hv`` (via a region).
+def _cost_bound(radii: NDArray[np.float64], stack: NDArray[np.float64], m: StepModel) -> NDArray[np.float64]:
+    """A lower bound ``hg`` of the potential still to pay to the goal (and why ``hv`` of the branch and bound is one).
 
     A reverse Dijkstra run (:func:`_cost_to_go`) on the undilated cost, the
     lowest layer of Γ(P, I) per cell (dilation never lowers Γ): for any path
@@ -184,13 +178,10 @@ def _cost_bound(
       so a label dominated by a pruned label is pruned as well.
 
     Scaled by ``1 − 1e-9`` so that rounding never makes it exceed the
-    potential summed forward along a path. ``hv`` is ``zeros(1)`` without ``fac``.
+    potential summed forward along a path. :func:`_branch_and_bound` builds
+    ``hv`` (:func:`_via_bound`) from the same layer.
     """
-    lb = _bound_layer(radii, stack, (m.h, m.w))
-    hg = _goal_cost_to_go(lb, m)
-    if fac is None:
-        return hg * _SHRINK, np.zeros(1)
-    return hg * _SHRINK, _via_bound(lb, m, fac, hg)
+    return _goal_cost_to_go(_bound_layer(radii, stack, (m.h, m.w)), m) * _SHRINK
 
 
 def _goal_cost_to_go(lb: NDArray[np.float64], m: StepModel) -> NDArray[np.float64]:
