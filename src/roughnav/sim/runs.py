@@ -67,16 +67,12 @@ def _draw(
     return q_true, q_est, P0, bias, noise
 
 
-def _execute(
-    sc: Scenario,
-    q_true: NDArray[np.float64],
-    q_est: NDArray[np.float64],
-    P0: NDArray[np.float64],
-    bias: NDArray[np.float64],
-    noise: NDArray[np.float64],
-) -> tuple[int, int, _Outputs]:
-    """The compiled step loop on the scenario; returns (steps recorded, outcome code, output arrays)."""
-    args, outs = kernel_args(sc, q_true, q_est, P0, bias, noise)
+def _execute(sc: Scenario, draw: tuple[NDArray[np.float64], ...]) -> tuple[int, int, _Outputs]:
+    """The compiled step loop on the scenario with the random inputs of :func:`_draw`.
+
+    Returns (steps recorded, outcome code, output arrays).
+    """
+    args, outs = kernel_args(sc, *draw)
     kernel: Callable[..., tuple[int, int]] = K.run_kernel  # numba's Dispatcher takes any arguments
     n, code = kernel(*args)
     return int(n), int(code), outs
@@ -130,7 +126,7 @@ def _run(sc: Scenario, index: int, seed_seq: np.random.SeedSequence) -> RunResul
 
     # 1) the random inputs and the step loop
     n, code, (out_true, out_est, out_idx, out_dist, out_fix, out_nees, _) = _execute(
-        sc, *_draw(sc, np.random.default_rng(seed_seq))
+        sc, _draw(sc, np.random.default_rng(seed_seq))
     )
     tr = out_true[:n].copy()
     es = out_est[:n].copy()
