@@ -137,6 +137,38 @@ class Terrain:
         xmin, xmax, ymin, ymax = self.extent
         return (xmax - xmin, ymax - ymin)
 
+    @property
+    def transform(self) -> Any:
+        """The affine geotransform in GDAL's convention, an :class:`affine.Affine`.
+
+        GDAL (and rasterio, QGIS, rioxarray) store the north row first and
+        place the transform at the *upper-left corner* of the upper-left
+        pixel: ``x = a*col + c``, ``y = e*row + f`` with ``e = -resolution``.
+        A :class:`Terrain` stores the *lowest y* row first and keeps the
+        *centre* of that row's first cell as :attr:`origin`. So the array
+        that goes with this transform is ``elevation[::-1]``, and
+
+        ``transform = Affine(res, 0, x0 - res/2, 0, -res, y0 + (H - 1/2)*res)``.
+
+        Returns
+        -------
+        affine.Affine
+            Pixel (col, row-from-north) to world (x, y) [m, or the CRS's units].
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> t = Terrain(np.zeros((3, 4)), 0.5, origin=(10.0, 20.0))
+        >>> tuple(t.transform)[:6]
+        (0.5, 0.0, 9.75, 0.0, -0.5, 21.25)
+        """
+        from affine import Affine
+
+        h, _ = self.shape
+        res = self.resolution
+        x0, y0 = self.origin
+        return Affine(res, 0.0, x0 - 0.5 * res, 0.0, -res, y0 + (h - 0.5) * res)
+
     def index_to_world(self, row: ArrayLike, col: ArrayLike) -> tuple[Any, Any]:
         """World coordinates of cell centres.
 
