@@ -10,7 +10,8 @@ Conventions of :class:`roughnav.terrain.grid.Terrain` (which calls these):
   of equal key enter the heap, so another order returns another of the
   equally short paths. :func:`neighbours` gives the table with the step
   lengths of a grid, :func:`step_length` one step's length,
-  :func:`neighbour_cell` a neighbour's flat index (-1 off the grid).
+  :func:`neighbour_cell` a neighbour's flat index (-1 off the grid),
+  :func:`row_col` the row and column of a flat index.
 * :func:`cell_of`: the cell whose centre is nearest to a world point,
   ``floor((x - x0)/res + 0.5)``: a point half-way between two centres goes
   to the higher index. No bounds test: points off the grid give indices
@@ -52,6 +53,7 @@ __all__ = [
     "nearest_index",
     "neighbour_cell",
     "neighbours",
+    "row_col",
     "step_length",
 ]
 
@@ -98,6 +100,13 @@ def neighbour_cell(r: int, c: int, q: int, dr: NDArray[np.int64], dc: NDArray[np
     if rb < 0 or rb >= h or cb < 0 or cb >= w:
         return -1
     return rb * w + cb
+
+
+@njit(cache=True, inline="always")
+def row_col(a: int, w: int) -> tuple[int, int]:
+    """``(row, column)`` of the flat index ``a = row*w + column`` (``a >= 0``) in a grid of ``w`` columns."""
+    r = a // w
+    return r, a - r * w
 
 
 @njit(cache=True, inline="always")

@@ -3,11 +3,12 @@
 The heap is two parallel arrays, ``keys`` (the priorities) and ``vals``
 (what is queued: a label, a cell), and a size the caller keeps: no object,
 so that a kernel can keep it in registers and grow the arrays itself with
-:func:`grow` when they are full. Sifting moves a hole instead of swapping
-(one write per level). Ties: a pushed key stops below an equal parent, and
-a pop moves the last leaf down only past strictly smaller children, so two
-equal keys leave the heap in an order that depends on the push history,
-never on chance; the searches rely on that for reproducible paths.
+:func:`grow` when they are full (:func:`heap_add` pushes and grows in one
+call). Sifting moves a hole instead of swapping (one write per level).
+Ties: a pushed key stops below an equal parent, and a pop moves the last
+leaf down only past strictly smaller children, so two equal keys leave
+the heap in an order that depends on the push history, never on chance;
+the searches rely on that for reproducible paths.
 
 The functions are generic over the dtypes (numba compiles one version per
 combination): the path kernels use float64 keys and int32 values, the
@@ -26,7 +27,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["grow", "heap_pop", "heap_push"]
+__all__ = ["grow", "heap_add", "heap_pop", "heap_push"]
 
 
 @njit(cache=True)
@@ -38,6 +39,13 @@ def grow(a: NDArray[Any], n: int) -> NDArray[Any]:
 
 
 @njit(cache=True, inline="always")
+def _put(keys: NDArray[Any], vals: NDArray[Any], i: int, key: Any, val: Any) -> None:
+    """Write one entry (both arrays) at slot ``i``: a step of the hole that sifting moves."""
+    keys[i] = key
+    vals[i] = val
+
+
+@njit(cache=True, inline="always")
 def heap_push(keys: NDArray[Any], vals: NDArray[Any], size: int, key: Any, val: Any) -> None:
     """Insert ``(key, val)`` into the heap of ``size`` entries; the caller makes room and adds 1 to its size."""
     # sift up from the new leaf
@@ -46,11 +54,19 @@ def heap_push(keys: NDArray[Any], vals: NDArray[Any], size: int, key: Any, val: 
         p = (i - 1) >> 1
         if keys[p] <= key:
             break
-        keys[i] = keys[p]
-        vals[i] = vals[p]
+        _put(keys, vals, i, keys[p], vals[p])
         i = p
-    keys[i] = key
-    vals[i] = val
+    _put(keys, vals, i, key, val)
+
+
+@njit(cache=True, inline="always")
+def heap_add(keys: NDArray[Any], vals: NDArray[Any], size: int, key: Any, val: Any) -> tuple[Any, Any, int]:
+    """:func:`heap_push`, first doubling the arrays when they are full; returns ``(keys, vals, size + 1)``."""
+    if size == keys.shape[0]:
+        keys = grow(keys, 2 * size)
+        vals = grow(vals, 2 * size)
+    heap_push(keys, vals, size, key, val)
+    return keys, vals, size + 1
 
 
 @njit(cache=True, inline="always")
@@ -73,9 +89,7 @@ def heap_pop(keys: NDArray[Any], vals: NDArray[Any], size: int) -> Any:
             c += 1
         if keys[c] >= key:
             break
-        keys[i] = keys[c]
-        vals[i] = vals[c]
+        _put(keys, vals, i, keys[c], vals[c])
         i = c
-    keys[i] = key
-    vals[i] = val
+    _put(keys, vals, i, key, val)
     return top

@@ -31,7 +31,7 @@ from roughnav.planning.endpoints import validate_endpoints
 from roughnav.planning.path.bounds import LowestUncertainty, _search_bounds
 from roughnav.planning.path.dijkstra import _dijkstra_kernel
 from roughnav.planning.path.evaluate import _path_gamma
-from roughnav.planning.path.model import StepModel, _dilation, _factor_maps, _region_ids
+from roughnav.planning.path.model import StepLayers, StepModel, _dilation, _factor_maps, _region_ids
 from roughnav.planning.path.results import FailureReason, Path, Wavefront, _make_path
 from roughnav.planning.path.wavefront import MODES, _propagate_kernel
 from roughnav.sensing.uncertainty import UncertaintyParams
@@ -147,7 +147,8 @@ def propagate(
     # branch and bound pays only when the bounds can change the answer
     pruning = bool(prune) and mode == "exact" and m.k > 0.0 and math.isfinite(m.i_goal_max)
     region = _region_ids(d, shape) if mode == "paper" or pruning else np.zeros(1, dtype=np.int32)
-    b = _search_bounds(c, radii, stack, fac, region, m, len(names), bool(heuristic), pruning, budget)
+    layers = StepLayers(stack, radii, fac, region)
+    b = _search_bounds(c, layers, m, len(names), bool(heuristic), pruning, budget)
     if b.infeasible is not None:
         return _infeasible(c, s, g, b.infeasible, mode)
     # without a path meeting both bounds there is no incumbent and nothing is pruned: the maps
@@ -156,9 +157,7 @@ def propagate(
     if not names and radii.shape[0] == 1:
         out = _dijkstra_kernel(stack, m, b.hg, bool(heuristic), budget)
     else:
-        out = _propagate_kernel(
-            stack, radii, fac, region, m, MODES[mode], b.hg, b.hv, bool(heuristic), b.prune, b.ub0, budget
-        )
+        out = _propagate_kernel(*layers, m, MODES[mode], b.hg, b.hv, bool(heuristic), b.prune, b.ub0, budget)
     return _wavefront(out, c, s, g, stack, radii, m, origin, d, names, mode)
 
 

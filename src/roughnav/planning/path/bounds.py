@@ -37,11 +37,11 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from roughnav._kernels.grid import neighbour_cell, neighbours
-from roughnav._kernels.heap import grow, heap_pop, heap_push
-from roughnav.planning.path.dijkstra import _cost_to_go
+from roughnav._kernels.grid import neighbour_cell, neighbours, row_col
+from roughnav._kernels.heap import heap_add, heap_pop
+from roughnav.planning.path.dijkstra import _cost_to_go, _one_label_search
 from roughnav.planning.path.evaluate import _evaluate_kernel
-from roughnav.planning.path.model import StepModel, _chain, _layer
+from roughnav.planning.path.model import StepLayers, StepModel, _chain, _layer
 from roughnav.planning.path.wavefront import PAPER, _propagate_kernel
 from roughnav.sensing.uncertainty import _drift_nb, _localize_nb
 
@@ -74,10 +74,7 @@ class SearchBounds(NamedTuple):
 
 def _search_bounds(
     cost: NDArray[np.float64],
-    radii: NDArray[np.float64],
-    stack: NDArray[np.float64],
-    fac: NDArray[np.float64],
-    region: NDArray[np.int32],
+    layers: StepLayers,
     m: StepModel,
     n_landmarks: int,
     heuristic: bool,
@@ -97,23 +94,19 @@ def _search_bounds(
             _octile_bound(cost, (m.h, m.w), m.resolution, goal) if heuristic else none, none, math.inf, False, None
         )
     if not pruning:
-        return SearchBounds(_cost_bound(radii, stack, m) if heuristic else none, none, math.inf, False, None)
-    return _branch_and_bound(radii, stack, fac, region, m, budget)
+        return SearchBounds(
+            _cost_bound(layers.radii, layers.stack, m) if heuristic else none, none, math.inf, False, None
+        )
+    return _branch_and_bound(layers, m, budget)
 
 
-def _branch_and_bound(
-    radii: NDArray[np.float64],
-    stack: NDArray[np.float64],
-    fac: NDArray[np.float64],
-    region: NDArray[np.int32],
-    m: StepModel,
-    budget: int,
-) -> SearchBounds:
+def _branch_and_bound(layers: StepLayers, m: StepModel, budget: int) -> SearchBounds:
     """The fixed passes of the branch and bound, two at a time on two threads.
 
     The lowest-I search beside the reverse Dijkstra run for hg, then the one
     for hv beside the paper-mode incumbent, which needs hg only.
     """
+    stack, radii, fac, _ = layers
     lb = _bound_layer(radii, stack, (m.h, m.w))
     with ThreadPoolExecutor(max_workers=1) as pool:
         # 1) feasibility: the lowest I reachable at the goal decides whether any path meets
@@ -127,9 +120,7 @@ def _branch_and_bound(
         # finds meets both bounds, so its Π bounds the optimum from above
         hv_job = pool.submit(_via_bound, lb, m, fac, hg_raw)
         hg = hg_raw * _SHRINK
-        inc = _propagate_kernel(
-            stack, radii, fac, region, m, PAPER, hg, np.zeros(1), True, False, np.inf, min(budget, m.h * m.w)
-        )
+        inc = _propagate_kernel(*layers, m, PAPER, hg, np.zeros(1), True, False, np.inf, min(budget, m.h * m.w))
         hv = hv_job.result()
     # 3) the first incumbent: the lower Π of the two paths
     ub0 = np.inf
@@ -221,25 +212,10 @@ def _min_uncertainty_kernel(stack, radii, fac, m):
     whenever its I improves (localization can lower I, so a cell may be
     settled more than once). Returns the fields of :class:`LowestUncertainty`.
     """
-    h = m.h
-    w = m.w
-    k = m.k
-    i_max = m.i_max
-    i_floor = m.i_floor
-    n = h * w
-    unc = np.full(n, np.inf)
-    pot = np.full(n, np.inf)
-    parent = np.full(n, -1, dtype=np.int32)
-    hk = np.empty(max(16, 2 * n), dtype=np.float64)
-    hv = np.empty(max(16, 2 * n), dtype=np.int32)
+    h, w, k, i_max, i_floor, n = m.h, m.w, m.k, m.i_max, m.i_floor, m.h * m.w
+    pot, unc, parent, hk, hv = _one_label_search(m, m.i_initial)
     dr, dc, dd = neighbours(m.resolution)
-    unc[m.start] = m.i_initial
-    pot[m.start] = 0.0
-    hk[0] = m.i_initial
-    hv[0] = m.start
-    hsize = 1
-    pops = 0
-    pushes = 1
+    hsize, pops, pushes = 1, 0, 1
     while hsize > 0:
         key = hk[0]
         a = heap_pop(hk, hv, hsize)
@@ -251,8 +227,7 @@ def _min_uncertainty_kernel(stack, radii, fac, m):
         if kk < 0:
             continue
         base = kk * n
-        ra = a // w
-        ca = a - ra * w
+        ra, ca = row_col(a, w)
         pa = pot[a]
         for q in range(8):
             b = neighbour_cell(ra, ca, q, dr, dc, h, w)
@@ -269,11 +244,7 @@ def _min_uncertainty_kernel(stack, radii, fac, m):
             unc[b] = ib
             pot[b] = pa + d * g
             parent[b] = a
-            if hsize == hk.shape[0]:
-                hk = grow(hk, 2 * hsize)
-                hv = grow(hv, 2 * hsize)
-            heap_push(hk, hv, hsize, ib, b)
-            hsize += 1
+            hk, hv, hsize = heap_add(hk, hv, hsize, ib, b)
             pushes += 1
     # the goal's chain, re-evaluated forward by the caller (parents may have improved after a
     # child was set, so the chain may even loop: then it is empty)

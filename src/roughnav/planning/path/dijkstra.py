@@ -24,11 +24,31 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from roughnav._kernels.grid import neighbour_cell, neighbours
-from roughnav._kernels.heap import grow, heap_pop, heap_push
+from roughnav._kernels.grid import neighbour_cell, neighbours, row_col
+from roughnav._kernels.heap import heap_add, heap_pop, heap_push
 from roughnav.planning.path.model import StepModel, _chain
 
 __all__: list[str] = []
+
+
+@njit(cache=True)
+def _one_label_search(m: StepModel, key0: float):
+    """The arrays of a search with one label per cell, the start's label set and on the heap with key ``key0``.
+
+    Returns ``(Π, I, parent)`` per cell (inf, inf, -1 elsewhere) and the
+    heap's keys and values (room for ``2·cells``, size 1).
+    """
+    n = m.h * m.w
+    pot = np.full(n, np.inf)
+    unc = np.full(n, np.inf)
+    parent = np.full(n, -1, dtype=np.int32)
+    hk = np.empty(max(16, 2 * n), dtype=np.float64)
+    hv = np.empty(max(16, 2 * n), dtype=np.int32)
+    pot[m.start] = 0.0
+    unc[m.start] = m.i_initial
+    hk[0] = key0
+    hv[0] = m.start
+    return pot, unc, parent, hk, hv
 
 
 @njit(cache=True)
@@ -39,27 +59,11 @@ def _dijkstra_kernel(cost: NDArray[np.float64], m: StepModel, hg: NDArray[np.flo
     deletion: a cell is pushed again when its Π improves and stale entries
     are skipped at pop.
     """
-    h = m.h
-    w = m.w
-    goal = m.goal
-    k = m.k
-    i_max = m.i_max
-    n = h * w
-    pot = np.full(n, np.inf)
-    unc = np.full(n, np.inf)
-    parent = np.full(n, -1, dtype=np.int32)
+    h, w, goal, k, i_max, n = m.h, m.w, m.goal, m.k, m.i_max, m.h * m.w
+    pot, unc, parent, hk, hv = _one_label_search(m, hg[m.start] if order_h else 0.0)
     done = np.zeros(n, dtype=np.uint8)
-    hk = np.empty(max(16, 2 * n), dtype=np.float64)
-    hv = np.empty(max(16, 2 * n), dtype=np.int32)
     dr, dc, dd = neighbours(m.resolution)
-    pot[m.start] = 0.0
-    unc[m.start] = m.i_initial
-    hk[0] = hg[m.start] if order_h else 0.0
-    hv[0] = m.start
-    hsize = 1
-    nl = 1
-    expanded = 0
-    status = 1
+    hsize, nl, expanded, status = 1, 1, 0, 1
     while hsize > 0:
         key = hk[0]
         a = heap_pop(hk, hv, hsize)
@@ -75,8 +79,7 @@ def _dijkstra_kernel(cost: NDArray[np.float64], m: StepModel, hg: NDArray[np.flo
         if a == goal and ia <= m.i_goal_max:
             status = 0
             break
-        ra = a // w
-        ca = a - ra * w
+        ra, ca = row_col(a, w)
         for q in range(8):
             b = neighbour_cell(ra, ca, q, dr, dc, h, w)
             if b < 0:
@@ -99,11 +102,7 @@ def _dijkstra_kernel(cost: NDArray[np.float64], m: StepModel, hg: NDArray[np.flo
             pot[b] = pb
             unc[b] = ib
             parent[b] = a
-            if hsize == hk.shape[0]:
-                hk = grow(hk, 2 * hsize)
-                hv = grow(hv, 2 * hsize)
-            heap_push(hk, hv, hsize, pb + hg[b] if order_h else pb, b)
-            hsize += 1
+            hk, hv, hsize = heap_add(hk, hv, hsize, pb + hg[b] if order_h else pb, b)
             nl += 1
         if status == 2:
             break
@@ -155,22 +154,15 @@ def _cost_to_go(
             break
         done[b] = 1
         gb = cost[b]
-        rb = b // w
-        cb = b - rb * w
+        rb, cb = row_col(b, w)
         for q in range(8):
             a = neighbour_cell(rb, cb, q, dr, dc, h, w)
-            if a < 0:
-                continue
-            if done[a] or not cost[a] < np.inf:
+            if a < 0 or done[a] or not cost[a] < np.inf:
                 continue
             v = key + dd[q] * gb
             if v < dist[a]:
                 dist[a] = v
-                if hsize == hk.shape[0]:
-                    hk = grow(hk, 2 * hsize)
-                    hv = grow(hv, 2 * hsize)
-                heap_push(hk, hv, hsize, v, a)
-                hsize += 1
+                hk, hv, hsize = heap_add(hk, hv, hsize, v, a)
     if cut:
         for c in range(n):
             if done[c] == 0 and cost[c] < np.inf:

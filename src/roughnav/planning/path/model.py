@@ -35,7 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from roughnav.sensing.uncertainty import UncertaintyParams, localization_factor
 
-__all__ = ["StepModel"]
+__all__ = ["StepLayers", "StepModel"]
 
 
 class StepModel(NamedTuple):
@@ -81,6 +81,15 @@ class StepModel(NamedTuple):
             float(u.floor),
             float(u.epsilon),
         )
+
+
+class StepLayers(NamedTuple):
+    """The per-cell layers of one search, in the order the label search takes them first."""
+
+    stack: NDArray[np.float64]  # Γ(P, I), flat (R·H·W,): layer kk of cell c at kk·H·W + c
+    radii: NDArray[np.float64]  # the dilation radii (R,) ascending [m]
+    fac: NDArray[np.float64]  # F per cell, flat; 2.0 (> 1: no fix) where no landmark is visible
+    region: NDArray[np.int32]  # the paper mode's landmark-set number per cell (zeros(1) when unused)
 
 
 @njit(cache=True, inline="always")

@@ -47,6 +47,7 @@ from roughnav.planning.endpoints import validate_endpoints
 from roughnav.planning.trajectory.area import PlanningArea, planning_area
 from roughnav.planning.trajectory.lattice import Controls, LatticeParams, arc_sample_count, control_set, wrap_angle
 from roughnav.planning.trajectory.search import (
+    ARC_FIELDS,
     _Context,
     _evaluate_arcs,
     _PortionResult,
@@ -386,14 +387,15 @@ def _follow_portion(
             portion=k,
             expanded=expansions,
         )
-    hid = float(result.hidden.mean()) if result.hidden.size else 0.0
+    hidden = result.arcs["hidden_fraction"]
+    hid = float(hidden.mean()) if hidden.size else 0.0
     stats = PortionStats(
         frozenset(names),
         expansions,
         time.perf_counter() - t0,
         area.cells,
         attempt,
-        float(result.cost.sum()),
+        float(result.arcs["arc_cost"].sum()),
         hid,
         ctx.placements - placed0,
         ctx.checks - checked0,
@@ -450,7 +452,7 @@ def _assemble(
     y = np.concatenate(ys)
     th = wrap_angle(np.concatenate(ths))
     por = np.concatenate(portion)
-    cat = lambda name: np.concatenate([getattr(p, name) for p in pieces])  # noqa: E731
+    arcs = {name: np.concatenate([p.arcs[name] for p in pieces]) for name in ARC_FIELDS}
     # every configuration placed again, exactly
     pl = ctx.place(x, y, th)
     valid = np.asarray(pl.valid, dtype=bool).reshape(-1)
@@ -478,7 +480,6 @@ def _assemble(
         pan[sel] = pa
         tilt[sel] = ti
         dist[sel] = d
-    arc_cost = cat("cost")
     return Trajectory(
         x=x,
         y=y,
@@ -489,13 +490,13 @@ def _assemble(
         tilt=tilt,
         distance=dist,
         portion=por,
-        control=cat("control"),
-        curvature=cat("curvature"),
-        length=cat("length"),
-        turn=cat("turn"),
-        arc_cost=arc_cost,
-        hidden_fraction=cat("hidden"),
-        cost=float(arc_cost.sum()),
+        control=arcs["control"],
+        curvature=arcs["curvature"],
+        length=arcs["length"],
+        turn=arcs["turn"],
+        arc_cost=arcs["arc_cost"],
+        hidden_fraction=arcs["hidden_fraction"],
+        cost=float(arcs["arc_cost"].sum()),
         portions=tuple(stats),
         areas=tuple(areas),
     )

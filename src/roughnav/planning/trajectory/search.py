@@ -398,17 +398,19 @@ def _evaluate_arcs(
     return arcs, ok, cost, hidden
 
 
+#: The per-arc arrays of a portion, named as the :class:`~roughnav.planning.trajectory.api.Trajectory`
+#: fields they are joined into.
+ARC_FIELDS = ("control", "curvature", "length", "turn", "arc_cost", "hidden_fraction")
+
+
 @dataclass
 class _PortionResult:
+    """A portion's states ``(x, y, th)`` (N,) and its arcs: one (N - 1,) array per name of :data:`ARC_FIELDS`."""
+
     x: NDArray[np.float64]
     y: NDArray[np.float64]
     th: NDArray[np.float64]
-    control: NDArray[np.int64]
-    curvature: NDArray[np.float64]
-    length: NDArray[np.float64]
-    turn: NDArray[np.float64]
-    cost: NDArray[np.float64]
-    hidden: NDArray[np.float64]
+    arcs: dict[str, NDArray[Any]]
     expansions: int
 
 
@@ -744,35 +746,28 @@ def _chain(s: _Search, sol: int, shot: Any, expansions: int) -> _PortionResult:
     arcs_idx = chain[1:]
     ctl = s.nctrl[arcs_idx]
     xs, ys, ths = s.nx[chain], s.ny[chain], s.nth[chain]
-    cost = np.diff(s.ng[chain])
-    hidden = s.nhid[arcs_idx]
-    res = _PortionResult(
-        xs,
-        ys,
-        ths,
-        ctl.copy(),
-        controls.curvature[ctl],
-        controls.length[ctl],
-        controls.turn[ctl],
-        cost,
-        hidden,
-        expansions,
-    )
-    if shot is not None:
-        cl, ct, sc, sh, ex, ey, eth = shot
-        res = _PortionResult(
-            np.concatenate([xs, ex]),
-            np.concatenate([ys, ey]),
-            np.concatenate([ths, eth]),
-            np.concatenate([res.control, np.full(cl.shape, -1, dtype=np.int64)]),
-            np.concatenate([res.curvature, np.zeros_like(cl)]),
-            np.concatenate([res.length, cl]),
-            np.concatenate([res.turn, ct]),
-            np.concatenate([cost, sc]),
-            np.concatenate([hidden, sh]),
-            expansions,
+    arcs = dict(
+        zip(
+            ARC_FIELDS,
+            (
+                ctl.copy(),
+                controls.curvature[ctl],
+                controls.length[ctl],
+                controls.turn[ctl],
+                np.diff(s.ng[chain]),
+                s.nhid[arcs_idx],
+            ),
+            strict=True,
         )
-    return res
+    )
+    if shot is None:
+        return _PortionResult(xs, ys, ths, arcs, expansions)
+    cl, ct, sc, sh, ex, ey, eth = shot  # the shot's arcs have no lattice control and no curvature
+    tail = (np.full(cl.shape, -1, dtype=np.int64), np.zeros_like(cl), cl, ct, sc, sh)
+    arcs = {name: np.concatenate([arcs[name], t]) for name, t in zip(ARC_FIELDS, tail, strict=True)}
+    return _PortionResult(
+        np.concatenate([xs, ex]), np.concatenate([ys, ey]), np.concatenate([ths, eth]), arcs, expansions
+    )
 
 
 def _search_portion(
