@@ -1,6 +1,6 @@
 """A/B timing of two installations of roughnav, alternating fresh processes.
 
-Usage: ``python benchmarks/ab.py PYTHON_A PYTHON_B [--rounds N] [--repeats N]``, where each
+Usage: ``python benchmarks/ab.py PYTHON_A PYTHON_B [--rounds=N] [--repeats=N] [--clock=cpu]``, where each
 PYTHON is the interpreter of a venv with roughnav installed (e.g. a checkout of an earlier
 commit: ``git worktree add /tmp/base COMMIT && python3 -m venv /tmp/base/.venv &&
 /tmp/base/.venv/bin/pip install -e /tmp/base``). Each round runs one process of A, then one
@@ -8,6 +8,10 @@ of B (then B, A in the next round); each process warms up, then times every stag
 ``--repeats`` times and prints its median and minimum. The table gives, per stage, the
 median over rounds of both and their ratio B/A: a difference finer than the spread of one
 ``make bench`` run, because both sides share the machine's state round by round.
+``--clock=cpu`` times with ``time.process_time`` (the CPU time of all the process's
+threads) instead of the wall clock: on a machine other work shares, a process that waits
+for a core is not charged for the wait (the compiled stages run on 2 threads, so a stage's
+CPU time is about twice its wall time when both cores are free).
 
 The stages are the ones users run, with the default parameters: the cost map and the
 dilated cost on a 1024² synthetic rover terrain (as in ``bench_costmap.py``), and ``plan``
@@ -26,6 +30,7 @@ import json, sys, time
 import numpy as np
 import roughnav as rn
 repeats = int(sys.argv[1])
+clock = time.process_time if sys.argv[2] == "cpu" else time.perf_counter
 terrain = rn.synthetic_terrain((1024, 1024), 0.1, seed=1024, roughness=0.05, rocks=128).terrain
 params = rn.CostParams()
 ex = rn.two_landmarks()
@@ -42,16 +47,16 @@ for name, fn in stages.items():
     fn()
     ts = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        ts.append(time.perf_counter() - t0)
+        ts.append(clock() - t0)
     out[name] = [float(np.median(ts)), min(ts)]
 print(json.dumps(out))
 """
 
 
-def _run(python: str, repeats: int) -> dict[str, list[float]]:
-    done = subprocess.run([python, "-c", _CHILD, str(repeats)], capture_output=True, text=True, check=True)
+def _run(python: str, repeats: int, clock: str) -> dict[str, list[float]]:
+    done = subprocess.run([python, "-c", _CHILD, str(repeats), clock], capture_output=True, text=True, check=True)
     result: dict[str, list[float]] = json.loads(done.stdout.strip().splitlines()[-1])
     return result
 
@@ -64,11 +69,12 @@ def main(argv: list[str]) -> int:
         return 2
     a, b = args
     rounds, repeats = int(opts.get("rounds", 4)), int(opts.get("repeats", 9))
+    clock = opts.get("clock", "wall")
     runs: dict[str, list[dict[str, list[float]]]] = {a: [], b: []}
     for k in range(rounds):
         for python in (a, b) if k % 2 == 0 else (b, a):
-            runs[python].append(_run(python, repeats))
-    print(f"A = {a}\nB = {b}\n{rounds} rounds, {repeats} timed repeats per process\n")
+            runs[python].append(_run(python, repeats, clock))
+    print(f"A = {a}\nB = {b}\n{rounds} rounds, {repeats} timed repeats per process, {clock} clock\n")
     print("| stage | A median [s] | B median [s] | B / A (medians) | A best [s] | B best [s] | B / A (best) |")
     print("|---|---|---|---|---|---|---|")
     for stage in runs[a][0]:

@@ -417,3 +417,28 @@ def test_a_custom_term_shows_in_the_cost():
     no_terms = cost_map(t, params, terms=()).cost
     assert np.array_equal(no_terms, fit_planes(t, params.r_cd).base_cost)
     assert set(np.unique(no_terms)) == {1.0, np.inf}
+
+
+@pytest.mark.parametrize("holes", [False, True])
+def test_the_fused_default_cost_is_the_numpy_composition_bit_for_bit(holes: bool) -> None:
+    # cost_map forms the default terms inside the compiled plane fit; compose_cost is the numpy path every
+    # other list of terms takes: both, on a fully known map and on one with unknown cells, several bands
+    from roughnav.cost.plane import fit_planes, fit_planes_and_cost
+    from roughnav.cost.terms import DEFAULT_TERMS, CostTerm, compose_cost
+
+    z = fractal_surface((300, 180), 0.1, seed=11, amplitude=0.05)
+    if holes:
+        z[40:47, 100:109] = np.nan
+    t = Terrain(z, 0.1)
+    params = CostParams(r_cd=0.4, w_slope=0.9, w_roughness=2.1)
+    fused = cost_map(t, params).cost
+    plane = fit_planes(t, params.r_cd)
+    numpy_path = compose_cost(plane, params, DEFAULT_TERMS)
+    assert np.array_equal(fused, numpy_path)
+    assert np.isfinite(fused).sum() > 1000 and np.isinf(fused).sum() > 100  # both kinds of cell are tested
+    # the same terms in new objects: the numpy path, the same bits
+    again = tuple(CostTerm(term.name, lambda p, q, f=term.function: f(p, q)) for term in DEFAULT_TERMS)
+    assert np.array_equal(cost_map(t, params, terms=again).cost, fused)
+    # without the limits the fit forms no cost, and its layers are the same
+    plane2, none = fit_planes_and_cost(t, params.r_cd, None)
+    assert none is None and np.array_equal(plane2.slope, plane.slope, equal_nan=True)

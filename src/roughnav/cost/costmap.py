@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from roughnav.cost.dilation import DEFAULT_MAX_LEVELS, DilatedCost, dilate_cost
-from roughnav.cost.plane import disc_offsets, fit_planes
+from roughnav.cost.plane import disc_offsets, fit_planes_and_cost
 from roughnav.cost.terms import DEFAULT_TERMS, CostTerm, compose_cost
 from roughnav.params import param
 from roughnav.terrain.grid import Terrain
@@ -203,8 +203,12 @@ def cost_map(
         raise TypeError(f"cost_map expects a Terrain, got {type(terrain).__name__}")
     if not isinstance(params, CostParams):
         raise TypeError(f"cost_map expects CostParams, got {type(params).__name__}")
-    plane = fit_planes(terrain, params.r_cd)
-    cost = compose_cost(plane, params, terms)
+    # the paper's two terms are formed inside the compiled plane fit (the same bits as compose_cost,
+    # without its passes over the layers); any other list of terms composes in numpy
+    limits = (params.w_slope, params.slope_max, params.w_roughness, params.roughness_max)
+    plane, cost = fit_planes_and_cost(terrain, params.r_cd, limits if tuple(terms) == DEFAULT_TERMS else None)
+    if cost is None:
+        cost = compose_cost(plane, params, terms)
     layers = (plane.slope, plane.roughness, plane.roughness_rms, cost, plane.normal, plane.plane_height)
     for a in layers:
         a.setflags(write=False)

@@ -45,7 +45,7 @@ from numpy.typing import NDArray
 
 from roughnav.terrain.grid import Terrain
 
-__all__ = ["PlaneFit", "disc_offsets", "fit_planes"]
+__all__ = ["PlaneFit", "disc_offsets", "fit_planes", "fit_planes_and_cost"]
 
 # Relative tolerance on the squared radius when deciding which cell centres
 # lie within a disc: a centre at exactly r (up to rounding of r / resolution)
@@ -150,6 +150,8 @@ def disc_offsets(radius_cells: float) -> tuple[NDArray[np.int64], NDArray[np.int
 def fit_planes(terrain: Terrain, r_cd: float) -> PlaneFit:
     """Fit the plane over the disc CD of every cell of a terrain.
 
+    Same as ``fit_planes_and_cost(terrain, r_cd, None)[0]``.
+
     Parameters
     ----------
     terrain : Terrain
@@ -168,6 +170,32 @@ def fit_planes(terrain: Terrain, r_cd: float) -> PlaneFit:
     ValueError
         If the disc CD holds fewer than the 5 cells of a radius of one cell
         (``r_cd`` below the resolution), so that no plane can be fitted.
+    """
+    return fit_planes_and_cost(terrain, r_cd, None)[0]
+
+
+def fit_planes_and_cost(
+    terrain: Terrain, r_cd: float, limited_ratios: tuple[float, float, float, float] | None
+) -> tuple[PlaneFit, NDArray[np.float64] | None]:
+    """:func:`fit_planes`, and with ``limited_ratios`` the paper's cost formed in the same compiled pass.
+
+    Parameters
+    ----------
+    terrain, r_cd
+        As for :func:`fit_planes` (elevation grid [m], radius of the disc CD [m]).
+    limited_ratios : (w_slope, slope_max, w_roughness, roughness_max) or None
+        Weights (dimensionless) and limits [rad, m] of the two built-in terms
+        of :mod:`roughnav.cost.terms`; None: no cost.
+
+    Returns
+    -------
+    plane : PlaneFit
+    cost : ndarray of shape (H, W) or None
+        ``base_cost + w_s·σ/σ_max + w_r·ρ/ρ_max`` where σ <= σ_max and
+        ρ <= ρ_max, inf elsewhere: the same floating-point operations, in the
+        same order, as :func:`roughnav.cost.terms.compose_cost` with
+        :data:`~roughnav.cost.terms.DEFAULT_TERMS`, so the same bits, without
+        the numpy passes over the layers.
     """
     res = terrain.resolution
     rho = r_cd / res
@@ -210,7 +238,12 @@ def fit_planes(terrain: Terrain, r_cd: float) -> PlaneFit:
         mask = known.astype(np.float64)
 
     # 4) plane fit and residuals, cell by cell in a compiled kernel
-    return PlaneFit(*_fit_planes(zc, known, mask, complete, moments, di, dj, run_di, run_hw, res, zref))
+    compose = limited_ratios is not None
+    ws, smax, wr, rmax_ = limited_ratios if limited_ratios is not None else (0.0, 1.0, 0.0, 1.0)
+    *layers, cost = _fit_planes(
+        zc, known, mask, complete, moments, di, dj, run_di, run_hw, res, zref, compose, ws, smax, wr, rmax_
+    )
+    return PlaneFit(*layers), cost if compose else None
 
 
 def _kernel_spectra(di, dj, weights, hp: int, wp: int) -> NDArray[np.complex128]:
@@ -308,13 +341,24 @@ def _mask_moments_row(mask, i, run_di, run_hw, s0, su, sv, suu, suv, svv):  # pr
             svv[j] += fd * fd * c0
 
 
+@njit(cache=True, inline="always")
+def _known_at(known, ii, jj):  # pragma: no cover - compiled
+    """Whether cell (ii, jj) is on the map and known: the test of the cell-by-cell walks of the disc."""
+    h, w = known.shape
+    return 0 <= ii < h and 0 <= jj < w and known[ii, jj]
+
+
 @njit(cache=True, parallel=True)
-def _fit_planes(zc, known, mask, complete, zmom, di, dj, run_di, run_hw, res, zref):  # pragma: no cover - compiled
-    """Plane fit, residuals and layers of every cell.
+def _fit_planes(
+    zc, known, mask, complete, zmom, di, dj, run_di, run_hw, res, zref, compose, ws, smax, wr, rmax_
+):  # pragma: no cover - compiled
+    """Plane fit, residuals and layers of every cell; with ``compose`` the paper's cost too.
 
     ``zmom``: (Σz, Σz·u, Σz·v) per cell. ``mask``: known cells as 1.0 / 0.0,
     or an empty array when every cell is known (the mask moments are then
     constants away from the map border and counted cell by cell near it).
+    ``ws, smax, wr, rmax_``: weights and limits of the cost (see
+    :func:`fit_planes_and_cost`); the cost layer is (0, 0) without ``compose``.
     """
     h, w = zc.shape
     n = di.shape[0]
@@ -324,6 +368,7 @@ def _fit_planes(zc, known, mask, complete, zmom, di, dj, run_di, run_hw, res, zr
     rough = np.full((h, w), np.nan)
     rms = np.full((h, w), np.nan)
     base_cost = np.full((h, w), np.inf)
+    cost = np.full((h, w) if compose else (0, 0), np.inf)
     normal = np.full((h, w, 3), np.nan)
     height = np.full((h, w), np.nan)
     suu_full = 0.0
@@ -375,9 +420,7 @@ def _fit_planes(zc, known, mask, complete, zmom, di, dj, run_di, run_hw, res, zr
                 suv = 0.0
                 svv = 0.0
                 for k in range(n):
-                    ii = i + di[k]
-                    jj = j + dj[k]
-                    if ii < 0 or ii >= h or jj < 0 or jj >= w or not known[ii, jj]:
+                    if not _known_at(known, i + di[k], j + dj[k]):
                         continue
                     u = float(dj[k])
                     v = float(di[k])
@@ -421,11 +464,9 @@ def _fit_planes(zc, known, mask, complete, zmom, di, dj, run_di, run_hw, res, zr
                 m = 0.0
                 q = 0.0
                 for k in range(n):
-                    ii = i + di[k]
-                    jj = j + dj[k]
-                    if ii < 0 or ii >= h or jj < 0 or jj >= w or not known[ii, jj]:
+                    if not _known_at(known, i + di[k], j + dj[k]):
                         continue
-                    r = zc[ii, jj] - (a[j] + b[j] * dj[k] + c[j] * di[k])
+                    r = zc[i + di[k], j + dj[k]] - (a[j] + b[j] * dj[k] + c[j] * di[k])
                     q += r * r
                     if abs(r) > m:
                         m = abs(r)
@@ -446,4 +487,6 @@ def _fit_planes(zc, known, mask, complete, zmom, di, dj, run_di, run_hw, res, zr
             height[i, j] = a[j] + zref
             if full[j]:
                 base_cost[i, j] = 1.0
-    return slope, rough, rms, base_cost, normal, height
+                if compose and s <= smax and mx[j] <= rmax_:
+                    cost[i, j] = 1.0 + ws * s / smax + wr * mx[j] / rmax_
+    return slope, rough, rms, base_cost, normal, height, cost
