@@ -1,7 +1,8 @@
-"""What the command modules share: exit codes, progress on stderr, loading a problem, one-line messages."""
+"""What the command modules share: exit codes, progress on stderr, loading a problem, the budgets, one-line messages."""
 
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 import time
@@ -15,6 +16,8 @@ __all__ = [
     "EXIT_OK",
     "Command",
     "Progress",
+    "budget_arguments",
+    "check_budgets",
     "load_problem",
     "no_path_text",
     "one_line",
@@ -77,6 +80,41 @@ def load_problem(path: str, mode: str | None = None) -> Any:
     if mode is not None:
         problem = dataclasses.replace(problem, planner=dataclasses.replace(problem.planner, mode=mode))
     return problem
+
+
+def budget_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``--memory-limit-mb`` and ``--time-limit-s`` arguments of the commands that refuse before planning."""
+    p.add_argument(
+        "--memory-limit-mb",
+        type=float,
+        default=None,
+        metavar="MB",
+        help="refuse (exit 2, before planning) a problem estimated to need more memory "
+        "(default: $ROUGHNAV_MEMORY_LIMIT_MB or 8192)",
+    )
+    p.add_argument(
+        "--time-limit-s",
+        type=float,
+        default=None,
+        metavar="S",
+        help="refuse (exit 2, before planning) a problem whose plane fit, dilation or visibility stage is "
+        "estimated to take longer (default: $ROUGHNAV_TIME_LIMIT_S or 60)",
+    )
+
+
+def check_budgets(problem: Any, args: argparse.Namespace) -> Any:
+    """Refuse a problem over the memory bound or the stage time limit; return its memory estimate.
+
+    Raises
+    ------
+    MemoryBudgetError, WorkBudgetError
+        (InputErrors: exit 2 with one line) With the numbers and what would fit.
+    """
+    from roughnav.planning.budget import check_memory, check_work, estimate_problem_memory, estimate_problem_work
+
+    est = check_memory(estimate_problem_memory(problem), args.memory_limit_mb)
+    check_work(estimate_problem_work(problem), args.time_limit_s)
+    return est
 
 
 def no_path_text(exc: Any) -> str:

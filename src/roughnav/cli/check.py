@@ -8,14 +8,16 @@ from typing import Any
 
 import numpy as np
 
-from roughnav.cli._shared import EXIT_NO_PATH, EXIT_OK, Command, Progress, load_problem
+from roughnav.cli._shared import EXIT_NO_PATH, EXIT_OK, Command, Progress, budget_arguments, check_budgets, load_problem
 
 __all__ = ["COMMAND", "arguments", "run"]
 
 _DESCRIPTION = (
     "Validate a problem file and summarise it: map size and resolution, landmarks, "
-    "start and goal placement validity. Exit 0 when usable, 1 when the start or "
-    "the goal cannot be used, 2 on a mistake in the file."
+    "the memory and time planning would take, start and goal placement validity. "
+    "Exit 0 when usable, 1 when the start or the goal cannot be used, 2 on a mistake "
+    "in the file or when planning would be refused (over the memory bound or the "
+    "stage time limit: checked before the cost map is built)."
 )
 
 _EPILOG = """example:
@@ -33,7 +35,9 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
 
     problem = load_problem(args.problem)
     ends = validate_endpoints(problem.terrain, problem.q_start, problem.q_goal)
-    lines = _summary(problem)
+    lines = _summary(problem, args)
+    # what plan would refuse, check refuses too, before the cost map (whose plane fit is one of the guarded stages)
+    check_budgets(problem, args)
     progress.stage("cost map")
     cmap = cost_map(problem.terrain, problem.cost)
     end_lines, status = _endpoint_lines(ends, cmap, problem.robot)
@@ -44,9 +48,9 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
     return status
 
 
-def _summary(problem: Any) -> list[str]:
-    """Problem, terrain, landmarks and memory lines."""
-    from roughnav.planning.budget import estimate_problem_memory, memory_limit_mb
+def _summary(problem: Any, args: argparse.Namespace) -> list[str]:
+    """Problem, terrain, landmarks, memory and time lines."""
+    from roughnav.planning.budget import estimate_problem_memory, estimate_problem_work, memory_limit_mb, time_limit_s
 
     t = problem.terrain
     spec = problem.terrain_spec
@@ -63,10 +67,13 @@ def _summary(problem: Any) -> list[str]:
     if not problem.landmarks:
         lines.append("landmarks    none (dead reckoning only)")
     est = estimate_problem_memory(problem)
-    limit = memory_limit_mb()
+    limit = memory_limit_mb(args.memory_limit_mb)
+    lines.append(f"memory       planning needs about {est.describe()}; limit {limit:g} MiB")
+    works = estimate_problem_work(problem)
     lines.append(
-        f"memory       planning needs about {est.describe()}; limit {limit:g} MiB"
-        + ("" if est.total_mb <= limit else " (roughnav plan would REFUSE it)")
+        "time         "
+        + ", ".join(f"{w.stage} about {w.seconds:.2g} s" for w in works)
+        + f" (estimates at this machine's calibrated rates); limit {time_limit_s(args.time_limit_s):g} s per stage"
     )
     return lines
 
@@ -109,3 +116,4 @@ def _drift_line(problem: Any) -> str:
 def arguments(p: argparse.ArgumentParser) -> None:
     """The arguments of ``roughnav check``."""
     p.add_argument("problem", metavar="PROBLEM.toml", help="the problem file")
+    budget_arguments(p)

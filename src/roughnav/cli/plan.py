@@ -8,7 +8,17 @@ import time
 from pathlib import Path as FsPath
 from typing import Any
 
-from roughnav.cli._shared import EXIT_NO_PATH, EXIT_OK, Command, Progress, load_problem, no_path_text, one_line
+from roughnav.cli._shared import (
+    EXIT_NO_PATH,
+    EXIT_OK,
+    Command,
+    Progress,
+    budget_arguments,
+    check_budgets,
+    load_problem,
+    no_path_text,
+    one_line,
+)
 from roughnav.cli.figures import plan_figures
 from roughnav.errors import NoPathError
 from roughnav.planning.pipeline import plan_problem
@@ -32,14 +42,13 @@ COMMAND = Command("plan", "plan a problem file and write the outputs", _DESCRIPT
 
 
 def run(args: argparse.Namespace, progress: Progress) -> int:
-    """Run ``roughnav plan``: refuse over the memory bound, plan, write, draw, summarise."""
+    """Run ``roughnav plan``: refuse over the memory bound or the time limit, plan, write, draw, summarise."""
     from roughnav.io import outputs as rio
-    from roughnav.planning.budget import check_memory, estimate_problem_memory
 
     progress.stage(f"reading {args.problem}")
     problem = load_problem(args.problem, args.mode)
-    # refuse up front (nothing written) a problem whose planning would exceed the memory bound
-    est = check_memory(estimate_problem_memory(problem), args.memory_limit_mb)
+    # refuse up front (nothing written) a problem whose planning would exceed the memory bound or the time limit
+    est = check_budgets(problem, args)
     progress.stage(f"memory estimate {est.describe()}")
     out = FsPath(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -50,7 +59,7 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
     )
     t0 = time.perf_counter()
     try:
-        result = plan_problem(problem, memory_limit_mb=args.memory_limit_mb)
+        result = plan_problem(problem, memory_limit_mb=args.memory_limit_mb, time_limit_s=args.time_limit_s)
     except NoPathError as exc:
         doc = rio.failure_document(problem, exc, timings=not args.no_timings, elapsed=time.perf_counter() - t0)
         rio.write_json(out / "plan.json", doc)
@@ -113,11 +122,4 @@ def arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="leave the wall-clock timings out of plan.json (byte-identical output for the same input)",
     )
-    p.add_argument(
-        "--memory-limit-mb",
-        type=float,
-        default=None,
-        metavar="MB",
-        help="refuse (exit 2, before planning) a problem estimated to need more memory "
-        "(default: $ROUGHNAV_MEMORY_LIMIT_MB or 8192)",
-    )
+    budget_arguments(p)

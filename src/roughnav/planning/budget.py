@@ -26,28 +26,67 @@ The estimate is an upper-bound style figure (to within a factor of about 2),
 meant to refuse, up front and with the numbers, a request that would exhaust
 the machine: :func:`check_memory` raises :class:`MemoryBudgetError` (a
 :class:`~roughnav.errors.InputError`, so the command line exits 2 with one line).
+
+Time: the stages whose work grows as cells·(radius/resolution)² are
+estimated the same way, by counting their work from the problem
+(:func:`estimate_work`, one :class:`StageWork` each):
+
+* the plane fit of the cost map: cells × cells of the disc CD
+  (``r_cd / resolution``), the residual pass that walks every disc (and, near
+  the border, the moments pass), plus a cost per cell;
+* the dilation Γ(P, I): cells × levels × rows of the largest disc
+  (``I_max / resolution``), plus the row maxima of every half-width;
+* the visibility regions: per landmark, the cells of the window the sensor
+  range reaches (``(d_max + h_s) / resolution``), times the samples of a
+  line of sight for the ``"exact"`` method.
+
+The count becomes seconds at :data:`WORK_RATES`, operations per second
+fitted by ``benchmarks/calibrate_budget.py`` to its runs on the machine of the
+record (``benchmarks/results-2026-12-19.md``, 2 cores shared with other
+work), times two: an estimate is about half the time that machine took, so
+a refusal is a stage that would have run past twice the limit there. The
+plane fit has three rates: a cost per cell (FFT moments, solve), the SIMD
+pass over the row runs of the discs that lie inside the map, and the walk
+of the disc cell by cell for the cells within ``r_cd`` of the border (about
+5 times slower per disc cell).
+:func:`check_work` refuses a stage above the time limit
+(:func:`time_limit_s`: ``--time-limit-s``, ``ROUGHNAV_TIME_LIMIT_S``,
+default :data:`DEFAULT_TIME_LIMIT_S`) with a :class:`WorkBudgetError` whose
+one line gives the numbers and what would fit.
 """
 
 from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from roughnav.errors import InputError
 
 __all__ = [
     "COSTMAP_BYTES_PER_CELL",
     "DEFAULT_MEMORY_LIMIT_MB",
+    "DEFAULT_TIME_LIMIT_S",
     "LABEL_BYTES",
+    "WORK_RATES",
     "MemoryBudgetError",
     "MemoryEstimate",
+    "StageWork",
+    "WorkBudgetError",
     "check_memory",
+    "check_work",
     "estimate_memory",
     "estimate_plan_memory",
+    "estimate_plan_work",
     "estimate_problem_memory",
+    "estimate_problem_work",
+    "estimate_work",
     "memory_limit_mb",
+    "time_limit_s",
 ]
 
 #: Bytes per cell of the cost map and its intermediate layers.
@@ -252,19 +291,24 @@ def memory_limit_mb(limit_mb: float | None = None) -> float:
     InputError
         If the bound is not a positive number.
     """
-    source = "limit_mb"
-    if limit_mb is None:
-        env = os.environ.get("ROUGHNAV_MEMORY_LIMIT_MB")
+    return _limit(limit_mb, "limit_mb", "ROUGHNAV_MEMORY_LIMIT_MB", DEFAULT_MEMORY_LIMIT_MB, "MiB")
+
+
+def _limit(value: float | None, name: str, env_name: str, default: float, unit: str) -> float:
+    """A positive limit: ``value``, else the environment variable ``env_name``, else ``default``."""
+    source = name
+    if value is None:
+        env = os.environ.get(env_name)
         if env is None:
-            return float(DEFAULT_MEMORY_LIMIT_MB)
-        source = "ROUGHNAV_MEMORY_LIMIT_MB"
+            return float(default)
+        source = env_name
         try:
-            limit_mb = float(env)
+            value = float(env)
         except ValueError:
-            raise InputError(f"{source} = {env!r} is not a number of MiB") from None
-    v = float(limit_mb)
+            raise InputError(f"{source} = {env!r} is not a number of {unit}") from None
+    v = float(value)
     if not (math.isfinite(v) and v > 0):
-        raise InputError(f"{source} must be a positive number of MiB, got {limit_mb!r}")
+        raise InputError(f"{source} must be a positive number of {unit}, got {value!r}")
     return v
 
 
@@ -293,3 +337,296 @@ def check_memory(estimate: MemoryEstimate, limit_mb: float | None = None, what: 
     if estimate.total_mb > limit:
         raise MemoryBudgetError(estimate, limit, what)
     return estimate
+
+
+# ---------------------------------------------------------------------------- time
+
+#: Default time limit of one stage [s] when neither the caller nor ``ROUGHNAV_TIME_LIMIT_S`` gives one.
+DEFAULT_TIME_LIMIT_S = 60.0
+#: Operations per second of the work counts (see the module docstring): the plane fit's cost per cell
+#: (FFT moments, solve) and its two passes over the disc (cells whose disc lies inside the map, in SIMD
+#: row runs; cells near the border, the disc walked cell by cell), the dilation and the visibility.
+#: Twice the rates ``benchmarks/calibrate_budget.py`` fitted (plane fit) or measured (fastest run) on
+#: the machine of ``benchmarks/results-2026-12-19.md``.
+WORK_RATES: dict[str, float] = {
+    "plane fit cells": 1.3e7,
+    "plane fit inside": 4.4e9,
+    "plane fit border": 8.1e8,
+    "dilation": 5.3e9,
+    "visibility": 8.7e7,
+}
+_RADIUS_TOL = 1e-9  # the tolerance of cost.plane.disc_offsets on the squared radius
+
+
+@dataclass(frozen=True)
+class StageWork:
+    """The work of one stage, counted from the problem before it runs.
+
+    Attributes
+    ----------
+    stage : str
+        ``"plane fit"``, ``"dilation"`` or ``"visibility"``.
+    operations : float
+        The count (cell-disc operations for the plane fit, cell-row operations
+        for the dilation, cell-sample operations for the visibility).
+    seconds : float
+        Estimated time [s]: the count at :data:`WORK_RATES`.
+    what : str
+        What was counted, in words and numbers.
+    fits : callable
+        ``fits(seconds) -> str``: the changes of the problem within which
+        the stage takes at most that long (for the message).
+    """
+
+    stage: str
+    operations: float
+    seconds: float
+    what: str
+    fits: Callable[[float], str]
+
+
+class WorkBudgetError(InputError):
+    """A stage whose estimated time exceeds the limit (the message gives the numbers and what would fit).
+
+    Attributes
+    ----------
+    work : StageWork
+    limit_s : float
+    """
+
+    def __init__(self, work: StageWork, limit_s: float) -> None:
+        self.work = work
+        self.limit_s = float(limit_s)
+        super().__init__(
+            f"the {work.stage} stage would take about {work.seconds:.3g} s ({work.operations:.3g} operations: "
+            f"{work.what}), more than the stage time limit of {limit_s:g} s; {work.fits(self.limit_s)} would fit, "
+            "or raise the limit (--time-limit-s, ROUGHNAV_TIME_LIMIT_S)"
+        )
+
+
+def _disc_cells(rho: float) -> float:
+    """Cells whose centres lie within ``rho`` cells of a centre (as ``cost.plane.disc_offsets`` counts them)."""
+    r2 = rho * rho * (1.0 + _RADIUS_TOL)
+    if not math.isfinite(r2):
+        return math.inf
+    rmax = int(math.floor(math.sqrt(r2)))
+    if rmax > 1_000_000:  # the exact count would take long; the area is within 0.1 % there
+        return math.pi * r2
+    d = np.arange(-rmax, rmax + 1, dtype=np.float64)
+    return float(np.sum(2.0 * np.floor(np.sqrt(np.maximum(r2 - d * d, 0.0))) + 1.0))
+
+
+def _edge(work_of: Callable[[float], float], budget: float, lo: float, hi: float) -> float | None:
+    """The value v in [lo, hi] where ``work_of`` (monotone) crosses ``budget``, by geometric bisection.
+
+    None when no value of the interval is within the budget.
+    """
+    inside_lo = work_of(lo) <= budget
+    if inside_lo == (work_of(hi) <= budget):
+        return None if not inside_lo else (hi if work_of(hi) <= work_of(lo) else lo)
+    for _ in range(60):
+        mid = math.sqrt(lo * hi)
+        if (work_of(mid) <= budget) == inside_lo:
+            lo = mid
+        else:
+            hi = mid
+    return lo if inside_lo else hi
+
+
+def _either(*options: tuple[str, float | None, str]) -> str:
+    """``"a <= x m or b >= y m"`` of the options ``(text, value, unit)`` that have a value.
+
+    The value is rounded to 3 digits towards what fits: down after ``<=``, up after ``>=``.
+    """
+
+    def rounded(value: float, up: bool) -> float:
+        q = 10.0 ** (math.floor(math.log10(abs(value))) - 2) if value else 1.0
+        return (math.ceil(value / q) if up else math.floor(value / q)) * q
+
+    parts = [
+        f"{text} {rounded(value, text.endswith('>=')):.3g}{unit}" for text, value, unit in options if value is not None
+    ]
+    return " or ".join(parts) if parts else "no smaller problem of this kind"
+
+
+def _plane_fit_ops(h: float, w: float, resolution: float, r_cd: float) -> tuple[float, float]:
+    """Cell-disc operations of the plane fit: (cells whose disc lies inside the map, the others) x disc cells."""
+    rho = r_cd / resolution
+    disc = _disc_cells(rho)
+    reach = math.floor(rho * math.sqrt(1.0 + _RADIUS_TOL))
+    inside = max(0.0, h - 2.0 * reach) * max(0.0, w - 2.0 * reach)
+    return inside * disc, (h * w - inside) * disc
+
+
+def _plane_fit_seconds(h: float, w: float, resolution: float, r_cd: float) -> float:
+    inside, border = _plane_fit_ops(h, w, resolution, r_cd)
+    fixed = h * w / WORK_RATES["plane fit cells"]  # the FFT moments and the per-cell solve
+    return fixed + inside / WORK_RATES["plane fit inside"] + border / WORK_RATES["plane fit border"]
+
+
+def _dilation_ops(cells: float, resolution: float, i_max: float) -> float:
+    """Cell-row operations of :func:`~roughnav.cost.dilation.dilate_cost` up to ``i_max`` (64 levels at most)."""
+    reach = int(math.floor(i_max / resolution * (1.0 + _RADIUS_TOL)))  # radius of the largest disc [cells]
+    levels = min(int(math.ceil(i_max / resolution - 1e-9)) + 1, _MAX_LEVELS)
+    # each level takes the maxima of the disc's 2D+1 rows; first, the row maxima of every half-width
+    return cells * (levels * (2.0 * reach + 1.0) + (reach + 1.0) * (1.0 + reach / 16.0))
+
+
+def _visibility_ops(shape: tuple[int, int], resolution: float, n: int, reach: float, samples: bool) -> float:
+    side = 2.0 * math.ceil(reach / resolution) + 2.0
+    window = min(float(shape[0]), side) * min(float(shape[1]), side)
+    return n * window * (max(1.0, 2.0 * reach / resolution) if samples else 1.0)
+
+
+def estimate_work(
+    shape: tuple[int, int],
+    resolution: float,
+    *,
+    r_cd: float,
+    i_max: float = 0.0,
+    dilate_cost: bool = False,
+    n_landmarks: int = 0,
+    sensor_reach: float = 0.0,
+    method: str = "sweep",
+) -> tuple[StageWork, ...]:
+    """Count the work of the stages that grow as cells·(radius/resolution)².
+
+    Parameters
+    ----------
+    shape, resolution
+        Grid shape (H, W) [cells] and cell size [m], as for :func:`estimate_memory`.
+    r_cd : float
+        ``CostParams.r_cd`` [m], the radius of the plane-fit disc.
+    i_max : float
+        ``UncertaintyParams.max`` [m], the largest dilation radius.
+    dilate_cost : bool
+        ``UncertaintyParams.dilate_cost`` (no dilation stage without it).
+    n_landmarks : int
+        Number of landmarks (no visibility stage without one).
+    sensor_reach : float
+        ``SensorParams.d_max + SensorParams.h_s`` [m], the half-width of a visibility window.
+    method : {"sweep", "exact"}
+        Visibility method (``"exact"`` samples every line of sight).
+
+    Returns
+    -------
+    tuple of StageWork
+        The plane fit, then the dilation and the visibility when they run.
+
+    Examples
+    --------
+    >>> w = estimate_work((1000, 1000), 0.01, r_cd=2.0)
+    >>> w[0].stage, f"{w[0].operations:.3g}"
+    ('plane fit', '1.26e+11')
+    """
+    h, w = float(shape[0]), float(shape[1])
+    cells, res = h * w, float(resolution)
+    dilation_rate, visibility_rate = WORK_RATES["dilation"], WORK_RATES["visibility"]
+
+    def plane_fit(r: float, r_cd: float) -> float:  # seconds at resolution r, the same extent
+        return _plane_fit_seconds(h * res / r, w * res / r, r, r_cd)
+
+    def dilation(r: float, i: float) -> float:
+        return _dilation_ops(cells * (res / r) ** 2, r, i) / dilation_rate
+
+    out = [
+        StageWork(
+            "plane fit",
+            sum(_plane_fit_ops(h, w, res, r_cd)),
+            plane_fit(res, r_cd),
+            f"{shape[1]} x {shape[0]} cells x {_disc_cells(r_cd / res):.0f} cells in the disc CD of "
+            f"r_cd = {r_cd:g} m at {res:g} m",
+            lambda t: _either(
+                ("r_cd <=", _edge(lambda r: plane_fit(res, r), t, res, r_cd), " m"),
+                ("a resolution >=", _edge(lambda r: plane_fit(r, r_cd), t, res, 1e6 * res), " m"),
+            ),
+        )
+    ]
+    if dilate_cost and math.isfinite(i_max) and i_max > 0:
+        out.append(
+            StageWork(
+                "dilation",
+                _dilation_ops(cells, res, i_max),
+                dilation(res, i_max),
+                f"Γ(P, I) on {shape[1]} x {shape[0]} cells up to I_max = {i_max:g} m at {res:g} m",
+                lambda t: (
+                    _either(
+                        ("I_max <=", _edge(lambda i: dilation(res, i), t, res, i_max), " m"),
+                        ("a resolution >=", _edge(lambda r: dilation(r, i_max), t, res, 1e6 * res), " m"),
+                    )
+                    + " or dilate_cost = false"
+                ),
+            )
+        )
+    if n_landmarks > 0:
+        exact = method == "exact"
+
+        def visibility(d: float) -> float:
+            return _visibility_ops(shape, res, n_landmarks, d, exact) / visibility_rate
+
+        out.append(
+            StageWork(
+                "visibility",
+                _visibility_ops(shape, res, n_landmarks, sensor_reach, exact),
+                visibility(sensor_reach),
+                f"{n_landmarks} landmark window(s) of sensor reach {sensor_reach:g} m at {res:g} m"
+                + (" sampled by line of sight" if exact else ""),
+                lambda t: (
+                    _either(("d_max + h_s <=", _edge(visibility, t, res, sensor_reach), " m")) + " or fewer landmarks"
+                ),
+            )
+        )
+    return tuple(out)
+
+
+def estimate_plan_work(terrain: Any, landmarks: Any, cost: Any, sensor: Any, uncertainty: Any) -> tuple[StageWork, ...]:
+    """:func:`estimate_work` of the arguments of :func:`roughnav.plan` (the ``"sweep"`` visibility it uses)."""
+    return estimate_work(
+        terrain.shape,
+        terrain.resolution,
+        r_cd=cost.r_cd,
+        i_max=uncertainty.max,
+        dilate_cost=uncertainty.dilate_cost,
+        n_landmarks=len(landmarks),
+        sensor_reach=sensor.d_max + sensor.h_s,
+    )
+
+
+def estimate_problem_work(problem: Any) -> tuple[StageWork, ...]:
+    """:func:`estimate_work` of a :class:`~roughnav.io.problem.Problem`."""
+    return estimate_plan_work(problem.terrain, problem.landmarks, problem.cost, problem.sensor, problem.uncertainty)
+
+
+def time_limit_s(limit_s: float | None = None) -> float:
+    """The time limit of one stage [s]: ``limit_s``, else ``ROUGHNAV_TIME_LIMIT_S``, else the default.
+
+    Like :func:`memory_limit_mb`, an :class:`~roughnav.errors.InputError` when it is not a positive number.
+    """
+    return _limit(limit_s, "limit_s", "ROUGHNAV_TIME_LIMIT_S", DEFAULT_TIME_LIMIT_S, "s")
+
+
+def check_work(works: tuple[StageWork, ...], limit_s: float | None = None) -> tuple[StageWork, ...]:
+    """Refuse the first stage whose estimated time exceeds the limit.
+
+    Parameters
+    ----------
+    works : tuple of StageWork
+        From :func:`estimate_work`.
+    limit_s : float, optional
+        Limit of one stage [s] (default: :func:`time_limit_s`).
+
+    Returns
+    -------
+    tuple of StageWork
+        ``works``, when every stage is within the limit.
+
+    Raises
+    ------
+    WorkBudgetError
+        Naming the stage, its count, its estimated time and what would fit.
+    """
+    limit = time_limit_s(limit_s)
+    for work in works:
+        if work.seconds > limit:
+            raise WorkBudgetError(work, limit)
+    return works

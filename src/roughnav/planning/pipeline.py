@@ -1,7 +1,7 @@
 """The two planning steps end to end: cost map, visibility, path, trajectory (paper §2.2).
 
 :func:`plan` checks the request (:func:`~roughnav.planning.endpoints.validate_endpoints`,
-the memory estimate of :mod:`roughnav.planning.budget`), then composes the
+the memory and time estimates of :mod:`roughnav.planning.budget`), then composes the
 stage functions, each of which is public and callable on its own:
 
 1. :func:`roughnav.cost.costmap.cost_map` (paper §3.1.1);
@@ -107,6 +107,7 @@ def plan(
     heuristic: bool = True,
     max_labels: int | None = None,
     memory_limit_mb: float | None = None,
+    time_limit_s: float | None = None,
 ) -> Plan:
     """Plan a robust motion from q_start to q_goal: path, then trajectory (paper §2.2).
 
@@ -142,6 +143,10 @@ def plan(
         Memory bound [MiB] checked against :func:`~roughnav.planning.budget.estimate_plan_memory`
         before any work starts (default: :func:`~roughnav.planning.budget.memory_limit_mb`,
         i.e. ``ROUGHNAV_MEMORY_LIMIT_MB`` or 8192 MiB).
+    time_limit_s : float, optional
+        Time limit of one stage [s] checked against :func:`~roughnav.planning.budget.estimate_plan_work`
+        (plane fit, dilation, visibility) before any work starts (default:
+        :func:`~roughnav.planning.budget.time_limit_s`, i.e. ``ROUGHNAV_TIME_LIMIT_S`` or 60 s).
 
     Returns
     -------
@@ -158,6 +163,8 @@ def plan(
         ``max_labels`` is not a positive whole number.
     MemoryBudgetError
         (an InputError) If the estimated memory exceeds ``memory_limit_mb``.
+    WorkBudgetError
+        (an InputError) If a stage's estimated time exceeds ``time_limit_s``.
     EndpointError
         (a NoPathError) ``reason="trajectory"`` when q_start or q_goal has
         no valid placement (``portion`` None); ``"blocked"`` when either lies
@@ -188,7 +195,7 @@ def plan(
     >>> sorted(str(n) for n in set(p.trajectory.landmark) - {""})
     ['east peak', 'west peak']
     """
-    from roughnav.planning.budget import check_memory, estimate_plan_memory
+    from roughnav.planning.budget import check_memory, check_work, estimate_plan_memory, estimate_plan_work
     from roughnav.robot.chassis import Chassis
 
     if not isinstance(robot, Chassis):
@@ -202,6 +209,7 @@ def plan(
     ends = validate_endpoints(terrain, q_start, q_goal)
     landmarks = tuple(landmarks)
     check_memory(estimate_plan_memory(terrain, landmarks, uncertainty, lattice, mode, max_labels), memory_limit_mb)
+    check_work(estimate_plan_work(terrain, landmarks, cost, sensor, uncertainty), time_limit_s)
     timings: dict[str, float] = {}
     t_all = time.perf_counter()
     # 0) the chassis must stand at both ends
@@ -282,7 +290,7 @@ def _path_stages(
     return PathStages(cmap, regions, wf)
 
 
-def plan_problem(problem: Any, *, memory_limit_mb: float | None = None) -> Plan:
+def plan_problem(problem: Any, *, memory_limit_mb: float | None = None, time_limit_s: float | None = None) -> Plan:
     """:func:`plan` of a :class:`~roughnav.io.problem.Problem`: its terrain, robot, landmarks and every setting.
 
     Parameters
@@ -292,6 +300,8 @@ def plan_problem(problem: Any, *, memory_limit_mb: float | None = None) -> Plan:
         with its attributes; without ``planner`` the defaults of :func:`plan`).
     memory_limit_mb : float, optional
         Memory bound [MiB] (see :func:`plan`).
+    time_limit_s : float, optional
+        Time limit of one stage [s] (see :func:`plan`).
 
     Returns
     -------
@@ -322,6 +332,7 @@ def plan_problem(problem: Any, *, memory_limit_mb: float | None = None) -> Plan:
         problem.q_start,
         problem.q_goal,
         memory_limit_mb=memory_limit_mb,
+        time_limit_s=time_limit_s,
         **params,
         **settings,
     )
