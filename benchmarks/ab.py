@@ -24,6 +24,7 @@ import json
 import statistics
 import subprocess
 import sys
+from collections.abc import Callable
 
 _CHILD = r"""
 import json, sys, time
@@ -61,20 +62,20 @@ def _run(python: str, repeats: int, clock: str) -> dict[str, list[float]]:
     return result
 
 
-def main(argv: list[str]) -> int:
-    args = [a for a in argv if not a.startswith("--")]
-    opts = dict(a.lstrip("-").split("=") for a in argv if a.startswith("--"))
-    if len(args) != 2:
-        print(__doc__)
-        return 2
-    a, b = args
-    rounds, repeats = int(opts.get("rounds", 4)), int(opts.get("repeats", 9))
-    clock = opts.get("clock", "wall")
+def alternate(
+    a: str, b: str, rounds: int, run: Callable[[str], dict[str, list[float]]]
+) -> dict[str, list[dict[str, list[float]]]]:
+    """``run(side)`` for the sides ``a`` and ``b`` in turn, ``rounds`` times (A, B, then B, A, ...)."""
     runs: dict[str, list[dict[str, list[float]]]] = {a: [], b: []}
     for k in range(rounds):
-        for python in (a, b) if k % 2 == 0 else (b, a):
-            runs[python].append(_run(python, repeats, clock))
-    print(f"A = {a}\nB = {b}\n{rounds} rounds, {repeats} timed repeats per process, {clock} clock\n")
+        for side in (a, b) if k % 2 == 0 else (b, a):
+            runs[side].append(run(side))
+    return runs
+
+
+def report(a: str, b: str, runs: dict[str, list[dict[str, list[float]]]], note: str) -> None:
+    """Print the table: per stage, the median over rounds of each side's median and its best, and B/A."""
+    print(f"A = {a}\nB = {b}\n{note}\n")
     print("| stage | A median [s] | B median [s] | B / A (medians) | A best [s] | B best [s] | B / A (best) |")
     print("|---|---|---|---|---|---|---|")
     for stage in runs[a][0]:
@@ -83,6 +84,26 @@ def main(argv: list[str]) -> int:
         ab = min(r[stage][1] for r in runs[a])
         bb = min(r[stage][1] for r in runs[b])
         print(f"| {stage} | {am:.4g} | {bm:.4g} | {bm / am:.3f} | {ab:.4g} | {bb:.4g} | {bb / ab:.3f} |")
+
+
+def two_sides(argv: list[str], usage: str, repeats: int) -> tuple[str, str, int, int, dict[str, str]] | None:
+    """``(A, B, rounds, repeats, options)`` of a command line ``A B [--name=value ...]``; None (usage printed) else."""
+    args = [a for a in argv if not a.startswith("--")]
+    opts = dict(a.lstrip("-").split("=") for a in argv if a.startswith("--"))
+    if len(args) != 2:
+        print(usage)
+        return None
+    return args[0], args[1], int(opts.get("rounds", 4)), int(opts.get("repeats", repeats)), opts
+
+
+def main(argv: list[str]) -> int:
+    parsed = two_sides(argv, __doc__ or "", 9)
+    if parsed is None:
+        return 2
+    a, b, rounds, repeats, opts = parsed
+    clock = opts.get("clock", "wall")
+    runs = alternate(a, b, rounds, lambda python: _run(python, repeats, clock))
+    report(a, b, runs, f"{rounds} rounds, {repeats} timed repeats per process, {clock} clock")
     return 0
 
 
