@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from roughnav.cli._shared import EXIT_NO_PATH, EXIT_OK, Command, Progress, no_path_text, one_line
-from roughnav.cli.figures import figure, plan_figures
+from roughnav.cli.figures import figure, output_arguments, output_options, plan_figures
 from roughnav.errors import NoPathError
 
 __all__ = ["COMMAND", "arguments", "demo_problem", "run"]
@@ -58,6 +58,7 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
     from roughnav.planning.path import plan_path
     from roughnav.planning.pipeline import plan_path_stages, plan_problem
 
+    options = output_options(args)
     out = FsPath(args.out)
     out.mkdir(parents=True, exist_ok=True)
     written: list[str] = []
@@ -87,7 +88,7 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
 
     if result is not None:
         progress.stage(f"writing {out}/")
-        written += rio.write_outputs(out, problem, result, timings=True)
+        written += rio.write_outputs(out, problem, result, timings=True, options=options)
     elif failure is not None:
         rio.write_json(out / "plan.json", rio.failure_document(problem, failure))
         written.append("plan.json")
@@ -176,3 +177,4 @@ def _outcome(result: Any, failure: NoPathError | None) -> list[str]:
 def arguments(p: argparse.ArgumentParser) -> None:
     """The arguments of ``roughnav demo``."""
     p.add_argument("--out", default="results", metavar="DIR", help="output directory (default: results)")
+    output_arguments(p)

@@ -1,6 +1,8 @@
 """``roughnav figures DIR``: redraw the figures of a finished plan from its ``plan.json``.
 
-Also the figure drawing the other commands share (:func:`plan_figures`).
+Also what the other commands share about their outputs: the figure drawing
+(:func:`plan_figures`) and the options of the optional outputs
+(:func:`output_arguments`, :func:`output_options`).
 """
 
 from __future__ import annotations
@@ -12,9 +14,10 @@ from typing import Any
 
 from roughnav.cli._shared import EXIT_OK, Command, Progress
 from roughnav.io.atomic import atomic_path
-from roughnav.io.outputs import PlanOutputs, write_figures
+from roughnav.io.outputs import OutputOptions, PlanOutputs, write_figures
+from roughnav.io.ros import DEFAULT_FRAME_ID, DEFAULT_SPEED, DEFAULT_TURN_RATE
 
-__all__ = ["COMMAND", "arguments", "figure", "plan_figures", "run"]
+__all__ = ["COMMAND", "arguments", "figure", "output_arguments", "output_options", "plan_figures", "run"]
 
 _DESCRIPTION = (
     "Redraw the figures of a finished plan from DIR/plan.json (the terrain is "
@@ -39,6 +42,46 @@ def figure(out: FsPath, name: str, written: list[str], draw: Callable[[FsPath], 
 def plan_figures(out: FsPath, problem: Any, cmap: Any, regions: Any, path: Any, trajectory: Any) -> list[str]:
     """The registered figures of a plan (:data:`roughnav.io.outputs.FORMATS`) into ``out``; the names written."""
     return write_figures(out, PlanOutputs(problem, None, cmap, regions, path, trajectory))
+
+
+def output_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of the optional outputs (``--layers``, ``--nav2``) and of the pose lists."""
+    g = p.add_argument_group("GIS and ROS outputs (docs/outputs.md)")
+    g.add_argument(
+        "--layers",
+        action="store_true",
+        help="also write layers.tif (elevation, slope, roughness, cost as float32 GeoTIFF bands) "
+        "and visibility.tif (one uint8 band per landmark)",
+    )
+    g.add_argument(
+        "--nav2", action="store_true", help="also write costmap.pgm and costmap.yaml, a Nav2 map_server map of the cost"
+    )
+    g.add_argument(
+        "--frame-id",
+        default=DEFAULT_FRAME_ID,
+        metavar="NAME",
+        help=f"frame_id of trajectory_poses.yaml/.json (default: {DEFAULT_FRAME_ID})",
+    )
+    g.add_argument(
+        "--pose-speed",
+        type=float,
+        default=DEFAULT_SPEED,
+        metavar="M_PER_S",
+        help=f"speed along the arcs that times the poses [m/s] (default: {DEFAULT_SPEED:g})",
+    )
+    g.add_argument(
+        "--pose-turn-rate",
+        type=float,
+        default=DEFAULT_TURN_RATE,
+        metavar="RAD_PER_S",
+        help=f"turn rate of a turn on the spot that times the poses [rad/s] (default: {DEFAULT_TURN_RATE:g})",
+    )
+
+
+def output_options(args: argparse.Namespace) -> OutputOptions:
+    """The :class:`~roughnav.io.outputs.OutputOptions` of parsed :func:`output_arguments` (checked: InputError)."""
+    extras = {name for name in ("layers", "nav2") if getattr(args, name)}
+    return OutputOptions(frozenset(extras), args.frame_id, args.pose_speed, args.pose_turn_rate)
 
 
 def run(args: argparse.Namespace, progress: Progress) -> int:

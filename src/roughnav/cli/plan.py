@@ -9,7 +9,7 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from roughnav.cli._shared import EXIT_NO_PATH, EXIT_OK, Command, Progress, load_problem, no_path_text, one_line
-from roughnav.cli.figures import plan_figures
+from roughnav.cli.figures import output_arguments, output_options, plan_figures
 from roughnav.errors import NoPathError
 from roughnav.planning.pipeline import plan_problem
 
@@ -17,12 +17,16 @@ __all__ = ["COMMAND", "arguments", "run"]
 
 _DESCRIPTION = (
     "Plan a problem file: path, then trajectory. Writes plan.json, path.csv, "
-    "trajectory.csv, plan.geojson and the figures into DIR."
+    "trajectory.csv, plan.geojson, plan.gpkg, trajectory_poses.yaml/.json and the figures into DIR "
+    "(--layers: the GeoTIFF layers too; --nav2: a Nav2 map of the cost)."
 )
 
 _EPILOG = """example:
   roughnav plan examples/two-landmarks/problem.toml --out results/two-landmarks
-      plans the example and writes plan.json, path.csv, trajectory.csv, plan.geojson and PNGs
+      plans the example and writes plan.json, path.csv, trajectory.csv, plan.geojson, plan.gpkg,
+      trajectory_poses.yaml/.json and PNGs
+  roughnav plan examples/two-landmarks/problem.toml --out results/two-landmarks --layers --nav2
+      adds layers.tif, visibility.tif (QGIS) and costmap.pgm/.yaml (ros2 run nav2_map_server map_server)
 
 exit codes: 0 planned, 1 no path (reason printed; plan.json records it), 2 bad input
 """
@@ -36,6 +40,7 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
     from roughnav.io import outputs as rio
     from roughnav.planning.budget import check_memory, estimate_problem_memory
 
+    options = output_options(args)  # bad output options: exit 2 before any work
     progress.stage(f"reading {args.problem}")
     problem = load_problem(args.problem, args.mode)
     # refuse up front (nothing written) a problem whose planning would exceed the memory bound
@@ -60,7 +65,7 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
         return EXIT_NO_PATH
     _stage_report(progress, result)
     progress.stage(f"writing {out}/")
-    written = rio.write_outputs(out, problem, result, timings=not args.no_timings)
+    written = rio.write_outputs(out, problem, result, timings=not args.no_timings, options=options)
     if not args.no_figures:
         progress.stage("figures")
         written += plan_figures(out, problem, result.costmap, result.regions, result.path, result.trajectory)
@@ -121,3 +126,4 @@ def arguments(p: argparse.ArgumentParser) -> None:
         help="refuse (exit 2, before planning) a problem estimated to need more memory "
         "(default: $ROUGHNAV_MEMORY_LIMIT_MB or 8192)",
     )
+    output_arguments(p)

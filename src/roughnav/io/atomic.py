@@ -13,7 +13,12 @@ One routine serves every writer of the package:
   renames leaves every destination as it was;
 * :func:`atomic_write` is the one-file case;
 * :func:`atomic_path` is for writers that need a file *name* (e.g.
-  matplotlib's ``savefig``, which picks the format from the suffix).
+  matplotlib's ``savefig``, which picks the format from the suffix); in a
+  group, the same is a :class:`ByName` content of :func:`write_files`
+  (GDAL's GeoTIFF and GeoPackage writers).
+
+Every file ends with the permissions of a new file under the umask
+(``0o666 & ~umask``: 0644 under the usual 022), whichever way it was made.
 """
 
 from __future__ import annotations
@@ -22,14 +27,32 @@ import os
 import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager, suppress
+from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path as FsPath
 from typing import IO
 
-__all__ = ["UMASK", "Content", "atomic_path", "atomic_write", "file_mode", "write_files"]
+__all__ = ["UMASK", "ByName", "Content", "atomic_path", "atomic_write", "file_mode", "write_files"]
 
-#: Content of a file: text (written as UTF-8), bytes, or a function writing into a binary file object.
-Content = str | bytes | Callable[[IO[bytes]], object]
+
+@dataclass(frozen=True)
+class ByName:
+    """Content made by a library that writes to a file *name* (GDAL, SQLite, matplotlib).
+
+    Attributes
+    ----------
+    write : callable
+        ``write(path)`` creates the file ``path`` (a temporary name in the
+        destination's folder ending with the destination's suffix; it does
+        not exist yet) and closes it.
+    """
+
+    write: Callable[[FsPath], object]
+
+
+#: Content of a file: text (written as UTF-8), bytes, a function writing into a binary file object,
+#: or a :class:`ByName` writer.
+Content = str | bytes | Callable[[IO[bytes]], object] | ByName
 
 #: ``mode`` value of :func:`write_files`: the permissions of a new file under the current umask.
 UMASK = -1
@@ -52,6 +75,19 @@ def _temporary(dest: FsPath, suffix: str = ".tmp") -> tuple[int, FsPath]:
     folder = dest.parent if str(dest.parent) else FsPath(".")
     fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=suffix, dir=folder)
     return fd, FsPath(tmp)
+
+
+def _named_temporary(dest: FsPath) -> FsPath:
+    """A fresh temporary name next to ``dest``, ending with its suffix; the file does not exist."""
+    fd, tmp = _temporary(dest, suffix=".tmp" + dest.suffix)
+    os.close(fd)
+    os.unlink(tmp)  # the writer creates the file
+    return tmp
+
+
+def _sync(path: FsPath) -> None:
+    with open(path, "rb+") as f:
+        os.fsync(f.fileno())
 
 
 def _fill(fd: int, content: Content) -> None:
@@ -77,8 +113,9 @@ def write_files(files: Sequence[tuple[str | PathLike[str], Content]], *, mode: i
     ----------
     files : sequence of (path-like, content)
         Destinations (their folders must exist) and contents: str (written
-        as UTF-8), bytes, or a function ``write(fileobj)`` writing into a
-        binary file object.
+        as UTF-8), bytes, a function ``write(fileobj)`` writing into a
+        binary file object, or a :class:`ByName` writer that creates the
+        file from its name.
     mode : int or None
         Permissions given to the files: :data:`UMASK` (default) for those of
         a new file under the current umask, an explicit mode, or None to
@@ -95,9 +132,15 @@ def write_files(files: Sequence[tuple[str | PathLike[str], Content]], *, mode: i
     try:
         for path, content in files:
             dest = FsPath(os.fspath(path))
-            fd, tmp = _temporary(dest)
-            temps.append((dest, tmp))
-            _fill(fd, content)
+            if isinstance(content, ByName):
+                tmp = _named_temporary(dest)
+                temps.append((dest, tmp))
+                content.write(tmp)
+                _sync(tmp)
+            else:
+                fd, tmp = _temporary(dest)
+                temps.append((dest, tmp))
+                _fill(fd, content)
             if perm is not None:
                 os.chmod(tmp, perm)
         for dest, tmp in temps:
@@ -134,8 +177,8 @@ def atomic_path(path: str | PathLike[str]) -> Iterator[FsPath]:
 
     The temporary name ends with the destination's suffix, so that writers
     that choose a format from it (matplotlib) write the same format. The
-    writer creates the file itself (its permissions follow the umask); it is
-    flushed to disk before the rename. On an error the temporary file is
+    writer creates the file itself; it is flushed to disk and given the
+    permissions of a new file under the umask before the rename. On an error the temporary file is
     removed and ``path`` is left as it was.
 
     Parameters
@@ -149,13 +192,11 @@ def atomic_path(path: str | PathLike[str]) -> Iterator[FsPath]:
         The temporary file to write.
     """
     dest = FsPath(os.fspath(path))
-    fd, tmp = _temporary(dest, suffix=".tmp" + dest.suffix)
-    os.close(fd)
-    os.unlink(tmp)  # the writer creates the file
+    tmp = _named_temporary(dest)
     try:
         yield tmp
-        with open(tmp, "rb+") as f:
-            os.fsync(f.fileno())
+        _sync(tmp)
+        os.chmod(tmp, file_mode())
         os.replace(tmp, dest)
     except BaseException:
         _discard([tmp])

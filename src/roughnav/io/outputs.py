@@ -1,4 +1,8 @@
-"""Writing plan results: ``plan.json``, ``path.csv``, ``trajectory.csv``, ``plan.geojson``.
+"""Writing plan results: ``plan.json``, ``path.csv``, ``trajectory.csv``, GIS and ROS files.
+
+The GIS writers (GeoTIFF, GeoJSON coordinates, GeoPackage) are in
+:mod:`roughnav.io.gis`, the ROS ones (Nav2 map, ``nav_msgs/Path`` poses) in
+:mod:`roughnav.io.ros`; this module registers them all (:data:`FORMATS`).
 
 Every file is written atomically: the bytes go to a temporary file in the
 destination directory, which is then renamed over the destination
@@ -31,21 +35,26 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from roughnav.io.atomic import atomic_path, atomic_write, write_files
+from roughnav.errors import InputError
+from roughnav.io.atomic import ByName, atomic_path, atomic_write, write_files
+from roughnav.io.ros import DEFAULT_FRAME_ID, DEFAULT_SPEED, DEFAULT_TURN_RATE, check_pose_settings
 
 __all__ = [
     "FLOAT_DIGITS",
+    "EXTRAS",
     "FORMATS",
     "PATH_CSV_COLUMNS",
     "SCHEMA",
     "TRAJECTORY_CSV_COLUMNS",
     "OutputFormat",
+    "OutputOptions",
     "PlanOutputs",
     "atomic_write",
     "dumps_json",
     "failure_document",
     "path_csv",
     "plan_document",
+    "plan_features",
     "plan_geojson",
     "read_plan",
     "region_outlines",
@@ -648,41 +657,42 @@ def region_outlines(
     return [polys[k] for k in sorted(polys)]
 
 
-# ---------------------------------------------------------------------- GeoJSON
+# ---------------------------------------------------------------------- GeoJSON and GeoPackage features
 
 
-def _feature(geometry: dict[str, Any], properties: dict[str, Any]) -> dict[str, Any]:
-    return {"type": "Feature", "properties": properties, "geometry": geometry}
+def plan_features(
+    problem: Any, plan: Any = None, regions: Sequence[Any] | None = None
+) -> list[tuple[dict[str, Any], dict[str, Any]]]:
+    """The plan's vector features in the terrain's coordinates: (geometry, properties) pairs.
 
+    What ``plan.geojson`` (reprojected) and ``plan.gpkg`` (as they are)
+    hold; see :func:`plan_geojson` for the kinds and their properties.
 
-def plan_geojson(problem: Any, plan: Any = None, regions: Sequence[Any] | None = None) -> dict[str, Any]:
-    """``plan.geojson``: start, goal, landmarks, visibility regions, path (and portions), trajectory.
+    Parameters
+    ----------
+    problem : Problem
+    plan : Plan or None
+        Without one, only the start, goal, landmarks and ``regions``.
+    regions : sequence of VisibilityRegion or None
+        Default: the plan's.
 
-    Coordinates are the terrain's world coordinates [m] (x east, y north
-    when the terrain has a CRS). Features, each with ``properties.kind``:
-
-    ``"start"``, ``"goal"`` (Point, ``theta_rad``); ``"landmark"`` (Point
-    with z, ``name``); ``"visibility_region"`` (MultiPolygon of cell
-    outlines, ``landmark``, ``cells``); ``"path"`` (LineString, ``length_m``,
-    ``total_potential_m``, ``goal_uncertainty_m``); ``"portion"``
-    (LineString, ``index``, ``landmarks``); ``"trajectory"`` (LineString,
-    ``configurations``, ``cost_m``).
-
-    When the terrain has a CRS it is recorded as a top-level ``"crs"``
-    member (``{"type": "name", "properties": {"name": <crs>}}``, the
-    GeoJSON 2008 form; RFC 7946 readers ignore it).
+    Returns
+    -------
+    list of (dict, dict)
+        GeoJSON geometries (coordinates [m], arrays allowed) and properties
+        (``kind`` first).
     """
     t = problem.terrain
-    feats = []
+    feats: list[tuple[dict[str, Any], dict[str, Any]]] = []
     for kind, q in (("start", problem.q_start), ("goal", problem.q_goal)):
-        feats.append(_feature({"type": "Point", "coordinates": [q[0], q[1]]}, {"kind": kind, "theta_rad": q[2]}))
+        feats.append(({"type": "Point", "coordinates": [q[0], q[1]]}, {"kind": kind, "theta_rad": q[2]}))
     for lm in problem.landmarks:
         x, y, z = lm.position(t)
-        feats.append(_feature({"type": "Point", "coordinates": [x, y, z]}, {"kind": "landmark", "name": lm.name}))
+        feats.append(({"type": "Point", "coordinates": [x, y, z]}, {"kind": "landmark", "name": lm.name}))
     regs = regions if regions is not None else (plan.regions if plan is not None else ())
     for reg in regs:
         feats.append(
-            _feature(
+            (
                 {"type": "MultiPolygon", "coordinates": region_outlines(reg.mask, t.origin, t.resolution)},
                 {"kind": "visibility_region", "landmark": reg.landmark.name, "cells": int(np.count_nonzero(reg.mask))},
             )
@@ -690,7 +700,7 @@ def plan_geojson(problem: Any, plan: Any = None, regions: Sequence[Any] | None =
     if plan is not None:
         path = plan.path
         feats.append(
-            _feature(
+            (
                 {"type": "LineString", "coordinates": np.column_stack([path.x, path.y])},
                 {
                     "kind": "path",
@@ -704,7 +714,7 @@ def plan_geojson(problem: Any, plan: Any = None, regions: Sequence[Any] | None =
         for k, p in enumerate(path.portions):
             end = min(p.end + 1, len(path))  # include the first cell of the next portion: no gaps
             feats.append(
-                _feature(
+                (
                     {
                         "type": "LineString",
                         "coordinates": np.column_stack([path.x[p.start : end], path.y[p.start : end]]),
@@ -719,22 +729,83 @@ def plan_geojson(problem: Any, plan: Any = None, regions: Sequence[Any] | None =
             )
         tr = plan.trajectory
         feats.append(
-            _feature(
+            (
                 {"type": "LineString", "coordinates": np.column_stack([tr.x, tr.y])},
                 {"kind": "trajectory", "configurations": len(tr), "cost_m": tr.cost},
             )
         )
-    doc: dict[str, Any] = {"type": "FeatureCollection"}
-    if t.crs:
-        doc["crs"] = {"type": "name", "properties": {"name": t.crs}}
-    doc["features"] = feats
-    return doc
+    return feats
+
+
+def plan_geojson(problem: Any, plan: Any = None, regions: Sequence[Any] | None = None) -> dict[str, Any]:
+    """``plan.geojson`` (RFC 7946): start, goal, landmarks, visibility regions, path (and portions), trajectory.
+
+    Features, each with ``properties.kind``: ``"start"``, ``"goal"`` (Point,
+    ``theta_rad``); ``"landmark"`` (Point with z, ``name``);
+    ``"visibility_region"`` (MultiPolygon of cell outlines, ``landmark``,
+    ``cells``); ``"path"`` (LineString, ``cells``, ``length_m``,
+    ``total_potential_m``, ``goal_uncertainty_m``); ``"portion"``
+    (LineString, ``index``, ``landmarks``, ``dead_reckoning``);
+    ``"trajectory"`` (LineString, ``configurations``, ``cost_m``).
+
+    Coordinates are WGS 84 longitude, latitude [deg] when the terrain's CRS
+    is on the Earth (reprojected by GDAL), else the terrain's own [m]; the
+    top-level member ``"roughnav_frame"`` says which
+    (:func:`roughnav.io.gis.geojson_frame`). There is no ``"crs"`` member:
+    RFC 7946 removed it.
+    """
+    from roughnav.io.gis import GEOJSON_FRAME_MEMBER, geojson_frame
+
+    feats = plan_features(problem, plan, regions)
+    geoms, frame = geojson_frame(problem.terrain, [g for g, _ in feats])
+    return {
+        "type": "FeatureCollection",
+        GEOJSON_FRAME_MEMBER: frame,
+        "features": [
+            {"type": "Feature", "properties": props, "geometry": g} for g, (_, props) in zip(geoms, feats)
+        ],
+    }
 
 
 # ---------------------------------------------------------------------- everything at once
 
 
 # ---------------------------------------------------------------------- the registry of output formats
+
+
+#: The optional groups of outputs (:attr:`OutputOptions.extras`): the GeoTIFF layers, the Nav2 map.
+EXTRAS = ("layers", "nav2")
+
+
+@dataclass(frozen=True)
+class OutputOptions:
+    """How the optional outputs are made.
+
+    Attributes
+    ----------
+    extras : frozenset of str
+        Optional groups to write too (:data:`EXTRAS`): ``"layers"``
+        (``layers.tif``, ``visibility.tif``), ``"nav2"`` (``costmap.pgm``,
+        ``costmap.yaml``).
+    frame_id : str
+        ``frame_id`` of the pose lists (the frame of the Nav2 map).
+    speed : float
+        Speed [m/s] along the arcs that times the pose lists.
+    turn_rate : float
+        Turn rate [rad/s] of a turn on the spot that times the pose lists.
+    """
+
+    extras: frozenset[str] = frozenset()
+    frame_id: str = DEFAULT_FRAME_ID
+    speed: float = DEFAULT_SPEED
+    turn_rate: float = DEFAULT_TURN_RATE
+
+    def __post_init__(self) -> None:
+        unknown = sorted(set(self.extras) - set(EXTRAS))
+        if unknown:
+            raise InputError(f"unknown output group(s) {unknown}; expected some of {list(EXTRAS)}")
+        check_pose_settings(self.frame_id, self.speed, self.turn_rate)
+        object.__setattr__(self, "extras", frozenset(self.extras))
 
 
 @dataclass(frozen=True)
@@ -752,6 +823,8 @@ class PlanOutputs:
     trajectory : Trajectory or None
     timings : bool
         Include wall-clock timings in ``plan.json``.
+    options : OutputOptions
+        The optional outputs and the settings of the pose lists.
     """
 
     problem: Any
@@ -761,11 +834,15 @@ class PlanOutputs:
     path: Any = None
     trajectory: Any = None
     timings: bool = True
+    options: OutputOptions = OutputOptions()
 
     @classmethod
-    def of_plan(cls, problem: Any, plan: Any, *, timings: bool = True) -> PlanOutputs:
+    def of_plan(
+        cls, problem: Any, plan: Any, *, timings: bool = True, options: OutputOptions | None = None
+    ) -> PlanOutputs:
         """The outputs of a full planning result (its cost map, regions, path and trajectory)."""
-        return cls(problem, plan, plan.costmap, plan.regions, plan.path, plan.trajectory, timings)
+        opts = options if options is not None else OutputOptions()
+        return cls(problem, plan, plan.costmap, plan.regions, plan.path, plan.trajectory, timings, opts)
 
 
 @dataclass(frozen=True)
@@ -777,11 +854,12 @@ class OutputFormat:
     name : str
         File name inside the output folder.
     kind : {"document", "figure"}
-        A document writer returns the file's text (or bytes); a figure
-        writer draws into the file name it is given.
+        A document writer returns the file's content; a figure writer draws
+        into the file name it is given.
     write : callable
-        ``write(outputs) -> str | bytes`` (document) or
-        ``write(outputs, path) -> None`` (figure).
+        ``write(outputs) -> str | bytes | ByName`` (document; a
+        :class:`~roughnav.io.atomic.ByName` for a library that writes to a
+        file name) or ``write(outputs, path) -> None`` (figure).
     applies : callable
         ``applies(outputs) -> bool``: whether the file is written for these
         outputs (e.g. no path figure without a path).
@@ -812,7 +890,8 @@ def register_output(
         File name inside the output folder (unique).
     kind : {"document", "figure"}
         ``"document"``: the writer takes a :class:`PlanOutputs` and returns
-        the file's content (str or bytes), written by :func:`write_outputs`.
+        the file's content (str, bytes, or a :class:`~roughnav.io.atomic.ByName`
+        that writes the file from its name), written by :func:`write_outputs`.
         ``"figure"``: the writer takes a :class:`PlanOutputs` and a file name
         and draws into it, called by :func:`write_figures`.
     applies : callable
@@ -851,13 +930,88 @@ def _write_plan_geojson(o: PlanOutputs) -> str:
     return dumps_json(plan_geojson(o.problem, o.plan))
 
 
+@register_output("plan.gpkg")
+def _write_plan_gpkg(o: PlanOutputs) -> ByName:
+    from roughnav.io.gis import write_geopackage
+
+    feats = plan_features(o.problem, o.plan)
+    return ByName(lambda p: write_geopackage(p, o.problem.terrain, feats))
+
+
+def _pose_list(o: PlanOutputs) -> dict[str, Any]:
+    from roughnav.io.ros import path_message
+
+    opts = o.options
+    return path_message(o.plan.trajectory, frame_id=opts.frame_id, speed=opts.speed, turn_rate=opts.turn_rate)
+
+
+def _pose_comments(o: PlanOutputs) -> list[str]:
+    opts = o.options
+    return [
+        "nav_msgs/msg/Path of a roughnav trajectory: body pose (middle axle frame), REP 103 quaternions (x, y, z, w)",
+        f"stamps at {opts.speed:g} m/s along the arcs and {opts.turn_rate:g} rad/s in turns on the spot; "
+        f"crs of frame {opts.frame_id!r}: {o.problem.terrain.crs or 'none (local metres)'}",
+    ]
+
+
+@register_output("trajectory_poses.yaml")
+def _write_poses_yaml(o: PlanOutputs) -> str:
+    from roughnav.io.ros import path_yaml
+
+    return path_yaml(_pose_list(o), _pose_comments(o))
+
+
+@register_output("trajectory_poses.json")
+def _write_poses_json(o: PlanOutputs) -> str:
+    return dumps_json(_pose_list(o))
+
+
+def _wants(group: str) -> Callable[[PlanOutputs], bool]:
+    return lambda o: group in o.options.extras and o.costmap is not None
+
+
+@register_output("layers.tif", applies=_wants("layers"))
+def _write_layers(o: PlanOutputs) -> ByName:
+    from roughnav.io.gis import write_layers
+
+    return ByName(lambda p: write_layers(p, o.problem.terrain, o.costmap))
+
+
+@register_output("visibility.tif", applies=lambda o: _wants("layers")(o) and bool(o.regions))
+def _write_visibility(o: PlanOutputs) -> ByName:
+    from roughnav.io.gis import write_visibility
+
+    return ByName(lambda p: write_visibility(p, o.problem.terrain, o.regions))
+
+
+@register_output("costmap.pgm", applies=_wants("nav2"))
+def _write_costmap_pgm(o: PlanOutputs) -> bytes:
+    from roughnav.io.ros import costmap_pgm
+
+    return costmap_pgm(o.problem.terrain, o.costmap)
+
+
+@register_output("costmap.yaml", applies=_wants("nav2"))
+def _write_costmap_yaml(o: PlanOutputs) -> str:
+    from roughnav.io.ros import costmap_yaml
+
+    return costmap_yaml(o.problem.terrain, o.costmap, "costmap.pgm")
+
+
 @register_output("plan.json")
 def _write_plan_json(o: PlanOutputs) -> str:
     return dumps_json(plan_document(o.problem, o.plan, timings=o.timings))
 
 
-def write_outputs(out_dir: str | PathLike[str], problem: Any, plan: Any, *, timings: bool = True) -> list[str]:
-    """Write every registered document (``path.csv``, ``trajectory.csv``, ``plan.geojson``, ``plan.json``).
+def write_outputs(
+    out_dir: str | PathLike[str],
+    problem: Any,
+    plan: Any,
+    *,
+    timings: bool = True,
+    options: OutputOptions | None = None,
+) -> list[str]:
+    """Write every registered document that applies (``path.csv`` ... ``plan.json``; docs/outputs.md lists them).
 
     Parameters
     ----------
@@ -867,6 +1021,9 @@ def write_outputs(out_dir: str | PathLike[str], problem: Any, plan: Any, *, timi
     plan : Plan
     timings : bool
         Include wall-clock timings [s] in ``plan.json``.
+    options : OutputOptions or None
+        Optional outputs (``layers``, ``nav2``) and the pose lists' frame,
+        speed [m/s] and turn rate [rad/s]; default :class:`OutputOptions()`.
 
     Returns
     -------
@@ -883,7 +1040,7 @@ def write_outputs(out_dir: str | PathLike[str], problem: Any, plan: Any, *, timi
     """
     out = FsPath(os.fspath(out_dir))
     out.mkdir(parents=True, exist_ok=True)
-    outputs = PlanOutputs.of_plan(problem, plan, timings=timings)
+    outputs = PlanOutputs.of_plan(problem, plan, timings=timings, options=options)
     docs = [(f.name, f.write(outputs)) for f in FORMATS if f.kind == "document" and f.applies(outputs)]
     docs.sort(key=lambda doc: doc[0] == "plan.json")  # the file that says the set is complete goes last
     write_files([(out / name, text) for name, text in docs])
