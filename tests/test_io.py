@@ -87,6 +87,16 @@ TRAJECTORY_FIELDS = [
 ARC_FIELDS = ["control", "curvature_per_m", "length_m", "turn_rad", "cost_m", "hidden_fraction"]
 SEARCH_FIELDS = ["mode", "expanded", "labels", "trajectory_expansions"]
 TIMING_FIELDS = ["costmap_s", "visibility_s", "propagation_s", "trajectory_s", "total_s"]
+#: What write_outputs writes without options, in order.
+DEFAULT_FILES = [
+    "path.csv",
+    "trajectory.csv",
+    "plan.geojson",
+    "plan.gpkg",
+    "trajectory_poses.yaml",
+    "trajectory_poses.json",
+    "plan.json",
+]
 
 
 @pytest.fixture(scope="module")
@@ -100,7 +110,7 @@ def planned(tmp_path_factory: pytest.TempPathFactory):
 def test_plan_json_schema(planned, tmp_path: Path) -> None:
     _, problem, plan = planned
     names = rio.write_outputs(tmp_path, problem, plan)
-    assert names == ["path.csv", "trajectory.csv", "plan.geojson", "plan.json"]
+    assert names == DEFAULT_FILES
     doc = json.loads((tmp_path / "plan.json").read_text())
     assert list(doc) == PLAN_FIELDS
     assert doc["schema"] == "roughnav.plan/1" and doc["status"] == "planned" and doc["reason"] is None
@@ -193,16 +203,15 @@ def test_geojson_features(planned, tmp_path: Path) -> None:
             assert len(g["coordinates"]) >= 2 and all(len(c) == 2 for c in g["coordinates"])
 
 
-def test_geojson_records_crs(planned) -> None:
-    import dataclasses
-
-    from roughnav.terrain.grid import Terrain
-
+def test_geojson_says_a_local_frame_and_writes_no_crs(planned) -> None:
     _, problem, plan = planned
-    t = problem.terrain
-    p2 = dataclasses.replace(problem, terrain=Terrain(t.elevation, t.resolution, t.origin, "EPSG:32631"))
-    doc = rio.plan_geojson(p2, plan)
-    assert doc["crs"] == {"type": "name", "properties": {"name": "EPSG:32631"}}
+    doc = rio.plan_geojson(problem, plan)
+    assert "crs" not in doc
+    frame = doc["roughnav_frame"]
+    assert frame["coordinates"] == "local" and frame["crs"] is None and frame["units"] == "m"
+    # local coordinates are the terrain's metres, unchanged
+    start = next(f for f in doc["features"] if f["properties"]["kind"] == "start")
+    assert start["geometry"]["coordinates"] == [problem.q_start[0], problem.q_start[1]]
 
 
 def test_atomic_write_leaves_no_partial_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -318,7 +327,7 @@ def test_a_new_output_format_is_one_function_and_one_registration(
     with pytest.raises(ValueError, match="already registered"):
         rio.register_output("summary.txt")(_summary)
     names = rio.write_outputs(tmp_path, problem, plan)
-    assert names == ["path.csv", "trajectory.csv", "plan.geojson", "summary.txt", "plan.json"]
+    assert names == DEFAULT_FILES[:-1] + ["summary.txt", "plan.json"]
     assert (tmp_path / "summary.txt").read_text() == f"{len(plan.path)} cells\n"
     figures = [f.name for f in rio.FORMATS if f.kind == "figure"]
     assert figures[:2] == ["terrain.png", "costmap.png"] and "trajectory.png" in figures

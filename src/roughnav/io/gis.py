@@ -237,12 +237,13 @@ def geojson_frame(
             "note": "local metric frame of the terrain (x east, y north, metres); "
             "no geographic reference: these are not longitudes and latitudes",
         }
+    from rasterio._err import CPLE_BaseError  # the GDAL errors rasterio raises (no public alias)
     from rasterio.errors import RasterioError
     from rasterio.warp import transform_geom
 
     try:
         moved = transform_geom(crs, "EPSG:4326", plain) if plain else []
-    except (RasterioError, ValueError, RuntimeError) as exc:  # no operation to WGS 84 (another body)
+    except (CPLE_BaseError, RasterioError) as exc:  # no operation to WGS 84 (another body)
         units = crs.linear_units or "unknown"
         return plain, {
             "coordinates": "native",
