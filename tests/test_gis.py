@@ -17,7 +17,8 @@ import rasterio
 from rasterio.crs import CRS
 from rasterio.warp import transform as warp_transform
 
-from _plan_fixture import fake_plan, flat_hill, small_problem_dict
+from _outputs_fixture import small_plan
+from _plan_fixture import flat_hill
 from roughnav.cost.costmap import cost_map
 from roughnav.io import gis
 from roughnav.io import outputs as rio
@@ -32,10 +33,7 @@ MARS = "IAU_2015:49910"
 
 @pytest.fixture(scope="module")
 def planned(tmp_path_factory: pytest.TempPathFactory):
-    d = tmp_path_factory.mktemp("gis")
-    np.save(d / "dem.npy", flat_hill())
-    problem = Problem.from_dict(small_problem_dict("dem.npy"), d)
-    return problem, fake_plan(problem)
+    return small_plan(tmp_path_factory.mktemp("gis"))
 
 
 def with_crs(problem: Problem, crs: str | None, origin: tuple[float, float] | None = None) -> Problem:

@@ -14,6 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from _outputs_fixture import DEFAULT_FILES
 from _plan_fixture import fake_plan, flat_hill, small_problem_dict
 from roughnav.errors import NoPathError
 from roughnav.io import outputs as rio
@@ -87,16 +88,6 @@ TRAJECTORY_FIELDS = [
 ARC_FIELDS = ["control", "curvature_per_m", "length_m", "turn_rad", "cost_m", "hidden_fraction"]
 SEARCH_FIELDS = ["mode", "expanded", "labels", "trajectory_expansions"]
 TIMING_FIELDS = ["costmap_s", "visibility_s", "propagation_s", "trajectory_s", "total_s"]
-#: What write_outputs writes without options, in order.
-DEFAULT_FILES = [
-    "path.csv",
-    "trajectory.csv",
-    "plan.geojson",
-    "plan.gpkg",
-    "trajectory_poses.yaml",
-    "trajectory_poses.json",
-    "plan.json",
-]
 
 
 @pytest.fixture(scope="module")

@@ -82,10 +82,9 @@ def test_the_ompl_subclass_plans_with_roughnav_validity(example) -> None:
     space = ob.SE2StateSpace()
     bounds = ob.RealVectorBounds(2)
     xmin, xmax, ymin, ymax = t.extent
-    bounds.setLow(0, xmin)
-    bounds.setHigh(0, xmax)
-    bounds.setLow(1, ymin)
-    bounds.setHigh(1, ymax)
+    for axis, (low, high) in enumerate(((xmin, xmax), (ymin, ymax))):
+        bounds.setLow(axis, low)
+        bounds.setHigh(axis, high)
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
     si = ss.getSpaceInformation()

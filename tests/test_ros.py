@@ -12,12 +12,12 @@ import yaml
 from PIL import Image
 from scipy.spatial.transform import Rotation
 
-from _plan_fixture import fake_plan, flat_hill, small_problem_dict
+from _outputs_fixture import small_plan
+from _plan_fixture import flat_hill
 from conftest import plane
 from roughnav.cost.costmap import cost_map
 from roughnav.io import outputs as rio
 from roughnav.io import ros
-from roughnav.io.problem import Problem
 from roughnav.robot.three_axle.robot import Robot
 from roughnav.terrain.grid import Terrain
 
@@ -27,10 +27,7 @@ NAV2_KEYS = {"image", "mode", "resolution", "origin", "negate", "occupied_thresh
 
 @pytest.fixture(scope="module")
 def planned(tmp_path_factory: pytest.TempPathFactory):
-    d = tmp_path_factory.mktemp("ros")
-    np.save(d / "dem.npy", flat_hill())
-    problem = Problem.from_dict(small_problem_dict("dem.npy"), d)
-    return problem, fake_plan(problem)
+    return small_plan(tmp_path_factory.mktemp("ros"))
 
 
 def nav2_raw_load(pgm: Path, meta: dict) -> np.ndarray:

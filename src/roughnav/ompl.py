@@ -44,7 +44,7 @@ from roughnav.sensing.sensor import SensorModel
 from roughnav.sensing.visibility import Landmark, SensorParams
 from roughnav.terrain.grid import Terrain
 
-# ``StateValidityChecker`` (module attribute, built on first access) stays out of __all__: a star import must not import OMPL
+# ``StateValidityChecker`` (built on first access) stays out of __all__: a star import must not import OMPL
 __all__ = ["ValidityChecker", "state_validity_checker"]
 
 
@@ -161,14 +161,14 @@ def _checker_class() -> type:
             'roughnav.ompl.StateValidityChecker needs OMPL: pip install "roughnav[ompl]" (ompl>=1.7)'
         ) from exc
 
-    class _RoughnavStateValidityChecker(ob.StateValidityChecker):  # type: ignore[misc,name-defined]
+    class _RoughnavStateValidityChecker(ob.StateValidityChecker):
         """An ``ompl.base.StateValidityChecker`` over a :class:`ValidityChecker` (SE(2)-like states)."""
 
         def __init__(self, space_information: Any, checker: ValidityChecker) -> None:
             super().__init__(space_information)
             self.checker = checker
 
-        def isValid(self, state: Any) -> bool:  # noqa: N802 - OMPL's name
+        def isValid(self, state: Any) -> bool:
             return self.checker.is_valid(state.getX(), state.getY(), state.getYaw())
 
     _RoughnavStateValidityChecker.__name__ = "StateValidityChecker"

@@ -90,7 +90,7 @@ def _sync(path: FsPath) -> None:
         os.fsync(f.fileno())
 
 
-def _fill(fd: int, content: Content) -> None:
+def _fill(fd: int, content: str | bytes | Callable[[IO[bytes]], object]) -> None:
     with os.fdopen(fd, "wb") as f:
         if callable(content):
             content(f)

@@ -195,15 +195,15 @@ def write_visibility(path: str | PathLike[str], terrain: Any, regions: Sequence[
     if not regions:
         raise ValueError("write_visibility needs at least one visibility region")
     bands = np.stack([np.asarray(r.mask, dtype=np.uint8)[::-1] for r in regions])
-    _write_tiff(path, terrain, np.ascontiguousarray(bands), [r.landmark.name for r in regions], [""] * len(regions), None)
+    _write_tiff(
+        path, terrain, np.ascontiguousarray(bands), [r.landmark.name for r in regions], [""] * len(regions), None
+    )
 
 
 # ---------------------------------------------------------------------- GeoJSON coordinates
 
 
-def geojson_frame(
-    terrain: Any, geometries: Sequence[dict[str, Any]]
-) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+def geojson_frame(terrain: Any, geometries: Sequence[dict[str, Any]]) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """The geometries of ``plan.geojson`` in RFC 7946 coordinates, and the member that says what they are.
 
     Parameters

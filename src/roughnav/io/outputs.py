@@ -40,8 +40,8 @@ from roughnav.io.atomic import ByName, atomic_path, atomic_write, write_files
 from roughnav.io.ros import DEFAULT_FRAME_ID, DEFAULT_SPEED, DEFAULT_TURN_RATE, check_pose_settings
 
 __all__ = [
-    "FLOAT_DIGITS",
     "EXTRAS",
+    "FLOAT_DIGITS",
     "FORMATS",
     "PATH_CSV_COLUMNS",
     "SCHEMA",
@@ -761,9 +761,7 @@ def plan_geojson(problem: Any, plan: Any = None, regions: Sequence[Any] | None =
     return {
         "type": "FeatureCollection",
         GEOJSON_FRAME_MEMBER: frame,
-        "features": [
-            {"type": "Feature", "properties": props, "geometry": g} for g, (_, props) in zip(geoms, feats)
-        ],
+        "features": [{"type": "Feature", "properties": props, "geometry": g} for g, (_, props) in zip(geoms, feats)],
     }
 
 

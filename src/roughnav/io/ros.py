@@ -121,7 +121,7 @@ def costmap_pgm(terrain: Any, costmap: Any) -> bytes:
     return buf.getvalue()
 
 
-def _yaml_float(v: float) -> str:
+def _yaml_float(v: Any) -> str:
     r = float(f"{float(v):.10g}")
     return repr(0.0 if r == 0.0 else r)
 
@@ -313,7 +313,11 @@ def path_yaml(message: dict[str, Any], comments: Sequence[str] = ()) -> str:
     """
 
     def header(h: dict[str, Any], pad: str) -> list[str]:
-        return [f"{pad}header:", f"{pad}  stamp: {_flow(h['stamp'])}", f"{pad}  frame_id: {_yaml_scalar(h['frame_id'])}"]
+        return [
+            f"{pad}header:",
+            f"{pad}  stamp: {_flow(h['stamp'])}",
+            f"{pad}  frame_id: {_yaml_scalar(h['frame_id'])}",
+        ]
 
     out = [f"# {c}" for c in comments]
     out += header(message["header"], "")
