@@ -9,6 +9,7 @@ import numpy as np
 from _plan_fixture import fake_plan, flat_hill, small_problem_dict
 from roughnav.io.problem import Problem
 from roughnav.planning.pipeline import Plan
+from roughnav.terrain.grid import Terrain
 
 #: What write_outputs writes without options, in order.
 DEFAULT_FILES = [
@@ -29,3 +30,11 @@ def small_plan(folder: Path) -> tuple[Problem, Plan]:
     np.save(folder / "dem.npy", flat_hill())
     problem = Problem.from_dict(small_problem_dict("dem.npy"), folder)
     return problem, fake_plan(problem)
+
+
+def rough_terrain(crs: str | None, origin: tuple[float, float] = (500_000.0, 4_649_776.0)) -> Terrain:
+    """A 70 x 50 hill at 0.1 m with a steep wall (forbidden cells, x >= 5.5 m) and a hole of unknown cells."""
+    z = flat_hill((50, 70))
+    z[:, 55:] += np.linspace(0, 6.0, 15)[None, :]
+    z[10:14, 20:25] = np.nan
+    return Terrain(z, 0.1, origin, crs)

@@ -17,8 +17,7 @@ import rasterio
 from rasterio.crs import CRS
 from rasterio.warp import transform as warp_transform
 
-from _outputs_fixture import small_plan
-from _plan_fixture import flat_hill
+from _outputs_fixture import rough_terrain, small_plan
 from roughnav.cost.costmap import cost_map
 from roughnav.io import gis
 from roughnav.io import outputs as rio
@@ -39,14 +38,6 @@ def planned(tmp_path_factory: pytest.TempPathFactory):
 def with_crs(problem: Problem, crs: str | None, origin: tuple[float, float] | None = None) -> Problem:
     t = problem.terrain
     return dataclasses.replace(problem, terrain=Terrain(t.elevation, t.resolution, origin or t.origin, crs))
-
-
-def rough_terrain(crs: str | None, origin=(500_000.0, 4_649_776.0)) -> Terrain:
-    """A hill with a steep wall (forbidden cells) and a hole of unknown cells."""
-    z = flat_hill((50, 70))
-    z[:, 55:] += np.linspace(0, 6.0, 15)[None, :]  # a wall: slope beyond the limit
-    z[10:14, 20:25] = np.nan
-    return Terrain(z, 0.1, origin, crs)
 
 
 # ---------------------------------------------------------------------- layers.tif, visibility.tif

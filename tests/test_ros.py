@@ -12,14 +12,12 @@ import yaml
 from PIL import Image
 from scipy.spatial.transform import Rotation
 
-from _outputs_fixture import small_plan
-from _plan_fixture import flat_hill
+from _outputs_fixture import rough_terrain, small_plan
 from conftest import plane
 from roughnav.cost.costmap import cost_map
 from roughnav.io import outputs as rio
 from roughnav.io import ros
 from roughnav.robot.three_axle.robot import Robot
-from roughnav.terrain.grid import Terrain
 
 #: The keys nav2_map_server's loadMapYaml reads (all but ``mode`` are required there).
 NAV2_KEYS = {"image", "mode", "resolution", "origin", "negate", "occupied_thresh", "free_thresh"}
@@ -43,10 +41,7 @@ def nav2_raw_load(pgm: Path, meta: dict) -> np.ndarray:
 
 
 def test_nav2_map_reads_back_at_the_right_cells(tmp_path: Path) -> None:
-    z = flat_hill((50, 70))
-    z[:, 55:] += np.linspace(0, 6.0, 15)[None, :]  # too steep: forbidden
-    z[10:14, 20:25] = np.nan  # unknown
-    t = Terrain(z, 0.1, (500_000.0, 4_649_776.0), "EPSG:32631")
+    t = rough_terrain("EPSG:32631")  # forbidden and unknown cells
     cm = cost_map(t)
     (tmp_path / "costmap.pgm").write_bytes(ros.costmap_pgm(t, cm))
     (tmp_path / "costmap.yaml").write_text(ros.costmap_yaml(t, cm, "costmap.pgm"))

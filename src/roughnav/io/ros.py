@@ -112,12 +112,12 @@ def costmap_pgm(terrain: Any, costmap: Any) -> bytes:
     Returns
     -------
     bytes
-        The file (Pillow's PGM encoder, ``P5``, maxval 255).
+        The file (Pillow's PGM encoder of a uint8 image, ``P5``, maxval 255).
     """
     from PIL import Image
 
     buf = _io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(occupancy(terrain, costmap)[::-1]), mode="L").save(buf, format="PPM")
+    Image.fromarray(np.ascontiguousarray(occupancy(terrain, costmap)[::-1])).save(buf, format="PPM")
     return buf.getvalue()
 
 
