@@ -152,3 +152,18 @@ def test_pose_yaml_and_json_hold_the_same_message(planned, tmp_path: Path) -> No
     assert from_yaml["header"]["frame_id"] == "site"
     last = from_yaml["poses"][-1]["header"]["stamp"]
     assert last["sec"] + 1e-9 * last["nanosec"] == pytest.approx(np.abs(plan.trajectory.length).sum() / 0.3)
+
+
+def test_a_chassis_without_pitch_and_roll_gives_its_body_axes(planned) -> None:
+    import dataclasses
+
+    from roughnav.robot.disc import DiscRobot
+
+    problem, plan = planned
+    tr = plan.trajectory
+    pl = DiscRobot().place(problem.terrain, tr.x, tr.y, tr.theta)
+    assert not hasattr(pl, "pitch") and bool(np.all(pl.valid))
+    msg = ros.path_message(dataclasses.replace(tr, placement=pl))
+    q = np.array([[p["pose"]["orientation"][k] for k in "xyzw"] for p in msg["poses"]])
+    assert (q[:, 3] >= 0).all()
+    np.testing.assert_allclose(np.swapaxes(Rotation.from_quat(q).as_matrix(), 1, 2), pl.sensor_axes, atol=1e-9)
