@@ -205,11 +205,12 @@ def test_to_dict_round_trip(problem_dir: Path) -> None:
         "goal",
         "planner",
     ]
-    # every parameter, defaults included
+    # every parameter, defaults included; start and goal resolved to map coordinates (no lon_deg, lat_deg)
     for table, keys in TABLES.items():
         if table in ("", "landmarks", "terrain"):
             continue
-        assert set(d[table]) == {k.name for k in keys}, table
+        geographic = {"lon_deg", "lat_deg"} if table in ("start", "goal") else set()
+        assert set(d[table]) == {k.name for k in keys} - geographic, table
     q = Problem.from_dict(d, problem_dir)
     assert q.robot == p.robot and q.sensor == p.sensor and q.uncertainty == p.uncertainty
     assert q.landmarks == p.landmarks and q.planner == p.planner

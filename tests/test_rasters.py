@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import tifffile
+import rasterio
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -54,6 +54,11 @@ def _same(a: Terrain, b: Terrain, *, atol: float = 0.0) -> None:
 
 def _esc(p: Path) -> str:
     return re.escape(str(p))
+
+
+def _tifffile():
+    """tifffile (installed with scikit-image in the test extra): writes GeoTIFF tags by hand, not through GDAL."""
+    return pytest.importorskip("tifffile")
 
 
 # ====================================================================== round trips
@@ -101,16 +106,18 @@ def test_geotiff_round_trip_float(tmp_path):
         assert u.crs == "EPSG:32631"
 
 
-def test_geotiff_round_trip_geographic_crs_and_int16(tmp_path):
-    t = _terrain(res=0.25, origin=(2.0, 48.0), crs="EPSG:4326")
+def test_geotiff_round_trip_int16_compressed_tiled(tmp_path):
+    t = _terrain(res=0.25, origin=(500000.0, 4100000.0), crs="EPSG:32617")
     p = tmp_path / "dem.tiff"
     write_geotiff(t, p, dtype=np.int16, nodata=-32768)
     u = Terrain.load(p)
     _same(t, u, atol=0.5)
-    assert u.crs == "EPSG:4326"
-    with tifffile.TiffFile(p) as tif:
-        keys = tif.pages[0].tags[34735].value
-        assert 2048 in keys[4::4]
+    assert u.crs == "EPSG:32617"
+    with rasterio.open(p) as src:
+        assert src.crs.to_epsg() == 32617 and src.nodata == -32768 and src.dtypes == ("int16",)
+        assert src.compression.name == "deflate" and src.is_tiled
+        assert src.tags(ns="IMAGE_STRUCTURE").get("PREDICTOR") == "2"
+        assert tuple(src.transform) == tuple(t.transform)
 
 
 @pytest.mark.parametrize("bit_depth, z_scale", [(8, 0.5), (16, 0.01)])
@@ -199,6 +206,7 @@ def test_geotiff_written_by_tifffile_hand_computed_origin(tmp_path):
     # PixelIsArea: the north-west pixel corner is raster (0, 0) -> world (998, 5002); its
     # centre (0.5, 0.5) -> (999, 5001). Our row 0 is the southern raster row 2, whose
     # west pixel centre is raster (0.5, 2.5) -> (999, 5000 - 2*1.5) = (999, 4997).
+    tifffile = _tifffile()
     data = np.arange(12, dtype=np.float32).reshape(3, 4)
     p = tmp_path / "hand.tif"
     tags = [
@@ -223,6 +231,7 @@ def test_geotiff_written_by_tifffile_hand_computed_origin(tmp_path):
 
 
 def test_geotiff_model_transformation(tmp_path):
+    tifffile = _tifffile()
     data = np.ones((2, 3), dtype=np.float32)
     m = (0.5, 0.0, 0.0, 10.0, 0.0, -0.5, 0.0, 20.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
     p = tmp_path / "m.tif"
@@ -301,7 +310,7 @@ def test_missing_file(tmp_path):
 def test_unknown_extension(tmp_path):
     p = tmp_path / "dem.xyz"
     p.write_text("1 2 3\n")
-    with pytest.raises(ValueError, match=_esc(p) + ".*unknown elevation file extension.*\\.asc"):
+    with pytest.raises(ValueError, match=_esc(p) + ".*not a raster GDAL can read.*extension '.xyz'.*\\.asc"):
         Terrain.load(p)
 
 
@@ -346,11 +355,16 @@ def test_corrupt_tiff(tmp_path):
         Terrain.load(p)
 
 
-def test_tiff_without_georeferencing(tmp_path):
+def test_tiff_without_georeferencing_reads_like_a_heightmap(tmp_path):
     p = tmp_path / "plain.tif"
-    tifffile.imwrite(p, np.ones((3, 3), np.float32))
-    with pytest.raises(ValueError, match=_esc(p) + ".*without georeferencing"):
+    z = np.arange(9, dtype=np.float32).reshape(3, 3)
+    with rasterio.open(p, "w", driver="GTiff", width=3, height=3, count=1, dtype="float32") as dst:
+        dst.write(z, 1)
+    with pytest.raises(ValueError, match=_esc(p) + ".*carries no cell size; pass resolution="):
         Terrain.load(p)
+    t = Terrain.load(p, resolution=0.5)
+    assert t.origin == (0.0, 0.0) and t.crs is None
+    np.testing.assert_array_equal(t.elevation, z[::-1])
 
 
 def test_truncated_png(tmp_path):
@@ -358,14 +372,17 @@ def test_truncated_png(tmp_path):
     write_png_heightmap(_terrain(nan=False), good, z_scale=0.01)
     raw = good.read_bytes()
     p = tmp_path / "cut.png"
-    for n in (len(raw) - 5, len(raw) // 2, 20, 4):
+    idat = raw.index(b"IDAT")
+    # cut inside the image data, inside the header, inside the signature (a file cut after the image data,
+    # in the IEND trailer, still holds the whole image and reads)
+    for n in (idat + 12, len(raw) // 2, 20, 4):
         p.write_bytes(raw[:n])
-        with pytest.raises(ValueError, match=_esc(p) + ".*(truncated|not a PNG)"):
+        with pytest.raises(ValueError, match=_esc(p) + ".*not a readable PNG file \\(truncated or corrupt"):
             Terrain.load(p, resolution=1.0)
     flipped = bytearray(raw)
-    flipped[45] ^= 0xFF  # inside the IDAT body -> CRC mismatch
+    flipped[idat + 8] ^= 0xFF  # inside the IDAT body -> CRC mismatch
     p.write_bytes(bytes(flipped))
-    with pytest.raises(ValueError, match=_esc(p) + ".*corrupt PNG"):
+    with pytest.raises(ValueError, match=_esc(p) + ".*corrupt"):
         Terrain.load(p, resolution=1.0)
 
 
@@ -412,13 +429,11 @@ def test_three_d_data_refused(tmp_path):
     with pytest.raises(ValueError, match=_esc(p) + ".*2-D"):
         Terrain.load(p)
     p = tmp_path / "rgb.tif"
-    tifffile.imwrite(
-        p,
-        np.zeros((4, 5, 3), np.uint8),
-        photometric="rgb",
-        extratags=[(33550, "d", 3, (1.0, 1.0, 0.0), True), (33922, "d", 6, (0, 0, 0, 0, 0, 0), True)],
-    )
-    with pytest.raises(ValueError, match=_esc(p) + ".*2-D.*\\(4, 5, 3\\)"):
+    colour = np.random.default_rng(0).integers(0, 256, size=(3, 4, 5)).astype(np.uint8)
+    profile = {"driver": "GTiff", "width": 5, "height": 4, "count": 3, "dtype": "uint8", "photometric": "RGB"}
+    with rasterio.open(p, "w", **profile, transform=rasterio.transform.from_origin(0, 4, 1, 1)) as dst:
+        dst.write(colour)
+    with pytest.raises(ValueError, match=_esc(p) + ".*holds colour.*3 bands of shape \\(4, 5\\)"):
         Terrain.load(p)
     p = tmp_path / "rgb.png"
     colour = np.random.default_rng(0).integers(0, 256, size=(4, 5, 3))
@@ -428,6 +443,7 @@ def test_three_d_data_refused(tmp_path):
 
 
 def test_single_band_tiff_is_accepted(tmp_path):
+    tifffile = _tifffile()
     p = tmp_path / "band.tif"
     tifffile.imwrite(
         p,
@@ -444,12 +460,19 @@ def test_non_square_cells(tmp_path):
     with pytest.raises(ValueError, match=_esc(p) + ".*non-square cells dx=1.0 m, dy=2.0 m"):
         Terrain.load(p)
     p = tmp_path / "ns.tif"
-    tifffile.imwrite(
+    with rasterio.open(
         p,
-        np.ones((3, 3), np.float32),
-        extratags=[(33550, "d", 3, (1.0, 2.0, 0.0), True), (33922, "d", 6, (0, 0, 0, 0, 0, 0), True)],
-    )
-    with pytest.raises(ValueError, match=_esc(p) + ".*non-square cells.*x=1.0 m, y=2.0 m"):
+        "w",
+        driver="GTiff",
+        width=3,
+        height=3,
+        count=1,
+        dtype="float32",
+        crs="EPSG:32631",
+        transform=rasterio.transform.from_origin(0, 0, 1.0, 2.0),
+    ) as dst:
+        dst.write(np.ones((3, 3), np.float32), 1)
+    with pytest.raises(ValueError, match=_esc(p) + ".*non-square cells: x = 1.0 m, y = 2.0 m"):
         Terrain.load(p)
 
 
@@ -556,12 +579,20 @@ def test_npz_that_is_really_npy_or_holds_objects(tmp_path):
 
 
 def test_south_up_geotiff_keeps_row_order(tmp_path):
-    # negative y scale: raster rows run towards +y; pixel (r, c) centre at (10 + c + 0.5, 20 + r + 0.5)
+    # positive y pixel size: raster rows run towards +y; pixel (r, c) centre at (10 + c + 0.5, 20 + r + 0.5)
     p = tmp_path / "south.tif"
     data = np.arange(6, dtype=np.float32).reshape(2, 3)
-    tifffile.imwrite(
-        p, data, extratags=[(33550, "d", 3, (1.0, -1.0, 0.0), True), (33922, "d", 6, (0, 0, 0, 10, 20, 0), True)]
-    )
+    with rasterio.open(
+        p,
+        "w",
+        driver="GTiff",
+        width=3,
+        height=2,
+        count=1,
+        dtype="float32",
+        transform=rasterio.Affine(1.0, 0.0, 10.0, 0.0, 1.0, 20.0),
+    ) as dst:
+        dst.write(data, 1)
     t = Terrain.load(p)
     assert t.origin == (10.5, 20.5)
     np.testing.assert_array_equal(t.elevation, data)

@@ -10,19 +10,24 @@ Tables (see ``docs/problem-format.md`` for the annotated example):
 ``[terrain]``
     ``source`` (a file path relative to the problem file, or
     ``"builtin:<name>"``), ``resolution_m``, ``origin_m``, ``z_scale``,
-    ``crop_m``, ``resample_m``.
+    ``band``, ``crs``, ``row_order``, ``crop_m``, ``resample_m``.
 ``[robot]``
     Overrides of the :class:`~roughnav.robot.three_axle.robot.Robot` defaults.
 ``[[landmarks]]``
-    ``name``, ``x_m``, ``y_m`` and either ``z_m`` (absolute height) or
-    ``height_m`` (above the terrain).
+    ``name``, ``x_m``, ``y_m`` (or ``lon_deg``, ``lat_deg``) and either
+    ``z_m`` (absolute height) or ``height_m`` (above the terrain).
 ``[sensor]``, ``[cost]``, ``[uncertainty]``, ``[lattice]``
     Overrides of :class:`~roughnav.sensing.visibility.SensorParams`,
     :class:`~roughnav.cost.costmap.CostParams`,
     :class:`~roughnav.sensing.uncertainty.UncertaintyParams`,
     :class:`~roughnav.planning.trajectory.lattice.LatticeParams`.
 ``[start]``, ``[goal]``
-    ``x_m``, ``y_m``, ``theta_deg``.
+    ``x_m``, ``y_m`` (or ``lon_deg``, ``lat_deg``), ``theta_deg``.
+
+Positions: ``x_m``/``y_m`` are map coordinates in the terrain's metric CRS
+(after any reprojection on load); ``lon_deg``/``lat_deg`` are geographic
+coordinates on the datum of that CRS (WGS 84 for a UTM zone chosen for an
+EPSG:4326 file), converted with :func:`roughnav.terrain.georef.lonlat_to_xy`.
 ``[planner]``
     ``mode`` (``"exact"`` or ``"paper"``), ``heuristic``, ``max_labels``.
 
@@ -253,29 +258,72 @@ _TERRAIN_KEYS = (
     _k(
         "source",
         "source",
-        'elevation file (.npy .npz .asc .tif .tiff .png .pgm), relative to the problem file, or "builtin:<name>"',
+        "elevation file (.npy .npz .asc .pgm, or any raster GDAL reads: .tif .vrt .img .cub .png ...), "
+        'relative to the problem file, or "builtin:<name>"',
         "",
         "str",
     ),
-    _k("resolution_m", "resolution", "cell size; required for .npy/.png/.pgm, overrides the file's otherwise", gt=0),
-    _k("origin_m", "origin", "world position [x, y] of the centre of cell (0, 0); overrides the file's", kind="xy"),
-    _k("z_scale", "z_scale", "multiplies every elevation value", "m per stored unit", gt=0),
+    _k(
+        "resolution_m",
+        "resolution",
+        "cell size; required for files without one (.npy, .pgm, heightmaps), must equal a file's own, "
+        "the target cell size of a file reprojected on load",
+        gt=0,
+    ),
+    _k(
+        "origin_m",
+        "origin",
+        "world position [x, y] of the centre of cell (0, 0) of a file without CRS (a file with a CRS keeps its own)",
+        kind="xy",
+    ),
+    _k(
+        "z_scale",
+        "z_scale",
+        "multiplies every elevation value (after the band's scale and offset)",
+        "m per stored unit",
+        gt=0,
+    ),
+    _k("band", "band", "band read from a multi-band raster (1 = the first)", "", "int", ge=1),
+    _k(
+        "crs",
+        "crs",
+        'metric CRS ("EPSG:32617", PROJ or WKT) a file in degrees or another CRS is reprojected to '
+        "(default: the UTM zone of the map centre, or an azimuthal equidistant projection off Earth); "
+        "declares the CRS of a file without one",
+        "",
+        "str",
+    ),
+    _k(
+        "row_order",
+        "row_order",
+        'edge of row 0 of a .npy array: "south" (default, as roughnav writes) or "north" (rasterio read(1))',
+        "",
+        "str",
+        choices=("south", "north"),
+    ),
     _k("crop_m", "crop", "[xmin, xmax, ymin, ymax]: keep the cells whose centres lie inside", kind="floats"),
     _k("resample_m", "resample", "resample (bilinear) to this cell size after cropping", gt=0),
 )
 
+_LONLAT_KEYS = (
+    _k("lon_deg", "lon", "longitude on the terrain CRS's datum (instead of x_m, y_m)", "rad"),
+    _k("lat_deg", "lat", "latitude on the terrain CRS's datum (instead of x_m, y_m)", "rad"),
+)
+
 _LANDMARK_KEYS = (
     _k("name", "name", "name used in messages, figures and outputs (unique)", "", "str"),
-    _k("x_m", "x", "horizontal position"),
-    _k("y_m", "y", "horizontal position"),
+    _k("x_m", "x", "horizontal position (map coordinates of the terrain's CRS)"),
+    _k("y_m", "y", "horizontal position (map coordinates of the terrain's CRS)"),
+    *_LONLAT_KEYS,
     _k("z_m", "z", "absolute height (give z_m or height_m, not both)"),
     _k("height_m", "height", "height above the terrain at (x, y) (default 0)", ge=0),
 )
 
 _POSE_KEYS = (
-    _k("x_m", "x", "position"),
-    _k("y_m", "y", "position"),
-    _k("theta_deg", "theta", "heading, counter-clockwise from +x (default 0)", "rad"),
+    _k("x_m", "x", "position (map coordinates of the terrain's CRS)"),
+    _k("y_m", "y", "position (map coordinates of the terrain's CRS)"),
+    *_LONLAT_KEYS,
+    _k("theta_deg", "theta", "heading, counter-clockwise from +x (grid east; default 0)", "rad"),
 )
 
 _TOP_KEYS = (
@@ -328,8 +376,11 @@ class TerrainSpec:
         As written in the file (a path or ``"builtin:<name>"``).
     path : str or None
         Absolute path of the elevation file (None for a built-in terrain).
-    resolution, origin, z_scale, crop, resample
+    resolution, origin, z_scale, crop, resample, band, crs, row_order
         The ``[terrain]`` options (None: not given).
+    reprojected : str or None
+        How the file was reprojected on load (source and target CRS, cell
+        size), None when it was not.
     """
 
     source: str
@@ -339,6 +390,10 @@ class TerrainSpec:
     z_scale: float = 1.0
     crop: tuple[float, float, float, float] | None = None
     resample: float | None = None
+    band: int | None = None
+    crs: str | None = None
+    row_order: str | None = None
+    reprojected: str | None = None
 
 
 _ROBOT_KEYS = _param_keys(Robot)
@@ -560,6 +615,10 @@ class Problem:
             "crop_m": None if spec.crop is None else list(spec.crop),
             "resample_m": spec.resample,
         }
+        # keys added with GDAL reading appear when given (the documents of earlier problems stay the same)
+        for key, v in (("band", spec.band), ("crs", spec.crs), ("row_order", spec.row_order)):
+            if v is not None:
+                terrain[key] = v
         out["terrain"] = terrain
         out["robot"] = _table_values(_ROBOT_KEYS, self.robot)
         out["landmarks"] = [
@@ -845,6 +904,7 @@ class _Reader:
         res = vals.get("resolution_m")
         z_scale = vals.get("z_scale", 1.0)
         path: str | None = None
+        reprojected: str | None = None
         if source.startswith("builtin:"):
             name = source[len("builtin:") :]
             if name not in _BUILTIN_TERRAINS:
@@ -856,6 +916,15 @@ class _Reader:
                     source,
                     expected="one of " + ", ".join(f"'builtin:{n}'" for n in BUILTIN_TERRAINS),
                 )
+            for key in ("band", "crs", "row_order"):
+                if key in vals:
+                    raise self.error(
+                        "a built-in terrain has one band in a local metric frame",
+                        table,
+                        key,
+                        t[key],
+                        "no band, crs or row_order with a built-in terrain",
+                    )
             terrain = builtin_terrain(name)
             if z_scale != 1.0:
                 terrain = terrain.with_elevation(terrain.elevation * z_scale)
@@ -868,8 +937,19 @@ class _Reader:
             if not p.is_absolute():
                 p = self.base_dir / p
             path = str(p.resolve())
-            terrain = self.read_terrain(p, res, z_scale, t)
+            terrain, reprojected = self.read_terrain(p, vals, t)
         if "origin_m" in vals:
+            ox, oy = vals["origin_m"]
+            fx, fy = terrain.origin
+            if terrain.crs is not None and max(abs(ox - fx), abs(oy - fy)) > 1e-9 * max(1.0, abs(fx), abs(fy)):
+                raise self.error(
+                    f"the file is georeferenced ({_short_crs(terrain.crs)}) and places the centre of cell (0, 0) "
+                    f"at ({fx!r}, {fy!r}) m; moving it would misregister the map",
+                    table,
+                    "origin_m",
+                    t["origin_m"],
+                    "no origin_m for a file with a CRS (or the file's own origin)",
+                )
             terrain = Terrain(terrain.elevation, terrain.resolution, vals["origin_m"], terrain.crs)
         crop = vals.get("crop_m")
         if crop is not None:
@@ -902,41 +982,52 @@ class _Reader:
             raise self.error(
                 "the terrain has no known cell (all NaN)", table, "source", source, "an elevation grid with known cells"
             )
-        spec = TerrainSpec(source, path, res, vals.get("origin_m"), z_scale, crop, resample)
+        spec = TerrainSpec(
+            source,
+            path,
+            res,
+            vals.get("origin_m"),
+            z_scale,
+            crop,
+            resample,
+            vals.get("band"),
+            vals.get("crs"),
+            vals.get("row_order"),
+            reprojected,
+        )
         return terrain, spec
 
-    def read_terrain(self, p: FsPath, res: float | None, z_scale: float, t: Mapping[str, Any]) -> Terrain:
-        from roughnav.terrain.rasters import read_raster
+    def read_terrain(self, p: FsPath, vals: Mapping[str, Any], t: Mapping[str, Any]) -> tuple[Terrain, str | None]:
+        """The terrain file with the ``[terrain]`` options; its errors attributed to the key they concern."""
+        from roughnav.terrain.rasters import RasterError, read_raster_info
 
         try:
-            terrain = read_raster(p, z_scale=z_scale)
-        except ValueError as exc:
+            terrain, info = read_raster_info(
+                p,
+                resolution=vals.get("resolution_m"),
+                z_scale=vals.get("z_scale", 1.0),
+                band=vals.get("band", 1),
+                crs=vals.get("crs"),
+                row_order=vals.get("row_order"),
+            )
+        except RasterError as exc:
+            key = _RASTER_KEYS.get(exc.option or "", "source")
             msg = str(exc)
-            if "carries no cell size" not in msg:
-                raise self.error(
-                    f"cannot read the elevation file: {_strip_path(msg, p)}", "terrain", "source", t["source"]
-                ) from None
-            if res is None:
+            if key == "resolution_m" and "carries no cell size" in msg:
                 raise self.error(
                     "the elevation file carries no cell size",
                     "terrain",
                     "resolution_m",
                     expected="resolution_m = <metres per cell> for this format",
                 ) from None
-            try:
-                terrain = read_raster(p, resolution=res, z_scale=z_scale)
-            except ValueError as exc2:
-                raise self.error(
-                    f"cannot read the elevation file: {_strip_path(str(exc2), p)}", "terrain", "source", t["source"]
-                ) from None
-            return terrain
+            raise self.error(
+                f"cannot read the elevation file: {_strip_path(msg, p)}", "terrain", key, t.get(key, _MISSING)
+            ) from None
         except OSError as exc:
             raise self.error(
                 f"cannot read the elevation file: {exc.strerror or exc}", "terrain", "source", t["source"]
             ) from None
-        if res is not None and res != terrain.resolution:
-            terrain = Terrain(terrain.elevation, res, terrain.origin, terrain.crs)
-        return terrain
+        return terrain, info.reprojected
 
     def landmarks(self, items: Any, terrain: Terrain) -> tuple[Landmark, ...]:
         if isinstance(items, Mapping):
@@ -957,9 +1048,7 @@ class _Reader:
             if not isinstance(t, Mapping):
                 raise self.error("must be a table", table, value=t, expected="a [[landmarks]] table")
             vals = self.values(t, table, _LANDMARK_KEYS)
-            for key in ("x_m", "y_m"):
-                if key not in vals:
-                    raise self.error("missing key", table, key, expected="the landmark's position [m]")
+            x, y, at = self.position(vals, t, table, terrain, "the landmark's position")
             if "z_m" in vals and "height_m" in vals:
                 raise self.error(
                     "give z_m or height_m, not both",
@@ -976,14 +1065,13 @@ class _Reader:
                     f"duplicate name (also landmarks[{seen[name]}])", table, "name", name, "a unique name per landmark"
                 )
             seen[name] = i
-            x, y = vals["x_m"], vals["y_m"]
-            self.on_map(terrain, x, y, table, t, "the landmark ")
+            self.on_map(terrain, x, y, table, t, "the landmark ", at)
             if "z_m" not in vals and not np.isfinite(terrain.height(x, y)):
                 raise self.error(
                     f"the landmark ({x:g}, {y:g}) m stands on unknown terrain and has no z_m",
                     table,
-                    "x_m",
-                    t["x_m"],
+                    at,
+                    t[at],
                     "a position on known terrain, or an absolute z_m",
                 )
             try:
@@ -992,32 +1080,90 @@ class _Reader:
                 raise self.located(exc, table, _LANDMARK_KEYS, t) from None
         return tuple(out)
 
-    def on_map(self, terrain: Terrain, x: float, y: float, table: str, t: Mapping[str, Any], what: str = "") -> None:
-        """Raise the error of a position (x, y) [m] outside the map, attributed to the table's ``x_m``."""
+    def position(
+        self, vals: Mapping[str, Any], t: Mapping[str, Any], table: str, terrain: Terrain, what: str
+    ) -> tuple[float, float, str]:
+        """Map position (x, y) [m] of a table from ``x_m``/``y_m`` or ``lon_deg``/``lat_deg``, and the key given."""
+        xy = [k for k in ("x_m", "y_m") if k in vals]
+        ll = [k for k in ("lon_deg", "lat_deg") if k in vals]
+        if xy and ll:
+            raise self.error(
+                "give x_m, y_m or lon_deg, lat_deg, not both", table, ll[0], t[ll[0]], f"{what} given once"
+            )
+        if not ll:
+            for key in ("x_m", "y_m"):
+                if key not in vals:
+                    raise self.error("missing key", table, key, expected=f"{what} [m] (x_m, y_m; or lon_deg, lat_deg)")
+            return vals["x_m"], vals["y_m"], "x_m"
+        for key in ("lon_deg", "lat_deg"):
+            if key not in vals:
+                raise self.error("missing key", table, key, expected=f"{what} as lon_deg and lat_deg [deg]")
+        if terrain.crs is None:
+            raise self.error(
+                "the terrain has no CRS to place geographic coordinates in",
+                table,
+                "lon_deg",
+                t["lon_deg"],
+                "x_m, y_m in the map frame, or a terrain file with a CRS (or [terrain] crs)",
+            )
+        from roughnav.terrain.georef import lonlat_to_xy
+
+        lon, lat = float(t["lon_deg"]), float(t["lat_deg"])
+        try:
+            xs, ys = lonlat_to_xy(terrain.crs, lon, lat)
+        except Exception as exc:  # PROJ refuses points outside a projection's domain in many ways
+            raise self.error(
+                f"cannot convert to the terrain's CRS: {exc}", table, "lon_deg", t["lon_deg"], "a point on the map"
+            ) from None
+        x, y = float(xs[0]), float(ys[0])
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise self.error(
+                "outside the domain of the terrain's CRS", table, "lon_deg", t["lon_deg"], "a point on the map"
+            )
+        return x, y, "lon_deg"
+
+    def on_map(
+        self,
+        terrain: Terrain,
+        x: float,
+        y: float,
+        table: str,
+        t: Mapping[str, Any],
+        what: str = "",
+        key: str = "x_m",
+    ) -> None:
+        """Raise the error of a position (x, y) [m] outside the map, attributed to the table's ``key``."""
         if not bool(terrain.contains(x, y)):
             raise self.error(
                 f"{what}({x:g}, {y:g}) m is outside the map",
                 table,
-                "x_m",
-                t["x_m"],
+                key,
+                t[key],
                 f"a position within the terrain extent {_extent_text(terrain)}",
             )
 
     def pose(self, t: Mapping[str, Any], table: str, terrain: Terrain) -> tuple[float, float, float]:
         vals = self.values(t, table, _POSE_KEYS)
-        for key in ("x_m", "y_m"):
-            if key not in vals:
-                raise self.error("missing key", table, key, expected=f"the {table} position [m]")
-        x, y, th = vals["x_m"], vals["y_m"], vals.get("theta_deg", 0.0)
-        self.on_map(terrain, x, y, table, t)
+        x, y, at = self.position(vals, t, table, terrain, f"the {table} position")
+        th = vals.get("theta_deg", 0.0)
+        self.on_map(terrain, x, y, table, t, key=at)
         r, c = terrain.nearest_cell(x, y)
         if not bool(terrain.known[r, c]):
             raise self.error(
-                f"({x:g}, {y:g}) m lies on unknown terrain", table, "x_m", t["x_m"], "a position on known terrain"
+                f"({x:g}, {y:g}) m lies on unknown terrain", table, at, t[at], "a position on known terrain"
             )
         th = math.remainder(th, 2.0 * math.pi)
         return (x, y, th)
 
+
+#: ``[terrain]`` key of each option of :func:`roughnav.terrain.rasters.read_raster` (its errors name it).
+_RASTER_KEYS = {
+    "resolution": "resolution_m",
+    "z_scale": "z_scale",
+    "band": "band",
+    "crs": "crs",
+    "row_order": "row_order",
+}
 
 _TABLE_EXPECT = {
     "terrain": 'source = "<file>" or "builtin:<name>"',
@@ -1048,6 +1194,11 @@ def _mention(msg: str, word: str) -> int:
 def _extent_text(t: Terrain) -> str:
     xmin, xmax, ymin, ymax = t.extent
     return f"x in [{xmin:g}, {xmax:g}] m, y in [{ymin:g}, {ymax:g}] m"
+
+
+def _short_crs(crs: str) -> str:
+    """A CRS as messages show it: the code, or the first words of a WKT."""
+    return crs if len(crs) <= 40 else crs[:37] + "..."
 
 
 def _strip_path(msg: str, p: FsPath) -> str:

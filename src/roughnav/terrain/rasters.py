@@ -1,39 +1,62 @@
 """Reading and writing elevation files.
 
-:func:`read_raster` (behind :meth:`roughnav.Terrain.load`) dispatches on the
-file extension; one writer per format produces files that it reads back.
+:func:`read_raster` (behind :meth:`roughnav.Terrain.load`) reads every raster
+format GDAL reads, through rasterio, plus four formats of its own; one
+function, :func:`_finish`, decides the geometry and the CRS of all of them.
 
 =========================  =====================================================
 Extension                  Content
 =========================  =====================================================
-``.npy``                   a 2-D array; needs ``resolution``; origin (0, 0)
-``.npz``                   keys ``elevation``, optional ``resolution``,
-                           ``origin`` (x, y of the centre of cell (0, 0)), ``crs``
+``.npy``                   a 2-D array; needs ``resolution``; origin (0, 0);
+                           row 0 = south unless ``row_order="north"``
+``.npz``                   keys ``elevation`` (row 0 = south), optional
+                           ``resolution``, ``origin`` (x, y of the centre of
+                           cell (0, 0)), ``crs``
 ``.asc``                   ESRI ASCII grid (``ncols``, ``nrows``,
                            ``xllcorner``/``xllcenter``, ``yllcorner``/``yllcenter``,
                            ``cellsize`` or equal ``dx``/``dy``, ``NODATA_value``)
-``.tif`` / ``.tiff``       GeoTIFF (ModelPixelScale + ModelTiepoint or an
-                           axis-aligned ModelTransformation; PixelIsArea or
-                           PixelIsPoint; ``GDAL_NODATA``; EPSG code)
-``.png``                   8/16-bit grey heightmap; needs ``resolution``
 ``.pgm``                   8/16-bit PGM (P2 or P5) heightmap; needs ``resolution``
+anything else              read by GDAL (rasterio): GeoTIFF of any compression
+                           (LZW, DEFLATE, ZSTD, predictors, tiles), ``.vrt``,
+                           ``.img``, ISIS ``.cub``, PDS ``.lbl``/``.img``, ``.hgt``,
+                           PNG heightmaps, ...; ``.tif``/``.tiff`` must be
+                           GeoTIFF and ``.png`` PNG
 =========================  =====================================================
 
+Through GDAL: the band ``band`` (1-based) is read with its mask
+(``read(band, masked=True)``: nodata, mask bands, alpha), heights are
+``raw * scale + offset`` (the band's GDAL scale and offset) times
+``z_scale``; a grey palette is looked up; colour images are refused unless
+their R, G and B are equal. A raster GDAL finds no georeferencing in (a plain
+PNG heightmap, a TIFF without GeoTIFF tags) is read like a heightmap: it
+needs ``resolution`` and its lower-left pixel is centred at (0, 0). Rotated or
+sheared geotransforms and rasters georeferenced only by ground control points
+are refused (warp them first, e.g. ``gdalwarp``).
+
 Orientation: rasters store their north row first; a :class:`Terrain` stores
-the lowest y first, so every image-like format (ASCII grid, GeoTIFF, PNG,
-PGM) is flipped on reading and writing. Heightmaps (PNG, PGM) have their
-lower-left pixel centred at (0, 0).
+the lowest y first, so every image-like format (GDAL rasters, ASCII grid,
+PGM) is flipped on reading and writing (a south-up GeoTIFF, with a positive
+y pixel size, is not).
 
-Units: ``z_scale`` [m per stored unit] multiplies every format's values
-(for heightmaps: metres per grey level). Unknown terrain is NaN: ASCII grid
-``NODATA_value``, GeoTIFF ``GDAL_NODATA`` and NaN values in float files
-become NaN; a grey+alpha PNG marks unknown cells with alpha 0.
+Units and CRS: a :class:`Terrain` is metric. A file in a geographic CRS
+(degrees, e.g. EPSG:4326 SRTM or Copernicus DEMs, or a planetary lon/lat
+CRS) is reprojected on load (:mod:`roughnav.terrain.georef`) to the metric
+CRS ``crs`` names, or, when none is named, to the UTM zone of the map centre
+(Earth) or an azimuthal equidistant projection centred on the map (another
+body); the target cell size is ``resolution`` or the source's ground cell
+size at the map centre (its smaller side). A projected CRS in feet is
+reprojected when ``crs`` names a metric CRS and refused otherwise. ``crs``
+on a file without a CRS declares it. A file's cell size is never overridden:
+a ``resolution`` that differs from it is an error naming both.
 
-Every failure is a :class:`ValueError` whose message starts with the file
-path and says what was expected. A header that declares more than
-:data:`MAX_CELLS` cells, or more data than the file holds, is refused before
-anything is allocated. Writers are atomic: they write a temporary
-file in the destination directory, then rename it over the destination.
+Unknown terrain is NaN. Every failure is a :class:`RasterError` (an
+:class:`~roughnav.errors.InputError`, a ``ValueError``) whose message starts
+with the file path and says what was expected. A header that declares more
+than :data:`MAX_CELLS` cells, or more than the memory limit
+(:func:`roughnav.planning.budget.memory_limit_mb`) allows, is refused before
+any data is read or inflated. Writers are atomic (a temporary file in the
+destination directory, then a rename) and give the files the permissions of
+a new file under the umask (0644 normally).
 """
 
 from __future__ import annotations
@@ -41,25 +64,30 @@ from __future__ import annotations
 import io
 import os
 import re
-import struct
+import warnings
 import zipfile
-import zlib
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
-from typing import IO, Any, cast
+from typing import IO, Any
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
-from roughnav.io.atomic import atomic_write
+from roughnav.errors import InputError
+from roughnav.io.atomic import atomic_path, atomic_write
+from roughnav.terrain import georef
 from roughnav.terrain.grid import Terrain
 
 __all__ = [
     "MAX_CELLS",
+    "ROW_ORDERS",
+    "RasterError",
     "read_raster",
+    "read_raster_info",
+    "terrain_from_array",
     "write_asc",
     "write_geotiff",
     "write_npy",
@@ -70,24 +98,71 @@ __all__ = [
 
 _RTOL = 1e-9  # relative tolerance when a file's resolution meets the caller's
 
-# GeoTIFF tags and GeoKeys (GeoTIFF 1.1, OGC 19-008r4)
-_TAG_PIXEL_SCALE = 33550
-_TAG_TIEPOINT = 33922
-_TAG_TRANSFORMATION = 34264
-_TAG_GEOKEYS = 34735
-_TAG_GDAL_NODATA = 42113
-_KEY_MODEL_TYPE = 1024
-_KEY_RASTER_TYPE = 1025
-_KEY_GEOGRAPHIC_TYPE = 2048
-_KEY_PROJECTED_TYPE = 3072
-_RASTER_PIXEL_IS_AREA = 1
-_RASTER_PIXEL_IS_POINT = 2
-
-_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 #: Largest grid read [cells] (2 GiB as float64): a corrupt or hostile header must not make the reader
 #: allocate what the file does not hold (decompression bombs in PNG, TIFF and .npz).
 MAX_CELLS = 2**28
-_PNG_MAX_BYTES = 4 * 2**30  # largest inflated PNG image data read [bytes]
+#: Bytes per cell a read holds at its peak (raw samples, mask, float64 heights, the Terrain's copy).
+_READ_BYTES_PER_CELL = 32
+#: Values of ``row_order``: which edge row 0 of a ``.npy`` array is.
+ROW_ORDERS = ("south", "north")
+#: The formats read without GDAL.
+_OWN_FORMATS = (".npy", ".npz", ".asc", ".pgm")
+#: GDAL drivers a file of these extensions must be read with.
+_DRIVERS = {".tif": "GTiff", ".tiff": "GTiff", ".png": "PNG"}
+
+
+class RasterError(InputError):
+    """An elevation file that cannot be read as asked; the message starts with the path.
+
+    Parameters
+    ----------
+    message : str
+        The full message.
+    option : str, optional
+        The argument of :func:`read_raster` the error is about (``"resolution"``,
+        ``"band"``, ``"crs"``, ``"row_order"``, ``"z_scale"``), None for the file itself.
+    """
+
+    def __init__(self, message: str, option: str | None = None) -> None:
+        super().__init__(message)
+        self.option = option
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (RasterError, (str(self), self.option))
+
+
+@dataclass(frozen=True)
+class RasterInfo:
+    """What :func:`read_raster_info` found and did besides the grid.
+
+    Attributes
+    ----------
+    driver : str
+        ``"npy"``, ``"npz"``, ``"asc"``, ``"pgm"`` or the GDAL driver (``"GTiff"``, ``"PNG"``...).
+    band : int
+        The band read (1-based).
+    source_crs : str or None
+        The file's CRS (:func:`~roughnav.terrain.georef.crs_text`), None without one.
+    reprojected : str or None
+        How the grid was reprojected (source and target CRS, why that target,
+        cell size), None when it was not.
+    """
+
+    driver: str
+    band: int = 1
+    source_crs: str | None = None
+    reprojected: str | None = None
+
+
+@dataclass(frozen=True)
+class _Raw:
+    """A grid as a reader found it: heights row 0 = south, cell size, origin and CRS from the file."""
+
+    z: NDArray[Any]
+    cell: tuple[float, float] | None  # (x, y) cell size [CRS units]; None: the file carries none
+    origin: tuple[float, float]  # centre of cell (0, 0)
+    crs: Any = None  # a CRS string as the file holds it, a rasterio CRS, or None
+    driver: str = ""
 
 
 # ====================================================================== reading
@@ -96,20 +171,34 @@ def read_raster(
     *,
     resolution: float | None = None,
     z_scale: float = 1.0,
+    band: int = 1,
+    crs: str | None = None,
+    row_order: str | None = None,
 ) -> Terrain:
     """Read an elevation file into a :class:`Terrain`.
 
     Parameters
     ----------
     path : path-like
-        The file; its extension (case-insensitive) selects the format, see
-        the module documentation.
+        The file; ``.npy``, ``.npz``, ``.asc`` and ``.pgm`` (case-insensitive)
+        are read by roughnav, anything else by GDAL (see the module documentation).
     resolution : float, optional
-        Cell size [m]. Required for ``.npy``, ``.png``, ``.pgm`` and an
-        ``.npz`` without ``resolution``; for files that carry one it must
-        agree with it to a relative 1e-9.
+        Cell size [m]. Required for files without one (``.npy``, ``.pgm``,
+        heightmaps, an ``.npz`` without ``resolution``); for files that carry
+        one it must agree with it to a relative 1e-9; for a file reprojected
+        on load it is the target cell size.
     z_scale : float
-        Metres per stored unit, > 0 (for heightmaps: per grey level).
+        Metres per stored unit, > 0 (for heightmaps: per grey level), applied
+        after the band's scale and offset.
+    band : int
+        The band read from a multi-band raster (1-based).
+    crs : str, optional
+        A metric CRS (``"EPSG:32617"``, a PROJ string, WKT): the CRS a file in
+        another CRS is reprojected to; for a file without a CRS, its CRS.
+    row_order : {"south", "north"}, optional
+        Which edge row 0 of a ``.npy`` array is (default ``"south"``, as
+        :func:`write_npy` writes; ``"north"`` for an array saved from
+        rasterio's ``read(1)``). Other formats state their own orientation.
 
     Returns
     -------
@@ -118,11 +207,13 @@ def read_raster(
 
     Raises
     ------
-    ValueError
+    RasterError
         With a message that starts with the path: missing file, unknown
-        extension, unreadable, corrupt or truncated content, no or a
-        contradictory resolution, non-square cells, data that is not 2-D,
-        a grid without a single known cell.
+        format, unreadable, corrupt or truncated content, no or a
+        contradictory resolution, non-square cells, a rotated grid, an
+        unknown CRS or one in feet without a metric ``crs``, a band out of
+        range, data that is not 2-D, a grid without a single known cell, a
+        grid too large for :data:`MAX_CELLS` or the memory limit.
 
     Examples
     --------
@@ -134,40 +225,128 @@ def read_raster(
     >>> t.resolution, t.origin, float(t.elevation[1, 2])
     (0.5, (10.0, 20.0), 5.0)
     """
-    p = Path(os.fspath(path))
-    if resolution is not None:
-        res = _float_or_none(resolution)
-        if res is None or not np.isfinite(res) or res <= 0.0:
-            raise ValueError(f"{p}: resolution must be a positive number of metres, got {resolution!r}")
-        resolution = res
-    zs = _float_or_none(z_scale)
-    if zs is None or not np.isfinite(zs) or zs <= 0.0:
-        raise ValueError(f"{p}: z_scale must be a positive number of metres per stored unit, got {z_scale!r}")
-    ext = p.suffix.lower()
-    reader = _READERS.get(ext)
-    if reader is None:
-        raise ValueError(
-            f"{p}: unknown elevation file extension {p.suffix!r}; expected one of {', '.join(sorted(_READERS))}"
-        )
-    if not p.exists():
-        raise ValueError(f"{p}: no such file (expected an elevation file)")
-    if not p.is_file():
-        raise ValueError(f"{p}: not a regular file (expected an elevation file)")
-    z, file_res, origin, crs = reader(p)
-    res = _resolve_resolution(p, file_res, resolution)
-    z = np.asarray(z, dtype=np.float64) * zs
-    try:
-        terrain = Terrain(z, res, origin, crs)
-    except ValueError as exc:
-        raise ValueError(f"{p}: {exc}") from exc
-    if not terrain.known.any():
-        raise ValueError(
-            f"{p}: no known cell (every value is NaN, infinite or NODATA); expected an elevation grid with known cells"
-        )
+    terrain, _ = read_raster_info(path, resolution=resolution, z_scale=z_scale, band=band, crs=crs, row_order=row_order)
     return terrain
 
 
-_Raw = tuple[NDArray[Any], float | None, tuple[float, float], str | None]
+def read_raster_info(
+    path: str | PathLike[str],
+    *,
+    resolution: float | None = None,
+    z_scale: float = 1.0,
+    band: int = 1,
+    crs: str | None = None,
+    row_order: str | None = None,
+) -> tuple[Terrain, RasterInfo]:
+    """:func:`read_raster`, and what it found and did (driver, band, source CRS, reprojection).
+
+    Parameters
+    ----------
+    path, resolution, z_scale, band, crs, row_order
+        As for :func:`read_raster`.
+
+    Returns
+    -------
+    terrain : Terrain
+    info : RasterInfo
+    """
+    p = Path(os.fspath(path))
+    res, zs = _check_numbers(str(p), resolution, z_scale)
+    if isinstance(band, bool) or not isinstance(band, (int, np.integer)) or band < 1:
+        raise RasterError(f"{p}: band must be a positive integer (1 = the first band), got {band!r}", "band")
+    if row_order is not None and row_order not in ROW_ORDERS:
+        raise RasterError(f"{p}: row_order must be 'south' or 'north', got {row_order!r}", "row_order")
+    if not p.exists():
+        raise RasterError(f"{p}: no such file (expected an elevation file)")
+    if not p.is_file():
+        raise RasterError(f"{p}: not a regular file (expected an elevation file)")
+    ext = p.suffix.lower()
+    if ext in _OWN_FORMATS:
+        if band != 1:
+            raise RasterError(f"{p}: band {band} does not exist; a {ext} file holds one band", "band")
+        try:
+            z, file_res, origin, file_crs = _OWN_READERS[ext](p)
+        except RasterError:
+            raise
+        except ValueError as exc:  # the readers' messages start with the path
+            raise RasterError(str(exc)) from exc
+        if row_order is not None and ext != ".npy":
+            raise RasterError(
+                f"{p}: row_order applies to .npy arrays only; a {ext} file states its own orientation", "row_order"
+            )
+        if row_order == "north":
+            z = z[::-1]
+        cell = None if file_res is None else (file_res, file_res)
+        raw = _Raw(z, cell, origin, file_crs, ext[1:])
+    else:
+        if row_order is not None:
+            raise RasterError(
+                f"{p}: row_order applies to .npy arrays only; a georeferenced raster states its own orientation",
+                "row_order",
+            )
+        raw = _read_gdal(p, int(band))
+    return _finish(str(p), raw, res, zs, crs, int(band))
+
+
+def terrain_from_array(
+    z: Any,
+    transform: Any,
+    crs: Any = None,
+    *,
+    resolution: float | None = None,
+    target_crs: str | None = None,
+    where: str = "<array>",
+) -> tuple[Terrain, RasterInfo]:
+    """A terrain from a north-first array and its GDAL geotransform (the geometry of :func:`read_raster`).
+
+    Parameters
+    ----------
+    z : array_like of shape (H, W)
+        Heights [m], row 0 the northern edge (as rasterio's ``read(1)``
+        returns them); NaN unknown.
+    transform : affine.Affine or sequence of 6 floats
+        Pixel (col, row) to world, GDAL convention (``a, b, c, d, e, f``).
+    crs : str or rasterio.crs.CRS, optional
+        The array's CRS.
+    resolution, target_crs
+        As ``resolution`` and ``crs`` of :func:`read_raster`.
+    where : str
+        Name of the data in error messages.
+
+    Returns
+    -------
+    terrain : Terrain
+    info : RasterInfo
+    """
+    from affine import Affine
+
+    tr = transform if isinstance(transform, Affine) else Affine(*tuple(transform)[:6])
+    a = np.asarray(z)
+    if a.dtype.kind not in "biuf" or a.ndim != 2:
+        raise RasterError(f"{where}: expected a 2-D numeric array of heights, got {a.dtype} of shape {a.shape}")
+    try:
+        src_crs = None if crs is None else georef.parse_crs(crs)
+    except ValueError as exc:
+        raise RasterError(f"{where}: {exc}", "crs") from None
+    zs, cell, origin = _from_transform(where, np.asarray(a, dtype=np.float64), tr)
+    res, _ = _check_numbers(where, resolution, 1.0)
+    return _finish(where, _Raw(zs, cell, origin, src_crs, "array"), res, 1.0, target_crs, 1)
+
+
+def _check_numbers(where: str, resolution: Any, z_scale: Any) -> tuple[float | None, float]:
+    res = None
+    if resolution is not None:
+        res = _float_or_none(resolution)
+        if isinstance(resolution, bool) or res is None or not np.isfinite(res) or res <= 0.0:
+            raise RasterError(
+                f"{where}: resolution must be a positive number of metres, got {resolution!r}", "resolution"
+            )
+    zs = _float_or_none(z_scale)
+    if zs is None or not np.isfinite(zs) or zs <= 0.0:
+        raise RasterError(
+            f"{where}: z_scale must be a positive number of metres per stored unit, got {z_scale!r}", "z_scale"
+        )
+    return res, zs
 
 
 def _float_or_none(v: Any) -> float | None:
@@ -177,23 +356,262 @@ def _float_or_none(v: Any) -> float | None:
         return None
 
 
-def _resolve_resolution(p: Path, file_res: float | None, given: float | None) -> float:
-    """The cell size from the file and/or the caller; they must agree."""
-    if file_res is None:
+# ---------------------------------------------------------------------- geometry and CRS: one place
+def _finish(
+    where: str, raw: _Raw, resolution: float | None, z_scale: float, crs: str | None, band: int
+) -> tuple[Terrain, RasterInfo]:
+    """The terrain of a grid as read: CRS checks, reprojection, cell size, origin; then the Terrain."""
+    target = None
+    if crs is not None:
+        try:
+            target = georef.parse_crs(crs)
+        except ValueError as exc:
+            raise RasterError(f"{where}: crs: {exc}", "crs") from None
+        if not georef.is_metric(target):
+            raise RasterError(
+                f"{where}: crs = {crs!r} is not a projected CRS in metres (its unit: {georef.unit_text(target)}); "
+                "expected a metric CRS such as a UTM zone 'EPSG:326nn'",
+                "crs",
+            )
+    src = raw.crs
+    if src is not None and not hasattr(src, "to_wkt"):  # a string from an .npz
+        try:
+            src = georef.parse_crs(src)
+        except ValueError as exc:
+            raise RasterError(f"{where}: the file's CRS: {exc}") from None
+    z = np.asarray(raw.z, dtype=np.float64) * z_scale
+    source_text = None if src is None else (raw.crs if isinstance(raw.crs, str) else georef.crs_text(src))
+    note: str | None = None
+    out_crs: str | None
+    if src is not None and (not georef.is_metric(src) or (target is not None and target != src)):
+        z, res, origin, out_crs, note = _reproject(where, raw, z, src, target, resolution)
+    else:
+        res = _resolve_resolution(where, raw.cell, resolution, src)
+        origin = raw.origin
+        out_crs = source_text if target is None else georef.crs_text(target)
+    try:
+        terrain = Terrain(z, res, origin, out_crs)
+    except ValueError as exc:
+        raise RasterError(f"{where}: {exc}") from exc
+    if not terrain.known.any():
+        raise RasterError(
+            f"{where}: no known cell (every value is NaN, infinite or NODATA); "
+            "expected an elevation grid with known cells"
+        )
+    return terrain, RasterInfo(raw.driver, band, source_text, note)
+
+
+def _reproject(
+    where: str, raw: _Raw, z: NDArray[np.float64], src: Any, target: Any, resolution: float | None
+) -> tuple[NDArray[np.float64], float, tuple[float, float], str, str]:
+    """Reproject a grid in a non-metric (or another) CRS to ``target`` or the automatic metric CRS."""
+    from affine import Affine
+
+    unit = georef.unit_text(src)
+    if not (src.is_geographic or src.is_projected):
+        raise RasterError(f"{where}: unsupported CRS (neither geographic nor projected): {georef.crs_text(src)}", "crs")
+    if target is None and not src.is_geographic:
+        raise RasterError(
+            f"{where}: the file's CRS {georef.crs_text(src)} is in {unit}, not metres; name a metric CRS to "
+            "reproject it to (crs = 'EPSG:...', [terrain] crs in a problem file)",
+            "crs",
+        )
+    if raw.cell is None:
+        raise RasterError(f"{where}: the file has a CRS but no cell size; expected a georeferenced grid")
+    h, w = z.shape
+    dx, dy = raw.cell
+    x0, y0 = raw.origin
+    transform = Affine(dx, 0.0, x0 - 0.5 * dx, 0.0, -dy, y0 + (h - 0.5) * dy)
+    why = f"named by crs = {georef.crs_text(target)!r}" if target is not None else ""
+    if target is None:
+        lon, lat = georef.pixel_to_world(transform, 0.5 * w, 0.5 * h)
+        try:
+            target, why = georef.auto_metric_crs(src, float(lon), float(lat))
+        except ValueError as exc:
+            raise RasterError(f"{where}: cannot choose a metric CRS: {exc}", "crs") from None
+    try:
+        res = resolution if resolution is not None else georef.ground_cell_size(src, target, transform, (h, w))
+        zn, tr = georef.reproject_grid(z[::-1], transform, src, target, res, _cell_limit())
+    except ValueError as exc:
+        raise RasterError(f"{where}: cannot reproject from {georef.crs_text(src)}: {exc}", "crs") from None
+    z2, cell, origin = _from_transform(where, zn, tr)
+    out = georef.crs_text(target)
+    note = (
+        f"reprojected from {georef.crs_text(src)} ({unit}) to {out} ({why}) at {cell[0]:g} m cells, bilinear: "
+        f"{z2.shape[1]} x {z2.shape[0]} cells"
+    )
+    return z2, cell[0], origin, out, note
+
+
+def _resolve_resolution(where: str, cell: tuple[float, float] | None, given: float | None, crs: Any = None) -> float:
+    """The cell size from the file and/or the caller; square cells; they must agree."""
+    if cell is None:
         if given is None:
-            raise ValueError(
-                f"{p}: the file carries no cell size; pass resolution=<metres per cell> "
-                "(e.g. Terrain.load(path, resolution=0.1))"
+            raise RasterError(
+                f"{where}: the file carries no cell size; pass resolution=<metres per cell> "
+                "(e.g. Terrain.load(path, resolution=0.1); resolution_m in a problem file)",
+                "resolution",
             )
         return given
-    if not np.isfinite(file_res) or file_res <= 0.0:
-        raise ValueError(f"{p}: cell size in the file must be a positive number, got {file_res!r}")
-    if given is not None and abs(given - file_res) > _RTOL * max(abs(given), abs(file_res)):
-        raise ValueError(
-            f"{p}: resolution={given!r} m contradicts the file's cell size {file_res!r} m; "
-            "omit resolution or pass the file's value"
+    dx, dy = cell
+    for v in (dx, dy):
+        if not np.isfinite(v) or v <= 0.0:
+            raise RasterError(f"{where}: cell size in the file must be a positive number, got {v!r}")
+    unit = "m" if crs is None else ("m" if georef.is_metric(crs) else georef.unit_text(crs))
+    if abs(dx - dy) > _RTOL * max(dx, dy):
+        raise RasterError(
+            f"{where}: non-square cells: x = {dx!r} {unit}, y = {dy!r} {unit}; roughnav needs square cells "
+            "(resample the raster first, e.g. gdalwarp -tr)"
         )
-    return file_res
+    if given is not None and abs(given - dx) > _RTOL * max(abs(given), abs(dx)):
+        raise RasterError(
+            f"{where}: resolution={given!r} m contradicts the file's cell size {dx!r} m; "
+            "omit resolution (resolution_m) or pass the file's value (resample with resample_m)",
+            "resolution",
+        )
+    return dx
+
+
+def _from_transform(
+    where: str, z: NDArray[Any], tr: Any
+) -> tuple[NDArray[Any], tuple[float, float], tuple[float, float]]:
+    """Heights row 0 = south, cell size and cell-centre origin of a grid with a GDAL geotransform.
+
+    Columns running west and rows running north (a south-up raster) are
+    reordered; rotated or sheared transforms are refused.
+    """
+    a, b, c, d, e, f = (float(v) for v in tuple(tr)[:6])
+    if b != 0.0 or d != 0.0:
+        raise RasterError(
+            f"{where}: rotated or sheared grid (geotransform {a!r}, {b!r}, {c!r}, {d!r}, {e!r}, {f!r}); "
+            "expected a north-up grid: warp it first (gdalwarp)"
+        )
+    if not all(np.isfinite(v) for v in (a, c, e, f)) or a == 0.0 or e == 0.0:
+        raise RasterError(f"{where}: degenerate geotransform ({a!r}, {b!r}, {c!r}, {d!r}, {e!r}, {f!r})")
+    h, w = z.shape[:2]
+    if a < 0.0:  # columns run towards -x
+        z, c, a = z[:, ::-1], c + a * w, -a
+    if e < 0.0:  # north-up: file row 0 is the northern edge
+        return z[::-1], (a, -e), (c + 0.5 * a, f + e * (h - 0.5))
+    return z, (a, e), (c + 0.5 * a, f + 0.5 * e)
+
+
+# ---------------------------------------------------------------------- size and memory before reading
+def _cell_limit() -> int:
+    """The largest grid read [cells]: :data:`MAX_CELLS`, or less when the memory limit says so."""
+    from roughnav.planning.budget import memory_limit_mb  # lazy: planning sits above terrain
+
+    by_memory = int(memory_limit_mb() * 2**20 // _READ_BYTES_PER_CELL)
+    return min(MAX_CELLS, by_memory)
+
+
+def _check_budget(where: str, shape: tuple[int, ...]) -> None:
+    """Refuse a declared grid larger than :func:`_cell_limit` cells (before any data is read)."""
+    cells = float(np.prod(np.asarray(shape, dtype=np.float64))) if shape else 1.0
+    if cells > MAX_CELLS:
+        raise RasterError(
+            f"{where}: the file declares a grid of shape {tuple(shape)}, more than the {MAX_CELLS} cells "
+            "roughnav reads (crop or resample it first)"
+        )
+    if cells > _cell_limit():
+        from roughnav.planning.budget import memory_limit_mb
+
+        raise RasterError(
+            f"{where}: the file declares a grid of shape {tuple(shape)}: reading it needs about "
+            f"{cells * _READ_BYTES_PER_CELL / 2**20:.0f} MiB, more than the memory limit of {memory_limit_mb():g} MiB "
+            "(ROUGHNAV_MEMORY_LIMIT_MB; crop or resample the file first)"
+        )
+
+
+# ---------------------------------------------------------------------- GDAL (rasterio)
+def _read_gdal(p: Path, band: int) -> _Raw:
+    """One band of any raster GDAL reads, with its mask, scale/offset, geotransform and CRS."""
+    import rasterio
+    from rasterio.enums import ColorInterp
+    from rasterio.errors import NotGeoreferencedWarning, RasterioError
+
+    ext = p.suffix.lower()
+    driver = _DRIVERS.get(ext)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", NotGeoreferencedWarning)
+            with rasterio.open(p, driver=driver) as src:
+                h, w, count = int(src.height), int(src.width), int(src.count)
+                _check_budget(str(p), (h, w))
+                if band > count:
+                    raise RasterError(
+                        f"{p}: band {band} does not exist; the file has {count} band(s) "
+                        f"(expected band 1..{count}; [terrain] band in a problem file)",
+                        "band",
+                    )
+                dtype = np.dtype(src.dtypes[band - 1])
+                if dtype.kind not in "biuf":
+                    raise RasterError(f"{p}: expected numeric samples, band {band} holds {dtype}")
+                tr, crs = src.transform, src.crs
+                georeferenced = not (tr.is_identity and crs is None)
+                if not georeferenced and (src.gcps[0] or src.rpcs is not None):
+                    raise RasterError(
+                        f"{p}: georeferenced by ground control points or RPCs only (a warped grid); "
+                        "expected a geotransform: warp it first (gdalwarp)"
+                    )
+                data = src.read(band, masked=True)
+                interp = tuple(src.colorinterp)
+                z = np.where(np.ma.getmaskarray(data), np.nan, np.ma.getdata(data).astype(np.float64))
+                if interp[band - 1] == ColorInterp.palette:
+                    z = _grey_palette(p, src.colormap(band), np.ma.getdata(data), z)
+                elif interp[band - 1] in (ColorInterp.red, ColorInterp.green, ColorInterp.blue) and count >= 3:
+                    _refuse_colour(p, src, interp, np.ma.getdata(data))
+                scale = float(src.scales[band - 1] or 1.0)
+                offset = float(src.offsets[band - 1] or 0.0)
+                drv = str(src.driver)
+    except RasterError:
+        raise
+    except (RasterioError, OSError, ValueError) as exc:
+        cause = exc.__cause__ or exc
+        what = {"GTiff": "GeoTIFF", "PNG": "PNG"}.get(driver or "", "raster GDAL can read")
+        if driver is None and "not recognized" in str(exc):
+            raise RasterError(
+                f"{p}: not a raster GDAL can read, nor one of roughnav's own formats (extension {p.suffix!r}; "
+                f"expected {', '.join(_OWN_FORMATS)} or a GDAL raster such as .tif, .vrt, .img, .cub, .png)"
+            ) from None
+        kind = "TIFF" if what == "GeoTIFF" else what
+        raise RasterError(
+            f"{p}: not a readable {kind} file (truncated or corrupt? expected a {what}): {cause}"
+        ) from None
+    if scale != 1.0 or offset != 0.0:
+        z = z * scale + offset
+    if not georeferenced:
+        return _Raw(z[::-1], None, (0.0, 0.0), None, drv)
+    zs, cell, origin = _from_transform(str(p), z, tr)
+    return _Raw(zs, cell, origin, crs, drv)
+
+
+def _grey_palette(p: Path, cmap: dict[int, Any], idx: NDArray[Any], z: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Heights of a palette raster: the palette's grey levels (a colour palette is refused)."""
+    lut = np.zeros(max(cmap) + 1 if cmap else 1, dtype=np.float64)
+    for k, rgba in cmap.items():  # at most 65536 entries
+        if not rgba[0] == rgba[1] == rgba[2]:
+            raise RasterError(f"{p}: expected a grey heightmap, the palette holds colours (entry {k}: {rgba})")
+        lut[k] = rgba[0]
+    if idx.size and int(idx.max()) >= lut.size:
+        raise RasterError(f"{p}: the palette raster refers to colours beyond its palette")
+    return np.where(np.isnan(z), np.nan, lut[idx.astype(np.int64)])
+
+
+def _refuse_colour(p: Path, src: Any, interp: tuple[Any, ...], first: NDArray[Any]) -> None:
+    """Refuse an RGB image whose red, green and blue differ (a grey image stored as RGB is fine)."""
+    from rasterio.enums import ColorInterp
+
+    rgb = [interp.index(c) + 1 for c in (ColorInterp.red, ColorInterp.green, ColorInterp.blue) if c in interp]
+    for b in rgb:
+        if not np.array_equal(src.read(b), first):
+            raise RasterError(
+                f"{p}: expected a grey heightmap or an elevation band, the image holds colour "
+                f"(R, G, B differ; {src.count} bands of shape {(src.height, src.width)})"
+            )
+
+
+_Own = tuple[NDArray[Any], float | None, tuple[float, float], str | None]
 
 
 def _check_2d(p: Path, a: NDArray[Any], what: str) -> NDArray[Any]:
@@ -218,7 +636,7 @@ def _read_bytes(p: Path) -> bytes:
 _NPY_MAGIC = b"\x93NUMPY"
 
 
-def _read_npy(p: Path) -> _Raw:
+def _read_npy(p: Path) -> _Own:
     raw = _read_bytes(p)
     if not raw.startswith(_NPY_MAGIC):
         # np.load would take a zip for an .npz archive and text for nothing at all
@@ -229,7 +647,7 @@ def _read_npy(p: Path) -> _Raw:
         read_header = np.lib.format.read_array_header_1_0 if major == 1 else np.lib.format.read_array_header_2_0
         shape, _, dtype = read_header(f)
         cells = int(np.prod(shape, dtype=np.float64)) if shape else 1
-        _check_cells(p, cells, shape)
+        _check_budget(str(p), tuple(shape))
         if dtype.itemsize and cells * dtype.itemsize > len(raw) - f.tell():
             raise ValueError(
                 f"truncated: the header declares {shape} of {dtype} ({cells * dtype.itemsize} bytes), "
@@ -244,14 +662,6 @@ def _read_npy(p: Path) -> _Raw:
             f"pickled object arrays are refused): {exc}"
         ) from exc
     return _numeric_2d(p, a, ".npy array"), None, (0.0, 0.0), None
-
-
-def _check_cells(p: Path, cells: float, shape: Any) -> None:
-    if cells > MAX_CELLS:
-        raise ValueError(
-            f"{p}: the file declares a grid of shape {tuple(shape)}, more than the {MAX_CELLS} cells "
-            "roughnav reads (crop or resample it first)"
-        )
 
 
 def _numeric_2d(p: Path, a: Any, what: str) -> NDArray[Any]:
@@ -281,7 +691,7 @@ def _npz_errors(p: Path, unreadable: str, other: str) -> Iterator[None]:
 _NPZ_UNREADABLE = "not a readable .npz archive of numeric arrays"
 
 
-def _read_npz(p: Path) -> _Raw:
+def _read_npz(p: Path) -> _Own:
     with _npz_errors(p, _NPZ_UNREADABLE, _NPZ_UNREADABLE):
         # numpy leaks the handle of a path it fails to open as a zip; pass our own
         raw = _read_bytes(p)
@@ -355,7 +765,7 @@ _ASC_KEYS = {
 _ASC_HEADER_RE = re.compile(r"\s*([A-Za-z_]+)[ \t]+(\S+)[ \t]*(?:\r?\n|$)")
 
 
-def _read_asc(p: Path) -> _Raw:
+def _read_asc(p: Path) -> _Own:
     raw = _read_bytes(p)
     try:
         text = raw.decode("ascii")
@@ -435,241 +845,11 @@ def _read_asc(p: Path) -> _Raw:
     return z, res, (origin[0], origin[1]), None
 
 
-# ---------------------------------------------------------------------- GeoTIFF
-def _read_geotiff(p: Path) -> _Raw:
-    import tifffile
-
-    try:
-        with tifffile.TiffFile(p) as tif:
-            if not tif.pages:
-                raise ValueError("no image in the file")
-            page = cast(tifffile.TiffPage, tif.pages[0])  # the first page is a page, not a frame
-            tags = {t.code: t.value for t in page.tags.values()}
-            if page.size > MAX_CELLS:
-                raise _TooLarge(
-                    f"the file declares a grid of shape {page.shape}, more than the {MAX_CELLS} cells "
-                    "roughnav reads (crop or resample it first)"
-                )
-            held = int(sum(page.databytecounts))
-            if page.compression == 1 and held < page.nbytes:
-                # uncompressed strips shorter than the image: tifffile would pad them, a tiny file then
-                # "holds" gigabytes
-                raise _TooLarge(
-                    f"truncated TIFF: the image of shape {page.shape} ({page.dtype}) needs {page.nbytes} "
-                    f"bytes, its strips or tiles hold {held}"
-                )
-            data = page.asarray()
-    except _TooLarge as exc:
-        raise ValueError(f"{p}: {exc}") from None
-    except Exception as exc:  # tifffile raises many types on corrupt input
-        raise ValueError(f"{p}: not a readable TIFF file (expected a GeoTIFF elevation raster): {exc}") from exc
-    data = _check_2d(p, np.asarray(data), "TIFF image")
-    if data.dtype.kind not in "biuf":
-        raise ValueError(f"{p}: expected numeric TIFF samples, got dtype {data.dtype}")
-    h = data.shape[0]
-    z = data.astype(np.float64)
-    # 1) NODATA (GDAL stores it as an ASCII string)
-    if _TAG_GDAL_NODATA in tags:
-        text = str(tags[_TAG_GDAL_NODATA]).strip().strip("\x00")
-        try:
-            nodata = float(text)
-        except ValueError as exc:
-            raise ValueError(f"{p}: GDAL_NODATA tag {text!r} is not a number") from exc
-        if np.isfinite(nodata):
-            z[z == nodata] = np.nan
-    # 2) GeoKeys: raster type and EPSG code
-    keys = _geokeys(p, tags.get(_TAG_GEOKEYS))
-    raster_type = keys.get(_KEY_RASTER_TYPE, _RASTER_PIXEL_IS_AREA)
-    if raster_type not in (_RASTER_PIXEL_IS_AREA, _RASTER_PIXEL_IS_POINT):
-        raise ValueError(f"{p}: GTRasterTypeGeoKey = {raster_type}; expected 1 (PixelIsArea) or 2 (PixelIsPoint)")
-    crs = None
-    for key in (_KEY_PROJECTED_TYPE, _KEY_GEOGRAPHIC_TYPE):
-        code = keys.get(key)
-        if isinstance(code, int) and 0 < code < 32767:
-            crs = f"EPSG:{code}"
-            break
-    # 3) raster -> model transform: x = X + sx*(I - I0), y = Y - sy*(J - J0)
-    if _TAG_PIXEL_SCALE in tags and _TAG_TIEPOINT in tags:
-        scale = np.asarray(tags[_TAG_PIXEL_SCALE], dtype=np.float64).ravel()
-        tie = np.asarray(tags[_TAG_TIEPOINT], dtype=np.float64).ravel()
-        if scale.size < 2 or tie.size < 6:
-            raise ValueError(f"{p}: ModelPixelScaleTag or ModelTiepointTag too short (3 and 6 numbers expected)")
-        sx, sy = float(scale[0]), float(scale[1])
-        i0, j0, x_tie, y_tie = float(tie[0]), float(tie[1]), float(tie[3]), float(tie[4])
-    elif _TAG_TRANSFORMATION in tags:
-        m = np.asarray(tags[_TAG_TRANSFORMATION], dtype=np.float64).ravel()
-        if m.size != 16:
-            raise ValueError(f"{p}: ModelTransformationTag must hold 16 numbers, got {m.size}")
-        if m[1] != 0.0 or m[4] != 0.0:
-            raise ValueError(f"{p}: rotated or sheared GeoTIFF grid (ModelTransformation); expected a north-up grid")
-        sx, sy = float(m[0]), float(-m[5])
-        i0, j0, x_tie, y_tie = 0.0, 0.0, float(m[3]), float(m[7])
-    elif _TAG_TIEPOINT in tags and np.asarray(tags[_TAG_TIEPOINT]).size > 6:
-        raise ValueError(f"{p}: GeoTIFF georeferenced by several tie points (warped grid); expected a pixel scale")
-    else:
-        raise ValueError(
-            f"{p}: TIFF without georeferencing (no ModelPixelScale + ModelTiepoint or ModelTransformation tags); "
-            "save it as .npy/.png and pass resolution=, or add the GeoTIFF tags"
-        )
-    if sx <= 0.0 or sy == 0.0 or not (np.isfinite(sx) and np.isfinite(sy)):
-        raise ValueError(f"{p}: GeoTIFF pixel scale ({sx!r}, {sy!r}) must be positive and finite")
-    if abs(sx - abs(sy)) > _RTOL * max(sx, abs(sy)):
-        raise ValueError(
-            f"{p}: non-square cells: GeoTIFF pixel scale x={sx!r} m, y={abs(sy)!r} m; roughnav needs square cells "
-            "(resample the raster first)"
-        )
-    # pixel centres sit at raster (c + 1/2, r + 1/2) for PixelIsArea, (c, r) for PixelIsPoint
-    off = 0.5 if raster_type == _RASTER_PIXEL_IS_AREA else 0.0
-    x0 = x_tie + sx * (off - i0)
-    if sy > 0.0:  # north-up: raster row 0 is the northern edge; our row 0 is raster row h-1
-        y0 = y_tie - sy * (h - 1 + off - j0)
-        z = z[::-1]
-    else:  # south-up raster: rows already run towards +y
-        y0 = y_tie - sy * (off - j0)
-    return z, sx, (x0, y0), crs
-
-
-class _TooLarge(Exception):
-    """A raster header declares more cells than :data:`MAX_CELLS`."""
-
-
-def _geokeys(p: Path, value: Any) -> dict[int, Any]:
-    """Short GeoKeys (those stored in the directory itself) by key ID."""
-    if value is None:
-        return {}
-    k = np.asarray(value).ravel()
-    if k.size < 4 or k.size < 4 + 4 * int(k[3]):
-        raise ValueError(f"{p}: GeoKeyDirectoryTag is truncated ({k.size} values)")
-    entries = k[4 : 4 + 4 * int(k[3])].reshape(-1, 4)
-    short = entries[:, 1] == 0
-    return {int(kid): int(v) for kid, v in zip(entries[short, 0], entries[short, 3])}
-
-
-# ---------------------------------------------------------------------- PNG
-def _read_png(p: Path) -> _Raw:
-    raw = _read_bytes(p)
-    grey = _decode_png(p, raw)
-    return grey[::-1], None, (0.0, 0.0), None
-
-
-def _decode_png(p: Path, raw: bytes) -> NDArray[np.float64]:
-    """Grey levels of an 8/16-bit PNG as float64 (NaN where alpha is 0)."""
-    if not raw.startswith(_PNG_SIGNATURE):
-        raise ValueError(f"{p}: not a PNG file (bad signature)")
-    # 1) chunks: IHDR, optional PLTE, IDAT..., IEND; CRCs checked
-    pos, ihdr, plte, idat, seen_end = len(_PNG_SIGNATURE), None, None, [], False
-    while pos < len(raw):
-        if pos + 8 > len(raw):
-            break
-        length, ctype = struct.unpack(">I4s", raw[pos : pos + 8])
-        body = raw[pos + 8 : pos + 8 + length]
-        crc = raw[pos + 8 + length : pos + 12 + length]
-        if len(body) != length or len(crc) != 4:
-            break
-        if zlib.crc32(ctype + body) != struct.unpack(">I", crc)[0]:
-            raise ValueError(f"{p}: corrupt PNG (CRC mismatch in chunk {ctype!r})")
-        if ctype == b"IHDR":
-            ihdr = body
-        elif ctype == b"PLTE":
-            plte = body
-        elif ctype == b"IDAT":
-            idat.append(body)
-        elif ctype == b"IEND":
-            seen_end = True
-            break
-        pos += 12 + length
-    if not seen_end:
-        raise ValueError(f"{p}: truncated PNG (no IEND chunk)")
-    if ihdr is None or len(ihdr) != 13 or not idat:
-        raise ValueError(f"{p}: corrupt PNG (missing IHDR or IDAT)")
-    w, h, depth, ctype_, comp, filt, interlace = struct.unpack(">IIBBBBB", ihdr)
-    channels = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}.get(ctype_)
-    if channels is None or comp != 0 or filt != 0:
-        raise ValueError(f"{p}: unsupported PNG (colour type {ctype_}, compression {comp}, filter {filt})")
-    if (ctype_ == 3 and depth != 8) or (ctype_ != 3 and depth not in (8, 16)):
-        raise ValueError(f"{p}: expected an 8- or 16-bit PNG heightmap, got bit depth {depth}")
-    if interlace != 0:
-        raise ValueError(f"{p}: interlaced PNG is not supported; expected a non-interlaced heightmap")
-    # 2) inflate and undo the per-row filters
-    bpp = channels * depth // 8
-    stride = w * bpp
-    _check_cells(p, float(w) * float(h), (h, w))
-    expected = h * (stride + 1)
-    if expected > _PNG_MAX_BYTES:
-        raise ValueError(
-            f"{p}: PNG of {w}x{h} pixels needs {expected} bytes of image data, more than the "
-            f"{_PNG_MAX_BYTES // 2**30} GiB roughnav reads; expected a smaller heightmap"
-        )
-    try:
-        # bounded inflate: a few kB of IDAT must not expand to gigabytes (decompression bomb)
-        data = zlib.decompressobj().decompress(b"".join(idat), expected + 1)
-    except zlib.error as exc:
-        raise ValueError(f"{p}: corrupt PNG image data ({exc})") from exc
-    if len(data) != h * (stride + 1):
-        raise ValueError(f"{p}: PNG image data holds {len(data)} bytes, expected {h * (stride + 1)} for {w}x{h}")
-    rows = np.frombuffer(data, dtype=np.uint8).reshape(h, stride + 1)
-    if rows[:, 0].max(initial=0) > 4:
-        raise ValueError(f"{p}: corrupt PNG (unknown row filter type {int(rows[:, 0].max())})")
-    pix = _png_unfilter(rows, bpp)
-    samples = pix.view(">u2").astype(np.uint16) if depth == 16 else pix
-    samples = samples.reshape(h, w, channels)
-    # 3) to grey levels
-    if ctype_ == 3:
-        if plte is None or len(plte) % 3:
-            raise ValueError(f"{p}: palette PNG without a valid PLTE chunk")
-        pal = np.frombuffer(plte, dtype=np.uint8).reshape(-1, 3)
-        if int(samples.max(initial=0)) >= len(pal):
-            raise ValueError(f"{p}: palette PNG refers to colours beyond its palette")
-        if np.any(pal[:, 0] != pal[:, 1]) or np.any(pal[:, 0] != pal[:, 2]):
-            raise ValueError(f"{p}: expected a grey heightmap, the PNG palette holds colours")
-        return pal[samples[..., 0], 0].astype(np.float64)
-    colour = samples[..., :3] if channels >= 3 else samples[..., :1]
-    if channels >= 3 and (np.any(colour[..., 0] != colour[..., 1]) or np.any(colour[..., 0] != colour[..., 2])):
-        raise ValueError(f"{p}: expected a grey heightmap, the PNG holds colour (R, G, B differ); shape {(h, w, 3)}")
-    z = colour[..., 0].astype(np.float64)
-    if channels in (2, 4):
-        z[samples[..., -1] == 0] = np.nan
-    return z
-
-
-@njit(cache=True)
-def _png_unfilter(rows: NDArray[np.uint8], bpp: int) -> NDArray[np.uint8]:
-    """Undo PNG filters 0-4 row by row (PNG spec §9); rows[:, 0] is the type."""
-    h, n = rows.shape[0], rows.shape[1] - 1
-    out = np.zeros((h, n), dtype=np.uint8)
-    prev = np.zeros(n, dtype=np.int32)
-    for r in range(h):
-        kind = rows[r, 0]
-        for k in range(n):
-            x = np.int32(rows[r, k + 1])
-            a = np.int32(out[r, k - bpp]) if k >= bpp else np.int32(0)
-            b = prev[k]
-            if kind == 1:
-                x += a
-            elif kind == 2:
-                x += b
-            elif kind == 3:
-                x += (a + b) // 2
-            elif kind == 4:
-                c = np.int32(out[r - 1, k - bpp]) if (k >= bpp and r > 0) else np.int32(0)
-                pa, pb, pc = abs(b - c), abs(a - c), abs(a + b - 2 * c)
-                if pa <= pb and pa <= pc:
-                    x += a
-                elif pb <= pc:
-                    x += b
-                else:
-                    x += c
-            out[r, k] = np.uint8(x & 255)
-        for k in range(n):
-            prev[k] = np.int32(out[r, k])
-    return out
-
-
 # ---------------------------------------------------------------------- PGM
 _PGM_TOKEN = re.compile(rb"(?:\s|#[^\n]*\n?)*(\S+)")
 
 
-def _read_pgm(p: Path) -> _Raw:
+def _read_pgm(p: Path) -> _Own:
     raw = _read_bytes(p)
     magic = raw[:2]
     if magic not in (b"P2", b"P5"):
@@ -709,21 +889,17 @@ def _read_pgm(p: Path) -> _Raw:
     return z.reshape(h, w)[::-1], None, (0.0, 0.0), None
 
 
-_READERS: dict[str, Callable[[Path], _Raw]] = {
+_OWN_READERS: dict[str, Callable[[Path], _Own]] = {
     ".npy": _read_npy,
     ".npz": _read_npz,
     ".asc": _read_asc,
-    ".tif": _read_geotiff,
-    ".tiff": _read_geotiff,
-    ".png": _read_png,
     ".pgm": _read_pgm,
 }
 
 
 # ====================================================================== writing
-# Every writer goes through roughnav.io.atomic (temporary file, fsync, rename); raster files keep the
-# owner-only permissions (0600) of the temporary file, as they always had.
-_RASTER_MODE = None
+# Every writer goes through roughnav.io.atomic (temporary file, fsync, rename); the files get the
+# permissions of a new file under the umask (0644 normally), like any tool's output.
 
 
 def write_npz(terrain: Terrain, path: str | PathLike[str]) -> None:
@@ -743,7 +919,7 @@ def write_npz(terrain: Terrain, path: str | PathLike[str]) -> None:
     }
     if terrain.crs is not None:
         arrays["crs"] = np.str_(terrain.crs)
-    atomic_write(path, lambda f: np.savez_compressed(f, **arrays), mode=_RASTER_MODE)
+    atomic_write(path, lambda f: np.savez_compressed(f, **arrays))
 
 
 def write_npy(terrain: Terrain, path: str | PathLike[str]) -> None:
@@ -759,7 +935,7 @@ def write_npy(terrain: Terrain, path: str | PathLike[str]) -> None:
         Destination; written atomically.
     """
     z = np.asarray(terrain.elevation, dtype=np.float64)
-    atomic_write(path, lambda f: np.save(f, z, allow_pickle=False), mode=_RASTER_MODE)
+    atomic_write(path, lambda f: np.save(f, z, allow_pickle=False))
 
 
 def write_asc(
@@ -809,7 +985,23 @@ def write_asc(
         f.write(head.encode("ascii"))
         np.savetxt(f, body, fmt="%.17g", delimiter=" ")
 
-    atomic_write(path, write, mode=_RASTER_MODE)
+    atomic_write(path, write)
+
+
+@contextmanager
+def _gdal_file(path: str | PathLike[str], **profile: Any) -> Iterator[Any]:
+    """A rasterio dataset opened for writing on a temporary file renamed over ``path`` when done.
+
+    GDAL's auxiliary ``.aux.xml`` files are disabled, so one file is written;
+    its permissions are those of a new file under the umask.
+    """
+    import rasterio
+    from rasterio.errors import NotGeoreferencedWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NotGeoreferencedWarning)
+        with rasterio.Env(GDAL_PAM_ENABLED="NO"), atomic_path(path) as tmp, rasterio.open(tmp, "w", **profile) as dst:
+            yield dst
 
 
 def write_geotiff(
@@ -819,25 +1011,29 @@ def write_geotiff(
     dtype: Any = np.float64,
     nodata: float | None = None,
     pixel_is_point: bool = False,
+    compress: str = "DEFLATE",
 ) -> None:
-    """Write a GeoTIFF with ModelPixelScale, ModelTiepoint and GeoKeys.
+    """Write a GeoTIFF through rasterio: tiled, compressed, with the terrain's transform and CRS.
 
     Parameters
     ----------
     terrain : Terrain
-        Its CRS, when of the form ``"EPSG:NNNN"``, is written as
-        GeographicTypeGeoKey (codes 4000-4999) or ProjectedCSTypeGeoKey.
+        Heights [m]; its :attr:`~Terrain.transform` and CRS (when known) are written.
     path : path-like
-        Destination; written atomically.
+        Destination; written atomically, permissions under the umask.
     dtype : numpy dtype
         Sample type; float64 keeps elevations exact. Integer types round.
     nodata : float, optional
-        Value written for unknown cells and recorded in ``GDAL_NODATA``;
+        Value written for unknown cells and recorded as the band's nodata;
         default NaN for float types. Required for integer types when the
         terrain has unknown cells.
     pixel_is_point : bool
-        Georeference pixel centres (``PixelIsPoint``) rather than pixel
-        areas (``PixelIsArea``, the default, tie point at the corner).
+        Record ``AREA_OR_POINT=Point`` (GeoTIFF PixelIsPoint: the tie point
+        is the pixel centre); the geometry read back is the same.
+    compress : str
+        GDAL compression (``"DEFLATE"``, ``"LZW"``, ``"ZSTD"``, ``"NONE"``...),
+        with the floating-point predictor (3) for float types and the
+        horizontal one (2) for integers.
 
     Raises
     ------
@@ -845,8 +1041,6 @@ def write_geotiff(
         If unknown cells cannot be represented, or ``nodata`` occurs among
         the known heights.
     """
-    import tifffile
-
     dt = np.dtype(dtype)
     z = np.asarray(terrain.elevation, dtype=np.float64)
     unknown = np.isnan(z)
@@ -858,37 +1052,28 @@ def write_geotiff(
         raise ValueError(f"{os.fspath(path)}: nodata={nodata!r} occurs among the heights; choose another value")
     out = np.where(unknown, np.nan if nodata is None else nodata, z)[::-1]
     data = np.rint(out).astype(dt) if dt.kind in "iu" else out.astype(dt)
-    h = z.shape[0]
-    res = terrain.resolution
-    x0, y0 = terrain.origin
-    off = 0.0 if pixel_is_point else 0.5
-    # tie raster point (0, 0): the corner (PixelIsArea) or centre (PixelIsPoint) of the north-west pixel
-    tie = (0.0, 0.0, 0.0, x0 - off * res, y0 + (h - 1 + off) * res, 0.0)
-    geokeys = [(_KEY_MODEL_TYPE, 0, 1, 1), (_KEY_RASTER_TYPE, 0, 1, 2 if pixel_is_point else 1)]
-    if terrain.crs is not None:
-        m = re.fullmatch(r"EPSG:(\d+)", terrain.crs.strip(), flags=re.IGNORECASE)
-        if m:
-            code = int(m.group(1))
-            if 4000 <= code < 5000:
-                geokeys[0] = (_KEY_MODEL_TYPE, 0, 1, 2)
-                geokeys.append((_KEY_GEOGRAPHIC_TYPE, 0, 1, code))
-            else:
-                geokeys.append((_KEY_PROJECTED_TYPE, 0, 1, code))
-    directory = [1, 1, 0, len(geokeys)] + [v for k in sorted(geokeys) for v in k]
-    extratags: list[tuple[int, str, int, Any, bool]] = [
-        (_TAG_PIXEL_SCALE, "d", 3, (res, res, 0.0), True),
-        (_TAG_TIEPOINT, "d", 6, tie, True),
-        (_TAG_GEOKEYS, "H", len(directory), tuple(directory), True),
-    ]
-    if nodata is not None:
-        extratags.append((_TAG_GDAL_NODATA, "s", 0, "nan" if np.isnan(nodata) else repr(float(nodata)), True))
-
-    def write(f: IO[bytes]) -> None:
-        buf = io.BytesIO()
-        tifffile.imwrite(buf, data, photometric="minisblack", extratags=extratags)
-        f.write(buf.getvalue())
-
-    atomic_write(path, write, mode=_RASTER_MODE)
+    h, w = data.shape
+    options: dict[str, Any] = {}
+    if str(compress).upper() != "NONE":
+        options = {"compress": compress, "predictor": 3 if dt.kind == "f" else 2}
+    with _gdal_file(
+        path,
+        driver="GTiff",
+        width=w,
+        height=h,
+        count=1,
+        dtype=dt.name,
+        transform=terrain.transform,
+        crs=None if terrain.crs is None else georef.parse_crs(terrain.crs),
+        nodata=nodata,
+        tiled=True,
+        blockxsize=256,
+        blockysize=256,
+        **options,
+    ) as dst:
+        if pixel_is_point:
+            dst.update_tags(AREA_OR_POINT="Point")
+        dst.write(data, 1)
 
 
 def _levels(
@@ -923,16 +1108,16 @@ def write_png_heightmap(
     z_scale: float = 1.0,
     bit_depth: int = 16,
 ) -> None:
-    """Write an 8/16-bit grey PNG heightmap (grey level = height / z_scale).
+    """Write an 8/16-bit grey PNG heightmap (grey level = height / z_scale) through rasterio (GDAL).
 
-    Unknown cells are stored with alpha 0 (grey+alpha PNG); otherwise the
+    Unknown cells are stored with alpha 0 (a grey+alpha PNG); otherwise the
     PNG is plain grey. Resolution and origin are not stored.
 
     Parameters
     ----------
     terrain : Terrain
     path : path-like
-        Destination; written atomically.
+        Destination; written atomically, permissions under the umask.
     z_scale : float
         Metres per grey level; heights are rounded to the nearest level
         (error <= z_scale / 2).
@@ -944,26 +1129,12 @@ def write_png_heightmap(
         If the heights need levels outside ``0 .. 2**bit_depth - 1``.
     """
     lv = _levels(terrain, path, z_scale, bit_depth, allow_nan=True)
-    alpha = ~np.isnan(terrain.elevation[::-1])
+    known = ~np.isnan(terrain.elevation[::-1])
     h, w = lv.shape
-    top = (1 << bit_depth) - 1
-    if alpha.all():
-        samples, colour_type = lv[..., None], 0
-    else:
-        samples, colour_type = np.stack([lv, np.where(alpha, top, 0).astype(lv.dtype)], axis=-1), 4
-    pix = samples.astype(">u2" if bit_depth == 16 else np.uint8).view(np.uint8).reshape(h, -1)
-    # filter type 2 (Up) on every row: smooth terrain compresses well
-    up = np.diff(pix, axis=0, prepend=np.zeros((1, pix.shape[1]), dtype=np.uint8))
-    scan = np.concatenate([np.full((h, 1), 2, dtype=np.uint8), up], axis=1)
-
-    def chunk(kind: bytes, body: bytes) -> bytes:
-        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
-
-    ihdr = struct.pack(">IIBBBBB", w, h, bit_depth, colour_type, 0, 0, 0)
-    blob = (
-        _PNG_SIGNATURE + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(scan.tobytes(), 6)) + chunk(b"IEND", b"")
-    )
-    atomic_write(path, lambda f: f.write(blob), mode=_RASTER_MODE)
+    bands = [lv] if known.all() else [lv, np.where(known, (1 << bit_depth) - 1, 0).astype(lv.dtype)]
+    with _gdal_file(path, driver="PNG", width=w, height=h, count=len(bands), dtype=lv.dtype.name) as dst:
+        for i, b in enumerate(bands):
+            dst.write(b, i + 1)
 
 
 def write_pgm(
@@ -1006,4 +1177,4 @@ def write_pgm(
         else:
             f.write(lv.astype(">u2" if bit_depth == 16 else np.uint8).tobytes())
 
-    atomic_write(path, write, mode=_RASTER_MODE)
+    atomic_write(path, write)
