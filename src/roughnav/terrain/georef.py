@@ -45,6 +45,7 @@ __all__ = [
     "parse_crs",
     "pixel_to_world",
     "reproject_grid",
+    "short_text",
     "unit_text",
 ]
 
@@ -109,6 +110,15 @@ def crs_text(crs: Any) -> str:
     if auth:
         return f"{auth[0]}:{auth[1]}"
     return str(crs.to_wkt(version="WKT2_2019"))
+
+
+def short_text(crs: Any) -> str:
+    """A CRS for messages: its code, or its PROJ string when it has no code (not the long WKT)."""
+    text = crs_text(crs)
+    if "[" not in text:
+        return text
+    proj = str(crs.to_proj4() or "").replace("=True", "")
+    return proj or text[:60] + "..."
 
 
 def is_metric(crs: Any) -> bool:
@@ -203,6 +213,23 @@ def auto_metric_crs(crs: Any, lon: float, lat: float) -> tuple[Any, str]:
     )
 
 
+def _no_operation(exc: Exception, src: Any, dst: Any) -> ValueError:
+    """A short error for a coordinate operation PROJ cannot do (its own message quotes whole PROJJSON CRSs)."""
+    reason = str(exc).split(" from ", 1)[0].strip() or type(exc).__name__
+    return ValueError(f"{reason} from {short_text(src)} to {short_text(dst)} (e.g. two different bodies)")
+
+
+def _transform_points(src: Any, dst: Any, xs: list[float], ys: list[float]) -> tuple[list[float], list[float]]:
+    """:func:`rasterio.warp.transform`, with PROJ's failures as a short ValueError."""
+    from rasterio.warp import transform
+
+    try:
+        out = transform(src, dst, xs, ys)
+    except Exception as exc:  # rasterio raises CPLE_* errors that share no public base class
+        raise _no_operation(exc, src, dst) from None
+    return list(out[0]), list(out[1])
+
+
 def lonlat_to_xy(crs: Any, lon: Any, lat: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Map coordinates of geographic points.
 
@@ -225,12 +252,10 @@ def lonlat_to_xy(crs: Any, lon: Any, lat: Any) -> tuple[NDArray[np.float64], NDA
     >>> float(x[0]), float(y[0])
     (500000.0, 0.0)
     """
-    from rasterio.warp import transform
-
     dst = parse_crs(crs)
     lo = np.atleast_1d(np.asarray(lon, dtype=np.float64))
     la = np.atleast_1d(np.asarray(lat, dtype=np.float64))
-    xs, ys = transform(geographic_of(dst), dst, lo.tolist(), la.tolist())
+    xs, ys = _transform_points(geographic_of(dst), dst, lo.tolist(), la.tolist())
     return np.asarray(xs, dtype=np.float64), np.asarray(ys, dtype=np.float64)
 
 
@@ -249,13 +274,11 @@ def ground_cell_size(src_crs: Any, dst_crs: Any, transform: Any, shape: tuple[in
     -------
     float
     """
-    from rasterio.warp import transform as warp_points
-
     h, w = shape
     cols = np.array([0.5 * w, 0.5 * w + 1.0, 0.5 * w])
     rows = np.array([0.5 * h, 0.5 * h, 0.5 * h + 1.0])
     px, py = pixel_to_world(transform, cols, rows)
-    xs, ys = warp_points(src_crs, dst_crs, px.tolist(), py.tolist())
+    xs, ys = _transform_points(src_crs, dst_crs, px.tolist(), py.tolist())
     side_x = math.hypot(xs[1] - xs[0], ys[1] - ys[0])
     side_y = math.hypot(xs[2] - xs[0], ys[2] - ys[0])
     return float(min(side_x, side_y))
@@ -319,7 +342,6 @@ def reproject_grid(
         When the target grid would exceed ``max_cells``, or PROJ finds no
         operation between the two CRSs (e.g. different bodies).
     """
-    from rasterio.errors import CRSError
     from rasterio.transform import array_bounds
     from rasterio.warp import Resampling, calculate_default_transform, reproject
 
@@ -329,8 +351,8 @@ def reproject_grid(
         dst_transform, dw, dh = calculate_default_transform(
             src_crs, dst_crs, w, h, left=west, bottom=south, right=east, top=north, resolution=resolution
         )
-    except CRSError as exc:
-        raise ValueError(f"no transformation between the CRSs ({exc})") from None
+    except Exception as exc:  # CRSError, CPLE_* errors
+        raise _no_operation(exc, src_crs, dst_crs) from None
     if dw is None or dh is None or dw < 2 or dh < 2:
         raise ValueError(f"reprojection at {resolution:g} m leaves fewer than 2x2 cells")
     if float(dw) * float(dh) > max_cells:
@@ -339,7 +361,7 @@ def reproject_grid(
             f"{max_cells} roughnav reads; choose a coarser resolution_m"
         )
     out = np.full((int(dh), int(dw)), np.nan, dtype=np.float64)
-    reproject(
+    kwargs = dict(
         source=np.ascontiguousarray(z, dtype=np.float64),
         destination=out,
         src_transform=transform,
@@ -350,4 +372,8 @@ def reproject_grid(
         dst_nodata=np.nan,
         resampling=Resampling.bilinear,
     )
+    try:
+        reproject(**kwargs)
+    except Exception as exc:
+        raise _no_operation(exc, src_crs, dst_crs) from None
     return out, dst_transform

@@ -3,7 +3,13 @@
 This module is the one place that converts between grid indices and world
 coordinates. Conventions (see DESIGN.md):
 
-* ``elevation[i, j]``: row ``i`` is y, column ``j`` is x.
+* ``elevation[i, j]``: row ``i`` is y, column ``j`` is x; **row 0 is the
+  southern edge** (the lowest y). GDAL, rasterio (``read(1)``), rioxarray and
+  image files store the *northern* row first: :attr:`Terrain.transform` is the
+  geotransform of ``elevation[::-1]``, and :meth:`Terrain.from_array`,
+  :meth:`Terrain.from_xarray`, :meth:`Terrain.to_xarray` and the raster
+  readers and writers flip the rows. ``.npy`` files are read as row 0 =
+  south unless ``row_order="north"``.
 * The centre of cell ``(i, j)`` is ``(x0 + j*res, y0 + i*res)`` where
   ``origin = (x0, y0)`` is the world position of the centre of cell ``(0, 0)``.
 * Between cell centres the surface is bilinear; outside the grid it is
@@ -235,16 +241,16 @@ class Terrain:
         return ri.reshape(xa.shape), ci.reshape(xa.shape)
 
     def contains(self, x: ArrayLike, y: ArrayLike) -> Any:
-        """Whether world points lie within the span of the cell centres.
+        """Whether world points ``(x, y)`` [m] lie within the span of the cell centres.
 
-        Parameters
-        ----------
-        x, y : array_like
-            World coordinates [m].
+        The span is widened by the rounding tolerance of
+        :data:`roughnav._kernels.grid.EDGE` cells, so a point computed on the
+        edge (a crop bound, an extent corner) counts as inside.
 
         Returns
         -------
         bool or ndarray of bool
+            Broadcast over ``x`` and ``y``.
         """
         r, c = self.world_to_index(x, y)
         h, w = self.shape
@@ -351,7 +357,104 @@ class Terrain:
             raise ValueError(f"elevation shape {z.shape} differs from the terrain's {self.shape}")
         return Terrain(z, self.resolution, self.origin, self.crs)
 
-    # ------------------------------------------------------------------ files
+    # ------------------------------------------------------------------ arrays and files
+    @classmethod
+    def from_array(
+        cls,
+        z: ArrayLike,
+        transform: Any,
+        crs: Any = None,
+        *,
+        resolution: float | None = None,
+        target_crs: str | None = None,
+    ) -> Terrain:
+        """A terrain from a north-first array and its GDAL geotransform, as rasterio gives them.
+
+        ``Terrain.from_array(src.read(1), src.transform, src.crs)`` is the
+        terrain of an open rasterio dataset (``Terrain.load`` also applies
+        masks and scale/offset). The geometry is decided as for a file
+        (:func:`roughnav.terrain.rasters.read_raster`): a geographic CRS is
+        reprojected to metres, non-square cells and rotated transforms are refused.
+
+        Parameters
+        ----------
+        z : array_like of shape (H, W)
+            Heights [m], row 0 the **northern** edge; NaN unknown.
+        transform : affine.Affine or sequence of 6 floats
+            Pixel (col, row) to world, GDAL convention.
+        crs : str or rasterio.crs.CRS, optional
+            The array's CRS.
+        resolution : float, optional
+            Cell size [m]: must equal the array's (metric CRS), or the target
+            cell size when it is reprojected.
+        target_crs : str, optional
+            Metric CRS to reproject to (default: chosen as for a file).
+
+        Returns
+        -------
+        Terrain
+
+        Examples
+        --------
+        >>> from affine import Affine
+        >>> t = Terrain.from_array(np.array([[1.0, 2.0], [3.0, 4.0]]), Affine(2.0, 0, 100.0, 0, -2.0, 50.0))
+        >>> t.origin, t.elevation.tolist()
+        ((101.0, 47.0), [[3.0, 4.0], [1.0, 2.0]])
+        """
+        from roughnav.terrain.rasters import terrain_from_array
+
+        return terrain_from_array(z, transform, crs, resolution=resolution, target_crs=target_crs)[0]
+
+    @classmethod
+    def from_xarray(cls, da: Any, *, resolution: float | None = None, target_crs: str | None = None) -> Terrain:
+        """A terrain from a 2-D :class:`xarray.DataArray` with ``y`` and ``x`` cell-centre coordinates.
+
+        The geotransform and CRS are rioxarray's (``da.rio.transform()``,
+        ``da.rio.crs``) when rioxarray is installed, else they come from the
+        ``x``/``y`` coordinates (evenly spaced) and a CF grid-mapping
+        coordinate (``spatial_ref`` with ``crs_wkt``, as rioxarray writes it).
+        Either row order of ``y`` is accepted; ``da.rio.nodata`` (or the
+        ``_FillValue`` attribute) marks unknown cells.
+
+        Parameters
+        ----------
+        da : xarray.DataArray
+            Heights [m], dims ``("y", "x")`` (or ``("x", "y")``).
+        resolution, target_crs
+            As for :meth:`from_array`.
+
+        Returns
+        -------
+        Terrain
+        """
+        from roughnav.terrain.rasters import terrain_from_xarray
+
+        return terrain_from_xarray(da, resolution=resolution, target_crs=target_crs)
+
+    def to_xarray(self, name: str = "elevation") -> Any:
+        """The terrain as a rioxarray-compatible :class:`xarray.DataArray` (north row first).
+
+        Dims ``("y", "x")``, ``x``/``y`` the cell-centre coordinates [m] with
+        ``y`` descending (as rioxarray and GDAL order rows); the CRS and the
+        geotransform are written with rioxarray when it is installed, else as
+        a CF ``spatial_ref`` grid-mapping coordinate (``crs_wkt``,
+        ``spatial_ref``, ``GeoTransform``), which rioxarray reads. So
+        ``da.rio.transform() == terrain.transform`` and ``da.rio.crs`` is the CRS.
+
+        Parameters
+        ----------
+        name : str
+            Name of the array.
+
+        Returns
+        -------
+        xarray.DataArray
+            Heights [m]; NaN unknown. Requires xarray.
+        """
+        from roughnav.terrain.rasters import terrain_to_xarray
+
+        return terrain_to_xarray(self, name)
+
     @classmethod
     def load(
         cls,
@@ -359,13 +462,14 @@ class Terrain:
         *,
         resolution: float | None = None,
         z_scale: float = 1.0,
+        band: int = 1,
+        crs: str | None = None,
+        row_order: str | None = None,
     ) -> Terrain:
-        """Read an elevation file.
+        """Read an elevation file: any raster GDAL reads, ``.npy``, ``.npz``, ``.asc``, ``.pgm``.
 
-        Supported: ``.npy``; ``.npz`` (keys ``elevation``, optional
-        ``resolution``, ``origin``, ``crs``); ESRI ASCII grid ``.asc``;
-        GeoTIFF ``.tif``/``.tiff``; 8/16-bit ``.png`` and ``.pgm`` heightmaps.
-        See :mod:`roughnav.rasters` for the details of each format.
+        See :func:`roughnav.terrain.rasters.read_raster` for the formats,
+        the options and the geometry (CRS, reprojection, row order).
 
         Parameters
         ----------
@@ -373,9 +477,16 @@ class Terrain:
             The file.
         resolution : float, optional
             Cell size [m]. Required for formats that carry none (``.npy``,
-            PNG, PGM); for the others it must agree with the file's.
+            PGM, heightmaps); for the others it must agree with the file's;
+            the target cell size of a file reprojected on load.
         z_scale : float
             Metres per stored unit (for heightmaps: per grey level).
+        band : int
+            Band of a multi-band raster (1-based).
+        crs : str, optional
+            Metric CRS to reproject to (or the CRS of a file without one).
+        row_order : {"south", "north"}, optional
+            Edge of row 0 of a ``.npy`` array.
 
         Returns
         -------
@@ -384,12 +495,11 @@ class Terrain:
         Raises
         ------
         ValueError
-            Naming the file, when it cannot be read, has no or a
-            contradictory resolution, non-square cells or non-2-D data.
+            Naming the file (a :class:`~roughnav.terrain.rasters.RasterError`).
         """
         from roughnav.terrain.rasters import read_raster
 
-        return read_raster(path, resolution=resolution, z_scale=z_scale)
+        return read_raster(path, resolution=resolution, z_scale=z_scale, band=band, crs=crs, row_order=row_order)
 
     def save(self, path: str | PathLike[str]) -> None:
         """Write the terrain as ``.npz`` (elevation, resolution, origin, crs).

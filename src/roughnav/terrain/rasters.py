@@ -88,6 +88,8 @@ __all__ = [
     "read_raster",
     "read_raster_info",
     "terrain_from_array",
+    "terrain_from_xarray",
+    "terrain_to_xarray",
     "write_asc",
     "write_geotiff",
     "write_npy",
@@ -225,33 +227,33 @@ def read_raster(
     >>> t.resolution, t.origin, float(t.elevation[1, 2])
     (0.5, (10.0, 20.0), 5.0)
     """
-    terrain, _ = read_raster_info(path, resolution=resolution, z_scale=z_scale, band=band, crs=crs, row_order=row_order)
-    return terrain
+    return read_raster_info(path, resolution=resolution, z_scale=z_scale, band=band, crs=crs, row_order=row_order)[0]
 
 
-def read_raster_info(
-    path: str | PathLike[str],
-    *,
-    resolution: float | None = None,
-    z_scale: float = 1.0,
-    band: int = 1,
-    crs: str | None = None,
-    row_order: str | None = None,
-) -> tuple[Terrain, RasterInfo]:
+def read_raster_info(path: str | PathLike[str], **options: Any) -> tuple[Terrain, RasterInfo]:
     """:func:`read_raster`, and what it found and did (driver, band, source CRS, reprojection).
 
     Parameters
     ----------
-    path, resolution, z_scale, band, crs, row_order
-        As for :func:`read_raster`.
+    path : path-like
+        The file.
+    **options
+        The keyword arguments of :func:`read_raster` (``resolution``,
+        ``z_scale``, ``band``, ``crs``, ``row_order``), with its defaults.
 
     Returns
     -------
     terrain : Terrain
     info : RasterInfo
     """
+    unknown = sorted(set(options) - {"resolution", "z_scale", "band", "crs", "row_order"})
+    if unknown:
+        raise TypeError(f"read_raster_info() got unexpected keyword arguments {unknown}")
+    band = options.get("band", 1)
+    crs = options.get("crs")
+    row_order = options.get("row_order")
     p = Path(os.fspath(path))
-    res, zs = _check_numbers(str(p), resolution, z_scale)
+    res, zs = _check_numbers(str(p), options.get("resolution"), options.get("z_scale", 1.0))
     if isinstance(band, bool) or not isinstance(band, (int, np.integer)) or band < 1:
         raise RasterError(f"{p}: band must be a positive integer (1 = the first band), got {band!r}", "band")
     if row_order is not None and row_order not in ROW_ORDERS:
@@ -333,6 +335,72 @@ def terrain_from_array(
     return _finish(where, _Raw(zs, cell, origin, src_crs, "array"), res, 1.0, target_crs, 1)
 
 
+def terrain_from_xarray(da: Any, *, resolution: float | None = None, target_crs: str | None = None) -> Terrain:
+    """The terrain of a 2-D DataArray (see :meth:`Terrain.from_xarray`)."""
+    from affine import Affine
+
+    if getattr(da, "ndim", None) != 2 or set(da.dims) != {"x", "y"}:
+        raise RasterError(
+            f"<DataArray>: expected a 2-D array with dims ('y', 'x'), got dims {getattr(da, 'dims', None)}"
+        )
+    da = da.transpose("y", "x")
+    z = np.array(da.values, dtype=np.float64)
+    rio = _rio(da)
+    if rio is not None:
+        transform, crs, nodata = rio.transform(), rio.crs, rio.nodata
+    else:
+        x = np.asarray(da["x"].values, dtype=np.float64)
+        y = np.asarray(da["y"].values, dtype=np.float64)
+        if x.size < 2 or y.size < 2:
+            raise RasterError(f"<DataArray>: expected at least 2x2 cells, got shape {z.shape}")
+        dx, dy = (x[-1] - x[0]) / (x.size - 1), (y[-1] - y[0]) / (y.size - 1)
+        for name, v, step in (("x", x, dx), ("y", y, dy)):
+            if not np.allclose(np.diff(v), step, rtol=1e-9, atol=0.0):
+                raise RasterError(f"<DataArray>: the {name} coordinates are not evenly spaced")
+        transform = Affine(dx, 0.0, x[0] - 0.5 * dx, 0.0, dy, y[0] - 0.5 * dy)
+        ref = da.coords.get(da.attrs.get("grid_mapping", "spatial_ref"))
+        attrs = {} if ref is None else ref.attrs
+        crs = attrs.get("crs_wkt") or attrs.get("spatial_ref") or None
+        nodata = da.attrs.get("_FillValue")
+    if nodata is not None and np.isfinite(nodata):
+        z[z == nodata] = np.nan
+    return terrain_from_array(z, transform, crs, resolution=resolution, target_crs=target_crs, where="<DataArray>")[0]
+
+
+def _rio(da: Any) -> Any:
+    """The rioxarray accessor of ``da`` (None without rioxarray)."""
+    try:
+        import rioxarray  # noqa: F401  (registers the .rio accessor)
+    except ImportError:
+        return None
+    return da.rio
+
+
+def terrain_to_xarray(terrain: Terrain, name: str = "elevation") -> Any:
+    """The terrain as a DataArray, north row first (see :meth:`Terrain.to_xarray`)."""
+    import xarray as xr
+
+    da = xr.DataArray(
+        np.array(terrain.elevation[::-1]),
+        dims=("y", "x"),
+        coords={"y": terrain.y[::-1].copy(), "x": terrain.x},
+        name=name,
+        attrs={"units": "m", "long_name": "terrain height"},
+    )
+    crs = None if terrain.crs is None else georef.parse_crs(terrain.crs)
+    if _rio(da) is not None:
+        if crs is not None:
+            da = da.rio.write_crs(crs)
+        return da.rio.write_transform(terrain.transform)
+    attrs = {"GeoTransform": " ".join(repr(float(v)) for v in terrain.transform.to_gdal())}
+    if crs is not None:
+        wkt = crs.to_wkt()
+        attrs.update(crs_wkt=wkt, spatial_ref=wkt)
+    da = da.assign_coords(spatial_ref=xr.DataArray(np.int64(0), attrs=attrs))
+    da.encoding["grid_mapping"] = "spatial_ref"
+    return da
+
+
 def _check_numbers(where: str, resolution: Any, z_scale: Any) -> tuple[float | None, float]:
     res = None
     if resolution is not None:
@@ -409,10 +477,12 @@ def _reproject(
 
     unit = georef.unit_text(src)
     if not (src.is_geographic or src.is_projected):
-        raise RasterError(f"{where}: unsupported CRS (neither geographic nor projected): {georef.crs_text(src)}", "crs")
+        raise RasterError(
+            f"{where}: unsupported CRS (neither geographic nor projected): {georef.short_text(src)}", "crs"
+        )
     if target is None and not src.is_geographic:
         raise RasterError(
-            f"{where}: the file's CRS {georef.crs_text(src)} is in {unit}, not metres; name a metric CRS to "
+            f"{where}: the file's CRS {georef.short_text(src)} is in {unit}, not metres; name a metric CRS to "
             "reproject it to (crs = 'EPSG:...', [terrain] crs in a problem file)",
             "crs",
         )
@@ -422,7 +492,7 @@ def _reproject(
     dx, dy = raw.cell
     x0, y0 = raw.origin
     transform = Affine(dx, 0.0, x0 - 0.5 * dx, 0.0, -dy, y0 + (h - 0.5) * dy)
-    why = f"named by crs = {georef.crs_text(target)!r}" if target is not None else ""
+    why = "named by crs" if target is not None else ""
     if target is None:
         lon, lat = georef.pixel_to_world(transform, 0.5 * w, 0.5 * h)
         try:
@@ -433,12 +503,12 @@ def _reproject(
         res = resolution if resolution is not None else georef.ground_cell_size(src, target, transform, (h, w))
         zn, tr = georef.reproject_grid(z[::-1], transform, src, target, res, _cell_limit())
     except ValueError as exc:
-        raise RasterError(f"{where}: cannot reproject from {georef.crs_text(src)}: {exc}", "crs") from None
+        raise RasterError(f"{where}: cannot reproject from {georef.short_text(src)}: {exc}", "crs") from None
     z2, cell, origin = _from_transform(where, zn, tr)
     out = georef.crs_text(target)
     note = (
-        f"reprojected from {georef.crs_text(src)} ({unit}) to {out} ({why}) at {cell[0]:g} m cells, bilinear: "
-        f"{z2.shape[1]} x {z2.shape[0]} cells"
+        f"reprojected from {georef.short_text(src)} ({unit}) to {georef.short_text(target)} ({why}) "
+        f"at {cell[0]:g} m cells, bilinear: {z2.shape[1]} x {z2.shape[0]} cells"
     )
     return z2, cell[0], origin, out, note
 
