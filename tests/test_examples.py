@@ -14,7 +14,7 @@ from roughnav.io.problem import Problem
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
-NAMES = ["two-landmarks", "real-terrain", "narrow-passage"]
+NAMES = ["two-landmarks", "real-terrain", "narrow-passage", "srtm-geotiff"]
 OUTPUTS = ["plan.json", "path.csv", "trajectory.csv", "plan.geojson"]
 
 

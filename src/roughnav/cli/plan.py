@@ -38,6 +38,8 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
 
     progress.stage(f"reading {args.problem}")
     problem = load_problem(args.problem, args.mode)
+    if problem.terrain_spec.reprojected:
+        progress.stage(f"terrain: {problem.terrain_spec.reprojected}")
     # refuse up front (nothing written) a problem whose planning would exceed the memory bound
     est = check_memory(estimate_problem_memory(problem), args.memory_limit_mb)
     progress.stage(f"memory estimate {est.describe()}")
@@ -96,6 +98,8 @@ def summary(problem: Any, result: Any, out: FsPath, written: list[str]) -> str:
         "  timings      " + ", ".join(f"{k} {v:.2f} s" for k, v in result.timings.items()),
         f"  wrote        {out}/: {', '.join(written)}",
     ]
+    if problem.terrain_spec.reprojected:  # the CRS roughnav chose (or was told) for a file not in metres
+        lines.insert(1, f"  terrain      {problem.terrain_spec.reprojected}")
     return "\n".join(lines)
 
 
