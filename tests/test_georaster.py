@@ -206,45 +206,22 @@ def test_rotated_grid_and_band_out_of_range_and_unknown_crs(tmp_path):
         Terrain.load(q, crs="EPSG:999999")
 
 
-def test_header_larger_than_the_limits_is_refused_before_reading(tmp_path, monkeypatch):
-    # a sparse GeoTIFF: a few hundred bytes on disk declaring 20000 x 20000 cells (no tile is written)
-    p = tmp_path / "huge.tif"
-    with rasterio.open(
-        p,
-        "w",
-        driver="GTiff",
-        width=20_000,
-        height=20_000,
-        count=1,
-        dtype="float32",
-        crs="EPSG:32617",
-        transform=from_origin(100, 100, 1, 1),
-        tiled=True,
-        sparse_ok=True,
-        compress="deflate",
-    ):
+def _sparse(path: Path, side: int) -> Path:
+    """A sparse tiled GeoTIFF declaring side x side float32 cells, with no tile written (a few hundred bytes)."""
+    profile = {"driver": "GTiff", "width": side, "height": side, "count": 1, "dtype": "float32", "tiled": True}
+    with rasterio.open(path, "w", **profile, crs="EPSG:32617", transform=from_origin(100, 100, 1, 1), sparse_ok=True):
         pass
+    return path
+
+
+def test_header_larger_than_the_limits_is_refused_before_reading(tmp_path, monkeypatch):
+    p = _sparse(tmp_path / "huge.tif", 20_000)
     assert p.stat().st_size < 2_000_000
     with pytest.raises(RasterError, match=r"declares a grid of shape \(20000, 20000\), more than the"):
         Terrain.load(p)
     monkeypatch.setenv("ROUGHNAV_MEMORY_LIMIT_MB", "16")
-    q = tmp_path / "big.tif"
-    with rasterio.open(
-        q,
-        "w",
-        driver="GTiff",
-        width=2000,
-        height=2000,
-        count=1,
-        dtype="float32",
-        crs="EPSG:32617",
-        transform=from_origin(100, 100, 1, 1),
-        tiled=True,
-        sparse_ok=True,
-    ):
-        pass
     with pytest.raises(RasterError, match="more than the memory limit of 16 MiB"):
-        Terrain.load(q)
+        Terrain.load(_sparse(tmp_path / "big.tif", 2000))
 
 
 # ====================================================================== row order and round trips

@@ -56,6 +56,15 @@ def _esc(p: Path) -> str:
     return re.escape(str(p))
 
 
+def _gtiff(p: Path, z: np.ndarray, transform, crs=None, **kw) -> Path:
+    """A GeoTIFF written by rasterio (GDAL): one band, or one per leading index of a 3-D array."""
+    bands = z[None] if z.ndim == 2 else z
+    profile = {"driver": "GTiff", "width": z.shape[-1], "height": z.shape[-2], "count": len(bands), "dtype": z.dtype}
+    with rasterio.open(p, "w", **profile, transform=transform, crs=crs, **kw) as dst:
+        dst.write(bands)
+    return p
+
+
 def _tifffile():
     """tifffile (installed with scikit-image in the test extra): writes GeoTIFF tags by hand, not through GDAL."""
     return pytest.importorskip("tifffile")
@@ -358,8 +367,7 @@ def test_corrupt_tiff(tmp_path):
 def test_tiff_without_georeferencing_reads_like_a_heightmap(tmp_path):
     p = tmp_path / "plain.tif"
     z = np.arange(9, dtype=np.float32).reshape(3, 3)
-    with rasterio.open(p, "w", driver="GTiff", width=3, height=3, count=1, dtype="float32") as dst:
-        dst.write(z, 1)
+    _gtiff(p, z, None)
     with pytest.raises(ValueError, match=_esc(p) + ".*carries no cell size; pass resolution="):
         Terrain.load(p)
     t = Terrain.load(p, resolution=0.5)
@@ -430,9 +438,7 @@ def test_three_d_data_refused(tmp_path):
         Terrain.load(p)
     p = tmp_path / "rgb.tif"
     colour = np.random.default_rng(0).integers(0, 256, size=(3, 4, 5)).astype(np.uint8)
-    profile = {"driver": "GTiff", "width": 5, "height": 4, "count": 3, "dtype": "uint8", "photometric": "RGB"}
-    with rasterio.open(p, "w", **profile, transform=rasterio.transform.from_origin(0, 4, 1, 1)) as dst:
-        dst.write(colour)
+    _gtiff(p, colour, rasterio.transform.from_origin(0, 4, 1, 1), photometric="RGB")
     with pytest.raises(ValueError, match=_esc(p) + ".*holds colour.*3 bands of shape \\(4, 5\\)"):
         Terrain.load(p)
     p = tmp_path / "rgb.png"
@@ -460,18 +466,7 @@ def test_non_square_cells(tmp_path):
     with pytest.raises(ValueError, match=_esc(p) + ".*non-square cells dx=1.0 m, dy=2.0 m"):
         Terrain.load(p)
     p = tmp_path / "ns.tif"
-    with rasterio.open(
-        p,
-        "w",
-        driver="GTiff",
-        width=3,
-        height=3,
-        count=1,
-        dtype="float32",
-        crs="EPSG:32631",
-        transform=rasterio.transform.from_origin(0, 0, 1.0, 2.0),
-    ) as dst:
-        dst.write(np.ones((3, 3), np.float32), 1)
+    _gtiff(p, np.ones((3, 3), np.float32), rasterio.transform.from_origin(0, 6, 1.0, 2.0), "EPSG:32631")
     with pytest.raises(ValueError, match=_esc(p) + ".*non-square cells: x = 1.0 m, y = 2.0 m"):
         Terrain.load(p)
 
@@ -582,17 +577,7 @@ def test_south_up_geotiff_keeps_row_order(tmp_path):
     # positive y pixel size: raster rows run towards +y; pixel (r, c) centre at (10 + c + 0.5, 20 + r + 0.5)
     p = tmp_path / "south.tif"
     data = np.arange(6, dtype=np.float32).reshape(2, 3)
-    with rasterio.open(
-        p,
-        "w",
-        driver="GTiff",
-        width=3,
-        height=2,
-        count=1,
-        dtype="float32",
-        transform=rasterio.Affine(1.0, 0.0, 10.0, 0.0, 1.0, 20.0),
-    ) as dst:
-        dst.write(data, 1)
+    _gtiff(p, data, rasterio.Affine(1.0, 0.0, 10.0, 0.0, 1.0, 20.0))
     t = Terrain.load(p)
     assert t.origin == (10.5, 20.5)
     np.testing.assert_array_equal(t.elevation, data)
