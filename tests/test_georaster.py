@@ -25,7 +25,7 @@ from rasterio.warp import calculate_default_transform
 from roughnav import Terrain
 from roughnav.cli import main
 from roughnav.io.problem import Problem, ProblemError
-from roughnav.terrain.georef import lonlat_to_xy
+from roughnav.terrain.georef import lonlat_to_xy, pixel_to_world
 from roughnav.terrain.rasters import RasterError, read_raster, read_raster_info, write_geotiff, write_npy
 
 MARS_EQC = "+proj=eqc +lat_ts=0 +lon_0=0 +x_0=0 +y_0=0 +R=3396190 +units=m +no_defs"
@@ -154,7 +154,7 @@ def test_geographic_grid_is_reprojected_to_utm_within_one_cell_of_gdal_warp(tmp_
     assert both.sum() > 0.5 * ours.size
     assert np.max(np.abs(ours[both] - ref[both])) < 0.05  # metres, on a relief of +-20 m
     # and a point given in lon/lat lands where the source says: height of the source cell at its centre
-    lon, lat = tr * (30.5, 20.5)  # centre of source pixel (row 20, col 30)
+    lon, lat = pixel_to_world(tr, 30.5, 20.5)  # centre of source pixel (row 20, col 30)
     x, y = lonlat_to_xy(t.crs, lon, lat)
     assert abs(float(t.height(x[0], y[0])) - float(z[20, 30])) < 2.0
 

@@ -124,7 +124,7 @@ def test_geotiff_round_trip_int16_compressed_tiled(tmp_path):
     assert u.crs == "EPSG:32617"
     with rasterio.open(p) as src:
         assert src.crs.to_epsg() == 32617 and src.nodata == -32768 and src.dtypes == ("int16",)
-        assert src.compression.name == "deflate" and src.is_tiled
+        assert src.compression.name == "deflate" and src.profile["tiled"]
         assert src.tags(ns="IMAGE_STRUCTURE").get("PREDICTOR") == "2"
         assert tuple(src.transform) == tuple(t.transform)
 

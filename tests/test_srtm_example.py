@@ -32,7 +32,7 @@ def test_committed_geotiff_is_what_the_script_writes_and_ships_like_a_dem(tmp_pa
     assert committed.stat().st_size < 1_000_000
     with rasterio.open(committed) as src:
         assert src.crs.to_epsg() == 4326 and src.dtypes == ("float32",)
-        assert src.compression.name == "deflate" and src.is_tiled
+        assert src.compression.name == "deflate" and src.profile["tiled"]
         assert src.tags(ns="IMAGE_STRUCTURE").get("PREDICTOR") == "3"
         assert (src.height, src.width) == (344, 403)
 
