@@ -581,3 +581,23 @@ def test_south_up_geotiff_keeps_row_order(tmp_path):
     t = Terrain.load(p)
     assert t.origin == (10.5, 20.5)
     np.testing.assert_array_equal(t.elevation, data)
+
+
+@pytest.mark.parametrize(
+    "side, limit_mb, words", [(60_000, None, "more than the"), (3000, "16", "memory limit of 16 MiB")]
+)
+def test_png_bomb_is_refused_from_its_header(tmp_path, monkeypatch, side, limit_mb, words):
+    # a 16-bit grey PNG whose header declares side x side pixels over a few bytes of image data
+    def chunk(k, b):
+        return struct.pack(">I", len(b)) + k + b + struct.pack(">I", zlib.crc32(k + b))
+
+    ihdr = struct.pack(">IIBBBBB", side, side, 16, 0, 0, 0, 0)
+    blob = (
+        b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(bytes(4096))) + chunk(b"IEND", b"")
+    )
+    p = tmp_path / "bomb.png"
+    p.write_bytes(blob)
+    if limit_mb:
+        monkeypatch.setenv("ROUGHNAV_MEMORY_LIMIT_MB", limit_mb)
+    with pytest.raises(ValueError, match=_esc(p) + f".*declares a grid of shape \\({side}, {side}\\).*{words}"):
+        Terrain.load(p, resolution=1.0)

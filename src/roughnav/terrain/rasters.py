@@ -71,7 +71,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -85,6 +85,7 @@ __all__ = [
     "MAX_CELLS",
     "ROW_ORDERS",
     "RasterError",
+    "RasterInfo",
     "read_raster",
     "read_raster_info",
     "terrain_from_array",
@@ -636,7 +637,7 @@ def _read_gdal(p: Path, band: int) -> _Raw:
                 drv = str(src.driver)
     except RasterError:
         raise
-    except (RasterioError, OSError, ValueError) as exc:
+    except (RasterioError, OSError, ValueError, _gdal_error_type()) as exc:
         cause = exc.__cause__ or exc
         what = {"GTiff": "GeoTIFF", "PNG": "PNG"}.get(driver or "", "raster GDAL can read")
         if driver is None and "not recognized" in str(exc):
@@ -654,6 +655,15 @@ def _read_gdal(p: Path, band: int) -> _Raw:
         return _Raw(z[::-1], None, (0.0, 0.0), None, drv)
     zs, cell, origin = _from_transform(str(p), z, tr)
     return _Raw(zs, cell, origin, crs, drv)
+
+
+def _gdal_error_type() -> type[Exception]:
+    """The base class of the GDAL errors rasterio raises as they are (``CPLE_*``; not public in rasterio)."""
+    try:
+        from rasterio._err import CPLE_BaseError
+    except ImportError:  # pragma: no cover - a rasterio that moved it: its errors become RasterioError
+        from rasterio.errors import RasterioError as CPLE_BaseError
+    return cast(type[Exception], CPLE_BaseError)
 
 
 def _grey_palette(p: Path, cmap: dict[int, Any], idx: NDArray[Any], z: NDArray[np.float64]) -> NDArray[np.float64]:
