@@ -415,3 +415,18 @@ def test_cli_refuses_a_file_in_an_unsupported_crs(tmp_path, capsys):
         "x_m = 30.0\ny_m = -30.0",
     )
     _one_line_exit_2(capsys, ["check", str(f)], ("[terrain] crs", "cannot reproject"))
+
+
+def test_ascii_grid_takes_its_crs_from_a_prj_sidecar(tmp_path):
+    from roughnav.terrain.rasters import write_asc
+
+    t = Terrain(_heights((6, 7)), 30.0, (500_015.0, 4_000_015.0))
+    write_asc(t, tmp_path / "dem.asc")
+    assert Terrain.load(tmp_path / "dem.asc").crs is None
+    (tmp_path / "dem.prj").write_text(CRS.from_epsg(32617).to_wkt(morph_to_esri_dialect=True))
+    u = Terrain.load(tmp_path / "dem.asc")
+    assert u.crs == "EPSG:32617"
+    np.testing.assert_array_equal(u.elevation, t.elevation)
+    (tmp_path / "dem.prj").write_text("not a crs")
+    with pytest.raises(RasterError, match="dem.asc: the file's CRS: unknown CRS 'not a crs'"):
+        Terrain.load(tmp_path / "dem.asc")

@@ -14,7 +14,8 @@ Extension                  Content
                            cell (0, 0)), ``crs``
 ``.asc``                   ESRI ASCII grid (``ncols``, ``nrows``,
                            ``xllcorner``/``xllcenter``, ``yllcorner``/``yllcenter``,
-                           ``cellsize`` or equal ``dx``/``dy``, ``NODATA_value``)
+                           ``cellsize`` or equal ``dx``/``dy``, ``NODATA_value``);
+                           its CRS from a ``.prj`` sidecar when there is one
 ``.pgm``                   8/16-bit PGM (P2 or P5) heightmap; needs ``resolution``
 anything else              read by GDAL (rasterio): GeoTIFF of any compression
                            (LZW, DEFLATE, ZSTD, predictors, tiles), ``.vrt``,
@@ -449,7 +450,8 @@ def _finish(
         except ValueError as exc:
             raise RasterError(f"{where}: the file's CRS: {exc}") from None
     z = np.asarray(raw.z, dtype=np.float64) * z_scale
-    source_text = None if src is None else (raw.crs if isinstance(raw.crs, str) else georef.crs_text(src))
+    # an .npz keeps its CRS string as written (files saved before stay byte-identical); others are named by GDAL
+    source_text = None if src is None else (raw.crs if raw.driver == "npz" else georef.crs_text(src))
     note: str | None = None
     out_crs: str | None
     if src is not None and (not georef.is_metric(src) or (target is not None and target != src)):
@@ -922,7 +924,22 @@ def _read_asc(p: Path) -> _Own:
     if "nodata_value" in header:
         nodata = num("nodata_value")
         z = np.where(z == nodata, np.nan, z) if np.isfinite(nodata) else z
-    return z, res, (origin[0], origin[1]), None
+    return z, res, (origin[0], origin[1]), _sidecar_crs(p)
+
+
+def _sidecar_crs(p: Path) -> str | None:
+    """The CRS of an ASCII grid from its ``.prj`` sidecar (ESRI WKT, as GIS tools write it), None without one."""
+    prj = next((q for q in (p.with_suffix(".prj"), p.with_suffix(".PRJ")) if q.is_file()), None)
+    if prj is None:
+        return None
+    raw = _read_bytes(prj)
+    if len(raw) > 2**20:
+        raise ValueError(f"{p}: its .prj sidecar {prj.name} is larger than 1 MiB; expected a WKT CRS")
+    try:
+        text = raw.decode("utf-8").strip()
+    except UnicodeDecodeError:
+        raise ValueError(f"{p}: its .prj sidecar {prj.name} is not text; expected a WKT CRS") from None
+    return text or None
 
 
 # ---------------------------------------------------------------------- PGM
