@@ -423,7 +423,7 @@ def test_ascii_grid_takes_its_crs_from_a_prj_sidecar(tmp_path):
     t = Terrain(_heights((6, 7)), 30.0, (500_015.0, 4_000_015.0))
     write_asc(t, tmp_path / "dem.asc")
     assert Terrain.load(tmp_path / "dem.asc").crs is None
-    (tmp_path / "dem.prj").write_text(CRS.from_epsg(32617).to_wkt(morph_to_esri_dialect=True))
+    (tmp_path / "dem.prj").write_text(CRS.from_epsg(32617).to_wkt(version="WKT1_ESRI"))
     u = Terrain.load(tmp_path / "dem.asc")
     assert u.crs == "EPSG:32617"
     np.testing.assert_array_equal(u.elevation, t.elevation)
