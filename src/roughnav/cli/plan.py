@@ -19,7 +19,7 @@ from roughnav.cli._shared import (
     no_path_text,
     one_line,
 )
-from roughnav.cli.figures import plan_figures
+from roughnav.cli.figures import output_arguments, output_options, plan_figures
 from roughnav.errors import NoPathError
 from roughnav.planning.pipeline import plan_problem
 
@@ -27,12 +27,16 @@ __all__ = ["COMMAND", "arguments", "run"]
 
 _DESCRIPTION = (
     "Plan a problem file: path, then trajectory. Writes plan.json, path.csv, "
-    "trajectory.csv, plan.geojson and the figures into DIR."
+    "trajectory.csv, plan.geojson, plan.gpkg, trajectory_poses.yaml/.json and the figures into DIR "
+    "(--layers: the GeoTIFF layers too; --nav2: a Nav2 map of the cost)."
 )
 
 _EPILOG = """example:
   roughnav plan examples/two-landmarks/problem.toml --out results/two-landmarks
-      plans the example and writes plan.json, path.csv, trajectory.csv, plan.geojson and PNGs
+      plans the example and writes plan.json, path.csv, trajectory.csv, plan.geojson, plan.gpkg,
+      trajectory_poses.yaml/.json and PNGs
+  roughnav plan examples/two-landmarks/problem.toml --out results/two-landmarks --layers --nav2
+      adds layers.tif, visibility.tif (QGIS) and costmap.pgm/.yaml (ros2 run nav2_map_server map_server)
 
 exit codes: 0 planned, 1 no path (reason printed; plan.json records it), 2 bad input
 """
@@ -45,8 +49,11 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
     """Run ``roughnav plan``: refuse over the memory bound or the time limit, plan, write, draw, summarise."""
     from roughnav.io import outputs as rio
 
+    options = output_options(args)  # bad output options: exit 2 before any work
     progress.stage(f"reading {args.problem}")
     problem = load_problem(args.problem, args.mode)
+    if problem.terrain_spec.reprojected:
+        progress.stage(f"terrain: {problem.terrain_spec.reprojected}")
     # refuse up front (nothing written) a problem whose planning would exceed the memory bound or the time limit
     est = check_budgets(problem, args)
     progress.stage(f"memory estimate {est.describe()}")
@@ -69,7 +76,7 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
         return EXIT_NO_PATH
     _stage_report(progress, result)
     progress.stage(f"writing {out}/")
-    written = rio.write_outputs(out, problem, result, timings=not args.no_timings)
+    written = rio.write_outputs(out, problem, result, timings=not args.no_timings, options=options)
     if not args.no_figures:
         progress.stage("figures")
         written += plan_figures(out, problem, result.costmap, result.regions, result.path, result.trajectory)
@@ -105,6 +112,8 @@ def summary(problem: Any, result: Any, out: FsPath, written: list[str]) -> str:
         "  timings      " + ", ".join(f"{k} {v:.2f} s" for k, v in result.timings.items()),
         f"  wrote        {out}/: {', '.join(written)}",
     ]
+    if problem.terrain_spec.reprojected:  # the CRS roughnav chose (or was told) for a file not in metres
+        lines.insert(1, f"  terrain      {problem.terrain_spec.reprojected}")
     return "\n".join(lines)
 
 
@@ -123,3 +132,4 @@ def arguments(p: argparse.ArgumentParser) -> None:
         help="leave the wall-clock timings out of plan.json (byte-identical output for the same input)",
     )
     budget_arguments(p)
+    output_arguments(p)
