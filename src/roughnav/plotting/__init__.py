@@ -10,7 +10,15 @@ matplotlib.use("Agg")
 from roughnav.plotting.path import draw_path, draw_wavefront, plot_path, plot_path_uncertainty, plot_wavefronts
 from roughnav.plotting.placement import plot_placement
 from roughnav.plotting.simulate import draw_error_growth, draw_execution_fan, plot_error_growth, plot_execution_fans
-from roughnav.plotting.terrain import draw_terrain, hillshade, plot_cost_map, plot_terrain, terrain_extent
+from roughnav.plotting.terrain import (
+    crs_label,
+    draw_terrain,
+    hillshade,
+    map_axes,
+    plot_cost_map,
+    plot_terrain,
+    terrain_extent,
+)
 from roughnav.plotting.trajectory import (
     draw_planning_areas,
     draw_trajectory,
@@ -21,6 +29,7 @@ from roughnav.plotting.trajectory import (
 from roughnav.plotting.visibility import draw_visibility, plot_visibility, plot_visibility_regions
 
 __all__: list[str] = [
+    "crs_label",
     "draw_error_growth",
     "draw_execution_fan",
     "draw_path",
@@ -30,6 +39,7 @@ __all__: list[str] = [
     "draw_visibility",
     "draw_wavefront",
     "hillshade",
+    "map_axes",
     "plot_cost_map",
     "plot_error_growth",
     "plot_execution_fans",

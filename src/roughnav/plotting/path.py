@@ -14,7 +14,7 @@ from matplotlib.axes import Axes
 from matplotlib.colors import Colormap
 
 from roughnav.planning.path import Path, Wavefront
-from roughnav.plotting.terrain import draw_terrain, terrain_extent
+from roughnav.plotting.terrain import draw_terrain, map_axes, terrain_extent
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.terrain.grid import Terrain
 
@@ -79,9 +79,7 @@ def draw_wavefront(
         interpolation="nearest",
         zorder=1,
     )
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_aspect("equal")
+    map_axes(ax, terrain)
     return im
 
 
@@ -218,9 +216,7 @@ def plot_path(
         start if start is not None else (path.x[0], path.y[0]),
         goal if goal is not None else (path.x[-1], path.y[-1]),
     )
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_aspect("equal")
+    map_axes(ax, terrain)
     ax.set_title(
         title or f"Path: {path.length:.1f} m, Π = {path.total_potential:.1f} m, I_goal = {path.goal_uncertainty:.2f} m"
     )

@@ -9,6 +9,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Circle, Polygon
 
+from roughnav.plotting.terrain import map_axes
 from roughnav.robot.three_axle.placement import Placement, Reason
 from roughnav.robot.three_axle.robot import Robot
 from roughnav.terrain.grid import Terrain
@@ -166,9 +167,7 @@ def plot_placement(
         ax_top.plot(x, y, "x", color="tab:red", ms=12)
     ax_top.set_xlim(x - half, x + half)
     ax_top.set_ylim(y - half, y + half)
-    ax_top.set_aspect("equal")
-    ax_top.set_xlabel("x [m]")
-    ax_top.set_ylabel("y [m]")
+    map_axes(ax_top, terrain)
     ax_top.legend(loc="lower left", fontsize=8)
     ax_top.set_title("top view")
 

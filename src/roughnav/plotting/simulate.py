@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.patches import Circle
 
-from roughnav.plotting.terrain import draw_terrain
+from roughnav.plotting.terrain import draw_terrain, map_axes
 
 __all__ = ["draw_error_growth", "draw_execution_fan", "plot_error_growth", "plot_execution_fans"]
 
@@ -58,9 +58,7 @@ def draw_execution_fan(ax: Axes, mc: Any, *, max_runs: int = 200, title: str | N
         fontsize=9,
         bbox=dict(facecolor="white", alpha=0.8, lw=0),
     )
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_aspect("equal")
+    map_axes(ax, sc.terrain)
 
 
 def plot_execution_fans(

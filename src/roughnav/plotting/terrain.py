@@ -15,6 +15,7 @@ from matplotlib import colors
 from matplotlib.axes import Axes
 from matplotlib.cm import ScalarMappable
 from matplotlib.patches import Patch
+from matplotlib.ticker import ScalarFormatter
 from numpy.typing import ArrayLike, NDArray
 
 from roughnav.cost.costmap import CostMap
@@ -26,6 +27,60 @@ __all__ = ["draw_terrain", "hillshade", "plot_cost_map", "plot_terrain", "terrai
 UNKNOWN_COLOUR = (0.85, 0.85, 0.85, 1.0)
 #: Colour of forbidden cells (cost inf) in cost-map figures.
 FORBIDDEN_COLOUR = (0.75, 0.05, 0.1, 1.0)
+
+
+def crs_label(terrain: Terrain) -> str:
+    """A short name of the terrain's coordinate reference system, for figure labels.
+
+    Parameters
+    ----------
+    terrain : Terrain
+        Its ``crs`` (``"EPSG:n"``, an authority code or WKT) is described.
+
+    Returns
+    -------
+    str
+        ``"EPSG:32616, WGS 84 / UTM zone 16N"``, the CRS's name when it has no
+        code, or ``"local frame"`` when the terrain has no CRS.
+    """
+    if not terrain.crs:
+        return "local frame"
+    try:
+        from rasterio.crs import CRS
+
+        crs = CRS.from_user_input(terrain.crs)
+        name = crs.to_wkt().split('"')[1] if '"' in crs.to_wkt() else ""
+    except Exception:  # an unparsable CRS is still named by its text
+        return terrain.crs if len(terrain.crs) <= 40 else terrain.crs[:37] + "..."
+    code = terrain.crs if len(terrain.crs) <= 24 else ""
+    return ", ".join(v for v in (code, name) if v) or "unnamed CRS"
+
+
+def map_axes(ax: Axes, terrain: Terrain) -> None:
+    """Label a map's axes in the terrain's frame: easting/northing and the CRS, or x/y in a local frame.
+
+    Tick labels are written in full (no "+4.649e6" offset), so UTM
+    coordinates read as they are.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+        A map drawn in world coordinates [m].
+    terrain : Terrain
+        The map's terrain (its CRS names the axes).
+    """
+    if terrain.crs:
+        ax.set_xlabel(f"easting [m] ({crs_label(terrain)})")
+        ax.set_ylabel("northing [m]")
+    else:
+        ax.set_xlabel("x [m] (local frame)")
+        ax.set_ylabel("y [m]")
+    for axis in (ax.xaxis, ax.yaxis):
+        fmt = axis.get_major_formatter()
+        if isinstance(fmt, ScalarFormatter):
+            fmt.set_useOffset(False)
+            fmt.set_scientific(False)
+    ax.set_aspect("equal")
 
 
 def hillshade(
@@ -129,9 +184,7 @@ def draw_terrain(
     rgba[~known] = UNKNOWN_COLOUR
     rgba[..., 3] *= alpha
     ax.imshow(rgba, origin="lower", extent=terrain_extent(terrain), interpolation="nearest")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_aspect("equal")
+    map_axes(ax, terrain)
     return ScalarMappable(norm=norm, cmap=cm)
 
 
@@ -200,9 +253,7 @@ def plot_cost_map(
         rgba[~finite] = FORBIDDEN_COLOUR
         rgba[~terrain.known] = UNKNOWN_COLOUR
         ax1.imshow(rgba, origin="lower", extent=terrain_extent(terrain), interpolation="nearest")
-        ax1.set_xlabel("x [m]")
-        ax1.set_ylabel("y [m]")
-        ax1.set_aspect("equal")
+        map_axes(ax1, terrain)
         p = costmap.params
         ax1.set_title(
             f"Cost Γ (r_cd = {p.r_cd:g} m, σ_max = {math.degrees(p.slope_max):.0f}°, ρ_max = {p.roughness_max:g} m)"

@@ -13,7 +13,7 @@ from matplotlib.collections import PolyCollection
 from matplotlib.lines import Line2D
 
 from roughnav.planning.trajectory.api import Trajectory
-from roughnav.plotting.terrain import draw_terrain, terrain_extent
+from roughnav.plotting.terrain import draw_terrain, map_axes, terrain_extent
 from roughnav.plotting.visibility import REGION_COLOURS, draw_visibility
 from roughnav.terrain.grid import Terrain
 
@@ -126,9 +126,7 @@ def _zoom(ax: Axes, trajectory: Trajectory, terrain: Terrain, margin: float = 2.
     x0, x1, y0, y1 = terrain_extent(terrain)
     ax.set_xlim(max(x0, trajectory.x.min() - margin), min(x1, trajectory.x.max() + margin))
     ax.set_ylim(max(y0, trajectory.y.min() - margin), min(y1, trajectory.y.max() + margin))
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
+    map_axes(ax, terrain)
 
 
 def _ends(ax: Axes, trajectory: Trajectory) -> None:
