@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from roughnav._kernels.grid import bilinear
+from roughnav._kernels.grid import EDGE, bilinear
 from roughnav.terrain.grid import Terrain
 
 __all__ = ["line_of_sight"]
@@ -60,6 +60,98 @@ def _segment_clear(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin, step):  # pra
     return True
 
 
+@njit(cache=True, inline="always")
+def _cell_clear(z, r0, c0, rs, cs, hs, dr, dc, dz, ta, tb, last):  # pragma: no cover - compiled
+    """True when the segment stays strictly above the bilinear patch of cell (r0, c0) for t in [ta, tb].
+
+    Over one cell the bilinear surface along the segment is a quadratic in t
+    and the segment is linear, so the clearance ``g(u)`` (``u = t - ta``) is
+    ``C + B u + A u^2``: it is tested at both ends and at its minimum when
+    that lies inside. ``last``: tb is the end of the tested part, where the
+    segment may touch the surface (a landmark on the ground without margin)
+    but not be below it. An unknown corner gives NaN, which blocks.
+    """
+    z00 = z[r0, c0]
+    e1 = z[r0, c0 + 1] - z00
+    e2 = z[r0 + 1, c0] - z00
+    zq = z[r0 + 1, c0 + 1] - z[r0 + 1, c0] - e1
+    fr = rs + ta * dr - r0
+    fc = cs + ta * dc - c0
+    c = hs + ta * dz - (z00 + e1 * fc + e2 * fr + zq * fr * fc)
+    if not c > 0.0:
+        return False
+    b = dz - e1 * dc - e2 * dr - zq * (fr * dc + fc * dr)
+    a = -zq * dr * dc
+    span = tb - ta
+    ce = c + span * (b + span * a)
+    if not (ce > 0.0 or (last and ce >= 0.0)):  # the end of the tested part may touch, not cross
+        return False
+    if a > 0.0:
+        um = -b / (2.0 * a)
+        if 0.0 < um < span and not c - b * b / (4.0 * a) > 0.0:
+            return False
+    return True
+
+
+@njit(cache=True)
+def segment_clear_exact(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin):  # pragma: no cover - compiled
+    """True when the segment S -> T stays strictly above the bilinear surface, tested exactly.
+
+    The part ``t in [0, t_end)``, ``t_end = 1 - margin / |ST|``, is walked
+    cell by cell (the crossings of the segment with the grid lines through
+    the cell centres); on each cell the clearance over the bilinear patch is
+    a quadratic whose minimum is found in closed form (:func:`_cell_clear`),
+    so no sample spacing can miss a ridge. A part off the map, or over a
+    patch with an unknown corner, blocks.
+    """
+    dx = tx - sx
+    dy = ty - sy
+    dz = tz - sz
+    d = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if not d > margin:
+        return d <= margin  # NaN sensor -> False
+    t_end = 1.0 - margin / d
+    h, w = z.shape
+    inv = 1.0 / res
+    rs = (sy - y0) * inv
+    cs = (sx - x0) * inv
+    dr = dy * inv
+    dc = dx * inv
+    re = rs + t_end * dr
+    ce = cs + t_end * dc
+    lim_r = h - 1 + EDGE
+    lim_c = w - 1 + EDGE
+    if not (-EDGE <= rs <= lim_r and -EDGE <= cs <= lim_c and -EDGE <= re <= lim_r and -EDGE <= ce <= lim_c):
+        return False  # the tested part leaves the map (the map is convex: its ends tell)
+    # the cell of the start, on the side the segment goes to when it starts on a grid line
+    r0 = min(max(int(math.floor(rs)) if dr >= 0.0 else int(math.ceil(rs)) - 1, 0), h - 2)
+    c0 = min(max(int(math.floor(cs)) if dc >= 0.0 else int(math.ceil(cs)) - 1, 0), w - 2)
+    step_r = 1 if dr > 0.0 else -1
+    step_c = 1 if dc > 0.0 else -1
+    ta = 0.0
+    for _ in range(h + w + 4):  # a segment crosses at most h + w grid lines
+        tr = np.inf
+        if dr != 0.0:
+            tr = ((r0 + 1 if dr > 0.0 else r0) - rs) / dr
+        tc = np.inf
+        if dc != 0.0:
+            tc = ((c0 + 1 if dc > 0.0 else c0) - cs) / dc
+        tb = min(tr, tc)
+        last = tb >= t_end
+        if last:
+            tb = t_end
+        if not _cell_clear(z, r0, c0, rs, cs, sz, dr, dc, dz, ta, tb, last):
+            return False
+        if last:
+            return True
+        if tr <= tc:
+            r0 = min(max(r0 + step_r, 0), h - 2)
+        if tc <= tr:
+            c0 = min(max(c0 + step_c, 0), w - 2)
+        ta = tb
+    return True
+
+
 @njit(cache=True)
 def _los_points(z, x0, y0, res, pts, target, margin, step):  # pragma: no cover - compiled
     n = pts.shape[0]
@@ -72,8 +164,12 @@ def _los_points(z, x0, y0, res, pts, target, margin, step):  # pragma: no cover 
 
 
 # settings vector of the region kernels (filled by region_settings)
-(V_X0, V_Y0, V_RES, V_HS, V_LX, V_LY, V_LZ, V_DMIN, V_DMAX, V_MARGIN, V_STEP) = range(11)
-N_SETTINGS = 11
+(V_X0, V_Y0, V_RES, V_HS, V_LX, V_LY, V_LZ, V_DMIN, V_DMAX, V_MARGIN, V_STEP, V_GRAZE) = range(12)
+N_SETTINGS = 12
+#: The sweep's grazing band, in units of the horizon field's change across the sensor's cell: a
+#: sensor whose height is within that of the interpolated horizon height is decided by
+#: :func:`segment_clear_exact` (see :mod:`roughnav.sensing.viewshed`).
+GRAZE = 4.0
 
 
 def region_settings(
@@ -109,6 +205,7 @@ def region_settings(
     prm[V_DMAX] = d_max
     prm[V_MARGIN] = margin
     prm[V_STEP] = terrain.resolution / 2.0
+    prm[V_GRAZE] = GRAZE
     return prm
 
 
@@ -148,13 +245,13 @@ def region_exact(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
     ``prm``: the settings vector (``V_*``). Every segment from a sensor in
     range to L is sampled at ``prm[V_STEP]`` against the bilinear surface.
     """
-    x0, y0, res, h_s, lx, ly, lz, d_min, d_max, margin, step = settings(prm)
+    x0, y0, res, h_s, lx, ly, lz, d_min, d_max, margin, _ = settings(prm)
     for i in range(i0, i0 + dist.shape[0]):
         for j in range(j0, j0 + dist.shape[1]):
             sx, sy, sz, d, ok = sensor_in_range(normal, ph, i, j, x0, y0, res, h_s, lx, ly, lz, d_min, d_max)
             if not ok:
                 continue
-            if _segment_clear(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin, step):
+            if segment_clear_exact(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin):
                 dist[i - i0, j - j0] = d
 
 

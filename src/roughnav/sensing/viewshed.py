@@ -46,7 +46,7 @@ from numba import njit
 
 from roughnav._kernels.angles import wrap
 from roughnav._kernels.grid import nearest_index
-from roughnav.sensing.los import sensor_in_range, settings
+from roughnav.sensing.los import V_GRAZE, segment_clear_exact, sensor_in_range, settings
 
 __all__: list[str] = []
 
@@ -325,6 +325,7 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
     (``V_*``; the sample step is not used).
     """
     x0, y0, res, h_s, lx, ly, lz, d_min, d_max, margin, _ = settings(prm)
+    graze = prm[V_GRAZE]
     h, w = z.shape
     rl = (ly - y0) / res
     cl = (lx - x0) / res
@@ -386,9 +387,19 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
                 continue  # beyond F's window (only when the map is smaller than the range)
             fr = rs - r0
             fc = cs - c0
-            acc = (f[a0, b0] * (1.0 - fc) + f[a0, b0 + 1] * fc) * (1.0 - fr) + (
-                f[a0 + 1, b0] * (1.0 - fc) + f[a0 + 1, b0 + 1] * fc
-            ) * fr
+            f00 = f[a0, b0]
+            f01 = f[a0, b0 + 1]
+            f10 = f[a0 + 1, b0]
+            f11 = f[a0 + 1, b0 + 1]
+            acc = (f00 * (1.0 - fc) + f01 * fc) * (1.0 - fr) + (f10 * (1.0 - fc) + f11 * fc) * fr
+            if not acc < np.inf:
+                continue  # beyond F's disc, or next to unknown terrain (NaN)
+            # grazing: within the horizon field's change across the cell, the exact test decides
+            band = graze * (max(f00, f01, f10, f11) - min(f00, f01, f10, f11))
+            if abs(sz - acc) <= band:
+                if segment_clear_exact(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin):
+                    dist[i - i0, j - j0] = d
+                continue
             if not sz > acc:
                 continue
             if unknown:
