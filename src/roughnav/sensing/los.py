@@ -169,7 +169,7 @@ N_SETTINGS = 12
 #: The sweep's grazing band, in units of the horizon field's change across the sensor's cell: a
 #: sensor whose height is within that of the interpolated horizon height is decided by
 #: :func:`segment_clear_exact` (see :mod:`roughnav.sensing.viewshed`).
-GRAZE = 4.0
+GRAZE = 1.0
 
 
 def region_settings(

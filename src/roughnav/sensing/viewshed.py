@@ -45,10 +45,14 @@ import numpy as np
 from numba import njit
 
 from roughnav._kernels.angles import wrap
-from roughnav._kernels.grid import nearest_index
+from roughnav._kernels.grid import bilinear, nearest_index
 from roughnav.sensing.los import V_GRAZE, segment_clear_exact, sensor_in_range, settings
 
 __all__: list[str] = []
+
+#: The sweep's no-occlusion disc around L has radius ``MARGIN_COS * margin``; lines of sight steeper
+#: than ``acos(MARGIN_COS)`` (18 deg) are decided by the exact test.
+MARGIN_COS = 0.95
 
 
 @njit(cache=True, inline="always")
@@ -111,18 +115,32 @@ def _q_cells(kmax, di, dj, lr, lc):  # pragma: no cover - compiled
 
 
 @njit(cache=True, inline="always")
-def _extend(f, z, i, j, wi, wj, fa, fb, u, zl, s):  # pragma: no cover - compiled
+def _extend(f, e, z, i, j, wi, wj, fa, fb, ea, eb, u, zl, s):  # pragma: no cover - compiled
     """F of cell (i, j) (window index (wi, wj)): F(Q) between fa and fb at u, extended by s, max'ed with z.
 
-    Unknown terrain does not raise F (it is handled by _shadow_field).
+    Also its error bound ``e`` (how far the true horizon height may lie above
+    F): linear interpolation cannot see a ridge narrower than the spacing
+    of a and b, so the bound at Q is the larger of the interpolated bounds
+    and ``|fb - fa|``, extended by s like F; where the cell's own terrain is
+    the horizon by more than that, the bound drops accordingly. Unknown
+    terrain does not raise F (it is handled by _shadow_field).
     """
     hc = zl + (_lerp_horizon(fa, fb, u) - zl) * s  # +-inf stays +-inf (s > 0)
+    eq = ea + u * (eb - ea)
+    if math.isfinite(fa) and math.isfinite(fb):
+        eq = max(eq, abs(fb - fa))
+    ec = eq * s
     zc = z[i, j]
-    f[wi, wj] = zc if zc > hc else hc  # NaN (unknown) -> hc
+    if zc > hc:
+        f[wi, wj] = zc
+        e[wi, wj] = max(hc + ec - zc, 0.0) if math.isfinite(hc) else 0.0
+    else:  # NaN (unknown) -> hc
+        f[wi, wj] = hc
+        e[wi, wj] = ec if math.isfinite(ec) else 0.0
 
 
 @njit(cache=True, inline="always")
-def _horizon_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, m2):  # pragma: no cover - compiled
+def _horizon_cell(f, e, z, kmax, ic, jc, di, dj, lr, lc, zl, m2):  # pragma: no cover - compiled
     """F of cell (ic + di, jc + dj) in general geometry (small rings, corners)."""
     er = di - lr
     ec = dj - lc
@@ -131,9 +149,45 @@ def _horizon_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, m2):  # pragma: no cov
         return
     ai, aj, bi, bj, u, t = _q_cells(kmax, di, dj, lr, lc)
     if t < 1.0 - 1e-9:
-        _extend(f, z, ic + di, jc + dj, kmax + di, kmax + dj, f[ai, aj], f[bi, bj], u, zl, 1.0 / (1.0 - t))
+        fa, fb, ea, eb = f[ai, aj], f[bi, bj], e[ai, aj], e[bi, bj]
+        _extend(f, e, z, ic + di, jc + dj, kmax + di, kmax + dj, fa, fb, ea, eb, u, zl, 1.0 / (1.0 - t))
     else:  # Q is L itself (L on a cell centre, no margin): nothing lies between L and the cell
-        _extend(f, z, ic + di, jc + dj, kmax + di, kmax + dj, -np.inf, -np.inf, 0.0, zl, 1.0)
+        _extend(f, e, z, ic + di, jc + dj, kmax + di, kmax + dj, -np.inf, -np.inf, 0.0, 0.0, 0.0, zl, 1.0)
+
+
+@njit(cache=True, inline="always")
+def _near_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, margin_cells):  # pragma: no cover - compiled
+    """F of cell (ic + di, jc + dj) next to L from the bilinear surface itself (the rings near L).
+
+    Near L a ring holds few cells and the surface changes most between them,
+    so interpolating F there would carry the largest errors outward. Here F
+    is the lowest height at the cell's centre from which the horizontal
+    projection of the segment to L clears the surface outside the margin disc:
+    a point at fraction u towards L clears the surface ``hz`` when
+    ``H (1 - u) + u zl > hz``, so ``F = max(z, max_u (hz - u zl) / (1 - u))``,
+    sampled every 1/16 cell. Unknown samples do not enter (the shadow field
+    carries them).
+    """
+    er = di - lr
+    ec = dj - lc
+    rho = math.sqrt(er * er + ec * ec)
+    if rho <= margin_cells:
+        f[kmax + di, kmax + dj] = -np.inf  # inside the margin: the terrain never occludes
+        return
+    zc = z[ic + di, jc + dj]
+    best = zc if math.isfinite(zc) else -np.inf
+    u_end = 1.0 - margin_cells / rho
+    n = int(math.ceil(rho * u_end * 16.0)) + 1
+    for k in range(1, n + 1):
+        u = u_end * k / n
+        if u > 1.0 - 1e-9:
+            break  # L itself (no margin)
+        hz = bilinear(z, ic + di - u * er, jc + dj - u * ec)
+        if math.isfinite(hz):
+            cand = (hz - u * zl) / (1.0 - u)
+            if cand > best:
+                best = cand
+    f[kmax + di, kmax + dj] = best
 
 
 @njit(cache=True, inline="always")
@@ -168,29 +222,30 @@ def _ring_side(k, side, ic, jc, lr, lc, r2, h, w):  # pragma: no cover - compile
 
 
 @njit(cache=True, inline="always")
-def _side_rule(f, z, kmax, ic, jc, k, fixed, lo, hi, centre, e, zl, rows):  # pragma: no cover - compiled
+def _side_rule(f, e, z, kmax, ic, jc, k, fixed, lo, hi, centre, ea, zl, rows):  # pragma: no cover - compiled
     """F of the cells lo..hi of one side of ring k (a row ``di = fixed`` or, ``rows`` False, a column ``dj = fixed``).
 
     Along a side the segments to L all enter ring k - 1 at the same fraction
     t of their length, so the entry point moves linearly with the cell and
     the extension factor 1 / (1 - t) is a constant. ``centre`` is L's
-    fractional offset along the side and ``e`` across it (cells).
+    fractional offset along the side and ``ea`` across it (cells).
     """
     mk = k - 1
-    t = (1.0 if fixed > 0 else -1.0) / e
+    t = (1.0 if fixed > 0 else -1.0) / ea
     sc = 1.0 / (1.0 - t)
     q = kmax + (mk if fixed > 0 else -mk)
     for s in range(lo, hi + 1):
         qs = s - t * (s - centre)
         s0 = min(max(int(math.floor(qs)), -mk), mk - 1)
         if rows:
-            _extend(
-                f, z, ic + fixed, jc + s, kmax + fixed, kmax + s, f[q, kmax + s0], f[q, kmax + s0 + 1], qs - s0, zl, sc
-            )
+            a = (q, kmax + s0)
+            b = (q, kmax + s0 + 1)
+            w = (ic + fixed, jc + s, kmax + fixed, kmax + s)
         else:
-            _extend(
-                f, z, ic + s, jc + fixed, kmax + s, kmax + fixed, f[kmax + s0, q], f[kmax + s0 + 1, q], qs - s0, zl, sc
-            )
+            a = (kmax + s0, q)
+            b = (kmax + s0 + 1, q)
+            w = (ic + s, jc + fixed, kmax + s, kmax + fixed)
+        _extend(f, e, z, w[0], w[1], w[2], w[3], f[a], f[b], e[a], e[b], qs - s0, zl, sc)
 
 
 @njit(cache=True)
@@ -212,6 +267,7 @@ def _horizon_field(z, rl, cl, zl, margin_cells, kmax, radius):  # pragma: no cov
     ic, jc, lr, lc = _nearest_cell(rl, cl)
     n = 2 * kmax + 1
     f = np.full((n, n), np.inf)
+    e = np.zeros((n, n))
     m2 = margin_cells * margin_cells
     r2 = radius * radius
     # rings that may touch the margin disc (or are too small for the side rule) take the general path
@@ -230,19 +286,19 @@ def _horizon_field(z, rl, cl, zl, margin_cells, kmax, radius):  # pragma: no cov
                 for s in range(lo, hi + 1):
                     di = fixed if side < 2 else s
                     dj = s if side < 2 else fixed
-                    _horizon_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, m2)
+                    _near_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, margin_cells)
                 continue
             if side < 2:  # corners (|dj| = k) in general; the rest by the side rule
                 if lo == -k:
-                    _horizon_cell(f, z, kmax, ic, jc, fixed, -k, lr, lc, zl, m2)
+                    _horizon_cell(f, e, z, kmax, ic, jc, fixed, -k, lr, lc, zl, m2)
                     lo = -k + 1
                 if hi == k:
-                    _horizon_cell(f, z, kmax, ic, jc, fixed, k, lr, lc, zl, m2)
+                    _horizon_cell(f, e, z, kmax, ic, jc, fixed, k, lr, lc, zl, m2)
                     hi = k - 1
-                _side_rule(f, z, kmax, ic, jc, k, fixed, lo, hi, lc, fixed - lr, zl, True)
+                _side_rule(f, e, z, kmax, ic, jc, k, fixed, lo, hi, lc, fixed - lr, zl, True)
             else:
-                _side_rule(f, z, kmax, ic, jc, k, fixed, lo, hi, lr, fixed - lc, zl, False)
-    return f, ic, jc
+                _side_rule(f, e, z, kmax, ic, jc, k, fixed, lo, hi, lr, fixed - lc, zl, False)
+    return f, e, ic, jc
 
 
 @njit(cache=True)
@@ -334,7 +390,12 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
     ic, jc, _, _ = _nearest_cell(rl, cl)
     radius = d_max / res + 3.0
     kmax = min(int(math.ceil(radius)), max(ic, h - 1 - ic, jc, w - 1 - jc))  # no ring beyond the map
-    f, ic, jc = _horizon_field(z, rl, cl, lz, margin / res, kmax, radius)
+    # the disc where the terrain never occludes: exact leaves out the last ``margin`` metres along
+    # the segment, ``margin * horizontal / d`` horizontally; up to MARGIN_COS of it the sweep is
+    # the more careful, steeper lines of sight are tested exactly below
+    margin_h = MARGIN_COS * margin
+    steep2 = 1.0 - MARGIN_COS * MARGIN_COS
+    f, e, ic, jc = _horizon_field(z, rl, cl, lz, margin_h / res, kmax, radius)
     # 1) unknown terrain in the window: its shadow as hidden directions
     unknown = False
     for i in range(max(0, ic - kmax), min(h, ic + kmax + 1)):
@@ -342,12 +403,12 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
             if not math.isfinite(z[i, j]):
                 unknown = True
     if unknown:
-        th, dl = _shadow_field(z, rl, cl, margin / res, kmax, radius)
+        th, dl = _shadow_field(z, rl, cl, margin_h / res, kmax, radius)
     else:
         th = np.zeros((1, 1))
         dl = np.full((1, 1), -1.0)
     # 2) a sensor next to the margin disc compares with the terrain there (F = -inf inside it)
-    km = min(int(math.ceil(margin / res)) + 1, kmax)
+    km = min(int(math.ceil(margin_h / res)) + 1, kmax)
     for a in range(-km, km + 1):
         for b in range(-km, km + 1):
             if f[kmax + a, kmax + b] == -np.inf and 0 <= ic + a < h and 0 <= jc + b < w:
@@ -373,6 +434,20 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
             if d <= margin:
                 dist[i - i0, j - j0] = d
                 continue
+            if (lz - sz) * (lz - sz) > steep2 * (d * d):  # horizontal / d below MARGIN_COS
+                horiz = math.sqrt((lx - sx) * (lx - sx) + (ly - sy) * (ly - sy))
+                if horiz <= margin_h:  # the sensor stands over the disc: the exact test decides
+                    if segment_clear_exact(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin):
+                        dist[i - i0, j - j0] = d
+                    continue
+                # steep: exact tests the segment closer to L than the sweep's disc; that piece, from
+                # the disc's edge to the end of the tested part, is tested here (the rest is in F)
+                u = margin_h / horiz
+                px = lx + u * (sx - lx)
+                py = ly + u * (sy - ly)
+                pz = lz + u * (sz - lz)
+                if not segment_clear_exact(z, x0, y0, res, px, py, pz, lx, ly, lz, margin):
+                    continue
             # bilinear F at the sensor's own (x, y); like the bilinear surface, touching an
             # unknown cell blocks (NaN terrain, or +inf beyond F's disc: 0 * inf = NaN)
             rs = (sy - y0) * inv
@@ -395,7 +470,9 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
             if not acc < np.inf:
                 continue  # beyond F's disc, or next to unknown terrain (NaN)
             # grazing: within the horizon field's change across the cell, the exact test decides
-            band = graze * (max(f00, f01, f10, f11) - min(f00, f01, f10, f11))
+            band = graze * (max(f00, f01, f10, f11) - min(f00, f01, f10, f11)) + max(
+                e[a0, b0], e[a0, b0 + 1], e[a0 + 1, b0], e[a0 + 1, b0 + 1]
+            )
             if abs(sz - acc) <= band:
                 if segment_clear_exact(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin):
                     dist[i - i0, j - j0] = d
