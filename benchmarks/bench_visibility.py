@@ -1,7 +1,9 @@
-"""One landmark visibility region, both methods, beside GDAL and xarray-spatial viewsheds.
+"""One landmark visibility region, both methods, beside GDAL and xarray-spatial viewsheds; their false "visible".
 
 A region with ``d_max`` = 150 cells (15 m at 0.1 m) on synthetic terrains
-of 256², 512² and 1024² cells, the landmark at the map centre. In the same
+of 256², 512² and 1024² cells and on the real SRTM tile of matplotlib's
+sample data (the whole Jacksboro tile as a 1:50 model at 1 m cells, 596² cells
+around its centre; 150 cells = 150 m there), the landmark at the map centre. In the same
 process, interleaved:
 
 * ``gdal.ViewshedGenerate`` from the landmark with the same radius
@@ -17,6 +19,12 @@ map (the fitted planes that place the sensors) is computed once outside the
 timing; it is an input of the region. Like GDAL's output, a region holds the
 window of its range; the "full-grid distance" column adds building the
 (H, W) distance layer from it.
+
+The accuracy table counts, on the real and synthetic cases of
+``tests/test_visibility_real.py`` (several landmarks and ranges each), the
+cells of each method's region that the exact method, or an independent ray
+march at res/8, finds blocked (false "visible"), and the cells exact sees
+and the sweep does not (false "hidden", the safe side).
 """
 
 from __future__ import annotations
@@ -25,8 +33,9 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
+sys.path.insert(0, str(Path(__file__).parent.parent / "tests"))
 from _timing import interleaved, table
-from roughnav import CostParams, Landmark, SensorParams, cost_map, synthetic_terrain, visibility_region
+from roughnav import CostParams, Landmark, SensorParams, cost_map, jacksboro, synthetic_terrain, visibility_region
 
 RES = 0.1
 D_MAX_CELLS = 150
@@ -34,8 +43,40 @@ H_S = 1.2
 LANDMARK_HEIGHT = 0.5
 
 
-def _terrain(n: int):
+def _terrain(n: int | str):
+    if n == "jacksboro":  # the whole SRTM tile, 1:50 in all three axes, 1 m cells, a centred square
+        t = jacksboro(crop=(0, 0, 344, 403), scale=50.0, resolution=1.0, peaks=1).terrain
+        h, w = t.shape
+        m = min(h, w)
+        return t.crop_index((h - m) // 2, (h - m) // 2 + m, (w - m) // 2, (w - m) // 2 + m)
     return synthetic_terrain((n, n), RES, seed=n, roughness=0.05, rocks=n // 8).terrain
+
+
+def accuracy() -> str:
+    """The false "visible" table of the cases of tests/test_visibility_real.py."""
+    from test_visibility_real import CASES, region_totals
+
+    rows = []
+    for case in sorted(CASES):
+        tot = region_totals(case)
+        rows.append(
+            {
+                "terrain": case,
+                "cells in range": int(tot["in_range"]),
+                "sweep region": int(tot["sweep"]),
+                "exact region": int(tot["exact"]),
+                "sweep false visible vs exact [%]": 100 * tot["sweep_vs_exact"] / tot["sweep"],
+                "sweep false visible vs ray march [%]": 100 * tot["sweep_vs_ref"] / tot["sweep"],
+                "exact false visible vs ray march [%]": 100 * tot["exact_vs_ref"] / tot["exact"],
+                "sweep false hidden vs exact [%]": 100 * tot["sweep_hidden"] / tot["exact"],
+            }
+        )
+    return table(
+        'False "visible" on real and synthetic terrain (tests/test_visibility_real.py cases, summed over landmarks '
+        "and ranges)",
+        rows,
+        list(rows[0]),
+    )
 
 
 def _gdal_case(terrain, xl: float, yl: float, radius: float):
@@ -73,22 +114,23 @@ def _xrspatial_case(terrain, xl: float, yl: float):
 
 
 def main(quick: bool = False) -> str:
-    sizes = [256] if quick else [256, 512, 1024]
+    sizes: list[int | str] = [256] if quick else [256, 512, 1024, "jacksboro"]
     repeats = 2 if quick else 5
     repeats_fast = 5 if quick else 61
-    sensor = SensorParams(h_s=H_S, d_min=1.0, d_max=D_MAX_CELLS * RES, margin=0.3)
     rows = []
     rows_xrs = []
     for n in sizes:
         t = _terrain(n)
-        cm = cost_map(t, CostParams(r_cd=0.8))
-        c = (n // 2) * RES
-        lm = Landmark(c, c, name="centre", height=LANDMARK_HEIGHT)
+        res = t.resolution
+        sensor = SensorParams(h_s=H_S, d_min=1.0, d_max=D_MAX_CELLS * res, margin=0.3)
+        cm = cost_map(t, CostParams(r_cd=0.8 * res / RES))
+        cx, cy = t.index_to_world(t.shape[0] // 2, t.shape[1] // 2)
+        lm = Landmark(float(cx), float(cy), name="centre", height=LANDMARK_HEIGHT)
         cases = {
             "sweep": lambda: visibility_region(t, cm, lm, sensor, "sweep"),
             "sweep_full": lambda: visibility_region(t, cm, lm, sensor, "sweep").distance,
         }
-        gd = _gdal_case(t, c, c, sensor.d_max)
+        gd = _gdal_case(t, float(cx), float(cy), sensor.d_max)
         if gd is not None:
             cases["gdal"] = gd
         # the millisecond cases interleaved with many repeats (robust on a shared machine),
@@ -96,7 +138,7 @@ def main(quick: bool = False) -> str:
         times = interleaved(cases, repeats=repeats_fast)
         times.update(interleaved({"exact": lambda: visibility_region(t, cm, lm, sensor, "exact")}, repeats=repeats))
         row = {
-            "grid": f"{n}²",
+            "grid": f"{n}²" if isinstance(n, int) else f"{n} {t.shape[0]}² at {res:g} m",
             "sweep [s]": times["sweep"],
             "sweep + full-grid distance [s]": times["sweep_full"],
             "exact [s]": times["exact"],
@@ -109,8 +151,8 @@ def main(quick: bool = False) -> str:
         else:
             row["GDAL ViewshedGenerate [s]"] = "not installed"
         rows.append(row)
-        xr_case = _xrspatial_case(t, c, c)
-        if xr_case is not None and (not quick or n <= 256):
+        xr_case = _xrspatial_case(t, float(cx), float(cy))
+        if xr_case is not None and isinstance(n, int) and (not quick or n <= 256):
             tx = interleaved(
                 {"sweep": cases["sweep"], "xrs": xr_case}, repeats=1 if n >= 1024 else max(1, repeats // 2)
             )
@@ -137,6 +179,8 @@ def main(quick: bool = False) -> str:
             "exact / GDAL",
         ],
     )
+    if not quick:
+        out += "\n" + accuracy()
     if rows_xrs:
         out += "\n" + table(
             "Visibility region (sweep) vs xarray-spatial viewshed (which has no radius: it computes the whole grid)",

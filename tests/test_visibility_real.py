@@ -35,7 +35,8 @@ CASES = {
 }  # fmt: skip
 
 
-def _totals(case: str) -> dict[str, float]:
+def region_totals(case: str) -> dict[str, float]:
+    """The counts of :func:`false_visible` summed over the landmarks and ranges of ``case``."""
     build, ranges, n, seed = CASES[case]
     terrain = build()
     tot: dict[str, float] = {}
@@ -49,7 +50,7 @@ def _totals(case: str) -> dict[str, float]:
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_sweep_false_visible_within_bound(case):
-    tot = _totals(case)
+    tot = region_totals(case)
     # the terrain hides a good part of the range (the test is about line of sight, not range)
     assert 0.2 < tot["exact"] / tot["in_range"] < 0.97, tot
     # exact never sees through terrain the ray march finds in the way
@@ -57,5 +58,5 @@ def test_sweep_false_visible_within_bound(case):
     # the default method: a false "visible" on at most 0.5 % of its region, against both
     assert tot["sweep_vs_exact"] <= 0.005 * tot["sweep"], tot
     assert tot["sweep_vs_ref"] <= 0.005 * tot["sweep"], tot
-    # and the safe side (cells exact sees, the sweep does not) stays small too
+    # the price, on the safe side: cells exact sees and the sweep does not (below F, not re-checked)
     assert tot["sweep_hidden"] <= 0.01 * tot["exact"], tot

@@ -10,9 +10,12 @@ blocked.
 
 The ``"exact"`` method of :func:`~roughnav.sensing.visibility.visibility_region`
 (:func:`region_exact`): for every cell in range, the segment from its sensor
-to the landmark is sampled at intervals of at most ``res/2`` (horizontal) and
-each sample is compared with the bilinear surface. Cost: O(cells in range x
-samples per segment).
+to the landmark is walked cell by cell (:func:`segment_clear_exact`): over
+one cell the bilinear surface along the segment is a quadratic, so its
+clearance is tested in closed form and no ridge between samples can be
+missed. Cost: O(cells in range x cells per segment). :func:`line_of_sight`
+(the trajectory's and the simulator's sight checks) samples the segment at
+a given spacing instead.
 
 The kernels take the landmark and sensor settings packed in one float64
 vector (``V_*`` indices, built by :func:`region_settings`).
@@ -166,9 +169,8 @@ def _los_points(z, x0, y0, res, pts, target, margin, step):  # pragma: no cover 
 # settings vector of the region kernels (filled by region_settings)
 (V_X0, V_Y0, V_RES, V_HS, V_LX, V_LY, V_LZ, V_DMIN, V_DMAX, V_MARGIN, V_STEP, V_GRAZE) = range(12)
 N_SETTINGS = 12
-#: The sweep's grazing band, in units of the horizon field's change across the sensor's cell: a
-#: sensor whose height is within that of the interpolated horizon height is decided by
-#: :func:`segment_clear_exact` (see :mod:`roughnav.sensing.viewshed`).
+#: The sweep's grazing band beyond its error bound, in units of the horizon field's change across
+#: the sensor's cell (see :mod:`roughnav.sensing.viewshed`).
 GRAZE = 1.0
 
 
@@ -193,8 +195,9 @@ def region_settings(
     Returns
     -------
     ndarray of float64, shape (N_SETTINGS,)
-        Indexed by the ``V_*`` constants; ``V_STEP`` is the exact method's
-        sample spacing, ``resolution / 2`` [m].
+        Indexed by the ``V_*`` constants; ``V_STEP`` is ``resolution / 2``
+        [m] (unused by the region kernels), ``V_GRAZE`` the sweep's grazing
+        band (:data:`GRAZE`).
     """
     prm = np.zeros(N_SETTINGS)
     prm[V_X0], prm[V_Y0] = terrain.origin
@@ -243,7 +246,7 @@ def region_exact(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
     """|SL| of the visible cells of the window starting at cell (i0, j0) into ``dist`` (NaN-filled).
 
     ``prm``: the settings vector (``V_*``). Every segment from a sensor in
-    range to L is sampled at ``prm[V_STEP]`` against the bilinear surface.
+    range to L is tested by :func:`segment_clear_exact`.
     """
     x0, y0, res, h_s, lx, ly, lz, d_min, d_max, margin, _ = settings(prm)
     for i in range(i0, i0 + dist.shape[0]):

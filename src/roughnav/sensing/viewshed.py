@@ -15,12 +15,32 @@ centre by ``h_s (n_x, n_y)``. Cost: O(cells in range).
 The approximation: the horizon is carried along rays by linear interpolation
 between two cells of the previous ring instead of sampling the bilinear
 surface along each segment (the ``"exact"`` method of
-:mod:`roughnav.sensing.los`), so the sweep can differ from ``exact`` only
-where the line of sight grazes the terrain (clearance of the order of the
-height change over one cell). The margin is applied as a horizontal disc of
-radius ``margin`` around L (terrain there never occludes), where ``exact``
-measures it along the segment; the two agree for the nearly horizontal lines
-of sight of a ground robot.
+:mod:`roughnav.sensing.los`). Interpolation cannot see a ridge narrower than
+the spacing of two ring cells, so on its own it under-estimates F and claims
+lines of sight that the terrain blocks. Four measures keep the default
+method from claiming a line of sight that ``exact`` refuses:
+
+1. The rings next to L (few cells, where the interpolation errs most and
+   carries furthest) take F from the bilinear surface itself
+   (:func:`_near_cell`).
+2. An *error bound* E travels with F (:func:`_extend`): at each step the
+   interpolation may miss up to ``4 u (1 - u) |F(b) - F(a)|`` (zero at the
+   cells, largest half-way), extended outward like F, and reduced where a
+   cell's own terrain is the horizon.
+3. A sensor whose height lies above F by less than ``E + GRAZE x`` (the
+   change of F across its cell; :data:`roughnav.sensing.los.GRAZE`) is
+   *grazing*: the exact test (:func:`~roughnav.sensing.los.segment_clear_exact`)
+   decides. A sensor below F is not re-checked: the region may be slightly
+   smaller than exact's (the safe side: no false fix).
+4. The margin: ``exact`` leaves out the last ``margin`` metres *along* the
+   segment, the sweep a horizontal disc of radius ``MARGIN_COS x margin``
+   around L; a line of sight steeper than ``acos(MARGIN_COS)`` also has the
+   piece between the two tested exactly.
+
+What this costs and buys, measured on real terrain (two tiles of
+matplotlib's sample data at rover scale) and against GDAL's viewshed, is in
+``benchmarks/results-2026-12-19-visibility.md``; the bound is tested in
+``tests/test_visibility_real.py``.
 
 Unknown terrain cannot be carried by a height field (an infinite height
 mixed into the interpolation would widen its shadow by a cell at every
@@ -121,14 +141,14 @@ def _extend(f, e, z, i, j, wi, wj, fa, fb, ea, eb, u, zl, s):  # pragma: no cove
     Also its error bound ``e`` (how far the true horizon height may lie above
     F): linear interpolation cannot see a ridge narrower than the spacing
     of a and b, so the bound at Q is the larger of the interpolated bounds
-    and ``|fb - fa|``, extended by s like F; where the cell's own terrain is
+    and ``4 u (1 - u) |fb - fa|``, extended by s like F; where the cell's own terrain is
     the horizon by more than that, the bound drops accordingly. Unknown
     terrain does not raise F (it is handled by _shadow_field).
     """
     hc = zl + (_lerp_horizon(fa, fb, u) - zl) * s  # +-inf stays +-inf (s > 0)
     eq = ea + u * (eb - ea)
     if math.isfinite(fa) and math.isfinite(fb):
-        eq = max(eq, abs(fb - fa))
+        eq = max(eq, 4.0 * u * (1.0 - u) * abs(fb - fa))
     ec = eq * s
     zc = z[i, j]
     if zc > hc:
@@ -256,7 +276,9 @@ def _horizon_field(z, rl, cl, zl, margin_cells, kmax, radius):  # pragma: no cov
     window of half-size ``kmax`` around L's nearest cell (ic, jc):
     ``F[kmax + di, kmax + dj]`` belongs to cell ``(ic + di, jc + dj)``.
     F = -inf within the margin disc (no occlusion) and +inf outside the
-    disc or the map. Unknown terrain does not enter F. Returns ``(F, ic, jc)``.
+    disc or the map. Unknown terrain does not enter F. E bounds how far the
+    true horizon height may lie above F (0 on the rings next to L, which
+    :func:`_near_cell` computes from the surface). Returns ``(F, E, ic, jc)``.
 
     Along one side of ring k the segments to L all enter ring k - 1 at the
     same fraction t of their length (the side is a straight line), so the
@@ -469,11 +491,12 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
             acc = (f00 * (1.0 - fc) + f01 * fc) * (1.0 - fr) + (f10 * (1.0 - fc) + f11 * fc) * fr
             if not acc < np.inf:
                 continue  # beyond F's disc, or next to unknown terrain (NaN)
-            # grazing: within the horizon field's change across the cell, the exact test decides
+            # grazing: within F's error bound plus its change across the cell above F, the exact
+            # test decides (below F the cell stays out: the safe side)
             band = graze * (max(f00, f01, f10, f11) - min(f00, f01, f10, f11)) + max(
                 e[a0, b0], e[a0, b0 + 1], e[a0 + 1, b0], e[a0 + 1, b0 + 1]
             )
-            if abs(sz - acc) <= band:
+            if acc < sz <= acc + band:
                 if segment_clear_exact(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin):
                     dist[i - i0, j - j0] = d
                 continue

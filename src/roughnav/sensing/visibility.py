@@ -8,19 +8,20 @@ and the segment SL stays above the terrain.
 Two methods compute a region, both compiled with numba:
 
 ``"exact"`` (:mod:`roughnav.sensing.los`)
-    For every cell in range, the segment from its sensor to L is sampled at
-    intervals of at most ``res/2`` (horizontal) and each sample is compared
-    with the bilinear surface (:func:`~roughnav.sensing.los.line_of_sight`).
-    Cost: O(cells in range x samples per segment).
+    For every cell in range, the segment from its sensor to L is tested
+    against the bilinear surface cell by cell, in closed form.
+    Cost: O(cells in range x cells per segment).
 
 ``"sweep"`` (:mod:`roughnav.sensing.viewshed`)
     One outward sweep from L computes the horizon-height field: the lowest
-    height from which L is seen, for every cell within reach; a second sweep
-    carries the shadows of unknown terrain. Cost: O(cells in range). It can
-    differ from ``exact`` only where the line of sight grazes the terrain.
-    On random fractal terrains with hills and rocks the two methods agree on
-    more than 99.5 % of the cells in range (tests/test_visibility.py), with
-    scattered unknown cells on more than 99 %.
+    height from which L is seen, for every cell within reach, with a bound
+    on its error; a second sweep carries the shadows of unknown terrain.
+    Grazing lines of sight are decided by the exact test near L and left out
+    further away, so the sweep does not claim a line of sight that ``exact``
+    refuses beyond a small fraction of its region; its region may be slightly
+    smaller. Cost: O(cells in range) plus the grazing re-checks. The measured
+    rates on real terrain and the time against GDAL's viewshed are in
+    ``benchmarks/results-2026-12-19-visibility.md``.
 
 A region stores only the window of the grid that the range can reach;
 ``VisibilityRegion.mask`` and ``.distance`` expand it to the full grid on
@@ -320,8 +321,8 @@ def visibility_region(
         of a model do not enter: the path step points the head freely).
     method : {"sweep", "exact"}
         ``"sweep"``: one horizon-height sweep outward from the landmark,
-        O(cells in range); ``"exact"``: every segment sampled at <= res/2
-        against the bilinear surface. See the module notes for how they
+        O(cells in range); ``"exact"``: every segment tested against the
+        bilinear surface in closed form. See the module notes for how they
         differ (only on grazing lines of sight).
 
     Returns
