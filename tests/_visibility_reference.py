@@ -99,17 +99,18 @@ def reference_visible(
 
 
 # ---------------------------------------------------------------------- real terrains at rover scale
-def jacksboro_rover(scale: float = 100.0, resolution: float = 0.5, crop=(40, 60, 200, 200)) -> Terrain:
-    """A crop of the Jacksboro SRTM tile as a 1:``scale`` model (one 0.74 x 0.92 m source cell ~ 1.5 model cells)."""
+def jacksboro_rover(scale: float = 50.0, resolution: float = 1.0, crop=(100, 100, 200, 200)) -> Terrain:
+    """A crop of the Jacksboro SRTM tile, 1:``scale`` (default: 1.49 x 1.84 m source cells ~ 1.5 x 1.8 cells)."""
     return jacksboro(crop=crop, scale=scale, resolution=resolution, peaks=1).terrain
 
 
-def topobathy_rover(resolution: float = 0.25, relief: float = 6.0) -> Terrain:
+def topobathy_rover(resolution: float = 0.25, relief: float = 3.0) -> Terrain:
     """matplotlib's ``topobathy.npz`` as a rover-scale grid: one source cell per model cell of ``resolution`` m.
 
     Heights are shifted to start at 0 and scaled to ``relief`` metres (the horizontal scale is
     2.43 km / ``resolution``, the vertical one 3642 m / ``relief``: the default exaggerates slopes
-    about 16 times, to the steepness of rover terrain). Rows are south first (the file's order).
+    8 times, to a median of 14 deg, rough at the scale of one cell). Rows are south first (the
+    file's order).
     """
     from matplotlib import cbook
 
@@ -119,18 +120,6 @@ def topobathy_rover(resolution: float = 0.25, relief: float = 6.0) -> Terrain:
     assert lat[0] < lat[-1] and topo.shape == (91, 120)
     z = (topo - topo.min()) * (relief / float(topo.max() - topo.min()))
     return Terrain(z, resolution)
-
-
-def tile_spacing_m() -> tuple[float, float]:
-    """Ground spacing of ``topobathy.npz`` cells (east-west, north-south) [m] at the mean latitude."""
-    from matplotlib import cbook
-
-    with np.load(cbook.get_sample_data("topobathy.npz", asfileobj=False)) as data:
-        lon = np.asarray(data["longitude"], dtype=np.float64)
-        lat = np.asarray(data["latitude"], dtype=np.float64)
-    dlon = (lon[-1] - lon[0]) / (len(lon) - 1)
-    dlat = (lat[-1] - lat[0]) / (len(lat) - 1)
-    return dlon * 111_320.0 * math.cos(math.radians(lat.mean())), dlat * 110_574.0
 
 
 # ---------------------------------------------------------------------- measuring a method

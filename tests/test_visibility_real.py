@@ -20,9 +20,9 @@ from roughnav.sensing.visibility import SensorParams
 #: name -> (terrain builder, ranges d_max [m], landmarks, seed)
 CASES = {
     # SRTM tile, 1:50 in all three axes (the real slopes), 1 m cells (one source cell ~ 1.5 x 1.8 cells)
-    "jacksboro": (lambda: jacksboro_rover(scale=50.0, resolution=1.0, crop=(100, 100, 200, 200)), (15.0, 30.0), 6, 4),
+    "jacksboro": (jacksboro_rover, (15.0, 30.0), 6, 4),
     # topography/bathymetry grid, one source cell per 0.25 m cell, 3 m of relief
-    "topobathy": (lambda: topobathy_rover(resolution=0.25, relief=3.0), (5.0, 10.0, 15.0), 6, 2),
+    "topobathy": (topobathy_rover, (5.0, 10.0, 15.0), 6, 2),
     "synthetic": (
         lambda: synthetic_terrain(
             (240, 240), 0.1, seed=0, roughness=0.08, hills=(Hill(8.0, 9.0, 1.5, 2.5), Hill(17.0, 15.0, 1.0, 1.5)),

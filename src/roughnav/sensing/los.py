@@ -35,6 +35,17 @@ from roughnav.terrain.grid import Terrain
 __all__ = ["line_of_sight"]
 
 
+@njit(cache=True, inline="always")
+def _tested_part(sx, sy, sz, tx, ty, tz, margin):  # pragma: no cover - compiled
+    """``(dx, dy, dz, d, t_end)`` of the segment S -> T: its vector, length and the end ``1 - margin / d``
+    of the tested part (0 when ``d <= margin``)."""
+    dx = tx - sx
+    dy = ty - sy
+    dz = tz - sz
+    d = math.sqrt(dx * dx + dy * dy + dz * dz)
+    return dx, dy, dz, d, (1.0 - margin / d) if d > margin else 0.0
+
+
 @njit(cache=True)
 def _segment_clear(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin, step):  # pragma: no cover - compiled
     """True when the segment S -> T stays strictly above the bilinear surface.
@@ -43,13 +54,9 @@ def _segment_clear(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin, step):  # pra
     ``t_end = 1 - margin / |ST|`` and n is the smallest count giving a
     horizontal spacing <= ``step``; the target itself is never tested.
     """
-    dx = tx - sx
-    dy = ty - sy
-    dz = tz - sz
-    d = math.sqrt(dx * dx + dy * dy + dz * dz)
+    dx, dy, dz, d, t_end = _tested_part(sx, sy, sz, tx, ty, tz, margin)
     if not d > margin:
         return d <= margin  # NaN sensor -> False
-    t_end = 1.0 - margin / d
     horiz = math.sqrt(dx * dx + dy * dy) * t_end
     n = int(math.ceil(horiz / step))
     if n < 1:
@@ -107,13 +114,9 @@ def segment_clear_exact(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin):  # prag
     so no sample spacing can miss a ridge. A part off the map, or over a
     patch with an unknown corner, blocks.
     """
-    dx = tx - sx
-    dy = ty - sy
-    dz = tz - sz
-    d = math.sqrt(dx * dx + dy * dy + dz * dz)
+    dx, dy, dz, d, t_end = _tested_part(sx, sy, sz, tx, ty, tz, margin)
     if not d > margin:
         return d <= margin  # NaN sensor -> False
-    t_end = 1.0 - margin / d
     h, w = z.shape
     inv = 1.0 / res
     rs = (sy - y0) * inv
