@@ -16,11 +16,11 @@ Two methods compute a region, both compiled with numba:
     One outward sweep from L computes the horizon-height field: the lowest
     height from which L is seen, for every cell within reach, with a bound
     on its error; a second sweep carries the shadows of unknown terrain.
-    Grazing lines of sight are decided by the exact test near L and left out
-    further away, so the sweep does not claim a line of sight that ``exact``
-    refuses beyond a small fraction of its region; its region may be slightly
-    smaller. Cost: O(cells in range) plus the grazing re-checks. The measured
-    rates on real terrain and the time against GDAL's viewshed are in
+    A sensor just above the horizon (within the error bound) is decided by
+    the exact test, so the sweep does not claim a line of sight that
+    ``exact`` refuses beyond a small fraction of its region; one just below
+    is not re-checked, so its region may be slightly smaller. Cost: O(cells
+    in range) plus the grazing re-checks. The measured rates on real terrain and the time against GDAL's viewshed are in
     ``benchmarks/results-2026-12-19-visibility.md``.
 
 A region stores only the window of the grid that the range can reach;
