@@ -20,7 +20,8 @@ Two methods compute a region, both compiled with numba:
     the exact test, so the sweep does not claim a line of sight that
     ``exact`` refuses beyond a small fraction of its region; one just below
     is not re-checked, so its region may be slightly smaller. Cost: O(cells
-    in range) plus the grazing re-checks. The measured rates on real terrain and the time against GDAL's viewshed are in
+    in range) plus the grazing re-checks. The measured rates on real
+    terrain and the time against GDAL's viewshed are in
     ``benchmarks/results-2026-12-19-visibility.md``.
 
 A region stores only the window of the grid that the range can reach;
