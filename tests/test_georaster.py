@@ -366,9 +366,10 @@ def test_lon_lat_need_a_crs(tmp_path):
         Problem.load(f)
 
 
-def _one_line_exit_2(capsys, args: list[str], words: tuple[str, ...]) -> None:
+def _one_line_exit_2(capfd, args: list[str], words: tuple[str, ...]) -> None:
+    # capfd, not capsys: GDAL and PROJ write their own messages to file descriptor 2, below Python
     assert main(args) == 2
-    err = capsys.readouterr().err.strip()
+    err = capfd.readouterr().err.strip()
     assert len(err.splitlines()) == 1, err
     for w in words:
         assert w in err, err
@@ -386,7 +387,7 @@ def _one_line_exit_2(capsys, args: list[str], words: tuple[str, ...]) -> None:
     ],
     ids=["conflicting resolution", "unknown crs", "geographic target crs", "band out of range", "origin moved"],
 )
-def test_cli_refuses_bad_terrain_options_with_exit_2_and_one_line(tmp_path, capsys, command, terrain, words):
+def test_cli_refuses_bad_terrain_options_with_exit_2_and_one_line(tmp_path, capfd, command, terrain, words):
     z = _heights().astype(np.float32)
     _write(tmp_path / "dem.tif", z, "EPSG:32616", from_origin(700_000.0, 4_000_000.0, 5.0, 5.0), compress="lzw")
     f = _problem(
@@ -398,11 +399,11 @@ def test_cli_refuses_bad_terrain_options_with_exit_2_and_one_line(tmp_path, caps
         "x_m = 700200.0\ny_m = 3999850.0",
     )
     args = [command, str(f)] + (["--out", str(tmp_path / "out"), "--no-figures"] if command == "plan" else [])
-    _one_line_exit_2(capsys, args, words)
+    _one_line_exit_2(capfd, args, words)
     assert not (tmp_path / "out").exists()
 
 
-def test_cli_refuses_a_file_in_an_unsupported_crs(tmp_path, capsys):
+def test_cli_refuses_a_file_in_an_unsupported_crs(tmp_path, capfd):
     # a projected Mars grid asked to become UTM on Earth: PROJ has no operation between two bodies
     z = _heights().astype(np.float32)
     _write(tmp_path / "dtm.tif", z, MARS_EQC, from_origin(0.0, 50.0, 1.0, 1.0))
@@ -414,7 +415,7 @@ def test_cli_refuses_a_file_in_an_unsupported_crs(tmp_path, capsys):
         "x_m = 2.0\ny_m = -2.0",
         "x_m = 30.0\ny_m = -30.0",
     )
-    _one_line_exit_2(capsys, ["check", str(f)], ("[terrain] crs", "cannot reproject"))
+    _one_line_exit_2(capfd, ["check", str(f)], ("[terrain] crs", "cannot reproject"))
 
 
 def test_ascii_grid_takes_its_crs_from_a_prj_sidecar(tmp_path):

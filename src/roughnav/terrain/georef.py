@@ -71,6 +71,7 @@ def parse_crs(value: Any) -> Any:
     ValueError
         When GDAL does not know the CRS (the message quotes GDAL's reason).
     """
+    import rasterio
     from rasterio.crs import CRS
     from rasterio.errors import CRSError
 
@@ -80,7 +81,8 @@ def parse_crs(value: Any) -> Any:
     if not text:
         raise ValueError("empty CRS; expected e.g. 'EPSG:32617', a PROJ string or WKT")
     try:
-        crs = CRS.from_user_input(text)
+        with rasterio.Env():  # GDAL's errors reach Python (and the one-line message), not stderr
+            crs = CRS.from_user_input(text)
     except CRSError as exc:
         shown = text if len(text) <= 60 else text[:57] + "..."
         raise ValueError(f"unknown CRS {shown!r} ({exc}); expected e.g. 'EPSG:32617', a PROJ string or WKT") from None
