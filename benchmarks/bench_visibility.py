@@ -21,6 +21,7 @@ window of its range; the "full-grid distance" column adds building the
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -76,7 +77,8 @@ def main(quick: bool = False) -> str:
     sizes = [256] if quick else [256, 512, 1024]
     repeats = 2 if quick else 5
     repeats_fast = 5 if quick else 61
-    sensor = SensorParams(h_s=H_S, d_min=1.0, d_max=D_MAX_CELLS * RES, margin=0.3)
+    free_head = {"tilt_min": -math.pi / 2, "tilt_max": math.pi / 2}  # GDAL has no head limits
+    sensor = SensorParams(mount_height=H_S, d_min=1.0, d_max=D_MAX_CELLS * RES, margin=0.3, **free_head)
     rows = []
     rows_xrs = []
     for n in sizes:

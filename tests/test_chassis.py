@@ -21,8 +21,10 @@ from test_trajplan import sees
 def test_both_robots_are_chassis():
     assert isinstance(Robot(), Chassis)
     assert isinstance(DiscRobot(), Chassis)
-    m = SensorModel.of(roughnav.SensorParams(), DiscRobot(sensor_pan_limit=1.0))
-    assert m.limits == (-1.0, 1.0, -0.8, 0.5)
+    # the chassis gives the body frame and its reference height; the sensor its mount and limits
+    m = SensorModel.of(roughnav.SensorParams(pan_limit=1.0, mount_height=0.9), DiscRobot())
+    assert m.limits == (-1.0, 1.0, -0.8, 0.5) and m.h_s == 0.9
+    assert SensorModel.of(roughnav.SensorParams(mount_height=0.9), Robot(wheel_radius=0.25)).h_s == pytest.approx(1.15)
 
 
 def test_robot_methods_delegate_to_its_placement():
@@ -30,7 +32,7 @@ def test_robot_methods_delegate_to_its_placement():
     r = Robot()
     x, y, th = np.array([2.0, 0.1]), np.array([2.0, 2.0]), np.array([0.3, 0.0])
     a, b = r.place(t, x, y, th), roughnav.place(r, t, x, y, th)
-    for name in ("valid", "reason", "sensor", "sensor_axes"):
+    for name in ("valid", "reason", "origin", "sensor_axes"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
     assert r.is_valid(t, x, y, th).tolist() == roughnav.is_valid(r, t, x, y, th).tolist() == [True, False]
     assert r.describe_reason(int(a.reason[1])) == roughnav.Reason(int(a.reason[1])).name
@@ -48,7 +50,9 @@ def test_disc_on_a_plane():
     np.testing.assert_allclose(p.tilt, math.atan(slope), atol=1e-9)
     np.testing.assert_allclose(p.deviation, 0.0, atol=1e-9)
     up = p.sensor_axes[:, 2]
-    np.testing.assert_allclose(p.sensor - np.stack([p.x, p.y, p.z], axis=1), d.sensor_height * up, atol=1e-12)
+    np.testing.assert_allclose(p.origin, np.stack([p.x, p.y, p.z], axis=1), atol=1e-12)
+    head = SensorModel.of(roughnav.SensorParams(mount_height=0.7), d).position(p.origin, p.sensor_axes)
+    np.testing.assert_allclose(head - p.origin, 0.7 * up, atol=1e-12)
     # orthonormal axes; heading up the slope the forward axis climbs, heading across it stays level
     ax = p.sensor_axes
     np.testing.assert_allclose(np.einsum("nij,nkj->nik", ax, ax), np.broadcast_to(np.eye(3), (2, 3, 3)), atol=1e-12)
@@ -116,13 +120,13 @@ def test_disc_robot_plans_the_builtin_example():
         assert seen and seen <= set(names)
         vis = np.zeros(sel.size, dtype=bool)
         for n in names:
-            vis |= sees(ex.terrain, disc, ex.sensor, _rows(again, sel), by_name[n])
+            vis |= sees(ex.terrain, ex.sensor, _rows(again, sel), by_name[n])
         np.testing.assert_array_equal(vis, tr.landmark[sel] != "")
 
 
 def _rows(placement, sel):
-    """The sensor pose of the configurations ``sel`` of a placement (what ``sees`` reads)."""
-    return SimpleNamespace(sensor=placement.sensor[sel], sensor_axes=placement.sensor_axes[sel])
+    """The body frame of the configurations ``sel`` of a placement (what ``sees`` reads)."""
+    return SimpleNamespace(origin=placement.origin[sel], sensor_axes=placement.sensor_axes[sel])
 
 
 def test_plan_takes_any_chassis():

@@ -52,7 +52,9 @@ def test_costmap_allowed_cells_and_landmarks_narrow_it(example) -> None:
     seeing = ValidityChecker(t, robot, landmarks=ex.landmarks, sensor=ex.sensor).valid(x, y, th)
     pl = robot.place(t, x, y, th)
     targets = [np.asarray(lm.position(t)) for lm in ex.landmarks]
-    seen = SensorModel.of(ex.sensor, robot).sight(t, pl.sensor, pl.sensor_axes, np.asarray(pl.valid), targets)[0]
+    model = SensorModel.of(ex.sensor, robot)
+    head = model.position(pl.origin, pl.sensor_axes)
+    seen = model.sight(t, head, pl.sensor_axes, np.asarray(pl.valid), targets)[0]
     np.testing.assert_array_equal(seeing, base & seen)
     assert seeing.any() and (base & ~seeing).any()
     with pytest.raises(ValueError, match="shape"):

@@ -11,6 +11,8 @@ from hypothesis import strategies as st
 
 from conftest import plane, twisted
 from roughnav import Reason, Robot, Terrain, is_valid, place, placement_bounds, synthetic_terrain
+from roughnav.sensing.sensor import SensorModel
+from roughnav.sensing.visibility import SensorParams
 
 ROBOT = Robot()
 RES = 0.1
@@ -59,7 +61,7 @@ def test_flat_ground_is_level_and_valid(theta):
     # the nearest tip-over axis is a side: half the track out, mass centre height above the contacts
     side = math.atan2(hw, ROBOT.wheel_radius + ROBOT.mass_height)
     assert float(p.tipover_margin) == pytest.approx(side, abs=1e-12)
-    np.testing.assert_allclose(p.sensor, [3.2, 3.1, 1.5 + ROBOT.wheel_radius + ROBOT.sensor_height], atol=1e-12)
+    np.testing.assert_allclose(p.origin, [3.2, 3.1, 1.5 + ROBOT.wheel_radius], atol=1e-12)
     np.testing.assert_allclose(p.sensor_axes, [[*f, 0], [*left, 0], [0, 0, 1]], atol=1e-12)
 
 
@@ -72,7 +74,7 @@ def test_broadcasting_shapes():
     assert p.wheel_centres.shape == (3, 4, 6, 3)
     assert p.axle_z.shape == p.axle_roll.shape == (3, 4, 3)
     assert p.link_pitch.shape == p.roll_joints.shape == (3, 4, 2)
-    assert p.sensor.shape == p.mass_centre.shape == (3, 4, 3)
+    assert p.origin.shape == p.mass_centre.shape == (3, 4, 3)
     assert p.sensor_axes.shape == (3, 4, 3, 3)
     for a in (p.z, p.roll, p.pitch, p.yaw, p.pitch_joint, p.tipover_margin, p.clearance, p.valid, p.reason):
         assert a.shape == (3, 4)
@@ -309,13 +311,17 @@ def test_contacts_lie_on_the_terrain_and_on_the_wheels():
 
 
 def test_sensor_and_mass_centre_ride_on_the_body_axes():
-    robot = Robot(sensor_x=0.2, sensor_y=-0.1, sensor_height=0.9, mass_offset=0.05, mass_height=0.25)
+    robot = Robot(mass_offset=0.05, mass_height=0.25)
+    sensor = SensorModel.of(SensorParams(mount_x=0.2, mount_y=-0.1, mount_height=0.9), robot)
     x, y, theta = _random_configs(500, 2)
     p = place(robot, ROUGH, x, y, theta)
     ok = ~np.isnan(p.z)
     base = np.stack([p.x, p.y, p.z], axis=-1)[ok]
     ax = p.sensor_axes[ok]
-    np.testing.assert_allclose(p.sensor[ok], base + np.array([0.2, -0.1, 0.9]) @ ax, atol=1e-12)
+    np.testing.assert_allclose(p.origin[ok], base, atol=1e-12)
+    np.testing.assert_allclose(
+        sensor.position(p.origin, p.sensor_axes)[ok], base + np.array([0.2, -0.1, 0.9]) @ ax, atol=1e-12
+    )
     np.testing.assert_allclose(p.mass_centre[ok], base + np.array([0.05, 0.0, 0.25]) @ ax, atol=1e-12)
     np.testing.assert_allclose(ax @ np.swapaxes(ax, -1, -2), np.broadcast_to(np.eye(3), ax.shape), atol=1e-12)
     np.testing.assert_allclose(np.cos(p.tilt[ok]), ax[:, 2, 2], atol=1e-12)

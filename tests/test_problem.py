@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from roughnav.cost.costmap import CostParams
-from roughnav.io.problem import TABLES, PlannerSettings, Problem, ProblemError
+from roughnav.io.problem import MOVED_KEYS, TABLES, PlannerSettings, Problem, ProblemError
 from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.robot.three_axle.robot import Robot
 from roughnav.sensing.uncertainty import UncertaintyParams
@@ -158,6 +158,44 @@ def test_unknown_key_suggests(problem_dir: Path) -> None:
     f.write_text(_edit(GOOD, ("slope_max_deg = 25.0", "slope_max = 25.0")))
     with pytest.raises(ProblemError, match="did you mean 'slope_max_deg'"):
         Problem.load(f)
+
+
+MOVED = [
+    ("robot", "track_m = 0.8", "sensor_height_m = 1.0", "[sensor] mount_height_m"),
+    ("robot", "track_m = 0.8", "sensor_x_m = 0.1", "[sensor] mount_x_m"),
+    ("robot", "track_m = 0.8", "sensor_y_m = 0.1", "[sensor] mount_y_m"),
+    ("robot", "track_m = 0.8", "sensor_pan_limit_deg = 90.0", "[sensor] pan_limit_deg"),
+    ("robot", "track_m = 0.8", "sensor_tilt_min_deg = -30.0", "[sensor] tilt_min_deg"),
+    ("robot", "track_m = 0.8", "sensor_tilt_max_deg = 30.0", "[sensor] tilt_max_deg"),
+    ("sensor", "d_max_m = 4.0", "mast_height_m = 1.2", "[sensor] mount_height_m"),  # a second mast height
+]
+
+
+@pytest.mark.parametrize(("table", "anchor", "line", "new"), MOVED, ids=[m[2].split(" ")[0] for m in MOVED])
+def test_a_moved_sensor_key_names_its_replacement(
+    problem_dir: Path, table: str, anchor: str, line: str, new: str
+) -> None:
+    f = problem_dir / "problem.toml"
+    f.write_text(_edit(GOOD, (anchor, f"{anchor}\n{line}")))
+    with pytest.raises(ProblemError) as info:
+        Problem.load(f)
+    old = line.split(" ")[0]
+    assert info.value.table == table and info.value.key == old
+    text = str(info.value)
+    assert f"[{table}] {old}" in text and f"moved; use {new}" in text and "\n" not in text
+    assert (table, old) in MOVED_KEYS
+
+
+def test_one_sensor_table_holds_the_mount_and_the_head_limits(problem_dir: Path) -> None:
+    f = problem_dir / "problem.toml"
+    mount = "d_max_m = 4.0\nmount_x_m = 0.1\nmount_height_m = 0.8\npan_limit_deg = 90.0\ntilt_max_deg = 20.0"
+    f.write_text(_edit(GOOD, ("d_max_m = 4.0", mount)))
+    p = Problem.load(f)
+    assert p.sensor == SensorParams(
+        d_max=4.0, mount_x=0.1, mount_height=0.8, pan_limit=math.pi / 2, tilt_max=math.radians(20.0)
+    )
+    assert {k.name for k in TABLES["sensor"]} >= {"mount_height_m", "pan_limit_deg", "tilt_min_deg", "tilt_max_deg"}
+    assert not {k.name for k in TABLES["robot"]} & {"sensor_height_m", "sensor_pan_limit_deg"}
 
 
 def test_value_and_expectation_in_message(problem_dir: Path) -> None:

@@ -50,8 +50,6 @@ def test_robot_is_frozen():
         ({"roll_joint_limit": 0.0}, r"roll_joint_limit must lie in \(0, pi/2\]"),
         ({"tilt_limit": 2.0}, r"tilt_limit must lie in \(0, pi/2\]"),
         ({"min_tipover_margin": -0.1}, r"min_tipover_margin must lie in \[0, pi/2\)"),
-        ({"sensor_tilt_min": 0.6}, "sensor tilt range"),
-        ({"sensor_pan_limit": 4.0}, "sensor_pan_limit"),
         ({"body_length": 3.0}, "longer than a link"),
         ({"mass_height": "high"}, "mass_height must be a number"),
     ],

@@ -41,7 +41,7 @@ def mast_plan():
     t = Terrain(np.zeros((80, 200)), 0.1)
     mast = Landmark(10.0, 6.0, name="mast", height=1.5)
     unc = UncertaintyParams(k=0.05, initial=0.1, max=1.0, goal_max=0.6, floor=0.05)
-    sensor = SensorParams(h_s=1.2, d_min=1.0, d_max=7.0, margin=0.3)
+    sensor = SensorParams(mount_height=1.0, d_min=1.0, d_max=7.0, margin=0.3)
     return plan(t, Robot(), (mast,), (2.0, 2.0, 0.0), (18.0, 2.0, 0.0), sensor=sensor, uncertainty=unc)
 
 

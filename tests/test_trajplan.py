@@ -89,10 +89,12 @@ def ridge_problem():
     return t, post, sensor
 
 
-def sees(terrain, robot, sensor, pl, landmark) -> np.ndarray:
-    """Independent visibility test from placements: range, pan/tilt limits, line of sight."""
+def sees(terrain, sensor, pl, landmark) -> np.ndarray:
+    """Independent visibility test from placements: the head on its mount, range, pan/tilt limits, line of sight."""
     target = np.asarray(landmark.position(terrain))
-    v = target - pl.sensor
+    mount = np.array([sensor.mount_x, sensor.mount_y, sensor.mount_height])
+    head = pl.origin + np.einsum("k,...kj->...j", mount, pl.sensor_axes)
+    v = target - head
     f = np.einsum("...k,...k", v, pl.sensor_axes[..., 0, :])
     left = np.einsum("...k,...k", v, pl.sensor_axes[..., 1, :])
     up = np.einsum("...k,...k", v, pl.sensor_axes[..., 2, :])
@@ -102,11 +104,11 @@ def sees(terrain, robot, sensor, pl, landmark) -> np.ndarray:
     ok = (
         (d >= sensor.d_min)
         & (d <= sensor.d_max)
-        & (np.abs(pan) <= robot.sensor_pan_limit)
-        & (tilt >= robot.sensor_tilt_min)
-        & (tilt <= robot.sensor_tilt_max)
+        & (np.abs(pan) <= sensor.pan_limit)
+        & (tilt >= sensor.tilt_min)
+        & (tilt <= sensor.tilt_max)
     )
-    return ok & line_of_sight(terrain, pl.sensor, target, margin=sensor.margin)
+    return ok & line_of_sight(terrain, head, target, margin=sensor.margin)
 
 
 # ---------------------------------------------------------------------- the contract suite
@@ -140,8 +142,8 @@ def check_contract(terrain, costmap, path, traj, q_start, q_goal, landmarks, sen
             for name in set(tracked) - {""}:
                 idx = sel[tracked == name]
                 assert set(tracked) <= set(por.landmarks) | {""}
-                assert sees(terrain, ROBOT, sensor, pl, by_name[name])[idx].all()
-                assert np.all(np.isfinite(traj.pan[idx]) & (np.abs(traj.pan[idx]) <= ROBOT.sensor_pan_limit))
+                assert sees(terrain, sensor, pl, by_name[name])[idx].all()
+                assert np.all(np.isfinite(traj.pan[idx]) & (np.abs(traj.pan[idx]) <= sensor.pan_limit))
                 assert np.all(traj.distance[idx] <= sensor.d_max)
             stats = traj.portions[k]
             arcs = sel - 1
@@ -152,7 +154,7 @@ def check_contract(terrain, costmap, path, traj, q_start, q_goal, landmarks, sen
         # the last configuration of a portion sees the next portion's landmark
         if k + 1 < len(path.portions) and path.portions[k + 1].landmarks:
             last = int(np.flatnonzero(traj.portion == k)[-1])
-            seen = [sees(terrain, ROBOT, sensor, pl, by_name[n])[last] for n in path.portions[k + 1].landmarks]
+            seen = [sees(terrain, sensor, pl, by_name[n])[last] for n in path.portions[k + 1].landmarks]
             assert any(seen)
     # recomputed cost equals the reported cost (independently, from the arcs' samples and the cost map)
     cost = np.where(np.isfinite(costmap.cost), costmap.cost, params.forbidden_cost).clip(1.0, params.forbidden_cost)
@@ -242,7 +244,7 @@ def test_trajectory_keeps_to_the_side_that_sees_the_landmark():
     cm = cost_map(t, CostParams())
     q0, q1 = (1.0, 4.4, 0.0), (11.0, 4.4, 0.0)
     pl = place(ROBOT, t, np.full(5, 6.0), np.array([4.4, 4.6, 4.9, 5.0, 5.2]), np.zeros(5))
-    assert sees(t, ROBOT, sensor, pl, post).tolist() == [False, False, True, True, True]
+    assert sees(t, sensor, pl, post).tolist() == [False, False, True, True, True]
     tracked = polyline_path(t, [(1.0, 4.4), (11.0, 4.4)], 0.8, [(0, 20, ()), (20, 80, ("post",)), (80, None, ())])
     blind = polyline_path(t, [(1.0, 4.4), (11.0, 4.4)], 0.8, [(0, None, ())])
     a = plan_trajectory(t, cm, ROBOT, tracked, q0, q1, (post,), sensor=sensor, params=LATTICE)
@@ -254,7 +256,7 @@ def test_trajectory_keeps_to_the_side_that_sees_the_landmark():
     assert a.portions[1].hidden_fraction <= 0.1
     # the landmark-blind one stays on the path, where the post is hidden
     assert np.all(np.abs(b.y - 4.4) < 0.15)
-    assert not sees(t, ROBOT, sensor, b.placement, post)[np.abs(b.x - 6.0) < 2.0].any()
+    assert not sees(t, sensor, b.placement, post)[np.abs(b.x - 6.0) < 2.0].any()
 
 
 def test_narrow_passage_found_at_the_right_heading():

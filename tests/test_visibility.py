@@ -25,6 +25,8 @@ from roughnav.sensing.visibility import (
 )
 
 METHODS = ("exact", "sweep")
+# a head that tilts freely: the geometric tests check range and line of sight alone
+FREE = {"tilt_min": -math.pi / 2, "tilt_max": math.pi / 2}
 
 
 # ---------------------------------------------------------------------- helpers
@@ -64,8 +66,8 @@ def clearance(terrain, s, l, margin):
 def test_sensor_params_validation():
     with pytest.raises(ValueError, match="d_min < d_max"):
         SensorParams(d_min=5.0, d_max=5.0)
-    with pytest.raises(ValueError, match="h_s"):
-        SensorParams(h_s=-1.0)
+    with pytest.raises(ValueError, match="mount_height"):
+        SensorParams(mount_height=-1.0)
     with pytest.raises(ValueError, match="margin"):
         SensorParams(margin=float("nan"))
 
@@ -95,7 +97,7 @@ def test_region_rejects_bad_input():
 def test_sensor_positions_on_tilted_plane():
     g = 0.3
     t = plane(gx=g)
-    s = sensor_positions(t, gradient_planes(t), SensorParams(h_s=1.5))
+    s = sensor_positions(t, gradient_planes(t), SensorParams(mount_height=1.5))
     n = np.array([-g, 0.0, 1.0]) / math.hypot(g, 1.0)
     x, y = t.index_to_world(10, 20)
     np.testing.assert_allclose(s[10, 20], np.array([x, y, g * x]) + 1.5 * n, atol=1e-12)
@@ -142,7 +144,7 @@ def test_line_of_sight_margin_and_hill():
 @pytest.mark.parametrize("method", METHODS)
 def test_flat_ground_region_is_the_annulus(method):
     t = Terrain(np.zeros((121, 121)), 0.1)
-    sensor = SensorParams(h_s=1.0, d_min=1.5, d_max=4.0, margin=0.3)
+    sensor = SensorParams(mount_height=1.0, d_min=1.5, d_max=4.0, margin=0.3)
     lm = Landmark(6.03, 5.97, name="L")
     r = visibility_region(t, vertical_planes(t), lm, sensor, method)
     y, x = np.mgrid[0:121, 0:121] * 0.1
@@ -159,7 +161,7 @@ def test_tilted_plane_region_is_the_annulus(method):
     # on a plane every segment from a sensor above it to a point on it clears it
     t = plane(shape=(121, 121), gx=0.15, gy=-0.1, z0=2.0)
     cm = gradient_planes(t)
-    sensor = SensorParams(h_s=0.8, d_min=1.0, d_max=5.0, margin=0.2)
+    sensor = SensorParams(mount_height=0.8, d_min=1.0, d_max=5.0, margin=0.2, **FREE)
     lm = Landmark(6.0, 6.0)
     r = visibility_region(t, cm, lm, sensor, method)
     d = np.linalg.norm(sensor_positions(t, cm, sensor) - np.array(lm.position(t)), axis=-1)
@@ -177,7 +179,7 @@ def test_wall_shadow_matches_geometry(method):
     z[:, ja : jb + 1] = hw
     t = Terrain(z, res)
     xl, yl = 3.02, 4.0
-    sensor = SensorParams(h_s=hs, d_min=0.5, d_max=20.0, margin=0.3)
+    sensor = SensorParams(mount_height=hs, d_min=0.5, d_max=20.0, margin=0.3, **FREE)
     r = visibility_region(t, vertical_planes(t), Landmark(xl, yl, z=zl), sensor, method)
     x = res * np.arange(w)
     xb = jb * res
@@ -261,15 +263,16 @@ def test_exact_matches_brute_force(seed):
     t = t.with_elevation(z)
     cm = gradient_planes(t)
     sensor = SensorParams(
-        h_s=float(rng.uniform(0.2, 0.8)),
+        mount_height=float(rng.uniform(0.2, 0.8)),
         d_min=0.3,
         d_max=float(rng.uniform(1.0, 2.5)),
         margin=float(rng.uniform(0.0, 0.3)),
+        **FREE,
     )
     lm = Landmark(float(rng.uniform(0.3, 2.4)), float(rng.uniform(0.3, 2.0)), z=float(rng.uniform(0.0, 0.6)))
     r = visibility_region(t, cm, lm, sensor, "exact")
     ref = brute_force_region(
-        t, cm.normal, cm.plane_height, lm.position(t), sensor.h_s, sensor.d_min, sensor.d_max, sensor.margin
+        t, cm.normal, cm.plane_height, lm.position(t), sensor.mount_height, sensor.d_min, sensor.d_max, sensor.margin
     )
     assert np.array_equal(r.mask, ref)
     assert np.array_equal(np.isfinite(r.distance), ref)
@@ -281,7 +284,7 @@ def test_sweep_agrees_with_exact_except_grazing(seed):
     hills = (Hill(8.0, 9.0, 1.5, 2.5), Hill(17.0, 15.0, 1.0, 1.5))
     t = synthetic_terrain((240, 240), 0.1, seed=seed, roughness=0.08, hills=hills, rocks=20).terrain
     cm = gradient_planes(t)
-    sensor = SensorParams(h_s=1.2, d_min=1.0, d_max=10.0, margin=0.3)
+    sensor = SensorParams(mount_height=1.2, d_min=1.0, d_max=10.0, margin=0.3)
     lm = Landmark(12.13, 11.87, name="L", height=0.5)
     ex = visibility_region(t, cm, lm, sensor, "exact")
     sw = visibility_region(t, cm, lm, sensor, "sweep")
@@ -314,7 +317,7 @@ def test_sweep_agrees_with_exact_on_unknown_terrain(seed):
     z[rng.integers(0, 200, 12), rng.integers(0, 220, 12)] = np.nan
     t = t.with_elevation(z)
     cm = gradient_planes(t)
-    sensor = SensorParams(h_s=1.0, d_min=1.0, d_max=9.0, margin=0.2)
+    sensor = SensorParams(mount_height=1.0, d_min=1.0, d_max=9.0, margin=0.2)
     lm = Landmark(11.04, 9.93, height=0.4)
     ex = visibility_region(t, cm, lm, sensor, "exact")
     sw = visibility_region(t, cm, lm, sensor, "sweep")
@@ -328,7 +331,7 @@ def test_sweep_unknown_terrain_blocks():
     z[40:45, 60:63] = np.nan
     t = Terrain(z, 0.1)
     cm = vertical_planes(t)
-    sensor = SensorParams(h_s=1.0, d_min=0.5, d_max=6.0)
+    sensor = SensorParams(mount_height=1.0, d_min=0.5, d_max=6.0)
     lm = Landmark(5.0, 5.0, z=1.0)
     for method in METHODS:
         r = visibility_region(t, cm, lm, sensor, method)
@@ -341,7 +344,7 @@ def test_sweep_unknown_terrain_blocks():
 def test_regions_and_distance_stack():
     t = Terrain(np.zeros((60, 80)), 0.1)
     lms = (Landmark(2.0, 3.0, name="a"), Landmark(5.0, 3.0, name="b"))
-    regs = visibility_regions(t, vertical_planes(t), lms, SensorParams(h_s=0.5, d_min=0.5, d_max=2.0))
+    regs = visibility_regions(t, vertical_planes(t), lms, SensorParams(mount_height=0.5, d_min=0.5, d_max=2.0))
     assert [r.landmark.name for r in regs] == ["a", "b"]
     stack = distance_stack(regs)
     assert stack.shape == (2, 60, 80)
@@ -356,7 +359,7 @@ def test_region_on_fitted_planes():
     costmap = pytest.importorskip("roughnav.cost.costmap")
     t = synthetic_terrain((120, 120), 0.1, seed=4, roughness=0.05, hills=(Hill(6.0, 6.0, 1.0, 2.0),)).terrain
     cm = costmap.cost_map(t, costmap.CostParams(r_cd=0.3))
-    sensor = SensorParams(h_s=1.0, d_min=1.0, d_max=5.0)
+    sensor = SensorParams(mount_height=1.0, d_min=1.0, d_max=5.0)
     ex = visibility_region(t, cm, Landmark(3.0, 3.0, height=0.3), sensor, "exact")
     sw = visibility_region(t, cm, Landmark(3.0, 3.0, height=0.3), sensor, "sweep")
     assert np.count_nonzero(ex.mask) > 1000
@@ -374,7 +377,7 @@ def test_agrees_with_gdal_viewshed():
     h, w = t.shape
     li, lj, hl, hs, radius = 95, 104, 0.3, 0.6, 9.0
     xl, yl = t.index_to_world(li, lj)
-    sensor = SensorParams(h_s=hs, d_min=0.01, d_max=1e6, margin=0.0)
+    sensor = SensorParams(mount_height=hs, d_min=0.01, d_max=1e6, margin=0.0)
     r = visibility_region(t, vertical_planes(t), Landmark(xl, yl, height=hl), sensor, "sweep")
     # by reciprocity: GDAL's observer is the landmark (hl above its cell), its target our sensor (hs above ground)
     gdal.UseExceptions()
@@ -406,7 +409,7 @@ def test_plot_visibility_writes_png(tmp_path):
 
     t = synthetic_terrain((80, 100), 0.1, seed=2, roughness=0.05, hills=(Hill(4.0, 4.0, 1.0, 1.0),)).terrain
     lms = (Landmark(4.0, 4.0, name="top"), Landmark(8.0, 2.0, height=0.5))
-    regs = visibility_regions(t, gradient_planes(t), lms, SensorParams(h_s=1.0, d_min=0.5, d_max=4.0))
+    regs = visibility_regions(t, gradient_planes(t), lms, SensorParams(mount_height=1.0, d_min=0.5, d_max=4.0))
     out = tmp_path / "vis.png"
     plot_visibility(t, regs, out)
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
@@ -415,11 +418,14 @@ def test_plot_visibility_writes_png(tmp_path):
 # ---------------------------------------------------------------------- the sensor model
 @pytest.mark.parametrize("method", METHODS)
 def test_region_takes_the_sensor_model(method):
-    # a SensorModel gives the region of its parameters, whatever its head limits
+    # a SensorModel gives the region of its parameters at its height h_s = reference height + mount
+    # height; the pan limit does not enter (any heading may be chosen on the cell)
     t = synthetic_terrain((60, 60), 0.1, seed=1, rocks=6).terrain
     planes = gradient_planes(t)
-    params = SensorParams(h_s=0.8, d_min=0.5, d_max=3.0, margin=0.2)
-    model = SensorModel(params, pan_limit=0.5, tilt_min=-0.1, tilt_max=0.1)
+    params = SensorParams(mount_height=0.8, d_min=0.5, d_max=3.0, margin=0.2)
+    panned = SensorParams(mount_height=0.6, d_min=0.5, d_max=3.0, margin=0.2, pan_limit=0.1)
+    model = SensorModel(panned, reference_height=0.2)
+    assert model.h_s == pytest.approx(0.8)
     lm = Landmark(3.0, 3.0, height=0.5)
     a = visibility_region(t, planes, lm, params, method)
     b = visibility_region(t, planes, lm, model, method)
@@ -431,9 +437,32 @@ def test_region_takes_the_sensor_model(method):
     assert as_sensor_model(params) == SensorModel(params) and as_sensor_model(model) is model
 
 
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize(("z_landmark", "limit"), [(3.0, {"tilt_max": 0.3}), (0.0, {"tilt_min": -0.2})])
+def test_region_respects_the_tilt_limits(method, z_landmark, limit):
+    # flat ground, sensor 1 m up: a landmark 2 m above the sensor is seen only where its elevation
+    # atan(2 / r) <= tilt_max, one on the ground only where -atan(1 / r) >= tilt_min, whatever the heading
+    t = Terrain(np.zeros((161, 161)), 0.1)
+    lm = Landmark(8.03, 7.97, z=z_landmark)
+    free = SensorParams(mount_height=1.0, d_min=0.5, d_max=7.5, margin=0.3, **FREE)
+    limited = SensorParams(mount_height=1.0, d_min=0.5, d_max=7.5, margin=0.3, **{**FREE, **limit})
+    a = visibility_region(t, vertical_planes(t), lm, free, method)
+    b = visibility_region(t, vertical_planes(t), lm, limited, method)
+    y, x = np.mgrid[0:161, 0:161] * 0.1
+    r = np.hypot(x - 8.03, y - 7.97)
+    elev = np.arctan2(z_landmark - 1.0, r)
+    inside = (elev >= limited.tilt_min) & (elev <= limited.tilt_max)
+    clear = np.abs(np.where(elev > 0, elev - limited.tilt_max, elev - limited.tilt_min)) > 1e-9
+    assert np.count_nonzero(a.mask & ~inside) > 100 and np.count_nonzero(b.mask) > 100
+    np.testing.assert_array_equal(b.mask[clear], (a.mask & inside)[clear])
+    np.testing.assert_array_equal(b.distance[b.mask], a.distance[b.mask])
+    if z_landmark > 1.0:  # a cell 1 m from the high landmark: in range and in sight, above the head's reach
+        assert a.mask[80, 90] and not b.mask[80, 90]
+
+
 def test_confirms_is_range_and_line_of_sight():
     t = Terrain(np.zeros((60, 60)), 0.1)
-    model = SensorModel(SensorParams(d_min=1.0, d_max=3.0, margin=0.2), pan_limit=0.1)
+    model = SensorModel(SensorParams(d_min=1.0, d_max=3.0, margin=0.2, pan_limit=0.1))
     target = np.array([3.0, 3.0, 0.5])
     s = np.array([[1.0, 3.0, 0.5], [2.5, 3.0, 0.5], [3.0, 0.5, -0.5], [np.nan, 3.0, 0.5], [3.0, 5.0, 0.5]])
     valid = np.array([True, True, True, True, False])

@@ -138,7 +138,8 @@ class ValidityChecker:
             if self._targets:
                 pl = self.robot.place(self.terrain, xs[idx], ys[idx], ts[idx])
                 placed = np.asarray(pl.valid, dtype=bool)
-                seen = self._sensor.sight(self.terrain, pl.sensor, pl.sensor_axes, placed, self._targets)[0]
+                s = self._sensor.position(pl.origin, pl.sensor_axes)
+                seen = self._sensor.sight(self.terrain, s, pl.sensor_axes, placed, self._targets)[0]
                 ok[idx] = placed & seen
             else:
                 ok[idx] = np.asarray(self.robot.is_valid(self.terrain, xs[idx], ys[idx], ts[idx]), dtype=bool)

@@ -109,7 +109,7 @@ def two_landmarks() -> BuiltinExample:
         start=(2.0, 2.0, math.radians(45.0)),
         goal=(28.0, 28.0, math.radians(45.0)),
         cost=CostParams(),
-        sensor=SensorParams(h_s=1.2, d_min=1.0, d_max=6.0, margin=0.3),
+        sensor=SensorParams(mount_height=1.0, d_min=1.0, d_max=6.0, margin=0.3),
         uncertainty=UncertaintyParams(k=0.04, initial=0.1, max=1.0, goal_max=0.8, floor=0.1),
         description=(
             "Paper §5: two landmarks on hill tops; the goal is out of reach by dead reckoning "

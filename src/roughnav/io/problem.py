@@ -37,7 +37,9 @@ metadata (:func:`roughnav.params.param`), and the key tables of
 ``docs/problem-format.md`` are generated from it (regenerate them with
 ``python -m roughnav.io.docgen``). Every mistake raises
 :class:`ProblemError`, which names the file, the table, the key, the value
-and what was expected; an unknown key gets a "did you mean" suggestion.
+and what was expected; an unknown key gets a "did you mean" suggestion, and
+a key that has moved (:data:`MOVED_KEYS`, e.g. ``[robot] sensor_height_m``)
+names its replacement.
 
 Security: TOML is data only (no code is evaluated); terrain paths are
 resolved relative to the problem file's directory; elevation files are read
@@ -71,6 +73,7 @@ from roughnav.terrain.grid import Terrain
 
 __all__ = [
     "BUILTIN_TERRAINS",
+    "MOVED_KEYS",
     "TABLES",
     "Key",
     "PlannerSettings",
@@ -395,6 +398,23 @@ class TerrainSpec:
     row_order: str | None = None
     reprojected: str | None = None
 
+
+#: Keys that have moved: (table, old key) -> what replaces it. The sensor is one
+#: ``[sensor]`` table: its mount on the chassis, one height (over the chassis' reference
+#: point; the path step adds the chassis' reference height over the ground), range, head limits.
+MOVED_KEYS: dict[tuple[str, str], str] = {
+    ("robot", "sensor_height_m"): "[sensor] mount_height_m (the head above the middle axle)",
+    ("robot", "sensor_x_m"): "[sensor] mount_x_m",
+    ("robot", "sensor_y_m"): "[sensor] mount_y_m",
+    ("robot", "sensor_pan_limit_deg"): "[sensor] pan_limit_deg",
+    ("robot", "sensor_tilt_min_deg"): "[sensor] tilt_min_deg",
+    ("robot", "sensor_tilt_max_deg"): "[sensor] tilt_max_deg",
+    ("sensor", "mast_height_m"): (
+        "[sensor] mount_height_m (one sensor height: the head above the chassis' reference point, "
+        "e.g. the middle axle; over the fitted ground the path step adds the chassis' reference height, "
+        "the wheel radius)"
+    ),
+}
 
 _ROBOT_KEYS = _param_keys(Robot)
 _SENSOR_KEYS = _param_keys(SensorParams)
@@ -725,6 +745,8 @@ class _Reader:
     def unknown(self, t: Mapping[str, Any], table: str, keys: tuple[Key, ...]) -> None:
         known = [k.name for k in keys]
         for key in t:
+            if key not in known and (table, str(key)) in MOVED_KEYS:
+                raise self.error(f"moved; use {MOVED_KEYS[table, str(key)]}", table, str(key))
             if key not in known:
                 hint = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
                 if key in _TABLE_ORDER or key in ("name", "description"):

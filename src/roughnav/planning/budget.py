@@ -504,7 +504,7 @@ def estimate_work(
     n_landmarks : int
         Number of landmarks (no visibility stage without one).
     sensor_reach : float
-        ``SensorParams.d_max + SensorParams.h_s`` [m], the half-width of a visibility window.
+        ``SensorModel.d_max + SensorModel.h_s`` [m], the half-width of a visibility window.
     method : {"sweep", "exact"}
         Visibility method (``"exact"`` samples every line of sight).
 
@@ -581,6 +581,8 @@ def estimate_work(
 
 def estimate_plan_work(terrain: Any, landmarks: Any, cost: Any, sensor: Any, uncertainty: Any) -> tuple[StageWork, ...]:
     """:func:`estimate_work` of the arguments of :func:`roughnav.plan` (the ``"sweep"`` visibility it uses)."""
+    from roughnav.sensing.visibility import as_sensor_model  # a SensorModel, or SensorParams on no chassis
+
     return estimate_work(
         terrain.shape,
         terrain.resolution,
@@ -588,13 +590,16 @@ def estimate_plan_work(terrain: Any, landmarks: Any, cost: Any, sensor: Any, unc
         i_max=uncertainty.max,
         dilate_cost=uncertainty.dilate_cost,
         n_landmarks=len(landmarks),
-        sensor_reach=sensor.d_max + sensor.h_s,
+        sensor_reach=sensor.d_max + as_sensor_model(sensor).h_s,
     )
 
 
 def estimate_problem_work(problem: Any) -> tuple[StageWork, ...]:
     """:func:`estimate_work` of a :class:`~roughnav.io.problem.Problem`."""
-    return estimate_plan_work(problem.terrain, problem.landmarks, problem.cost, problem.sensor, problem.uncertainty)
+    from roughnav.sensing.sensor import SensorModel
+
+    sensor = SensorModel.of(problem.sensor, problem.robot)
+    return estimate_plan_work(problem.terrain, problem.landmarks, problem.cost, sensor, problem.uncertainty)
 
 
 def time_limit_s(limit_s: float | None = None) -> float:

@@ -33,6 +33,7 @@ from roughnav.planning.endpoints import Endpoints, validate_endpoints
 from roughnav.planning.path import Path, Wavefront, no_path_error, plan_wavefront
 from roughnav.planning.trajectory.api import Trajectory, plan_trajectory
 from roughnav.planning.trajectory.lattice import LatticeParams
+from roughnav.sensing.sensor import SensorModel
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.sensing.visibility import Landmark, SensorParams, VisibilityRegion, visibility_regions
 from roughnav.terrain.grid import Terrain
@@ -128,7 +129,7 @@ def plan(
     cost : CostParams
         Cost map parameters (their units on the fields).
     sensor : SensorParams
-        Landmark sensor (ranges in m, angles in rad).
+        Landmark sensor: mount on the chassis, range (m), head limits (rad).
     uncertainty : UncertaintyParams
         Drift k [m/m] and the bounds I_max, I_goal_max [m].
     lattice : LatticeParams
@@ -209,13 +210,14 @@ def plan(
     ends = validate_endpoints(terrain, q_start, q_goal)
     landmarks = tuple(landmarks)
     check_memory(estimate_plan_memory(terrain, landmarks, uncertainty, lattice, mode, max_labels), memory_limit_mb)
-    check_work(estimate_plan_work(terrain, landmarks, cost, sensor, uncertainty), time_limit_s)
+    model = SensorModel.of(sensor, robot)  # one sensor height for the path and trajectory steps
+    check_work(estimate_plan_work(terrain, landmarks, cost, model, uncertainty), time_limit_s)
     timings: dict[str, float] = {}
     t_all = time.perf_counter()
     # 0) the chassis must stand at both ends
     ends.check_placement(robot)
     # 1)-3) cost map, visibility regions, path
-    stages = _path_stages(ends, landmarks, cost, sensor, uncertainty, mode, heuristic, max_labels, timings)
+    stages = _path_stages(ends, landmarks, cost, model, uncertainty, mode, heuristic, max_labels, timings)
     qs, qg = ends.start, ends.goal
     if stages.path is None:
         raise no_path_error(stages.wavefront, qs, qg, uncertainty, max_labels)
@@ -260,7 +262,7 @@ def _path_stages(
     ends: Endpoints,
     landmarks: tuple[Landmark, ...],
     cost: CostParams,
-    sensor: SensorParams,
+    sensor: SensorModel,
     uncertainty: UncertaintyParams,
     mode: str,
     heuristic: bool,
@@ -402,7 +404,7 @@ def plan_path_stages(problem: Any) -> PathStages:
         ends,
         tuple(problem.landmarks),
         problem.cost,
-        problem.sensor,
+        SensorModel.of(problem.sensor, problem.robot),
         unc,
         s["mode"],
         s["heuristic"],

@@ -11,6 +11,8 @@ from matplotlib.patches import Circle, Polygon
 
 from roughnav.robot.three_axle.placement import Placement, Reason
 from roughnav.robot.three_axle.robot import Robot
+from roughnav.sensing.sensor import SensorModel
+from roughnav.sensing.visibility import SensorParams
 from roughnav.terrain.grid import Terrain
 
 __all__ = ["plot_placement"]
@@ -34,7 +36,7 @@ def _pick(p: Placement, index: tuple[int, ...] | int) -> dict[str, np.ndarray]:
         "pitch_joint",
         "tilt",
         "mass_centre",
-        "sensor",
+        "origin",
         "sensor_axes",
         "tipover_margin",
         "clearance",
@@ -92,6 +94,7 @@ def plot_placement(
     *,
     span: float | None = None,
     dpi: int = 120,
+    sensor: SensorParams | None = None,
 ) -> None:
     """Write a PNG with the side and top views of one placement.
 
@@ -117,6 +120,8 @@ def plot_placement(
         Half-width of the views [m] (default: 1.5 x the robot's bounding radius).
     dpi : int
         Resolution of the PNG.
+    sensor : SensorParams, optional
+        The sensor whose head is drawn on its mount (default ``SensorParams()``).
     """
     q = _pick(placement, index)
     x, y, th = float(q["x"]), float(q["y"]), float(q["theta"])
@@ -203,7 +208,9 @@ def plot_placement(
             ax_side.plot(long(ends), ends[:, 2], color="tab:blue", lw=4, alpha=0.6)
         g = q["mass_centre"]
         ax_side.plot(long(g), g[2], "*", color="gold", mec="k", ms=14, label="mass centre")
-        sen = q["sensor"]
+        sen = SensorModel.of(SensorParams() if sensor is None else sensor, robot).position(
+            q["origin"], q["sensor_axes"]
+        )
         ax_side.plot([long(axle[1]), long(sen)], [axle[1, 2], sen[2]], color="0.4", lw=1.5)
         ax_side.plot(long(sen), sen[2], "s", color="tab:green", ms=7, label="sensor")
     ax_side.set_xlim(-half, half)

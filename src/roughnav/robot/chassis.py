@@ -8,11 +8,17 @@ counter-clockwise — and that tells it
 
 * whether each configuration is valid (and why not, as integer reason
   flags with a text for messages),
-* where the landmark sensor is and how the body is oriented there (for the
-  sight test of :class:`~roughnav.sensing.sensor.SensorModel`),
+* where its body frame is: the reference point and the body axes (the
+  sensor is mounted in that frame and placed on it by
+  :meth:`~roughnav.sensing.sensor.SensorModel.position`),
 * how far the chassis reaches from its reference point (the bounding radius:
   the planning areas and the arc sampling use it),
-* within which pan/tilt range the sensor head turns relative to the body.
+* how high its reference point stands over the ground plane (the path
+  step's sensor height over the fitted plane is that plus the sensor's
+  mount height, :attr:`~roughnav.sensing.sensor.SensorModel.h_s`).
+
+The sensor's mount and its pan/tilt limits belong to the sensor
+(:class:`~roughnav.sensing.visibility.SensorParams`), not to the chassis.
 
 Any object with these members is a :class:`Chassis` (structural typing: no
 base class to inherit). :class:`~roughnav.robot.three_axle.robot.Robot` (the
@@ -46,9 +52,9 @@ class ChassisPlacement(Protocol):
     reason : ndarray of int, shape (...)
         Reason flags of the failed constraints, 0 when valid (see
         :meth:`Chassis.describe_reason`).
-    sensor : ndarray of shape (..., 3)
-        Sensor head position in the world [m]; NaN where the chassis could
-        not be placed.
+    origin : ndarray of shape (..., 3)
+        The body frame's origin (the chassis' reference point) in the world
+        [m]; NaN where the chassis could not be placed.
     sensor_axes : ndarray of shape (..., 3, 3)
         Body axes in the world, ``[..., 0, :]`` forward, ``[..., 1, :]``
         left, ``[..., 2, :]`` up (unit vectors); the sensor's pan is
@@ -63,7 +69,7 @@ class ChassisPlacement(Protocol):
     def reason(self) -> NDArray[np.int64]: ...
 
     @property
-    def sensor(self) -> NDArray[np.float64]: ...
+    def origin(self) -> NDArray[np.float64]: ...
 
     @property
     def sensor_axes(self) -> NDArray[np.float64]: ...
@@ -78,24 +84,16 @@ class Chassis(Protocol):
     bounding_radius : float
         Radius [m] of the vertical cylinder about the reference point
         ``(x, y)`` that holds the chassis at every heading.
-    sensor_pan_limit : float
-        The sensor head pans within ``[-sensor_pan_limit, sensor_pan_limit]``
-        [rad] of the body's forward axis.
-    sensor_tilt_min, sensor_tilt_max : float
-        Tilt range [rad] of the head above the body's forward-left plane.
+    reference_height : float
+        Height [m] of the body frame's origin above a plane the chassis
+        stands on (the three-axle rover: its wheel radius).
     """
 
     @property
     def bounding_radius(self) -> float: ...
 
     @property
-    def sensor_pan_limit(self) -> float: ...
-
-    @property
-    def sensor_tilt_min(self) -> float: ...
-
-    @property
-    def sensor_tilt_max(self) -> float: ...
+    def reference_height(self) -> float: ...
 
     def place(self, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: ArrayLike) -> ChassisPlacement:
         """Place the chassis at configurations of a broadcast shape.
@@ -112,7 +110,7 @@ class Chassis(Protocol):
         Returns
         -------
         ChassisPlacement
-            Arrays of the broadcast shape: validity, reasons, sensor pose.
+            Arrays of the broadcast shape: validity, reasons, body frame.
         """
         ...
 

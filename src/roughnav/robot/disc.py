@@ -1,7 +1,7 @@
 """A disc robot: a second, simple :class:`~roughnav.robot.chassis.Chassis`.
 
 The robot is a rigid disc of radius ``r`` (a round body on a skid-steered
-base) with a sensor mast at its centre. At a configuration ``(x, y, θ)`` it
+base); its body frame's origin is the footprint's centre. At a configuration ``(x, y, θ)`` it
 rests on the least-squares plane fitted to the terrain's grid nodes under its
 footprint (the nodes within ``r`` of ``(x, y)``): its centre sits on the plane
 at ``(x, y)``, its up axis is the plane's normal and its forward axis the
@@ -15,7 +15,8 @@ heading ``θ`` projected onto the plane. It is valid when
   above or below (``CLEARANCE``: a rock would hit the body, a hole would
   leave the base hanging).
 
-The sensor head is ``sensor_height`` above the centre along the up axis.
+The sensor is mounted relative to the centre (``reference_height`` 0: the
+centre lies on the plane), see :class:`~roughnav.sensing.sensor.SensorModel`.
 Everything is whole-array numpy over the configurations (in chunks, to keep
 the node stencil's memory bounded); there is no bounds pre-check, so
 :meth:`DiscRobot.is_valid` is :meth:`DiscRobot.place` without the geometry.
@@ -66,8 +67,8 @@ class DiscPlacement:
     deviation : ndarray of shape (...)
         Largest distance, measured vertically, between the terrain under the
         footprint and the plane [m].
-    sensor : ndarray of shape (..., 3)
-        Sensor head position in the world [m].
+    origin : ndarray of shape (..., 3)
+        The body frame's origin in the world: the centre on the plane [m].
     sensor_axes : ndarray of shape (..., 3, 3)
         Body axes in the world: forward, left, up (unit vectors).
     valid : ndarray of bool, shape (...)
@@ -82,7 +83,7 @@ class DiscPlacement:
     z: NDArray[np.float64]
     tilt: NDArray[np.float64]
     deviation: NDArray[np.float64]
-    sensor: NDArray[np.float64]
+    origin: NDArray[np.float64]
     sensor_axes: NDArray[np.float64]
     valid: NDArray[np.bool_]
     reason: NDArray[np.int64]
@@ -90,7 +91,7 @@ class DiscPlacement:
 
 @dataclass(frozen=True)
 class DiscRobot:
-    """A disc robot with a central sensor mast (implements :class:`~roughnav.robot.chassis.Chassis`).
+    """A disc robot (implements :class:`~roughnav.robot.chassis.Chassis`).
 
     Parameters
     ----------
@@ -101,20 +102,11 @@ class DiscRobot:
         footprint and the fitted plane [m].
     tilt_limit : float
         Largest tilt of the plane from the horizontal [rad], in (0, pi/2].
-    sensor_height : float
-        Height of the sensor head above the footprint's centre, along the
-        up axis [m].
-    sensor_pan_limit : float
-        The head pans within ``[-sensor_pan_limit, sensor_pan_limit]`` [rad]
-        of the forward axis, in [0, pi].
-    sensor_tilt_min, sensor_tilt_max : float
-        Tilt range of the head above the body's forward-left plane [rad].
 
     Raises
     ------
     ValueError
-        If a length is not positive or an angle is out of its range (the
-        tilt range must be ordered).
+        If a length is not positive or an angle is out of its range.
 
     Examples
     --------
@@ -122,17 +114,13 @@ class DiscRobot:
     >>> from roughnav import Terrain
     >>> t = Terrain(np.zeros((40, 40)), 0.1)
     >>> p = DiscRobot().place(t, 2.0, 2.0, 0.0)
-    >>> bool(p.valid), float(p.z), float(p.sensor[2])
-    (True, 0.0, 1.0)
+    >>> bool(p.valid), float(p.z), float(p.origin[2])
+    (True, 0.0, 0.0)
     """
 
     radius: float = 0.5
     clearance: float = 0.15
     tilt_limit: float = 0.4
-    sensor_height: float = 1.0
-    sensor_pan_limit: float = math.pi
-    sensor_tilt_min: float = -0.8
-    sensor_tilt_max: float = 0.5
 
     def __post_init__(self) -> None:
         half_pi = math.pi / 2
@@ -140,11 +128,7 @@ class DiscRobot:
         ranges = {
             "radius": (0.0, math.inf, False),
             "clearance": (0.0, math.inf, False),
-            "sensor_height": (0.0, math.inf, False),
             "tilt_limit": (0.0, half_pi, False),
-            "sensor_pan_limit": (0.0, math.pi, True),
-            "sensor_tilt_min": (-half_pi, self.sensor_tilt_max, True),
-            "sensor_tilt_max": (-half_pi, half_pi, True),
         }
         for name, (lo, hi, closed) in ranges.items():
             v = float(getattr(self, name))
@@ -156,6 +140,11 @@ class DiscRobot:
     def bounding_radius(self) -> float:
         """Radius of the vertical cylinder about the centre that holds the robot [m]: the disc's."""
         return float(self.radius)
+
+    @property
+    def reference_height(self) -> float:
+        """Height of the body frame's origin over the plane it rests on [m]: 0 (the centre is on it)."""
+        return 0.0
 
     def place(self, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: ArrayLike) -> DiscPlacement:
         """Rest the disc on the plane fitted under it at configurations ``(x, y, theta)``.
@@ -208,7 +197,6 @@ class DiscRobot:
             reason |= np.where(tilt > self.tilt_limit, int(DiscReason.TILT), 0)
             reason |= np.where(dev > self.clearance, int(DiscReason.CLEARANCE), 0)
         centre = np.stack([xs, ys, z], axis=1)
-        sensor = centre + self.sensor_height * up
         axes = np.stack([fwd, left, up], axis=1)
         return DiscPlacement(
             x=xa.copy(),
@@ -217,7 +205,7 @@ class DiscRobot:
             z=z.reshape(shape),
             tilt=tilt.reshape(shape),
             deviation=dev.reshape(shape),
-            sensor=sensor.reshape(shape + (3,)),
+            origin=centre.reshape(shape + (3,)),
             sensor_axes=axes.reshape(shape + (3, 3)),
             valid=(reason == 0).reshape(shape),
             reason=reason.reshape(shape),

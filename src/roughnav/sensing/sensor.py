@@ -1,20 +1,41 @@
 """The landmark sensor, as every stage sees it.
 
 One :class:`SensorModel` carries what the stages need to know of the sensor:
-its range and occlusion margin, its mast height over the fitted ground plane
-(the simplified model of path planning, paper §3.1.2), and the pan/tilt
-limits of the head relative to the body (trajectory planning, §4.2, and the
-execution simulator). :meth:`SensorModel.sight` is the one sight test of an
-exactly placed sensor: in range, within the pan/tilt limits, in line of sight.
+its mount on the chassis (the mast foot ``mount_x``, ``mount_y`` in the body
+frame and the head ``mount_height`` above the chassis' reference point), its
+range and occlusion margin, and the pan/tilt limits of the head relative to
+the body. The chassis gives only the body frame (its reference point and
+axes, :class:`~roughnav.robot.chassis.ChassisPlacement`) and the height of
+that reference point over the ground (``reference_height``);
+:meth:`SensorModel.position` puts the head on a placed chassis and
+:meth:`SensorModel.sight` is the one sight test of an exactly placed sensor:
+in range, within the pan/tilt limits, in line of sight.
 
-The path step places the sensor ``h_s`` above the fitted plane of the cell
-(:class:`~roughnav.sensing.visibility.SensorParams`); the trajectory step
-takes the sensor pose from the chassis placement. Both heights are kept as
-they are given today; the model is the place where they are to be unified.
+One height for the path and the trajectory steps. The path step (paper
+§3.1.2) knows only the plane fitted under a cell, not the chassis pose; it
+stands the sensor ``h_s`` along the plane's unit normal above the fitted
+ground point, with
+
+    h_s = reference_height + mount_height,
+
+the chassis' reference point over the ground on a plane (the three-axle
+rover's middle axle centre: ``wheel_radius``; the disc's centre: 0) plus the
+head above that point along the body's up axis -- which is where the
+placement puts the head on a plane, so the two steps use one sensor height.
+The mast foot offsets ``mount_x``, ``mount_y`` are not in the simplified
+model (the heading is unknown there); at the trajectory step they are.
+
+What the model does not hold, and why: the accuracy floor of a fix
+(``UncertaintyParams.floor``) and the fix spacing
+(``UncertaintyParams.fix_spacing``) stay with the localization model in
+:mod:`roughnav.sensing.uncertainty`, whose factor F they enter and which the
+path kernels read as one settings vector; the sensor model can read them
+there when a stage needs them with the sensor.
 
 Who takes the model: the visibility regions
-(:func:`~roughnav.sensing.visibility.visibility_region`: range, margin and
-mast height), the trajectory search (:meth:`SensorModel.sight`) and the
+(:func:`~roughnav.sensing.visibility.visibility_region`: ``h_s``, range,
+margin and the tilt limits relative to the fitted plane), the trajectory
+search (:meth:`SensorModel.position`, :meth:`SensorModel.sight`) and the
 execution simulator (:func:`~roughnav.sim.scenario.scenario`). The simulator
 tests a fix twice, in two forms that differ from :meth:`SensorModel.sight`
 on purpose (the simulated outcomes are defined by them):
@@ -32,7 +53,6 @@ on purpose (the simulated outcomes are defined by them):
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -54,49 +74,53 @@ Sight = tuple[NDArray[np.bool_], NDArray[np.int64], NDArray[np.float64], NDArray
 
 @dataclass(frozen=True)
 class SensorModel:
-    """The landmark sensor: range, margin, mast height and head limits.
+    """The landmark sensor on a chassis: mount, range, margin and head limits.
 
     Parameters
     ----------
     params : SensorParams
-        Range ``d_min``/``d_max`` [m], occlusion ``margin`` [m] and mast
-        height ``h_s`` [m] over the fitted plane (path planning).
-    pan_limit : float
-        The head pans within ``[-pan_limit, +pan_limit]`` [rad] of the body's
-        forward axis.
-    tilt_min, tilt_max : float
-        Tilt range [rad] above the body's horizontal plane.
+        The ``[sensor]`` table: mount ``mount_x``, ``mount_y``,
+        ``mount_height`` [m] on the chassis, range ``d_min``/``d_max`` [m],
+        occlusion ``margin`` [m], head limits ``pan_limit``, ``tilt_min``,
+        ``tilt_max`` [rad].
+    reference_height : float
+        Height [m] of the chassis' reference point (the origin of its body
+        frame) above the ground plane it stands on; 0 when no chassis is
+        known. See the module notes: ``h_s = reference_height + mount_height``.
     """
 
     params: SensorParams = SensorParams()
-    pan_limit: float = math.pi
-    tilt_min: float = -math.pi / 2
-    tilt_max: float = math.pi / 2
+    reference_height: float = 0.0
 
     @classmethod
     def of(cls, params: SensorParams, chassis: Chassis) -> SensorModel:
-        """The sensor of ``params`` on the head of ``chassis``.
+        """The sensor of ``params`` mounted on ``chassis``.
 
         Parameters
         ----------
         params : SensorParams
-            Range [m], margin [m] and mast height [m].
+            Mount [m], range [m], margin [m] and head limits [rad].
         chassis : Chassis
             Any :class:`~roughnav.robot.chassis.Chassis` (its
-            ``sensor_pan_limit`` [rad], ``sensor_tilt_min`` [rad] and
-            ``sensor_tilt_max`` [rad] are read), e.g.
+            ``reference_height`` [m] is read), e.g.
             :class:`~roughnav.robot.three_axle.robot.Robot`.
 
         Returns
         -------
         SensorModel
         """
-        return cls(
-            params,
-            float(chassis.sensor_pan_limit),
-            float(chassis.sensor_tilt_min),
-            float(chassis.sensor_tilt_max),
-        )
+        return cls(params, float(chassis.reference_height))
+
+    @property
+    def h_s(self) -> float:
+        """Height [m] of the sensor over the fitted ground plane, along its normal (the path step's sensor)."""
+        return float(self.reference_height) + float(self.params.mount_height)
+
+    @property
+    def mount(self) -> NDArray[np.float64]:
+        """The head in the body frame: (forward, left, up) of the chassis' reference point [m]."""
+        p = self.params
+        return np.array([p.mount_x, p.mount_y, p.mount_height], dtype=np.float64)
 
     @property
     def d_min(self) -> float:
@@ -114,10 +138,46 @@ class SensorModel:
         return float(self.params.margin)
 
     @property
+    def pan_limit(self) -> float:
+        """The head pans within ``[-pan_limit, +pan_limit]`` [rad] of the body's forward axis."""
+        return float(self.params.pan_limit)
+
+    @property
+    def tilt_min(self) -> float:
+        """Lowest head tilt [rad] above the body's forward-left plane."""
+        return float(self.params.tilt_min)
+
+    @property
+    def tilt_max(self) -> float:
+        """Highest head tilt [rad] above the body's forward-left plane."""
+        return float(self.params.tilt_max)
+
+    @property
     def limits(self) -> tuple[float, float, float, float]:
         """(pan_min, pan_max, tilt_min, tilt_max) [rad] of the head relative to the body."""
-        pan = float(self.pan_limit)
-        return -pan, pan, float(self.tilt_min), float(self.tilt_max)
+        return -self.pan_limit, self.pan_limit, self.tilt_min, self.tilt_max
+
+    def position(self, origin: NDArray[np.float64], axes: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The head's world position on placed chassis: ``origin + mount @ axes``.
+
+        Parameters
+        ----------
+        origin : ndarray of shape (..., 3)
+            The chassis' reference point in the world [m]
+            (:attr:`~roughnav.robot.chassis.ChassisPlacement.origin`; NaN
+            where not placed).
+        axes : ndarray of shape (..., 3, 3)
+            Body axes (forward, left, up), unit vectors.
+
+        Returns
+        -------
+        ndarray of shape (..., 3)
+            Sensor positions [m].
+        """
+        origin = np.asarray(origin, dtype=np.float64)
+        axes = np.asarray(axes, dtype=np.float64)
+        mx, my, mh = (float(v) for v in self.mount)
+        return origin + mx * axes[..., 0, :] + my * axes[..., 1, :] + mh * axes[..., 2, :]
 
     def sight(
         self,
@@ -164,7 +224,7 @@ class SensorModel:
         best_pan = np.full(m, np.nan)
         best_tilt = np.full(m, np.nan)
         pmin, pmax, tmin, tmax = self.limits
-        d_min, d_max = self.params.d_min, self.params.d_max
+        d_min, d_max = self.d_min, self.d_max
         for li, target in enumerate(targets):  # a portion tracks one or two landmarks
             v = target[None, :] - s
             f = np.einsum("mk,mk->m", v, ax[:, 0, :])

@@ -38,6 +38,7 @@ Paper §3.1.2 "Landmark visibility".
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -138,36 +139,71 @@ class Landmark:
 
 @dataclass(frozen=True)
 class SensorParams:
-    """The landmark sensor of the robot.
+    """The landmark sensor of the robot: its mount on the chassis, range and head limits.
+
+    The ``[sensor]`` table of a problem file. What the stages make of it
+    (one height for the path and trajectory steps) is
+    :class:`~roughnav.sensing.sensor.SensorModel`'s business.
 
     Parameters
     ----------
-    h_s : float
-        Mast height [m]: the sensor stands at the fitted ground point plus
-        ``h_s`` along the fitted plane's unit normal.
+    mount_x, mount_y : float
+        Position of the sensor mast foot in the chassis' body frame, forward
+        and left of the chassis' reference point [m] (the three-axle rover's:
+        the middle axle centre). The path step's simplified sensor ignores
+        them (it stands on the cell's fitted plane, heading unknown).
+    mount_height : float
+        Height of the sensor head above the chassis' reference point, along
+        the body's up axis [m]. The path step places the sensor
+        ``chassis reference height + mount_height`` above the fitted plane
+        (:attr:`~roughnav.sensing.sensor.SensorModel.h_s`).
     d_min, d_max : float
         Range [m]: the landmark is detected when ``d_min <= |SL| <= d_max``.
     margin : float
         Occlusion margin [m]: the last ``margin`` metres of the segment SL
         next to the landmark are not tested against the terrain.
+    pan_limit : float
+        The head pans within ``[-pan_limit, +pan_limit]`` [rad] about the
+        body's up axis, from its forward axis (``pi``: all around).
+    tilt_min, tilt_max : float
+        Tilt range [rad] of the head above the body's forward-left plane
+        (positive: looking up).
     """
 
-    h_s: float = param(
-        1.2, unit="m", doc="sensor height above the fitted ground plane, along its normal", key="mast_height_m", ge=0
+    mount_x: float = param(0.0, unit="m", doc="sensor mast foot forward of the chassis reference point")
+    mount_y: float = param(0.0, unit="m", doc="sensor mast foot left of the chassis reference point")
+    mount_height: float = param(
+        1.0,
+        unit="m",
+        doc="sensor head above the chassis reference point (e.g. the middle axle), along its up axis",
+        ge=0,
     )
     d_min: float = param(1.0, unit="m", doc="shortest detection range", ge=0)
     d_max: float = param(12.0, unit="m", doc="longest detection range (D_max of the localization factor)", gt=0)
     margin: float = param(0.3, unit="m", doc="occlusion margin next to the landmark", ge=0)
+    pan_limit: float = param(math.pi, unit="rad", doc="the head pans within ±this of the forward axis", gt=0, le=180)
+    tilt_min: float = param(-0.8, unit="rad", doc="lowest head tilt above the body plane (below: < 0)", ge=-90, le=90)
+    tilt_max: float = param(0.5, unit="rad", doc="highest head tilt above the body plane", ge=-90, le=90)
 
     def __post_init__(self) -> None:
-        for key in ("h_s", "d_min", "d_max", "margin"):
+        for key in self.__dataclass_fields__:
             v = getattr(self, key)
-            if not (isinstance(v, (int, float, np.floating, np.integer)) and np.isfinite(v)):
+            if isinstance(v, (bool, np.bool_)) or not (
+                isinstance(v, (int, float, np.floating, np.integer)) and np.isfinite(v)
+            ):
                 raise ValueError(f"SensorParams.{key} must be a finite number, got {v!r}")
-            if v < 0:
-                raise ValueError(f"SensorParams.{key} must be >= 0 m, got {v!r}")
+        for key in ("mount_height", "d_min", "d_max", "margin"):
+            if getattr(self, key) < 0:
+                raise ValueError(f"SensorParams.{key} must be >= 0 m, got {getattr(self, key)!r}")
         if not self.d_max > self.d_min:
             raise ValueError(f"SensorParams needs d_min < d_max, got d_min={self.d_min!r}, d_max={self.d_max!r}")
+        if not 0.0 < self.pan_limit <= math.pi:
+            raise ValueError(f"SensorParams.pan_limit must lie in (0, pi] rad, got {self.pan_limit!r}")
+        if not -math.pi / 2 <= self.tilt_min <= self.tilt_max <= math.pi / 2:
+            raise ValueError(
+                f"SensorParams tilt range [{self.tilt_min!r}, {self.tilt_max!r}] rad must be ordered "
+                "within [-pi/2, pi/2]"
+            )
 
 
 @dataclass(frozen=True, eq=False)
@@ -224,15 +260,20 @@ class VisibilityRegion:
 
 # ---------------------------------------------------------------------- sensor positions
 def _sensor_positions(
-    terrain: Terrain, normal: NDArray[np.float64], plane_height: NDArray[np.float64], h_s: float
+    terrain: Terrain,
+    normal: NDArray[np.float64],
+    plane_height: NDArray[np.float64],
+    h_s: float,
+    window: tuple[int, int, int, int] | None = None,
 ) -> NDArray[np.float64]:
-    """S = (x_P, y_P, plane_height) + h_s * normal for every cell, shape (H, W, 3)."""
-    h, w = terrain.shape
-    x, y = terrain.index_to_world(np.arange(h)[:, None], np.arange(w)[None, :])
-    s = np.empty((h, w, 3))
-    s[..., 0] = x + h_s * normal[..., 0]
-    s[..., 1] = y + h_s * normal[..., 1]
-    s[..., 2] = plane_height + h_s * normal[..., 2]
+    """S = (x_P, y_P, plane_height) + h_s * normal for every cell (of ``window``), shape (H, W, 3)."""
+    r0, r1, c0, c1 = (0, terrain.shape[0], 0, terrain.shape[1]) if window is None else window
+    x, y = terrain.index_to_world(np.arange(r0, r1)[:, None], np.arange(c0, c1)[None, :])
+    n = normal[r0:r1, c0:c1]
+    s = np.empty((r1 - r0, c1 - c0, 3))
+    s[..., 0] = x + h_s * n[..., 0]
+    s[..., 1] = y + h_s * n[..., 1]
+    s[..., 2] = plane_height[r0:r1, c0:c1] + h_s * n[..., 2]
     return s
 
 
@@ -266,7 +307,8 @@ def sensor_positions(
         plane, and ``plane_height`` (H, W) [m], that plane's height at the
         cell centre (NaN where unknown).
     sensor : SensorModel or SensorParams
-        Gives the mast height ``h_s`` [m].
+        Gives the height ``h_s`` [m] of the sensor over the fitted plane
+        (:attr:`~roughnav.sensing.sensor.SensorModel.h_s`).
 
     Returns
     -------
@@ -275,16 +317,21 @@ def sensor_positions(
         fitted plane is unknown.
     """
     normal, plane_height = _costmap_fields(terrain, costmap)
-    return _sensor_positions(terrain, normal, plane_height, float(as_sensor_model(sensor).params.h_s))
+    return _sensor_positions(terrain, normal, plane_height, as_sensor_model(sensor).h_s)
 
 
 def as_sensor_model(sensor: SensorModel | SensorParams) -> SensorModel:
-    """``sensor`` as a :class:`~roughnav.sensing.sensor.SensorModel` (parameters only: head limits unbounded).
+    """``sensor`` as a :class:`~roughnav.sensing.sensor.SensorModel`.
+
+    A :class:`SensorParams` alone knows no chassis: its model has the
+    chassis reference height 0, so the sensor stands ``mount_height`` above
+    the fitted plane.
 
     Parameters
     ----------
     sensor : SensorModel or SensorParams
-        The sensor model, or the range [m], margin [m] and mast height [m].
+        The sensor model, or its parameters (mount [m], range [m], margin [m],
+        head limits [rad]).
 
     Returns
     -------
@@ -293,6 +340,37 @@ def as_sensor_model(sensor: SensorModel | SensorParams) -> SensorModel:
     from roughnav.sensing.sensor import SensorModel  # sensor.py builds on this module's SensorParams
 
     return sensor if isinstance(sensor, SensorModel) else SensorModel(sensor)
+
+
+def _apply_tilt_limits(
+    terrain: Terrain,
+    normal: NDArray[np.float64],
+    plane_height: NDArray[np.float64],
+    target: tuple[float, float, float],
+    model: SensorModel,
+    window: tuple[int, int, int, int],
+    dist: NDArray[np.float64],
+) -> None:
+    """Clear (NaN) the cells of ``dist`` whose landmark elevation above the fitted plane is outside the tilt range.
+
+    The elevation is ``asin((L - S) . n / |L - S|)`` with S the cell's
+    sensor position and n its plane normal (whole-window numpy). Unbounded
+    limits (``[-pi/2, pi/2]``) change nothing.
+    """
+    tmin, tmax = float(model.tilt_min), float(model.tilt_max)
+    if tmin <= -math.pi / 2 and tmax >= math.pi / 2:
+        return
+    r0, r1, c0, c1 = window
+    seen = np.isfinite(dist)
+    if not seen.any():
+        return
+    n = normal[r0:r1, c0:c1]
+    s = _sensor_positions(terrain, normal, plane_height, model.h_s, window)
+    v = np.asarray(target, dtype=np.float64) - s
+    with np.errstate(invalid="ignore", divide="ignore"):
+        up = np.einsum("ijk,ijk->ij", v, n) / np.linalg.norm(v, axis=2)
+        elev = np.arcsin(np.clip(up, -1.0, 1.0))
+    dist[seen & ~((elev >= tmin) & (elev <= tmax))] = np.nan
 
 
 # ---------------------------------------------------------------------- public API
@@ -316,8 +394,14 @@ def visibility_region(
     landmark : Landmark
         Must lie on the map.
     sensor : SensorModel or SensorParams
-        Mast height [m], range [m] and occlusion margin [m] (the head limits
-        of a model do not enter: the path step points the head freely).
+        Height ``h_s`` over the fitted plane [m], range [m], occlusion
+        margin [m] and tilt limits [rad]. The body of a robot standing on
+        the cell lies in the fitted plane and its heading is not known, so
+        the pan limit cannot be tested (some heading points the head at the
+        landmark) but the tilt can: a landmark whose elevation above the
+        fitted plane, seen from the sensor, lies outside
+        ``[tilt_min, tilt_max]`` is not visible from that cell, whatever
+        the heading.
     method : {"sweep", "exact"}
         ``"sweep"``: one horizon-height sweep outward from the landmark,
         O(cells in range); ``"exact"``: every segment sampled at <= res/2
@@ -345,7 +429,7 @@ def visibility_region(
     >>> from roughnav import Terrain
     >>> t = Terrain(np.zeros((101, 101)), 0.1)
     >>> planes = SimpleNamespace(normal=np.broadcast_to([0.0, 0.0, 1.0], (101, 101, 3)), plane_height=t.elevation)
-    >>> r = visibility_region(t, planes, Landmark(5.0, 5.0), SensorParams(h_s=1.0, d_min=1.5, d_max=3.0))
+    >>> r = visibility_region(t, planes, Landmark(5.0, 5.0), SensorParams(mount_height=1.0, d_min=1.5, d_max=3.0))
     >>> bool(r.mask[50, 70]), bool(r.mask[50, 51]), round(float(r.distance[50, 70]), 3)
     (True, False, 2.236)
     """
@@ -356,20 +440,23 @@ def visibility_region(
     lx, ly, lz = landmark.position(terrain)
     if not terrain.contains(lx, ly):
         raise ValueError(f"landmark {landmark.name!r} at ({lx:g}, {ly:g}) m lies off the map")
+    h_s = model.h_s
     # 1) the window of cells whose sensor can be within d_max of L (offset <= h_s from the centre)
     h, w = terrain.shape
     res = terrain.resolution
     x0, y0 = terrain.origin
-    reach = float(model.params.d_max + model.params.h_s)
+    reach = model.d_max + h_s
     r0 = max(0, int(np.floor((ly - y0 - reach) / res)))
     r1 = min(h, int(np.ceil((ly - y0 + reach) / res)) + 1)
     c0 = max(0, int(np.floor((lx - x0 - reach) / res)))
     c1 = min(w, int(np.ceil((lx - x0 + reach) / res)) + 1)
     dist = np.full((r1 - r0, c1 - c0), np.nan)
     # 2) the compiled method writes |SL| of the visible cells
-    prm = region_settings(terrain, (lx, ly, lz), float(model.params.h_s), model.d_min, model.d_max, model.margin)
+    prm = region_settings(terrain, (lx, ly, lz), h_s, model.d_min, model.d_max, model.margin)
     kernel = region_exact if method == "exact" else region_sweep
     kernel(terrain.elevation, normal, plane_height, prm, r0, c0, dist)
+    # 3) the head's tilt limits, relative to the fitted plane (any heading: the pan is free)
+    _apply_tilt_limits(terrain, normal, plane_height, (lx, ly, lz), model, (r0, r1, c0, c1), dist)
     dist.setflags(write=False)
     return VisibilityRegion(
         landmark=landmark, method=method, shape=(h, w), window=(r0, r1, c0, c1), window_distance=dist

@@ -137,7 +137,7 @@ def _run(sc: Scenario, index: int, seed_seq: np.random.SeedSequence) -> RunResul
     pl = place(sc.robot, sc.terrain, tr[:, 0], tr[:, 1], tr[:, 2])
     valid = np.asarray(pl.valid, dtype=bool)
     reasons = np.asarray(pl.reason, dtype=np.int64)
-    confirmed = _confirmed(sc, np.asarray(pl.sensor, dtype=np.float64), valid, fix)
+    confirmed = _confirmed(sc, sc.sensor.position(pl.origin, pl.sensor_axes), valid, fix)
 
     # 3) the result
     dev = cKDTree(sc.dense[:, :2]).query(tr[:, :2])[0]

@@ -45,7 +45,7 @@ class Scenario:
     landmarks : tuple of Landmark
     landmark_xyz : ndarray of shape (L, 3)
     sensor : SensorModel
-        Range, margin, mast height and head limits of the sensor.
+        The sensor on the chassis: mount, range, margin and head limits.
     params : SimParams
     q_goal : (float, float, float)
     goal_tolerance : float
@@ -168,7 +168,7 @@ def _param_vector(params: SimParams, sensor: SensorModel, k: float, terrain: Ter
     prm[K.P_RANGE_B] = sm * params.range_fraction
     prm[K.P_BEARING] = sm * params.bearing_sigma
     prm[K.P_FIX_SPACING] = params.fix_spacing
-    prm[K.P_HS] = sensor.params.h_s
+    prm[K.P_HS] = sensor.h_s
     prm[K.P_DMIN] = sensor.d_min
     prm[K.P_DMAX] = sensor.d_max
     prm[K.P_PAN_MIN], prm[K.P_PAN_MAX], prm[K.P_TILT_MIN], prm[K.P_TILT_MAX] = sensor.limits
@@ -203,7 +203,7 @@ def scenario(
     goal_tolerance : float, optional
         Overrides ``params.goal_tolerance`` [m].
     sensor : SensorModel, optional
-        The sensor (range [m], margin [m], mast height [m], head limits
+        The sensor on the chassis (mount [m], range [m], margin [m], head limits
         [rad]); default ``SensorModel.of(plan.sensor, plan.robot)``.
 
     Returns

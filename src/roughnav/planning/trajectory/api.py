@@ -236,8 +236,9 @@ def plan_trajectory(
     landmarks : sequence of Landmark
         The landmarks named in the path's portions.
     sensor : SensorParams
-        Range [m] and occlusion margin [m] of the landmark sensor (its
-        position and pan/tilt limits come from the chassis' placement).
+        The landmark sensor: its mount on the chassis [m] (placed on the
+        chassis' body frame), range [m], occlusion margin [m] and pan/tilt
+        limits [rad].
     params : LatticeParams
         Controls, tolerances [m, m, rad], budgets and weights of the search.
 
@@ -462,6 +463,7 @@ def _assemble(
             f"internal error: {bad.size} planned configurations fail their exact placement "
             f"(first at index {bad[0]}: ({x[bad[0]]:.3f}, {y[bad[0]]:.3f}, {th[bad[0]]:.3f}))"
         )
+    axes = np.asarray(pl.sensor_axes)
     m = x.shape[0]
     lm_name = np.full(m, "", dtype=object)
     pan = np.full(m, np.nan)
@@ -473,7 +475,7 @@ def _assemble(
         if not names or sel.size == 0:
             continue
         vis, idx, d, pa, ti = _sight(
-            ctx, np.asarray(pl.sensor)[sel], np.asarray(pl.sensor_axes)[sel], valid[sel], names
+            ctx, ctx.sensor.position(np.asarray(pl.origin)[sel], axes[sel]), axes[sel], valid[sel], names
         )
         nm = np.asarray(names, dtype=object)
         lm_name[sel[vis]] = nm[idx[vis]]

@@ -220,8 +220,8 @@ def _check_samples(ctx: _Context, x, y, th, need_sensor: NDArray[np.bool_]) -> _
         idx = np.flatnonzero(need_sensor)
         pl = ctx.place(x[idx], y[idx], th[idx])
         valid[idx] = np.asarray(pl.valid, dtype=bool).reshape(-1)
-        sensor[idx] = np.asarray(pl.sensor, dtype=np.float64).reshape(-1, 3)
         axes[idx] = np.asarray(pl.sensor_axes, dtype=np.float64).reshape(-1, 3, 3)
+        sensor[idx] = ctx.sensor.position(np.asarray(pl.origin).reshape(-1, 3), axes[idx])
     rest = ~need_sensor
     if rest.any():
         idx = np.flatnonzero(rest)

@@ -36,16 +36,16 @@ if TYPE_CHECKING:
 
 # --------------------------------------------------------------------------- settings vector
 # The scalar settings of the kernels, in one float64 vector: the robot's numbers first ...
-_G_R, _G_HW, _G_LF, _G_LR, _G_BL, _G_BW, _G_BC, _G_MH, _G_MO, _G_ML, _G_SX, _G_SY, _G_SH = range(13)
-_G_RJ, _G_PJ, _G_TL, _G_MM = range(13, 17)
+_G_R, _G_HW, _G_LF, _G_LR, _G_BL, _G_BW, _G_BC, _G_MH, _G_MO, _G_ML = range(10)
+_G_RJ, _G_PJ, _G_TL, _G_MM = range(10, 14)
 # ... then the terrain frame (origin [m], 1/resolution [1/m]), the iteration knobs (most wheel
 # evaluations, angle tolerance [rad]), the output mode (1: full placement, 0: verdicts only) and
 # the wheel samples the bounds read (largest rise, middle offset and its rise [m]).
-_G_X0, _G_Y0, _G_IRES, _G_ITER, _G_TOL, _G_FULL, _G_RISE_MAX, _G_S_MID, _G_RISE_MID = range(17, 26)
+_G_X0, _G_Y0, _G_IRES, _G_ITER, _G_TOL, _G_FULL, _G_RISE_MAX, _G_S_MID, _G_RISE_MID = range(14, 23)
 
 
 def _geometry(robot: Robot) -> list[float]:
-    """The robot's numbers, in ``_G_*`` order (the first 17 entries of the settings vector)."""
+    """The robot's numbers, in ``_G_*`` order (the first 14 entries of the settings vector)."""
     return [
         robot.wheel_radius,
         robot.track / 2,
@@ -57,9 +57,6 @@ def _geometry(robot: Robot) -> list[float]:
         robot.mass_height,
         robot.mass_offset,
         robot.mass_lateral,
-        robot.sensor_x,
-        robot.sensor_y,
-        robot.sensor_height,
         robot.roll_joint_limit,
         robot.pitch_joint_limit,
         robot.tilt_limit,
@@ -419,7 +416,7 @@ def _place_one(z, g, soff, srise, x, y, th, early, geo, scal, hull, order, j, ro
     """Place one configuration; write the geometry at index ``j`` and the scalars at index ``row``.
 
     ``geo`` holds the geometry outputs (contacts, wheel centres, axle heights, axle rolls,
-    link pitches, body, joints, sensor, axes, mass centre); ``body[j] = (z, roll, pitch)``,
+    link pitches, body, joints, origin, axes, mass centre); ``body[j] = (z, roll, pitch)``,
     ``joints[j] = (roll_front, roll_rear, pitch)``, ``scal[row] = (tilt, margin, clearance,
     reason)``. With ``early`` a failed configuration stops at its first failed constraint.
     """
@@ -428,7 +425,7 @@ def _place_one(z, g, soff, srise, x, y, th, early, geo, scal, hull, order, j, ro
     inv_res = g[_G_IRES]
     max_iter = int(g[_G_ITER])
     tol = g[_G_TOL]
-    contacts, centres, axle_z, axle_roll, link_pitch, body, joints, sensor, axes, com = geo
+    contacts, centres, axle_z, axle_roll, link_pitch, body, joints, origin, axes, com = geo
     hw, lf, lr, fx, fy, lx, ly = _heading_frame(g, th)
     # link elevations (= -pitch), front and rear, and axle rolls (front, middle, rear), each
     # with its sine and cosine (carried through the iteration rather than recomputed)
@@ -520,7 +517,7 @@ def _place_one(z, g, soff, srise, x, y, th, early, geo, scal, hull, order, j, ro
             axle_roll[j, c] = np.nan
             body[j, c] = np.nan
             joints[j, c] = np.nan
-            sensor[j, c] = np.nan
+            origin[j, c] = np.nan
             com[j, c] = np.nan
             for d in range(3):
                 axes[j, c, d] = np.nan
@@ -583,13 +580,12 @@ def _place_one(z, g, soff, srise, x, y, th, early, geo, scal, hull, order, j, ro
     axes[j, 2, 2] = zb2
     for c in range(3):
         com[j, c] = g[_G_MO] * axes[j, 0, c] + g[_G_ML] * axes[j, 1, c] + g[_G_MH] * axes[j, 2, c]
-        sensor[j, c] = g[_G_SX] * axes[j, 0, c] + g[_G_SY] * axes[j, 1, c] + g[_G_SH] * axes[j, 2, c]
     com[j, 0] += x
     com[j, 1] += y
     com[j, 2] += zm
-    sensor[j, 0] += x
-    sensor[j, 1] += y
-    sensor[j, 2] += zm
+    origin[j, 0] = x
+    origin[j, 1] = y
+    origin[j, 2] = zm
     tilt = math.acos(min(1.0, max(-1.0, cp * cr)))
 
     # 5) joint limits and tilt; with ``early`` a failed configuration skips the rest
@@ -677,7 +673,7 @@ def _place_kernel(
     link_pitch,
     body,
     joints,
-    sensor,
+    origin,
     axes,
     com,
     scal,
@@ -698,7 +694,7 @@ def _place_kernel(
         hull = np.empty((6, 3))
         order = np.empty(6, dtype=np.int64)
         if full:
-            geo = (contacts, centres, axle_z, axle_roll, link_pitch, body, joints, sensor, axes, com)
+            geo = (contacts, centres, axle_z, axle_roll, link_pitch, body, joints, origin, axes, com)
         else:
             geo = (
                 np.empty((1, 6, 3)),

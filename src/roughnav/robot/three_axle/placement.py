@@ -3,7 +3,7 @@
 ``place(robot, terrain, x, y, theta)`` computes, for every configuration
 ``q = (x, y, theta)`` of a broadcast array, where the six wheels touch the
 terrain, the heights and rolls of the three axles, the pitches of the two
-links, the body attitude, the joint angles, the sensor pose, the tip-over
+links, the body attitude, the joint angles, the body frame (where the sensor is mounted), the tip-over
 margin and the body clearance, and whether the configuration is valid (with
 every reason when it is not).
 
@@ -190,8 +190,10 @@ class Placement:
         Angle of the body's up axis from the vertical [rad].
     mass_centre : ndarray of shape (..., 3)
         Mass centre in the world [m].
-    sensor : ndarray of shape (..., 3)
-        Sensor head position in the world [m].
+    origin : ndarray of shape (..., 3)
+        The body frame's origin in the world [m]: the middle axle centre
+        (the sensor head is mounted relative to it:
+        :meth:`~roughnav.sensing.sensor.SensorModel.position`).
     sensor_axes : ndarray of shape (..., 3, 3)
         Body axes in the world: ``sensor_axes[..., 0, :]`` forward,
         ``[..., 1, :]`` left, ``[..., 2, :]`` up (unit vectors).
@@ -222,7 +224,7 @@ class Placement:
     pitch_joint: NDArray[np.float64]
     tilt: NDArray[np.float64]
     mass_centre: NDArray[np.float64]
-    sensor: NDArray[np.float64]
+    origin: NDArray[np.float64]
     sensor_axes: NDArray[np.float64]
     tipover_margin: NDArray[np.float64]
     clearance: NDArray[np.float64]
@@ -283,7 +285,7 @@ def place(
     (True, 0.2, 0.0)
     """
     shape, xs, ys, ts, xa, ya, ta = _flat_configs(x, y, theta)
-    contacts, centres, axle_z, axle_roll, link_pitch, body, joints, sensor, axes, com, scal, reason = _run(
+    contacts, centres, axle_z, axle_roll, link_pitch, body, joints, origin, axes, com, scal, reason = _run(
         robot, terrain, xs, ys, ts, params, full=True
     )
 
@@ -307,7 +309,7 @@ def place(
         pitch_joint=s(joints[:, 2].copy()),
         tilt=s(scal[:, 0].copy()),
         mass_centre=s(com, (3,)),
-        sensor=s(sensor, (3,)),
+        origin=s(origin, (3,)),
         sensor_axes=s(axes, (3, 3)),
         tipover_margin=s(scal[:, 1].copy()),
         clearance=s(scal[:, 2].copy()),
@@ -328,7 +330,7 @@ def _run(
     """Run the placement kernel on flat configurations.
 
     Returns contacts, wheel centres, axle heights, axle rolls, link pitches,
-    body ``(z, roll, pitch)``, joints, sensor, axes, mass centre (each with
+    body ``(z, roll, pitch)``, joints, origin, axes, mass centre (each with
     one row per configuration when ``full``, else one scratch row), then the
     scalars ``(tilt, margin, clearance, reason)`` and the reason flags.
     """

@@ -78,18 +78,6 @@ class Robot:
         the body's forward axis [m].
     mass_lateral : float
         Leftward offset of the mass centre along the body's left axis [m].
-    sensor_x, sensor_y : float
-        Position of the sensor mast foot on the body, forward and left of the
-        middle axle centre [m].
-    sensor_height : float
-        Height of the sensor (pan-tilt head) above the middle axle centre,
-        along the body's up axis [m].
-    sensor_pan_limit : float
-        The sensor pans within ``[-sensor_pan_limit, +sensor_pan_limit]``
-        about the body's up axis [rad] (``pi``: all around).
-    sensor_tilt_min, sensor_tilt_max : float
-        Tilt range of the sensor above the body's horizontal plane [rad]
-        (positive: looking up).
     roll_joint_limit : float
         Largest roll of an outer axle relative to the middle axle [rad].
     pitch_joint_limit : float
@@ -132,12 +120,6 @@ class Robot:
     mass_height: float = param(0.3, unit="m", doc="mass centre above the middle axle")
     mass_offset: float = param(0.0, unit="m", doc="mass centre forward of the middle axle")
     mass_lateral: float = param(0.0, unit="m", doc="mass centre left of the middle axle")
-    sensor_x: float = param(0.0, unit="m", doc="sensor mast foot forward of the middle axle")
-    sensor_y: float = param(0.0, unit="m", doc="sensor mast foot left of the middle axle")
-    sensor_height: float = param(1.0, unit="m", doc="sensor head above the middle axle")
-    sensor_pan_limit: float = param(math.pi, unit="rad", doc="sensor pans within ±this", gt=0, le=180)
-    sensor_tilt_min: float = param(-0.8, unit="rad", doc="lowest sensor tilt (negative: down)", ge=-90, le=90)
-    sensor_tilt_max: float = param(0.5, unit="rad", doc="highest sensor tilt", ge=-90, le=90)
     roll_joint_limit: float = param(
         0.35, unit="rad", doc="largest roll of an outer axle relative to the middle one", gt=0, le=90
     )
@@ -190,13 +172,6 @@ class Robot:
                 raise ValueError(f"{name} must lie in (0, pi/2] rad, got {v!r}")
         if not 0.0 <= self.min_tipover_margin < half_pi:
             raise ValueError(f"min_tipover_margin must lie in [0, pi/2) rad, got {self.min_tipover_margin!r}")
-        if not 0.0 <= self.sensor_pan_limit <= math.pi:
-            raise ValueError(f"sensor_pan_limit must lie in [0, pi] rad, got {self.sensor_pan_limit!r}")
-        if not -half_pi <= self.sensor_tilt_min <= self.sensor_tilt_max <= half_pi:
-            raise ValueError(
-                f"sensor tilt range [{self.sensor_tilt_min!r}, {self.sensor_tilt_max!r}] rad must be ordered "
-                "within [-pi/2, pi/2]"
-            )
 
     @property
     def wheelbase(self) -> float:
@@ -213,9 +188,18 @@ class Robot:
         long = max(self.front_spacing, self.rear_spacing) + self.wheel_radius
         lat = self.track / 2 + self.wheel_width / 2
         body_long = max(self.front_spacing, self.rear_spacing) / 2 + self.body_length / 2
-        return max(
-            math.hypot(long, lat), math.hypot(body_long, self.body_width / 2), abs(self.sensor_x) + abs(self.sensor_y)
-        )
+        return max(math.hypot(long, lat), math.hypot(body_long, self.body_width / 2))
+
+    @property
+    def reference_height(self) -> float:
+        """Height of the body frame's origin (the middle axle centre) over a plane it stands on [m]: the wheel radius.
+
+        The sensor head is mounted relative to that origin
+        (:class:`~roughnav.sensing.visibility.SensorParams`); the path step's
+        sensor height over the fitted plane is this plus the mount height
+        (:attr:`~roughnav.sensing.sensor.SensorModel.h_s`).
+        """
+        return float(self.wheel_radius)
 
     # ------------------------------------------------------------------ the Chassis protocol
     def place(self, terrain: Terrain, x: ArrayLike, y: ArrayLike, theta: ArrayLike) -> _placement.Placement:
