@@ -278,7 +278,8 @@ def ompl_per_portion(quick: bool) -> str:
         1, lattice.forbidden_cost
     )
     lms = {lm.name: np.asarray(lm.position(t)) for lm in ex.landmarks}
-    pmin, pmax, tmin, tmax = SensorModel.of(roughnav.SensorParams(), robot).limits
+    model = SensorModel.of(ex.sensor, robot)
+    pmin, pmax, tmin, tmax = model.limits
     runs = 4 if quick else 20
     budget = 2.0
     portions = list(range(len(tr.portions)) if not quick else range(min(2, len(tr.portions))))
@@ -305,8 +306,9 @@ def ompl_per_portion(quick: bool) -> str:
             pl = roughnav.place(robot, t, x, y, th)
             if not bool(pl.valid):
                 return False
+            head = model.position(pl.origin, pl.sensor_axes)
             for n in names:
-                v = lms[n] - pl.sensor
+                v = lms[n] - head
                 f, left, up = (float(v @ pl.sensor_axes[i]) for i in range(3))
                 d = math.sqrt(f * f + left * left + up * up)
                 pan, tilt = math.atan2(left, f), math.atan2(up, math.hypot(f, left))
@@ -314,7 +316,7 @@ def ompl_per_portion(quick: bool) -> str:
                     ex.sensor.d_min <= d <= ex.sensor.d_max
                     and pmin <= pan <= pmax
                     and tmin <= tilt <= tmax
-                    and bool(roughnav.line_of_sight(t, pl.sensor[None], lms[n], margin=ex.sensor.margin)[0])
+                    and bool(roughnav.line_of_sight(t, head[None], lms[n], margin=ex.sensor.margin)[0])
                 ):
                     return True
             return False

@@ -85,7 +85,7 @@ def main(quick: bool = False) -> str:
         cm = rn.cost_map(t, rn.CostParams(r_cd=max(0.3, 3 * res)))
         x0, y0 = t.origin
         lm = (rn.Landmark(x0 + n * res / 2, y0 + n * res / 2, name="centre"),)
-        sensor = rn.SensorParams(d_max=d_max)
+        sensor = rn.SensorModel.of(rn.SensorParams(d_max=d_max), rn.Robot())
         work = estimate_work(t.shape, res, r_cd=1.0, n_landmarks=1, sensor_reach=sensor.d_max + sensor.h_s)[1]
         seconds = _time(lambda: rn.visibility_regions(t, cm, lm, sensor), repeats)
         record("visibility", f"{n}² at {res:g} m, d_max {d_max:g} m", work, seconds, work.operations)
