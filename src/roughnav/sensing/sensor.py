@@ -138,24 +138,10 @@ class SensorModel:
         return float(self.params.margin)
 
     @property
-    def pan_limit(self) -> float:
-        """The head pans within ``[-pan_limit, +pan_limit]`` [rad] of the body's forward axis."""
-        return float(self.params.pan_limit)
-
-    @property
-    def tilt_min(self) -> float:
-        """Lowest head tilt [rad] above the body's forward-left plane."""
-        return float(self.params.tilt_min)
-
-    @property
-    def tilt_max(self) -> float:
-        """Highest head tilt [rad] above the body's forward-left plane."""
-        return float(self.params.tilt_max)
-
-    @property
     def limits(self) -> tuple[float, float, float, float]:
-        """(pan_min, pan_max, tilt_min, tilt_max) [rad] of the head relative to the body."""
-        return -self.pan_limit, self.pan_limit, self.tilt_min, self.tilt_max
+        """(pan_min, pan_max, tilt_min, tilt_max) [rad] of the head relative to the body (pan from forward)."""
+        p = self.params
+        return -float(p.pan_limit), float(p.pan_limit), float(p.tilt_min), float(p.tilt_max)
 
     def position(self, origin: NDArray[np.float64], axes: NDArray[np.float64]) -> NDArray[np.float64]:
         """The head's world position on placed chassis: ``origin + mount @ axes``.

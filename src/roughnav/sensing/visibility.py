@@ -2,8 +2,12 @@
 
 A cell P belongs to the visibility region of a landmark L when the sensor S
 of a robot standing at P -- at height ``h_s`` along the normal of P's fitted
-plane, above the fitted ground point -- satisfies ``d_min <= |SL| <= d_max``
-and the segment SL stays above the terrain.
+plane, above the fitted ground point -- satisfies ``d_min <= |SL| <= d_max``,
+the segment SL stays above the terrain, and L's elevation above the fitted
+plane, seen from S, lies within the head's tilt range (the body lies in that
+plane; its heading is free, so the pan limit is not tested). ``h_s`` is the
+chassis' reference height plus the sensor's mount height
+(:attr:`~roughnav.sensing.sensor.SensorModel.h_s`).
 
 Two methods compute a region, both compiled with numba:
 
@@ -357,7 +361,7 @@ def _apply_tilt_limits(
     sensor position and n its plane normal (whole-window numpy). Unbounded
     limits (``[-pi/2, pi/2]``) change nothing.
     """
-    tmin, tmax = float(model.tilt_min), float(model.tilt_max)
+    tmin, tmax = model.limits[2:]
     if tmin <= -math.pi / 2 and tmax >= math.pi / 2:
         return
     r0, r1, c0, c1 = window
