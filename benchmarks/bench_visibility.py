@@ -29,6 +29,7 @@ and the sweep does not (false "hidden", the safe side).
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -122,7 +123,8 @@ def main(quick: bool = False) -> str:
     for n in sizes:
         t = _terrain(n)
         res = t.resolution
-        sensor = SensorParams(h_s=H_S, d_min=1.0, d_max=D_MAX_CELLS * res, margin=0.3)
+        free_head = {"tilt_min": -math.pi / 2, "tilt_max": math.pi / 2}  # GDAL has no head limits
+        sensor = SensorParams(mount_height=H_S, d_min=1.0, d_max=D_MAX_CELLS * res, margin=0.3, **free_head)
         cm = cost_map(t, CostParams(r_cd=0.8 * res / RES))
         cx, cy = t.index_to_world(t.shape[0] // 2, t.shape[1] // 2)
         lm = Landmark(float(cx), float(cy), name="centre", height=LANDMARK_HEIGHT)

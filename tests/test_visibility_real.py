@@ -11,6 +11,8 @@ numbers are in ``benchmarks/results-2026-12-19-visibility.md``.
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from _visibility_reference import false_visible, jacksboro_rover, landmarks_on, topobathy_rover
@@ -41,7 +43,10 @@ def region_totals(case: str) -> dict[str, float]:
     terrain = build()
     tot: dict[str, float] = {}
     for d_max in ranges:
-        sensor = SensorParams(h_s=1.2, d_min=1.0, d_max=d_max, margin=0.3)
+        # the head 1.2 m over the fitted plane, free to tilt: the bound is on line of sight alone
+        sensor = SensorParams(
+            mount_height=1.2, d_min=1.0, d_max=d_max, margin=0.3, tilt_min=-math.pi / 2, tilt_max=math.pi / 2
+        )
         for lm in landmarks_on(terrain, n, seed, 0.3):
             for key, v in false_visible(terrain, lm, sensor).items():
                 tot[key] = tot.get(key, 0.0) + v
