@@ -65,6 +65,39 @@ def graph(cost, res):
     )
 
 
+def brute_clearance(visible, res):
+    """Per landmark and cell: distance [m] to the nearest cell centre outside the region (-1 outside)."""
+    n, h, w = visible.shape
+    rr, cc = np.mgrid[0:h, 0:w]
+    out = np.full(visible.shape, -1.0)
+    for i in range(n):
+        outside = ~visible[i]
+        for r in range(h):
+            for c in range(w):
+                if visible[i, r, c]:
+                    out[i, r, c] = (
+                        res * float(np.hypot(rr[outside] - r, cc[outside] - c).min()) if outside.any() else np.inf
+                    )
+    return out
+
+
+def oracle_step(u, i_a, d, g, cell, distances, d_max, clearance):
+    """The step update written plainly from the model's definition (drift, then the fixes of the step)."""
+    i_p = i_a + u.k * d * g
+    r, c = cell
+    f, fixed = 1.0, False
+    for i in range(distances.shape[0]):
+        x = distances[i, r, c]
+        if math.isnan(x) or (u.conservative and not clearance[i, r, c] >= i_p):
+            continue
+        f *= 1.0 - math.sqrt(1.0 - min(x / d_max, 1.0))
+        fixed = True
+    if not fixed:
+        return i_p
+    n = 1.0 if u.localization == "per_cell" else d / u.fix_spacing
+    return min(i_p, max(u.floor, f**n * i_p))
+
+
 def oracle(cost, res, start, goal, distances, d_max, u):
     """A plainly written Pareto label-correcting search (FIFO, exact comparisons, no dilation).
 
@@ -72,7 +105,7 @@ def oracle(cost, res, start, goal, distances, d_max, u):
     every cell and I <= I_goal_max at the goal, or None.
     """
     h, w = cost.shape
-    visible = ~np.isnan(distances)
+    clearance = brute_clearance(~np.isnan(distances), res)
     labels = {start: [(0.0, u.initial)]}
     queue = deque([(start, 0.0, u.initial)])
     while queue:
@@ -85,13 +118,7 @@ def oracle(cost, res, start, goal, distances, d_max, u):
                 continue
             d = res * (math.sqrt(2.0) if dr and dc else 1.0)
             g = cost[rb, cb]
-            i_b = i_a + u.k * d * g
-            if visible[:, rb, cb].any():
-                f = 1.0
-                for i in range(distances.shape[0]):
-                    if visible[i, rb, cb]:
-                        f *= 1.0 - math.sqrt(1.0 - min(distances[i, rb, cb] / d_max, 1.0))
-                i_b = max(u.floor, f * i_b)
+            i_b = oracle_step(u, i_a, d, g, (rb, cb), distances, d_max, clearance)
             if i_b > u.max:
                 continue
             pi_b = pi_a + d * g
@@ -114,12 +141,7 @@ def oracle_best_first(cost, res, start, goal, distances, d_max, u):
     import heapq
 
     h, w = cost.shape
-    factor = {}
-    for r in range(h):
-        for c in range(w):
-            seen = [float(x) for x in distances[:, r, c] if not math.isnan(x)]
-            if seen:
-                factor[(r, c)] = math.prod(1.0 - math.sqrt(1.0 - min(x / d_max, 1.0)) for x in seen)
+    clearance = brute_clearance(~np.isnan(distances), res)
     settled = {}
     heap = [(0.0, u.initial, start)]
     while heap:
@@ -136,17 +158,24 @@ def oracle_best_first(cost, res, start, goal, distances, d_max, u):
                 continue
             d = res * (math.sqrt(2.0) if dr and dc else 1.0)
             g = float(cost[rb, cb])
-            i_b = i_a + u.k * d * g
-            if (rb, cb) in factor:
-                i_b = max(u.floor, factor[(rb, cb)] * i_b)
+            i_b = oracle_step(u, i_a, d, g, (rb, cb), distances, d_max, clearance)
             pi_b = pi_a + d * g
             if i_b <= u.max and not any(p <= pi_b and q <= i_b for p, q in settled.get((rb, cb), ())):
                 heapq.heappush(heap, (pi_b, i_b, (rb, cb)))
     return None
 
 
-def small_case(seed):
-    """A seeded ~12x12 case with 1-3 visibility regions and tight bounds."""
+#: The localization rules the search is checked under: the paper's per-cell fixes, fixes per
+#: distance (one per 0.2 m: two cells) and the conservative rule on top.
+RULES = {
+    "per_cell": dict(localization="per_cell"),
+    "distance": dict(localization="distance", fix_spacing=0.2),
+    "conservative": dict(localization="distance", fix_spacing=0.2, conservative=True),
+}
+
+
+def small_case(seed, rule="per_cell"):
+    """A seeded ~12x12 case with 1-3 visibility regions and tight bounds, under a rule of :data:`RULES`."""
     rng = np.random.default_rng(seed)
     shape = (int(rng.integers(10, 13)), int(rng.integers(10, 13)))
     cost = random_cost(rng, shape, p_block=0.12)
@@ -164,11 +193,12 @@ def small_case(seed):
         goal_max=goal_max,
         floor=float(rng.choice([0.0, 0.02])),
         dilate_cost=False,
+        **RULES[rule],
     )
     return cost, 0.1, start, goal, distances, d_max, u
 
 
-CASES = [small_case(seed) for seed in range(220)]
+CASES = {rule: [small_case(seed, rule) for seed in range(220)] for rule in RULES}
 
 
 # ---------------------------------------------------------------------- oracles
@@ -201,9 +231,10 @@ def test_landmark_free_matches_scipy_dijkstra(seed):
                 assert wf.reason == "blocked"
 
 
-def test_exact_matches_exhaustive_label_search():
+@pytest.mark.parametrize("rule", list(RULES))
+def test_exact_matches_exhaustive_label_search(rule):
     n_feasible = n_infeasible = n_constraint_binds = 0
-    for i, (cost, res, start, goal, distances, d_max, u) in enumerate(CASES):
+    for i, (cost, res, start, goal, distances, d_max, u) in enumerate(CASES[rule]):
         want = oracle_best_first(cost, res, start, goal, distances, d_max, u)
         if i < 25:
             # the order-free label-correcting search agrees (slower: run on a few)
@@ -221,11 +252,13 @@ def test_exact_matches_exhaustive_label_search():
         wh = propagate(cost, res, start, goal, distances=distances, d_max=d_max, uncertainty=u, heuristic=True)
         assert wh.path is not None and wh.path.total_potential == pytest.approx(want, rel=1e-9)
         assert wh.expanded <= wf.expanded
-        free = UncertaintyParams(k=u.k, initial=u.initial, max=np.inf, goal_max=np.inf, dilate_cost=False)
+        free = UncertaintyParams(
+            k=u.k, initial=u.initial, max=np.inf, goal_max=np.inf, dilate_cost=False, **RULES[rule]
+        )
         wfree = propagate(cost, res, start, goal, uncertainty=free)
         if want > wfree.path.total_potential * (1 + 1e-9):
             n_constraint_binds += 1
-    assert len(CASES) >= 200
+    assert len(CASES[rule]) >= 200
     # the set is informative: feasible and infeasible cases, and bounds that change the answer
     assert n_feasible >= 40 and n_infeasible >= 20 and n_constraint_binds >= 20, (
         n_feasible,
@@ -234,10 +267,11 @@ def test_exact_matches_exhaustive_label_search():
     )
 
 
-def test_branch_and_bound_keeps_the_optimum_and_prunes():
+@pytest.mark.parametrize("rule", list(RULES))
+def test_branch_and_bound_keeps_the_optimum_and_prunes(rule):
     """prune=True (incumbent + cost-to-go bound) and prune=False agree on every case, with fewer labels."""
     fewer = 0
-    for cost, res, start, goal, distances, d_max, u in CASES:
+    for cost, res, start, goal, distances, d_max, u in CASES[rule]:
         kw = dict(distances=distances, d_max=d_max, uncertainty=u)
         for heuristic in (False, True):
             on = propagate(cost, res, start, goal, heuristic=heuristic, **kw)
@@ -258,9 +292,10 @@ def test_branch_and_bound_keeps_the_optimum_and_prunes():
     assert fewer >= 20
 
 
-def test_paper_never_beats_exact_and_sometimes_fails_where_exact_succeeds():
+@pytest.mark.parametrize("rule", list(RULES))
+def test_paper_never_beats_exact_and_sometimes_fails_where_exact_succeeds(rule):
     paper_fails_exact_succeeds = 0
-    for cost, res, start, goal, distances, d_max, u in CASES:
+    for cost, res, start, goal, distances, d_max, u in CASES[rule]:
         kw = dict(distances=distances, d_max=d_max, uncertainty=u)
         ex = propagate(cost, res, start, goal, mode="exact", **kw)
         pa = propagate(cost, res, start, goal, mode="paper", **kw)
@@ -294,7 +329,7 @@ def test_paper_fails_where_exact_succeeds_shown():
     distances = np.full((1, 3, 9), np.nan)
     distances[0, 0, 1] = 0.99
     distances[0, 2, 6] = 0.2
-    u = UncertaintyParams(k=0.1, initial=0.0, max=1.0, goal_max=0.5, dilate_cost=False)
+    u = UncertaintyParams(k=0.1, initial=0.0, max=1.0, goal_max=0.5, dilate_cost=False, localization="per_cell")
     kw = dict(distances=distances, d_max=1.0, uncertainty=u)
     ex = propagate(cost, 1.0, (0, 0), (0, 8), mode="exact", **kw)
     pa = propagate(cost, 1.0, (0, 0), (0, 8), mode="paper", **kw)
@@ -361,7 +396,7 @@ def test_portions_and_landmark_names():
     d = np.full((2, 1, 12), np.nan)
     d[0, 0, 3:6] = 0.5
     d[1, 0, 5:8] = 0.5
-    u = UncertaintyParams(k=0.1, initial=0.0, max=1.0, goal_max=1.0, dilate_cost=False)
+    u = UncertaintyParams(k=0.1, initial=0.0, max=1.0, goal_max=1.0, dilate_cost=False, localization="per_cell")
     wf = propagate(cost, 0.1, (0, 0), (0, 11), distances=d, d_max=1.0, uncertainty=u, landmark_names=("a", "b"))
     p = wf.path
     assert p.landmarks[4] == ("a",) and p.landmarks[5] == ("a", "b") and p.landmarks[0] == ()
@@ -377,6 +412,10 @@ def test_portions_and_landmark_names():
     # localization on two landmarks at once multiplies both factors
     f = 1 - math.sqrt(0.5)
     assert p.uncertainty[5] == pytest.approx(f * f * (p.uncertainty[4] + 0.1 * 0.1), rel=1e-12)
+    # fixes per distance: a 0.1 m step with one fix per 0.4 m applies F**0.25
+    u4 = UncertaintyParams(k=0.1, initial=0.0, max=1.0, goal_max=1.0, dilate_cost=False, fix_spacing=0.4)
+    p4 = propagate(cost, 0.1, (0, 0), (0, 11), distances=d, d_max=1.0, uncertainty=u4).path
+    assert p4.uncertainty[5] == pytest.approx((f * f) ** 0.25 * (p4.uncertainty[4] + 0.1 * 0.1), rel=1e-12)
 
 
 # ---------------------------------------------------------------------- properties
@@ -384,9 +423,13 @@ def test_portions_and_landmark_names():
 
 @settings(max_examples=40, deadline=None)
 @given(
-    seed=st.integers(0, 10**6), mode=st.sampled_from(["exact", "paper"]), heuristic=st.booleans(), dilate=st.booleans()
+    seed=st.integers(0, 10**6),
+    mode=st.sampled_from(["exact", "paper"]),
+    heuristic=st.booleans(),
+    dilate=st.booleans(),
+    rule=st.sampled_from(list(RULES)),
 )
-def test_path_properties(seed, mode, heuristic, dilate):
+def test_path_properties(seed, mode, heuristic, dilate, rule):
     rng = np.random.default_rng(seed)
     shape = (int(rng.integers(8, 20)), int(rng.integers(8, 20)))
     cost = random_cost(rng, shape, p_block=0.1)
@@ -396,7 +439,7 @@ def test_path_properties(seed, mode, heuristic, dilate):
     res = 0.1
     d_max = 1.0
     distances = random_regions(rng, shape, int(rng.integers(0, 3)), d_max)
-    u = UncertaintyParams(k=0.1, initial=0.02, max=0.5, goal_max=0.3, floor=0.01, dilate_cost=dilate)
+    u = UncertaintyParams(k=0.1, initial=0.02, max=0.5, goal_max=0.3, floor=0.01, dilate_cost=dilate, **RULES[rule])
     dil = dilate_cost(cost, res, u.max) if dilate else None
     wf = propagate(
         cost,
@@ -434,7 +477,9 @@ def test_path_properties(seed, mode, heuristic, dilate):
     assert all(a.end == b.start and a.landmarks != b.landmarks for a, b in zip(p.portions, p.portions[1:]))
     if mode == "exact" and dilate:
         # dilation never lowers the potential (Γ(P, I) >= Γ(P))
-        off = UncertaintyParams(k=0.1, initial=0.02, max=0.5, goal_max=0.3, floor=0.01, dilate_cost=False)
+        off = UncertaintyParams(
+            k=0.1, initial=0.02, max=0.5, goal_max=0.3, floor=0.01, dilate_cost=False, **RULES[rule]
+        )
         wo = propagate(cost, res, start, goal, distances=distances, d_max=d_max, uncertainty=off)
         assert wo.path is not None
         assert p.total_potential >= wo.path.total_potential * (1 - 1e-12)

@@ -31,7 +31,7 @@ from roughnav.planning.endpoints import validate_endpoints
 from roughnav.planning.path.bounds import LowestUncertainty, _search_bounds
 from roughnav.planning.path.dijkstra import _dijkstra_kernel
 from roughnav.planning.path.evaluate import _path_gamma
-from roughnav.planning.path.model import StepLayers, StepModel, _dilation, _factor_maps, _region_ids
+from roughnav.planning.path.model import StepLayers, StepModel, _dilation, _fix_layers, _region_ids
 from roughnav.planning.path.results import FailureReason, Path, Wavefront, _make_path
 from roughnav.planning.path.wavefront import MODES, _propagate_kernel
 from roughnav.sensing.uncertainty import UncertaintyParams
@@ -76,7 +76,8 @@ def propagate(
         Landmark detection range D_max [m] used in the localization factor;
         required with ``distances``.
     uncertainty : UncertaintyParams
-        Drift, bounds and dilation.
+        Drift, bounds, dilation and the localization rule (fixes per metre
+        or per cell, conservative or not).
     mode : {"exact", "paper"}
         Pareto labels per cell (optimal) or the paper's one node per cell.
     heuristic : bool
@@ -139,15 +140,14 @@ def propagate(
     """
     c, res, shape, s, g = _checked_grid(cost, resolution, start, goal, mode)
     radii, stack = _dilation(c, res, uncertainty, dilated)
-    factor, localized, d = _factor_maps(distances, d_max, shape)
+    fac, lfac, lclr, d = _fix_layers(distances, d_max, shape, res, uncertainty)
     names = _landmark_names(landmark_names, d)
     budget = _label_budget(max_labels)
     m = StepModel.of(shape, res, s, g, uncertainty)
-    fac = np.where(localized != 0, factor, 2.0)  # > 1: no landmark visible
     # branch and bound pays only when the bounds can change the answer
     pruning = bool(prune) and mode == "exact" and m.k > 0.0 and math.isfinite(m.i_goal_max)
     region = _region_ids(d, shape) if mode == "paper" or pruning else np.zeros(1, dtype=np.int32)
-    layers = StepLayers(stack, radii, fac, region)
+    layers = StepLayers(stack, radii, fac, region, lfac, lclr)
     b = _search_bounds(c, layers, m, len(names), bool(heuristic), pruning, budget)
     if b.infeasible is not None:
         return _infeasible(c, s, g, b.infeasible, mode)

@@ -43,7 +43,7 @@ from roughnav.planning.path.dijkstra import _cost_to_go, _one_label_search
 from roughnav.planning.path.evaluate import _evaluate_kernel
 from roughnav.planning.path.model import StepLayers, StepModel, _chain, _layer
 from roughnav.planning.path.wavefront import PAPER, _propagate_kernel
-from roughnav.sensing.uncertainty import _drift_nb, _localize_nb
+from roughnav.sensing.uncertainty import _step_nb
 
 __all__: list[str] = []
 
@@ -106,12 +106,12 @@ def _branch_and_bound(layers: StepLayers, m: StepModel, budget: int) -> SearchBo
     The lowest-I search beside the reverse Dijkstra run for hg, then the one
     for hv beside the paper-mode incumbent, which needs hg only.
     """
-    stack, radii, fac, _ = layers
+    stack, radii, fac, _, lfac, lclr = layers
     lb = _bound_layer(radii, stack, (m.h, m.w))
     with ThreadPoolExecutor(max_workers=1) as pool:
         # 1) feasibility: the lowest I reachable at the goal decides whether any path meets
         # the bounds, and the path of that arrival (when within I_goal_max) is an incumbent
-        mi_job = pool.submit(_min_uncertainty_kernel, stack, radii, fac, m)
+        mi_job = pool.submit(_min_uncertainty_kernel, stack, radii, fac, lfac, lclr, m)
         hg_raw = _goal_cost_to_go(lb, m)
         lowest = LowestUncertainty(*mi_job.result())
         if not lowest.unc[m.goal] <= m.i_goal_max:
@@ -125,7 +125,7 @@ def _branch_and_bound(layers: StepLayers, m: StepModel, budget: int) -> SearchBo
     # 3) the first incumbent: the lower Π of the two paths
     ub0 = np.inf
     if lowest.chain.size:
-        _, pot, unc, neighbours_ok = _evaluate_kernel(stack, radii, m, lowest.chain, fac, (fac <= 1.0).astype(np.uint8))
+        _, pot, unc, neighbours_ok = _evaluate_kernel(stack, radii, m, lowest.chain, fac, lfac, lclr)
         if neighbours_ok and np.all(unc <= m.i_max) and unc[-1] <= m.i_goal_max and np.isfinite(pot[-1]):
             ub0 = float(pot[-1])
     if inc[0] == 0:
@@ -168,6 +168,16 @@ def _cost_bound(radii: NDArray[np.float64], stack: NDArray[np.float64], m: StepM
       reverse Dijkstra run from A seeded with hg. hb is non-decreasing in I,
       so a label dominated by a pruned label is pruned as well.
 
+    Both arguments hold under every localization rule: they use only that
+    Γ(B, I) >= the undilated cost, that drift adds ``k·d·Γ`` outside the
+    regions and that a fix happens only at a region cell (``fac <= 1``) and
+    never raises I. Fixes per metre (F**(d/s)) or per cell, the floor and
+    the conservative rule (which counts fewer fixes, only at region cells)
+    change how much a fix lowers I, not where I may drop, so hg, hv and the
+    set A are the same and stay lower bounds; the dominance and the
+    lowest-uncertainty pass need I_B non-decreasing in I_A, which each rule
+    keeps (:func:`_min_uncertainty_kernel`).
+
     Scaled by ``1 − 1e-9`` so that rounding never makes it exceed the
     potential summed forward along a path. :func:`_branch_and_bound` builds
     ``hv`` (:func:`_via_bound`) from the same layer.
@@ -203,16 +213,19 @@ def _near_region(loc: NDArray[np.bool_], shape: tuple[int, int]) -> NDArray[np.b
 
 
 @njit(cache=True, nogil=True)
-def _min_uncertainty_kernel(stack, radii, fac, m):
+def _min_uncertainty_kernel(stack, radii, fac, lfac, lclr, m):
     """Lowest reachable I per cell within I_max (label-correcting, queue ordered by I).
 
     The step's I_B is a non-decreasing function of I_A (drift with Γ(B, I)
-    monotone in I, then ``max(floor, F·I')``), so the lowest I of a cell is
+    monotone in I, then ``min(I', max(floor, F**n·I'))`` with n = d / fix
+    spacing or 1, monotone in I'; under the conservative rule F(I') is the
+    product over the landmarks whose region clearance is >= I', which only
+    loses factors <= 1 as I' grows, so F(I')·I' is monotone too), so the lowest I of a cell is
     the least fixed point of the step relations: a cell is queued again
     whenever its I improves (localization can lower I, so a cell may be
     settled more than once). Returns the fields of :class:`LowestUncertainty`.
     """
-    h, w, k, i_max, i_floor, n = m.h, m.w, m.k, m.i_max, m.i_floor, m.h * m.w
+    h, w, k, i_max, i_floor, n, spacing = m.h, m.w, m.k, m.i_max, m.i_floor, m.h * m.w, m.spacing
     pot, unc, parent, hk, hv = _one_label_search(m, m.i_initial)
     dr, dc, dd = neighbours(m.resolution)
     hsize, pops, pushes = 1, 0, 1
@@ -237,8 +250,7 @@ def _min_uncertainty_kernel(stack, radii, fac, m):
             if not g < np.inf:
                 continue
             d = dd[q]
-            fb = fac[b]
-            ib = _localize_nb(_drift_nb(key, d, g, k), fb, fb <= 1.0, i_floor)
+            ib = _step_nb(key, d, g, k, b, fac, lfac, lclr, i_floor, spacing)[0]
             if ib > i_max or ib >= unc[b]:
                 continue
             unc[b] = ib

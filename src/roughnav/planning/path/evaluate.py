@@ -21,9 +21,9 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from roughnav._kernels.grid import step_length
-from roughnav.planning.path.model import StepModel, _dilation, _factor_maps, _layer
+from roughnav.planning.path.model import StepModel, _dilation, _fix_layers, _layer
 from roughnav.planning.path.results import PathEvaluation
-from roughnav.sensing.uncertainty import UncertaintyParams, _drift_nb, _localize_nb
+from roughnav.sensing.uncertainty import UncertaintyParams, _step_nb
 
 __all__ = ["evaluate_path"]
 
@@ -89,17 +89,20 @@ def evaluate_path(
     if np.any((cl < 0) | (cl >= np.array(shape))):
         raise ValueError(f"cells outside the {shape[0]}x{shape[1]} grid")
     radii, stack = _dilation(c, float(resolution), uncertainty, dilated)
-    factor, localized, _ = _factor_maps(distances, d_max, shape)
+    fac, lfac, lclr, _ = _fix_layers(distances, d_max, shape, float(resolution), uncertainty)
     flat = cl[:, 0] * shape[1] + cl[:, 1]
     m = StepModel.of(shape, resolution, tuple(cl[0]), tuple(cl[-1]), uncertainty)
-    gam, pot, unc, neighbours = _evaluate_kernel(stack, radii, m, flat, factor, localized)
+    gam, pot, unc, neighbours = _evaluate_kernel(stack, radii, m, flat, fac, lfac, lclr)
     valid = bool(neighbours and np.all(np.isfinite(gam[1:])) and np.all(unc <= uncertainty.max))
     return PathEvaluation(gamma=gam, potential=pot, uncertainty=unc, valid=valid)
 
 
 @njit(cache=True)
-def _evaluate_kernel(stack, radii, m, cells, factor, localized):
-    """The step model along the flat cell sequence ``cells``: ``(Γ, Π, I, all steps are 8-neighbour steps)``."""
+def _evaluate_kernel(stack, radii, m, cells, fac, lfac, lclr):
+    """The step model along the flat cell sequence ``cells``: ``(Γ, Π, I, all steps are 8-neighbour steps)``.
+
+    ``fac``, ``lfac``, ``lclr``: the fix layers of :class:`~roughnav.planning.path.model.StepLayers`.
+    """
     n = m.h * m.w
     w = m.w
     k = m.k
@@ -125,7 +128,7 @@ def _evaluate_kernel(stack, radii, m, cells, factor, localized):
         g = np.inf if kk < 0 else stack[kk * n + b]
         gam[j] = g
         pot[j] = pot[j - 1] + d * g
-        unc[j] = _localize_nb(_drift_nb(unc[j - 1], d, g, k), factor[b], localized[b] != 0, i_floor)
+        unc[j] = _step_nb(unc[j - 1], d, g, k, b, fac, lfac, lclr, i_floor, m.spacing)[0]
     return gam, pot, unc, neighbours
 
 

@@ -2,8 +2,10 @@
 
 Along a grid step A -> B of length d (paper §3.1.3; the formulas are in
 :mod:`roughnav.sensing.uncertainty`): ``Γ_B = Γ(B, I_A)``,
-``I'_B = I_A + k·d·Γ_B``, and in a visibility region ``I_B = F·I'_B``
-bounded by the floor, ``Π_B = Π_A + d·Γ_B``. Every kernel of the path
+``I'_B = I_A + k·d·Γ_B``, and in a visibility region ``I_B = F**n·I'_B``
+bounded by the floor and by ``I'_B`` (n = d / fix spacing, or 1 per cell:
+the one compiled update :func:`roughnav.sensing.uncertainty._step_nb`),
+``Π_B = Π_A + d·Γ_B``. Every kernel of the path
 planner takes this model in the same form:
 
 * :class:`StepModel`: the scalar settings (grid, start, goal, k, the bounds
@@ -14,7 +16,8 @@ planner takes this model in the same form:
 * the localization factor F per cell (:func:`_factor_maps`), which the
   searches read as one flat array with 2.0 (> 1: no fix) where no landmark
   is visible, and, for the paper mode, a number per cell for the set of
-  landmarks visible there (:func:`_region_ids`).
+  landmarks visible there (:func:`_region_ids`); for the conservative
+  rule, each landmark's factor and region clearance (:func:`_fix_layers`).
 
 Every search returns its solution as parent links; :func:`_chain` walks
 them back from the last label to the start.
@@ -33,7 +36,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from roughnav.sensing.uncertainty import UncertaintyParams, localization_factor
+from roughnav.sensing.uncertainty import UncertaintyParams, localization_factor, region_clearance
 
 __all__ = ["StepLayers", "StepModel"]
 
@@ -56,6 +59,7 @@ class StepModel(NamedTuple):
     i_goal_max: float  # largest I at the goal [m]
     i_floor: float  # lowest I after a fix [m]
     epsilon: float  # relative tolerance of the dominance tests [-]
+    spacing: float  # fix spacing [m]; <= 0: one fix per cell (the paper's rule)
 
     @classmethod
     def of(
@@ -80,6 +84,7 @@ class StepModel(NamedTuple):
             float(u.goal_max),
             float(u.floor),
             float(u.epsilon),
+            float(u.spacing),
         )
 
 
@@ -90,6 +95,8 @@ class StepLayers(NamedTuple):
     radii: NDArray[np.float64]  # the dilation radii (R,) ascending [m]
     fac: NDArray[np.float64]  # F per cell, flat; 2.0 (> 1: no fix) where no landmark is visible
     region: NDArray[np.int32]  # the paper mode's landmark-set number per cell (zeros(1) when unused)
+    lfac: NDArray[np.float64]  # conservative rule: F of each landmark alone (n, cells); (0, 1) when unused
+    lclr: NDArray[np.float64]  # conservative rule: region clearance [m] (n, cells), -1 outside; (0, 1) unused
 
 
 @njit(cache=True, inline="always")
@@ -139,6 +146,31 @@ def _factor_maps(
         raise ValueError("d_max (the landmark detection range [m]) is required with distances")
     f, loc = localization_factor(d, 1.0 if d_max is None else float(d_max), shape)
     return f.reshape(-1), loc.reshape(-1).astype(np.uint8), d
+
+
+def _fix_layers(
+    distances: ArrayLike | None,
+    d_max: float | None,
+    shape: tuple[int, int],
+    resolution: float,
+    uncertainty: UncertaintyParams,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None]:
+    """``(fac, lfac, lclr, d)``: the fix layers of the searches (see :class:`StepLayers`).
+
+    ``fac`` is F per cell with 2.0 where no landmark is visible; ``lfac`` and
+    ``lclr`` are filled only for the conservative rule (else shape (0, 1));
+    ``d`` the (n, H, W) distances or None.
+    """
+    factor, localized, d = _factor_maps(distances, d_max, shape)
+    fac = np.where(localized != 0, factor, 2.0)  # > 1: no landmark visible
+    lfac = np.zeros((0, 1))
+    lclr = np.zeros((0, 1))
+    if uncertainty.conservative and d is not None and d.shape[0] > 0:
+        n = shape[0] * shape[1]
+        dmax = 1.0 if d_max is None else float(d_max)
+        lfac = np.stack([localization_factor(d[i : i + 1], dmax, shape)[0].reshape(-1) for i in range(d.shape[0])])
+        lclr = np.ascontiguousarray(region_clearance(np.isfinite(d), resolution).reshape(d.shape[0], n))
+    return fac, lfac, lclr, d
 
 
 def _region_ids(d: NDArray[np.float64] | None, shape: tuple[int, int]) -> NDArray[np.int32]:

@@ -54,7 +54,7 @@ from numpy.typing import NDArray
 from roughnav._kernels.grid import neighbour_cell, neighbours
 from roughnav._kernels.heap import grow, heap_pop, heap_push
 from roughnav.planning.path.model import StepModel, _chain, _layer
-from roughnav.sensing.uncertainty import _drift_nb, _localize_nb
+from roughnav.sensing.uncertainty import _step_nb
 
 __all__ = ["EXACT", "MODES", "PAPER"]
 
@@ -70,6 +70,8 @@ def _propagate_kernel(
     radii: NDArray[np.float64],
     fac: NDArray[np.float64],
     region: NDArray[np.int32],
+    lfac: NDArray[np.float64],
+    lclr: NDArray[np.float64],
     m: StepModel,
     mode: int,
     hg: NDArray[np.float64],
@@ -82,7 +84,8 @@ def _propagate_kernel(
     """The label search of both modes; see the module docstring for the rules.
 
     ``stack``, ``radii``: Γ(P, I); ``fac``: F per cell (> 1: no fix);
-    ``region``: the paper mode's landmark-set number per cell; ``mode``:
+    ``region``: the paper mode's landmark-set number per cell; ``lfac``,
+    ``lclr``: the conservative rule's layers (:class:`StepLayers`); ``mode``:
     :data:`EXACT` or :data:`PAPER`; ``hg``: the cost-to-go (A* key when
     ``order_h``, bound when ``prune``), ``hvia``: the via-region bound;
     ``ub0``: the first incumbent. Returns ``(status, expanded, labels,
@@ -97,6 +100,7 @@ def _propagate_kernel(
     i_goal_max = m.i_goal_max
     i_max = m.i_max
     i_floor = m.i_floor
+    spacing = m.spacing
     eps = m.epsilon
     n = h * w
     cap = max(1024, n + n // 2)
@@ -170,16 +174,14 @@ def _propagate_kernel(
             b = neighbour_cell(ra, cca, q, dr, dc, h, w)
             if b < 0:
                 continue
-            fb = fac[b]
-            loc = fb <= 1.0
             # without a fix I only grows: a cell settled at no more than I_A is out of reach
-            if mode == EXACT and not loc and cs[b, 0] <= ia + eps * ia:
+            if mode == EXACT and not fac[b] <= 1.0 and cs[b, 0] <= ia + eps * ia:
                 continue
             g = stack[base + b]
             if not g < np.inf:
                 continue
             d = dd[q]
-            ib = _localize_nb(_drift_nb(ia, d, g, k), fb, loc, i_floor)
+            ib, loc = _step_nb(ia, d, g, k, b, fac, lfac, lclr, i_floor, spacing)
             if ib > i_max:
                 continue
             pb = pa + d * g
