@@ -7,11 +7,14 @@ configuration per path cell), which is all the writers need.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from roughnav.io.problem import Problem
 from roughnav.planning.pipeline import Plan, plan_path_stages
 from roughnav.planning.trajectory.api import PortionStats, Trajectory
+from roughnav.planning.trajectory.realized import realized_uncertainty
 from roughnav.robot.three_axle.placement import place
 
 
@@ -62,6 +65,10 @@ def fake_plan(problem: Problem) -> Plan:
         cost=float(steps.sum()),
         portions=tuple(PortionStats(p.landmarks, 10, 0.01, 100, 0, 1.0, 0.0, 50) for p in path.portions),
     )
+    real = realized_uncertainty(
+        t, cm, problem.robot, tr, problem.landmarks, sensor=problem.sensor, uncertainty=problem.uncertainty
+    )
+    tr = dataclasses.replace(tr, uncertainty=real.uncertainty)
     timings = {"costmap": 0.1, "visibility": 0.01, "propagation": 0.02, "trajectory": 0.3, "total": 0.5}
     return Plan(
         t,
@@ -80,6 +87,7 @@ def fake_plan(problem: Problem) -> Plan:
         problem.uncertainty,
         problem.lattice,
         "exact",
+        real,
     )
 
 

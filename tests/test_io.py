@@ -83,6 +83,10 @@ TRAJECTORY_FIELDS = [
     "pan_rad",
     "tilt_rad",
     "distance_m",
+    "uncertainty_m",
+    "realized_ok",
+    "realized_max_uncertainty_m",
+    "realized_goal_uncertainty_m",
     "arcs",
 ]
 ARC_FIELDS = ["control", "curvature_per_m", "length_m", "turn_rad", "cost_m", "hidden_fraction"]
@@ -116,7 +120,7 @@ def test_plan_json_schema(planned, tmp_path: Path) -> None:
     n = doc["path"]["cells"]
     assert all(len(doc["path"][k]) == n for k in PATH_FIELDS[4:])
     m = doc["trajectory"]["configurations"]
-    assert all(len(doc["trajectory"][k]) == m for k in TRAJECTORY_FIELDS[3:-1])
+    assert all(len(doc["trajectory"][k]) == m for k in TRAJECTORY_FIELDS[3:-1] if not k.startswith("realized_"))
     assert all(len(v) == m - 1 for v in doc["trajectory"]["arcs"].values())
     assert doc["path"]["x_m"][0] == pytest.approx(problem.q_start[0])
     assert rio.read_plan(tmp_path)["problem"] == doc["problem"]

@@ -103,6 +103,7 @@ TRAJECTORY_CSV_COLUMNS = (
     "pan_rad",
     "tilt_rad",
     "distance_m",
+    "uncertainty_m",
     "arc_control",
     "arc_curvature_per_m",
     "arc_length_m",
@@ -252,7 +253,8 @@ def _portions_list(path: Any, trajectory: Any = None) -> list[dict[str, Any]]:
     return out
 
 
-def _trajectory_dict(tr: Any) -> dict[str, Any]:
+def _trajectory_dict(tr: Any, realized: Any = None) -> dict[str, Any]:
+    """The ``trajectory`` object of ``plan.json`` (``realized``, a RealizedUncertainty, gives ``realized_*``)."""
     pl = tr.placement
     rj = np.asarray(pl.roll_joints)
     return {
@@ -275,6 +277,10 @@ def _trajectory_dict(tr: Any) -> dict[str, Any]:
         "pan_rad": tr.pan,
         "tilt_rad": tr.tilt,
         "distance_m": tr.distance,
+        "uncertainty_m": tr.uncertainty,
+        "realized_ok": None if realized is None else realized.ok,
+        "realized_max_uncertainty_m": None if realized is None else realized.max_uncertainty,
+        "realized_goal_uncertainty_m": None if realized is None else realized.goal_uncertainty,
         "arcs": {
             "control": tr.control,
             "curvature_per_m": tr.curvature,
@@ -326,7 +332,7 @@ def plan_document(problem: Any, plan: Any, *, timings: bool = True) -> dict[str,
     doc["landmarks"] = _landmarks(problem, plan.regions)
     doc["path"] = _path_dict(plan.path)
     doc["portions"] = _portions_list(plan.path, plan.trajectory)
-    doc["trajectory"] = _trajectory_dict(plan.trajectory)
+    doc["trajectory"] = _trajectory_dict(plan.trajectory, getattr(plan, "realized", None))
     doc["search"] = {
         "mode": plan.mode,
         "expanded": plan.wavefront.expanded,
@@ -500,6 +506,7 @@ def trajectory_csv(trajectory: Any) -> str:
             d["pan_rad"][i],
             d["tilt_rad"][i],
             d["distance_m"][i],
+            None if d["uncertainty_m"] is None else d["uncertainty_m"][i],
             arc("control", i),
             arc("curvature_per_m", i),
             arc("length_m", i),
@@ -1116,7 +1123,7 @@ def _fig_path(o: PlanOutputs, p: FsPath) -> None:
 )
 def _fig_path_uncertainty(o: PlanOutputs, p: FsPath) -> None:
     names = [lm.name for lm in o.problem.landmarks]
-    _plotting().plot_path_uncertainty(o.path, o.problem.uncertainty, p, landmark_names=names)
+    _plotting().plot_path_uncertainty(o.path, o.problem.uncertainty, p, landmark_names=names, trajectory=o.trajectory)
 
 
 @register_output(

@@ -203,6 +203,7 @@ def _trajectory(doc: dict[str, Any], problem: Any) -> Any:
         hidden_fraction=_floats(arcs["hidden_fraction"]),
         cost=float(td["cost_m"]),
         portions=stats,
+        uncertainty=None if td.get("uncertainty_m") is None else _floats(td["uncertainty_m"]),
     )
 
 

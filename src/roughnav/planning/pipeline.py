@@ -7,7 +7,11 @@ stage functions, each of which is public and callable on its own:
 1. :func:`roughnav.cost.costmap.cost_map` (paper §3.1.1);
 2. :func:`roughnav.sensing.visibility.visibility_regions` (§3.1.2);
 3. :func:`roughnav.planning.path.api.plan_wavefront` (§3.2);
-4. :func:`roughnav.planning.trajectory.api.plan_trajectory` (§4).
+4. :func:`roughnav.planning.trajectory.api.plan_trajectory` (§4);
+5. :func:`roughnav.planning.trajectory.realized.realized_uncertainty`: the
+   uncertainty the trajectory realizes with its placed sensor poses, put on
+   the trajectory (``Trajectory.uncertainty``) and checked against I_max and
+   I_goal_max (``Plan.realized``).
 
 It keeps every intermediate product (cost map, visibility regions,
 wavefront, path, trajectory) and the wall time of each stage, for figures,
@@ -20,6 +24,7 @@ a failed plan).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -33,6 +38,7 @@ from roughnav.planning.endpoints import Endpoints, validate_endpoints
 from roughnav.planning.path import Path, Wavefront, no_path_error, plan_wavefront
 from roughnav.planning.trajectory.api import Trajectory, plan_trajectory
 from roughnav.planning.trajectory.lattice import LatticeParams
+from roughnav.planning.trajectory.realized import RealizedUncertainty, realized_uncertainty
 from roughnav.sensing.sensor import SensorModel
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.sensing.visibility import Landmark, SensorParams, VisibilityRegion, visibility_regions
@@ -66,13 +72,16 @@ class Plan:
     path : Path
         Stage 3: ``wavefront.path``.
     trajectory : Trajectory
-        Stage 4.
+        Stage 4, with the realized uncertainty (``trajectory.uncertainty``).
     timings : dict of str to float
         Wall time [s] of each stage: ``"costmap"``, ``"visibility"``,
         ``"propagation"``, ``"trajectory"``, and ``"total"``.
     cost, sensor, uncertainty, lattice : the parameters used
     mode : str
         Path-planning mode (``"exact"`` or ``"paper"``).
+    realized : RealizedUncertainty or None
+        Stage 5: the uncertainty the trajectory realizes and whether it holds
+        within I_max and I_goal_max.
     """
 
     terrain: Terrain
@@ -91,6 +100,7 @@ class Plan:
     uncertainty: UncertaintyParams = UncertaintyParams()
     lattice: LatticeParams = LatticeParams()
     mode: str = "exact"
+    realized: RealizedUncertainty | None = None
 
 
 def plan(
@@ -229,6 +239,11 @@ def plan(
             terrain, stages.costmap, robot, stages.path, qs, qg, landmarks, sensor=sensor, params=lattice
         ),
     )
+    # 5) the uncertainty the trajectory realizes with its placed sensor poses (timed with stage 4)
+    t0 = time.perf_counter()
+    real = realized_uncertainty(terrain, stages.costmap, robot, traj, landmarks, sensor=sensor, uncertainty=uncertainty)
+    traj = dataclasses.replace(traj, uncertainty=real.uncertainty)
+    timings["trajectory"] += time.perf_counter() - t0
     timings["total"] = time.perf_counter() - t_all
     q3 = (qs[0], qs[1], qs[2]), (qg[0], qg[1], qg[2])
     return Plan(
@@ -247,6 +262,7 @@ def plan(
         uncertainty,
         lattice,
         mode,
+        real,
     )
 
 

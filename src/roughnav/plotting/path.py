@@ -231,6 +231,7 @@ def plot_path_uncertainty(
     *,
     title: str | None = None,
     landmark_names: Sequence[str] | None = None,
+    trajectory: Any = None,
 ) -> None:
     """Write the uncertainty along the path with the bounds drawn (paper Fig. 8).
 
@@ -244,6 +245,9 @@ def plot_path_uncertainty(
     title : str, optional
     landmark_names : sequence of str, optional
         Landmark order for the colours (as in :func:`plot_path`).
+    trajectory : Trajectory, optional
+        With its realized uncertainty (``trajectory.uncertainty``), drawn
+        over the distance travelled along its arcs beside the planned one.
     """
     s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(path.x), np.diff(path.y)))))
     fig, ax = plt.subplots(figsize=(8.0, 3.6), constrained_layout=True)
@@ -260,14 +264,20 @@ def plot_path_uncertainty(
                 ha="center",
                 fontsize=8,
             )
-    ax.plot(s, path.uncertainty, "-", color="black", lw=1.8, label="I along the path")
+    ax.plot(s, path.uncertainty, "-", color="black", lw=1.8, label="I along the path (planned)")
+    xmax = float(s[-1])
+    realized = getattr(trajectory, "uncertainty", None)
+    if realized is not None:
+        st = np.concatenate(([0.0], np.cumsum(np.abs(np.asarray(trajectory.length, dtype=np.float64)))))
+        ax.plot(st, realized, "-", color="tab:orange", lw=1.4, label="I along the trajectory (realized)")
+        xmax = max(xmax, float(st[-1]))
     if np.isfinite(uncertainty.max):
         ax.axhline(uncertainty.max, color="tab:red", ls="--", lw=1.2, label="I_max")
     if np.isfinite(uncertainty.goal_max):
         ax.axhline(uncertainty.goal_max, color="tab:blue", ls=":", lw=1.5, label="I_goal_max")
-    ax.set_xlabel("distance along the path [m]")
+    ax.set_xlabel("distance along the path / travelled along the trajectory [m]")
     ax.set_ylabel("uncertainty I [m]")
-    ax.set_xlim(0.0, max(s[-1], 1e-9))
+    ax.set_xlim(0.0, max(xmax, 1e-9))
     ax.set_ylim(0.0, None)
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title(title or "Uncertainty along the path (shaded: localization on landmarks)")

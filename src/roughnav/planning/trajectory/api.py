@@ -149,6 +149,12 @@ class Trajectory:
     portions : tuple of PortionStats
     areas : tuple of PlanningArea
         The planning area of each portion (successful attempt), for figures.
+    uncertainty : ndarray of shape (M,) or None
+        The uncertainty I [m] the trajectory realizes at each configuration
+        (:func:`~roughnav.planning.trajectory.realized.realized_uncertainty`:
+        drift along the arcs, fixes on the landmarks its placed sensor
+        sees); None until computed (:func:`roughnav.planning.pipeline.plan`
+        does).
     """
 
     x: NDArray[np.float64]
@@ -169,6 +175,7 @@ class Trajectory:
     cost: float
     portions: tuple[PortionStats, ...]
     areas: tuple[PlanningArea, ...] = field(default=())
+    uncertainty: NDArray[np.float64] | None = None
 
     def __len__(self) -> int:
         return int(self.x.shape[0])
