@@ -34,6 +34,7 @@ PLAN_FIELDS = [
     "path",
     "portions",
     "trajectory",
+    "replanning",
     "search",
     "timings",
 ]

@@ -110,3 +110,44 @@ def test_realized_uncertainty_round_trips_through_plan_json_and_csv(tmp_path: Pa
     assert rio.read_plan(out2)["trajectory"]["realized_ok"] is None
     rows2 = list(csv.DictReader(io.StringIO((out2 / "trajectory.csv").read_text())))
     assert all(r["uncertainty_m"] == "" for r in rows2)
+
+
+class _BlindTo(SensorModel):
+    """The real sensor, blind to the landmark at ``HIDDEN`` (e.g. a mast hidden by what the DEM does not hold)."""
+
+    HIDDEN: np.ndarray = np.full(3, np.nan)
+
+    def sight(self, terrain, sensor, axes, valid, targets):  # type: ignore[no-untyped-def]
+        seen, idx, d, pan, tilt = super().sight(terrain, sensor, axes, valid, targets)
+        if len(targets) == 1 and np.allclose(targets[0], self.HIDDEN):
+            none = np.zeros_like(seen)
+            nan = np.full(d.shape, np.nan)
+            return none, np.full_like(idx, -1), nan, nan, nan
+        return seen, idx, d, pan, tilt
+
+
+def test_a_fix_the_trajectory_cannot_realize_is_replanned_or_fails_with_localization(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from roughnav.errors import NoPathError
+    from roughnav.planning.trajectory import realized as realized_mod
+
+    ex = two_landmarks()
+    east = next(lm for lm in ex.landmarks if lm.name == "east peak")
+    monkeypatch.setattr(_BlindTo, "HIDDEN", np.asarray(east.position(ex.terrain), dtype=np.float64))
+    monkeypatch.setattr(realized_mod, "SensorModel", _BlindTo)
+    kw = {"cost": ex.cost, "sensor": ex.sensor, "uncertainty": ex.uncertainty}
+    # without replanning: the plan that counts on the east peak's fixes is refused
+    with pytest.raises(NoPathError) as err:
+        plan(ex.terrain, Robot(), ex.landmarks, ex.start, ex.goal, replan_rounds=0, **kw)
+    assert err.value.reason == "localization"
+    assert err.value.best_goal_uncertainty > ex.uncertainty.goal_max
+    # with replanning: another route whose realized uncertainty holds, or a clear "localization" failure
+    try:
+        p = plan(ex.terrain, Robot(), ex.landmarks, ex.start, ex.goal, replan_rounds=3, **kw)
+    except NoPathError as exc:
+        assert exc.reason == "localization"
+    else:
+        assert p.realized is not None and p.realized.ok
+        assert p.replanning and "east peak" in p.replanning[0]["failed_fixes"]
+        assert p.realized.goal_uncertainty <= ex.uncertainty.goal_max

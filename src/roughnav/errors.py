@@ -43,7 +43,10 @@ class NoPathError(RoughnavError):
         ``"blocked"`` (no route through traversable cells at all),
         ``"uncertainty"`` (routes exist but none meets the uncertainty
         bounds), ``"budget"`` (the search hit its label budget first), or
-        ``"trajectory"`` (the trajectory planner could not follow a portion).
+        ``"trajectory"`` (the trajectory planner could not follow a portion),
+        or ``"localization"`` (no trajectory realizes an uncertainty within
+        the bounds: the fixes the path counts on are not seen by the placed
+        sensor, also after replanning).
     best_goal_uncertainty : float
         Lowest uncertainty radius [m] with which the search reached the goal
         (``inf`` when it never did within ``I_max``).

@@ -333,6 +333,7 @@ def plan_document(problem: Any, plan: Any, *, timings: bool = True) -> dict[str,
     doc["path"] = _path_dict(plan.path)
     doc["portions"] = _portions_list(plan.path, plan.trajectory)
     doc["trajectory"] = _trajectory_dict(plan.trajectory, getattr(plan, "realized", None))
+    doc["replanning"] = list(getattr(plan, "replanning", ()))
     doc["search"] = {
         "mode": plan.mode,
         "expanded": plan.wavefront.expanded,
@@ -362,6 +363,7 @@ def failure_document(problem: Any, error: Any, *, timings: bool = True, elapsed:
     doc["path"] = None
     doc["portions"] = None
     doc["trajectory"] = None
+    doc["replanning"] = list(getattr(error, "replanning", ()))
     doc["search"] = {
         "mode": problem.planner.mode,
         "expanded": error.expanded,

@@ -349,6 +349,9 @@ class PlannerSettings:
         A* ordering of the propagation.
     max_labels : int or None
         Label budget of the propagation (None: unbounded).
+    replan_rounds : int
+        Rounds of replanning when the trajectory's realized uncertainty
+        breaks the bounds (0: none).
     """
 
     mode: str = param(
@@ -360,6 +363,13 @@ class PlannerSettings:
     heuristic: bool = param(True, unit="", doc="A* ordering of the propagation (same result in exact mode)")
     max_labels: int | None = param(
         None, unit="", doc="label budget of the propagation (default: none)", kind="int", ge=1
+    )
+    replan_rounds: int = param(
+        3,
+        unit="",
+        doc="replanning rounds when the trajectory's realized uncertainty breaks the bounds",
+        kind="int",
+        ge=0,
     )
 
     def __post_init__(self) -> None:

@@ -33,12 +33,17 @@ from typing import Any, TypeVar
 import numpy as np
 
 from roughnav.cost.costmap import CostMap, CostParams, cost_map
-from roughnav.errors import InputError
+from roughnav.errors import InputError, NoPathError
 from roughnav.planning.endpoints import Endpoints, validate_endpoints
 from roughnav.planning.path import Path, Wavefront, no_path_error, plan_wavefront
 from roughnav.planning.trajectory.api import Trajectory, plan_trajectory
 from roughnav.planning.trajectory.lattice import LatticeParams
-from roughnav.planning.trajectory.realized import RealizedUncertainty, realized_uncertainty
+from roughnav.planning.trajectory.realized import (
+    RealizedUncertainty,
+    failed_fixes,
+    realized_uncertainty,
+    without_fixes,
+)
 from roughnav.sensing.sensor import SensorModel
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.sensing.visibility import Landmark, SensorParams, VisibilityRegion, visibility_regions
@@ -81,7 +86,13 @@ class Plan:
         Path-planning mode (``"exact"`` or ``"paper"``).
     realized : RealizedUncertainty or None
         Stage 5: the uncertainty the trajectory realizes and whether it holds
-        within I_max and I_goal_max.
+        within I_max and I_goal_max (it does in a returned plan).
+    replanning : tuple of dict
+        One entry per replanning round (empty when the first trajectory
+        realized its uncertainty): ``round``, ``failed_fixes`` (landmark name
+        to the ``(row, col)`` path cells whose fix the placed sensor did not
+        get, removed from that landmark's region for the next round), and the
+        realized ``realized_max_uncertainty_m``, ``realized_goal_uncertainty_m``.
     """
 
     terrain: Terrain
@@ -101,6 +112,7 @@ class Plan:
     lattice: LatticeParams = LatticeParams()
     mode: str = "exact"
     realized: RealizedUncertainty | None = None
+    replanning: tuple[dict[str, Any], ...] = ()
 
 
 def plan(
@@ -119,6 +131,7 @@ def plan(
     max_labels: int | None = None,
     memory_limit_mb: float | None = None,
     time_limit_s: float | None = None,
+    replan_rounds: int = 3,
 ) -> Plan:
     """Plan a robust motion from q_start to q_goal: path, then trajectory (paper §2.2).
 
@@ -158,6 +171,11 @@ def plan(
         Time limit of one stage [s] checked against :func:`~roughnav.planning.budget.estimate_plan_work`
         (plane fit, dilation, visibility) before any work starts (default:
         :func:`~roughnav.planning.budget.time_limit_s`, i.e. ``ROUGHNAV_TIME_LIMIT_S`` or 60 s).
+    replan_rounds : int
+        Rounds of replanning [-] when the trajectory's realized uncertainty
+        breaks I_max or I_goal_max: the path cells whose fix the placed
+        sensor did not get stop localizing on that landmark, and the path and
+        the trajectory are planned again (0: none).
 
     Returns
     -------
@@ -184,7 +202,9 @@ def plan(
         ``reason="trajectory"`` when a portion cannot be followed
         (``portion`` k); ``"blocked"`` when no traversable route joins
         q_start and q_goal;
-        ``"uncertainty"`` or ``"budget"`` from the propagation.
+        ``"uncertainty"`` or ``"budget"`` from the propagation;
+        ``"localization"`` when no round's trajectory realizes an
+        uncertainty within I_max and I_goal_max.
 
     Examples
     --------
@@ -213,6 +233,8 @@ def plan(
         raise TypeError(f"robot must be a roughnav.Robot or another Chassis, got {type(robot).__name__}")
     if mode not in ("exact", "paper"):
         raise InputError(f"mode must be 'exact' or 'paper', got {mode!r}")
+    if isinstance(replan_rounds, bool) or not isinstance(replan_rounds, (int, np.integer)) or replan_rounds < 0:
+        raise InputError(f"replan_rounds must be a whole number of rounds >= 0, got {replan_rounds!r}")
     if max_labels is not None and (
         isinstance(max_labels, bool) or not isinstance(max_labels, (int, np.integer)) or max_labels < 1
     ):
@@ -231,19 +253,65 @@ def plan(
     qs, qg = ends.start, ends.goal
     if stages.path is None:
         raise no_path_error(stages.wavefront, qs, qg, uncertainty, max_labels)
-    # 4) trajectory along the path
-    traj = _timed(
-        timings,
-        "trajectory",
-        lambda: plan_trajectory(
-            terrain, stages.costmap, robot, stages.path, qs, qg, landmarks, sensor=sensor, params=lattice
-        ),
-    )
-    # 5) the uncertainty the trajectory realizes with its placed sensor poses (timed with stage 4)
-    t0 = time.perf_counter()
-    real = realized_uncertainty(terrain, stages.costmap, robot, traj, landmarks, sensor=sensor, uncertainty=uncertainty)
-    traj = dataclasses.replace(traj, uncertainty=real.uncertainty)
-    timings["trajectory"] += time.perf_counter() - t0
+    # 4)-5) trajectory along the path and the uncertainty it realizes; replanned without the fixes
+    # the placed sensor did not get, a bounded number of rounds
+    search: dict[str, Any] = {"mode": mode, "heuristic": heuristic, "max_labels": max_labels}
+    replanning: list[dict[str, Any]] = []
+    for rnd in range(replan_rounds + 1):
+        path = stages.path
+        assert path is not None
+        traj, real = _trajectory_stage(ends, robot, stages, landmarks, sensor, uncertainty, lattice, timings)
+        if real.ok:
+            break
+        failed = failed_fixes(path, traj, real)
+        replanning.append(
+            {
+                "round": rnd,
+                "failed_fixes": {name: cells for name, cells in failed.items()},
+                "realized_max_uncertainty_m": real.max_uncertainty,
+                "realized_goal_uncertainty_m": real.goal_uncertainty,
+            }
+        )
+        why = (
+            f"the trajectory realizes I = {real.goal_uncertainty:.3f} m at the goal (largest "
+            f"{real.max_uncertainty:.3f} m; bounds {uncertainty.goal_max:g} m, {uncertainty.max:g} m)"
+        )
+        if not failed or rnd == replan_rounds:
+            raise _with_rounds(
+                NoPathError(
+                    f"no plan whose realized uncertainty holds after {rnd} replanning rounds: {why}"
+                    + ("" if failed else "; no fix failed (drift alone)"),
+                    reason="localization",
+                    best_goal_uncertainty=real.goal_uncertainty,
+                ),
+                replanning,
+            )
+        regions = without_fixes(stages.regions, failed)
+        t0 = time.perf_counter()
+        wf = plan_wavefront(
+            terrain,
+            qs[:2],
+            qg[:2],
+            landmarks,
+            sensor=model,
+            uncertainty=uncertainty,
+            costmap=stages.costmap,
+            regions=regions,
+            **search,
+        )
+        timings["propagation"] += time.perf_counter() - t0
+        stages = PathStages(stages.costmap, regions, wf)
+        if wf.path is None:
+            raise _with_rounds(
+                NoPathError(
+                    f"no path without the fixes the trajectory could not realize (round {rnd + 1}): {why}",
+                    reason="localization",
+                    best_goal_uncertainty=wf.best_goal_uncertainty,
+                    expanded=wf.expanded,
+                    wavefront=wf,
+                ),
+                replanning,
+            )
     timings["total"] = time.perf_counter() - t_all
     q3 = (qs[0], qs[1], qs[2]), (qg[0], qg[1], qg[2])
     return Plan(
@@ -254,7 +322,7 @@ def plan(
         stages.costmap,
         stages.regions,
         stages.wavefront,
-        stages.path,
+        path,
         traj,
         timings,
         cost,
@@ -263,14 +331,51 @@ def plan(
         lattice,
         mode,
         real,
+        tuple(replanning),
     )
+
+
+def _with_rounds(error: NoPathError, rounds: list[dict[str, Any]]) -> NoPathError:
+    """``error`` with the replanning rounds made (its ``replanning`` attribute, for ``plan.json``)."""
+    error.replanning = tuple(rounds)  # type: ignore[attr-defined]
+    return error
+
+
+def _trajectory_stage(
+    ends: Endpoints,
+    robot: Any,
+    stages: PathStages,
+    landmarks: tuple[Landmark, ...],
+    sensor: SensorParams,
+    uncertainty: UncertaintyParams,
+    lattice: LatticeParams,
+    timings: dict[str, float],
+) -> tuple[Trajectory, RealizedUncertainty]:
+    """Stage 4 along ``stages.path`` and the uncertainty it realizes (stage 5), timed together as ``"trajectory"``."""
+    terrain, path = ends.terrain, stages.path
+    t0 = time.perf_counter()
+    traj = plan_trajectory(
+        terrain, stages.costmap, robot, path, ends.start, ends.goal, landmarks, sensor=sensor, params=lattice
+    )
+    real = realized_uncertainty(
+        terrain,
+        stages.costmap,
+        robot,
+        traj,
+        landmarks,
+        sensor=sensor,
+        uncertainty=uncertainty,
+        forbidden_cost=lattice.forbidden_cost,
+    )
+    timings["trajectory"] = timings.get("trajectory", 0.0) + time.perf_counter() - t0
+    return dataclasses.replace(traj, uncertainty=real.uncertainty), real
 
 
 def _timed(timings: dict[str, float], stage: str, run: Callable[[], _T]) -> _T:
     """``run()``, its wall time [s] recorded in ``timings[stage]``."""
     t0 = time.perf_counter()
     result = run()
-    timings[stage] = time.perf_counter() - t0
+    timings[stage] = timings.get(stage, 0.0) + time.perf_counter() - t0
     return result
 
 
@@ -361,7 +466,12 @@ def _planner_settings(problem: Any) -> dict[str, Any]:
     planner = getattr(problem, "planner", None)
     if planner is None:
         return {}
-    return {"mode": planner.mode, "heuristic": planner.heuristic, "max_labels": planner.max_labels}
+    return {
+        "mode": planner.mode,
+        "heuristic": planner.heuristic,
+        "max_labels": planner.max_labels,
+        "replan_rounds": int(getattr(planner, "replan_rounds", 3)),
+    }
 
 
 @dataclass(frozen=True, eq=False)

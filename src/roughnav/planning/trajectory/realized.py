@@ -45,7 +45,7 @@ from roughnav.sensing.uncertainty import UncertaintyParams, localization_factor,
 from roughnav.sensing.visibility import Landmark, SensorParams
 from roughnav.terrain.grid import Terrain
 
-__all__ = ["RealizedUncertainty", "realized_uncertainty"]
+__all__ = ["RealizedUncertainty", "failed_fixes", "realized_uncertainty", "without_fixes"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,3 +166,65 @@ def realized_uncertainty(
     igoal = float(unc[-1])
     ok = bool(imax <= uncertainty.max and igoal <= uncertainty.goal_max)
     return RealizedUncertainty(unc, seen, dist, cells, names, imax, igoal, ok)
+
+
+def failed_fixes(path: Any, trajectory: Any, realized: RealizedUncertainty) -> dict[str, NDArray[np.int64]]:
+    """The path cells that counted a fix on a landmark the trajectory's placed sensor did not see there.
+
+    Each path cell (but the start) localizing on landmark L is matched with
+    the trajectory configuration nearest to it; the fix failed when that
+    configuration's sensor does not see L.
+
+    Parameters
+    ----------
+    path : Path
+        The path the trajectory followed (its ``x``, ``y`` [m], ``cells`` and
+        ``landmarks`` per cell).
+    trajectory : Trajectory
+        Its configurations ``x``, ``y`` [m].
+    realized : RealizedUncertainty
+        :func:`realized_uncertainty` of the trajectory (``seen``, ``names``).
+
+    Returns
+    -------
+    dict of str to ndarray of int, shape (k, 2)
+        ``(row, col)`` of the failed cells per landmark name (only landmarks
+        with at least one failed cell).
+    """
+    near = np.argmin(np.hypot(path.x[:, None] - trajectory.x[None, :], path.y[:, None] - trajectory.y[None, :]), axis=1)
+    out: dict[str, NDArray[np.int64]] = {}
+    for i, name in enumerate(realized.names):
+        counted = np.array([j > 0 and name in names for j, names in enumerate(path.landmarks)], dtype=bool)
+        bad = counted & ~realized.seen[i, near]
+        if bad.any():
+            out[name] = np.asarray(path.cells, dtype=np.int64)[bad]
+    return out
+
+
+def without_fixes(regions: Sequence[Any], failed: dict[str, NDArray[np.int64]]) -> tuple[Any, ...]:
+    """The visibility regions with the failed cells removed (those cells stop localizing on that landmark).
+
+    Parameters
+    ----------
+    regions : sequence of VisibilityRegion
+        One per landmark.
+    failed : dict of str to ndarray of int, shape (k, 2)
+        :func:`failed_fixes`: ``(row, col)`` per landmark name.
+
+    Returns
+    -------
+    tuple of VisibilityRegion
+        The same regions, each without its failed cells.
+    """
+    out = []
+    for reg in regions:
+        cells = failed.get(reg.landmark.name)
+        if cells is None or cells.size == 0:
+            out.append(reg)
+            continue
+        r0, r1, c0, c1 = reg.window
+        wd = np.array(reg.window_distance, dtype=np.float64)
+        inside = (cells[:, 0] >= r0) & (cells[:, 0] < r1) & (cells[:, 1] >= c0) & (cells[:, 1] < c1)
+        wd[cells[inside, 0] - r0, cells[inside, 1] - c0] = np.nan
+        out.append(dataclasses.replace(reg, window_distance=wd))
+    return tuple(out)
