@@ -47,7 +47,9 @@ from roughnav.sensing.visibility import Landmark, SensorParams, distance_stack, 
 LONG = bool(os.environ.get("ROUGHNAV_LONG"))
 PATH_EXAMPLES = 2000 if LONG else 200
 PLAN_EXAMPLES = 2000 if LONG else 200
-REASONS = {"blocked", "uncertainty", "trajectory", "budget"}
+# "localization": the trajectory realizes an uncertainty over a bound (drift along a longer route, a missed fix)
+# and no replanning round holds
+REASONS = {"blocked", "uncertainty", "trajectory", "budget", "localization"}
 _HC = [HealthCheck.too_slow, HealthCheck.data_too_large]
 
 
