@@ -7,7 +7,8 @@ placement of every configuration, hence the sensor's pose, and
 :meth:`~roughnav.sensing.sensor.SensorModel.sight` tells which landmarks
 that placed sensor sees (range, pan/tilt limits of the head, line of sight).
 :func:`realized_uncertainty` recomputes I along the trajectory with the
-same model as the path (:func:`~roughnav.sensing.uncertainty.step_uncertainty`):
+same model as the path (the compiled step update of the path kernels, `_step_nb`, whose numpy twin is
+:func:`~roughnav.sensing.uncertainty.step_uncertainty`):
 
 * drift ``k·d·Γ`` with d the arc length [m] between two configurations
   (0 for a turn on the spot) and Γ the cost of the cell under the arriving
@@ -36,12 +37,13 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from roughnav.planning.trajectory.area import _gamma_tilde
 from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.sensing.sensor import SensorModel
-from roughnav.sensing.uncertainty import UncertaintyParams, localization_factor, step_uncertainty
+from roughnav.sensing.uncertainty import UncertaintyParams, _step_nb, localization_factor
 from roughnav.sensing.visibility import Landmark, SensorParams
 from roughnav.terrain.grid import Terrain
 
@@ -158,10 +160,8 @@ def realized_uncertainty(
     rule = uncertainty
     if uncertainty.localization == "per_cell":  # one fix per cell crossed by the arc
         rule = dataclasses.replace(uncertainty, localization="distance", fix_spacing=terrain.resolution)
-    unc = np.empty(m)
-    unc[0] = uncertainty.initial
-    for j in range(1, m):  # the floor and the "never raise" rule make the update sequential
-        unc[j] = float(step_uncertainty(unc[j - 1], step[j], gam[j], factor[j], localized[j], rule))
+    fac = np.where(localized, factor, 2.0)  # > 1: no fix (the path kernels' convention)
+    unc = _realized_kernel(step, np.asarray(gam, dtype=np.float64), fac, rule.k, rule.floor, rule.spacing, rule.initial)
     imax = float(unc.max())
     igoal = float(unc[-1])
     ok = bool(imax <= uncertainty.max and igoal <= uncertainty.goal_max)
@@ -228,3 +228,16 @@ def without_fixes(regions: Sequence[Any], failed: dict[str, NDArray[np.int64]]) 
         wd[cells[inside, 0] - r0, cells[inside, 1] - c0] = np.nan
         out.append(dataclasses.replace(reg, window_distance=wd))
     return tuple(out)
+
+
+@njit(cache=True)
+def _realized_kernel(step, gamma, fac, k, floor, spacing, initial):  # pragma: no cover - compiled
+    """I per configuration: the path kernels' step update (:func:`~roughnav.sensing.uncertainty._step_nb`)
+    applied in order (the floor and the "never raise" rule make it sequential)."""
+    m = step.shape[0]
+    unc = np.empty(m)
+    unc[0] = initial
+    none = np.empty((0, 0))
+    for j in range(1, m):
+        unc[j], _ = _step_nb(unc[j - 1], step[j], gamma[j], k, j, fac, none, none, floor, spacing)
+    return unc
