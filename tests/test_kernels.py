@@ -259,3 +259,23 @@ def test_wrap_is_the_floored_modulo_formula_in_range_on_arrays_and_scalars():
     assert [wrap(float(v)) for v in a[:100]] == list(w[:100])
     assert w.dtype == np.float64
     np.testing.assert_array_equal(wrap(a[:20000].reshape(-1, 4)), w[:20000].reshape(-1, 4))
+
+
+def test_budget_clock_leaves_out_kernel_compilation() -> None:
+    """The trajectory budget's clock stops while numba compiles, so a cold cache cannot change a plan."""
+    import time
+
+    import numba
+
+    from roughnav._kernels.clock import budget_clock, compile_seconds
+
+    @numba.njit  # a new function: compiled on its first call, never cached
+    def fresh(x: float) -> float:
+        return x * 2.0 + 1.0
+
+    c0, t0, b0 = compile_seconds(), time.perf_counter(), budget_clock()
+    assert fresh(1.0) == 3.0
+    dc, dt, db = compile_seconds() - c0, time.perf_counter() - t0, budget_clock() - b0
+    assert dc > 0.0  # the compilation was seen
+    assert db < dt  # and taken out of the budget clock
+    assert abs((dt - db) - dc) < 0.05 * dt + 1e-3

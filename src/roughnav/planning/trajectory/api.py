@@ -42,6 +42,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from roughnav._kernels.clock import budget_clock
 from roughnav.errors import NoPathError
 from roughnav.planning.endpoints import validate_endpoints
 from roughnav.planning.trajectory.area import PlanningArea, planning_area
@@ -426,8 +427,8 @@ def _plan_trajectory(
     by_name = _landmark_positions(terrain, landmarks, path)
     validate_endpoints(terrain, qs, qg, robot=chassis, known=False, portions=(0, len(path.portions) - 1))
     cost = np.asarray(getattr(costmap, "cost", costmap), dtype=np.float64)
-    # one wall-time budget for every portion and retry of this trajectory
-    deadline = time.perf_counter() + params.time_budget
+    # one wall-time budget for every portion and retry of this trajectory, kernel compilation not counted
+    deadline = budget_clock() + params.time_budget
     ctx = _Context.of(terrain, cost, chassis, sensor, params, by_name)
     r_robot = float(chassis.bounding_radius)
     controls = control_set(params, terrain.resolution, r_robot)

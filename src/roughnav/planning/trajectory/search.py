@@ -48,7 +48,6 @@ Paper §4.2 (graph search, visibility penalty).
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -57,6 +56,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from roughnav._kernels.clock import budget_clock
 from roughnav._kernels.grid import cell_of
 from roughnav._kernels.heap import heap_pop, heap_push
 from roughnav.planning.trajectory.area import PlanningArea, _gamma_tilde
@@ -782,7 +782,7 @@ def _search_portion(
     final: bool,
     deadline: float = math.inf,
 ) -> _PortionResult:
-    """Lazy A* over (x, y, θ) merged by (cell, heading bin), until ``deadline`` (``time.perf_counter()``).
+    """Lazy A* over (x, y, θ) merged by (cell, heading bin), until ``deadline`` (on ``budget_clock``).
 
     A successor is created when the end of its arc is valid; the rest of
     the arc (inner samples, landmark visibility) is checked when the state
@@ -827,7 +827,7 @@ def _search_portion(
             raise _SearchFailed(
                 f"the lattice search hit its budget of {p.max_expansions} expansions", expansions, budget=True
             )
-        if time.perf_counter() > deadline:
+        if budget_clock() > deadline:
             raise _SearchFailed(
                 f"trajectory planning hit its time budget of {p.time_budget:g} s", expansions, budget=True
             )

@@ -1,0 +1,79 @@
+"""A wall clock that stops while numba loads or compiles kernels.
+
+A wall-time budget (the trajectory search's ``time_budget``) must not depend
+on whether the kernels were already compiled: on a cold cache the first call
+of a kernel spends seconds in numba's compiler, and a search whose budget
+counted that time would give up on one run and succeed on the next, so the
+same input would give different plans. :func:`budget_clock` is
+``time.perf_counter()`` minus the time spent holding numba's compiler lock
+(compiling, or loading a kernel from the on-disk cache) since this module was
+imported; :func:`compile_seconds` is that time.
+
+numba broadcasts ``"numba:compiler_lock"`` events around every acquisition of
+its global compiler lock (nested acquisitions included); the listener below
+counts the outermost ones only.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+from numba.core import event as _ev
+
+__all__ = ["budget_clock", "compile_seconds"]
+
+
+class _CompileClock(_ev.Listener):  # type: ignore[misc]
+    """Total time [s] spent inside numba's compiler lock (outermost acquisitions)."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._depth = 0
+        self._t0 = 0.0
+        self.total = 0.0
+
+    def on_start(self, event: object) -> None:
+        with self._lock:
+            if self._depth == 0:
+                self._t0 = time.perf_counter()
+            self._depth += 1
+
+    def on_end(self, event: object) -> None:
+        with self._lock:
+            self._depth -= 1
+            if self._depth == 0:
+                self.total += time.perf_counter() - self._t0
+
+    def seconds(self) -> float:
+        """Time [s] spent so far, the compilation in progress included."""
+        with self._lock:
+            running = time.perf_counter() - self._t0 if self._depth > 0 else 0.0
+            return self.total + running
+
+
+_CLOCK = _CompileClock()
+_ev.register("numba:compiler_lock", _CLOCK)
+
+
+def compile_seconds() -> float:
+    """Time [s] this process has spent loading or compiling numba kernels.
+
+    Returns
+    -------
+    float
+        Seconds inside numba's compiler lock since :mod:`roughnav` was imported.
+    """
+    return _CLOCK.seconds()
+
+
+def budget_clock() -> float:
+    """``time.perf_counter()`` [s] with the kernel loading and compiling time taken out.
+
+    Returns
+    -------
+    float
+        A monotonic clock [s] for wall-time budgets: differences of two
+        readings do not count time spent compiling kernels.
+    """
+    return time.perf_counter() - _CLOCK.seconds()
