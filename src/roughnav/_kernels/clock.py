@@ -24,7 +24,7 @@ from numba.core import event as _ev
 __all__ = ["budget_clock", "compile_seconds"]
 
 
-class _CompileClock(_ev.Listener):  # type: ignore[misc]
+class _CompileClock(_ev.Listener):
     """Total time [s] spent inside numba's compiler lock (outermost acquisitions)."""
 
     def __init__(self) -> None:
