@@ -179,6 +179,10 @@ def test_demo_writes_the_figures_and_outputs(tmp_path: Path, capsys: pytest.Capt
     ):
         assert (out / name).is_file(), name
     assert len(text.splitlines()) <= 24  # one screen
+    # the demo's plan.json reads back: its landmarks are given by z_m only, so the figures redraw
+    before = (out / "plan.json").read_bytes()
+    assert main(["figures", str(out)]) == 0, capsys.readouterr().err
+    assert (out / "plan.json").read_bytes() == before
 
 
 def test_demo_keeps_the_path_figures_when_the_trajectory_fails(

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 from roughnav.cost.costmap import CostParams
 from roughnav.io.problem import MOVED_KEYS, TABLES, PlannerSettings, Problem, ProblemError
@@ -420,3 +422,47 @@ def test_every_parameter_field_has_unit_doc_and_range() -> None:
                     assert m.admits(d / m.scale if cls in classes else d), (cls.__name__, f.name, d)
             if cls not in classes:
                 assert meta.key == "", (cls.__name__, f.name)
+
+
+_PERTURBED_TABLES = ("robot", "sensor", "cost", "uncertainty", "lattice", "planner")
+
+
+@settings(
+    max_examples=40,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.filter_too_much],
+)
+@given(data=st.data())
+def test_to_dict_from_dict_round_trips_exactly(problem_dir: Path, data: st.DataObject) -> None:
+    """Any problem that loads writes a dictionary that reads back to the same problem, to the bit.
+
+    Every float key of the parameter tables is scaled by a random factor (kept only when the result
+    loads), and landmarks are given by z_m or by height_m.
+    """
+    d = Problem.load(problem_dir / "problem.toml").to_dict()
+    for table in _PERTURBED_TABLES:
+        ranges = {k.name: k.info for k in TABLES[table]}
+        for key, v in d[table].items():
+            if isinstance(v, float) and math.isfinite(v):
+                w = v * data.draw(st.floats(0.5, 2.0), label=f"{table}.{key}")
+                r = ranges[key]
+                inside = (r.gt is None or w > r.gt) and (r.ge is None or w >= r.ge)
+                inside = inside and (r.lt is None or w < r.lt) and (r.le is None or w <= r.le)
+                d[table][key] = w if inside else v  # within the key's own range; cross-checks may still refuse
+    by_z = data.draw(st.booleans(), label="landmark by z_m")
+    lm = d["landmarks"][0]
+    if by_z:
+        lm["z_m"], lm["height_m"] = data.draw(st.floats(-5.0, 5.0), label="z_m"), None
+    else:
+        lm["z_m"], lm["height_m"] = None, data.draw(st.floats(0.0, 2.0), label="height_m")
+    try:
+        p = Problem.from_dict(d, problem_dir)
+    except ProblemError:
+        assume(False)  # a combination the cross-checks refuse (e.g. goal_max above max)
+        raise
+    once = p.to_dict()
+    q = Problem.from_dict(once, problem_dir)
+    assert q.to_dict() == once
+    assert q.landmarks == p.landmarks and q.robot == p.robot and q.sensor == p.sensor
+    assert q.cost == p.cost and q.uncertainty == p.uncertainty and q.lattice == p.lattice
+    assert (q.landmarks[0].z is None) is (not by_z)

@@ -651,8 +651,10 @@ class Problem:
                 terrain[key] = v
         out["terrain"] = terrain
         out["robot"] = _table_values(_ROBOT_KEYS, self.robot)
+        # a landmark is given by its absolute z_m or by its height_m above the terrain, never both
         out["landmarks"] = [
-            {"name": lm.name, "x_m": lm.x, "y_m": lm.y, "z_m": lm.z, "height_m": lm.height} for lm in self.landmarks
+            {"name": lm.name, "x_m": lm.x, "y_m": lm.y, "z_m": lm.z, "height_m": lm.height if lm.z is None else None}
+            for lm in self.landmarks
         ]
         out["sensor"] = _table_values(_SENSOR_KEYS, self.sensor)
         out["cost"] = _table_values(_COST_KEYS, self.cost)
