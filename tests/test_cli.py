@@ -102,8 +102,7 @@ def test_plan_and_figures(problem_file: Path, tmp_path: Path, capsys: pytest.Cap
     # same input, same bytes
     assert main(["plan", str(problem_file), "--out", str(out), "--no-timings", "--no-figures"]) == 0
     assert (out / "plan.json").read_bytes() == first
-    (out / "path.png").unlink(missing_ok=True)
-    (out / "terrain.png").unlink()
+    assert not (out / "terrain.png").exists()  # the folder holds what the last run wrote, no stale figure
     assert main(["figures", str(out)]) == 0
     assert (out / "terrain.png").is_file()
     capsys.readouterr()
@@ -144,7 +143,7 @@ def test_interrupt_exits_130_without_outputs(
     out = tmp_path / "out"
     assert main(["plan", str(problem_file), "--out", str(out)]) == 130
     assert "interrupted" in capsys.readouterr().err
-    assert list(out.iterdir()) == []
+    assert not out.exists() and not [p for p in tmp_path.iterdir() if ".roughnav-" in p.name]
 
 
 def test_progress_only_on_a_terminal(

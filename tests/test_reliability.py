@@ -882,7 +882,7 @@ def _default_sigint() -> None:
 
 
 def _start_plan(f: Path, out: Path) -> tuple[subprocess.Popen[str], float]:
-    """``roughnav plan f --out out`` started; returns the process once its output folder exists (planning began)."""
+    """``roughnav plan f --out out`` started; returns the process once its staging folder exists (planning began)."""
     import time
 
     proc = subprocess.Popen(
@@ -895,8 +895,12 @@ def _start_plan(f: Path, out: Path) -> tuple[subprocess.Popen[str], float]:
         preexec_fn=_default_sigint,
     )
     t0 = time.monotonic()
-    while not out.exists() and proc.poll() is None and time.monotonic() - t0 < 60:
-        time.sleep(0.01)  # the output directory appears when planning starts
+
+    def started() -> bool:  # the staging folder beside --out appears when planning starts
+        return any(out.parent.glob(f".{out.name}.roughnav-new-*"))
+
+    while not started() and proc.poll() is None and time.monotonic() - t0 < 60:
+        time.sleep(0.01)
     return proc, time.monotonic()
 
 
@@ -926,7 +930,8 @@ def test_sigint_during_plan_exits_130_and_leaves_no_file(problem_dir: Path) -> N
             proc.kill()
     assert proc.returncode == 130, stderr
     assert stderr.strip() == "roughnav: interrupted"
-    assert list(out.iterdir()) == []  # no plan.json, no partial or temporary file
+    assert not out.exists()  # no plan.json, no partial file
+    assert not [p.name for p in out.parent.iterdir() if ".out.roughnav-" in p.name]  # no staging folder, no lock
 
 
 # ====================================================================== roughnav figures on a damaged plan.json

@@ -13,6 +13,7 @@ import numpy as np
 from roughnav.cli._shared import EXIT_NO_PATH, EXIT_OK, Command, Progress, no_path_text, one_line
 from roughnav.cli.figures import figure, output_arguments, output_options, plan_figures
 from roughnav.errors import NoPathError
+from roughnav.io.transaction import output_folder
 
 __all__ = ["COMMAND", "arguments", "demo_problem", "run"]
 
@@ -55,12 +56,20 @@ def demo_problem() -> tuple[Any, Any]:
 def run(args: argparse.Namespace, progress: Progress) -> int:
     """Run ``roughnav demo``: plan with and without the landmarks, write, draw, summarise."""
     from roughnav.io import outputs as rio
-    from roughnav.planning.path import plan_path
-    from roughnav.planning.pipeline import plan_path_stages, plan_problem
 
     options = output_options(args)
     out = FsPath(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    # every output goes to a staging folder, swapped in for --out when all are written (io/transaction.py)
+    with output_folder(out, known=rio.output_names()) as stage:
+        return _demo_into(progress, options, out, stage)
+
+
+def _demo_into(progress: Progress, options: Any, out: FsPath, stage: FsPath) -> int:
+    """Plan the built-in example with and without its landmarks into ``stage`` (which becomes ``out``)."""
+    from roughnav.io import outputs as rio
+    from roughnav.planning.path import plan_path
+    from roughnav.planning.pipeline import plan_path_stages, plan_problem
+
     written: list[str] = []
 
     progress.stage("building the built-in example two_landmarks")
@@ -88,18 +97,18 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
 
     if result is not None:
         progress.stage(f"writing {out}/")
-        written += rio.write_outputs(out, problem, result, timings=True, options=options)
+        written += rio.write_outputs(stage, problem, result, timings=True, options=options)
     elif failure is not None:
-        rio.write_json(out / "plan.json", rio.failure_document(problem, failure))
+        rio.write_json(stage / "plan.json", rio.failure_document(problem, failure))
         written.append("plan.json")
     progress.stage("figures")
-    written += plan_figures(out, problem, cmap, regions, path, result.trajectory if result is not None else None)
+    written += plan_figures(stage, problem, cmap, regions, path, result.trajectory if result is not None else None)
     blind_wf = getattr(blind, "wavefront", None) if isinstance(blind, NoPathError) else None
     from roughnav import plotting as pl  # late: it loads matplotlib
 
     if blind_wf is not None and aware is not None:
         figure(
-            out,
+            stage,
             "wavefronts.png",
             written,
             lambda p: pl.plot_wavefronts(

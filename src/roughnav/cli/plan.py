@@ -21,6 +21,7 @@ from roughnav.cli._shared import (
 )
 from roughnav.cli.figures import output_arguments, output_options, plan_figures
 from roughnav.errors import NoPathError
+from roughnav.io.transaction import output_folder, problem_reads
 from roughnav.planning.pipeline import plan_problem
 
 __all__ = ["COMMAND", "arguments", "run"]
@@ -58,7 +59,17 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
     est = check_budgets(problem, args)
     progress.stage(f"memory estimate {est.describe()}")
     out = FsPath(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    # every output goes to a staging folder, swapped in for --out when all are written (io/transaction.py)
+    with output_folder(out, reads=problem_reads(problem), known=rio.output_names()) as stage:
+        return _plan_into(args, progress, problem, options, out, stage)
+
+
+def _plan_into(
+    args: argparse.Namespace, progress: Progress, problem: Any, options: Any, out: FsPath, stage: FsPath
+) -> int:
+    """Plan ``problem`` and write every output into ``stage`` (which becomes ``out``); the exit code."""
+    from roughnav.io import outputs as rio
+
     t = problem.terrain
     progress.stage(
         f"planning on {t.shape[1]} x {t.shape[0]} cells ({problem.planner.mode} mode): cost map, "
@@ -69,19 +80,19 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
         result = plan_problem(problem, memory_limit_mb=args.memory_limit_mb, time_limit_s=args.time_limit_s)
     except NoPathError as exc:
         doc = rio.failure_document(problem, exc, timings=not args.no_timings, elapsed=time.perf_counter() - t0)
-        rio.write_json(out / "plan.json", doc)
+        rio.write_json(stage / "plan.json", doc)
         if args.json:
             sys.stdout.write(rio.dumps_json(doc))
         print(f"roughnav: no path: {no_path_text(exc)}: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_NO_PATH
     _stage_report(progress, result)
     progress.stage(f"writing {out}/")
-    written = rio.write_outputs(out, problem, result, timings=not args.no_timings, options=options)
+    written = rio.write_outputs(stage, problem, result, timings=not args.no_timings, options=options)
     if not args.no_figures:
         progress.stage("figures")
-        written += plan_figures(out, problem, result.costmap, result.regions, result.path, result.trajectory)
+        written += plan_figures(stage, problem, result.costmap, result.regions, result.path, result.trajectory)
     if args.json:
-        sys.stdout.write((out / "plan.json").read_text(encoding="utf-8"))
+        sys.stdout.write((stage / "plan.json").read_text(encoding="utf-8"))
     else:
         print(summary(problem, result, out, written))
     return EXIT_OK

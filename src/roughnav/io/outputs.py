@@ -1054,6 +1054,17 @@ def write_outputs(
     return [name for name, _ in docs]
 
 
+def output_names() -> tuple[str, ...]:
+    """The names (and ``fnmatch`` patterns) of every file a roughnav command writes into an output folder.
+
+    Returns
+    -------
+    tuple of str
+        The registered documents and figures, and ``roughnav simulate``'s files.
+    """
+    return (*(f.name for f in FORMATS), "simulate.json", "simulate_*.png")
+
+
 def write_figures(out_dir: str | PathLike[str], outputs: PlanOutputs) -> list[str]:
     """Draw every registered figure that applies into ``out_dir``, each file atomically.
 

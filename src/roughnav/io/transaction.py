@@ -1,0 +1,279 @@
+"""Output folders as a transaction: every file of a run appears at once, or none does.
+
+A command that writes a set of outputs (``roughnav plan``, ``demo``,
+``simulate``) writes them into a fresh staging folder beside ``--out`` and,
+when every file is on disk, swaps the staging folder in for ``--out`` in one
+step (``renameat2(RENAME_EXCHANGE)`` on Linux; elsewhere two renames, with the
+previous folder kept under a temporary name until the new one is in place).
+So:
+
+* a run that fails or is interrupted leaves ``--out`` as it was;
+* a run leaves exactly its own files: no stale ``path.csv`` of an earlier run
+  beside a new ``plan.json`` saying "no path";
+* two runs into one folder cannot mix their files: a lock beside the folder
+  makes the second refuse while the first writes, and the swap of whole
+  folders means that even without it the folder holds one run's set.
+
+Before any work, :func:`check_output_folder` refuses an ``--out`` that could
+lose a user's file: one that holds the problem file or the terrain (or lies
+above them), one that holds anything but a previous roughnav output (its
+``plan.json`` or ``simulate.json`` names a ``roughnav.`` schema, and every
+other entry is a file name roughnav writes), the current folder or one of its
+parents (the swap would move the shell's working folder), and anything that
+is not a folder.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import errno
+import fcntl
+import fnmatch
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Iterable, Iterator
+from os import PathLike
+from pathlib import Path as FsPath
+
+from roughnav.errors import InputError
+
+__all__ = ["MARKERS", "check_output_folder", "output_folder", "problem_reads"]
+
+#: Files whose ``schema`` member (``roughnav.…``) marks a folder as roughnav's own output.
+MARKERS = ("plan.json", "simulate.json")
+
+#: Largest marker file read to recognise an output folder [bytes].
+_MARKER_MAX_BYTES = 256 << 20
+
+_RENAME_EXCHANGE = 2
+_AT_FDCWD = -100
+
+
+def _refuse(out: FsPath, why: str, expected: str) -> InputError:
+    return InputError(f"--out {out}: {why}; expected {expected}")
+
+
+def _inside(path: FsPath, folder: FsPath) -> bool:
+    return path == folder or folder in path.parents
+
+
+def _is_roughnav_marker(path: FsPath) -> bool:
+    try:
+        if not path.is_file() or path.stat().st_size > _MARKER_MAX_BYTES:
+            return False
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError, UnicodeDecodeError):
+        return False
+    return isinstance(doc, dict) and str(doc.get("schema", "")).startswith("roughnav.")
+
+
+def check_output_folder(
+    out: str | PathLike[str], *, reads: Iterable[str | PathLike[str] | None], known: Iterable[str]
+) -> None:
+    """Refuse an output folder whose replacement could lose a file the user still needs.
+
+    Parameters
+    ----------
+    out : path-like
+        The output folder (``--out``); it need not exist.
+    reads : iterable of path-like or None
+        Files the run reads (the problem file, the terrain); None entries are skipped.
+        ``out`` must neither hold them nor lie above them.
+    known : iterable of str
+        File names (or ``fnmatch`` patterns, e.g. ``simulate_*.png``)
+        roughnav writes into such a folder: a folder that exists must be
+        empty or hold one of :data:`MARKERS` with a roughnav schema and
+        nothing but such files.
+
+    Raises
+    ------
+    InputError
+        Naming ``--out``, what it holds and what is expected.
+    """
+    shown = FsPath(os.fspath(out))
+    target = FsPath(os.path.abspath(shown))
+    real = FsPath(os.path.realpath(shown))
+    cwd = FsPath(os.path.realpath(os.getcwd()))
+    if _inside(cwd, real):
+        raise _refuse(shown, "is the current folder or one above it", "a folder below it, e.g. --out results")
+    for f in reads:
+        if f is None:
+            continue
+        rf = FsPath(os.path.realpath(os.fspath(f)))
+        if _inside(rf, real) or _inside(rf, target):
+            raise _refuse(shown, f"holds {rf.name}, which this run reads", "a folder apart from the inputs")
+    if not os.path.lexists(shown):
+        return
+    if shown.is_symlink() or not shown.is_dir():
+        raise _refuse(shown, "is not a folder", "a new folder or one roughnav wrote")
+    try:
+        names = sorted(os.listdir(shown))
+    except OSError as exc:
+        raise _refuse(shown, f"cannot be read ({exc.strerror})", "a readable folder") from None
+    if not names:
+        return
+    allowed = (*known, *MARKERS)
+
+    def ours(n: str) -> bool:
+        p = shown / n
+        return any(fnmatch.fnmatchcase(n, pat) for pat in allowed) and p.is_file() and not p.is_symlink()
+
+    foreign = [n for n in names if not ours(n)]
+    if foreign:
+        listed = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
+        raise _refuse(shown, f"holds {listed}, which roughnav did not write", "a new or empty folder")
+    if not any(_is_roughnav_marker(shown / m) for m in MARKERS if m in names):
+        raise _refuse(
+            shown, "holds files but no roughnav plan.json or simulate.json", "a new, empty or roughnav output folder"
+        )
+
+
+def problem_reads(problem: object) -> tuple[str | None, ...]:
+    """The files a problem reads: its problem file and its terrain (None for a built-in or in-memory one).
+
+    Parameters
+    ----------
+    problem : Problem
+        A loaded problem (:class:`roughnav.io.problem.Problem`).
+
+    Returns
+    -------
+    tuple of str or None
+        The problem file and the terrain file.
+    """
+    source = str(getattr(problem, "source", "") or "")
+    spec = getattr(problem, "terrain_spec", None)
+    terrain = getattr(spec, "path", None)
+    own = source and not source.startswith("<") and not source.startswith("builtin:")
+    return (source if own else None, terrain)
+
+
+def _exchange(a: FsPath, b: FsPath) -> bool:
+    """Swap two folders atomically (Linux ``renameat2(RENAME_EXCHANGE)``); False where unsupported."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    if fn(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.EINVAL, errno.ENOSYS, errno.EOPNOTSUPP):
+        return False
+    raise OSError(err, os.strerror(err), os.fspath(a))
+
+
+@contextlib.contextmanager
+def _lock(parent: FsPath, name: str) -> Iterator[None]:
+    """An exclusive lock on ``parent/.name.roughnav-lock``, refused at once when another run holds it."""
+    path = parent / f".{name}.roughnav-lock"
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o600)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise InputError(
+                f"--out {parent / name}: another roughnav run is writing it (lock {path}); "
+                "expected one run per output folder at a time"
+            ) from None
+        try:
+            yield
+        finally:
+            with contextlib.suppress(OSError):
+                os.unlink(path)  # still held: a run that opened it now finds it locked and refuses
+    finally:
+        os.close(fd)
+
+
+def _commit(stage: FsPath, out: FsPath) -> None:
+    """Put ``stage`` in the place of ``out`` (which may not exist) and remove what ``out`` held."""
+    os.chmod(stage, 0o777 & ~_umask())
+    if not os.path.lexists(out):
+        os.rename(stage, out)
+        return
+    if _exchange(stage, out):  # out is now the new set, stage the previous one
+        shutil.rmtree(stage, ignore_errors=True)
+        return
+    old = FsPath(tempfile.mkdtemp(prefix=f".{out.name}.roughnav-old-", dir=out.parent))
+    os.rmdir(old)
+    os.rename(out, old)
+    try:
+        os.rename(stage, out)
+    except BaseException:
+        os.rename(old, out)
+        raise
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _clean_stale(parent: FsPath, name: str) -> None:
+    """Remove staging folders a killed run of this output folder left (called with its lock held)."""
+    for kind in ("new", "old"):
+        for p in parent.glob(f".{name}.roughnav-{kind}-*"):
+            shutil.rmtree(p, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def output_folder(
+    out: str | PathLike[str], *, reads: Iterable[str | PathLike[str] | None] = (), known: Iterable[str] = ()
+) -> Iterator[FsPath]:
+    """A staging folder for a run's outputs, swapped in for ``out`` when the block succeeds.
+
+    Parameters
+    ----------
+    out : path-like
+        The output folder; created (with its parents) when missing.
+    reads : iterable of path-like or None
+        Files the run reads (see :func:`check_output_folder`).
+    known : iterable of str
+        File names roughnav writes (see :func:`check_output_folder`).
+
+    Yields
+    ------
+    pathlib.Path
+        The empty staging folder to write every output into.
+
+    Raises
+    ------
+    InputError
+        When ``out`` is refused (:func:`check_output_folder`) or another run
+        is writing it.
+    OSError
+        When the parent folder cannot be written; ``out`` is left as it was.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> root = pathlib.Path(tempfile.mkdtemp())
+    >>> with output_folder(root / "results", known=["a.txt"]) as stage:
+    ...     _ = (stage / "plan.json").write_text('{"schema": "roughnav.plan/1"}')
+    ...     _ = (stage / "a.txt").write_text("first")
+    >>> with output_folder(root / "results", known=["a.txt"]) as stage:
+    ...     _ = (stage / "plan.json").write_text('{"schema": "roughnav.plan/1"}')
+    >>> sorted(p.name for p in (root / "results").iterdir())  # the second run's set alone
+    ['plan.json']
+    """
+    known = tuple(known)
+    reads = tuple(reads)
+    check_output_folder(out, reads=reads, known=known)
+    target = FsPath(os.path.abspath(os.fspath(out)))
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with _lock(target.parent, target.name):
+        _clean_stale(target.parent, target.name)
+        check_output_folder(out, reads=reads, known=known)  # again, now that no other run can change it
+        stage = FsPath(tempfile.mkdtemp(prefix=f".{target.name}.roughnav-new-", dir=target.parent))
+        try:
+            yield stage
+            _commit(stage, target)
+        except BaseException:
+            shutil.rmtree(stage, ignore_errors=True)
+            raise
