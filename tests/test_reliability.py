@@ -904,7 +904,7 @@ def _start_plan(f: Path, out: Path) -> tuple[subprocess.Popen[str], float]:
     return proc, time.monotonic()
 
 
-def test_sigint_during_plan_exits_130_and_leaves_no_file(problem_dir: Path) -> None:
+def test_sigint_and_sigterm_during_plan_exit_130_143_and_leave_no_file(problem_dir: Path) -> None:
     import signal
     import time
 
@@ -918,20 +918,22 @@ def test_sigint_during_plan_exits_130_and_leaves_no_file(problem_dir: Path) -> N
         proc.communicate(timeout=300)
         durations.append(time.monotonic() - t_folder)
     planning = min(durations)
-    out = problem_dir / "out"
-    proc, _ = _start_plan(f, out)
-    try:
-        assert proc.poll() is None, proc.communicate()
-        time.sleep(planning / 3)  # well inside planning
-        proc.send_signal(signal.SIGINT)
-        _stdout, stderr = proc.communicate(timeout=20)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert proc.returncode == 130, stderr
-    assert stderr.strip() == "roughnav: interrupted"
-    assert not out.exists()  # no plan.json, no partial file
-    assert not [p.name for p in out.parent.iterdir() if ".out.roughnav-" in p.name]  # no staging folder, no lock
+    for sig, code, word in ((signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")):
+        out = problem_dir / f"out-{word}"
+        proc, _ = _start_plan(f, out)
+        try:
+            assert proc.poll() is None, proc.communicate()
+            time.sleep(planning / 3)  # well inside planning
+            proc.send_signal(sig)
+            _stdout, stderr = proc.communicate(timeout=20)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        assert proc.returncode == code, stderr
+        assert stderr.strip() == f"roughnav: {word}"
+        assert not out.exists()  # no plan.json, no partial file
+        leftovers = [p.name for p in out.parent.iterdir() if f".{out.name}.roughnav-" in p.name]
+        assert not leftovers  # no staging folder, no lock
 
 
 # ====================================================================== roughnav figures on a damaged plan.json

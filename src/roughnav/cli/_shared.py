@@ -33,6 +33,8 @@ EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 3
 #: Exit status: interrupted (SIGINT), as the shell reports it.
 EXIT_INTERRUPTED = 130
+#: Exit status: terminated (SIGTERM), as the shell reports it.
+EXIT_TERMINATED = 143
 
 
 class Command(NamedTuple):

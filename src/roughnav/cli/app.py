@@ -18,16 +18,21 @@ Commands (one module each in :mod:`roughnav.cli`, each thin over the library)
 Exit codes: 0 success; 1 no path (:class:`~roughnav.errors.NoPathError`, the
 reason is printed); 2 bad input (:class:`~roughnav.errors.InputError`, or an
 :class:`OSError` reading or writing a file); 3 internal error (anything else:
-a bug); 130 interrupted. Errors are one line on stderr
+a bug); 130 interrupted (SIGINT), 143 terminated (SIGTERM). Errors are one line on stderr
 (``roughnav: error: ...``); ``--debug`` shows the traceback.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
+import threading
 import traceback
-from collections.abc import Sequence
+import warnings
+from collections.abc import Iterator, Sequence
+from typing import NoReturn
 
 from roughnav.cli import check, demo, figures, plan, simulate
 from roughnav.cli._shared import (
@@ -36,12 +41,13 @@ from roughnav.cli._shared import (
     EXIT_INTERRUPTED,
     EXIT_NO_PATH,
     EXIT_OK,
+    EXIT_TERMINATED,
     Progress,
     one_line,
 )
 from roughnav.errors import InputError, NoPathError
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_NO_PATH", "EXIT_OK", "main"]
+__all__ = ["EXIT_BAD_INPUT", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_NO_PATH", "EXIT_OK", "EXIT_TERMINATED", "main"]
 
 _DESCRIPTION = "Uncertainty-aware motion planning for an articulated rover on rough terrain."
 
@@ -55,18 +61,49 @@ _EPILOG = (
 )
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error: ``roughnav plan: error: ... (roughnav plan --help)``, exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {one_line(message)} (see {self.prog} --help)\n")
+
+
+class Terminated(BaseException):
+    """SIGTERM arrived: unwinds like Ctrl-C (outputs rolled back, workers stopped), then exit 143."""
+
+
+@contextlib.contextmanager
+def _signals_and_warnings(debug: bool) -> Iterator[None]:
+    """SIGTERM raised as :class:`Terminated`; warnings silenced unless ``--debug`` or ``python -W`` asks for them."""
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+
+        def terminate(signum: int, frame: object) -> None:
+            raise Terminated
+
+        previous = signal.signal(signal.SIGTERM, terminate)
+    try:
+        with warnings.catch_warnings():
+            if not debug and not sys.warnoptions:
+                warnings.simplefilter("ignore")
+            yield
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
 def _parser() -> argparse.ArgumentParser:
     from roughnav import __version__
 
     # the options are accepted before and after the command; SUPPRESS keeps a subcommand from resetting them
-    common = argparse.ArgumentParser(add_help=False)
+    common = _Parser(add_help=False)
     common.add_argument(
         "--debug", action="store_true", default=argparse.SUPPRESS, help="show the traceback of an error"
     )
     common.add_argument(
         "--quiet", "-q", action="store_true", default=argparse.SUPPRESS, help="no progress messages on stderr"
     )
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="roughnav", description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter, epilog=_EPILOG
     )
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
@@ -111,10 +148,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     progress = Progress(args.quiet)
     try:
-        return int(args.run(args, progress))
+        with _signals_and_warnings(args.debug):
+            return int(args.run(args, progress))
     except KeyboardInterrupt:
         print("roughnav: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except Terminated:
+        print("roughnav: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
     except Exception as exc:
         return _report(exc, args.debug)
 

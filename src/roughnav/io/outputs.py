@@ -37,6 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from roughnav.errors import InputError
 from roughnav.io.atomic import ByName, atomic_path, atomic_write, write_files
+from roughnav.io.files import read_regular
 from roughnav.io.ros import DEFAULT_FRAME_ID, DEFAULT_SPEED, DEFAULT_TURN_RATE, check_pose_settings
 
 __all__ = [
@@ -67,6 +68,9 @@ __all__ = [
 
 #: Value of ``"schema"`` in ``plan.json``.
 SCHEMA = "roughnav.plan/1"
+
+#: Largest plan.json :func:`read_plan` reads [bytes] (a plan of a 4096² site is a few MB).
+MAX_PLAN_BYTES = 256 * 2**20
 #: Significant digits of every float written.
 FLOAT_DIGITS = 10
 
@@ -407,29 +411,29 @@ def read_plan(path: str | PathLike[str]) -> dict[str, Any]:
 
     Raises
     ------
-    ValueError
-        Naming the file: missing, not JSON, or not a ``roughnav.plan/1``
+    InputError
+        Naming the file: missing, not a regular file, over
+        :data:`MAX_PLAN_BYTES`, not JSON, or not a ``roughnav.plan/1``
         document.
     """
     p = FsPath(os.fspath(path))
     if p.is_dir():
         p = p / "plan.json"
+    raw = read_regular(p, MAX_PLAN_BYTES, "a plan.json written by roughnav plan")
     try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ValueError(f"{p}: no such file (expected a plan.json written by roughnav plan)") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{p}: cannot read: {exc}") from None
-    try:
-        doc = json.loads(text)
+        doc = json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{p}: not UTF-8 text at byte {exc.start} (expected a plan.json)") from None
     except json.JSONDecodeError as exc:
-        raise ValueError(f"{p}: not JSON ({exc})") from None
+        raise InputError(f"{p}: not JSON ({exc})") from None
+    except RecursionError:
+        raise InputError(f"{p}: arrays nested too deeply (expected a plan.json written by roughnav plan)") from None
     if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
         found = doc.get("schema") if isinstance(doc, dict) else type(doc).__name__
-        raise ValueError(f"{p}: schema {found!r}; expected {SCHEMA!r}")
+        raise InputError(f"{p}: schema {found!r}; expected {SCHEMA!r}")
     for key in ("status", "problem", "terrain"):
         if key not in doc:
-            raise ValueError(f"{p}: missing {key!r}; expected a complete {SCHEMA} document")
+            raise InputError(f"{p}: missing {key!r}; expected a complete {SCHEMA} document")
     return doc
 
 

@@ -64,6 +64,7 @@ import numpy as np
 
 from roughnav.cost.costmap import CostParams
 from roughnav.errors import InputError
+from roughnav.io.files import read_regular
 from roughnav.params import ParamInfo, info, param
 from roughnav.planning.trajectory.lattice import LatticeParams
 from roughnav.robot.three_axle.robot import Robot
@@ -565,23 +566,17 @@ class Problem:
         p = FsPath(os.fspath(path))
         shown = str(p)
         try:
-            if p.exists() and not p.is_dir() and not p.is_file():
-                # a FIFO would block the read, /dev/zero would never end it
-                raise ProblemError("not a regular file (expected a TOML problem file)", file=shown)
-            with open(p, "rb") as f:
-                raw = f.read(_MAX_PROBLEM_BYTES + 1)
-            if len(raw) > _MAX_PROBLEM_BYTES:
-                raise ProblemError(
+            raw = read_regular(p, _MAX_PROBLEM_BYTES, "a TOML problem file")
+        except InputError as exc:
+            why = str(exc).removeprefix(f"{shown}: ")
+            if "more than the" in why:
+                why = (
                     f"larger than {_MAX_PROBLEM_BYTES // 2**20} MiB (expected a TOML problem file; "
-                    "the elevation belongs in its own file)",
-                    file=shown,
+                    "the elevation belongs in its own file)"
                 )
-        except FileNotFoundError:
-            raise ProblemError("no such file (expected a TOML problem file)", file=shown) from None
-        except IsADirectoryError:
-            raise ProblemError("is a directory (expected a TOML problem file)", file=shown) from None
-        except OSError as exc:
-            raise ProblemError(f"cannot read: {exc.strerror or exc}", file=shown) from None
+            raise ProblemError(why, file=shown) from None
+        if raw.startswith(b"\xef\xbb\xbf"):  # a byte-order mark some editors write: not part of the text
+            raw = raw[3:]
         try:
             text = raw.decode("utf-8")
         except UnicodeDecodeError as exc:
@@ -592,6 +587,9 @@ class Problem:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ProblemError(f"TOML syntax error: {exc}", file=shown) from None
+        except RecursionError:
+            why = "arrays or tables nested too deeply (expected a TOML problem file)"
+            raise ProblemError(why, file=shown) from None
         return cls.from_dict(data, p.resolve().parent, source=shown)
 
     @classmethod
@@ -970,7 +968,10 @@ class _Reader:
             p = FsPath(source)
             if not p.is_absolute():
                 p = self.base_dir / p
-            path = str(p.resolve())
+            try:
+                path = str(p.resolve())
+            except (RuntimeError, OSError):  # a loop of symbolic links
+                raise self.error("a loop of symbolic links", table, "source", source, "an elevation file") from None
             terrain, reprojected = self.read_terrain(p, vals, t)
         if "origin_m" in vals:
             ox, oy = vals["origin_m"]

@@ -883,7 +883,12 @@ def _read_asc(p: Path) -> _Own:
         if key not in header:
             raise ValueError(f"{p}: ESRI ASCII grid header lacks {key} (truncated or not an .asc file?)")
     ncols, nrows = num("ncols"), num("nrows")
-    if ncols != int(ncols) or nrows != int(nrows) or ncols < 1 or nrows < 1:
+    if (
+        not (np.isfinite(ncols) and np.isfinite(nrows))
+        or ncols != int(ncols)
+        or nrows != int(nrows)
+        or min(ncols, nrows) < 1
+    ):
         raise ValueError(
             f"{p}: ESRI ASCII grid ncols={header['ncols']}, nrows={header['nrows']} must be positive integers"
         )

@@ -1,0 +1,115 @@
+"""One-line refusals for inputs that once crashed, hung or printed a usage block (reliability, round 2)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from roughnav.cli.app import main
+from test_problem import GOOD, _write_dem
+
+ROUGHNAV = str(Path(sys.executable).parent / "roughnav")
+
+
+def _one_line(capsys: pytest.CaptureFixture[str], *words: str) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    for w in words:
+        assert w in err[0], err[0]
+    return err[0]
+
+
+def test_toml_nested_too_deeply(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    f = tmp_path / "deep.toml"
+    f.write_text("a = " + "[" * 5000 + "]" * 5000 + "\n")
+    assert main(["check", str(f)]) == 2
+    _one_line(capsys, "deep.toml", "nested too deeply")
+
+
+def test_a_byte_order_mark_is_accepted(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    _write_dem(tmp_path)
+    f = tmp_path / "problem.toml"
+    f.write_bytes(b"\xef\xbb\xbf" + GOOD.encode())
+    assert main(["check", str(f)]) == 0, capsys.readouterr().err
+
+
+def test_a_loop_of_symbolic_links_as_terrain(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    os.symlink(tmp_path / "b.npy", tmp_path / "a.npy")
+    os.symlink(tmp_path / "a.npy", tmp_path / "b.npy")
+    f = tmp_path / "problem.toml"
+    f.write_text(GOOD.replace('source = "dem.npy"', 'source = "a.npy"'))
+    assert main(["check", str(f)]) == 2
+    _one_line(capsys, "[terrain] source", "loop of symbolic links")
+
+
+def test_an_ascii_grid_with_infinite_ncols(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "t.asc").write_text("ncols inf\nnrows 3\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n")
+    f = tmp_path / "problem.toml"
+    f.write_text(GOOD.replace('source = "dem.npy"', 'source = "t.asc"'))
+    assert main(["check", str(f)]) == 2
+    _one_line(capsys, "t.asc", "ncols=inf", "positive integers")
+
+
+@pytest.mark.parametrize("kind", ["fifo", "/dev/zero", "too deep"])
+def test_figures_on_a_plan_json_that_is_not_a_plan(tmp_path: Path, kind: str) -> None:
+    d = tmp_path / "plan"
+    d.mkdir()
+    if kind == "fifo":
+        os.mkfifo(d / "plan.json")
+    elif kind == "/dev/zero":
+        os.symlink("/dev/zero", d / "plan.json")
+    else:
+        (d / "plan.json").write_text('{"schema": "roughnav.plan/1", "status": ' + "[" * 200000 + "]" * 200000 + "}")
+    # in a child process: a blocked read must fail the test by its timeout, not hang the suite
+    r = subprocess.run([ROUGHNAV, "figures", str(d)], capture_output=True, text=True, timeout=60)
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1, r.stderr
+    assert "plan.json" in err[0] and ("not a regular file" in err[0] or "nested too deeply" in err[0])
+
+
+def test_bad_arguments_are_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["plan"]) == 2
+    _one_line(capsys, "roughnav plan: error:", "PROBLEM.toml", "--help")
+    assert main(["plna"]) == 2
+    _one_line(capsys, "invalid choice", "roughnav --help")
+    assert main(["simulate", "x.toml", "--runs", "many"]) == 2
+    _one_line(capsys, "--runs", "invalid int value")
+
+
+def test_no_warnings_on_stderr_unless_asked(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import warnings
+
+    import roughnav.cli.check as check
+
+    real = check.run
+
+    def noisy(args, progress):  # type: ignore[no-untyped-def]
+        warnings.warn("overflow encountered in multiply", RuntimeWarning, stacklevel=1)
+        return real(args, progress)
+
+    monkeypatch.setattr(check, "run", noisy)
+    _write_dem(tmp_path)
+    f = tmp_path / "problem.toml"
+    f.write_text(GOOD)
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        assert main(["check", str(f), "--quiet"]) == 0
+        assert not seen
+        assert main(["check", str(f), "--quiet", "--debug"]) == 0
+        assert [str(w.message) for w in seen] == ["overflow encountered in multiply"]
+
+
+def test_plan_json_refusals_name_the_file(tmp_path: Path) -> None:
+    from roughnav.errors import InputError
+    from roughnav.io.outputs import read_plan
+
+    (tmp_path / "plan.json").write_text(json.dumps({"schema": "roughnav.plan/1"}))
+    with pytest.raises(InputError, match=r"plan\.json: missing 'status'"):
+        read_plan(tmp_path)
+    with pytest.raises(InputError, match="no such file"):
+        read_plan(tmp_path / "nothing")
