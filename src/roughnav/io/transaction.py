@@ -38,6 +38,7 @@ from collections.abc import Iterable, Iterator
 from os import PathLike
 from pathlib import Path as FsPath
 
+from roughnav._abort import on_abort
 from roughnav.errors import InputError
 
 __all__ = ["MARKERS", "check_output_folder", "output_folder", "problem_reads"]
@@ -216,9 +217,18 @@ def _umask() -> int:
 
 
 def _clean_stale(parent: FsPath, name: str) -> None:
-    """Remove staging folders a killed run of this output folder left (called with its lock held)."""
-    for kind in ("new", "old"):
-        for p in parent.glob(f".{name}.roughnav-{kind}-*"):
+    """Clear what a killed run of this output folder left (called with its lock held).
+
+    Staging folders of new sets are removed; a previous set moved aside is
+    put back when the folder is missing (the run died between its two
+    renames), removed otherwise.
+    """
+    for p in sorted(parent.glob(f".{name}.roughnav-new-*")):
+        shutil.rmtree(p, ignore_errors=True)
+    for p in sorted(parent.glob(f".{name}.roughnav-old-*")):
+        if not os.path.lexists(parent / name):  # stopped between the two renames: the previous set comes back
+            os.rename(p, parent / name)
+        else:
             shutil.rmtree(p, ignore_errors=True)
 
 
@@ -271,9 +281,26 @@ def output_folder(
         _clean_stale(target.parent, target.name)
         check_output_folder(out, reads=reads, known=known)  # again, now that no other run can change it
         stage = FsPath(tempfile.mkdtemp(prefix=f".{target.name}.roughnav-new-", dir=target.parent))
+        lock = target.parent / f".{target.name}.roughnav-lock"
+
+        def abandon() -> None:  # a signal stopped the command line: leave no staging folder and no lock
+            # the writer may still be running: move the folder away first, so that its next file fails
+            # (the name is gone) instead of landing in a folder being removed
+            gone = stage.with_name(stage.name + "-abandoned")
+            with contextlib.suppress(OSError):
+                os.rename(stage, gone)
+            for _ in range(100):
+                shutil.rmtree(gone, ignore_errors=True)
+                if not os.path.lexists(gone):
+                    break
+            shutil.rmtree(stage, ignore_errors=True)
+            with contextlib.suppress(OSError):
+                os.unlink(lock)
+
         try:
-            yield stage
-            _commit(stage, target)
+            with on_abort(abandon):
+                yield stage
+                _commit(stage, target)
         except BaseException:
             shutil.rmtree(stage, ignore_errors=True)
             raise

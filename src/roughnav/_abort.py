@@ -1,0 +1,71 @@
+"""What to undo when the command line is stopped by a signal: a registry of clean-up actions.
+
+``roughnav`` runs each command in a worker thread while the main thread waits
+for it (:func:`roughnav.cli.app.main`). Python runs signal handlers in the
+main thread only, so a SIGINT or SIGTERM never lands inside a compiled
+kernel (where it used to surface as a ``SystemError`` or a segmentation
+fault once the kernel returned) and is acted on at once, however long the
+kernel runs. The main thread then calls the actions registered here, newest
+first — remove a staging folder and its lock (:mod:`roughnav.io.transaction`),
+stop worker processes — and ends the process with 130 or 143 without waiting
+for the kernel.
+
+Library code registers an action for the time it holds a resource::
+
+    with on_abort(lambda: shutil.rmtree(stage, ignore_errors=True)):
+        ...  # write into stage
+
+Outside the command line nothing calls the actions: an interrupted library
+call unwinds normally (``finally`` blocks and context managers clean up).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+from collections.abc import Callable, Iterator
+
+__all__ = ["Terminated", "on_abort", "run_abort_actions"]
+
+
+class Terminated(BaseException):
+    """SIGTERM arrived: unwinds like Ctrl-C (outputs rolled back, workers stopped); the command line exits 143."""
+
+
+_LOCK = threading.Lock()
+_ACTIONS: dict[int, Callable[[], object]] = {}
+_NEXT = [0]
+
+
+@contextlib.contextmanager
+def on_abort(action: Callable[[], object]) -> Iterator[None]:
+    """Register ``action`` to run if the process is stopped by a signal while the block runs.
+
+    Parameters
+    ----------
+    action : callable
+        Called with no argument, from the main thread; must be quick and must
+        not raise (an exception is ignored).
+
+    Yields
+    ------
+    None
+    """
+    with _LOCK:
+        key = _NEXT[0]
+        _NEXT[0] += 1
+        _ACTIONS[key] = action
+    try:
+        yield
+    finally:
+        with _LOCK:
+            _ACTIONS.pop(key, None)
+
+
+def run_abort_actions() -> None:
+    """Run every registered action, newest first (each at most once; errors ignored)."""
+    with _LOCK:
+        actions = [_ACTIONS.pop(k) for k in sorted(_ACTIONS, reverse=True)]
+    for action in actions:
+        with contextlib.suppress(Exception):
+            action()

@@ -1,0 +1,48 @@
+"""The lazily imported public names of ``roughnav`` (PEP 562) are those of the stages, and cost nothing to import."""
+
+from __future__ import annotations
+
+import importlib
+import subprocess
+import sys
+
+import roughnav
+
+STAGES = (
+    "roughnav.terrain",
+    "roughnav.cost",
+    "roughnav.sensing",
+    "roughnav.robot",
+    "roughnav.robot.three_axle",
+    "roughnav.planning.path",
+    "roughnav.planning.trajectory",
+    "roughnav.sim",
+    "roughnav.errors",
+)
+
+
+def test_every_stage_name_is_public_and_resolves_to_the_stage_object() -> None:
+    for stage in STAGES:
+        mod = importlib.import_module(stage)
+        missing = sorted(set(mod.__all__) - set(roughnav.__all__))
+        assert not missing, f"add {missing} under {stage!r} in roughnav._EXPORTS"
+    for name in roughnav.__all__:
+        module = roughnav._WHERE[name]
+        assert getattr(roughnav, name) is getattr(importlib.import_module(module), name), name
+
+
+def test_star_import_and_submodules() -> None:
+    ns: dict[str, object] = {}
+    exec("from roughnav import *", ns)
+    assert {"plan", "Terrain", "Problem", "InputError"} <= set(ns)
+    assert roughnav.terrain.Terrain is roughnav.Terrain
+    assert "plan" in dir(roughnav)
+
+
+def test_import_roughnav_loads_no_stage() -> None:
+    code = (
+        "import sys, roughnav, roughnav.cli; "
+        "print(sorted(m for m in sys.modules if m.startswith(('numba', 'numpy', 'roughnav.'))))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "['roughnav._abort', 'roughnav.cli']", out

@@ -1,0 +1,92 @@
+"""SIGINT and SIGTERM at random moments: exit 130/143 promptly, no temporary file, no process left."""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from test_problem import GOOD, _write_dem
+
+ROUGHNAV = str(Path(sys.executable).parent / "roughnav")
+TRIALS = 20
+
+
+def _session_processes(sid: int) -> list[int]:
+    """Processes still alive in the session the command was started in (its workers included)."""
+    alive = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            fields = Path(f"/proc/{entry}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[3]) == sid and fields[0] != "Z":  # fields[3]: the session id
+            alive.append(int(entry))
+    return alive
+
+
+def _start(args: list[str], cwd: Path) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [ROUGHNAV, *args],
+        cwd=cwd,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # its own session: every process it starts can be found afterwards
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # as from a terminal
+    )
+
+
+def _run_time(args: list[str], cwd: Path) -> float:
+    t0 = time.monotonic()
+    proc = _start(args, cwd)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    return time.monotonic() - t0
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="reads /proc")
+def test_signals_at_random_moments_of_plan(tmp_path: Path) -> None:
+    _write_dem(tmp_path)
+    (tmp_path / "problem.toml").write_text(GOOD)
+    args = ["plan", "problem.toml", "--out", "out", "--no-figures"]
+    _run_time(args, tmp_path)  # compiles the kernels into the cache
+    duration = min(_run_time(args, tmp_path) for _ in range(2))  # start-up included
+    rng = random.Random(16)
+    for sig, code, word in ((signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")):
+        for trial in range(TRIALS):
+            out = f"out-{word}-{trial}"
+            started = time.monotonic()
+            proc = _start(["plan", "problem.toml", "--out", out, "--no-figures"], tmp_path)
+            time.sleep(rng.uniform(0.0, 0.9 * duration))  # from start-up to the writing of the outputs
+            sent = time.monotonic()
+            proc.send_signal(sig)
+            try:
+                _, err = proc.communicate(timeout=10)
+            finally:
+                if proc.poll() is None:
+                    proc.kill()
+            waited = time.monotonic() - sent
+            where = f"{word} trial {trial}, signal {sent - started:.2f} s after the start"
+            if proc.returncode == 0:  # finished before the signal arrived: the outputs are complete
+                assert (tmp_path / out / "plan.json").is_file(), where
+            elif proc.returncode == -sig:
+                # killed by the signal itself (the shell shows 130/143): only while the interpreter starts,
+                # before the console script's first line can install the handlers
+                assert sent - started < 0.3, (where, err)
+                assert not (tmp_path / out).exists(), where
+            else:
+                assert proc.returncode == code, (where, proc.returncode, err)
+                assert err.strip().splitlines()[-1:] == [f"roughnav: {word}"], (where, err)
+                assert not (tmp_path / out).exists(), where
+            assert waited < 2.0, (where, waited)
+            assert not [p.name for p in tmp_path.iterdir() if ".roughnav-" in p.name], where
+            assert _session_processes(proc.pid) == [], where
