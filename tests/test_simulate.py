@@ -17,6 +17,7 @@ from roughnav.sim import (
     Outcome,
     SimParams,
     blind_uncertainty,
+    calibration,
     monte_carlo,
     rayleigh_factor,
     scenario,
@@ -94,6 +95,13 @@ def test_flat_terrain_predicted_I_bounds_the_quantile(flat_plan):
         assert observed <= predicted, (d, observed, predicted)
         # ... tightly: the bias-driven part alone has the quantile sqrt(I_0² + (k s)²)
         assert observed >= 0.75 * math.sqrt(0.1**2 + (predicted - 0.1) ** 2), (d, observed, predicted)
+    # the calibration of the realized I(s) (= I_0 + k s here): at most about 5 % of (run, configuration)
+    # pairs exceed it, not far below (the bound is tight on a straight run), more runs at some configuration
+    cal = calibration(mc)
+    assert cal.runs == 300 and cal.pairs == 300 * len(flat_plan.trajectory)
+    assert 0.005 <= cal.exceed_pairs <= 0.06, cal.exceed_pairs
+    assert cal.exceed_pairs <= cal.exceed_any <= 0.5
+    assert np.all(cal.profile["error_quantile"] <= cal.profile["realized"] + 0.02)
 
 
 def test_same_seed_same_results_and_seeds_differ(mast_plan):
@@ -217,10 +225,17 @@ def test_simulate_command_writes_json_and_figures(mast_plan, tmp_path, capsys):
         assert s["runs"] == 3 and len(doc[name]["runs"]) == 3
         assert 0.0 <= s["success_interval"][0] <= s["success_rate"] <= s["success_interval"][1] <= 1.0
     assert doc["aware"]["landmarks_tracked"] == ["mast"] and doc["blind"]["landmarks_tracked"] == []
-    for png in ("simulate_fans.png", "simulate_error.png"):
+    for png in ("simulate_fans.png", "simulate_error.png", "simulate_calibration.png"):
         assert (tmp_path / "out" / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    cal = doc["aware"]["calibration"]
+    assert cal["runs"] == 3 and cal["configurations"] == len(p.trajectory)
+    assert 0.0 <= cal["exceed_pairs"] <= cal["exceed_any"] <= 1.0
+    assert cal["realized_goal_uncertainty_m"] == pytest.approx(float(p.trajectory.uncertainty[-1]))
+    assert cal["planned_goal_uncertainty_m"] == pytest.approx(float(p.path.uncertainty[-1]), abs=1e-9)
+    assert doc["aware"]["fix_spacing_m"] == p.uncertainty.fix_spacing
     out = capsys.readouterr().out
     assert "landmark-aware: success" in out and "landmark-blind: success" in out
+    assert "landmark-aware: at the goal I planned" in out and "error > realized I in" in out
 
 
 def test_sensor_model_of_the_plan_is_the_default(mast_plan):

@@ -3,8 +3,9 @@
 :func:`simulate_command` is what ``roughnav simulate PROBLEM.toml [--runs N]
 [--out DIR] [--seed S] [--workers W]`` runs: it calls
 :func:`roughnav.sim.problem.simulate_problem` (both plans, the same seeds on
-each), writes ``simulate.json`` and two figures into DIR and prints both
-success rates.
+each), writes ``simulate.json`` and three figures into DIR and prints both
+success rates and the calibration of each plan's realized uncertainty
+(:func:`roughnav.sim.results.calibration`).
 """
 
 from __future__ import annotations
@@ -25,7 +26,8 @@ __all__ = ["COMMAND", "arguments", "run", "simulate_command", "simulate_problem"
 _DESCRIPTION = (
     "Plan PROBLEM.toml with its landmarks and without them (uncertainty bounds lifted), "
     "execute each plan N times on the same seeds (odometry drift, landmark fixes, EKF, "
-    "pure pursuit) and print both success rates. Writes simulate.json and figures "
+    "pure pursuit) and print both success rates and how often the true position "
+    "error exceeds the realized uncertainty I(s). Writes simulate.json and figures "
     "into DIR."
 )
 
@@ -65,7 +67,7 @@ def simulate_command(
     progress : bool
         Progress on stderr.
     figures : bool
-        Write ``simulate_fans.png`` and ``simulate_error.png``.
+        Write ``simulate_fans.png``, ``simulate_error.png`` and ``simulate_calibration.png``.
 
     Returns
     -------
@@ -74,6 +76,7 @@ def simulate_command(
         :class:`~roughnav.errors.NoPathError` (the CLI maps it to exit 1).
     """
     from roughnav.io import outputs as rio
+    from roughnav.sim.results import calibration
 
     out = FsPath(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -88,15 +91,18 @@ def simulate_command(
     doc["runs"] = int(runs)
     rio.write_json(out / "simulate.json", doc)
     written = ["simulate.json"]
+    pairs = [("landmark-aware", cmp.aware), ("landmark-blind", cmp.blind)]
+    calib = [(name, calibration(mc)) for name, mc in pairs]
     if figures:
-        from roughnav.plotting.simulate import plot_error_growth, plot_execution_fans
+        from roughnav.plotting.simulate import plot_calibration, plot_error_growth, plot_execution_fans
 
-        pairs = [("landmark-aware", cmp.aware), ("landmark-blind", cmp.blind)]
         plot_execution_fans(pairs, out / "simulate_fans.png")
         plot_error_growth(pairs, out / "simulate_error.png")
-        written += ["simulate_fans.png", "simulate_error.png"]
-    print(f"landmark-aware: {cmp.aware.summary.line()}")
-    print(f"landmark-blind: {cmp.blind.summary.line()}")
+        plot_calibration(calib, out / "simulate_calibration.png")
+        written += ["simulate_fans.png", "simulate_error.png", "simulate_calibration.png"]
+    for (name, mc), (_, cal) in zip(pairs, calib):
+        print(f"{name}: {mc.summary.line()}")
+        print(f"{name}: {cal.line()}")
     print(
         f"goal tolerance {cmp.aware.summary.goal_tolerance:g} m, seed {seed}, "
         f"{time.perf_counter() - t0:.1f} s; wrote {', '.join(str(out / w) for w in written)}"

@@ -1,5 +1,7 @@
-"""Figures of the execution simulation: the fan of true trajectories over the plan, and the
-estimation error against distance with the planner's predicted uncertainty I(s).
+"""Figures of the execution simulation: the fan of true trajectories over the plan, the
+estimation error against distance with the planner's predicted uncertainty I(s), and the
+calibration of the realized I(s) (true error quantiles per configuration against planned and
+realized I).
 """
 
 from __future__ import annotations
@@ -15,7 +17,14 @@ from matplotlib.patches import Circle
 
 from roughnav.plotting.terrain import draw_terrain, map_axes
 
-__all__ = ["draw_error_growth", "draw_execution_fan", "plot_error_growth", "plot_execution_fans"]
+__all__ = [
+    "draw_calibration",
+    "draw_error_growth",
+    "draw_execution_fan",
+    "plot_calibration",
+    "plot_error_growth",
+    "plot_execution_fans",
+]
 
 _RUN_COLOURS = {True: "tab:blue", False: "tab:red"}
 
@@ -140,5 +149,53 @@ def plot_error_growth(results: Sequence[tuple[str, Any]], path_png: str | PathLi
     ax.set_ylim(bottom=0.0)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper left")
+    fig.savefig(path_png, dpi=130)
+    plt.close(fig)
+
+
+def draw_calibration(ax: Axes, cal: Any, *, title: str = "") -> None:
+    """Draw the true error quantiles along the trajectory against the planned and the realized I(s).
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    cal : Calibration
+        From :func:`roughnav.sim.results.calibration` (distances and radii in m).
+    title : str
+    """
+    q = 100 * cal.quantile
+    p = cal.profile
+    d = p["distance"]
+    ax.fill_between(d, 0.0, p["error_quantile"], color="tab:blue", alpha=0.18, lw=0)
+    ax.plot(d, p["error_median"], "-", color="tab:blue", lw=1.0, label="true error, median of runs")
+    ax.plot(d, p["error_quantile"], "-", color="tab:blue", lw=2.0, label=f"true error, {q:.0f} % of runs")
+    ax.plot(d, p["planned"], "--", color="black", lw=1.4, label="planned I (path)")
+    ax.plot(d, p["realized"], "-", color="tab:orange", lw=1.8, label="realized I (trajectory)")
+    head = f"{title}: " if title else ""
+    ax.set_title(
+        f"{head}error > realized I in {100 * cal.exceed_pairs:.1f} % of (run, configuration) pairs,\n"
+        f"in {100 * cal.exceed_any:.1f} % of {cal.runs} runs at some configuration",
+        fontsize=9,
+    )
+    ax.set_xlabel("distance along the trajectory [m]")
+    ax.set_ylabel("position error / uncertainty radius [m]")
+    ax.set_ylim(bottom=0.0)
+    ax.grid(alpha=0.3)
+
+
+def plot_calibration(results: Sequence[tuple[str, Any]], path_png: str | PathLike[str]) -> None:
+    """Write a PNG with one calibration panel per plan (:func:`draw_calibration`), side by side.
+
+    Parameters
+    ----------
+    results : sequence of (title, Calibration)
+    path_png : path-like
+        Output file.
+    """
+    n = len(results)
+    fig, axes = plt.subplots(1, n, figsize=(6.2 * n, 4.6), constrained_layout=True, squeeze=False)
+    for ax, (title, cal) in zip(axes[0], results):
+        draw_calibration(ax, cal, title=title)
+    axes[0, 0].legend(fontsize=8, loc="upper left")
     fig.savefig(path_png, dpi=130)
     plt.close(fig)

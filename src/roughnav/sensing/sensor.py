@@ -37,18 +37,11 @@ Who takes the model: the visibility regions
 margin and the tilt limits relative to the fitted plane), the trajectory
 search (:meth:`SensorModel.position`, :meth:`SensorModel.sight`) and the
 execution simulator (:func:`~roughnav.sim.scenario.scenario`). The simulator
-tests a fix twice, in two forms that differ from :meth:`SensorModel.sight`
-on purpose (the simulated outcomes are defined by them):
-
-* inside the compiled step loop (:mod:`roughnav.sim.kernel`), from the true
-  pose standing on the cell's fitted plane with the sensor ``h_s`` along its
-  normal (the path step's model, so no placement per step): the cell is in
-  the landmark's ``"exact"`` visibility region, the range is within
-  ``[d_min, d_max]`` and the pan/tilt within :attr:`SensorModel.limits` of
-  body axes built from the plane normal and the heading; every allowed
-  landmark in view is fused, not only the nearest;
-* after the run, from the exact sensor pose of each true pose's placement
-  (:meth:`SensorModel.confirms`): range and line of sight, no head limits.
+applies the same test as :meth:`SensorModel.sight` twice: inside its
+compiled step loop on the true pose's chassis standing on the cell's fitted
+plane (no placement per step), and after the run on the exact placement of
+every pose where it fused a fix (see :mod:`roughnav.sim.simulate`).
+:meth:`SensorModel.confirms` is the same check without the head limits.
 """
 
 from __future__ import annotations

@@ -5,12 +5,22 @@ for the modules of this package.
 """
 
 from roughnav.sim.comparison import Comparison, blind_uncertainty, compare
-from roughnav.sim.results import MonteCarlo, Outcome, RunResult, Summary, summarize, wilson_interval
+from roughnav.sim.results import (
+    Calibration,
+    MonteCarlo,
+    Outcome,
+    RunResult,
+    Summary,
+    calibration,
+    summarize,
+    wilson_interval,
+)
 from roughnav.sim.runs import monte_carlo, simulate_run
 from roughnav.sim.scenario import Scenario, scenario
 from roughnav.sim.simulate import SimParams, rayleigh_factor
 
 __all__ = [
+    "Calibration",
     "Comparison",
     "MonteCarlo",
     "Outcome",
@@ -19,6 +29,7 @@ __all__ = [
     "SimParams",
     "Summary",
     "blind_uncertainty",
+    "calibration",
     "compare",
     "monte_carlo",
     "rayleigh_factor",

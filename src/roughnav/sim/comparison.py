@@ -22,7 +22,7 @@ from roughnav.sensing.sensor import SensorModel
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.sensing.visibility import Landmark
 from roughnav.sim import kernel as K
-from roughnav.sim.results import MonteCarlo
+from roughnav.sim.results import MonteCarlo, calibration
 from roughnav.sim.runs import monte_carlo
 from roughnav.sim.simulate import SimParams
 from roughnav.terrain.grid import Terrain
@@ -52,9 +52,11 @@ class Comparison:
             sc = mc.scenario
             out[name] = {
                 "summary": mc.summary.to_dict(),
+                "calibration": calibration(mc).to_dict(),
                 "seed": mc.seed,
                 "trajectory_length_m": float(sc.trajectory.distance_travelled),
                 "predicted_goal_uncertainty_m": float(sc.predicted[-1]),
+                "fix_spacing_m": sc.fix_spacing,
                 "k_m_per_m": sc.k,
                 "initial_m": sc.initial,
                 "bias_sigma": float(sc.prm[K.P_SIG_BIAS]),

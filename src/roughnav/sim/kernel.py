@@ -5,6 +5,15 @@ reckoning and landmark range/bearing fixes fused by an EKF on (x, y, θ),
 and a pure-pursuit tracker on the estimated pose. All random numbers are
 drawn beforehand by the caller (one standard normal array per run), so the
 kernel is a deterministic function of its inputs.
+
+The sight test of a fix (:func:`_sees`) is the planner's
+(:meth:`~roughnav.sensing.sensor.SensorModel.sight`, which the realized
+uncertainty uses) on the chassis standing on the cell's fitted plane: the
+head at the mount offsets on body axes built from the plane normal and the
+heading, range within ``[d_min, d_max]``, pan/tilt within the head limits,
+and the line of sight sampled exactly as
+:func:`~roughnav.sensing.los.line_of_sight` does (same compiled segment test,
+half-cell spacing, the last ``margin`` metres untested).
 """
 
 from __future__ import annotations
@@ -16,6 +25,7 @@ from numba import njit
 
 from roughnav._kernels.angles import wrap
 from roughnav._kernels.grid import cell_of
+from roughnav.sensing.los import _segment_clear
 
 __all__: list[str] = []
 
@@ -47,8 +57,12 @@ __all__: list[str] = []
     P_X0,
     P_Y0,
     P_RES,
-) = range(26)
-N_PARAMS = 26
+    P_MOUNT_X,
+    P_MOUNT_Y,
+    P_MARGIN,
+    P_LOS_STEP,
+) = range(30)
+N_PARAMS = 30
 
 # outcome codes of a run (mirrored by roughnav.sim.results.Outcome)
 DONE, TIMEOUT, OFF_MAP = 0, 1, 2
@@ -117,6 +131,64 @@ def _ekf_update(xe, P, zr, zb, lx, ly, sr, sb):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def _sees(z_elev, normal, plane_h, lm, xt, prm):  # pragma: no cover - compiled
+    """Whether the sensor of the chassis at pose ``xt`` on its cell's fitted plane sees landmark ``lm``.
+
+    The chassis' reference point stands on the plane, the body's up axis is
+    the plane normal and its forward axis the heading projected on the
+    plane; the head is ``mount_x`` forward, ``mount_y`` left and ``h_s``
+    (reference height + mount height) up of the ground point. Seen: range in
+    ``[d_min, d_max]``, pan and tilt within the head limits, line of sight
+    clear (as :meth:`~roughnav.sensing.sensor.SensorModel.sight`).
+    """
+    h, w = plane_h.shape
+    x0 = prm[P_X0]
+    y0 = prm[P_Y0]
+    res = prm[P_RES]
+    ci, cj = _cell(xt[0], xt[1], x0, y0, res, h, w)
+    if ci < 0:
+        return False
+    nx = normal[ci, cj, 0]
+    ny = normal[ci, cj, 1]
+    nz = normal[ci, cj, 2]
+    zg = plane_h[ci, cj] - (nx * (xt[0] - (x0 + cj * res)) + ny * (xt[1] - (y0 + ci * res))) / nz
+    # body axes: up = plane normal, forward = heading projected on the plane, left = up x forward
+    hx = math.cos(xt[2])
+    hy = math.sin(xt[2])
+    hn = hx * nx + hy * ny
+    fx = hx - hn * nx
+    fy = hy - hn * ny
+    fz = -hn * nz
+    fl = math.sqrt(fx * fx + fy * fy + fz * fz)
+    fx /= fl
+    fy /= fl
+    fz /= fl
+    lx_ = ny * fz - nz * fy
+    ly_ = nz * fx - nx * fz
+    lz_ = nx * fy - ny * fx
+    mx = prm[P_MOUNT_X]
+    my = prm[P_MOUNT_Y]
+    hs = prm[P_HS]
+    sx = xt[0] + mx * fx + my * lx_ + hs * nx
+    sy = xt[1] + mx * fy + my * ly_ + hs * ny
+    sz = zg + mx * fz + my * lz_ + hs * nz
+    vx = lm[0] - sx
+    vy = lm[1] - sy
+    vz = lm[2] - sz
+    f_ = vx * fx + vy * fy + vz * fz
+    l_ = vx * lx_ + vy * ly_ + vz * lz_
+    u_ = vx * nx + vy * ny + vz * nz
+    d3 = math.sqrt(f_ * f_ + l_ * l_ + u_ * u_)
+    if not (prm[P_DMIN] <= d3 <= prm[P_DMAX]):  # NaN fails too
+        return False
+    pan = math.atan2(l_, f_)
+    tilt = math.atan2(u_, math.sqrt(f_ * f_ + l_ * l_))
+    if pan < prm[P_PAN_MIN] or pan > prm[P_PAN_MAX] or tilt < prm[P_TILT_MIN] or tilt > prm[P_TILT_MAX]:
+        return False
+    return _segment_clear(z_elev, x0, y0, res, sx, sy, sz, lm[0], lm[1], lm[2], prm[P_MARGIN], prm[P_LOS_STEP])
+
+
+@njit(cache=True)
 def _nees(xt, xe, P):  # pragma: no cover - compiled
     e = np.empty(3)
     e[0] = xt[0] - xe[0]
@@ -128,7 +200,7 @@ def _nees(xt, xe, P):  # pragma: no cover - compiled
 @njit(cache=True)
 def run_kernel(
     gamma,
-    vis,
+    z_elev,
     normal,
     plane_h,
     lms,
@@ -155,10 +227,13 @@ def run_kernel(
 ):  # pragma: no cover - compiled
     """Run one execution; returns (steps recorded, outcome code).
 
-    gamma (H, W) cost map (inf allowed); vis (L, H, W) uint8 visibility of
-    each landmark from each cell; normal (H, W, 3), plane_h (H, W) fitted
-    planes; lms (L, 3) landmark positions. Dense plan px, py, pth (N,) with
+    gamma (H, W) cost map (inf allowed); z_elev (H, W) the elevation (line
+    of sight); normal (H, W, 3), plane_h (H, W) fitted planes; lms (L, 3)
+    landmark positions. Dense plan px, py, pth (N,) with
     pmask (N,) int64 bitmask of the landmarks the robot may fix on there.
+    Fixes: one per ``fix_spacing`` metres driven while an allowed landmark
+    is in view (a fix that falls due out of view waits for the first
+    translation step in view), every allowed landmark in view fused.
     Legs: kind 1 forward, -1 backward, 0 spot turn, over dense indices
     [leg_start, leg_end]. bias (2,): per-run slip and lateral drift ratios.
     noise (S, 3 + 2 L) standard normals (motion: along, lateral, heading;
@@ -297,67 +372,25 @@ def run_kernel(
                 xe[2] = wrap(xe[2] + dth)
                 P[2, 2] += st2 * adt
             n += 1
-            # 4) landmark fixes from the true pose
+            # 4) landmark fixes from the true pose: one per fix_spacing driven while in view
             fixed = 0
-            if since_fix >= prm[P_FIX_SPACING] and nl > 0:
-                since_fix = 0.0
-                ci, cj = _cell(xt[0], xt[1], x0, y0, res, h, w)
+            if u != 0.0 and since_fix >= prm[P_FIX_SPACING] and nl > 0:
                 allowed = pmask[idx]
-                if ci >= 0:
-                    nx = normal[ci, cj, 0]
-                    ny = normal[ci, cj, 1]
-                    nz = normal[ci, cj, 2]
-                    xc = x0 + cj * res
-                    yc = y0 + ci * res
-                    zg = plane_h[ci, cj] - (nx * (xt[0] - xc) + ny * (xt[1] - yc)) / nz
-                    sx = xt[0] + prm[P_HS] * nx
-                    sy = xt[1] + prm[P_HS] * ny
-                    sz = zg + prm[P_HS] * nz
-                    # body axes: up = plane normal, forward = heading projected on the plane
-                    hx = math.cos(xt[2])
-                    hy = math.sin(xt[2])
-                    hn = hx * nx + hy * ny
-                    fx = hx - hn * nx
-                    fy = hy - hn * ny
-                    fz = -hn * nz
-                    fl = math.sqrt(fx * fx + fy * fy + fz * fz)
-                    fx /= fl
-                    fy /= fl
-                    fz /= fl
-                    lx_ = ny * fz - nz * fy
-                    ly_ = nz * fx - nx * fz
-                    lz_ = nx * fy - ny * fx
-                    for m in range(nl):
-                        if not (allowed >> m) & 1 or vis[m, ci, cj] == 0:
-                            continue
-                        vx = lms[m, 0] - sx
-                        vy = lms[m, 1] - sy
-                        vz = lms[m, 2] - sz
-                        d3 = math.sqrt(vx * vx + vy * vy + vz * vz)
-                        if d3 < prm[P_DMIN] or d3 > prm[P_DMAX] or math.isnan(d3):
-                            continue
-                        f_ = vx * fx + vy * fy + vz * fz
-                        l_ = vx * lx_ + vy * ly_ + vz * lz_
-                        u_ = vx * nx + vy * ny + vz * nz
-                        pan = math.atan2(l_, f_)
-                        tilt = math.atan2(u_, math.sqrt(f_ * f_ + l_ * l_))
-                        if (
-                            pan < prm[P_PAN_MIN]
-                            or pan > prm[P_PAN_MAX]
-                            or tilt < prm[P_TILT_MIN]
-                            or tilt > prm[P_TILT_MAX]
-                        ):
-                            continue
-                        # range and bearing in the horizontal plane, from the robot's (x, y)
-                        dx = lms[m, 0] - xt[0]
-                        dy = lms[m, 1] - xt[1]
-                        rr = math.sqrt(dx * dx + dy * dy)
-                        sr = prm[P_RANGE_A] + prm[P_RANGE_B] * rr
-                        sbe = prm[P_BEARING]
-                        zr = rr + sr * z[3 + 2 * m]
-                        zb = wrap(math.atan2(dy, dx) - xt[2] + sbe * z[4 + 2 * m])
-                        _ekf_update(xe, P, zr, zb, lms[m, 0], lms[m, 1], max(sr, 1e-6), max(sbe, 1e-6))
-                        fixed |= 1 << m
+                for m in range(nl):
+                    if not (allowed >> m) & 1 or not _sees(z_elev, normal, plane_h, lms[m], xt, prm):
+                        continue
+                    # range and bearing in the horizontal plane, from the robot's (x, y)
+                    dx = lms[m, 0] - xt[0]
+                    dy = lms[m, 1] - xt[1]
+                    rr = math.sqrt(dx * dx + dy * dy)
+                    sr = prm[P_RANGE_A] + prm[P_RANGE_B] * rr
+                    sbe = prm[P_BEARING]
+                    zr = rr + sr * z[3 + 2 * m]
+                    zb = wrap(math.atan2(dy, dx) - xt[2] + sbe * z[4 + 2 * m])
+                    _ekf_update(xe, P, zr, zb, lms[m, 0], lms[m, 1], max(sr, 1e-6), max(sbe, 1e-6))
+                    fixed |= 1 << m
+                if fixed:
+                    since_fix = 0.0
             out_true[n, :] = xt
             out_est[n, :] = xe
             out_idx[n] = idx

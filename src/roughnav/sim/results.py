@@ -4,7 +4,9 @@
 poses, its trajectories); :func:`summarize` gives the :class:`Summary` of
 many, with the Wilson score interval of the success rate
 (:func:`wilson_interval`); :class:`MonteCarlo` holds the runs of one plan
-with their :class:`~roughnav.sim.scenario.Scenario`.
+with their :class:`~roughnav.sim.scenario.Scenario`; :func:`calibration`
+compares the runs' true position errors with the realized I(s) of the plan
+(:class:`Calibration`).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -24,7 +27,18 @@ from roughnav.sim import kernel as K
 if TYPE_CHECKING:
     from roughnav.sim.scenario import Scenario
 
-__all__ = ["MonteCarlo", "Outcome", "RunResult", "Summary", "summarize", "wilson_interval"]
+__all__ = [
+    "Calibration",
+    "MonteCarlo",
+    "Outcome",
+    "RunResult",
+    "Summary",
+    "calibration",
+    "configuration_errors",
+    "exceedance",
+    "summarize",
+    "wilson_interval",
+]
 
 
 class Outcome(str, enum.Enum):  # noqa: UP042 - StrEnum would change str(Outcome.DONE)
@@ -68,8 +82,8 @@ class RunResult:
     fixes : int
         Landmark measurements fused.
     fixes_confirmed : int
-        Of those, the ones the exact sensor pose (placement) confirms: in
-        range and in line of sight.
+        Of those, the ones the sensor of the exact placement of the true pose
+        sees too (range, head limits, line of sight: the planner's test).
     distance : float
         Distance driven [m].
     true, estimate : ndarray of shape (n, 3)
@@ -86,6 +100,9 @@ class RunResult:
         covariance [-].
     fix : ndarray of int, shape (n,)
         Bitmask of the landmarks fused at each step.
+    followed : ndarray of int, shape (n,)
+        Index of the dense planned point the tracker follows at each step
+        (:attr:`~roughnav.sim.scenario.Scenario.dense`).
     """
 
     index: int
@@ -108,6 +125,7 @@ class RunResult:
     predicted: NDArray[np.float64]
     nees: NDArray[np.float64]
     fix: NDArray[np.int64]
+    followed: NDArray[np.int64]
 
     def to_dict(self) -> dict[str, Any]:
         """The scalar fields, JSON-ready."""
@@ -248,9 +266,6 @@ def summarize(runs: Sequence[RunResult], goal_tolerance: float) -> Summary:
     )
 
 
-_WORKER_SCENARIO: Scenario | None = None
-
-
 def wilson_interval(successes: int, runs: int, z: float = 1.959963984540054) -> tuple[float, float]:
     """Wilson score interval of a binomial proportion (95 % by default).
 
@@ -279,3 +294,203 @@ def wilson_interval(successes: int, runs: int, z: float = 1.959963984540054) -> 
     centre = (p + z2 / (2 * n)) / den
     half = z * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / den
     return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+@dataclass(frozen=True, eq=False)
+class Calibration:
+    """How often the true position error of the runs exceeds the plan's realized uncertainty I(s).
+
+    Measured: at configuration j of the trajectory, a run's *true position
+    error* is the horizontal distance between its true and its estimated
+    position at the first step where the tracker follows the plan at or past
+    that configuration (the robot believes it is at configuration j; the
+    goal's is the last step of a run that executed the plan to its end);
+    configurations a run never reached (it left the map or ran out of steps)
+    are not counted. It exceeds when it is larger than the realized I at
+    configuration j (``trajectory.uncertainty``, the planner's q-quantile
+    radius). An honest model exceeds in about ``1 - q`` of the (run,
+    configuration) pairs; the fraction of runs that exceed at *any*
+    configuration is naturally higher, since one run has hundreds of
+    correlated chances.
+
+    Attributes
+    ----------
+    quantile : float
+        q of the planner's I (0.95).
+    runs : int
+        Runs with at least one configuration evaluated.
+    configurations : int
+        Configurations M of the trajectory.
+    pairs : int
+        (run, configuration) pairs evaluated.
+    exceed_any : float
+        Fraction of runs whose error exceeds I at one configuration or more.
+    exceed_any_interval : (float, float)
+        Its 95 % Wilson interval.
+    exceed_pairs : float
+        Fraction of the evaluated pairs whose error exceeds I.
+    exceed_goal : float
+        Fraction of the runs that reached the last configuration whose error exceeds I there.
+    planned_goal, realized_goal, simulated_goal : float
+        At the last configuration: planned I, realized I and the q-quantile
+        of the runs' true error [m].
+    profile : dict of str to ndarray of shape (M,)
+        Along the trajectory, per configuration: ``distance`` [m], ``planned``
+        and ``realized`` I [m], ``error_median`` and ``error_quantile`` of the
+        runs' true error [m] (NaN where no run reached the configuration).
+    """
+
+    quantile: float
+    runs: int
+    configurations: int
+    pairs: int
+    exceed_any: float
+    exceed_any_interval: tuple[float, float]
+    exceed_pairs: float
+    exceed_goal: float
+    planned_goal: float
+    realized_goal: float
+    simulated_goal: float
+    profile: dict[str, NDArray[np.float64]]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scalar fields, JSON-ready (lengths in m)."""
+        return {
+            "quantile": self.quantile,
+            "runs": self.runs,
+            "configurations": self.configurations,
+            "pairs": self.pairs,
+            "exceed_any": self.exceed_any,
+            "exceed_any_interval": list(self.exceed_any_interval),
+            "exceed_pairs": self.exceed_pairs,
+            "exceed_goal": self.exceed_goal,
+            "planned_goal_uncertainty_m": self.planned_goal,
+            "realized_goal_uncertainty_m": self.realized_goal,
+            "simulated_goal_error_m": self.simulated_goal,
+        }
+
+    def line(self) -> str:
+        """One line: the goal's planned, realized and simulated uncertainty, and the exceedance fractions."""
+        q = 100 * self.quantile
+        return (
+            f"at the goal I planned {self.planned_goal:.2f} m, realized {self.realized_goal:.2f} m, "
+            f"simulated {q:.0f} % error {self.simulated_goal:.2f} m; error > realized I in "
+            f"{100 * self.exceed_pairs:.1f} % of (run, configuration) pairs, in "
+            f"{100 * self.exceed_any:.1f} % of runs at some configuration, {100 * self.exceed_goal:.1f} % at the goal"
+        )
+
+
+def exceedance(errors: NDArray[np.float64], bound: NDArray[np.float64]) -> tuple[float, float, int, int]:
+    """How often errors exceed a bound: per run at any point, and per (run, point) pair.
+
+    Parameters
+    ----------
+    errors : ndarray of shape (R, M)
+        Error of run r at point j [m]; NaN where not evaluated.
+    bound : ndarray of shape (M,)
+        The bound at each point [m].
+
+    Returns
+    -------
+    any_fraction : float
+        Fraction of the runs with an evaluated point whose error exceeds the bound at one point or more.
+    pair_fraction : float
+        Fraction of the evaluated pairs whose error exceeds the bound.
+    runs, pairs : int
+        Runs with an evaluated point; evaluated pairs.
+
+    Examples
+    --------
+    >>> e = np.array([[0.1, 0.3], [0.1, np.nan], [np.nan, np.nan]])
+    >>> exceedance(e, np.array([0.2, 0.2]))
+    (0.5, 0.3333333333333333, 2, 3)
+    """
+    e = np.asarray(errors, dtype=np.float64)
+    b = np.asarray(bound, dtype=np.float64)
+    if e.ndim != 2 or b.shape != e.shape[1:]:
+        raise ValueError(f"errors of shape {e.shape} and bound of shape {b.shape} do not match (R, M) and (M,)")
+    seen = np.isfinite(e)
+    over = seen & (e > b[None, :])
+    rows = np.asarray(seen.any(axis=1), dtype=bool)
+    hit = np.asarray(over.any(axis=1), dtype=bool)
+    runs = int(rows.sum())
+    pairs = int(seen.sum())
+    any_f = float(hit[rows].mean()) if runs else math.nan
+    pair_f = float(over.sum() / pairs) if pairs else math.nan
+    return any_f, pair_f, runs, pairs
+
+
+def configuration_errors(runs: Sequence[RunResult], configuration_index: NDArray[np.int64]) -> NDArray[np.float64]:
+    """The true position error of each run at each configuration of the trajectory.
+
+    Parameters
+    ----------
+    runs : sequence of RunResult
+    configuration_index : ndarray of int, shape (M,)
+        Dense index of each configuration
+        (:attr:`~roughnav.sim.scenario.Scenario.configuration_index`).
+
+    Returns
+    -------
+    ndarray of shape (R, M)
+        ``|true - estimate|`` [m] at the first step following the plan at or
+        past configuration j (the last step of a run that executed the whole
+        plan for the configurations its tracker ended short of, within its end
+        tolerance); NaN where the run never got there.
+    """
+    cfg = np.asarray(configuration_index, dtype=np.int64)
+    out = np.full((len(runs), cfg.size), np.nan)
+    for r_i, r in enumerate(runs):  # one searchsorted per run
+        reach = np.maximum.accumulate(r.followed)  # the tracker's index never goes back; be safe
+        step = np.searchsorted(reach, cfg, side="left")
+        if r.outcome is Outcome.DONE:  # every leg executed: the last step is at the end of the plan
+            step = np.minimum(step, reach.size - 1)
+        ok = step < reach.size
+        out[r_i, ok] = r.error[step[ok]]
+    return out
+
+
+def calibration(mc: MonteCarlo) -> Calibration:
+    """The calibration of a plan's realized I(s) against its simulated executions (see :class:`Calibration`).
+
+    Parameters
+    ----------
+    mc : MonteCarlo
+        Runs of one plan (its scenario carries the realized I per configuration).
+
+    Returns
+    -------
+    Calibration
+    """
+    sc = mc.scenario
+    q = float(sc.params.quantile)
+    err = configuration_errors(mc.runs, sc.configuration_index)
+    any_f, pair_f, runs, pairs = exceedance(err, sc.realized)
+    n_any = int(round(any_f * runs)) if runs else 0
+    seen = np.isfinite(err)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # configurations no run reached: NaN
+        med = np.nanmedian(err, axis=0)
+        qe = np.nanquantile(err, q, axis=0)
+    goal = err[seen[:, -1], -1]
+    lengths = np.abs(np.asarray(sc.trajectory.length, dtype=np.float64))
+    return Calibration(
+        quantile=q,
+        runs=runs,
+        configurations=int(err.shape[1]),
+        pairs=pairs,
+        exceed_any=any_f,
+        exceed_any_interval=wilson_interval(n_any, runs),
+        exceed_pairs=pair_f,
+        exceed_goal=float((goal > sc.realized[-1]).mean()) if goal.size else math.nan,
+        planned_goal=float(sc.planned[-1]),
+        realized_goal=float(sc.realized[-1]),
+        simulated_goal=float(np.quantile(goal, q)) if goal.size else math.nan,
+        profile={
+            "distance": np.r_[0.0, np.cumsum(lengths)],
+            "planned": np.asarray(sc.planned, dtype=np.float64),
+            "realized": np.asarray(sc.realized, dtype=np.float64),
+            "error_median": med,
+            "error_quantile": qe,
+        },
+    )

@@ -4,7 +4,7 @@
 once on a prepared :class:`~roughnav.sim.scenario.Scenario` and checks the
 run: every true pose is placed (:func:`~roughnav.robot.three_axle.placement.place`,
 one batched call) and every fix is re-checked from the exact sensor pose
-(:meth:`~roughnav.sensing.sensor.SensorModel.confirms`).
+(:meth:`~roughnav.sensing.sensor.SensorModel.sight`, the planner's test).
 :func:`monte_carlo` repeats runs over processes, run i seeded with child i
 of ``np.random.SeedSequence(seed)``, so results do not depend on the number
 of processes.
@@ -102,19 +102,23 @@ def kernel_args(
         np.empty(S),
         np.empty(S),
     )
-    layers = (sc.gamma, sc.vis, sc.normal, sc.plane_height, sc.landmark_xyz)
+    layers = (sc.gamma, sc.elevation, sc.normal, sc.plane_height, sc.landmark_xyz)
     dense = tuple(np.ascontiguousarray(sc.dense[:, c]) for c in range(3))
     return (*layers, *dense, sc.mask, *sc.legs, q_true, q_est, P0, bias, noise, sc.prm, *outs), outs
 
 
-def _confirmed(sc: Scenario, sensor: NDArray[np.float64], valid: NDArray[np.bool_], fix: NDArray[np.int64]) -> int:
-    """How many of the fixes the exact sensor poses of the placements confirm (range and line of sight)."""
+def _confirmed(sc: Scenario, placement: Any, fix: NDArray[np.int64]) -> int:
+    """How many of the fixes the exact placements' sensors see: the planner's sight test (range, head limits,
+    line of sight, :meth:`~roughnav.sensing.sensor.SensorModel.sight`), one landmark at a time."""
+    valid = np.asarray(placement.valid, dtype=bool)
+    axes = np.asarray(placement.sensor_axes, dtype=np.float64)
+    sensor = sc.sensor.position(placement.origin, axes)
     confirmed = 0
     for m in range(len(sc.landmarks)):  # a few landmarks
         steps = np.flatnonzero((fix >> m) & 1)
         if steps.size:
-            ok = sc.sensor.confirms(sc.terrain, sensor[steps], valid[steps], sc.landmark_xyz[m])
-            confirmed += int(ok.sum())
+            seen = sc.sensor.sight(sc.terrain, sensor[steps], axes[steps], valid[steps], [sc.landmark_xyz[m]])[0]
+            confirmed += int(seen.sum())
     return confirmed
 
 
@@ -137,7 +141,7 @@ def _run(sc: Scenario, index: int, seed_seq: np.random.SeedSequence) -> RunResul
     pl = place(sc.robot, sc.terrain, tr[:, 0], tr[:, 1], tr[:, 2])
     valid = np.asarray(pl.valid, dtype=bool)
     reasons = np.asarray(pl.reason, dtype=np.int64)
-    confirmed = _confirmed(sc, sc.sensor.position(pl.origin, pl.sensor_axes), valid, fix)
+    confirmed = _confirmed(sc, pl, fix)
 
     # 3) the result
     dev = cKDTree(sc.dense[:, :2]).query(tr[:, :2])[0]
@@ -166,6 +170,7 @@ def _run(sc: Scenario, index: int, seed_seq: np.random.SeedSequence) -> RunResul
         predicted=sc.predicted[out_idx[:n]],
         nees=out_nees[:n].copy(),
         fix=fix,
+        followed=out_idx[:n].copy(),
     )
 
 

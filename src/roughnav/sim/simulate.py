@@ -15,21 +15,56 @@ shows no execution. The simulator measures it. One run
   Turns on the spot add ``σ_t·√|Δθ|·w₃``.
 * **Estimation.** Dead reckoning integrates the commanded motion (the
   wheels do not see slip); an extended Kalman filter on (x, y, θ) fuses
-  horizontal range and bearing to a landmark whenever the true pose sees it
-  (at most every ``fix_spacing`` metres): the landmark is tracked by the
-  plan at that point (or any landmark with ``opportunistic``), the cell
-  under the true pose is in its visibility region (range and line of sight
-  from the cell's sensor, as in planning), and the landmark is within range
-  and the pan/tilt limits from the true pose's sensor on the cell's fitted
-  plane. Noise: ``σ_r = range_sigma + range_fraction·r``, ``bearing_sigma``.
+  horizontal range and bearing fixes on the landmarks (see the fix model
+  below).
 * **Control.** Pure pursuit on the estimated pose along the planned arcs
   (densified at ``step``), leg by leg: forward and backward legs with a
   lookahead, turns on the spot to the planned heading.
 * **Checks, batched per run.** At the end every true pose is placed with
   :func:`~roughnav.robot.three_axle.placement.place` in one call; each fix
-  is re-checked from the exact sensor pose
-  (:meth:`~roughnav.sensing.sensor.SensorModel.confirms`: range and line of
-  sight).
+  is re-checked from the sensor of that exact placement with the planner's
+  sight test (:meth:`~roughnav.sensing.sensor.SensorModel.sight`:
+  ``fixes_confirmed``).
+
+**The fix model is the planner's.** The realized uncertainty of a plan
+(:func:`~roughnav.planning.trajectory.realized.realized_uncertainty`,
+``trajectory.uncertainty``) and the simulator localize on the same events:
+
+============================  =====================================  ======================================
+                              planner (realized I)                   simulator
+============================  =====================================  ======================================
+when                          ``d / fix_spacing`` fixes per arc of   one fix per ``fix_spacing`` metres
+                              d metres whose arriving configuration  driven while in view (a fix due out of
+                              sees a landmark; none on a turn on     view waits for the first step in
+                              the spot (``"per_cell"``: spacing =    view); none on a turn on the spot;
+                              cell size)                             same spacing (``SimParams.fix_spacing``
+                                                                     None: the plan's)
+seen                          :meth:`SensorModel.sight` on the       the same test on the true pose's
+                              configuration's exact placement:       chassis standing on its cell's fitted
+                              head at the mount, range, pan/tilt,    plane (:func:`roughnav.sim.kernel._sees`:
+                              line of sight                          mount offsets, h_s, range, pan/tilt,
+                                                                     the same compiled line of sight)
+which landmarks               every landmark of the plan it sees,    every landmark of the plan in view,
+                              F the product over them                each fused (``opportunistic``: any
+                                                                     landmark of the world)
+effect                        ``I ← min(I', max(I_floor, F·I'))``    EKF range/bearing update; noise from
+                              per fix, F = 1 − √(1 − d/d_max)        the floor: ``σ_r = I_floor / c_q``,
+                                                                     ``σ_b = I_floor / (c_q·d_max)``
+============================  =====================================  ======================================
+
+The accuracy floor is the sensor's accuracy: with that noise one fix at the
+longest range d_max gives an isotropic position error whose q-quantile
+radius is I_floor (closer, the cross-range part shrinks with the range).
+F is the paper's factor and is not derived from a noise model: the planner
+shrinks I by F per fix whatever I is, and never below I_floor, while the
+filter shrinks the error towards the measurement noise (one fix on a prior
+much larger than σ brings it close to I_floor; repeated fixes average below
+it). Where they disagree the calibration
+(:func:`~roughnav.sim.results.calibration`) shows it. What the simulator
+cannot share: the placement of every step (the chassis stands on the
+fitted plane instead; the exact placement re-checks each fix afterwards),
+and the true pose is not the planned one, so a fix the plan counts on at
+the edge of a region is missed by the runs that drifted out of it.
 
 **Link to the planner's k, and the quantile.** s and δ are independent
 ``N(0, σ_b²)`` with ``σ_b = k / c_q``, ``c_q = sqrt(-2 ln(1 - q))``
@@ -48,11 +83,11 @@ planner's model does not have (defaults below keep them within the slack
 radius I, so its Γ bounds the cost under any true pose within I of the
 path.
 
-After a localization the planner's I is the paper's model ``F·I'``, which is
-not derived from the sensor noise, and it assumes the fix happens at the
-planned cell: a true pose that drifted out of the visibility region (short
-portions at the edge of the range) gets no fix. The error-growth figure
-shows both effects; the simulation does not calibrate them away.
+After a localization the planner's I is the paper's model ``F·I'`` (see the
+fix model above), and it assumes the fix happens at the planned pose: a
+true pose that drifted out of the visibility region (short portions at the
+edge of the range) gets no fix. The calibration figure shows both effects;
+the simulation does not calibrate them away.
 
 The filter knows the noise model except that the biases persist: it treats
 them as white with a correlation length ``filter_correlation`` (variance
@@ -101,6 +136,8 @@ _MOVED = {
     "MonteCarlo": "results",
     "summarize": "results",
     "wilson_interval": "results",
+    "Calibration": "results",
+    "calibration": "results",
     "Comparison": "comparison",
     "compare": "comparison",
     "blind_uncertainty": "comparison",
@@ -135,18 +172,20 @@ class SimParams:
         Scales (>= 0) of the odometry errors, of the initial pose error and
         of the landmark measurement noise; 0 switches a source off (the
         filter is told the same).
-    range_sigma : float
-        Range noise at zero range [m].
+    range_sigma : float, optional
+        Range noise at zero range [m]; default ``I_floor / c_q`` (the plan's
+        accuracy floor, see the module notes).
     range_fraction : float
         Range noise growth per metre of range [m/m].
-    bearing_sigma : float
-        Bearing noise [rad].
-    fix_spacing : float
-        Distance travelled between two fixes [m].
+    bearing_sigma : float, optional
+        Bearing noise [rad]; default ``I_floor / (c_q·d_max)``.
+    fix_spacing : float, optional
+        Distance driven between two fixes [m]; default the plan's
+        ``UncertaintyParams.fix_spacing`` (``"per_cell"``: the cell size).
     opportunistic : bool
-        False: fix only on the landmarks the plan tracks in the current
-        portion (the sensor is pointed by the plan; a landmark-blind plan
-        runs on dead reckoning). True: on any landmark in view.
+        False: fix only on the plan's landmarks, the ones its realized
+        uncertainty counts a fix on (a landmark-blind plan runs on dead
+        reckoning). True: on any landmark of the world in view.
     filter_correlation : float
         Correlation length L_c the filter assumes for the slip and drift
         biases [m].
@@ -191,10 +230,16 @@ class SimParams:
     odometry_noise: float = param(1.0, unit="", doc="scale of the odometry errors (0: off)", ge=0, toml=False)
     initial_noise: float = param(1.0, unit="", doc="scale of the initial pose error (0: off)", ge=0, toml=False)
     measurement_noise: float = param(1.0, unit="", doc="scale of the measurement noise (0: off)", ge=0, toml=False)
-    range_sigma: float = param(0.05, unit="m", doc="range noise at zero range", ge=0, toml=False)
-    range_fraction: float = param(0.01, unit="m/m", doc="range noise growth per metre of range", ge=0, toml=False)
-    bearing_sigma: float = param(0.01, unit="rad", doc="bearing noise", ge=0, toml=False)
-    fix_spacing: float = param(0.25, unit="m", doc="distance travelled between two fixes", gt=0, toml=False)
+    range_sigma: float | None = param(
+        None, unit="m", doc="range noise at zero range (None: floor / c_q)", ge=0, toml=False
+    )
+    range_fraction: float = param(0.0, unit="m/m", doc="range noise growth per metre of range", ge=0, toml=False)
+    bearing_sigma: float | None = param(
+        None, unit="rad", doc="bearing noise (None: floor / (c_q d_max))", ge=0, toml=False
+    )
+    fix_spacing: float | None = param(
+        None, unit="m", doc="distance driven between two fixes (None: the plan's)", gt=0, toml=False
+    )
     opportunistic: bool = param(False, unit="", doc="fix on any landmark in view (False: the plan's)", toml=False)
     filter_correlation: float = param(20.0, unit="m", doc="correlation length L_c of the biases", ge=0, toml=False)
     step: float = param(0.05, unit="m", doc="distance per simulation step", gt=0, toml=False)
@@ -219,7 +264,8 @@ class SimParams:
             if not (math.isfinite(float(v)) and float(v) >= 0.0):
                 raise ValueError(f"SimParams.{f.name} must be a finite number >= 0, got {v!r}")
         for name in ("step", "turn_step", "lookahead", "kappa_max", "fix_spacing", "max_steps_factor"):
-            if not float(getattr(self, name)) > 0.0:
+            v = getattr(self, name)
+            if v is not None and not float(v) > 0.0:
                 raise ValueError(f"SimParams.{name} must be > 0, got {getattr(self, name)!r}")
 
 
