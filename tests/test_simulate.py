@@ -101,6 +101,8 @@ def test_flat_terrain_predicted_I_bounds_the_quantile(flat_plan):
     assert cal.runs == 300 and cal.pairs == 300 * len(flat_plan.trajectory)
     assert 0.005 <= cal.exceed_pairs <= 0.06, cal.exceed_pairs
     assert cal.exceed_pairs <= cal.exceed_any <= 0.5
+    assert cal.exceed_pairs <= cal.exceed_worst <= cal.exceed_any
+    assert 0.0 <= cal.worst_distance <= cal.profile["distance"][-1]
     assert np.all(cal.profile["error_quantile"] <= cal.profile["realized"] + 0.02)
 
 

@@ -331,6 +331,10 @@ class Calibration:
         Fraction of the evaluated pairs whose error exceeds I.
     exceed_goal : float
         Fraction of the runs that reached the last configuration whose error exceeds I there.
+    exceed_worst : float
+        The largest fraction, over the configurations, of the runs exceeding I there.
+    worst_distance : float
+        Distance along the trajectory of that configuration [m].
     planned_goal, realized_goal, simulated_goal : float
         At the last configuration: planned I, realized I and the q-quantile
         of the runs' true error [m].
@@ -348,6 +352,8 @@ class Calibration:
     exceed_any_interval: tuple[float, float]
     exceed_pairs: float
     exceed_goal: float
+    exceed_worst: float
+    worst_distance: float
     planned_goal: float
     realized_goal: float
     simulated_goal: float
@@ -364,6 +370,8 @@ class Calibration:
             "exceed_any_interval": list(self.exceed_any_interval),
             "exceed_pairs": self.exceed_pairs,
             "exceed_goal": self.exceed_goal,
+            "exceed_worst": self.exceed_worst,
+            "worst_distance_m": self.worst_distance,
             "planned_goal_uncertainty_m": self.planned_goal,
             "realized_goal_uncertainty_m": self.realized_goal,
             "simulated_goal_error_m": self.simulated_goal,
@@ -376,7 +384,8 @@ class Calibration:
             f"at the goal I planned {self.planned_goal:.2f} m, realized {self.realized_goal:.2f} m, "
             f"simulated {q:.0f} % error {self.simulated_goal:.2f} m; error > realized I in "
             f"{100 * self.exceed_pairs:.1f} % of (run, configuration) pairs, in "
-            f"{100 * self.exceed_any:.1f} % of runs at some configuration, {100 * self.exceed_goal:.1f} % at the goal"
+            f"{100 * self.exceed_any:.1f} % of runs at some configuration, {100 * self.exceed_goal:.1f} % at the goal, "
+            f"{100 * self.exceed_worst:.1f} % at the worst configuration ({self.worst_distance:.1f} m)"
         )
 
 
@@ -474,6 +483,10 @@ def calibration(mc: MonteCarlo) -> Calibration:
         qe = np.nanquantile(err, q, axis=0)
     goal = err[seen[:, -1], -1]
     lengths = np.abs(np.asarray(sc.trajectory.length, dtype=np.float64))
+    distance = np.r_[0.0, np.cumsum(lengths)]
+    reached = seen.sum(axis=0)
+    per_cfg = np.where(reached > 0, (seen & (err > sc.realized[None, :])).sum(axis=0) / np.maximum(reached, 1), 0.0)
+    worst = int(np.argmax(per_cfg))
     return Calibration(
         quantile=q,
         runs=runs,
@@ -483,11 +496,13 @@ def calibration(mc: MonteCarlo) -> Calibration:
         exceed_any_interval=wilson_interval(n_any, runs),
         exceed_pairs=pair_f,
         exceed_goal=float((goal > sc.realized[-1]).mean()) if goal.size else math.nan,
+        exceed_worst=float(per_cfg[worst]),
+        worst_distance=float(distance[worst]),
         planned_goal=float(sc.planned[-1]),
         realized_goal=float(sc.realized[-1]),
         simulated_goal=float(np.quantile(goal, q)) if goal.size else math.nan,
         profile={
-            "distance": np.r_[0.0, np.cumsum(lengths)],
+            "distance": distance,
             "planned": np.asarray(sc.planned, dtype=np.float64),
             "realized": np.asarray(sc.realized, dtype=np.float64),
             "error_median": med,
