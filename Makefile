@@ -63,6 +63,8 @@ EXAMPLES := two-landmarks real-terrain narrow-passage srtm-geotiff
 examples: $(VENV)/.stamp-base
 	for e in $(EXAMPLES); do $(VENV)/bin/roughnav plan examples/$$e/problem.toml --out $(OUT)/$$e || exit 1; done
 
+# The README's Monte Carlo tables: success rates and the calibration of the realized I(s) (printed;
+# simulate.json, simulate_fans.png, simulate_error.png and simulate_calibration.png in each directory).
 simulate: $(VENV)/.stamp-base
 	$(VENV)/bin/roughnav simulate examples/two-landmarks/problem.toml --runs 200 --out $(OUT)/simulate/two-landmarks
 	$(VENV)/bin/roughnav simulate examples/real-terrain/problem.toml --runs 200 --out $(OUT)/simulate/real-terrain
