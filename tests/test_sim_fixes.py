@@ -112,3 +112,21 @@ def test_exceedance_of_rayleigh_errors_at_their_quantile():
     assert pair_f == pytest.approx(0.05, abs=0.006)
     with pytest.raises(ValueError):
         exceedance(err, np.ones(3))
+
+
+def test_configuration_errors_take_the_first_step_at_or_past_each_configuration():
+    from types import SimpleNamespace
+
+    from roughnav.sim.results import Outcome, configuration_errors
+
+    err = np.array([0.0, 0.1, 0.2, 0.3, 0.4, 0.5])
+    followed = np.array([0, 0, 2, 5, 5, 8])  # dense index the tracker follows at each step
+    cfg = np.array([0, 2, 4, 8, 10])  # dense index of each configuration
+    done = SimpleNamespace(followed=followed, error=err, outcome=Outcome.DONE)
+    cut = SimpleNamespace(followed=followed[:3], error=err[:3], outcome=Outcome.OFF_MAP)
+    out = configuration_errors([done, cut], cfg)
+    # configuration 4 is first passed at step 3; 10 is never followed, but a finished run ends at the goal
+    np.testing.assert_array_equal(out[0], [0.0, 0.2, 0.3, 0.5, 0.5])
+    # a run that left the map is not counted where it never got
+    np.testing.assert_array_equal(out[1, :2], [0.0, 0.2])
+    assert np.isnan(out[1, 2:]).all()
