@@ -103,7 +103,7 @@ The modules of :mod:`roughnav.sim`: this one (the model and its
 parameters), :mod:`~roughnav.sim.scenario` (the inputs of every run of a
 plan, prepared once), :mod:`~roughnav.sim.kernel` (the compiled step loop),
 :mod:`~roughnav.sim.runs` (one run, many runs over processes),
-:mod:`~roughnav.sim.results` (run results and statistics) and
+:mod:`~roughnav.sim.results` (run results, statistics and the calibration of the realized I(s)) and
 :mod:`~roughnav.sim.comparison` (aware against blind, the JSON record). The
 names of those modules stay importable from here.
 
