@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import json
+import re
+import shlex
 import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -114,3 +117,31 @@ def test_narrow_passage_trajectory_takes_the_gap(planned: dict[str, Path]) -> No
     # the committed terrain file is what the script writes
     p = Problem.load(EXAMPLES / "narrow-passage" / "problem.toml")
     assert np.array_equal(p.terrain.elevation, mt.narrow_passage().elevation)
+
+
+def _readme_bullet(title: str) -> str:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    m = re.search(rf"^- \*\*{re.escape(title)}\*\*(.*?)(?=^- \*\*|^## )", text, re.S | re.M)
+    assert m, f"README.md has no bullet '{title}'"
+    return m.group(1)
+
+
+def test_readme_paper_mode_numbers_are_what_the_code_prints(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bullet = _readme_bullet("Paper mode.")
+    (sh,) = re.findall(r"```sh\n(.*?)```", bullet, re.S)
+    cmd_line, said = (line.strip() for line in sh.strip().splitlines())
+    assert said.startswith("# ")
+    cmd = shlex.split(cmd_line)
+    assert cmd[:2] == ["roughnav", "plan"] and "--mode" in cmd
+    monkeypatch.chdir(ROOT)
+    args = [a.replace("results/", f"{tmp_path}/") for a in cmd[1:]]
+    capsys.readouterr()
+    assert main(["--quiet", *args]) == 1
+    assert capsys.readouterr().err.strip() == said[2:]
+    # the Python block prints the numbers its comment gives
+    (py,) = (textwrap.dedent(b) for b in re.findall(r"```python\n(.*?)```", bullet, re.S))
+    expect = re.findall(r"\d+\.\d+", py.split("#")[-1])
+    exec(compile(py, "README.md", "exec"), {})
+    assert capsys.readouterr().out.split() == expect

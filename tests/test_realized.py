@@ -112,42 +112,86 @@ def test_realized_uncertainty_round_trips_through_plan_json_and_csv(tmp_path: Pa
     assert all(r["uncertainty_m"] == "" for r in rows2)
 
 
-class _BlindTo(SensorModel):
-    """The real sensor, blind to the landmark at ``HIDDEN`` (e.g. a mast hidden by what the DEM does not hold)."""
-
-    HIDDEN: np.ndarray = np.full(3, np.nan)
-
-    def sight(self, terrain, sensor, axes, valid, targets):  # type: ignore[no-untyped-def]
-        seen, idx, d, pan, tilt = super().sight(terrain, sensor, axes, valid, targets)
-        if len(targets) == 1 and np.allclose(targets[0], self.HIDDEN):
-            none = np.zeros_like(seen)
-            nan = np.full(d.shape, np.nan)
-            return none, np.full_like(idx, -1), nan, nan, nan
-        return seen, idx, d, pan, tilt
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+#: A head that tilts up at most 0.18 rad (10.3°) above the body plane.
+_TILT_MAX = 0.18
 
 
-def test_a_fix_the_trajectory_cannot_realize_is_replanned_or_fails_with_localization(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
+def test_a_tilt_limit_the_placed_chassis_breaks_is_replanned_to_another_route() -> None:
+    """The single-landmark example with a head that cannot look up far: a real failed fix and a re-route.
+
+    The regions test the tilt limit against the plane fitted over the disc CD
+    of each cell (they cannot know the chassis' attitude there); near the
+    hill, the beacon's elevation over that plane is just under the limit on
+    a thin band of cells, the band the path crosses. The placed chassis rolls
+    and pitches a few degrees about the fitted plane on the rough ground, and
+    from some of its configurations the beacon is above the head's reach: the
+    fixes the path counted there never come, and the realized I at the goal
+    breaks I_goal_max. Replanning without those fixes finds another crossing
+    of the band whose realized I holds.
+    """
     from roughnav.errors import NoPathError
-    from roughnav.planning.trajectory import realized as realized_mod
+    from roughnav.io.problem import Problem
+    from roughnav.planning.pipeline import plan_path_stages
+    from roughnav.planning.trajectory.api import plan_trajectory
 
-    ex = two_landmarks()
-    east = next(lm for lm in ex.landmarks if lm.name == "east peak")
-    monkeypatch.setattr(_BlindTo, "HIDDEN", np.asarray(east.position(ex.terrain), dtype=np.float64))
-    monkeypatch.setattr(realized_mod, "SensorModel", _BlindTo)
-    kw = {"cost": ex.cost, "sensor": ex.sensor, "uncertainty": ex.uncertainty}
-    # without replanning: the plan that counts on the east peak's fixes is refused
+    base = Problem.load(EXAMPLES / "single-landmark" / "problem.toml")
+    pb = dataclasses.replace(base, sensor=dataclasses.replace(base.sensor, tilt_max=_TILT_MAX))
+    u = pb.uncertainty
+    kw = {"cost": pb.cost, "sensor": pb.sensor, "uncertainty": u, "lattice": pb.lattice}
+    args = (pb.terrain, pb.robot, pb.landmarks, pb.q_start, pb.q_goal)
+    # the first path meets both bounds on paper ...
+    first = plan_path_stages(pb).path
+    assert first is not None and first.goal_uncertainty <= u.goal_max
+    # ... but its trajectory does not realize it: without replanning, reason "localization"
     with pytest.raises(NoPathError) as err:
-        plan(ex.terrain, Robot(), ex.landmarks, ex.start, ex.goal, replan_rounds=0, **kw)
+        plan(*args, replan_rounds=0, **kw)
     assert err.value.reason == "localization"
-    assert err.value.best_goal_uncertainty > ex.uncertainty.goal_max
-    # with replanning: another route whose realized uncertainty holds, or a clear "localization" failure
-    try:
-        p = plan(ex.terrain, Robot(), ex.landmarks, ex.start, ex.goal, replan_rounds=3, **kw)
-    except NoPathError as exc:
-        assert exc.reason == "localization"
-    else:
-        assert p.realized is not None and p.realized.ok
-        assert p.replanning and "east peak" in p.replanning[0]["failed_fixes"]
-        assert p.realized.goal_uncertainty <= ex.uncertainty.goal_max
+    assert err.value.best_goal_uncertainty > u.goal_max
+    (round0,) = err.value.replanning  # type: ignore[attr-defined]
+    failed = round0["failed_fixes"]["beacon hill"]
+    assert len(failed) >= 3
+    # the physical reason: at those fixes the placed sensor is in range and in line of sight, but the
+    # beacon is above the head's tilt limit for the placed body (an unlimited head sees it there)
+    tr = plan_trajectory(
+        pb.terrain,
+        plan_path_stages(pb).costmap,
+        pb.robot,
+        first,
+        pb.q_start,
+        pb.q_goal,
+        pb.landmarks,
+        sensor=pb.sensor,
+        params=pb.lattice,
+    )
+    model = SensorModel.of(pb.sensor, pb.robot)
+    free = SensorModel.of(dataclasses.replace(pb.sensor, tilt_max=math.pi / 2), pb.robot)
+    cells = np.asarray(first.cells)
+    fx = pb.terrain.origin[0] + failed[:, 1] * pb.terrain.resolution
+    fy = pb.terrain.origin[1] + failed[:, 0] * pb.terrain.resolution
+    near = np.unique(np.argmin(np.hypot(fx[:, None] - tr.x[None, :], fy[:, None] - tr.y[None, :]), axis=1))
+    axes = np.asarray(tr.placement.sensor_axes)[near]
+    head = model.position(np.asarray(tr.placement.origin)[near], axes)
+    target = [np.asarray(pb.landmarks[0].position(pb.terrain))]
+    ok = np.asarray(tr.placement.valid)[near]
+    seen, _, _, _, _ = model.sight(pb.terrain, head, axes, ok, target)
+    seen_free, _, _, _, tilt = free.sight(pb.terrain, head, axes, ok, target)
+    dist = np.linalg.norm(target[0][None, :] - head, axis=1)
+    hidden_by_tilt = seen_free & ~seen  # in range and in line of sight, above the head's reach
+    assert not seen.any() and hidden_by_tilt.any()
+    assert (tilt[hidden_by_tilt] > _TILT_MAX).all()
+    # the others lie just beyond the range: the band under the tilt limit is a few cells wide at d_max,
+    # and the trajectory passes beside the path's cells
+    assert (hidden_by_tilt | (dist > model.d_max)).all()
+    assert len(cells) and set(map(tuple, failed.tolist())) <= set(map(tuple, cells.tolist()))
+    # with replanning: another route, whose realized uncertainty holds
+    p = plan(*args, replan_rounds=3, **kw)
+    assert p.realized is not None and p.realized.ok
+    assert p.realized.goal_uncertainty <= u.goal_max and p.realized.max_uncertainty <= u.max
+    assert p.replanning and "beacon hill" in p.replanning[0]["failed_fixes"]
+    np.testing.assert_array_equal(p.replanning[0]["failed_fixes"]["beacon hill"], failed)
+    assert p.replanning[0]["realized_goal_uncertainty_m"] > u.goal_max
+    assert not np.array_equal(p.path.cells, first.cells)  # the route changed
+    # the failed cells no longer localize on the beacon
+    new = {tuple(c): names for c, names in zip(np.asarray(p.path.cells).tolist(), p.path.landmarks)}
+    assert all("beacon hill" not in new.get(tuple(c), ()) for c in failed.tolist())

@@ -8,7 +8,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 from roughnav.plotting.path import draw_path, draw_wavefront, plot_path, plot_path_uncertainty, plot_wavefronts
-from roughnav.plotting.placement import plot_placement
+from roughnav.plotting.placement import draw_placement_3d, plot_placement, plot_placements
 from roughnav.plotting.simulate import draw_error_growth, draw_execution_fan, plot_error_growth, plot_execution_fans
 from roughnav.plotting.terrain import (
     crs_label,
@@ -33,6 +33,7 @@ __all__: list[str] = [
     "draw_error_growth",
     "draw_execution_fan",
     "draw_path",
+    "draw_placement_3d",
     "draw_planning_areas",
     "draw_terrain",
     "draw_trajectory",
@@ -47,6 +48,7 @@ __all__: list[str] = [
     "plot_path",
     "plot_path_uncertainty",
     "plot_placement",
+    "plot_placements",
     "plot_planning_areas",
     "plot_terrain",
     "plot_trajectory",

@@ -1,12 +1,15 @@
-"""Side and top views of the chassis placed on the terrain (paper Figs. 1 and 7)."""
+"""The chassis placed on the terrain (paper Figs. 1 and 7): side and top views, a 3-D view, a panel of them."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from os import PathLike
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon
 
 from roughnav.plotting.terrain import map_axes
@@ -16,7 +19,7 @@ from roughnav.sensing.sensor import SensorModel
 from roughnav.sensing.visibility import SensorParams
 from roughnav.terrain.grid import Terrain
 
-__all__ = ["plot_placement"]
+__all__ = ["draw_placement_3d", "plot_placement", "plot_placements"]
 
 _WHEEL_NAMES = ("FL", "FR", "ML", "MR", "RL", "RR")
 
@@ -223,3 +226,175 @@ def plot_placement(
     fig.tight_layout()
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
+
+
+def _wheel_rim(centre: np.ndarray, axle: np.ndarray, forward: np.ndarray, radius: float) -> np.ndarray:
+    """(33, 3) points of a wheel's rim: the circle of ``radius`` [m] about ``centre``, normal to ``axle``."""
+    a = axle / max(float(np.linalg.norm(axle)), 1e-12)
+    u = forward - float(forward @ a) * a
+    u = u / max(float(np.linalg.norm(u)), 1e-12)
+    v = np.cross(a, u)
+    t = np.linspace(0.0, 2.0 * math.pi, 33)[:, None]
+    return centre + radius * (np.cos(t) * u + np.sin(t) * v)
+
+
+def _values(q: dict[str, np.ndarray]) -> str:
+    """Roll, pitch and the joint angles of a placement [deg], and its verdict, on two lines."""
+    reason = Reason(int(q["reason"]))
+    head = "valid" if reason == Reason.NONE else ", ".join(str(f.name) for f in Reason if f and (f & reason) == f)
+    deg = math.degrees
+    return (
+        f"{head}: roll {deg(q['roll']):.1f}°, pitch {deg(q['pitch']):.1f}°\n"
+        f"roll joints {deg(q['roll_joints'][0]):.1f}°/{deg(q['roll_joints'][1]):.1f}°, "
+        f"pitch joint {deg(q['pitch_joint']):.1f}°"
+    )
+
+
+def draw_placement_3d(
+    robot: Robot,
+    terrain: Terrain,
+    placement: Placement,
+    index: tuple[int, ...] | int = (),
+    *,
+    ax: Any = None,
+    span: float | None = None,
+    sensor: SensorParams | None = None,
+    title: str | None = None,
+) -> Figure:
+    """Draw one placement in 3-D: the terrain patch, wheels, axles, links, support polygon, sensor mast.
+
+    The wheels are their rims (discs normal to their axle), the axles join
+    each pair of wheel centres, the two links join the axle centres, the
+    support polygon is the hull of the six contacts (drawn on them), the
+    mast rises from the middle axle to the sensor head. The title gives the
+    body roll and pitch, the two roll joints and the pitch joint [deg] and
+    the verdict (the failed constraints, or "valid").
+
+    Parameters
+    ----------
+    robot : Robot
+    terrain : Terrain
+    placement : Placement
+        From :func:`roughnav.place`; ``index`` selects one configuration of a batch.
+    index : int or tuple of int
+        Index of the configuration in ``placement`` (``()`` for a 0-d placement).
+    ax : mpl_toolkits.mplot3d.axes3d.Axes3D, optional
+        A 3-D axes to draw on (``projection="3d"``); a new figure when omitted.
+    span : float, optional
+        Half-width of the terrain patch [m] (default: 1.3 x the robot's bounding radius).
+    sensor : SensorParams, optional
+        The sensor whose head is drawn on its mount (default ``SensorParams()``).
+    title : str, optional
+        A first title line (e.g. what the panel shows).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure of ``ax``.
+
+    Raises
+    ------
+    ValueError
+        If ``ax`` is not a 3-D axes.
+    """
+    if ax is None:
+        fig = plt.figure(figsize=(6.5, 5.5))
+        ax = fig.add_subplot(projection="3d")
+    if getattr(ax, "name", "") != "3d":
+        raise ValueError(f"draw_placement_3d needs a 3-D axes (projection='3d'), got a {getattr(ax, 'name', ax)!r} one")
+    q = _pick(placement, index)
+    x, y, th = float(q["x"]), float(q["y"]), float(q["theta"])
+    half = span if span is not None else 1.3 * robot.bounding_radius
+    cols = np.flatnonzero((terrain.x >= x - half) & (terrain.x <= x + half))
+    rows = np.flatnonzero((terrain.y >= y - half) & (terrain.y <= y + half))
+    step = max(1, int(round(0.1 / terrain.resolution)))
+    cols, rows = cols[::step], rows[::step]
+    gx, gy = np.meshgrid(terrain.x[cols], terrain.y[rows])
+    gz = terrain.elevation[np.ix_(rows, cols)]
+    ax.plot_surface(gx, gy, gz, cmap="terrain", alpha=0.55, linewidth=0, antialiased=False, shade=True)
+    wc, ct = q["wheel_centres"], q["contacts"]
+    forward = np.array([math.cos(th), math.sin(th), 0.0])
+    if np.all(np.isfinite(wc)):
+        for a_idx in range(3):
+            lw_, rw_ = wc[2 * a_idx], wc[2 * a_idx + 1]
+            for c in (lw_, rw_):
+                rim = _wheel_rim(c, lw_ - rw_, forward, robot.wheel_radius)
+                ax.plot(rim[:, 0], rim[:, 1], rim[:, 2], color="0.15", lw=1.6)
+            ax.plot(*np.stack([lw_, rw_]).T, color="tab:orange", lw=2.0, label="axles" if a_idx == 0 else None)
+        axle = np.array([np.mean(wc[2 * a : 2 * a + 2], axis=0) for a in range(3)])
+        ax.plot(*axle.T, "-o", color="navy", lw=3.0, ms=4, label="links")
+        hull = _hull(ct[:, :2])
+        idx = [int(np.argmin(np.hypot(*(ct[:, :2] - h).T))) for h in hull]
+        ring = ct[idx + idx[:1]]
+        ax.plot(*ring.T, color="tab:red", lw=2.0, label="support polygon")
+        ax.scatter(*ct.T, color="tab:red", s=12)
+        g = q["mass_centre"]
+        ax.scatter(*g, marker="*", color="gold", edgecolor="k", s=120, label="mass centre", depthshade=False)
+        head = SensorModel.of(SensorParams() if sensor is None else sensor, robot).position(
+            q["origin"], q["sensor_axes"]
+        )
+        ax.plot(*np.stack([axle[1], head]).T, color="0.4", lw=1.5)
+        ax.scatter(*head, marker="s", color="tab:green", s=30, label="sensor", depthshade=False)
+    ax.set_xlim(x - half, x + half)
+    ax.set_ylim(y - half, y + half)
+    zc = float(np.nanmean(gz))
+    ax.set_zlim(zc - half, zc + half)
+    ax.set_box_aspect((1.0, 1.0, 1.0))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.view_init(elev=28.0, azim=math.degrees(th) - 120.0)
+    ax.set_title((f"{title}\n" if title else "") + _values(q), fontsize=8)
+    return ax.figure
+
+
+def plot_placements(
+    robot: Robot,
+    terrain: Terrain,
+    placement: Placement,
+    indices: Sequence[int],
+    path: str | PathLike[str] | None = None,
+    *,
+    titles: Sequence[str] | None = None,
+    sensor: SensorParams | None = None,
+    span: float | None = None,
+    dpi: int = 120,
+) -> Figure:
+    """A row of 3-D placements (paper Fig. 7: examples of the placement's constraints).
+
+    Parameters
+    ----------
+    robot : Robot
+    terrain : Terrain
+    placement : Placement
+        A batch from :func:`roughnav.place` (1-D).
+    indices : sequence of int
+        The configurations to draw, one panel each.
+    path : path-like, optional
+        Output PNG (none: the figure is only returned).
+    titles : sequence of str, optional
+        A first title line per panel.
+    sensor : SensorParams, optional
+        The sensor drawn on its mount.
+    span : float, optional
+        Half-width of each terrain patch [m].
+    dpi : int
+        Resolution of the PNG.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    n = len(indices)
+    fig = plt.figure(figsize=(5.2 * n, 5.4))
+    for k, i in enumerate(indices):
+        ax = fig.add_subplot(1, n, k + 1, projection="3d")
+        draw_placement_3d(
+            robot, terrain, placement, int(i), ax=ax, span=span, sensor=sensor, title=titles[k] if titles else None
+        )
+    handles, labels = fig.axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
+    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.08, top=0.88, wspace=0.02)
+    if path is not None:
+        fig.savefig(path, dpi=dpi)
+    return fig

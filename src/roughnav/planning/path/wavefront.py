@@ -19,7 +19,31 @@ search label carries Π and the position uncertainty I; the step model is in
     arrival with ``I > I_goal_max`` does not stop the propagation. Within
     one wavefront, outside the regions, the first node of a cell stays, so
     a better fix on the same landmarks that arrives later cannot pass: this
-    mode can miss paths that ``"exact"`` finds.
+    mode can miss paths that ``"exact"`` finds. Where it reads the paper:
+
+    * *Queue order.* §3.2.1 places each node "in a list sorted by cost and
+      potential values"; the queue here is ordered by Π alone (Π integrates
+      the cost, so the local Γ is in it). A key led by the local Γ would pop
+      a cheap cell far from the start before a dear one next to it, and as
+      the first node of a cell stays, a cell's node would not be its
+      cheapest arrival: the wavefront would not grow in Π, and without
+      landmarks the result would not be the minimum-Π path (with Π it is
+      Dijkstra's algorithm, the "numerical potential" of [2]). Ties go by
+      the heap's sift order.
+    * *A* term.* The paper has none. With ``heuristic=True`` (the default
+      of :func:`~roughnav.planning.pipeline.plan`, ``plan_path`` and
+      ``[planner] heuristic``; :func:`~roughnav.planning.path.api.propagate`
+      defaults to False) the key is Π plus the landmark-free cost-to-go of
+      the cell (:mod:`~roughnav.planning.path.bounds`). In ``"exact"`` mode
+      that changes the order, never the result; here it changes which
+      arrival reaches a cell first, hence the result (the README's "Paper
+      mode" bullet gives both numbers of the built-in example, and a test
+      keeps them current). ``heuristic=False`` is the paper's order.
+    * *Node replacement.* §3.2.2 allows a new node at an occupied cell
+      "after a localization, [when] the uncertainty of the new node is
+      lower": read as rule (a) above (a localization at the cell itself,
+      the goal, or an arrival from another wavefront), plus rule (b), the
+      sorted list's own update of a node not yet expanded.
 ``"exact"`` (:data:`EXACT`)
     Pareto labels per cell: a new label is pruned only when a label of the
     same cell has both Π and I no larger (within the relative ``epsilon``);
