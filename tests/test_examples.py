@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
+import math
 import re
 import shlex
 import sys
 import textwrap
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -17,7 +20,7 @@ from roughnav.io.problem import Problem
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
-NAMES = ["two-landmarks", "real-terrain", "narrow-passage", "srtm-geotiff"]
+NAMES = ["two-landmarks", "real-terrain", "narrow-passage", "srtm-geotiff", "single-landmark", "line-of-sight"]
 OUTPUTS = ["plan.json", "path.csv", "trajectory.csv", "plan.geojson"]
 
 
@@ -52,6 +55,13 @@ def test_example_plans_and_writes_every_output(name: str, planned: dict[str, Pat
     placement_ok = doc["trajectory"]["configurations"] >= 2
     assert placement_ok
     assert doc["trajectory"]["x_m"][0] == pytest.approx(doc["problem"]["start"]["x_m"], abs=1e-6)
+    # the uncertainty the trajectory's placed sensor realizes stays within both bounds
+    td, u = doc["trajectory"], doc["problem"]["uncertainty"]
+    assert td["realized_ok"] is True
+    assert len(td["uncertainty_m"]) == td["configurations"]
+    assert max(td["uncertainty_m"]) == pytest.approx(td["realized_max_uncertainty_m"])
+    assert td["realized_max_uncertainty_m"] <= u["max_m"]
+    assert td["uncertainty_m"][-1] == td["realized_goal_uncertainty_m"] <= u["goal_max_m"]
 
 
 def test_figures_redraw(planned: dict[str, Path], capsys: pytest.CaptureFixture[str]) -> None:
@@ -117,6 +127,86 @@ def test_narrow_passage_trajectory_takes_the_gap(planned: dict[str, Path]) -> No
     # the committed terrain file is what the script writes
     p = Problem.load(EXAMPLES / "narrow-passage" / "problem.toml")
     assert np.array_equal(p.terrain.elevation, mt.narrow_passage().elevation)
+
+
+def _example_module(name: str, module: str) -> Any:
+    """The example's script ``module`` (e.g. its make_terrain.py), loaded under a name of its own."""
+    spec = importlib.util.spec_from_file_location(
+        f"_{name.replace('-', '_')}_{module}", EXAMPLES / name / f"{module}.py"
+    )
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _used(doc: dict[str, Any]) -> list[tuple[str, ...]]:
+    return [tuple(p["landmarks"]) for p in doc["portions"]]
+
+
+def test_single_landmark_bends_the_path_through_the_region(tmp_path: Path, planned: dict[str, Path]) -> None:
+    doc = json.loads((planned["single-landmark"] / "plan.json").read_text())
+    assert _used(doc) == [(), ("beacon hill",), ()]
+    # the straight line from start to goal stays out of the beacon's range: the path bends to it
+    mt = _example_module("single-landmark", "make_terrain")
+    p = Problem.load(EXAMPLES / "single-landmark" / "problem.toml")
+    (sx, sy, _), (gx, gy, _) = p.q_start, p.q_goal
+    off_line = abs((gx - sx) * (mt.HILL.y - sy) - (gy - sy) * (mt.HILL.x - sx)) / math.hypot(gx - sx, gy - sy)
+    assert off_line > p.sensor.d_max
+    px, py = np.array(doc["path"]["x_m"]), np.array(doc["path"]["y_m"])
+    assert float(np.hypot(px - mt.HILL.x, py - mt.HILL.y).min()) < p.sensor.d_max
+    assert np.array_equal(p.terrain.elevation, mt.single_landmark().elevation)
+    # by dead reckoning the goal is out of reach
+    text = (EXAMPLES / "single-landmark" / "problem.toml").read_text()
+    blind = text[: text.index("[[landmarks]]")] + text[text.index("[sensor]") :]
+    f = tmp_path / "blind.toml"
+    f.write_text(blind.replace('source = "terrain.npz"', f'source = "{EXAMPLES / "single-landmark" / "terrain.npz"}"'))
+    assert main(["--quiet", "plan", str(f), "--out", str(tmp_path / "out"), "--no-figures"]) == 1
+    assert json.loads((tmp_path / "out" / "plan.json").read_text())["reason"] == "uncertainty"
+
+
+def test_line_of_sight_shapes_the_region_not_range(planned: dict[str, Path]) -> None:
+    from roughnav.cost.costmap import cost_map
+    from roughnav.sensing.sensor import SensorModel
+    from roughnav.sensing.visibility import visibility_regions
+
+    mt = _example_module("line-of-sight", "make_terrain")
+    p = Problem.load(EXAMPLES / "line-of-sight" / "problem.toml")
+    assert np.array_equal(p.terrain.elevation, mt.line_of_sight().elevation)
+    model = SensorModel.of(p.sensor, p.robot)
+
+    def region(terrain: Any) -> tuple[np.ndarray, np.ndarray]:
+        cm = cost_map(terrain, p.cost)
+        (reg,) = visibility_regions(terrain, cm, p.landmarks, model)
+        return np.asarray(reg.mask, dtype=bool), np.isfinite(cm.cost)
+
+    mask, free = region(p.terrain)
+    bare, bare_free = region(mt.line_of_sight(relief=False))
+    t = p.terrain
+    x, y = np.meshgrid(t.x, t.y)
+    lx, ly = mt.BEACON
+    d = np.hypot(x - lx, y - ly)
+    # well inside the range annulus (the range is measured from the head, 1.2 m up, to the beacon)
+    in_range = (d >= p.sensor.d_min + 0.5) & (d <= p.sensor.d_max - 0.5) & free & bare_free
+    # without the ridge and the boulders, range alone: every such cell sees the beacon
+    assert bare[in_range].mean() > 0.99
+    # with them, a shadow east of the ridge covers a large part of the disc: a hole range cannot make
+    xc, half, y0, y1, _ = mt.RIDGE
+    behind = in_range & (x > xc + half + 1.0) & (y > y0 + 0.5) & (y < y1 - 0.5)
+    assert behind.sum() > 300
+    assert not mask[behind].any()
+    # and each boulder casts a narrow shadow behind it, seen from the beacon
+    for b in mt.BOULDERS:
+        ux, uy = (b.x - lx, b.y - ly) / np.hypot(b.x - lx, b.y - ly)
+        along = (x - lx) * ux + (y - ly) * uy
+        across = np.abs(-(x - lx) * uy + (y - ly) * ux)
+        cone = in_range & (along > np.hypot(b.x - lx, b.y - ly) + b.radius + 0.8) & (across < 0.2)
+        assert cone.sum() >= 5 and not mask[cone].any(), b
+    assert (in_range & ~mask).sum() > 0.15 * in_range.sum()
+    # the path crosses a boulder's shadow: its localization on the post is cut in two
+    doc = json.loads((planned["line-of-sight"] / "plan.json").read_text())
+    used = _used(doc)
+    assert any(used[i : i + 3] == [("post",), (), ("post",)] for i in range(len(used) - 2))
 
 
 def _readme_bullet(title: str) -> str:

@@ -70,7 +70,9 @@ def main(out: Path) -> list[Path]:
         uncertainty=problem.uncertainty,
     )
     names = [lm.name for lm in problem.landmarks]
-    pl.plot_path_uncertainty(result.path, problem.uncertainty, files[1], landmark_names=names, trajectory=result.trajectory)
+    pl.plot_path_uncertainty(
+        result.path, problem.uncertainty, files[1], landmark_names=names, trajectory=result.trajectory
+    )
     tr = result.trajectory
     j = len(tr) // 3
     xs = np.array([tr.x[j]] + [q[0] for q, _ in PLACEMENTS])
@@ -79,7 +81,9 @@ def main(out: Path) -> list[Path]:
     placed = place(problem.robot, problem.terrain, xs, ys, ths)
     assert bool(placed.valid[0]) and not placed.valid[1:].any(), [Reason(int(r)) for r in placed.reason]
     titles = ["on the trajectory"] + [t for _, t in PLACEMENTS]
-    fig = pl.plot_placements(problem.robot, problem.terrain, placed, range(len(titles)), files[2], titles=titles, sensor=problem.sensor)
+    fig = pl.plot_placements(
+        problem.robot, problem.terrain, placed, range(len(titles)), files[2], titles=titles, sensor=problem.sensor
+    )
     fig.clf()
     return files
 
