@@ -58,7 +58,7 @@ bench-gdal: $(VENV)/.stamp-bench
 	$(PIP) install --quiet wheel
 	$(PIP) install --no-build-isolation "gdal==$$(gdal-config --version)"
 
-EXAMPLES := two-landmarks real-terrain narrow-passage srtm-geotiff
+EXAMPLES := two-landmarks real-terrain narrow-passage srtm-geotiff single-landmark line-of-sight
 
 examples: $(VENV)/.stamp-base
 	for e in $(EXAMPLES); do $(VENV)/bin/roughnav plan examples/$$e/problem.toml --out $(OUT)/$$e || exit 1; done
