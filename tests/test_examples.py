@@ -235,3 +235,29 @@ def test_readme_paper_mode_numbers_are_what_the_code_prints(
     expect = re.findall(r"\d+\.\d+", py.split("#")[-1])
     exec(compile(py, "README.md", "exec"), {})
     assert capsys.readouterr().out.split() == expect
+
+
+def test_single_landmark_figures_and_the_placement_panel(tmp_path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    from roughnav import place
+    from roughnav.plotting import draw_placement_3d
+
+    mf = _example_module("single-landmark", "make_figures")
+    files = mf.main(tmp_path)
+    assert [f.name for f in files] == ["wavefronts.png", "path_uncertainty.png", "placement.png"]
+    assert all(f.stat().st_size > 10_000 for f in files)
+    # the Fig. 7 panel draws on a given 3-D Axes and returns its Figure, with the angles in the title
+    p = Problem.load(EXAMPLES / "single-landmark" / "problem.toml")
+    (x, y, th), _ = mf.PLACEMENTS[0]
+    pl = place(p.robot, p.terrain, np.array([x]), np.array([y]), np.array([th]))
+    fig = plt.figure()
+    ax = fig.add_subplot(projection="3d")
+    assert draw_placement_3d(p.robot, p.terrain, pl, 0, ax=ax) is fig
+    title = ax.get_title()
+    assert "ROLL_JOINT_LIMIT" in title and f"roll {math.degrees(float(pl.roll[0])):.1f}°" in title
+    assert "pitch joint" in title and len(ax.lines) >= 6 + 3 + 1 + 1  # wheels, axles, links, support polygon
+    flat = plt.figure().add_subplot()
+    with pytest.raises(ValueError, match="3-D axes"):
+        draw_placement_3d(p.robot, p.terrain, pl, 0, ax=flat)
+    plt.close("all")

@@ -153,17 +153,8 @@ def test_a_tilt_limit_the_placed_chassis_breaks_is_replanned_to_another_route() 
     assert len(failed) >= 3
     # the physical reason: at those fixes the placed sensor is in range and in line of sight, but the
     # beacon is above the head's tilt limit for the placed body (an unlimited head sees it there)
-    tr = plan_trajectory(
-        pb.terrain,
-        plan_path_stages(pb).costmap,
-        pb.robot,
-        first,
-        pb.q_start,
-        pb.q_goal,
-        pb.landmarks,
-        sensor=pb.sensor,
-        params=pb.lattice,
-    )
+    cm = plan_path_stages(pb).costmap
+    tr = plan_trajectory(pb.terrain, cm, pb.robot, first, *args[3:], pb.landmarks, sensor=pb.sensor, params=pb.lattice)
     model = SensorModel.of(pb.sensor, pb.robot)
     free = SensorModel.of(dataclasses.replace(pb.sensor, tilt_max=math.pi / 2), pb.robot)
     cells = np.asarray(first.cells)

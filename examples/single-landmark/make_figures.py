@@ -45,14 +45,9 @@ def main(out: Path) -> list[Path]:
     problem = Problem.load(HERE / "problem.toml")
     result = plan_problem(problem)
     try:
+        ends = (problem.q_start, problem.q_goal)
         plan_path(
-            problem.terrain,
-            problem.q_start,
-            problem.q_goal,
-            (),
-            costmap=result.costmap,
-            sensor=problem.sensor,
-            uncertainty=problem.uncertainty,
+            problem.terrain, *ends, (), costmap=result.costmap, sensor=problem.sensor, uncertainty=problem.uncertainty
         )
         raise SystemExit("the landmark-blind path reached the goal: the example no longer shows Fig. 6")
     except NoPathError as exc:

@@ -273,11 +273,13 @@ def draw_placement_3d(
     Parameters
     ----------
     robot : Robot
+        The chassis (wheel radius [m], limits).
     terrain : Terrain
+        The elevation grid under it [m].
     placement : Placement
-        From :func:`roughnav.place`; ``index`` selects one configuration of a batch.
+        Placements from :func:`roughnav.place`, one or a batch.
     index : int or tuple of int
-        Index of the configuration in ``placement`` (``()`` for a 0-d placement).
+        Which configuration of ``placement`` to draw (``()``: a 0-d placement).
     ax : mpl_toolkits.mplot3d.axes3d.Axes3D, optional
         A 3-D axes to draw on (``projection="3d"``); a new figure when omitted.
     span : float, optional
@@ -365,7 +367,9 @@ def plot_placements(
     Parameters
     ----------
     robot : Robot
+        The chassis.
     terrain : Terrain
+        The elevation grid [m].
     placement : Placement
         A batch from :func:`roughnav.place` (1-D).
     indices : sequence of int
