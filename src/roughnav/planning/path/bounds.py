@@ -21,6 +21,12 @@ The fixed passes of the branch and bound run two at a time on two threads
 (the kernels release the GIL; each result is independent of the timing).
 The argument that makes the bounds safe is in :func:`_cost_bound`.
 
+The paper's propagation has none of this: its list is sorted by potential
+alone. ``hg`` as an A* key (``heuristic=True``, the default of ``plan``)
+leaves the result of the exact mode unchanged but changes that of the
+``"paper"`` mode, whose one node per cell keeps the first arrival
+(:mod:`roughnav.planning.path.wavefront`, "A* term").
+
 References
 ----------
 Paper §3.2 (the propagation these bounds speed up; the bounds themselves go
