@@ -24,7 +24,7 @@ The argument that makes the bounds safe is in :func:`_cost_bound`.
 The paper's propagation has none of this: its list is sorted by potential
 alone. ``hg`` as an A* key (``heuristic=True``, the default of ``plan``)
 leaves the result of the exact mode unchanged but changes that of the
-``"paper"`` mode, whose one node per cell keeps the first arrival
+``"paper"`` mode, whose one node per cell depends on which arrival comes first
 (:mod:`roughnav.planning.path.wavefront`, "A* term").
 
 References
