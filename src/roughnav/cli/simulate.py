@@ -19,6 +19,7 @@ from typing import Any
 
 from roughnav.cli._shared import EXIT_OK, Command, Progress, load_problem
 from roughnav.errors import InputError
+from roughnav.io.transaction import output_folder, problem_reads
 from roughnav.sim.problem import simulate_problem
 
 __all__ = ["COMMAND", "arguments", "run", "simulate_command", "simulate_problem"]
@@ -79,35 +80,37 @@ def simulate_command(
     from roughnav.sim.results import calibration
 
     out = FsPath(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    if progress:
-        print(
-            f"roughnav: planning the landmark-aware and the landmark-blind plan, then {runs} runs each", file=sys.stderr
-        )
-    t0 = time.perf_counter()
-    cmp = simulate_problem(problem, runs=runs, seed=seed, workers=workers, progress=progress)
-    doc = cmp.to_dict()
-    doc["problem"] = getattr(problem, "source", "")
-    doc["runs"] = int(runs)
-    rio.write_json(out / "simulate.json", doc)
-    written = ["simulate.json"]
-    pairs = [("landmark-aware", cmp.aware), ("landmark-blind", cmp.blind)]
-    calib = [(name, calibration(mc)) for name, mc in pairs]
-    if figures:
-        from roughnav.plotting.simulate import plot_calibration, plot_error_growth, plot_execution_fans
+    # every output goes to a staging folder, swapped in for --out when all are written (io/transaction.py)
+    with output_folder(out, reads=problem_reads(problem), known=rio.output_names()) as stage:
+        if progress:
+            print(
+                f"roughnav: planning the landmark-aware and the landmark-blind plan, then {runs} runs each",
+                file=sys.stderr,
+            )
+        t0 = time.perf_counter()
+        cmp = simulate_problem(problem, runs=runs, seed=seed, workers=workers, progress=progress)
+        doc = cmp.to_dict()
+        doc["problem"] = getattr(problem, "source", "")
+        doc["runs"] = int(runs)
+        rio.write_json(stage / "simulate.json", doc)
+        written = ["simulate.json"]
+        pairs = [("landmark-aware", cmp.aware), ("landmark-blind", cmp.blind)]
+        calib = [(name, calibration(mc)) for name, mc in pairs]
+        if figures:
+            from roughnav.plotting.simulate import plot_calibration, plot_error_growth, plot_execution_fans
 
-        plot_execution_fans(pairs, out / "simulate_fans.png")
-        plot_error_growth(pairs, out / "simulate_error.png")
-        plot_calibration(calib, out / "simulate_calibration.png")
-        written += ["simulate_fans.png", "simulate_error.png", "simulate_calibration.png"]
-    for (name, mc), (_, cal) in zip(pairs, calib):
-        print(f"{name}: {mc.summary.line()}")
-        print(f"{name}: {cal.line()}")
-    print(
-        f"goal tolerance {cmp.aware.summary.goal_tolerance:g} m, seed {seed}, "
-        f"{time.perf_counter() - t0:.1f} s; wrote {', '.join(str(out / w) for w in written)}"
-    )
-    return EXIT_OK
+            plot_execution_fans(pairs, stage / "simulate_fans.png")
+            plot_error_growth(pairs, stage / "simulate_error.png")
+            plot_calibration(calib, stage / "simulate_calibration.png")
+            written += ["simulate_fans.png", "simulate_error.png", "simulate_calibration.png"]
+        for (name, mc), (_, cal) in zip(pairs, calib):
+            print(f"{name}: {mc.summary.line()}")
+            print(f"{name}: {cal.line()}")
+        print(
+            f"goal tolerance {cmp.aware.summary.goal_tolerance:g} m, seed {seed}, "
+            f"{time.perf_counter() - t0:.1f} s; wrote {', '.join(str(out / w) for w in written)}"
+        )
+        return EXIT_OK
 
 
 def run(args: argparse.Namespace, progress: Progress) -> int:
