@@ -261,3 +261,10 @@ def test_simulate_writes_both_success_rates(
     assert "aware" in cap.out.lower() and "blind" in cap.out.lower()
     assert main(["simulate", str(problem_file), "--runs", "0", "--out", str(out)]) == 2
     assert "--runs" in capsys.readouterr().err
+
+
+def test_check_prints_utm_coordinates_in_full(capsys: pytest.CaptureFixture[str]) -> None:
+    problem = Path(__file__).resolve().parents[1] / "examples" / "srtm-geotiff" / "problem.toml"
+    assert main(["check", str(problem), "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "e+0" not in text and "(751486, 4049739) m" in text  # metres, as precise as 74.6 m cells allow

@@ -140,3 +140,29 @@ def no_path_text(exc: Any) -> str:
 def one_line(text: str) -> str:
     """``text`` with every run of whitespace (newlines included) made one space."""
     return " ".join(text.split())
+
+
+def coord(value: float, resolution: float) -> str:
+    """A map coordinate [m] printed with the precision the grid has: one decimal finer than the cell size.
+
+    Parameters
+    ----------
+    value : float
+        Coordinate [m] (UTM northings of millions of metres included: never in exponent notation).
+    resolution : float
+        Cell size [m].
+
+    Returns
+    -------
+    str
+        E.g. ``"4649012"`` for 74.6 m cells, ``"12.35"`` for 0.1 m cells.
+
+    Examples
+    --------
+    >>> coord(4649012.3, 74.6), coord(12.3456, 0.1), coord(-3.0, 0.01)
+    ('4649012', '12.35', '-3.000')
+    """
+    if not math.isfinite(value):
+        return f"{value}"
+    decimals = 0 if resolution >= 10 else min(6, max(0, 1 - math.floor(math.log10(resolution))))
+    return f"{value:.{decimals}f}"

@@ -8,7 +8,16 @@ from typing import Any
 
 import numpy as np
 
-from roughnav.cli._shared import EXIT_NO_PATH, EXIT_OK, Command, Progress, budget_arguments, check_budgets, load_problem
+from roughnav.cli._shared import (
+    EXIT_NO_PATH,
+    EXIT_OK,
+    Command,
+    Progress,
+    budget_arguments,
+    check_budgets,
+    coord,
+    load_problem,
+)
 
 __all__ = ["COMMAND", "arguments", "run"]
 
@@ -54,16 +63,17 @@ def _summary(problem: Any, args: argparse.Namespace) -> list[str]:
 
     t = problem.terrain
     spec = problem.terrain_spec
-    xmin, xmax, ymin, ymax = t.extent
+    xmin, xmax, ymin, ymax = (coord(v, t.resolution) for v in t.extent)
     lines = [
         f"problem      {problem.source}" + (f" ({problem.name})" if problem.name else ""),
         f"terrain      {spec.source}: {t.shape[1]} x {t.shape[0]} cells at {t.resolution:g} m "
-        f"({t.size[0]:g} m x {t.size[1]:g} m; x in [{xmin:g}, {xmax:g}], y in [{ymin:g}, {ymax:g}] m), "
+        f"({t.size[0]:g} m x {t.size[1]:g} m; x in [{xmin}, {xmax}], y in [{ymin}, {ymax}] m), "
         f"{100.0 * float(t.known.mean()):.0f} % known, CRS {t.crs or 'none'}",
     ]
     for lm in problem.landmarks:
         x, y, z = lm.position(t)
-        lines.append(f"landmark     {lm.name!r} at ({x:g}, {y:g}, {z:.2f}) m: on the map")
+        at = f"{coord(x, t.resolution)}, {coord(y, t.resolution)}"
+        lines.append(f"landmark     {lm.name!r} at ({at}, {z:.2f}) m: on the map")
     if not problem.landmarks:
         lines.append("landmarks    none (dead reckoning only)")
     est = estimate_problem_memory(problem)
@@ -84,7 +94,8 @@ def _endpoint_lines(ends: Any, cmap: Any, robot: Any) -> tuple[list[str], int]:
     status = EXIT_OK
     lines = []
     for i, (what, q, gamma) in enumerate(zip(("start", "goal"), (ends.start, ends.goal), ends.costs(cmap))):
-        where = f"{what:<12} ({q[0]:g}, {q[1]:g}) m, heading {math.degrees(q[2]):.1f} deg:"
+        at = f"{coord(q[0], ends.terrain.resolution)}, {coord(q[1], ends.terrain.resolution)}"
+        where = f"{what:<12} ({at}) m, heading {math.degrees(q[2]):.1f} deg:"
         if bool(np.asarray(pl.valid)[i]):
             text = (
                 f"placement valid (tilt {math.degrees(float(np.asarray(pl.tilt)[i])):.1f} deg, tip-over margin "
