@@ -46,3 +46,13 @@ def test_import_roughnav_loads_no_stage() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "['roughnav._abort', 'roughnav.cli']", out
+
+
+def test_a_problem_plans_and_simulates_itself() -> None:
+    from roughnav.cli.demo import demo_problem
+
+    _, problem = demo_problem()
+    p = problem.plan()
+    assert p.realized is not None and p.realized.ok
+    cmp = roughnav.simulate(problem, runs=2, seed=0)
+    assert cmp.aware.summary.runs == 2

@@ -121,6 +121,7 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
         "wrap_angle",
     ),
     "roughnav.sim": (
+        "Calibration",
         "Comparison",
         "MonteCarlo",
         "Outcome",
@@ -129,6 +130,7 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
         "SimParams",
         "Summary",
         "blind_uncertainty",
+        "calibration",
         "compare",
         "monte_carlo",
         "rayleigh_factor",
@@ -173,6 +175,7 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
         "plan_path_stages",
         "plan_problem",
     ),
+    "roughnav.sim.problem": ("simulate",),
 }  # fmt: skip
 
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
@@ -219,4 +222,5 @@ if TYPE_CHECKING:  # what type checkers and IDEs see: the same names, imported e
     from roughnav.robot.three_axle import *
     from roughnav.sensing import *
     from roughnav.sim import *
+    from roughnav.sim.problem import simulate
     from roughnav.terrain import *

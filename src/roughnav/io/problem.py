@@ -663,6 +663,55 @@ class Problem:
         out["planner"] = _table_values(_PLANNER_KEYS, self.planner)
         return out
 
+    # ------------------------------------------------------------------ using
+    def plan(self, *, memory_limit_mb: float | None = None, time_limit_s: float | None = None) -> Any:
+        """Plan this problem: :func:`roughnav.planning.pipeline.plan_problem` (path, then trajectory).
+
+        Parameters
+        ----------
+        memory_limit_mb : float, optional
+            Memory bound [MiB] (default: ``ROUGHNAV_MEMORY_LIMIT_MB`` or 8192).
+        time_limit_s : float, optional
+            Time limit of one stage [s] (default: ``ROUGHNAV_TIME_LIMIT_S`` or 60).
+
+        Returns
+        -------
+        Plan
+            Every stage's product and wall time.
+
+        Raises
+        ------
+        InputError, NoPathError
+            As :func:`~roughnav.planning.pipeline.plan`.
+        """
+        from roughnav.planning.pipeline import plan_problem
+
+        return plan_problem(self, memory_limit_mb=memory_limit_mb, time_limit_s=time_limit_s)
+
+    def simulate(self, runs: int = 200, *, seed: int = 0, workers: int = 1, params: Any = None) -> Any:
+        """Execute the landmark-aware and the landmark-blind plan in simulation (:func:`roughnav.simulate`).
+
+        Parameters
+        ----------
+        runs : int
+            Monte Carlo runs per plan [runs].
+        seed : int
+            Seed of the first run.
+        workers : int
+            Processes [processes].
+        params : SimParams, optional
+            Execution model (noise, controller, goal tolerance in m); default ``SimParams()``.
+
+        Returns
+        -------
+        Comparison
+            Both Monte Carlos and both plans.
+        """
+        from roughnav.sim.problem import simulate_problem
+        from roughnav.sim.simulate import SimParams
+
+        return simulate_problem(self, runs=runs, seed=seed, workers=workers, params=params or SimParams())
+
     def terrain_info(self) -> dict[str, Any]:
         """Where the terrain came from and a fingerprint of it (for plan.json).
 

@@ -16,7 +16,7 @@ from typing import Any
 from roughnav.sim.comparison import Comparison, blind_uncertainty, compare
 from roughnav.sim.simulate import SimParams
 
-__all__ = ["simulate_problem"]
+__all__ = ["simulate", "simulate_problem"]
 
 
 def simulate_problem(
@@ -70,3 +70,7 @@ def simulate_problem(
         aware_plan=aware,
         blind_plan=blind,
     )
+
+
+#: ``roughnav.simulate(problem, runs=200, seed=0, ...)``: the library's name for :func:`simulate_problem`.
+simulate = simulate_problem
