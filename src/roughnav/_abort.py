@@ -25,16 +25,40 @@ import contextlib
 import threading
 from collections.abc import Callable, Iterator
 
-__all__ = ["Terminated", "on_abort", "run_abort_actions"]
+__all__ = ["Terminated", "critical", "on_abort", "run_abort_actions"]
 
 
 class Terminated(BaseException):
     """SIGTERM arrived: unwinds like Ctrl-C (outputs rolled back, workers stopped); the command line exits 143."""
 
 
-_LOCK = threading.Lock()
+_LOCK = threading.RLock()
 _ACTIONS: dict[int, Callable[[], object]] = {}
 _NEXT = [0]
+_ABORTING = [False]
+
+
+@contextlib.contextmanager
+def critical() -> Iterator[None]:
+    """A short step done whole with respect to an abort: creating a resource and registering its clean-up.
+
+    The main thread's :func:`run_abort_actions` waits for a step in progress
+    to end, so it sees the resource and its action together or neither; a
+    step begun after the abort never runs (the thread waits for the process
+    to end). Keep the step short: a ``mkdir``, an ``open``, a rename.
+
+    Yields
+    ------
+    None
+    """
+    _LOCK.acquire()
+    if _ABORTING[0]:
+        _LOCK.release()
+        threading.Event().wait()  # the process is ending: start nothing new
+    try:
+        yield
+    finally:
+        _LOCK.release()
 
 
 @contextlib.contextmanager
@@ -63,8 +87,9 @@ def on_abort(action: Callable[[], object]) -> Iterator[None]:
 
 
 def run_abort_actions() -> None:
-    """Run every registered action, newest first (each at most once; errors ignored)."""
-    with _LOCK:
+    """Run every registered action, newest first (each at most once; errors ignored); no new step starts after."""
+    with _LOCK:  # waits for a critical step of another thread to end
+        _ABORTING[0] = True
         actions = [_ACTIONS.pop(k) for k in sorted(_ACTIONS, reverse=True)]
     for action in actions:
         with contextlib.suppress(Exception):

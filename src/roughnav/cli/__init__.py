@@ -10,18 +10,24 @@ the libraries load still ends with one line and exit 130 or 143.
 
 from __future__ import annotations
 
+import contextlib
+import os
 import signal
 import sys
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
-from roughnav._abort import Terminated
+from roughnav._abort import Terminated, run_abort_actions
 
-__all__ = ["console", "main"]
+__all__ = ["console", "in_worker", "main"]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``roughnav`` command line (:func:`roughnav.cli.app.main`), signals handled from the start.
+
+    The libraries are imported, and the command run, in a worker thread
+    (:func:`in_worker`): a signal while numpy or numba load cannot break
+    their import, and one while a kernel runs cannot tear it.
 
     Parameters
     ----------
@@ -34,25 +40,69 @@ def main(argv: Sequence[str] | None = None) -> int:
         Exit status: 0 done, 1 no path, 2 bad input, 3 internal error, 130 interrupted, 143 terminated.
     """
 
+    def run() -> int:
+        from roughnav.cli.app import main as app_main  # loads numpy, numba and the stages
+
+        return app_main(argv)
+
+    return in_worker(run)
+
+
+def in_worker(run: Callable[[], int]) -> int:
+    """Call ``run`` in a worker thread while the main thread waits for it and for SIGINT / SIGTERM.
+
+    Python runs signal handlers in the main thread only. While ``run`` runs,
+    the main thread sits in ``join`` with a short timeout, so a SIGINT or
+    SIGTERM raises there within a fraction of a second — never inside an
+    import or a compiled kernel of the worker. The main thread then runs the
+    registered clean-up actions (:mod:`roughnav._abort`: staging folders,
+    locks, worker processes), prints one line and ends the process (130 or
+    143) without waiting for the worker. An exception of ``run`` itself (a
+    ``KeyboardInterrupt`` raised in it included) is re-raised here as if it
+    had run in this thread. Off the main thread, ``run`` is simply called.
+
+    Parameters
+    ----------
+    run : callable
+        The command; returns the exit status.
+
+    Returns
+    -------
+    int
+        What ``run`` returned.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return run()
+    result: list[int] = []
+    failure: list[BaseException] = []
+
+    def work() -> None:
+        try:
+            result.append(int(run()))
+        except BaseException as exc:  # handed to the main thread
+            failure.append(exc)
+
     def terminate(signum: int, frame: object) -> None:
         raise Terminated
 
-    previous = None
-    if threading.current_thread() is threading.main_thread():
-        previous = signal.signal(signal.SIGTERM, terminate)
+    previous = signal.signal(signal.SIGTERM, terminate)
     try:
-        from roughnav.cli.app import main as run  # loads numpy, numba and the stages
-
-        return run(argv)
-    except KeyboardInterrupt:
-        print("roughnav: interrupted", file=sys.stderr)
-        return 130
-    except Terminated:
-        print("roughnav: terminated", file=sys.stderr)
-        return 143
+        worker = threading.Thread(target=work, name="roughnav-command", daemon=True)
+        worker.start()
+        while worker.is_alive():
+            worker.join(0.05)
+    except (KeyboardInterrupt, Terminated) as exc:
+        run_abort_actions()
+        interrupted = isinstance(exc, KeyboardInterrupt)
+        print("roughnav: interrupted" if interrupted else "roughnav: terminated", file=sys.stderr, flush=True)
+        with contextlib.suppress(Exception):
+            sys.stdout.flush()
+        os._exit(130 if interrupted else 143)  # the worker is not waited for
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGTERM, previous)
+    if failure:
+        raise failure[0]
+    return result[0]
 
 
 def console() -> int:

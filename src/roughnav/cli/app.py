@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import os
 import signal
 import sys
 import threading
@@ -35,7 +34,7 @@ import warnings
 from collections.abc import Iterator, Sequence
 from typing import NoReturn
 
-from roughnav._abort import Terminated, run_abort_actions
+from roughnav._abort import Terminated
 from roughnav.cli import check, demo, figures, plan, simulate
 from roughnav.cli._shared import (
     EXIT_BAD_INPUT,
@@ -159,43 +158,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _run_in_worker(args: argparse.Namespace, progress: Progress) -> int:
-    """Run the command in a worker thread; the main thread waits, so that signals reach it at once.
+    """The command, run by :func:`roughnav.cli.in_worker` (signals handled by the main thread)."""
+    from roughnav.cli import in_worker
 
-    Python runs signal handlers in the main thread only. While the command
-    runs, the main thread sits in ``join`` with a short timeout, so a SIGINT
-    or SIGTERM raises there within a fraction of a second — never inside a
-    compiled kernel of the worker. The main thread then runs the registered
-    clean-up actions (:mod:`roughnav._abort`: staging folders, locks, worker
-    processes), prints one line and ends the process (130 or 143) without
-    waiting for the kernel. An exception of the command itself (a
-    ``KeyboardInterrupt`` raised in it included) is re-raised here as if the
-    command had run in this thread.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        return int(args.run(args, progress))  # no signals to wait for off the main thread
-    result: list[int] = []
-    failure: list[BaseException] = []
-
-    def work() -> None:
-        try:
-            result.append(int(args.run(args, progress)))
-        except BaseException as exc:  # handed to the main thread
-            failure.append(exc)
-
-    worker = threading.Thread(target=work, name="roughnav-command", daemon=True)
-    worker.start()
-    try:
-        while worker.is_alive():
-            worker.join(0.05)
-    except (KeyboardInterrupt, Terminated) as exc:
-        run_abort_actions()
-        interrupted = isinstance(exc, KeyboardInterrupt)
-        print("roughnav: interrupted" if interrupted else "roughnav: terminated", file=sys.stderr, flush=True)
-        sys.stdout.flush()
-        os._exit(EXIT_INTERRUPTED if interrupted else EXIT_TERMINATED)  # the kernel is not waited for
-    if failure:
-        raise failure[0]
-    return result[0]
+    return in_worker(lambda: int(args.run(args, progress)))
 
 
 def _report(exc: BaseException, debug: bool) -> int:

@@ -38,7 +38,7 @@ from collections.abc import Iterable, Iterator
 from os import PathLike
 from pathlib import Path as FsPath
 
-from roughnav._abort import on_abort
+from roughnav._abort import critical, on_abort
 from roughnav.errors import InputError
 
 __all__ = ["MARKERS", "check_output_folder", "output_folder", "problem_reads"]
@@ -169,45 +169,56 @@ def _exchange(a: FsPath, b: FsPath) -> bool:
 
 
 @contextlib.contextmanager
-def _lock(parent: FsPath, name: str) -> Iterator[None]:
-    """An exclusive lock on ``parent/.name.roughnav-lock``, refused at once when another run holds it."""
+def _lock(parent: FsPath, name: str) -> Iterator[FsPath]:
+    """An exclusive lock on ``parent/.name.roughnav-lock``, refused at once when another run holds it.
+
+    The file is created, locked and its removal registered for an abort in
+    one critical step (:func:`roughnav._abort.critical`), and removed at the
+    end while still locked (a run that opened it meanwhile finds it locked
+    and refuses).
+    """
     path = parent / f".{name}.roughnav-lock"
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o600)
-    try:
+
+    def remove() -> None:
+        with contextlib.suppress(OSError):
+            os.unlink(path)
+
+    with contextlib.ExitStack() as stack:
+        with critical():
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o600)
+            stack.callback(os.close, fd)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise InputError(
+                    f"--out {parent / name}: another roughnav run is writing it (lock {path}); "
+                    "expected one run per output folder at a time"
+                ) from None
+            stack.enter_context(on_abort(remove))
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise InputError(
-                f"--out {parent / name}: another roughnav run is writing it (lock {path}); "
-                "expected one run per output folder at a time"
-            ) from None
-        try:
-            yield
+            yield path
         finally:
-            with contextlib.suppress(OSError):
-                os.unlink(path)  # still held: a run that opened it now finds it locked and refuses
-    finally:
-        os.close(fd)
+            remove()
 
 
-def _commit(stage: FsPath, out: FsPath) -> None:
-    """Put ``stage`` in the place of ``out`` (which may not exist) and remove what ``out`` held."""
+def _commit(stage: FsPath, out: FsPath) -> FsPath | None:
+    """Put ``stage`` in the place of ``out`` (which may not exist); the folder left to remove (the previous set)."""
     os.chmod(stage, 0o777 & ~_umask())
-    if not os.path.lexists(out):
-        os.rename(stage, out)
-        return
-    if _exchange(stage, out):  # out is now the new set, stage the previous one
-        shutil.rmtree(stage, ignore_errors=True)
-        return
-    old = FsPath(tempfile.mkdtemp(prefix=f".{out.name}.roughnav-old-", dir=out.parent))
-    os.rmdir(old)
-    os.rename(out, old)
-    try:
-        os.rename(stage, out)
-    except BaseException:
-        os.rename(old, out)
-        raise
-    shutil.rmtree(old, ignore_errors=True)
+    with critical():  # an abort waits for the renames: the folder is the previous set or the new one
+        if not os.path.lexists(out):
+            os.rename(stage, out)
+            return None
+        if _exchange(stage, out):  # out is now the new set, stage the previous one
+            return stage
+        old = FsPath(tempfile.mkdtemp(prefix=f".{out.name}.roughnav-old-", dir=out.parent))
+        os.rmdir(old)
+        os.rename(out, old)
+        try:
+            os.rename(stage, out)
+        except BaseException:
+            os.rename(old, out)
+            raise
+        return old
 
 
 def _umask() -> int:
@@ -277,30 +288,30 @@ def output_folder(
     check_output_folder(out, reads=reads, known=known)
     target = FsPath(os.path.abspath(os.fspath(out)))
     target.parent.mkdir(parents=True, exist_ok=True)
-    with _lock(target.parent, target.name):
+    with _lock(target.parent, target.name), contextlib.ExitStack() as stack:
         _clean_stale(target.parent, target.name)
         check_output_folder(out, reads=reads, known=known)  # again, now that no other run can change it
-        stage = FsPath(tempfile.mkdtemp(prefix=f".{target.name}.roughnav-new-", dir=target.parent))
-        lock = target.parent / f".{target.name}.roughnav-lock"
+        with critical():
+            stage = FsPath(tempfile.mkdtemp(prefix=f".{target.name}.roughnav-new-", dir=target.parent))
 
-        def abandon() -> None:  # a signal stopped the command line: leave no staging folder and no lock
-            # the writer may still be running: move the folder away first, so that its next file fails
-            # (the name is gone) instead of landing in a folder being removed
-            gone = stage.with_name(stage.name + "-abandoned")
-            with contextlib.suppress(OSError):
-                os.rename(stage, gone)
-            for _ in range(100):
-                shutil.rmtree(gone, ignore_errors=True)
-                if not os.path.lexists(gone):
-                    break
-            shutil.rmtree(stage, ignore_errors=True)
-            with contextlib.suppress(OSError):
-                os.unlink(lock)
+            def abandon() -> None:  # a signal stopped the command line: leave no staging folder
+                # the writer may still be running: move the folder away first, so that its next file fails
+                # (the name is gone) instead of landing in a folder being removed
+                gone = stage.with_name(stage.name + "-abandoned")
+                with contextlib.suppress(OSError):
+                    os.rename(stage, gone)
+                for _ in range(100):
+                    shutil.rmtree(gone, ignore_errors=True)
+                    if not os.path.lexists(gone):
+                        break
+                shutil.rmtree(stage, ignore_errors=True)
 
+            stack.enter_context(on_abort(abandon))
         try:
-            with on_abort(abandon):
-                yield stage
-                _commit(stage, target)
+            yield stage
+            previous = _commit(stage, target)
         except BaseException:
             shutil.rmtree(stage, ignore_errors=True)
             raise
+        if previous is not None:
+            shutil.rmtree(previous, ignore_errors=True)
