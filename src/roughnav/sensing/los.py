@@ -103,6 +103,88 @@ def _cell_clear(z, r0, c0, rs, cs, hs, dr, dc, dz, ta, tb, last):  # pragma: no 
     return True
 
 
+@njit(cache=True, inline="always")
+def _segment_grid(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin):  # pragma: no cover - compiled
+    """The segment S -> T in cell units: ``(state, rs, cs, dr, dc, dz, t_end)``.
+
+    ``state`` is 1 when nothing is to be tested (``|ST| <= margin``), 0 when
+    the segment blocks outright (a NaN sensor, or the tested part leaving the
+    map: the map is convex, so its ends tell), -1 when the part
+    ``t in [0, t_end)`` is to be walked from the fractional index (rs, cs)
+    with ``(dr, dc)`` cells and ``dz`` metres per unit of t.
+    """
+    dx, dy, dz, d, t_end = _tested_part(sx, sy, sz, tx, ty, tz, margin)
+    inv = 1.0 / res
+    rs = (sy - y0) * inv
+    cs = (sx - x0) * inv
+    dr = dy * inv
+    dc = dx * inv
+    if not d > margin:
+        return (1 if d <= margin else 0), rs, cs, dr, dc, dz, t_end  # NaN sensor -> 0
+    h, w = z.shape
+    re = rs + t_end * dr
+    ce = cs + t_end * dc
+    lim_r = h - 1 + EDGE
+    lim_c = w - 1 + EDGE
+    if not (-EDGE <= rs <= lim_r and -EDGE <= cs <= lim_c and -EDGE <= re <= lim_r and -EDGE <= ce <= lim_c):
+        return 0, rs, cs, dr, dc, dz, t_end
+    return -1, rs, cs, dr, dc, dz, t_end
+
+
+@njit(cache=True, inline="always")
+def _first_index(p, dp, lo, hi):  # pragma: no cover - compiled
+    """The cell index of fractional position p, on the side the segment goes to when p is on a grid line."""
+    return min(max(int(math.floor(p)) if dp >= 0.0 else int(math.ceil(p)) - 1, lo), hi)
+
+
+@njit(cache=True, inline="always")
+def _inverses(dr, dc):  # pragma: no cover - compiled
+    """``1 / dr`` and ``1 / dc``, 0 for a zero (unused then: the segment never crosses those grid lines)."""
+    return (1.0 / dr if dr != 0.0 else 0.0), (1.0 / dc if dc != 0.0 else 0.0)
+
+
+@njit(cache=True, inline="always")
+def _next_crossing(p, dp, inv_dp, lo, hi):  # pragma: no cover - compiled
+    """The t at which the segment at ``p + t dp``, between the grid lines lo and hi, crosses the next one."""
+    if dp > 0.0:
+        return (hi - p) * inv_dp
+    if dp < 0.0:
+        return (lo - p) * inv_dp
+    return np.inf
+
+
+@njit(cache=True, inline="always")
+def _walk_cells(z, rs, cs, sz, dr, dc, dz, ir, ic, ta, t_stop, stop_last, r_lo, r_hi, c_lo, c_hi):  # pragma: no cover
+    """True when the segment clears the bilinear patches it crosses for t in [ta, t_stop], cell by cell.
+
+    The patches are those of rows ``r_lo..r_hi`` and columns ``c_lo..c_hi``
+    (indices clamped to them); ``ir``, ``ic``: ``1 / dr``, ``1 / dc``;
+    ``stop_last``: t_stop is the end of the tested part (see
+    :func:`_cell_clear`).
+    """
+    r0 = _first_index(rs + ta * dr, dr, r_lo, r_hi)
+    c0 = _first_index(cs + ta * dc, dc, c_lo, c_hi)
+    step_r = 1 if dr > 0.0 else -1
+    step_c = 1 if dc > 0.0 else -1
+    for _ in range(r_hi - r_lo + c_hi - c_lo + 4):  # a segment crosses at most that many grid lines
+        tr = _next_crossing(rs, dr, ir, r0, r0 + 1)
+        tc = _next_crossing(cs, dc, ic, c0, c0 + 1)
+        tb = min(tr, tc)
+        last = tb >= t_stop
+        if last:
+            tb = t_stop
+        if not _cell_clear(z, r0, c0, rs, cs, sz, dr, dc, dz, ta, tb, last and stop_last):
+            return False
+        if last:
+            return True
+        if tr <= tc:
+            r0 = min(max(r0 + step_r, r_lo), r_hi)
+        if tc <= tr:
+            c0 = min(max(c0 + step_c, c_lo), c_hi)
+        ta = tb
+    return True
+
+
 @njit(cache=True)
 def segment_clear_exact(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin):  # pragma: no cover - compiled
     """True when the segment S -> T stays strictly above the bilinear surface, tested exactly.
@@ -114,48 +196,12 @@ def segment_clear_exact(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin):  # prag
     so no sample spacing can miss a ridge. A part off the map, or over a
     patch with an unknown corner, blocks.
     """
-    dx, dy, dz, d, t_end = _tested_part(sx, sy, sz, tx, ty, tz, margin)
-    if not d > margin:
-        return d <= margin  # NaN sensor -> False
+    state, rs, cs, dr, dc, dz, t_end = _segment_grid(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin)
+    if state >= 0:
+        return state == 1
     h, w = z.shape
-    inv = 1.0 / res
-    rs = (sy - y0) * inv
-    cs = (sx - x0) * inv
-    dr = dy * inv
-    dc = dx * inv
-    re = rs + t_end * dr
-    ce = cs + t_end * dc
-    lim_r = h - 1 + EDGE
-    lim_c = w - 1 + EDGE
-    if not (-EDGE <= rs <= lim_r and -EDGE <= cs <= lim_c and -EDGE <= re <= lim_r and -EDGE <= ce <= lim_c):
-        return False  # the tested part leaves the map (the map is convex: its ends tell)
-    # the cell of the start, on the side the segment goes to when it starts on a grid line
-    r0 = min(max(int(math.floor(rs)) if dr >= 0.0 else int(math.ceil(rs)) - 1, 0), h - 2)
-    c0 = min(max(int(math.floor(cs)) if dc >= 0.0 else int(math.ceil(cs)) - 1, 0), w - 2)
-    step_r = 1 if dr > 0.0 else -1
-    step_c = 1 if dc > 0.0 else -1
-    ta = 0.0
-    for _ in range(h + w + 4):  # a segment crosses at most h + w grid lines
-        tr = np.inf
-        if dr != 0.0:
-            tr = ((r0 + 1 if dr > 0.0 else r0) - rs) / dr
-        tc = np.inf
-        if dc != 0.0:
-            tc = ((c0 + 1 if dc > 0.0 else c0) - cs) / dc
-        tb = min(tr, tc)
-        last = tb >= t_end
-        if last:
-            tb = t_end
-        if not _cell_clear(z, r0, c0, rs, cs, sz, dr, dc, dz, ta, tb, last):
-            return False
-        if last:
-            return True
-        if tr <= tc:
-            r0 = min(max(r0 + step_r, 0), h - 2)
-        if tc <= tr:
-            c0 = min(max(c0 + step_c, 0), w - 2)
-        ta = tb
-    return True
+    ir, ic = _inverses(dr, dc)
+    return _walk_cells(z, rs, cs, sz, dr, dc, dz, ir, ic, 0.0, t_end, True, 0, h - 2, 0, w - 2)
 
 
 @njit(cache=True)

@@ -29,9 +29,13 @@ method from claiming a line of sight that ``exact`` refuses:
    cell's own terrain is the horizon.
 3. A sensor whose height lies above F by less than ``E + GRAZE x`` (the
    change of F across its cell; :data:`roughnav.sensing.los.GRAZE`) is
-   *grazing*: the exact test (:func:`~roughnav.sensing.los.segment_clear_exact`)
-   decides. A sensor below F is not re-checked: the region may be slightly
-   smaller than exact's (the safe side: no false fix).
+   *grazing*: the exact test decides (:func:`_recheck`: the closed-form
+   patch test of :func:`~roughnav.sensing.los.segment_clear_exact`, walked
+   from the sensor over blocks of BLOCK x BLOCK patches, skipping a block
+   whose highest corner lies under the segment, and accepting the rest of
+   the segment once it is clear of F by more than the band). A sensor below
+   F is not re-checked: the region may be slightly smaller than exact's
+   (the safe side: no false fix).
 4. The margin: ``exact`` leaves out the last ``margin`` metres *along* the
    segment, the sweep a horizontal disc of radius ``MARGIN_COS x margin``
    around L; a line of sight steeper than ``acos(MARGIN_COS)`` also has the
@@ -39,7 +43,8 @@ method from claiming a line of sight that ``exact`` refuses:
 
 What this costs and buys, measured on real terrain (two tiles of
 matplotlib's sample data at rover scale) and against GDAL's viewshed, is in
-``benchmarks/results-2026-12-19-visibility.md``; the bound is tested in
+``benchmarks/results-2026-12-19-visibility.md`` and
+``benchmarks/results-2026-12-20-visibility.md`` (the re-check's speed); the bound is tested in
 ``tests/test_visibility_real.py``.
 
 Unknown terrain cannot be carried by a height field (an infinite height
@@ -66,7 +71,17 @@ from numba import njit
 
 from roughnav._kernels.angles import wrap
 from roughnav._kernels.grid import bilinear, nearest_index
-from roughnav.sensing.los import V_GRAZE, segment_clear_exact, sensor_in_range, settings
+from roughnav.sensing.los import (
+    V_GRAZE,
+    _first_index,
+    _inverses,
+    _next_crossing,
+    _segment_grid,
+    _walk_cells,
+    segment_clear_exact,
+    sensor_in_range,
+    settings,
+)
 
 __all__: list[str] = []
 
@@ -395,15 +410,161 @@ def _shadow_field(z, rl, cl, margin_cells, kmax, radius):  # pragma: no cover - 
     return th, dl
 
 
+#: Patches per side of a block of :func:`_block_maxima`.
+BLOCK = 8
+
+
+@njit(cache=True)
+def _block_maxima(z, r_lo, r_hi, c_lo, c_hi):  # pragma: no cover - compiled
+    """The highest corner of each block of BLOCK x BLOCK bilinear patches of patch rows r_lo..r_hi, columns c_lo..c_hi.
+
+    Block (I, J) holds the patches ``(r_lo + I BLOCK + a, c_lo + J BLOCK + b)``,
+    ``0 <= a, b < BLOCK`` (clipped to the given ranges), whose corners are
+    the heights of rows ``r_lo + I BLOCK .. r_lo + (I + 1) BLOCK`` and the
+    like columns; a bilinear patch lies between its lowest and highest
+    corner, so a segment above a block's value over the block is above its
+    surface. Returns ``(maxima, known)``; ``known`` is False when a height
+    of the window is unknown or infinite (the maxima do not hold then).
+    """
+    nr = (r_hi - r_lo) // BLOCK + 1
+    nc = (c_hi - c_lo) // BLOCK + 1
+    bad = 0.0
+    rows = np.empty((r_hi - r_lo + 2, nc))  # 1) the maxima of each block column's corner columns, per row
+    for i in range(r_lo, r_hi + 2):
+        for bj in range(nc):
+            j0 = c_lo + bj * BLOCK
+            m = z[i, j0]
+            for j in range(j0 + 1, min(j0 + BLOCK, c_hi + 1) + 1):
+                m = max(m, z[i, j])
+            rows[i - r_lo, bj] = m
+        for j in range(c_lo, c_hi + 2):
+            bad += z[i, j] - z[i, j]  # NaN once a height is NaN or infinite
+    out = np.empty((nr, nc))  # 2) those of each block row's corner rows
+    for bi in range(nr):
+        a0 = bi * BLOCK
+        for bj in range(nc):
+            m = rows[a0, bj]
+            for a in range(a0 + 1, min(a0 + BLOCK, r_hi - r_lo + 1) + 1):
+                m = max(m, rows[a, bj])
+            out[bi, bj] = m
+    return out, bad == 0.0
+
+
+@njit(cache=True, inline="always")
+def _field_at(f, kmax, ic, jc, r0, c0, fr, fc):  # pragma: no cover - compiled
+    """F interpolated bilinearly at the fractional index (r0 + fr, c0 + fc) of cell (r0, c0)'s patch.
+
+    Returns ``(acc, a0, b0)``: acc, +inf off F's window (when the map is
+    smaller than the range) and beyond F's disc, NaN next to unknown
+    terrain (like the bilinear surface, touching an unknown cell blocks:
+    NaN terrain, or +inf beyond the disc, 0 * inf = NaN); and the window
+    index (a0, b0) of the patch's first corner.
+    """
+    nf = f.shape[0]
+    a0 = kmax + r0 - ic
+    b0 = kmax + c0 - jc
+    if a0 < 0 or a0 >= nf - 1 or b0 < 0 or b0 >= nf - 1:
+        return np.inf, a0, b0
+    f00 = f[a0, b0]
+    f01 = f[a0, b0 + 1]
+    f10 = f[a0 + 1, b0]
+    f11 = f[a0 + 1, b0 + 1]
+    return (f00 * (1.0 - fc) + f01 * fc) * (1.0 - fr) + (f10 * (1.0 - fc) + f11 * fc) * fr, a0, b0
+
+
+@njit(cache=True, inline="always")
+def _band_at(f, e, a0, b0, graze):  # pragma: no cover - compiled
+    """The grazing band above F on the patch at window index (a0, b0): F's error bound (the largest of
+    its four corners) plus ``graze`` times F's change across the patch."""
+    f00 = f[a0, b0]
+    f01 = f[a0, b0 + 1]
+    f10 = f[a0 + 1, b0]
+    f11 = f[a0 + 1, b0 + 1]
+    return graze * (max(f00, f01, f10, f11) - min(f00, f01, f10, f11)) + max(
+        e[a0, b0], e[a0, b0 + 1], e[a0 + 1, b0], e[a0 + 1, b0 + 1]
+    )
+
+
+@njit(cache=True)
+def _recheck(
+    z, blocks, r_lo, r_hi, c_lo, c_hi, f, e, kmax, ic, jc, graze, x0, y0, res, s, tx, ty, tz, margin
+):  # pragma: no cover
+    """The exact test of a grazing sensor's segment S -> T, walked from S, with a block skip and an early accept.
+
+    The segment is walked block by block (``blocks``: :func:`_block_maxima`
+    of the patch rows r_lo..r_hi and columns c_lo..c_hi; ``s``: the sensor
+    (sx, sy, sz)): over a block whose highest corner lies below the
+    segment's lowest point in it the surface is cleared at once, otherwise
+    its patches are walked with the closed-form test of
+    :func:`~roughnav.sensing.los.segment_clear_exact` (same crossings, same
+    test). Where the segment leaves a block clear of the sweep's own
+    criterion -- above F by more than the grazing band -- the rest of it, to
+    T, is accepted as the sweep accepts any sensor there: that point sees T
+    by the same F. A segment reaching outside the blocks' patches is left
+    to :func:`~roughnav.sensing.los.segment_clear_exact`.
+    """
+    sx, sy, sz = s
+    state, rs, cs, dr, dc, dz, t_end = _segment_grid(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin)
+    if state >= 0:
+        return state == 1
+    re = rs + t_end * dr
+    ce = cs + t_end * dc
+    if not (r_lo <= min(rs, re) and max(rs, re) <= r_hi + 1 and c_lo <= min(cs, ce) and max(cs, ce) <= c_hi + 1):
+        return segment_clear_exact(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin)
+    h, w = z.shape
+    nr, nc = blocks.shape
+    ir, icc = _inverses(dr, dc)
+    bi = _first_index((rs - r_lo) / BLOCK, dr, 0, nr - 1)
+    bj = _first_index((cs - c_lo) / BLOCK, dc, 0, nc - 1)
+    step_r = 1 if dr > 0.0 else -1
+    step_c = 1 if dc > 0.0 else -1
+    ta = 0.0
+    for _ in range(nr + nc + 4):
+        br_lo = r_lo + bi * BLOCK
+        bc_lo = c_lo + bj * BLOCK
+        br_hi = min(br_lo + BLOCK - 1, r_hi)
+        bc_hi = min(bc_lo + BLOCK - 1, c_hi)
+        tr = _next_crossing(rs, dr, ir, br_lo, br_hi + 1)
+        tc = _next_crossing(cs, dc, icc, bc_lo, bc_hi + 1)
+        tb = min(tr, tc)
+        last = tb >= t_end
+        if last:
+            tb = t_end
+        low = sz + dz * (ta if dz >= 0.0 else tb)  # the segment's lowest point over [ta, tb]
+        if not (
+            low > blocks[bi, bj]
+            or _walk_cells(z, rs, cs, sz, dr, dc, dz, ir, icc, ta, tb, last, br_lo, br_hi, bc_lo, bc_hi)
+        ):
+            return False
+        if last:
+            return True
+        rp = rs + tb * dr
+        cp = cs + tb * dc
+        rp0 = min(max(int(math.floor(rp)), 0), h - 2)
+        cp0 = min(max(int(math.floor(cp)), 0), w - 2)
+        zp = sz + tb * dz
+        acc, a0, b0 = _field_at(f, kmax, ic, jc, rp0, cp0, rp - rp0, cp - cp0)
+        if zp > acc and zp > acc + _band_at(f, e, a0, b0, graze):
+            return True  # clear of the grazing band: the sweep sees T from here
+        if tr <= tc:
+            bi = min(max(bi + step_r, 0), nr - 1)
+        if tc <= tr:
+            bj = min(max(bj + step_c, 0), nc - 1)
+        ta = tb
+    return True
+
+
 @njit(cache=True)
 def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compiled
     """|SL| of the visible cells of the window starting at cell (i0, j0) into ``dist`` (NaN-filled).
 
     ``prm``: the settings vector of :func:`~roughnav.sensing.los.region_settings`
-    (``V_*``; the sample step is not used).
+    (``V_*``; the sample step is not used). Returns the number of grazing
+    sensors re-checked by the exact test (:func:`_recheck`).
     """
     x0, y0, res, h_s, lx, ly, lz, d_min, d_max, margin, _ = settings(prm)
     graze = prm[V_GRAZE]
+    n_band = 0
     h, w = z.shape
     rl = (ly - y0) / res
     cl = (lx - x0) / res
@@ -435,11 +596,17 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
         for b in range(-km, km + 1):
             if f[kmax + a, kmax + b] == -np.inf and 0 <= ic + a < h and 0 <= jc + b < w:
                 f[kmax + a, kmax + b] = z[ic + a, jc + b]
-    nf = 2 * kmax + 1
     inv = 1.0 / res
     # 3) the cells whose sensor may be in range: centre within d_max + h_s of L
     reach = (d_max + h_s) / res
     kr = int(math.ceil(reach))
+    # the block maxima of the patches the re-checked segments can cross (built at the first re-check)
+    pr_lo = max(0, ic - kr - 2)
+    pr_hi = min(h - 2, ic + kr + 2)
+    pc_lo = max(0, jc - kr - 2)
+    pc_hi = min(w - 2, jc + kr + 2)
+    blocks = np.empty((0, 0))
+    blocks_known = False
     for di in range(max(-kr, i0 - ic), min(kr, i0 + dist.shape[0] - 1 - ic) + 1):
         i = ic + di
         rem = reach * reach - (di - (rl - ic)) ** 2
@@ -478,29 +645,24 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
                 continue
             r0 = min(int(rs), h - 2)
             c0 = min(int(cs), w - 2)
-            a0 = kmax + r0 - ic
-            b0 = kmax + c0 - jc
-            if a0 < 0 or a0 >= nf - 1 or b0 < 0 or b0 >= nf - 1:
-                continue  # beyond F's window (only when the map is smaller than the range)
-            fr = rs - r0
-            fc = cs - c0
-            f00 = f[a0, b0]
-            f01 = f[a0, b0 + 1]
-            f10 = f[a0 + 1, b0]
-            f11 = f[a0 + 1, b0 + 1]
-            acc = (f00 * (1.0 - fc) + f01 * fc) * (1.0 - fr) + (f10 * (1.0 - fc) + f11 * fc) * fr
-            if not acc < np.inf:
-                continue  # beyond F's disc, or next to unknown terrain (NaN)
+            acc, a0, b0 = _field_at(f, kmax, ic, jc, r0, c0, rs - r0, cs - c0)
+            if not (acc < np.inf and sz > acc):
+                continue  # below F (the safe side), beyond F's window or disc, or next to unknown terrain
             # grazing: within F's error bound plus its change across the cell above F, the exact
-            # test decides (below F the cell stays out: the safe side)
-            band = graze * (max(f00, f01, f10, f11) - min(f00, f01, f10, f11)) + max(
-                e[a0, b0], e[a0, b0 + 1], e[a0 + 1, b0], e[a0 + 1, b0 + 1]
-            )
-            if acc < sz <= acc + band:
-                if segment_clear_exact(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin):
+            # test decides
+            if sz <= acc + _band_at(f, e, a0, b0, graze):
+                n_band += 1
+                if blocks.shape[0] == 0:
+                    blocks, blocks_known = _block_maxima(z, pr_lo, pr_hi, pc_lo, pc_hi)
+                if not blocks_known:
+                    clear = segment_clear_exact(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin)
+                else:
+                    clear = _recheck(
+                        z, blocks, pr_lo, pr_hi, pc_lo, pc_hi, f, e, kmax, ic, jc, graze, x0, y0, res,
+                        (sx, sy, sz), lx, ly, lz, margin,
+                    )  # fmt: skip
+                if clear:
                     dist[i - i0, j - j0] = d
-                continue
-            if not sz > acc:
                 continue
             if unknown:
                 if not math.isfinite(z[r0, c0] + z[r0, c0 + 1] + z[r0 + 1, c0] + z[r0 + 1, c0 + 1]):
@@ -516,3 +678,4 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
                 if hidden:
                     continue
             dist[i - i0, j - j0] = d
+    return n_band
