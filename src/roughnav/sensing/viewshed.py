@@ -410,44 +410,107 @@ def _shadow_field(z, rl, cl, margin_cells, kmax, radius):  # pragma: no cover - 
     return th, dl
 
 
-#: Patches per side of a block of :func:`_block_maxima`.
-BLOCK = 8
+#: Patches per side of the fine and the coarse blocks of :func:`_block_maxima` (the coarse a multiple of the fine).
+FINE = 2
+COARSE = 8
+
+
+@njit(cache=True)
+def _pair_max(a, rows, overlap):  # pragma: no cover - compiled
+    """The maxima of pairs of columns of ``a`` (``rows``: of rows): 2q and 2q + 1 (the last alone when their
+    count is odd), or, ``overlap``, q and q + 1 (one fewer)."""
+    n = a.shape[0] if rows else a.shape[1]
+    m = n - 1 if overlap else (n + 1) // 2
+    out = np.empty((m, a.shape[1]) if rows else (a.shape[0], m))
+    for i in range(out.shape[0]):
+        for j in range(out.shape[1]):
+            q = i if rows else j
+            p0 = q if overlap else 2 * q
+            p1 = min(p0 + 1, n - 1)
+            out[i, j] = max(a[p0, j], a[p1, j]) if rows else max(a[i, p0], a[i, p1])
+    return out
 
 
 @njit(cache=True)
 def _block_maxima(z, r_lo, r_hi, c_lo, c_hi):  # pragma: no cover - compiled
-    """The highest corner of each block of BLOCK x BLOCK bilinear patches of patch rows r_lo..r_hi, columns c_lo..c_hi.
+    """The highest corner of each block of FINE x FINE and of COARSE x COARSE patches of rows r_lo..r_hi, columns c_lo..c_hi.
 
-    Block (I, J) holds the patches ``(r_lo + I BLOCK + a, c_lo + J BLOCK + b)``,
-    ``0 <= a, b < BLOCK`` (clipped to the given ranges), whose corners are
-    the heights of rows ``r_lo + I BLOCK .. r_lo + (I + 1) BLOCK`` and the
-    like columns; a bilinear patch lies between its lowest and highest
-    corner, so a segment above a block's value over the block is above its
-    surface. Returns ``(maxima, known)``; ``known`` is False when a height
-    of the window is unknown or infinite (the maxima do not hold then).
+    Block (I, J) of size b holds the patches ``(r_lo + I b + p, c_lo + J b + q)``,
+    ``0 <= p, q < b`` (clipped to the given ranges); a bilinear patch lies
+    between its lowest and highest corner, so a segment above a block's
+    value over the block is above its surface. The heights must be known
+    (the caller checks). Returns ``(fine, coarse)``.
     """
-    nr = (r_hi - r_lo) // BLOCK + 1
-    nc = (c_hi - c_lo) // BLOCK + 1
-    bad = 0.0
-    rows = np.empty((r_hi - r_lo + 2, nc))  # 1) the maxima of each block column's corner columns, per row
-    for i in range(r_lo, r_hi + 2):
-        for bj in range(nc):
-            j0 = c_lo + bj * BLOCK
-            m = z[i, j0]
-            for j in range(j0 + 1, min(j0 + BLOCK, c_hi + 1) + 1):
-                m = max(m, z[i, j])
-            rows[i - r_lo, bj] = m
-        for j in range(c_lo, c_hi + 2):
-            bad += z[i, j] - z[i, j]  # NaN once a height is NaN or infinite
-    out = np.empty((nr, nc))  # 2) those of each block row's corner rows
-    for bi in range(nr):
-        a0 = bi * BLOCK
-        for bj in range(nc):
-            m = rows[a0, bj]
-            for a in range(a0 + 1, min(a0 + BLOCK, r_hi - r_lo + 1) + 1):
-                m = max(m, rows[a, bj])
-            out[bi, bj] = m
-    return out, bad == 0.0
+    corners = z[r_lo : r_hi + 2, c_lo : c_hi + 2]
+    cols = _pair_max(_pair_max(corners, False, True), False, False)  # FINE = 2 patches across
+    fine = _pair_max(_pair_max(cols, True, True), True, False)  # and down
+    coarse = fine
+    for _ in range(2):  # COARSE = 4 FINE
+        coarse = _pair_max(_pair_max(coarse, False, False), True, False)
+    return fine, coarse
+
+
+@njit(cache=True, inline="always")
+def _block_span(seg, size, bi, bj, g_r, g_c, r_lo, r_hi, c_lo, c_hi):  # pragma: no cover - compiled
+    """Block (bi, bj) of ``size`` patches (grid from patch (g_r, g_c)) clipped to rows r_lo..r_hi, columns
+    c_lo..c_hi: its patch ranges and the t at which the segment crosses its next row and column line."""
+    rs, cs, _, dr, dc, _, ir, icc = seg
+    br_lo = max(g_r + bi * size, r_lo)
+    bc_lo = max(g_c + bj * size, c_lo)
+    br_hi = min(g_r + bi * size + size - 1, r_hi)
+    bc_hi = min(g_c + bj * size + size - 1, c_hi)
+    return (
+        br_lo,
+        br_hi,
+        bc_lo,
+        bc_hi,
+        _next_crossing(rs, dr, ir, br_lo, br_hi + 1),
+        _next_crossing(cs, dc, icc, bc_lo, bc_hi + 1),
+    )
+
+
+@njit(cache=True, inline="always")
+def _first_block(seg, ta, size, g_r, g_c, r_lo, r_hi, c_lo, c_hi):  # pragma: no cover - compiled
+    """The block of ``size`` patches (grid from patch (g_r, g_c)) holding the segment at ta, within rows r_lo..r_hi, columns c_lo..c_hi."""
+    rs, cs, _, dr, dc, _, _, _ = seg
+    bi = _first_index((rs + ta * dr - g_r) / size, dr, (r_lo - g_r) // size, (r_hi - g_r) // size)
+    bj = _first_index((cs + ta * dc - g_c) / size, dc, (c_lo - g_c) // size, (c_hi - g_c) // size)
+    return bi, bj
+
+
+@njit(cache=True, inline="always")
+def _walk_fine(z, fine, seg, ta, t_stop, stop_last, r_lo, r_hi, c_lo, c_hi, g_r, g_c):  # pragma: no cover - compiled
+    """Whether the segment clears the surface over t in [ta, t_stop] in the patch rows r_lo..r_hi, columns
+    c_lo..c_hi (one coarse block): fine block by fine block, those it does not clear at once patch by patch."""
+    rs, cs, sz, dr, dc, dz, ir, icc = seg
+    bi, bj = _first_block(seg, ta, FINE, g_r, g_c, r_lo, r_hi, c_lo, c_hi)
+    for _ in range(r_hi - r_lo + c_hi - c_lo + 4):
+        br_lo, br_hi, bc_lo, bc_hi, tr, tc = _block_span(seg, FINE, bi, bj, g_r, g_c, r_lo, r_hi, c_lo, c_hi)
+        tb = min(tr, tc)
+        last = tb >= t_stop
+        if last:
+            tb = t_stop
+        low = sz + dz * (ta if dz >= 0.0 else tb)  # the segment's lowest point over [ta, tb]
+        if not (
+            low > fine[bi, bj]
+            or _walk_cells(z, rs, cs, sz, dr, dc, dz, ir, icc, ta, tb, last and stop_last, br_lo, br_hi, bc_lo, bc_hi)
+        ):
+            return False
+        if last:
+            return True
+        bi, bj = _next_block(bi, bj, tr, tc, dr, dc)
+        ta = tb
+    return True
+
+
+@njit(cache=True, inline="always")
+def _next_block(bi, bj, tr, tc, dr, dc):  # pragma: no cover - compiled
+    """The block after (bi, bj) along the segment (the row, the column or both crossed first)."""
+    if tr <= tc:
+        bi += 1 if dr > 0.0 else -1
+    if tc <= tr:
+        bj += 1 if dc > 0.0 else -1
+    return bi, bj
 
 
 @njit(cache=True, inline="always")
@@ -487,7 +550,7 @@ def _band_at(f, e, a0, b0, graze):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def _recheck(
-    z, blocks, r_lo, r_hi, c_lo, c_hi, f, e, kmax, ic, jc, graze, x0, y0, res, s, tx, ty, tz, margin
+    z, fine, coarse, r_lo, r_hi, c_lo, c_hi, f, e, kmax, ic, jc, graze, x0, y0, res, s, tx, ty, tz, margin
 ):  # pragma: no cover
     """The exact test of a grazing sensor's segment S -> T, walked from S, with a block skip and an early accept.
 
@@ -512,29 +575,18 @@ def _recheck(
     if not (r_lo <= min(rs, re) and max(rs, re) <= r_hi + 1 and c_lo <= min(cs, ce) and max(cs, ce) <= c_hi + 1):
         return segment_clear_exact(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin)
     h, w = z.shape
-    nr, nc = blocks.shape
     ir, icc = _inverses(dr, dc)
-    bi = _first_index((rs - r_lo) / BLOCK, dr, 0, nr - 1)
-    bj = _first_index((cs - c_lo) / BLOCK, dc, 0, nc - 1)
-    step_r = 1 if dr > 0.0 else -1
-    step_c = 1 if dc > 0.0 else -1
+    seg = (rs, cs, sz, dr, dc, dz, ir, icc)
+    bi, bj = _first_block(seg, 0.0, COARSE, r_lo, c_lo, r_lo, r_hi, c_lo, c_hi)
     ta = 0.0
-    for _ in range(nr + nc + 4):
-        br_lo = r_lo + bi * BLOCK
-        bc_lo = c_lo + bj * BLOCK
-        br_hi = min(br_lo + BLOCK - 1, r_hi)
-        bc_hi = min(bc_lo + BLOCK - 1, c_hi)
-        tr = _next_crossing(rs, dr, ir, br_lo, br_hi + 1)
-        tc = _next_crossing(cs, dc, icc, bc_lo, bc_hi + 1)
+    for _ in range(coarse.shape[0] + coarse.shape[1] + 4):
+        br_lo, br_hi, bc_lo, bc_hi, tr, tc = _block_span(seg, COARSE, bi, bj, r_lo, c_lo, r_lo, r_hi, c_lo, c_hi)
         tb = min(tr, tc)
         last = tb >= t_end
         if last:
             tb = t_end
         low = sz + dz * (ta if dz >= 0.0 else tb)  # the segment's lowest point over [ta, tb]
-        if not (
-            low > blocks[bi, bj]
-            or _walk_cells(z, rs, cs, sz, dr, dc, dz, ir, icc, ta, tb, last, br_lo, br_hi, bc_lo, bc_hi)
-        ):
+        if not (low > coarse[bi, bj] or _walk_fine(z, fine, seg, ta, tb, last, br_lo, br_hi, bc_lo, bc_hi, r_lo, c_lo)):
             return False
         if last:
             return True
@@ -546,10 +598,7 @@ def _recheck(
         acc, a0, b0 = _field_at(f, kmax, ic, jc, rp0, cp0, rp - rp0, cp - cp0)
         if zp > acc and zp > acc + _band_at(f, e, a0, b0, graze):
             return True  # clear of the grazing band: the sweep sees T from here
-        if tr <= tc:
-            bi = min(max(bi + step_r, 0), nr - 1)
-        if tc <= tr:
-            bj = min(max(bj + step_c, 0), nc - 1)
+        bi, bj = _next_block(bi, bj, tr, tc, dr, dc)
         ta = tb
     return True
 
@@ -579,12 +628,24 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
     margin_h = MARGIN_COS * margin
     steep2 = 1.0 - MARGIN_COS * MARGIN_COS
     f, e, ic, jc = _horizon_field(z, rl, cl, lz, margin_h / res, kmax, radius)
-    # 1) unknown terrain in the window: its shadow as hidden directions
-    unknown = False
-    for i in range(max(0, ic - kmax), min(h, ic + kmax + 1)):
-        for j in range(max(0, jc - kmax), min(w, jc + kmax + 1)):
-            if not math.isfinite(z[i, j]):
-                unknown = True
+    # the cells whose sensor may be in range: centre within d_max + h_s of L; the patches their
+    # segments to L can cross, for the block maxima of the re-check (built at the first one)
+    reach = (d_max + h_s) / res
+    kr = int(math.ceil(reach))
+    pr_lo = max(0, ic - kr - 2)
+    pr_hi = min(h - 2, ic + kr + 2)
+    pc_lo = max(0, jc - kr - 2)
+    pc_hi = min(w - 2, jc + kr + 2)
+    fine = np.empty((0, 0))
+    coarse = fine
+    # 1) unknown terrain in the window (and the patches of the block maxima): its shadow as hidden
+    # directions (unknown terrain beyond F's disc casts none)
+    kb = max(kmax, kr + 3)
+    bad = 0.0
+    for i in range(max(0, ic - kb), min(h, ic + kb + 1)):
+        for j in range(max(0, jc - kb), min(w, jc + kb + 1)):
+            bad += z[i, j] * 0.0  # NaN once a height is NaN or infinite
+    unknown = not bad == 0.0
     if unknown:
         th, dl = _shadow_field(z, rl, cl, margin_h / res, kmax, radius)
     else:
@@ -597,16 +658,7 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
             if f[kmax + a, kmax + b] == -np.inf and 0 <= ic + a < h and 0 <= jc + b < w:
                 f[kmax + a, kmax + b] = z[ic + a, jc + b]
     inv = 1.0 / res
-    # 3) the cells whose sensor may be in range: centre within d_max + h_s of L
-    reach = (d_max + h_s) / res
-    kr = int(math.ceil(reach))
-    # the block maxima of the patches the re-checked segments can cross (built at the first re-check)
-    pr_lo = max(0, ic - kr - 2)
-    pr_hi = min(h - 2, ic + kr + 2)
-    pc_lo = max(0, jc - kr - 2)
-    pc_hi = min(w - 2, jc + kr + 2)
-    blocks = np.empty((0, 0))
-    blocks_known = False
+    # 3) the cells whose sensor may be in range
     for di in range(max(-kr, i0 - ic), min(kr, i0 + dist.shape[0] - 1 - ic) + 1):
         i = ic + di
         rem = reach * reach - (di - (rl - ic)) ** 2
@@ -652,13 +704,13 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
             # test decides
             if sz <= acc + _band_at(f, e, a0, b0, graze):
                 n_band += 1
-                if blocks.shape[0] == 0:
-                    blocks, blocks_known = _block_maxima(z, pr_lo, pr_hi, pc_lo, pc_hi)
-                if not blocks_known:
+                if fine.shape[0] == 0 and not unknown:
+                    fine, coarse = _block_maxima(z, pr_lo, pr_hi, pc_lo, pc_hi)
+                if unknown:
                     clear = segment_clear_exact(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin)
                 else:
                     clear = _recheck(
-                        z, blocks, pr_lo, pr_hi, pc_lo, pc_hi, f, e, kmax, ic, jc, graze, x0, y0, res,
+                        z, fine, coarse, pr_lo, pr_hi, pc_lo, pc_hi, f, e, kmax, ic, jc, graze, x0, y0, res,
                         (sx, sy, sz), lx, ly, lz, margin,
                     )  # fmt: skip
                 if clear:
