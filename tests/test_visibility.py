@@ -13,6 +13,8 @@ from hypothesis import strategies as st
 from _visibility_reference import gradient_planes, reference_clearance
 from conftest import plane
 from roughnav import Hill, Terrain, synthetic_terrain
+from roughnav.sensing import viewshed
+from roughnav.sensing.los import segment_clear_exact
 from roughnav.sensing.sensor import SensorModel
 from roughnav.sensing.visibility import (
     Landmark,
@@ -294,6 +296,39 @@ def test_sweep_unknown_terrain_blocks():
         # a sensor straight behind the hole (same ray from L) is blocked; one on the other side sees L
         assert not r.mask[26, 83] and not r.mask[42, 61]
         assert r.mask[58, 10]
+
+
+def test_block_walk_answers_as_the_exact_segment_test():
+    # the sweep's re-check walks blocks of patch maxima before the patches; without its early accept
+    # (F = +inf: the sweep sees nothing) it must answer as segment_clear_exact, segment by segment
+    t = synthetic_terrain((130, 140), 0.1, seed=5, roughness=0.08, hills=(Hill(6.0, 7.0, 1.0, 2.0),), rocks=12).terrain
+    z = t.elevation
+    r_lo, r_hi, c_lo, c_hi = 3, 121, 2, 136  # patch rows and columns (not multiples of the block sizes)
+    fine, coarse = viewshed._block_maxima(z, r_lo, r_hi, c_lo, c_hi)
+    # the maxima: the highest corner of each block's patches
+    for size, blocks in ((viewshed.FINE, fine), (viewshed.COARSE, coarse)):
+        for bi, bj in ((0, 0), (3, 5), (blocks.shape[0] - 1, blocks.shape[1] - 1)):
+            r0, c0 = r_lo + bi * size, c_lo + bj * size
+            corners = z[r0 : min(r0 + size, r_hi + 1) + 1, c0 : min(c0 + size, c_hi + 1) + 1]
+            assert blocks[bi, bj] == corners.max()
+    never = np.full((3, 3), np.inf)
+    x0, y0 = t.origin
+    rng = np.random.default_rng(1)
+    answers = {True: 0, False: 0}
+    for _ in range(3000):
+        # ends inside and (a few) outside the blocks' patches, 0-1 m above the surface: many graze
+        p = rng.uniform([x0, y0], [x0 + 13.9, y0 + 12.9], size=(2, 2))
+        hz = t.height(p[:, 0], p[:, 1]) + rng.uniform(0.0, 1.0, 2)
+        (sx, sy), (tx, ty) = p
+        margin = float(rng.choice([0.0, 0.3]))
+        want = segment_clear_exact(z, x0, y0, t.resolution, sx, sy, hz[0], tx, ty, hz[1], margin)
+        got = viewshed._recheck(
+            z, fine, coarse, r_lo, r_hi, c_lo, c_hi, never, never, 1, 0, 0, 1.0, x0, y0, t.resolution,
+            (sx, sy, hz[0]), tx, ty, hz[1], margin,
+        )  # fmt: skip
+        assert got == want, (sx, sy, hz[0], tx, ty, hz[1], margin)
+        answers[bool(want)] += 1
+    assert min(answers.values()) > 300, answers  # both answers, often
 
 
 # ---------------------------------------------------------------------- several landmarks

@@ -31,9 +31,10 @@ method from claiming a line of sight that ``exact`` refuses:
    change of F across its cell; :data:`roughnav.sensing.los.GRAZE`) is
    *grazing*: the exact test decides (:func:`_recheck`: the closed-form
    patch test of :func:`~roughnav.sensing.los.segment_clear_exact`, walked
-   from the sensor over blocks of BLOCK x BLOCK patches, skipping a block
-   whose highest corner lies under the segment, and accepting the rest of
-   the segment once it is clear of F by more than the band). A sensor below
+   from the sensor over blocks of COARSE x COARSE and FINE x FINE patches,
+   skipping a block whose highest corner lies under the segment, and
+   accepting the rest of the segment where it leaves a coarse block clear
+   of F by more than the band, the sweep's own criterion there). A sensor below
    F is not re-checked: the region may be slightly smaller than exact's
    (the safe side: no false fix).
 4. The margin: ``exact`` leaves out the last ``margin`` metres *along* the
@@ -433,7 +434,7 @@ def _pair_max(a, rows, overlap):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def _block_maxima(z, r_lo, r_hi, c_lo, c_hi):  # pragma: no cover - compiled
-    """The highest corner of each block of FINE x FINE and of COARSE x COARSE patches of rows r_lo..r_hi, columns c_lo..c_hi.
+    """The highest corner of each block of FINE x FINE and COARSE x COARSE patches of rows r_lo..r_hi, cols c_lo..c_hi.
 
     Block (I, J) of size b holds the patches ``(r_lo + I b + p, c_lo + J b + q)``,
     ``0 <= p, q < b`` (clipped to the given ranges); a bilinear patch lies
@@ -471,7 +472,8 @@ def _block_span(seg, size, bi, bj, g_r, g_c, r_lo, r_hi, c_lo, c_hi):  # pragma:
 
 @njit(cache=True, inline="always")
 def _first_block(seg, ta, size, g_r, g_c, r_lo, r_hi, c_lo, c_hi):  # pragma: no cover - compiled
-    """The block of ``size`` patches (grid from patch (g_r, g_c)) holding the segment at ta, within rows r_lo..r_hi, columns c_lo..c_hi."""
+    """The block of ``size`` patches (grid from patch (g_r, g_c)) holding the segment at ta, within the patch
+    rows r_lo..r_hi and columns c_lo..c_hi."""
     rs, cs, _, dr, dc, _, _, _ = seg
     bi = _first_index((rs + ta * dr - g_r) / size, dr, (r_lo - g_r) // size, (r_hi - g_r) // size)
     bj = _first_index((cs + ta * dc - g_c) / size, dc, (c_lo - g_c) // size, (c_hi - g_c) // size)
@@ -554,11 +556,11 @@ def _recheck(
 ):  # pragma: no cover
     """The exact test of a grazing sensor's segment S -> T, walked from S, with a block skip and an early accept.
 
-    The segment is walked block by block (``blocks``: :func:`_block_maxima`
-    of the patch rows r_lo..r_hi and columns c_lo..c_hi; ``s``: the sensor
-    (sx, sy, sz)): over a block whose highest corner lies below the
+    The segment is walked block by block (``fine``, ``coarse``:
+    :func:`_block_maxima` of the patch rows r_lo..r_hi and columns
+    c_lo..c_hi; ``s``: the sensor (sx, sy, sz)): over a block whose highest corner lies below the
     segment's lowest point in it the surface is cleared at once, otherwise
-    its patches are walked with the closed-form test of
+    its fine blocks, and their patches, with the closed-form test of
     :func:`~roughnav.sensing.los.segment_clear_exact` (same crossings, same
     test). Where the segment leaves a block clear of the sweep's own
     criterion -- above F by more than the grazing band -- the rest of it, to
@@ -645,7 +647,7 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
     for i in range(max(0, ic - kb), min(h, ic + kb + 1)):
         for j in range(max(0, jc - kb), min(w, jc + kb + 1)):
             bad += z[i, j] * 0.0  # NaN once a height is NaN or infinite
-    unknown = not bad == 0.0
+    unknown = bad != 0.0
     if unknown:
         th, dl = _shadow_field(z, rl, cl, margin_h / res, kmax, radius)
     else:
