@@ -13,17 +13,23 @@ import time
 from collections.abc import Callable
 
 
-def interleaved(cases: dict[str, Callable[[], object]], repeats: int = 5, warmup: int = 1) -> dict[str, float]:
-    """Median wall time [s] of each callable, run interleaved ``repeats`` times after ``warmup`` runs."""
+def interleaved(
+    cases: dict[str, Callable[[], object]],
+    repeats: int = 5,
+    warmup: int = 1,
+    clock: Callable[[], float] = time.perf_counter,
+) -> dict[str, float]:
+    """Median time [s] of each callable on ``clock`` (wall time unless told), run interleaved ``repeats`` times
+    after ``warmup`` runs."""
     for _ in range(warmup):
         for fn in cases.values():
             fn()
     times: dict[str, list[float]] = {name: [] for name in cases}
     for _ in range(repeats):
         for name, fn in cases.items():
-            t0 = time.perf_counter()
+            t0 = clock()
             fn()
-            times[name].append(time.perf_counter() - t0)
+            times[name].append(clock() - t0)
     return {name: statistics.median(ts) for name, ts in times.items()}
 
 

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -78,6 +79,23 @@ def accuracy() -> str:
         rows,
         list(rows[0]),
     )
+
+
+def recheck_count(terrain, cm, lm, sensor) -> int | None:
+    """How many grazing sensors of the sweep's region the exact test re-checks (None: the kernel does not say)."""
+    import numpy as np
+
+    from roughnav.sensing.los import region_settings
+    from roughnav.sensing.viewshed import region_sweep
+    from roughnav.sensing.visibility import as_sensor_model
+
+    region = visibility_region(terrain, cm, lm, sensor, "sweep")
+    r0, r1, c0, c1 = region.window
+    model = as_sensor_model(sensor)
+    prm = region_settings(terrain, lm.position(terrain), model.h_s, model.d_min, model.d_max, model.margin)
+    dist = np.full((r1 - r0, c1 - c0), np.nan)
+    n = region_sweep(terrain.elevation, cm.normal, cm.plane_height, prm, r0, c0, dist)
+    return None if n is None else int(n)
 
 
 def _gdal_case(terrain, xl: float, yl: float, radius: float):
@@ -138,18 +156,25 @@ def main(quick: bool = False) -> str:
         # the millisecond cases interleaved with many repeats (robust on a shared machine),
         # the slow exact method on its own
         times = interleaved(cases, repeats=repeats_fast)
+        # the same on the thread's CPU clock (GDAL runs in the calling thread too): steadier on a loaded machine
+        cpu = interleaved(
+            {k: cases[k] for k in ("sweep", "gdal") if k in cases}, repeats=repeats_fast, clock=time.thread_time
+        )
         times.update(interleaved({"exact": lambda: visibility_region(t, cm, lm, sensor, "exact")}, repeats=repeats))
         row = {
             "grid": f"{n}²" if isinstance(n, int) else f"{n} {t.shape[0]}² at {res:g} m",
             "sweep [s]": times["sweep"],
             "sweep + full-grid distance [s]": times["sweep_full"],
             "exact [s]": times["exact"],
+            "visible cells": int(visibility_region(t, cm, lm, sensor, "sweep").mask.sum()),
+            "re-checked": recheck_count(t, cm, lm, sensor),
         }
         if gd is not None:
             row["GDAL ViewshedGenerate [s]"] = times["gdal"]
             row["sweep / GDAL"] = times["sweep"] / times["gdal"]
             row["sweep + full grid / GDAL"] = times["sweep_full"] / times["gdal"]
             row["exact / GDAL"] = times["exact"] / times["gdal"]
+            row["sweep / GDAL, CPU time"] = cpu["sweep"] / cpu["gdal"]
         else:
             row["GDAL ViewshedGenerate [s]"] = "not installed"
         rows.append(row)
@@ -179,6 +204,9 @@ def main(quick: bool = False) -> str:
             "sweep / GDAL",
             "sweep + full grid / GDAL",
             "exact / GDAL",
+            "sweep / GDAL, CPU time",
+            "visible cells",
+            "re-checked",
         ],
     )
     if not quick:
