@@ -154,6 +154,19 @@ def _next_crossing(p, dp, inv_dp, lo, hi):  # pragma: no cover - compiled
 
 
 @njit(cache=True, inline="always")
+def _box_exit(rs, cs, dr, dc, ir, ic, r_a, r_b, c_a, c_b, t_stop):  # pragma: no cover - compiled
+    """Where the segment leaves the box of grid lines ``r_a..r_b`` x ``c_a..c_b``: ``(tr, tc, tb, last)``, the t
+    of its next row and column line, the smaller (at most t_stop) and whether that is t_stop."""
+    tr = _next_crossing(rs, dr, ir, r_a, r_b)
+    tc = _next_crossing(cs, dc, ic, c_a, c_b)
+    tb = min(tr, tc)
+    last = tb >= t_stop
+    if last:
+        tb = t_stop
+    return tr, tc, tb, last
+
+
+@njit(cache=True, inline="always")
 def _walk_cells(z, rs, cs, sz, dr, dc, dz, ir, ic, ta, t_stop, stop_last, r_lo, r_hi, c_lo, c_hi):  # pragma: no cover
     """True when the segment clears the bilinear patches it crosses for t in [ta, t_stop], cell by cell.
 
@@ -167,12 +180,7 @@ def _walk_cells(z, rs, cs, sz, dr, dc, dz, ir, ic, ta, t_stop, stop_last, r_lo, 
     step_r = 1 if dr > 0.0 else -1
     step_c = 1 if dc > 0.0 else -1
     for _ in range(r_hi - r_lo + c_hi - c_lo + 4):  # a segment crosses at most that many grid lines
-        tr = _next_crossing(rs, dr, ir, r0, r0 + 1)
-        tc = _next_crossing(cs, dc, ic, c0, c0 + 1)
-        tb = min(tr, tc)
-        last = tb >= t_stop
-        if last:
-            tb = t_stop
+        tr, tc, tb, last = _box_exit(rs, cs, dr, dc, ir, ic, r0, r0 + 1, c0, c0 + 1, t_stop)
         if not _cell_clear(z, r0, c0, rs, cs, sz, dr, dc, dz, ta, tb, last and stop_last):
             return False
         if last:

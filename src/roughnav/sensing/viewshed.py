@@ -74,9 +74,9 @@ from roughnav._kernels.angles import wrap
 from roughnav._kernels.grid import bilinear, nearest_index
 from roughnav.sensing.los import (
     V_GRAZE,
+    _box_exit,
     _first_index,
     _inverses,
-    _next_crossing,
     _segment_grid,
     _walk_cells,
     segment_clear_exact,
@@ -452,22 +452,18 @@ def _block_maxima(z, r_lo, r_hi, c_lo, c_hi):  # pragma: no cover - compiled
 
 
 @njit(cache=True, inline="always")
-def _block_span(seg, size, bi, bj, g_r, g_c, r_lo, r_hi, c_lo, c_hi):  # pragma: no cover - compiled
+def _block_span(seg, size, bi, bj, g_r, g_c, r_lo, r_hi, c_lo, c_hi, ta, t_stop):  # pragma: no cover - compiled
     """Block (bi, bj) of ``size`` patches (grid from patch (g_r, g_c)) clipped to rows r_lo..r_hi, columns
-    c_lo..c_hi: its patch ranges and the t at which the segment crosses its next row and column line."""
-    rs, cs, _, dr, dc, _, ir, icc = seg
+    c_lo..c_hi, entered at ta: ``(br_lo, br_hi, bc_lo, bc_hi, tr, tc, tb, last, low)``, its patch ranges, the t
+    at which the segment crosses its next row and column line, where it leaves it (at most t_stop; ``last``:
+    at t_stop) and the segment's lowest point over [ta, tb]."""
+    rs, cs, sz, dr, dc, dz, ir, icc = seg
     br_lo = max(g_r + bi * size, r_lo)
     bc_lo = max(g_c + bj * size, c_lo)
     br_hi = min(g_r + bi * size + size - 1, r_hi)
     bc_hi = min(g_c + bj * size + size - 1, c_hi)
-    return (
-        br_lo,
-        br_hi,
-        bc_lo,
-        bc_hi,
-        _next_crossing(rs, dr, ir, br_lo, br_hi + 1),
-        _next_crossing(cs, dc, icc, bc_lo, bc_hi + 1),
-    )
+    tr, tc, tb, last = _box_exit(rs, cs, dr, dc, ir, icc, br_lo, br_hi + 1, bc_lo, bc_hi + 1, t_stop)
+    return br_lo, br_hi, bc_lo, bc_hi, tr, tc, tb, last, sz + dz * (ta if dz >= 0.0 else tb)
 
 
 @njit(cache=True, inline="always")
@@ -487,12 +483,9 @@ def _walk_fine(z, fine, seg, ta, t_stop, stop_last, r_lo, r_hi, c_lo, c_hi, g_r,
     rs, cs, sz, dr, dc, dz, ir, icc = seg
     bi, bj = _first_block(seg, ta, FINE, g_r, g_c, r_lo, r_hi, c_lo, c_hi)
     for _ in range(r_hi - r_lo + c_hi - c_lo + 4):
-        br_lo, br_hi, bc_lo, bc_hi, tr, tc = _block_span(seg, FINE, bi, bj, g_r, g_c, r_lo, r_hi, c_lo, c_hi)
-        tb = min(tr, tc)
-        last = tb >= t_stop
-        if last:
-            tb = t_stop
-        low = sz + dz * (ta if dz >= 0.0 else tb)  # the segment's lowest point over [ta, tb]
+        br_lo, br_hi, bc_lo, bc_hi, tr, tc, tb, last, low = _block_span(
+            seg, FINE, bi, bj, g_r, g_c, r_lo, r_hi, c_lo, c_hi, ta, t_stop
+        )
         if not (
             low > fine[bi, bj]
             or _walk_cells(z, rs, cs, sz, dr, dc, dz, ir, icc, ta, tb, last and stop_last, br_lo, br_hi, bc_lo, bc_hi)
@@ -582,12 +575,9 @@ def _recheck(
     bi, bj = _first_block(seg, 0.0, COARSE, r_lo, c_lo, r_lo, r_hi, c_lo, c_hi)
     ta = 0.0
     for _ in range(coarse.shape[0] + coarse.shape[1] + 4):
-        br_lo, br_hi, bc_lo, bc_hi, tr, tc = _block_span(seg, COARSE, bi, bj, r_lo, c_lo, r_lo, r_hi, c_lo, c_hi)
-        tb = min(tr, tc)
-        last = tb >= t_end
-        if last:
-            tb = t_end
-        low = sz + dz * (ta if dz >= 0.0 else tb)  # the segment's lowest point over [ta, tb]
+        br_lo, br_hi, bc_lo, bc_hi, tr, tc, tb, last, low = _block_span(
+            seg, COARSE, bi, bj, r_lo, c_lo, r_lo, r_hi, c_lo, c_hi, ta, t_end
+        )
         if not (low > coarse[bi, bj] or _walk_fine(z, fine, seg, ta, tb, last, br_lo, br_hi, bc_lo, bc_hi, r_lo, c_lo)):
             return False
         if last:
