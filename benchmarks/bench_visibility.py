@@ -20,6 +20,11 @@ timing; it is an input of the region. Like GDAL's output, a region holds the
 window of its range; the "full-grid distance" column adds building the
 (H, W) distance layer from it.
 
+Each row also gives the sweep / GDAL ratio on the thread's CPU clock
+(``time.thread_time``; GDAL runs in the calling thread), steadier than wall
+time on a loaded machine, the region's visible cells, and how many grazing
+sensors the sweep re-checked with the exact test.
+
 The accuracy table counts, on the real and synthetic cases of
 ``tests/test_visibility_real.py`` (several landmarks and ranges each), the
 cells of each method's region that the exact method, or an independent ray
