@@ -29,9 +29,14 @@ method from claiming a line of sight that ``exact`` refuses:
    cell's own terrain is the horizon.
 3. A sensor whose height lies above F by less than ``E + GRAZE x`` (the
    change of F across its cell; :data:`roughnav.sensing.los.GRAZE`) is
-   *grazing*: the exact test (:func:`~roughnav.sensing.los.segment_clear_exact`)
-   decides. A sensor below F is not re-checked: the region may be slightly
-   smaller than exact's (the safe side: no false fix).
+   *grazing*: the exact test decides (:func:`_recheck`: the closed-form
+   patch test of :func:`~roughnav.sensing.los.segment_clear_exact`, walked
+   from the sensor over blocks of COARSE x COARSE and FINE x FINE patches,
+   skipping a block whose highest corner lies under the segment, and
+   accepting the rest of the segment where it leaves a coarse block clear
+   of F by more than the band, the sweep's own criterion there). A sensor below
+   F is not re-checked: the region may be slightly smaller than exact's
+   (the safe side: no false fix).
 4. The margin: ``exact`` leaves out the last ``margin`` metres *along* the
    segment, the sweep a horizontal disc of radius ``MARGIN_COS x margin``
    around L; a line of sight steeper than ``acos(MARGIN_COS)`` also has the
@@ -39,7 +44,8 @@ method from claiming a line of sight that ``exact`` refuses:
 
 What this costs and buys, measured on real terrain (two tiles of
 matplotlib's sample data at rover scale) and against GDAL's viewshed, is in
-``benchmarks/results-2026-12-19-visibility.md``; the bound is tested in
+``benchmarks/results-2026-12-19-visibility.md`` and
+``benchmarks/results-2026-12-20-visibility.md`` (the re-check's speed); the bound is tested in
 ``tests/test_visibility_real.py``.
 
 Unknown terrain cannot be carried by a height field (an infinite height
@@ -66,7 +72,17 @@ from numba import njit
 
 from roughnav._kernels.angles import wrap
 from roughnav._kernels.grid import bilinear, nearest_index
-from roughnav.sensing.los import V_GRAZE, segment_clear_exact, sensor_in_range, settings
+from roughnav.sensing.los import (
+    V_GRAZE,
+    _box_exit,
+    _first_index,
+    _inverses,
+    _segment_grid,
+    _walk_cells,
+    segment_clear_exact,
+    sensor_in_range,
+    settings,
+)
 
 __all__: list[str] = []
 
@@ -395,15 +411,201 @@ def _shadow_field(z, rl, cl, margin_cells, kmax, radius):  # pragma: no cover - 
     return th, dl
 
 
+#: Patches per side of the fine and the coarse blocks of :func:`_block_maxima` (the coarse a multiple of the fine).
+FINE = 2
+COARSE = 8
+
+
+@njit(cache=True)
+def _pair_max(a, rows, overlap):  # pragma: no cover - compiled
+    """The maxima of pairs of columns of ``a`` (``rows``: of rows): 2q and 2q + 1 (the last alone when their
+    count is odd), or, ``overlap``, q and q + 1 (one fewer)."""
+    n = a.shape[0] if rows else a.shape[1]
+    m = n - 1 if overlap else (n + 1) // 2
+    out = np.empty((m, a.shape[1]) if rows else (a.shape[0], m))
+    for i in range(out.shape[0]):
+        for j in range(out.shape[1]):
+            q = i if rows else j
+            p0 = q if overlap else 2 * q
+            p1 = min(p0 + 1, n - 1)
+            out[i, j] = max(a[p0, j], a[p1, j]) if rows else max(a[i, p0], a[i, p1])
+    return out
+
+
+@njit(cache=True)
+def _block_maxima(z, r_lo, r_hi, c_lo, c_hi):  # pragma: no cover - compiled
+    """The highest corner of each block of FINE x FINE and COARSE x COARSE patches of rows r_lo..r_hi, cols c_lo..c_hi.
+
+    Block (I, J) of size b holds the patches ``(r_lo + I b + p, c_lo + J b + q)``,
+    ``0 <= p, q < b`` (clipped to the given ranges); a bilinear patch lies
+    between its lowest and highest corner, so a segment above a block's
+    value over the block is above its surface. The heights must be known
+    (the caller checks). Returns ``(fine, coarse)``.
+    """
+    corners = z[r_lo : r_hi + 2, c_lo : c_hi + 2]
+    cols = _pair_max(_pair_max(corners, False, True), False, False)  # FINE = 2 patches across
+    fine = _pair_max(_pair_max(cols, True, True), True, False)  # and down
+    coarse = fine
+    for _ in range(2):  # COARSE = 4 FINE
+        coarse = _pair_max(_pair_max(coarse, False, False), True, False)
+    return fine, coarse
+
+
+@njit(cache=True, inline="always")
+def _block_span(seg, size, bi, bj, g_r, g_c, r_lo, r_hi, c_lo, c_hi, ta, t_stop):  # pragma: no cover - compiled
+    """Block (bi, bj) of ``size`` patches (grid from patch (g_r, g_c)) clipped to rows r_lo..r_hi, columns
+    c_lo..c_hi, entered at ta: ``(br_lo, br_hi, bc_lo, bc_hi, tr, tc, tb, last, low)``, its patch ranges, the t
+    at which the segment crosses its next row and column line, where it leaves it (at most t_stop; ``last``:
+    at t_stop) and the segment's lowest point over [ta, tb]."""
+    rs, cs, sz, dr, dc, dz, ir, icc = seg
+    br_lo = max(g_r + bi * size, r_lo)
+    bc_lo = max(g_c + bj * size, c_lo)
+    br_hi = min(g_r + bi * size + size - 1, r_hi)
+    bc_hi = min(g_c + bj * size + size - 1, c_hi)
+    tr, tc, tb, last = _box_exit(rs, cs, dr, dc, ir, icc, br_lo, br_hi + 1, bc_lo, bc_hi + 1, t_stop)
+    return br_lo, br_hi, bc_lo, bc_hi, tr, tc, tb, last, sz + dz * (ta if dz >= 0.0 else tb)
+
+
+@njit(cache=True, inline="always")
+def _first_block(seg, ta, size, g_r, g_c, r_lo, r_hi, c_lo, c_hi):  # pragma: no cover - compiled
+    """The block of ``size`` patches (grid from patch (g_r, g_c)) holding the segment at ta, within the patch
+    rows r_lo..r_hi and columns c_lo..c_hi."""
+    rs, cs, _, dr, dc, _, _, _ = seg
+    bi = _first_index((rs + ta * dr - g_r) / size, dr, (r_lo - g_r) // size, (r_hi - g_r) // size)
+    bj = _first_index((cs + ta * dc - g_c) / size, dc, (c_lo - g_c) // size, (c_hi - g_c) // size)
+    return bi, bj
+
+
+@njit(cache=True, inline="always")
+def _walk_fine(z, fine, seg, ta, t_stop, stop_last, r_lo, r_hi, c_lo, c_hi, g_r, g_c):  # pragma: no cover - compiled
+    """Whether the segment clears the surface over t in [ta, t_stop] in the patch rows r_lo..r_hi, columns
+    c_lo..c_hi (one coarse block): fine block by fine block, those it does not clear at once patch by patch."""
+    rs, cs, sz, dr, dc, dz, ir, icc = seg
+    bi, bj = _first_block(seg, ta, FINE, g_r, g_c, r_lo, r_hi, c_lo, c_hi)
+    for _ in range(r_hi - r_lo + c_hi - c_lo + 4):
+        br_lo, br_hi, bc_lo, bc_hi, tr, tc, tb, last, low = _block_span(
+            seg, FINE, bi, bj, g_r, g_c, r_lo, r_hi, c_lo, c_hi, ta, t_stop
+        )
+        if not (
+            low > fine[bi, bj]
+            or _walk_cells(z, rs, cs, sz, dr, dc, dz, ir, icc, ta, tb, last and stop_last, br_lo, br_hi, bc_lo, bc_hi)
+        ):
+            return False
+        if last:
+            return True
+        bi, bj = _next_block(bi, bj, tr, tc, dr, dc)
+        ta = tb
+    return True
+
+
+@njit(cache=True, inline="always")
+def _next_block(bi, bj, tr, tc, dr, dc):  # pragma: no cover - compiled
+    """The block after (bi, bj) along the segment (the row, the column or both crossed first)."""
+    if tr <= tc:
+        bi += 1 if dr > 0.0 else -1
+    if tc <= tr:
+        bj += 1 if dc > 0.0 else -1
+    return bi, bj
+
+
+@njit(cache=True, inline="always")
+def _field_at(f, kmax, ic, jc, r0, c0, fr, fc):  # pragma: no cover - compiled
+    """F interpolated bilinearly at the fractional index (r0 + fr, c0 + fc) of cell (r0, c0)'s patch.
+
+    Returns ``(acc, a0, b0)``: acc, +inf off F's window (when the map is
+    smaller than the range) and beyond F's disc, NaN next to unknown
+    terrain (like the bilinear surface, touching an unknown cell blocks:
+    NaN terrain, or +inf beyond the disc, 0 * inf = NaN); and the window
+    index (a0, b0) of the patch's first corner.
+    """
+    nf = f.shape[0]
+    a0 = kmax + r0 - ic
+    b0 = kmax + c0 - jc
+    if a0 < 0 or a0 >= nf - 1 or b0 < 0 or b0 >= nf - 1:
+        return np.inf, a0, b0
+    f00 = f[a0, b0]
+    f01 = f[a0, b0 + 1]
+    f10 = f[a0 + 1, b0]
+    f11 = f[a0 + 1, b0 + 1]
+    return (f00 * (1.0 - fc) + f01 * fc) * (1.0 - fr) + (f10 * (1.0 - fc) + f11 * fc) * fr, a0, b0
+
+
+@njit(cache=True, inline="always")
+def _band_at(f, e, a0, b0, graze):  # pragma: no cover - compiled
+    """The grazing band above F on the patch at window index (a0, b0): F's error bound (the largest of
+    its four corners) plus ``graze`` times F's change across the patch."""
+    f00 = f[a0, b0]
+    f01 = f[a0, b0 + 1]
+    f10 = f[a0 + 1, b0]
+    f11 = f[a0 + 1, b0 + 1]
+    return graze * (max(f00, f01, f10, f11) - min(f00, f01, f10, f11)) + max(
+        e[a0, b0], e[a0, b0 + 1], e[a0 + 1, b0], e[a0 + 1, b0 + 1]
+    )
+
+
+@njit(cache=True)
+def _recheck(
+    z, fine, coarse, r_lo, r_hi, c_lo, c_hi, f, e, kmax, ic, jc, graze, x0, y0, res, s, tx, ty, tz, margin
+):  # pragma: no cover
+    """The exact test of a grazing sensor's segment S -> T, walked from S, with a block skip and an early accept.
+
+    The segment is walked block by block (``fine``, ``coarse``:
+    :func:`_block_maxima` of the patch rows r_lo..r_hi and columns
+    c_lo..c_hi; ``s``: the sensor (sx, sy, sz)): over a block whose highest corner lies below the
+    segment's lowest point in it the surface is cleared at once, otherwise
+    its fine blocks, and their patches, with the closed-form test of
+    :func:`~roughnav.sensing.los.segment_clear_exact` (same crossings, same
+    test). Where the segment leaves a block clear of the sweep's own
+    criterion -- above F by more than the grazing band -- the rest of it, to
+    T, is accepted as the sweep accepts any sensor there: that point sees T
+    by the same F. A segment reaching outside the blocks' patches is left
+    to :func:`~roughnav.sensing.los.segment_clear_exact`.
+    """
+    sx, sy, sz = s
+    state, rs, cs, dr, dc, dz, t_end = _segment_grid(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin)
+    if state >= 0:
+        return state == 1
+    re = rs + t_end * dr
+    ce = cs + t_end * dc
+    if not (r_lo <= min(rs, re) and max(rs, re) <= r_hi + 1 and c_lo <= min(cs, ce) and max(cs, ce) <= c_hi + 1):
+        return segment_clear_exact(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin)
+    h, w = z.shape
+    ir, icc = _inverses(dr, dc)
+    seg = (rs, cs, sz, dr, dc, dz, ir, icc)
+    bi, bj = _first_block(seg, 0.0, COARSE, r_lo, c_lo, r_lo, r_hi, c_lo, c_hi)
+    ta = 0.0
+    for _ in range(coarse.shape[0] + coarse.shape[1] + 4):
+        br_lo, br_hi, bc_lo, bc_hi, tr, tc, tb, last, low = _block_span(
+            seg, COARSE, bi, bj, r_lo, c_lo, r_lo, r_hi, c_lo, c_hi, ta, t_end
+        )
+        if not (low > coarse[bi, bj] or _walk_fine(z, fine, seg, ta, tb, last, br_lo, br_hi, bc_lo, bc_hi, r_lo, c_lo)):
+            return False
+        if last:
+            return True
+        rp = rs + tb * dr
+        cp = cs + tb * dc
+        rp0 = min(max(int(math.floor(rp)), 0), h - 2)
+        cp0 = min(max(int(math.floor(cp)), 0), w - 2)
+        zp = sz + tb * dz
+        acc, a0, b0 = _field_at(f, kmax, ic, jc, rp0, cp0, rp - rp0, cp - cp0)
+        if zp > acc and zp > acc + _band_at(f, e, a0, b0, graze):
+            return True  # clear of the grazing band: the sweep sees T from here
+        bi, bj = _next_block(bi, bj, tr, tc, dr, dc)
+        ta = tb
+    return True
+
+
 @njit(cache=True)
 def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compiled
     """|SL| of the visible cells of the window starting at cell (i0, j0) into ``dist`` (NaN-filled).
 
     ``prm``: the settings vector of :func:`~roughnav.sensing.los.region_settings`
-    (``V_*``; the sample step is not used).
+    (``V_*``; the sample step is not used). Returns the number of grazing
+    sensors re-checked by the exact test (:func:`_recheck`).
     """
     x0, y0, res, h_s, lx, ly, lz, d_min, d_max, margin, _ = settings(prm)
     graze = prm[V_GRAZE]
+    n_band = 0
     h, w = z.shape
     rl = (ly - y0) / res
     cl = (lx - x0) / res
@@ -418,12 +620,24 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
     margin_h = MARGIN_COS * margin
     steep2 = 1.0 - MARGIN_COS * MARGIN_COS
     f, e, ic, jc = _horizon_field(z, rl, cl, lz, margin_h / res, kmax, radius)
-    # 1) unknown terrain in the window: its shadow as hidden directions
-    unknown = False
-    for i in range(max(0, ic - kmax), min(h, ic + kmax + 1)):
-        for j in range(max(0, jc - kmax), min(w, jc + kmax + 1)):
-            if not math.isfinite(z[i, j]):
-                unknown = True
+    # the cells whose sensor may be in range: centre within d_max + h_s of L; the patches their
+    # segments to L can cross, for the block maxima of the re-check (built at the first one)
+    reach = (d_max + h_s) / res
+    kr = int(math.ceil(reach))
+    pr_lo = max(0, ic - kr - 2)
+    pr_hi = min(h - 2, ic + kr + 2)
+    pc_lo = max(0, jc - kr - 2)
+    pc_hi = min(w - 2, jc + kr + 2)
+    fine = np.empty((0, 0))
+    coarse = fine
+    # 1) unknown terrain in the window (and the patches of the block maxima): its shadow as hidden
+    # directions (unknown terrain beyond F's disc casts none)
+    kb = max(kmax, kr + 3)
+    bad = 0.0
+    for i in range(max(0, ic - kb), min(h, ic + kb + 1)):
+        for j in range(max(0, jc - kb), min(w, jc + kb + 1)):
+            bad += z[i, j] * 0.0  # NaN once a height is NaN or infinite
+    unknown = bad != 0.0
     if unknown:
         th, dl = _shadow_field(z, rl, cl, margin_h / res, kmax, radius)
     else:
@@ -435,11 +649,8 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
         for b in range(-km, km + 1):
             if f[kmax + a, kmax + b] == -np.inf and 0 <= ic + a < h and 0 <= jc + b < w:
                 f[kmax + a, kmax + b] = z[ic + a, jc + b]
-    nf = 2 * kmax + 1
     inv = 1.0 / res
-    # 3) the cells whose sensor may be in range: centre within d_max + h_s of L
-    reach = (d_max + h_s) / res
-    kr = int(math.ceil(reach))
+    # 3) the cells whose sensor may be in range
     for di in range(max(-kr, i0 - ic), min(kr, i0 + dist.shape[0] - 1 - ic) + 1):
         i = ic + di
         rem = reach * reach - (di - (rl - ic)) ** 2
@@ -478,29 +689,24 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
                 continue
             r0 = min(int(rs), h - 2)
             c0 = min(int(cs), w - 2)
-            a0 = kmax + r0 - ic
-            b0 = kmax + c0 - jc
-            if a0 < 0 or a0 >= nf - 1 or b0 < 0 or b0 >= nf - 1:
-                continue  # beyond F's window (only when the map is smaller than the range)
-            fr = rs - r0
-            fc = cs - c0
-            f00 = f[a0, b0]
-            f01 = f[a0, b0 + 1]
-            f10 = f[a0 + 1, b0]
-            f11 = f[a0 + 1, b0 + 1]
-            acc = (f00 * (1.0 - fc) + f01 * fc) * (1.0 - fr) + (f10 * (1.0 - fc) + f11 * fc) * fr
-            if not acc < np.inf:
-                continue  # beyond F's disc, or next to unknown terrain (NaN)
+            acc, a0, b0 = _field_at(f, kmax, ic, jc, r0, c0, rs - r0, cs - c0)
+            if not (acc < np.inf and sz > acc):
+                continue  # below F (the safe side), beyond F's window or disc, or next to unknown terrain
             # grazing: within F's error bound plus its change across the cell above F, the exact
-            # test decides (below F the cell stays out: the safe side)
-            band = graze * (max(f00, f01, f10, f11) - min(f00, f01, f10, f11)) + max(
-                e[a0, b0], e[a0, b0 + 1], e[a0 + 1, b0], e[a0 + 1, b0 + 1]
-            )
-            if acc < sz <= acc + band:
-                if segment_clear_exact(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin):
+            # test decides
+            if sz <= acc + _band_at(f, e, a0, b0, graze):
+                n_band += 1
+                if fine.shape[0] == 0 and not unknown:
+                    fine, coarse = _block_maxima(z, pr_lo, pr_hi, pc_lo, pc_hi)
+                if unknown:
+                    clear = segment_clear_exact(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin)
+                else:
+                    clear = _recheck(
+                        z, fine, coarse, pr_lo, pr_hi, pc_lo, pc_hi, f, e, kmax, ic, jc, graze, x0, y0, res,
+                        (sx, sy, sz), lx, ly, lz, margin,
+                    )  # fmt: skip
+                if clear:
                     dist[i - i0, j - j0] = d
-                continue
-            if not sz > acc:
                 continue
             if unknown:
                 if not math.isfinite(z[r0, c0] + z[r0, c0 + 1] + z[r0 + 1, c0] + z[r0 + 1, c0 + 1]):
@@ -516,3 +722,4 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
                 if hidden:
                     continue
             dist[i - i0, j - j0] = d
+    return n_band
