@@ -224,8 +224,10 @@ def fit_planes_and_cost(
     weights = [np.ones(len(di)), dj.astype(np.float64), di.astype(np.float64)]
     spec_k = _kernel_spectra(di, dj, weights, hp, wp)
     spec_z = scipy.fft.rfft2(zc, s=(hp, wp), workers=_FFT_WORKERS)
-    moments = scipy.fft.irfft2(spec_k * spec_z[None], s=(hp, wp), axes=(1, 2), workers=_FFT_WORKERS)
-    moments = np.ascontiguousarray(moments[:, :h, :w])
+    #    (the product in place, one moment at a time, and the kernel reads the (h, w) corner of each
+    #    transform where it lies: no copies of the three full-size arrays)
+    spec_k *= spec_z[None]
+    moments = tuple(scipy.fft.irfft2(spec, s=(hp, wp), workers=_FFT_WORKERS)[:h, :w] for spec in spec_k)
 
     # 3) on a fully known map, the cells whose disc lies inside the map have constant
     #    mask moments; otherwise the kernel counts them (exact integer sums)
@@ -238,12 +240,18 @@ def fit_planes_and_cost(
         mask = known.astype(np.float64)
 
     # 4) plane fit and residuals, cell by cell in a compiled kernel
+    #    (the layers are allocated here, unfilled, and every cell is written by the kernel's threads: numpy
+    #    maps large arrays in huge pages, so the first touch of the layers costs far fewer page faults)
     compose = limited_ratios is not None
     ws, smax, wr, rmax_ = limited_ratios if limited_ratios is not None else (0.0, 1.0, 0.0, 1.0)
-    *layers, cost = _fit_planes(
-        zc, known, mask, complete, moments, di, dj, run_di, run_hw, res, zref, compose, ws, smax, wr, rmax_
+    slope, rough, rms, base_cost, height = (np.empty((h, w)) for _ in range(5))
+    plane = PlaneFit(slope, rough, rms, base_cost, np.empty((h, w, 3)), height)
+    cost = np.empty((h, w) if compose else (0, 0))
+    out = (*plane[:6], cost)
+    _fit_planes(
+        zc, known, mask, complete, moments, di, dj, run_di, run_hw, res, zref, compose, ws, smax, wr, rmax_, out
     )
-    return PlaneFit(*layers), cost if compose else None
+    return plane, cost if compose else None
 
 
 def _kernel_spectra(di, dj, weights, hp: int, wp: int) -> NDArray[np.complex128]:
@@ -350,33 +358,39 @@ def _known_at(known, ii, jj):  # pragma: no cover - compiled
 
 @njit(cache=True, parallel=True)
 def _fit_planes(
-    zc, known, mask, complete, zmom, di, dj, run_di, run_hw, res, zref, compose, ws, smax, wr, rmax_
+    zc, known, mask, complete, zmom, di, dj, run_di, run_hw, res, zref, compose, ws, smax, wr, rmax_, out
 ):  # pragma: no cover - compiled
     """Plane fit, residuals and layers of every cell; with ``compose`` the paper's cost too.
 
-    ``zmom``: (Σz, Σz·u, Σz·v) per cell. ``mask``: known cells as 1.0 / 0.0,
+    ``zmom``: the (H, W) layers Σz, Σz·u, Σz·v per cell (views, any strides). ``mask``: known cells as 1.0 / 0.0,
     or an empty array when every cell is known (the mask moments are then
     constants away from the map border and counted cell by cell near it).
     ``ws, smax, wr, rmax_``: weights and limits of the cost (see
-    :func:`fit_planes_and_cost`); the cost layer is (0, 0) without ``compose``.
+    :func:`fit_planes_and_cost`). ``out``: the layers (slope, roughness, RMS,
+    base cost, normal, height, cost), unfilled; every cell is written here
+    (NaN, or inf for the costs, where no plane is fitted). The cost layer is
+    (0, 0) without ``compose``.
     """
+    slope, rough, rms, base_cost, normal, height, cost = out
+    zs_, zu_, zv_ = zmom
     h, w = zc.shape
     n = di.shape[0]
     rr = run_di.shape[0] // 2  # the disc spans rows and columns -rr..rr
     masked = mask.shape[0] > 0
-    slope = np.full((h, w), np.nan)
-    rough = np.full((h, w), np.nan)
-    rms = np.full((h, w), np.nan)
-    base_cost = np.full((h, w), np.inf)
-    cost = np.full((h, w) if compose else (0, 0), np.inf)
-    normal = np.full((h, w, 3), np.nan)
-    height = np.full((h, w), np.nan)
     suu_full = 0.0
     svv_full = 0.0
     for k in range(n):
         suu_full += dj[k] * dj[k]
         svv_full += di[k] * di[k]
     for i in prange(h):
+        slope[i] = np.nan
+        rough[i] = np.nan
+        rms[i] = np.nan
+        base_cost[i] = np.inf
+        normal[i] = np.nan
+        height[i] = np.nan
+        if compose:
+            cost[i] = np.inf
         a = np.zeros(w)
         b = np.zeros(w)
         c = np.zeros(w)
@@ -439,9 +453,9 @@ def _fit_planes(
             det = cuu * cvv - cuv * cuv
             if not (det > 1e-12 * cuu * cvv) or cuu <= 0.0 or cvv <= 0.0:
                 continue  # known cells all on one line
-            sz = zmom[0, i, j]
-            czu = zmom[1, i, j] - su * sz / s0
-            czv = zmom[2, i, j] - sv * sz / s0
+            sz = zs_[i, j]
+            czu = zu_[i, j] - su * sz / s0
+            czv = zv_[i, j] - sv * sz / s0
             bj = (cvv * czu - cuv * czv) / det  # dz per cell along x
             cj = (cuu * czv - cuv * czu) / det  # dz per cell along y
             a[j] = (sz - bj * su - cj * sv) / s0
@@ -489,4 +503,3 @@ def _fit_planes(
                 base_cost[i, j] = 1.0
                 if compose and s <= smax and mx[j] <= rmax_:
                     cost[i, j] = 1.0 + ws * s / smax + wr * mx[j] / rmax_
-    return slope, rough, rms, base_cost, normal, height, cost
