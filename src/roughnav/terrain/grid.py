@@ -26,12 +26,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from os import PathLike
-from typing import Any
+from typing import TYPE_CHECKING, Any, Unpack
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from roughnav._kernels.grid import EDGE, bilinear_many, cells_of
+
+if TYPE_CHECKING:
+    from roughnav.terrain.rasters import RasterOptions
 
 __all__ = ["Terrain"]
 
@@ -456,37 +459,21 @@ class Terrain:
         return terrain_to_xarray(self, name)
 
     @classmethod
-    def load(
-        cls,
-        path: str | PathLike[str],
-        *,
-        resolution: float | None = None,
-        z_scale: float = 1.0,
-        band: int = 1,
-        crs: str | None = None,
-        row_order: str | None = None,
-    ) -> Terrain:
+    def load(cls, path: str | PathLike[str], **options: Unpack[RasterOptions]) -> Terrain:
         """Read an elevation file: any raster GDAL reads, ``.npy``, ``.npz``, ``.asc``, ``.pgm``.
 
-        See :func:`roughnav.terrain.rasters.read_raster` for the formats,
-        the options and the geometry (CRS, reprojection, row order).
+        One call to :func:`roughnav.terrain.rasters.read_raster`, which
+        documents the formats, the geometry (CRS, reprojection, row order)
+        and the keyword options.
 
         Parameters
         ----------
         path : path-like
             The file.
-        resolution : float, optional
-            Cell size [m]. Required for formats that carry none (``.npy``,
-            PGM, heightmaps); for the others it must agree with the file's;
-            the target cell size of a file reprojected on load.
-        z_scale : float
-            Metres per stored unit (for heightmaps: per grey level).
-        band : int
-            Band of a multi-band raster (1-based).
-        crs : str, optional
-            Metric CRS to reproject to (or the CRS of a file without one).
-        row_order : {"south", "north"}, optional
-            Edge of row 0 of a ``.npy`` array.
+        **options
+            ``resolution`` [m], ``z_scale`` [m per stored unit], ``band``
+            (1-based), ``crs``, ``row_order``: those of
+            :func:`~roughnav.terrain.rasters.read_raster`, with its defaults.
 
         Returns
         -------
@@ -499,7 +486,7 @@ class Terrain:
         """
         from roughnav.terrain.rasters import read_raster
 
-        return read_raster(path, resolution=resolution, z_scale=z_scale, band=band, crs=crs, row_order=row_order)
+        return read_raster(path, **options)
 
     def save(self, path: str | PathLike[str]) -> None:
         """Write the terrain as ``.npz`` (elevation, resolution, origin, crs).

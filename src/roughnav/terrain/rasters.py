@@ -72,7 +72,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
-from typing import IO, Any, cast
+from typing import IO, Any, TypedDict, Unpack, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -170,6 +170,19 @@ class _Raw:
 
 
 # ====================================================================== reading
+class RasterOptions(TypedDict, total=False):
+    """The keyword options of :func:`read_raster`, declared once for the readers that pass them on.
+
+    Their meaning and defaults are those of :func:`read_raster`.
+    """
+
+    resolution: float | None
+    z_scale: float
+    band: int
+    crs: str | None
+    row_order: str | None
+
+
 def read_raster(
     path: str | PathLike[str],
     *,
@@ -232,7 +245,7 @@ def read_raster(
     return read_raster_info(path, resolution=resolution, z_scale=z_scale, band=band, crs=crs, row_order=row_order)[0]
 
 
-def read_raster_info(path: str | PathLike[str], **options: Any) -> tuple[Terrain, RasterInfo]:
+def read_raster_info(path: str | PathLike[str], **options: Unpack[RasterOptions]) -> tuple[Terrain, RasterInfo]:
     """:func:`read_raster`, and what it found and did (driver, band, source CRS, reprojection).
 
     Parameters
@@ -248,7 +261,7 @@ def read_raster_info(path: str | PathLike[str], **options: Any) -> tuple[Terrain
     terrain : Terrain
     info : RasterInfo
     """
-    unknown = sorted(set(options) - {"resolution", "z_scale", "band", "crs", "row_order"})
+    unknown = sorted(set(options) - RasterOptions.__optional_keys__)
     if unknown:
         raise TypeError(f"read_raster_info() got unexpected keyword arguments {unknown}")
     band = options.get("band", 1)
