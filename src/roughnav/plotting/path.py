@@ -8,13 +8,12 @@ from collections.abc import Sequence
 from os import PathLike
 from typing import Any
 
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.colors import Colormap
 
 from roughnav.planning.path import Path, Wavefront
-from roughnav.plotting.terrain import draw_terrain, map_axes, terrain_extent
+from roughnav.plotting.terrain import draw_terrain, map_axes, saved_figure, terrain_extent
 from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.terrain.grid import Terrain
 
@@ -158,28 +157,26 @@ def plot_wavefronts(
     if vmax is None:
         vals = [np.nanmax(w.min_uncertainty) for w in (blind, aware) if w.reached.any()]
         vmax = float(max(vals)) if vals else 1.0
-    fig, axes = plt.subplots(1, 2, figsize=(12, 5.4), constrained_layout=True)
-    for ax, wf, title in ((axes[0], blind, "without localization"), (axes[1], aware, "with localization")):
-        im = draw_wavefront(ax, wf, terrain, vmax=vmax)
-        if wf is aware:
-            for i, reg in enumerate(regions):
-                ax.contour(
-                    terrain.x,
-                    terrain.y,
-                    np.asarray(reg.mask, dtype=float),
-                    levels=[0.5],
-                    colors=[_REGION_COLOURS[i % len(_REGION_COLOURS)]],
-                    linewidths=1.0,
-                    zorder=2,
-                )
-        if wf.path is not None:
-            draw_path(ax, wf.path, colour_by_portion=False)
-        _mark_ends(ax, terrain, start, goal)
-        verdict = "goal reached" if wf.path is not None else f"no path ({wf.reason})"
-        ax.set_title(f"Wavefront {title}: {verdict}")
-    fig.colorbar(im, ax=axes, label="uncertainty I [m]", shrink=0.85)
-    fig.savefig(path_png, dpi=110)
-    plt.close(fig)
+    with saved_figure(path_png, 110, 1, 2, figsize=(12, 5.4)) as (fig, axes):
+        for ax, wf, title in ((axes[0], blind, "without localization"), (axes[1], aware, "with localization")):
+            im = draw_wavefront(ax, wf, terrain, vmax=vmax)
+            if wf is aware:
+                for i, reg in enumerate(regions):
+                    ax.contour(
+                        terrain.x,
+                        terrain.y,
+                        np.asarray(reg.mask, dtype=float),
+                        levels=[0.5],
+                        colors=[_REGION_COLOURS[i % len(_REGION_COLOURS)]],
+                        linewidths=1.0,
+                        zorder=2,
+                    )
+            if wf.path is not None:
+                draw_path(ax, wf.path, colour_by_portion=False)
+            _mark_ends(ax, terrain, start, goal)
+            verdict = "goal reached" if wf.path is not None else f"no path ({wf.reason})"
+            ax.set_title(f"Wavefront {title}: {verdict}")
+        fig.colorbar(im, ax=axes, label="uncertainty I [m]", shrink=0.85)
 
 
 def plot_path(
@@ -206,22 +203,21 @@ def plot_path(
         Marked [m] (default: the path's ends).
     title : str, optional
     """
-    fig, ax = plt.subplots(figsize=(6.8, 6.0), constrained_layout=True)
-    draw_terrain(ax, terrain)
-    _draw_regions(ax, terrain, regions)
-    draw_path(ax, path, landmark_names=[getattr(getattr(r, "landmark", None), "name", "") for r in regions])
-    _mark_ends(
-        ax,
-        terrain,
-        start if start is not None else (path.x[0], path.y[0]),
-        goal if goal is not None else (path.x[-1], path.y[-1]),
-    )
-    map_axes(ax, terrain)
-    ax.set_title(
-        title or f"Path: {path.length:.1f} m, Π = {path.total_potential:.1f} m, I_goal = {path.goal_uncertainty:.2f} m"
-    )
-    fig.savefig(path_png, dpi=110)
-    plt.close(fig)
+    with saved_figure(path_png, 110, figsize=(6.8, 6.0)) as (_fig, ax):
+        draw_terrain(ax, terrain)
+        _draw_regions(ax, terrain, regions)
+        draw_path(ax, path, landmark_names=[getattr(getattr(r, "landmark", None), "name", "") for r in regions])
+        _mark_ends(
+            ax,
+            terrain,
+            start if start is not None else (path.x[0], path.y[0]),
+            goal if goal is not None else (path.x[-1], path.y[-1]),
+        )
+        map_axes(ax, terrain)
+        ax.set_title(
+            title
+            or f"Path: {path.length:.1f} m, Π = {path.total_potential:.1f} m, I_goal = {path.goal_uncertainty:.2f} m"
+        )
 
 
 def plot_path_uncertainty(
@@ -250,36 +246,34 @@ def plot_path_uncertainty(
         over the distance travelled along its arcs beside the planned one.
     """
     s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(path.x), np.diff(path.y)))))
-    fig, ax = plt.subplots(figsize=(8.0, 3.6), constrained_layout=True)
-    names = _names(path, landmark_names)
-    for p in path.portions:
-        if not p.dead_reckoning:
-            colour = _portion_colour(names, p.landmarks)
-            ax.axvspan(s[p.start], s[min(p.end, len(path) - 1)], color=colour, alpha=0.25, lw=0)
-            ax.text(
-                (s[p.start] + s[min(p.end, len(path) - 1)]) / 2,
-                0.02,
-                "+".join(sorted(p.landmarks)),
-                transform=ax.get_xaxis_transform(),
-                ha="center",
-                fontsize=8,
-            )
-    ax.plot(s, path.uncertainty, "-", color="black", lw=1.8, label="I along the path (planned)")
-    xmax = float(s[-1])
-    realized = getattr(trajectory, "uncertainty", None)
-    if realized is not None:
-        st = np.concatenate(([0.0], np.cumsum(np.abs(np.asarray(trajectory.length, dtype=np.float64)))))
-        ax.plot(st, realized, "-", color="tab:orange", lw=1.4, label="I along the trajectory (realized)")
-        xmax = max(xmax, float(st[-1]))
-    if np.isfinite(uncertainty.max):
-        ax.axhline(uncertainty.max, color="tab:red", ls="--", lw=1.2, label="I_max")
-    if np.isfinite(uncertainty.goal_max):
-        ax.axhline(uncertainty.goal_max, color="tab:blue", ls=":", lw=1.5, label="I_goal_max")
-    ax.set_xlabel("distance along the path / travelled along the trajectory [m]")
-    ax.set_ylabel("uncertainty I [m]")
-    ax.set_xlim(0.0, max(xmax, 1e-9))
-    ax.set_ylim(0.0, None)
-    ax.legend(loc="upper right", fontsize=8)
-    ax.set_title(title or "Uncertainty along the path (shaded: localization on landmarks)")
-    fig.savefig(path_png, dpi=110)
-    plt.close(fig)
+    with saved_figure(path_png, 110, figsize=(8.0, 3.6)) as (_fig, ax):
+        names = _names(path, landmark_names)
+        for p in path.portions:
+            if not p.dead_reckoning:
+                colour = _portion_colour(names, p.landmarks)
+                ax.axvspan(s[p.start], s[min(p.end, len(path) - 1)], color=colour, alpha=0.25, lw=0)
+                ax.text(
+                    (s[p.start] + s[min(p.end, len(path) - 1)]) / 2,
+                    0.02,
+                    "+".join(sorted(p.landmarks)),
+                    transform=ax.get_xaxis_transform(),
+                    ha="center",
+                    fontsize=8,
+                )
+        ax.plot(s, path.uncertainty, "-", color="black", lw=1.8, label="I along the path (planned)")
+        xmax = float(s[-1])
+        realized = getattr(trajectory, "uncertainty", None)
+        if realized is not None:
+            st = np.concatenate(([0.0], np.cumsum(np.abs(np.asarray(trajectory.length, dtype=np.float64)))))
+            ax.plot(st, realized, "-", color="tab:orange", lw=1.4, label="I along the trajectory (realized)")
+            xmax = max(xmax, float(st[-1]))
+        if np.isfinite(uncertainty.max):
+            ax.axhline(uncertainty.max, color="tab:red", ls="--", lw=1.2, label="I_max")
+        if np.isfinite(uncertainty.goal_max):
+            ax.axhline(uncertainty.goal_max, color="tab:blue", ls=":", lw=1.5, label="I_goal_max")
+        ax.set_xlabel("distance along the path / travelled along the trajectory [m]")
+        ax.set_ylabel("uncertainty I [m]")
+        ax.set_xlim(0.0, max(xmax, 1e-9))
+        ax.set_ylim(0.0, None)
+        ax.legend(loc="upper right", fontsize=8)
+        ax.set_title(title or "Uncertainty along the path (shaded: localization on landmarks)")

@@ -8,12 +8,11 @@ from collections.abc import Sequence
 from os import PathLike
 from typing import Any
 
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.patches import Circle
 
-from roughnav.plotting.terrain import draw_terrain, map_axes
+from roughnav.plotting.terrain import draw_terrain, map_axes, saved_figure
 
 __all__ = ["draw_error_growth", "draw_execution_fan", "plot_error_growth", "plot_execution_fans"]
 
@@ -76,11 +75,12 @@ def plot_execution_fans(
         Runs drawn per panel.
     """
     n = len(results)
-    fig, axes = plt.subplots(1, n, figsize=(5.6 * n, 5.4), constrained_layout=True, squeeze=False)
-    for ax, (title, mc) in zip(axes[0], results):
-        draw_execution_fan(ax, mc, max_runs=max_runs, title=title)
-    fig.savefig(path_png, dpi=130)
-    plt.close(fig)
+    with saved_figure(path_png, 130, 1, n, figsize=(5.6 * n, 5.4), squeeze=False) as (
+        _fig,
+        axes,
+    ):
+        for ax, (title, mc) in zip(axes[0], results):
+            draw_execution_fan(ax, mc, max_runs=max_runs, title=title)
 
 
 def draw_error_growth(
@@ -133,12 +133,10 @@ def plot_error_growth(results: Sequence[tuple[str, Any]], path_png: str | PathLi
     max_runs : int
         Individual runs drawn per Monte Carlo.
     """
-    fig, ax = plt.subplots(figsize=(7.5, 4.6), constrained_layout=True)
-    colours = ("tab:blue", "tab:red", "tab:green", "tab:purple")
-    for i, (label, mc) in enumerate(results):
-        draw_error_growth(ax, mc, colour=colours[i % len(colours)], label=label, max_runs=max_runs)
-    ax.set_ylim(bottom=0.0)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
-    fig.savefig(path_png, dpi=130)
-    plt.close(fig)
+    with saved_figure(path_png, 130, figsize=(7.5, 4.6)) as (_fig, ax):
+        colours = ("tab:blue", "tab:red", "tab:green", "tab:purple")
+        for i, (label, mc) in enumerate(results):
+            draw_error_growth(ax, mc, colour=colours[i % len(colours)], label=label, max_runs=max_runs)
+        ax.set_ylim(bottom=0.0)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper left")

@@ -7,13 +7,17 @@ bottom). Unknown terrain is drawn in light grey.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from os import PathLike
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib import colors
 from matplotlib.axes import Axes
 from matplotlib.cm import ScalarMappable
+from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 from matplotlib.ticker import ScalarFormatter
 from numpy.typing import ArrayLike, NDArray
@@ -27,6 +31,36 @@ __all__ = ["draw_terrain", "hillshade", "plot_cost_map", "plot_terrain", "terrai
 UNKNOWN_COLOUR = (0.85, 0.85, 0.85, 1.0)
 #: Colour of forbidden cells (cost inf) in cost-map figures.
 FORBIDDEN_COLOUR = (0.75, 0.05, 0.1, 1.0)
+
+
+@contextmanager
+def saved_figure(path_png: str | PathLike[str], dpi: int, *grid: int, **subplots: Any) -> Iterator[tuple[Figure, Any]]:
+    """The figure and axes of ``plt.subplots(*grid, **subplots)`` (constrained layout), written as a PNG at the end.
+
+    Every figure function of :mod:`roughnav.plotting` draws inside one: the
+    figure is saved to ``path_png`` at ``dpi`` [dots per inch] when the block
+    completes, and closed in any case (not saved when the block raises).
+
+    Parameters
+    ----------
+    path_png : path-like
+        Output file.
+    dpi : int
+        Resolution of the PNG [dots per inch].
+    *grid, **subplots
+        Passed to :func:`matplotlib.pyplot.subplots` (rows, columns, ``figsize`` [inches], ...).
+
+    Yields
+    ------
+    fig : matplotlib Figure
+    axes : matplotlib Axes or array of Axes
+    """
+    fig, axes = plt.subplots(*grid, constrained_layout=True, **subplots)
+    try:
+        yield fig, axes
+        fig.savefig(path_png, dpi=dpi)
+    finally:
+        plt.close(fig)
 
 
 def crs_label(terrain: Terrain) -> str:
@@ -205,14 +239,10 @@ def plot_terrain(terrain: Terrain, path_png: str | PathLike[str], *, title: str 
     title : str, optional
         Figure title.
     """
-    fig, ax = plt.subplots(figsize=(6.4, 5.4), constrained_layout=True)
-    try:
+    with saved_figure(path_png, 120, figsize=(6.4, 5.4)) as (fig, ax):
         sm = draw_terrain(ax, terrain)
         fig.colorbar(sm, ax=ax, label="elevation [m]", shrink=0.85)
         ax.set_title(title if title is not None else "Terrain")
-        fig.savefig(path_png, dpi=120)
-    finally:
-        plt.close(fig)
 
 
 def plot_cost_map(
@@ -240,8 +270,7 @@ def plot_cost_map(
         raise ValueError(f"cost map grid {costmap.shape} differs from the terrain's {terrain.shape}")
     cost = costmap.cost
     finite = np.isfinite(cost)
-    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12.0, 5.2), constrained_layout=True)
-    try:
+    with saved_figure(path_png, 120, 1, 2, figsize=(12.0, 5.2)) as (fig, (ax0, ax1)):
         sm = draw_terrain(ax0, terrain)
         fig.colorbar(sm, ax=ax0, label="elevation [m]", shrink=0.85)
         ax0.set_title("Terrain")
@@ -270,6 +299,3 @@ def plot_cost_map(
         )
         if title is not None:
             fig.suptitle(title)
-        fig.savefig(path_png, dpi=120)
-    finally:
-        plt.close(fig)

@@ -6,14 +6,13 @@ from collections.abc import Sequence
 from os import PathLike
 from typing import Any
 
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.collections import PolyCollection
 from matplotlib.lines import Line2D
 
 from roughnav.planning.trajectory.api import Trajectory
-from roughnav.plotting.terrain import draw_terrain, map_axes, terrain_extent
+from roughnav.plotting.terrain import draw_terrain, map_axes, saved_figure, terrain_extent
 from roughnav.plotting.visibility import REGION_COLOURS, draw_visibility
 from roughnav.terrain.grid import Terrain
 
@@ -154,11 +153,9 @@ def plot_planning_areas(
         Drawn over the areas.
     title : str, optional
     """
-    fig, ax = plt.subplots(figsize=(6.6, 5.6), constrained_layout=True)
-    _areas_panel(fig, ax, trajectory, terrain, path)
-    ax.set_title(title or "Planning areas and potential (Fig. 9-a)")
-    fig.savefig(path_png, dpi=130)
-    plt.close(fig)
+    with saved_figure(path_png, 130, figsize=(6.6, 5.6)) as (fig, ax):
+        _areas_panel(fig, ax, trajectory, terrain, path)
+        ax.set_title(title or "Planning areas and potential (Fig. 9-a)")
 
 
 def _areas_panel(fig: Any, ax: Axes, trajectory: Trajectory, terrain: Terrain, path: Any) -> None:
@@ -212,11 +209,9 @@ def plot_trajectory(
         One footprint every ``every`` configurations.
     title : str, optional
     """
-    fig, ax = plt.subplots(figsize=(6.6, 5.6), constrained_layout=True)
-    _trajectory_panel(ax, trajectory, terrain, regions, every, path)
-    ax.set_title(title or f"Trajectory: {len(trajectory)} configurations, cost {trajectory.cost:.1f} m (Fig. 9-b)")
-    fig.savefig(path_png, dpi=130)
-    plt.close(fig)
+    with saved_figure(path_png, 130, figsize=(6.6, 5.6)) as (_fig, ax):
+        _trajectory_panel(ax, trajectory, terrain, regions, every, path)
+        ax.set_title(title or f"Trajectory: {len(trajectory)} configurations, cost {trajectory.cost:.1f} m (Fig. 9-b)")
 
 
 def plot_fig9(
@@ -235,11 +230,9 @@ def plot_fig9(
     trajectory, terrain, path_png, path, regions, every
         As for :func:`plot_planning_areas` and :func:`plot_trajectory`.
     """
-    fig, axes = plt.subplots(1, 2, figsize=(12.5, 5.6), constrained_layout=True)
-    a, b = axes
-    _areas_panel(fig, a, trajectory, terrain, path)
-    a.set_title("(a) planning areas and potential")
-    _trajectory_panel(b, trajectory, terrain, regions, every)
-    b.set_title(f"(b) trajectory: {len(trajectory)} configurations, cost {trajectory.cost:.1f} m")
-    fig.savefig(path_png, dpi=130)
-    plt.close(fig)
+    with saved_figure(path_png, 130, 1, 2, figsize=(12.5, 5.6)) as (fig, axes):
+        a, b = axes
+        _areas_panel(fig, a, trajectory, terrain, path)
+        a.set_title("(a) planning areas and potential")
+        _trajectory_panel(b, trajectory, terrain, regions, every)
+        b.set_title(f"(b) trajectory: {len(trajectory)} configurations, cost {trajectory.cost:.1f} m")

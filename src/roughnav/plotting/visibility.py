@@ -9,13 +9,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from os import PathLike
 
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib import colors
 from matplotlib.axes import Axes
 from matplotlib.patches import Patch
 
-from roughnav.plotting.terrain import draw_terrain, terrain_extent
+from roughnav.plotting.terrain import draw_terrain, saved_figure, terrain_extent
 from roughnav.sensing.visibility import VisibilityRegion
 from roughnav.terrain.grid import Terrain
 
@@ -107,17 +106,13 @@ def plot_visibility(
     """
     h, w = terrain.shape
     aspect = h / w
-    fig, ax = plt.subplots(figsize=(7.5, max(3.0, 7.5 * aspect)), constrained_layout=True)
-    try:
+    with saved_figure(path_png, dpi, figsize=(7.5, max(3.0, 7.5 * aspect))) as (_fig, ax):
         draw_terrain(ax, terrain, shade=0.7, alpha=0.9)
         handles = draw_visibility(ax, terrain, regions)
         if handles:
             ax.legend(handles=handles, loc="upper right", fontsize=8, framealpha=0.85)
         if title:
             ax.set_title(title)
-        fig.savefig(path_png, dpi=dpi)
-    finally:
-        plt.close(fig)
 
 
 #: The name the command line looks for.
