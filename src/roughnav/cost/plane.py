@@ -27,6 +27,12 @@ Implementation
   One residual kernel serves both maps, but its masked and unmasked inner
   loops are kept apart on purpose: the multiplication by the mask would slow
   the common, fully known map.
+* The layers are allocated by numpy, unfilled, and the kernel's threads write
+  every cell of their rows; the FFT product is formed in place and each
+  moment's inverse transform is read where it lies. numpy backs large arrays
+  with huge pages where the system allows, so a 1024² map costs about 2k
+  page faults a call instead of the 18k of layers allocated inside the
+  kernel (``benchmarks/results-2026-12-20.md``).
 
 References
 ----------
