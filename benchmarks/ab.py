@@ -56,10 +56,15 @@ print(json.dumps(out))
 """
 
 
-def _run(python: str, repeats: int, clock: str) -> dict[str, list[float]]:
-    done = subprocess.run([python, "-c", _CHILD, str(repeats), clock], capture_output=True, text=True, check=True)
+def child_result(cmd: list[str], env: dict[str, str] | None = None) -> dict[str, list[float]]:
+    """The table ``{stage: [median, best]}`` a child process prints as JSON on its last line."""
+    done = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
     result: dict[str, list[float]] = json.loads(done.stdout.strip().splitlines()[-1])
     return result
+
+
+def _run(python: str, repeats: int, clock: str) -> dict[str, list[float]]:
+    return child_result([python, "-c", _CHILD, str(repeats), clock])
 
 
 def alternate(

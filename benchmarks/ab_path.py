@@ -12,14 +12,12 @@ lowest-uncertainty pass, the reverse Dijkstra runs) and in ``paper`` mode.
 
 from __future__ import annotations
 
-import json
 import os
-import subprocess
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from ab import alternate, report, two_sides
+from ab import alternate, child_result, report, two_sides
 
 _CHILD = r"""
 import json, math, sys, time
@@ -62,12 +60,7 @@ def main(argv: list[str]) -> int:
     here = str(Path(__file__).resolve().parent)
 
     def run(src: str) -> dict[str, list[float]]:
-        env = dict(os.environ, PYTHONPATH=src)
-        done = subprocess.run(
-            [sys.executable, "-c", _CHILD, str(repeats), here], capture_output=True, text=True, env=env, check=True
-        )
-        result: dict[str, list[float]] = json.loads(done.stdout.strip().splitlines()[-1])
-        return result
+        return child_result([sys.executable, "-c", _CHILD, str(repeats), here], env=dict(os.environ, PYTHONPATH=src))
 
     report(a, b, alternate(a, b, rounds, run), f"{rounds} rounds, {repeats} timed repeats per process")
     return 0
