@@ -22,13 +22,15 @@ STAGES = (
 
 
 def test_every_stage_name_is_public_and_resolves_to_the_stage_object() -> None:
+    assert tuple(STAGES) == roughnav._STAGES
     for stage in STAGES:
         mod = importlib.import_module(stage)
-        missing = sorted(set(mod.__all__) - set(roughnav.__all__))
-        assert not missing, f"add {missing} under {stage!r} in roughnav._EXPORTS"
-    for name in roughnav.__all__:
-        module = roughnav._WHERE[name]
+        assert set(mod.__all__) <= set(roughnav.__all__), stage
+        for name in mod.__all__:
+            assert getattr(roughnav, name) is getattr(mod, name), (stage, name)
+    for name, module in roughnav._OWN.items():
         assert getattr(roughnav, name) is getattr(importlib.import_module(module), name), name
+    assert roughnav.simulate is roughnav.sim.problem.simulate_problem
 
 
 def test_star_import_and_submodules() -> None:

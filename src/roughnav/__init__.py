@@ -8,9 +8,9 @@ with an exact search mode, a physics cross-check and an execution simulator.
 The public names below are imported on first use (PEP 562): ``import
 roughnav`` itself loads nothing heavy, so the command line starts (and
 handles Ctrl-C) at once, and ``roughnav.plan`` loads the planning stages
-when it is first touched. Each name lives in the stage that defines it
-(docs/architecture.md); ``tests/test_public_names.py`` checks this table
-against the stages' ``__all__``.
+when it is first touched. Each name lives in the stage that exports it
+(docs/architecture.md); ``tests/test_public_names.py`` checks that every
+stage name resolves to the stage's object.
 """
 
 from __future__ import annotations
@@ -20,186 +20,73 @@ from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
-#: The module that exports each public name (the stage packages, and a few modules of io and planning).
-_EXPORTS: dict[str, tuple[str, ...]] = {
-    "roughnav.terrain": (
-        "Hill",
-        "MAX_CELLS",
-        "ROW_ORDERS",
-        "RasterError",
-        "RasterInfo",
-        "RealTerrain",
-        "Rock",
-        "Step",
-        "SyntheticTerrain",
-        "Terrain",
-        "fractal_surface",
-        "jacksboro",
-        "read_raster",
-        "read_raster_info",
-        "synthetic_terrain",
-        "terrain_from_array",
-        "terrain_from_xarray",
-        "terrain_to_xarray",
-        "write_asc",
-        "write_geotiff",
-        "write_npy",
-        "write_npz",
-        "write_pgm",
-        "write_png_heightmap",
-    ),
-    "roughnav.cost": (
-        "CostMap",
-        "CostParams",
-        "CostTerm",
-        "DEFAULT_TERMS",
-        "DilatedCost",
-        "PlaneFit",
-        "compose_cost",
-        "cost_map",
-        "dilate_cost",
-        "fit_planes",
-    ),
-    "roughnav.sensing": (
-        "Landmark",
-        "SensorModel",
-        "SensorParams",
-        "UncertaintyParams",
-        "VisibilityRegion",
-        "distance_stack",
-        "drift",
-        "line_of_sight",
-        "localization_factor",
-        "localize",
-        "sensor_positions",
-        "visibility_region",
-        "visibility_regions",
-    ),
-    "roughnav.robot": (
-        "Chassis",
-        "ChassisPlacement",
-        "DiscPlacement",
-        "DiscReason",
-        "DiscRobot",
-    ),
-    "roughnav.robot.three_axle": (
-        "Bounds",
-        "Placement",
-        "PlacementParams",
-        "Reason",
-        "Robot",
-        "is_valid",
-        "place",
-        "placement_bounds",
-    ),
-    "roughnav.planning.path": (
-        "FailureReason",
-        "Path",
-        "PathEvaluation",
-        "Portion",
-        "Wavefront",
-        "evaluate_path",
-        "no_path_error",
-        "plan_path",
-        "plan_wavefront",
-        "propagate",
-    ),
-    "roughnav.planning.trajectory": (
-        "Controls",
-        "LatticeParams",
-        "PlanningArea",
-        "PortionStats",
-        "Trajectory",
-        "TrajectoryEvaluation",
-        "arc_sample_count",
-        "arc_samples",
-        "control_set",
-        "evaluate_trajectory",
-        "heading_bin",
-        "plan_trajectory",
-        "planning_area",
-        "wrap_angle",
-    ),
-    "roughnav.sim": (
-        "Calibration",
-        "Comparison",
-        "MonteCarlo",
-        "Outcome",
-        "RunResult",
-        "Scenario",
-        "SimParams",
-        "Summary",
-        "blind_uncertainty",
-        "calibration",
-        "compare",
-        "monte_carlo",
-        "rayleigh_factor",
-        "scenario",
-        "simulate_run",
-        "summarize",
-        "wilson_interval",
-    ),
-    "roughnav.errors": (
-        "EndpointError",
-        "InputError",
-        "NoPathError",
-        "RoughnavError",
-    ),
-    "roughnav.io.builtin": (
-        "BUILTIN_NAMES",
-        "BuiltinExample",
-        "builtin",
-        "two_landmarks",
-    ),
-    "roughnav.io.problem": (
-        "PlannerSettings",
-        "Problem",
-        "ProblemError",
-        "TerrainSpec",
-    ),
-    "roughnav.planning.budget": (
-        "MemoryBudgetError",
-        "MemoryEstimate",
-        "check_memory",
-        "estimate_memory",
-        "estimate_problem_memory",
-    ),
-    "roughnav.planning.endpoints": (
-        "Endpoints",
-        "validate_endpoints",
-    ),
-    "roughnav.planning.pipeline": (
-        "PathStages",
-        "Plan",
-        "plan",
-        "plan_path_stages",
-        "plan_problem",
-    ),
-    "roughnav.sim.problem": ("simulate",),
+#: The stages whose ``__all__`` is public here (docs/architecture.md), searched in this order.
+_STAGES = (
+    "roughnav.terrain",
+    "roughnav.cost",
+    "roughnav.sensing",
+    "roughnav.robot",
+    "roughnav.robot.three_axle",
+    "roughnav.planning.path",
+    "roughnav.planning.trajectory",
+    "roughnav.sim",
+    "roughnav.errors",
+)
+#: Public names of modules that are not a stage's package.
+_OWN = {
+    "BUILTIN_NAMES": "roughnav.io.builtin",
+    "BuiltinExample": "roughnav.io.builtin",
+    "builtin": "roughnav.io.builtin",
+    "two_landmarks": "roughnav.io.builtin",
+    "PlannerSettings": "roughnav.io.problem",
+    "Problem": "roughnav.io.problem",
+    "ProblemError": "roughnav.io.problem",
+    "TerrainSpec": "roughnav.io.problem",
+    "MemoryBudgetError": "roughnav.planning.budget",
+    "MemoryEstimate": "roughnav.planning.budget",
+    "check_memory": "roughnav.planning.budget",
+    "estimate_memory": "roughnav.planning.budget",
+    "estimate_problem_memory": "roughnav.planning.budget",
+    "Endpoints": "roughnav.planning.endpoints",
+    "validate_endpoints": "roughnav.planning.endpoints",
+    "PathStages": "roughnav.planning.pipeline",
+    "Plan": "roughnav.planning.pipeline",
+    "plan": "roughnav.planning.pipeline",
+    "plan_path_stages": "roughnav.planning.pipeline",
+    "plan_problem": "roughnav.planning.pipeline",
+    "simulate": "roughnav.sim.problem",
 }  # fmt: skip
-
-_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 #: The subpackages and modules reachable as attributes (``roughnav.terrain``...), imported on first use.
 _SUBMODULES = frozenset(
     {"cost", "errors", "io", "ompl", "params", "planning", "plotting", "robot", "sensing", "sim", "terrain", "cli"}
 )
-__all__ = sorted(_WHERE)
+
+
+def _where(name: str) -> str | None:
+    """The module that exports ``name`` (importing the stages, in order, until one lists it)."""
+    if name in _OWN:
+        return _OWN[name]
+    for stage in _STAGES:
+        if name in importlib.import_module(stage).__all__:
+            return stage
+    return None
 
 
 def __getattr__(name: str) -> Any:
-    module = _WHERE.get(name)
-    if module is not None:
-        value = getattr(importlib.import_module(module), name)
+    if name == "__all__":  # ``from roughnav import *``: every stage's names, which imports them all
+        value: Any = sorted({*_OWN, *(n for stage in _STAGES for n in importlib.import_module(stage).__all__)})
     elif name in _SUBMODULES:
         value = importlib.import_module(f"{__name__}.{name}")
-    else:
+    elif name.startswith("__") or (module := _where(name)) is None:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    else:
+        value = getattr(importlib.import_module(module), name)
     globals()[name] = value
     return value
 
 
 def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__, *_SUBMODULES})
+    return sorted({*globals(), *__getattr__("__all__"), *_SUBMODULES})
 
 
 if TYPE_CHECKING:  # what type checkers and IDEs see: the same names, imported eagerly

@@ -32,12 +32,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     Parameters
     ----------
     argv : sequence of str, optional
-        Arguments without the program name (default: ``sys.argv[1:]``).
+        As for :func:`roughnav.cli.app.main`.
 
     Returns
     -------
     int
-        Exit status: 0 done, 1 no path, 2 bad input, 3 internal error, 130 interrupted, 143 terminated.
+        The exit status of :func:`roughnav.cli.app.main`; 130 or 143 when a signal stops it.
     """
 
     def run() -> int:

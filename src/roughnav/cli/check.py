@@ -8,16 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from roughnav.cli._shared import (
-    EXIT_NO_PATH,
-    EXIT_OK,
-    Command,
-    Progress,
-    budget_arguments,
-    check_budgets,
-    coord,
-    load_problem,
-)
+from roughnav.cli import _shared
+from roughnav.cli._shared import EXIT_NO_PATH, EXIT_OK, Command, Progress, budget_arguments, check_budgets, load_problem
 
 __all__ = ["COMMAND", "arguments", "run"]
 
@@ -63,7 +55,7 @@ def _summary(problem: Any, args: argparse.Namespace) -> list[str]:
 
     t = problem.terrain
     spec = problem.terrain_spec
-    xmin, xmax, ymin, ymax = (coord(v, t.resolution) for v in t.extent)
+    xmin, xmax, ymin, ymax = (_shared.coord(v, t.resolution) for v in t.extent)
     lines = [
         f"problem      {problem.source}" + (f" ({problem.name})" if problem.name else ""),
         f"terrain      {spec.source}: {t.shape[1]} x {t.shape[0]} cells at {t.resolution:g} m "
@@ -72,7 +64,7 @@ def _summary(problem: Any, args: argparse.Namespace) -> list[str]:
     ]
     for lm in problem.landmarks:
         x, y, z = lm.position(t)
-        at = f"{coord(x, t.resolution)}, {coord(y, t.resolution)}"
+        at = f"{_shared.coord(x, t.resolution)}, {_shared.coord(y, t.resolution)}"
         lines.append(f"landmark     {lm.name!r} at ({at}, {z:.2f}) m: on the map")
     if not problem.landmarks:
         lines.append("landmarks    none (dead reckoning only)")
@@ -94,7 +86,7 @@ def _endpoint_lines(ends: Any, cmap: Any, robot: Any) -> tuple[list[str], int]:
     status = EXIT_OK
     lines = []
     for i, (what, q, gamma) in enumerate(zip(("start", "goal"), (ends.start, ends.goal), ends.costs(cmap))):
-        at = f"{coord(q[0], ends.terrain.resolution)}, {coord(q[1], ends.terrain.resolution)}"
+        at = f"{_shared.coord(q[0], ends.terrain.resolution)}, {_shared.coord(q[1], ends.terrain.resolution)}"
         where = f"{what:<12} ({at}) m, heading {math.degrees(q[2]):.1f} deg:"
         if bool(np.asarray(pl.valid)[i]):
             text = (

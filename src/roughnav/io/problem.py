@@ -669,20 +669,13 @@ class Problem:
 
         Parameters
         ----------
-        memory_limit_mb : float, optional
-            Memory bound [MiB] (default: ``ROUGHNAV_MEMORY_LIMIT_MB`` or 8192).
-        time_limit_s : float, optional
-            Time limit of one stage [s] (default: ``ROUGHNAV_TIME_LIMIT_S`` or 60).
+        memory_limit_mb, time_limit_s : float, optional
+            The memory bound [MiB] and the time limit of one stage [s], as for ``plan_problem``.
 
         Returns
         -------
         Plan
-            Every stage's product and wall time.
-
-        Raises
-        ------
-        InputError, NoPathError
-            As :func:`~roughnav.planning.pipeline.plan`.
+            The plan; a request with no plan raises ``NoPathError``, a bad one ``InputError``.
         """
         from roughnav.planning.pipeline import plan_problem
 
