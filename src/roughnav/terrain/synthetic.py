@@ -3,10 +3,17 @@
 The generator is the source of the built-in examples and of the random
 terrains used by tests and benchmarks. Every call is a pure function of its
 arguments and its seed (a local :class:`numpy.random.Generator`).
+
+The relief is spectral synthesis (one inverse real FFT, O(N log N) in the
+cells N); each hill and rock changes only the window of cells it reaches (a
+rock its radius, a hill the distance beyond which its Gaussian underflows to
+exactly 0), so they cost their windows, not the map, and the surface is the
+same, bit for bit, as adding each of them over the whole grid.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -184,14 +191,16 @@ def synthetic_terrain(
     h, w = shape
     x = origin[0] + resolution * np.arange(w)
     y = origin[1] + resolution * np.arange(h)
-    xx, yy = np.meshgrid(x, y)
     z = (
         fractal_surface(shape, resolution, amplitude=roughness, beta=beta, seed=seed)
         if roughness > 0
         else np.zeros(shape)
     )
     for hill in hills:
-        z += hill.height * np.exp(-((xx - hill.x) ** 2 + (yy - hill.y) ** 2) / (2.0 * hill.sigma**2))
+        # exp underflows to exactly 0 beyond _EXP_ZERO: the window holds every cell the hill changes
+        ra, rb, ca, cb = _window(x, y, hill.x, hill.y, abs(hill.sigma) * math.sqrt(2.0 * _EXP_ZERO), resolution)
+        xw, yw = x[None, ca:cb], y[ra:rb, None]
+        z[ra:rb, ca:cb] += hill.height * np.exp(-((xw - hill.x) ** 2 + (yw - hill.y) ** 2) / (2.0 * hill.sigma**2))
     if isinstance(rocks, (int, np.integer)):
         rng = np.random.default_rng([seed, 1])
         n = int(rocks)
@@ -207,9 +216,12 @@ def synthetic_terrain(
     else:
         rock_list = tuple(rocks)
     for rock in rock_list:
-        d2 = ((xx - rock.x) ** 2 + (yy - rock.y) ** 2) / rock.radius**2
+        # the dome is 0 outside its radius: only the cells of its window change
+        ra, rb, ca, cb = _window(x, y, rock.x, rock.y, abs(rock.radius), resolution)
+        d2 = ((x[None, ca:cb] - rock.x) ** 2 + (y[ra:rb, None] - rock.y) ** 2) / rock.radius**2
         # a flattened dome: steep flanks, rounded top
-        z += rock.height * np.sqrt(np.clip(1.0 - d2, 0.0, None)) ** 0.5
+        z[ra:rb, ca:cb] += rock.height * np.sqrt(np.clip(1.0 - d2, 0.0, None)) ** 0.5
+    xx, yy = x[None, :], y[:, None]
     for step in steps:
         nx, ny = -np.sin(step.angle), np.cos(step.angle)
         tx, ty = np.cos(step.angle), np.sin(step.angle)
@@ -232,3 +244,20 @@ def synthetic_terrain(
         px, py = terrain.index_to_world(ra + ri, ca + ci)
         peaks[hill.name] = (px, py, float(z[ra + ri, ca + ci]))
     return SyntheticTerrain(terrain, peaks)
+
+
+#: -ln of the smallest positive double, rounded up: ``exp(-a)`` is exactly 0 for every ``a`` above it.
+_EXP_ZERO = 746.0
+
+
+def _window(
+    x: NDArray[np.float64], y: NDArray[np.float64], cx: float, cy: float, reach: float, resolution: float
+) -> tuple[int, int, int, int]:
+    """Rows ``ra:rb`` and columns ``ca:cb`` of the cells within ``reach`` [m] of (cx, cy) [m], one cell to spare.
+
+    ``x`` and ``y`` are the ascending cell-centre coordinates [m] of the columns and rows.
+    """
+    pad = reach + resolution
+    ca, cb = np.searchsorted(x, [cx - pad, cx + pad], side="left")
+    ra, rb = np.searchsorted(y, [cy - pad, cy + pad], side="left")
+    return int(ra), int(rb), int(ca), int(cb)
