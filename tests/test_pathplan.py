@@ -267,6 +267,35 @@ def test_exact_matches_exhaustive_label_search(rule):
     )
 
 
+@pytest.mark.parametrize("gap", [0.02, 0.3])
+@pytest.mark.parametrize("rule", list(RULES))
+def test_gap_is_certified_against_the_exhaustive_search(rule, gap):
+    """With a gap: a path iff one exists, valid, Π <= (1 + gap)·Π* and lower_bound <= Π* (the oracle's)."""
+    n_feasible = n_worse = 0
+    for cost, res, start, goal, distances, d_max, u in CASES[rule][:90]:
+        want = oracle_best_first(cost, res, start, goal, distances, d_max, u)
+        ug = UncertaintyParams(**{**u.__dict__, "gap": gap})
+        kw = dict(distances=distances, d_max=d_max, uncertainty=ug)
+        wf = propagate(cost, res, start, goal, heuristic=True, **kw)
+        exact = propagate(cost, res, start, goal, heuristic=True, distances=distances, d_max=d_max, uncertainty=u)
+        assert exact.gap == 0.0 and (want is None or exact.lower_bound == exact.path.total_potential)
+        if want is None:
+            assert wf.path is None and wf.reason in ("uncertainty", "blocked")
+            continue
+        n_feasible += 1
+        assert wf.path is not None and wf.gap == gap
+        pi = wf.path.total_potential
+        assert want * (1 - 1e-9) <= pi <= (1 + gap) * want * (1 + 1e-9)
+        assert wf.lower_bound <= want * (1 + 1e-9) and wf.certified_ratio <= 1 + gap + 1e-9
+        ev = evaluate_path(wf.path.cells, cost, res, distances, d_max, ug)
+        assert ev.valid and ev.uncertainty[-1] <= u.goal_max and ev.potential[-1] == pytest.approx(pi, rel=1e-9)
+        assert wf.labels <= exact.labels
+        n_worse += pi > want * (1 + 1e-9)
+    assert n_feasible >= 15
+    if gap > 0.1:
+        assert n_worse > 0  # the gap is used: some answers are not the optimum
+
+
 @pytest.mark.parametrize("rule", list(RULES))
 def test_branch_and_bound_keeps_the_optimum_and_prunes(rule):
     """prune=True (incumbent + cost-to-go bound) and prune=False agree on every case, with fewer labels."""

@@ -202,3 +202,35 @@ def test_the_limit_flag_and_the_memory_bound_apply_to_check(
     assert "time         plane fit about" in capsys.readouterr().out
     assert main(["check", str(small), "--time-limit-s", "1e-9"]) == 2
     assert "time limit of 1e-09 s" in _error_line(capsys.readouterr().err)
+
+
+def test_memory_refusal_names_a_crop_and_a_resolution_that_fit() -> None:
+    from roughnav.planning.budget import MemoryBudgetError, check_memory, estimate_memory
+
+    kw = dict(i_max=2.0, n_landmarks=19, sensor_reach=13.0)
+    e = estimate_memory((4096, 4096), 0.1, **kw)
+    with pytest.raises(MemoryBudgetError) as info:
+        check_memory(e, limit_mb=8192)
+    msg = str(info.value)
+    assert "would fit" in msg and "crop of side <=" in msg and "resolution >=" in msg
+    side = float(msg.split("crop of side <= ")[1].split(" m")[0])
+    res = float(msg.split("resolution >= ")[1].split(" m")[0])
+    n = int(side / 0.1)
+    assert check_memory(estimate_memory((n, n), 0.1, **kw), limit_mb=8192)  # what it names fits
+    assert estimate_memory((int(n * 1.1), int(n * 1.1)), 0.1, **kw).total_mb > 8192  # and is near the edge
+    m = int(round(409.6 / res))
+    assert check_memory(estimate_memory((m, m), res, **kw), limit_mb=8192)
+
+
+def test_memory_estimate_takes_the_larger_search_and_the_gap() -> None:
+    from roughnav.planning.budget import BASE_BYTES, estimate_memory
+
+    e = estimate_memory((1024, 1024), 0.1, i_max=2.0, n_landmarks=5)
+    assert e.total == BASE_BYTES + e.costmap + e.visibility + max(e.propagation, e.trajectory)
+    assert e.propagation == e.dilation + e.search + e.labels
+    g = estimate_memory((1024, 1024), 0.1, i_max=2.0, n_landmarks=5, gap=0.05)
+    assert g.labels < e.labels and g.dilation == e.dilation
+    # no landmarks: I = I_0 + k·Π on every path, a label or two per cell whatever the levels
+    free = estimate_memory((1024, 1024), 0.1, i_max=2.0)
+    assert free.labels_bound <= 2 * 1024 * 1024 < e.labels_bound
+    assert estimate_memory((1024, 1024), 0.1, i_max=2.0, n_landmarks=5, max_labels=10).labels_bound == 10

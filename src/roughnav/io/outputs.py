@@ -340,6 +340,10 @@ def plan_document(problem: Any, plan: Any, *, timings: bool = True) -> dict[str,
         "labels": plan.wavefront.labels,
         "trajectory_expansions": int(sum(s.expansions for s in plan.trajectory.portions)),
     }
+    if plan.wavefront.gap > 0:  # the certified bound Π <= (1 + gap)·Π* of a search with a gap
+        doc["search"]["gap"] = plan.wavefront.gap
+        doc["search"]["lower_bound_m"] = plan.wavefront.lower_bound
+        doc["search"]["certified_ratio"] = plan.wavefront.certified_ratio
     if timings:
         doc["timings"] = {f"{k}_s": v for k, v in plan.timings.items()}
     return doc

@@ -1,31 +1,43 @@
 """Memory estimate of a planning request, checked before any work starts.
 
 The large allocations of :func:`roughnav.plan` are known from the problem
-alone, before any of them is made:
+alone, before any of them is made. What is resident at the peak:
 
-* cost map (:func:`~roughnav.cost.costmap.cost_map`): about
-  :data:`COSTMAP_BYTES_PER_CELL` bytes per cell (slope, roughness, normal,
-  plane-fit sums and the cost itself);
-* dilated cost stack Γ(P, I) (:func:`~roughnav.cost.costmap.dilate_cost`):
-  R·H·W·8 bytes, R the number of dilation levels (``I_max`` / resolution + 1,
-  at most 64);
-* visibility: one distance layer per landmark, n·H·W·8 bytes, plus the
-  sensor poses (12 floats per cell);
-* propagation labels: :data:`LABEL_BYTES` per label (Π and I, cell, parent,
-  liveness, wave id, heap entry) with the doubling growth of the label
-  arrays; at most ``max_labels`` labels, otherwise estimated as one label
-  per cell and dilation level in ``"exact"`` mode (one per cell in
-  ``"paper"`` mode);
-* trajectory search of one portion: 9 bytes per (cell, heading bin) of the
-  planning area (bounded by the map) and about 100 bytes per possible state
-  (``max_expansions`` × controls, ``max_expansions`` capped at 2 000 000
-  like the search's own arrays), as documented in
-  :func:`~roughnav.planning.trajectory.api.plan_trajectory`.
+* the process itself (:data:`BASE_BYTES`: the interpreter, numpy, numba and
+  the compiled kernels);
+* the products every later stage keeps: the cost map
+  (:func:`~roughnav.cost.costmap.cost_map`, about
+  :data:`COSTMAP_BYTES_PER_CELL` bytes per cell) and the visibility regions
+  (one float64 window per landmark, as far as the sensor reaches);
+* then the larger of the two searches, which never run at the same time:
 
-The estimate is an upper-bound style figure (to within a factor of about 2),
-meant to refuse, up front and with the numbers, a request that would exhaust
-the machine: :func:`check_memory` raises :class:`MemoryBudgetError` (a
-:class:`~roughnav.errors.InputError`, so the command line exits 2 with one line).
+  - the propagation: the dilated cost stack Γ(P, I)
+    (:func:`~roughnav.cost.costmap.dilate_cost`, R·H·W·8 bytes, R the
+    dilation levels ``I_max`` / resolution + 1, at most 64), its per-cell
+    layers (:data:`SEARCH_BYTES_PER_CELL` plus 8 bytes per landmark: the
+    distance and fix layers, the bounds, the per-cell summaries and the
+    wavefront it returns) and its labels, :data:`LABEL_BYTES` each. The label
+    count is a measured rate, not a bound (``benchmarks/bench_site.py``):
+    :data:`LABELS_PER_CELL_LEVEL` labels per cell and dilation level for the
+    exact search; :data:`LABELS_PER_CELL_PAPER` per cell in ``"paper"``
+    mode, without landmarks and with a gap (``UncertaintyParams.gap``); at
+    most ``max_labels``;
+  - the trajectory search of one portion: 9 bytes per (cell, heading bin)
+    of the portion's planning area and about 100 bytes per possible state
+    (``max_expansions`` × controls, ``max_expansions`` capped at 2 000 000
+    like the search's own arrays), as documented in
+    :func:`~roughnav.planning.trajectory.api.plan_trajectory`. A portion
+    between two localizations is at most ``I_max / k`` long (I grows by at
+    least k per metre, Γ >= 1), one inside a region spans its window: the
+    area's box is taken as a square of the longer of the two, the map
+    without landmarks (the searches of the site benchmark stay within it).
+
+The estimate is meant to be within a factor 1.5 of the measured peak (the
+benchmark records both), so that the guard refuses, up front and with the
+numbers, what would exhaust the machine and nothing that fits:
+:func:`check_memory` raises :class:`MemoryBudgetError` (a
+:class:`~roughnav.errors.InputError`, so the command line exits 2 with one
+line) naming the crop and the resolution that would fit.
 
 Time: the stages whose work grows as cells·(radius/resolution)² are
 estimated the same way, by counting their work from the problem
@@ -60,7 +72,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -87,12 +99,27 @@ __all__ = [
     "estimate_work",
     "memory_limit_mb",
     "time_limit_s",
+    "what_fits",
 ]
 
+#: Resident bytes of the process before any stage: the interpreter, numpy, scipy, numba and the kernels.
+BASE_BYTES = 200 * 2**20
 #: Bytes per cell of the cost map and its intermediate layers.
 COSTMAP_BYTES_PER_CELL = 160
-#: Bytes per propagation label, doubling growth of the label and heap arrays included.
-LABEL_BYTES = 96
+#: Bytes per cell of the propagation's layers other than Γ(P, I) (plus 8 per landmark: its distance layer).
+SEARCH_BYTES_PER_CELL = 130
+#: Resident bytes per propagation label: Π and I, cell, parent (24) and its heap entry (12); the label
+#: arrays double, but the pages beyond the last label are never touched.
+LABEL_BYTES = 40
+#: Labels per cell and dilation level of the exact search (measured on the site benchmark: 3.0 at 512²,
+#: 4.8 at 1024²; the count grows with the number of (Π, I) trade-offs, not with a bound).
+LABELS_PER_CELL_LEVEL = 3.5
+#: Labels per cell of the ``"paper"`` mode (one node per cell and its replacements); of either mode
+#: without landmarks (I = I_0 + k·Π along every path: one trade-off per cell); and of the exact search
+#: with a gap (``UncertaintyParams.gap`` > 0), whose largest label arrays are then those of the
+#: paper-mode run that gives the first incumbent (the gap drops the labels that cannot beat it by the
+#: factor 1 + gap: on the site benchmark, all of them).
+LABELS_PER_CELL_PAPER = 2.0
 #: Bytes per possible lattice state (max_expansions × controls) of the trajectory search.
 STATE_BYTES = 100
 #: Bytes per (cell, heading bin) of a portion's state tables.
@@ -110,11 +137,16 @@ class MemoryEstimate:
     Attributes
     ----------
     costmap, dilation, visibility, labels, trajectory : int
-        Bytes of each stage's large arrays.
+        Bytes of each stage's large arrays (``dilation`` and ``labels``: of
+        the propagation).
     levels : int
         Dilation levels R of the Γ(P, I) stack (1 without dilation).
     labels_bound : int
         Number of propagation labels assumed.
+    base : int
+        The process before any stage (:data:`BASE_BYTES`).
+    search : int
+        The propagation's per-cell layers besides Γ(P, I).
     """
 
     costmap: int
@@ -124,11 +156,19 @@ class MemoryEstimate:
     trajectory: int
     levels: int
     labels_bound: int
+    base: int = 0
+    search: int = 0
+    request: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def propagation(self) -> int:
+        """Bytes of the propagation: Γ(P, I), its layers and its labels."""
+        return self.dilation + self.search + self.labels
 
     @property
     def total(self) -> int:
-        """Sum of the stages [bytes] (the stages' arrays coexist in :class:`~roughnav.Plan`)."""
-        return self.costmap + self.dilation + self.visibility + self.labels + self.trajectory
+        """The peak [bytes]: the process, the kept products, and the larger of the two searches."""
+        return self.base + self.costmap + self.visibility + max(self.propagation, self.trajectory)
 
     @property
     def total_mb(self) -> float:
@@ -138,9 +178,11 @@ class MemoryEstimate:
     def describe(self) -> str:
         """One line: the total and its largest parts, in MiB."""
         parts = [
+            ("process", self.base),
             ("cost map", self.costmap),
-            (f"dilated cost ({self.levels} levels)", self.dilation),
             ("visibility", self.visibility),
+            (f"dilated cost ({self.levels} levels)", self.dilation),
+            ("search layers", self.search),
             (f"labels ({self.labels_bound})", self.labels),
             ("trajectory search", self.trajectory),
         ]
@@ -154,14 +196,18 @@ class MemoryBudgetError(InputError):
     ----------
     estimate : MemoryEstimate
     limit_mb : float
+    fits : str
+        What would fit (a crop or a resolution), or empty.
     """
 
-    def __init__(self, estimate: MemoryEstimate, limit_mb: float, what: str = "planning") -> None:
+    def __init__(self, estimate: MemoryEstimate, limit_mb: float, what: str = "planning", fits: str = "") -> None:
         self.estimate = estimate
         self.limit_mb = float(limit_mb)
+        self.fits = fits
         super().__init__(
             f"{what} would need about {estimate.describe()}, more than the memory limit of {limit_mb:g} MiB; "
-            "crop or resample the terrain, lower I_max, set [planner] max_labels or [lattice] max_expansions, "
+            + (f"{fits} would fit, or " if fits else "")
+            + "crop or resample the terrain, lower I_max, set [planner] max_labels or [lattice] max_expansions, "
             "or raise the limit (--memory-limit-mb, ROUGHNAV_MEMORY_LIMIT_MB)"
         )
 
@@ -178,6 +224,9 @@ def estimate_memory(
     max_expansions: int = 20000,
     controls: int = 12,
     heading_bins: int = 72,
+    gap: float = 0.0,
+    k: float = 0.05,
+    sensor_reach: float = 13.0,
 ) -> MemoryEstimate:
     """Estimate the peak memory of planning on a grid.
 
@@ -196,13 +245,19 @@ def estimate_memory(
     mode : {"exact", "paper"}
         Path-planning mode.
     max_labels : int, optional
-        Label budget of the propagation.
+        Label budget of the propagation [labels].
     max_expansions : int
-        ``LatticeParams.max_expansions``.
+        ``LatticeParams.max_expansions`` [states].
     controls : int
         Number of lattice controls.
     heading_bins : int
         ``LatticeParams.heading_bins``.
+    gap : float
+        ``UncertaintyParams.gap`` [-].
+    k : float
+        ``UncertaintyParams.k`` [m/m] (bounds a portion's length).
+    sensor_reach : float
+        ``d_max + h_s`` [m], the half-width of a visibility window.
 
     Returns
     -------
@@ -221,20 +276,95 @@ def estimate_memory(
     else:
         levels = 1
     dilation = levels * cells * 8 if levels > 1 else 0
-    visibility = n_landmarks * cells * 8 + (cells * 12 * 8 if n_landmarks else 0)
-    per_cell = levels if mode == "exact" else 1
-    bound = cells * per_cell
+    window = _window_cells(shape, resolution, sensor_reach)
+    visibility = int(n_landmarks * window * 8 + (window * 3 * 8 if n_landmarks else 0))  # + one window's sensor poses
+    if mode == "exact" and n_landmarks and not gap > 0:
+        bound = int(math.ceil(LABELS_PER_CELL_LEVEL * cells * levels))
+    else:
+        bound = int(math.ceil(LABELS_PER_CELL_PAPER * cells))
     if max_labels is not None:
         bound = min(bound, int(max_labels))
-    labels = bound * LABEL_BYTES + cells * 8 * 4  # + per-cell potential, uncertainty, reached, min I
+    search = cells * (SEARCH_BYTES_PER_CELL + 8 * n_landmarks)
     # the search sizes its state arrays for at most _MAX_STATES_EXPANDED expansions (trajplan)
     states = min(int(max_expansions), _MAX_STATES_EXPANDED) * controls
-    trajectory = cells * heading_bins * STATE_TABLE_BYTES + states * STATE_BYTES
-    return MemoryEstimate(cells * COSTMAP_BYTES_PER_CELL, dilation, visibility, labels, trajectory, levels, bound)
+    if n_landmarks and k > 0 and math.isfinite(i_max):
+        side = max(2.0 * sensor_reach, i_max / k) / resolution  # the area box of the longest portion
+        box = min(float(h), side) * min(float(w), side)
+    else:
+        box = float(cells)  # one portion from start to goal
+    trajectory = int(box * heading_bins * STATE_TABLE_BYTES) + states * STATE_BYTES
+    return MemoryEstimate(
+        cells * COSTMAP_BYTES_PER_CELL,
+        dilation,
+        visibility,
+        bound * LABEL_BYTES,
+        trajectory,
+        levels,
+        bound,
+        BASE_BYTES,
+        search,
+        {
+            "shape": (h, w),
+            "resolution": float(resolution),
+            "i_max": i_max,
+            "dilate_cost": dilate_cost,
+            "n_landmarks": n_landmarks,
+            "mode": mode,
+            "max_labels": max_labels,
+            "max_expansions": max_expansions,
+            "controls": controls,
+            "heading_bins": heading_bins,
+            "gap": gap,
+            "k": k,
+            "sensor_reach": sensor_reach,
+        },
+    )
+
+
+def _window_cells(shape: tuple[int, int], resolution: float, reach: float) -> float:
+    """Cells of a visibility window of half-width ``reach`` [m], bounded by the map."""
+    side = 2.0 * math.ceil(reach / resolution) + 2.0
+    return min(float(shape[0]), side) * min(float(shape[1]), side)
+
+
+def what_fits(estimate: MemoryEstimate, limit_mb: float) -> str:
+    """The square crop and the resolution of the same request whose estimate is within ``limit_mb`` [MiB].
+
+    Empty when the estimate does not say what it was made of (built by hand).
+    """
+    req = estimate.request
+    if not req:
+        return ""
+    h, w = req["shape"]
+    res = req["resolution"]
+    budget = limit_mb * 2**20
+
+    def at(shape: tuple[int, int], r: float) -> float:
+        return float(
+            estimate_memory(shape, r, **{k: v for k, v in req.items() if k not in ("shape", "resolution")}).total
+        )
+
+    def cropped(side_m: float) -> float:  # a square crop of that side [m], at the same resolution
+        n = max(1, int(side_m / res))
+        return at((min(h, n), min(w, n)), res)
+
+    def coarser(r: float) -> float:  # the same extent at resolution r
+        return at((max(1, int(round(h * res / r))), max(1, int(round(w * res / r)))), r)
+
+    return _either(
+        ("a crop of side <=", _edge(cropped, budget, res, max(h, w) * res), " m"),
+        ("a resolution >=", _edge(coarser, budget, res, max(h, w) * res), " m"),
+    )
 
 
 def estimate_plan_memory(
-    terrain: Any, landmarks: Any, uncertainty: Any, lattice: Any, mode: str = "exact", max_labels: int | None = None
+    terrain: Any,
+    landmarks: Any,
+    uncertainty: Any,
+    lattice: Any,
+    mode: str = "exact",
+    max_labels: int | None = None,
+    sensor: Any = None,
 ) -> MemoryEstimate:
     """:func:`estimate_memory` of the arguments of :func:`roughnav.plan`.
 
@@ -246,17 +376,21 @@ def estimate_plan_memory(
     lattice : LatticeParams
     mode : {"exact", "paper"}
     max_labels : int, optional
+    sensor : SensorModel or SensorParams, optional
+        The sensor (its reach sets the visibility windows; default ``SensorParams()`` on no chassis).
 
     Returns
     -------
     MemoryEstimate
     """
     from roughnav.planning.trajectory.lattice import control_set
+    from roughnav.sensing.visibility import SensorParams, as_sensor_model
 
     try:
         n_controls = len(control_set(lattice, terrain.resolution, 1.0))
     except Exception:
         n_controls = 12
+    model = as_sensor_model(SensorParams() if sensor is None else sensor)
     return estimate_memory(
         terrain.shape,
         terrain.resolution,
@@ -268,11 +402,16 @@ def estimate_plan_memory(
         max_expansions=lattice.max_expansions,
         controls=n_controls,
         heading_bins=lattice.heading_bins,
+        gap=getattr(uncertainty, "gap", 0.0),
+        k=uncertainty.k,
+        sensor_reach=model.d_max + model.h_s,
     )
 
 
 def estimate_problem_memory(problem: Any) -> MemoryEstimate:
     """:func:`estimate_memory` of a :class:`~roughnav.io.problem.Problem`."""
+    from roughnav.sensing.sensor import SensorModel
+
     return estimate_plan_memory(
         problem.terrain,
         problem.landmarks,
@@ -280,6 +419,7 @@ def estimate_problem_memory(problem: Any) -> MemoryEstimate:
         problem.lattice,
         problem.planner.mode,
         problem.planner.max_labels,
+        SensorModel.of(problem.sensor, problem.robot),
     )
 
 
@@ -335,7 +475,7 @@ def check_memory(estimate: MemoryEstimate, limit_mb: float | None = None, what: 
     """
     limit = memory_limit_mb(limit_mb)
     if estimate.total_mb > limit:
-        raise MemoryBudgetError(estimate, limit, what)
+        raise MemoryBudgetError(estimate, limit, what, what_fits(estimate, limit))
     return estimate
 
 
@@ -473,8 +613,7 @@ def _dilation_ops(cells: float, resolution: float, i_max: float) -> float:
 
 
 def _visibility_ops(shape: tuple[int, int], resolution: float, n: int, reach: float, samples: bool) -> float:
-    side = 2.0 * math.ceil(reach / resolution) + 2.0
-    window = min(float(shape[0]), side) * min(float(shape[1]), side)
+    window = _window_cells(shape, resolution, reach)
     return n * window * (max(1.0, 2.0 * reach / resolution) if samples else 1.0)
 
 

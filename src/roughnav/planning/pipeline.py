@@ -241,8 +241,10 @@ def plan(
         raise InputError(f"max_labels must be a positive whole number of labels or None, got {max_labels!r}")
     ends = validate_endpoints(terrain, q_start, q_goal)
     landmarks = tuple(landmarks)
-    check_memory(estimate_plan_memory(terrain, landmarks, uncertainty, lattice, mode, max_labels), memory_limit_mb)
     model = SensorModel.of(sensor, robot)  # one sensor height for the path and trajectory steps
+    check_memory(
+        estimate_plan_memory(terrain, landmarks, uncertainty, lattice, mode, max_labels, model), memory_limit_mb
+    )
     check_work(estimate_plan_work(terrain, landmarks, cost, model, uncertainty), time_limit_s)
     timings: dict[str, float] = {}
     t_all = time.perf_counter()

@@ -114,6 +114,12 @@ class UncertaintyParams:
     conservative : bool
         Count a landmark's fix at a cell only where its visibility region
         covers the whole uncertainty disc (radius I' after drift) around it.
+    gap : float
+        ε of the ``"exact"`` search's certified bound [-]: the branch and bound
+        drops a label that cannot beat the best known path by more than the
+        factor 1 + ε, so the path found has Π <= (1 + ε)·Π*, Π* the optimum
+        (``Wavefront.gap`` and ``Wavefront.lower_bound`` report the bound). 0
+        (default): the optimum itself.
 
     Raises
     ------
@@ -149,9 +155,15 @@ class UncertaintyParams:
     conservative: bool = param(
         False, unit="", doc="a fix counts only where the region covers the whole uncertainty disc"
     )
+    gap: float = param(
+        0.0,
+        unit="",
+        doc="ε of the certified bound Π <= (1 + ε)·Π* of the exact search (0: the optimum itself)",
+        ge=0,
+    )
 
     def __post_init__(self) -> None:
-        for name in ("k", "initial", "floor", "epsilon"):
+        for name in ("k", "initial", "floor", "epsilon", "gap"):
             v = float(getattr(self, name))
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"UncertaintyParams.{name} must be a finite number >= 0, got {v!r}")

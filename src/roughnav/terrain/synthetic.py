@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -251,7 +252,7 @@ _EXP_ZERO = 746.0
 
 
 def _window(
-    x: NDArray[np.float64], y: NDArray[np.float64], cx: float, cy: float, reach: float, resolution: float
+    x: NDArray[np.floating[Any]], y: NDArray[np.floating[Any]], cx: float, cy: float, reach: float, resolution: float
 ) -> tuple[int, int, int, int]:
     """Rows ``ra:rb`` and columns ``ca:cb`` of the cells within ``reach`` [m] of (cx, cy) [m], one cell to spare.
 

@@ -30,7 +30,7 @@ from roughnav.errors import NoPathError
 from roughnav.planning.endpoints import validate_endpoints
 from roughnav.planning.path.bounds import LowestUncertainty, _search_bounds
 from roughnav.planning.path.dijkstra import _dijkstra_kernel
-from roughnav.planning.path.evaluate import _path_gamma
+from roughnav.planning.path.evaluate import _evaluate_kernel, _path_gamma
 from roughnav.planning.path.model import StepLayers, StepModel, _dilation, _fix_layers, _region_ids
 from roughnav.planning.path.results import FailureReason, Path, Wavefront, _make_path
 from roughnav.planning.path.wavefront import MODES, _propagate_kernel
@@ -158,6 +158,9 @@ def propagate(
         out = _dijkstra_kernel(stack, m, b.hg, bool(heuristic), budget)
     else:
         out = _propagate_kernel(*layers, m, MODES[mode], b.hg, b.hv, bool(heuristic), b.prune, b.ub0, budget)
+        if out[0] == 1 and b.incumbent.size:  # the gap dropped every label that could beat the incumbent
+            _, pot, unc, _ = _evaluate_kernel(stack, radii, m, b.incumbent, fac, lfac, lclr)
+            out = (0, *out[1:3], b.incumbent, pot, unc, b.incumbent, *out[7:])
     return _wavefront(out, c, s, g, stack, radii, m, origin, d, names, mode)
 
 
@@ -224,7 +227,8 @@ def _wavefront(
     mode: str,
 ) -> Wavefront:
     """The :class:`Wavefront` of a search kernel's outputs ``out``."""
-    status, expanded, nl, _, ch_pi, ch_i, ch_cell, pot, low_i, min_i = out
+    status, expanded, nl, _, ch_pi, ch_i, ch_cell, pot, low_i, min_i = out[:10]
+    cut = float(out[10]) if len(out) > 10 else math.inf  # the lowest bound the gap dropped
     shape = (m.h, m.w)
     unc = np.where(np.isfinite(pot), low_i, np.nan)
     path = None
@@ -249,6 +253,8 @@ def _wavefront(
         reason=reason,
         best_goal_uncertainty=float(min_i[m.goal]),
         mode=mode,
+        gap=m.gap if mode == "exact" else math.nan,
+        lower_bound=min(path.total_potential, cut) if path is not None and mode == "exact" else math.nan,
     )
 
 

@@ -70,6 +70,7 @@ class SearchBounds(NamedTuple):
     ub0: float  # Π of a path known to meet both bounds (inf: none yet)
     prune: bool  # the branch and bound is on
     infeasible: LowestUncertainty | None  # set when the goal cannot be reached within I_goal_max
+    incumbent: NDArray[np.int64] = np.empty(0, dtype=np.int64)  # the flat cells of the path of ub0 (empty: none)
 
 
 def _search_bounds(
@@ -124,13 +125,14 @@ def _branch_and_bound(layers: StepLayers, m: StepModel, budget: int) -> SearchBo
         hv = hv_job.result()
     # 3) the first incumbent: the lower Π of the two paths
     ub0 = np.inf
+    cells = np.empty(0, dtype=np.int64)
     if lowest.chain.size:
         _, pot, unc, neighbours_ok = _evaluate_kernel(stack, radii, m, lowest.chain, fac, lfac, lclr)
         if neighbours_ok and np.all(unc <= m.i_max) and unc[-1] <= m.i_goal_max and np.isfinite(pot[-1]):
-            ub0 = float(pot[-1])
-    if inc[0] == 0:
-        ub0 = min(ub0, float(inc[4][-1]))
-    return SearchBounds(hg, hv, ub0, True, None)
+            ub0, cells = float(pot[-1]), lowest.chain
+    if inc[0] == 0 and float(inc[4][-1]) < ub0:
+        ub0, cells = float(inc[4][-1]), inc[6]
+    return SearchBounds(hg, hv, ub0, True, None, cells)
 
 
 def _octile_bound(

@@ -60,6 +60,7 @@ class StepModel(NamedTuple):
     i_floor: float  # lowest I after a fix [m]
     epsilon: float  # relative tolerance of the dominance tests [-]
     spacing: float  # fix spacing [m]; <= 0: one fix per cell (the paper's rule)
+    gap: float  # ε of the certified bound Π <= (1 + ε)·Π* of the exact search [-]; 0: exact
 
     @classmethod
     def of(
@@ -85,6 +86,7 @@ class StepModel(NamedTuple):
             float(u.floor),
             float(u.epsilon),
             float(u.spacing),
+            float(u.gap),
         )
 
 

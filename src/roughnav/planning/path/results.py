@@ -137,6 +137,15 @@ class Wavefront:
         i.e. the wavefront never reached it within ``I_max``).
     mode : str
         ``"exact"`` or ``"paper"``.
+    gap : float
+        ε of the certified bound ``Π <= (1 + ε)·Π*`` (``UncertaintyParams.gap``;
+        0: the exact optimum; NaN in ``"paper"`` mode, which certifies nothing).
+    lower_bound : float
+        A proven lower bound [m] of the optimum Π* (``"exact"`` mode, a path
+        found): Π itself without a gap; with one, the lowest Π + cost-to-go
+        bound of a label the gap dropped, when below Π, so that
+        ``Π / lower_bound <= 1 + gap`` is the bound this search certifies. NaN
+        otherwise.
     """
 
     potential: NDArray[np.float64]
@@ -149,6 +158,15 @@ class Wavefront:
     reason: FailureReason | None
     best_goal_uncertainty: float
     mode: str
+    gap: float = 0.0
+    lower_bound: float = float("nan")
+
+    @property
+    def certified_ratio(self) -> float:
+        """``Π / lower_bound`` [-]: the path's Π is within this factor of the optimum (NaN: not certified)."""
+        if self.path is None or not self.lower_bound > 0:
+            return float("nan")
+        return self.path.total_potential / self.lower_bound
 
 
 @dataclass(frozen=True, eq=False)

@@ -90,7 +90,9 @@ def _propagate_kernel(
     ``order_h``, bound when ``prune``), ``hvia``: the via-region bound;
     ``ub0``: the first incumbent. Returns ``(status, expanded, labels,
     chain, Π, I and cell along the chain, per cell: lowest Π created, its
-    I, lowest I created)``; status 0 found, 1 exhausted, 2 budget.
+    I, lowest I created, the lowest Π + bound of a label dropped by the gap
+    m.gap (inf: none))``; status 0 found, 1 exhausted, 2 budget. With a
+    gap the search may exhaust the queue while the incumbent stands.
     """
     h = m.h
     w = m.w
@@ -102,6 +104,7 @@ def _propagate_kernel(
     i_floor = m.i_floor
     spacing = m.spacing
     eps = m.epsilon
+    gap = m.gap if mode == EXACT else 0.0
     n = h * w
     cap = max(1024, n + n // 2)
     lab_f = np.empty((cap, 2), dtype=np.float64)  # (Π, I) side by side: one cache line per label
@@ -120,6 +123,7 @@ def _propagate_kernel(
 
     dr, dc, dd = neighbours(m.resolution)
     ub = ub0  # incumbent: lowest Π of a goal label created within I_goal_max
+    cut = np.inf  # lowest Π + bound of a label the gap dropped
 
     # 1) the start label
     lab_f[0, 0] = 0.0
@@ -186,11 +190,18 @@ def _propagate_kernel(
                 continue
             pb = pa + d * g
             # branch and bound (see _cost_bound): no better than a path already known
+            # (with a gap: not better by more than the factor 1 + gap; the lowest
+            # bound so dropped is a lower bound of the optimum)
             if prune:
                 hb = hg[b]
                 if ib + k * hb > i_goal_max:
                     hb = hvia[b]  # must localize again before the goal
-                if pb + hb > ub + eps * ub:
+                if gap > 0.0:
+                    if (pb + hb) * (1.0 + gap) > ub:
+                        if pb + hb < cut:
+                            cut = pb + hb
+                        continue
+                elif pb + hb > ub + eps * ub:
                     continue
             # 4) dominance against the labels already at b: labels pop in
             # non-decreasing Π at a cell (consistent ordering), so a settled label
@@ -268,4 +279,5 @@ def _propagate_kernel(
         cs[:, 1].copy(),
         cs[:, 2].copy(),
         cs[:, 3].copy(),
+        cut,
     )
