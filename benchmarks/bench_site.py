@@ -2,13 +2,13 @@
 
 Grids of 512², 1024², 2048², 4096² cells at 0.1 m (quick: 256², 512²): a
 synthetic rover terrain (:func:`site_problem`: fractal relief σ = 5 cm, one
-rock per 100 m², 2.5 m hills about every 30 m along the diagonal, 8 m to
-alternate sides of it, whose tops carry the landmarks), start (1, 1) m and
-goal 1 m from the far corner, the rover ``Robot()`` and **every parameter
-at its default** (``CostParams()``, ``SensorParams()``,
-``UncertaintyParams()`` with the dilated cost Γ(P, I), ``LatticeParams()``,
-exact mode with the A* heuristic, the default memory and time limits):
-what ``roughnav plan`` runs.
+rock per 200 m², 2.5 m hills about every 30 m along the diagonal, 5 m to
+alternate sides of it, whose tops carry the landmarks), start (3, 3) m and
+goal 3 m from the far corner (clear of the map border, which the plane fit
+leaves unknown), the rover ``Robot()`` and **every parameter at its
+default** (``CostParams()``, ``SensorParams()``, ``UncertaintyParams()``
+with the dilated cost Γ(P, I), ``LatticeParams()``, exact mode with the A*
+heuristic, the default memory and time limits): what ``roughnav plan`` runs.
 
 Each case runs in its own child process (``python bench_site.py --child N``):
 it builds the terrain (timed: ``synthetic_terrain``), asks
@@ -18,8 +18,10 @@ own peak resident set (``resource.getrusage(RUSAGE_SELF).ru_maxrss``, the
 peak of the whole process: terrain, plan and the interpreter, before MCP
 runs), then times one ``skimage.graph.MCP_Geometric`` pass (construction,
 ``find_costs`` to the goal and traceback) on the same cost map (the
-undilated Γ of the plan's cost map, forbidden cells impassable). A refused
-case reports the refusal's message. One run per case (a 4096² case takes
+undilated Γ of the plan's cost map, forbidden cells impassable). Two variants: the
+default model (exact), and the same with ``UncertaintyParams(gap=0.05)``
+(the certified Π <= 1.05·Π*; the column "Π / lower bound" is the ratio the
+search certifies). A refused case reports the refusal's message. One run per case (a 4096² case takes
 minutes); the child compiles nothing new after the first case (numba's
 cache), and the first, smallest case is run once before to warm it.
 """

@@ -227,7 +227,7 @@ def test_memory_estimate_takes_the_larger_search_and_the_gap() -> None:
 
     e = estimate_memory((1024, 1024), 0.1, i_max=2.0, n_landmarks=5)
     assert e.total == BASE_BYTES + e.costmap + e.visibility + max(e.propagation, e.trajectory)
-    assert e.propagation == e.dilation + e.search + e.labels
+    assert e.propagation == max(e.fixes, e.dilation + e.search + e.labels)
     g = estimate_memory((1024, 1024), 0.1, i_max=2.0, n_landmarks=5, gap=0.05)
     assert g.labels < e.labels and g.dilation == e.dilation
     # no landmarks: I = I_0 + k·Π on every path, a label or two per cell whatever the levels

@@ -14,14 +14,17 @@ alone, before any of them is made. What is resident at the peak:
   - the propagation: the dilated cost stack Γ(P, I)
     (:func:`~roughnav.cost.costmap.dilate_cost`, R·H·W·8 bytes, R the
     dilation levels ``I_max`` / resolution + 1, at most 64), its per-cell
-    layers (:data:`SEARCH_BYTES_PER_CELL` plus 8 bytes per landmark: the
-    distance and fix layers, the bounds, the per-cell summaries and the
-    wavefront it returns) and its labels, :data:`LABEL_BYTES` each. The label
+    layers (:data:`SEARCH_BYTES_PER_CELL` plus 1 byte per landmark: the
+    fix layers, the visibility flags, the bounds, the per-cell summaries
+    and the wavefront it returns) and its labels, :data:`LABEL_BYTES` each;
+    before them, and not at the same time, the float64 distance layer of
+    every landmark from which the fix layers are made (9 bytes per cell and
+    landmark, with the flags); The label
     count is a measured rate, not a bound (``benchmarks/bench_site.py``):
     :data:`LABELS_PER_CELL_LEVEL` labels per cell and dilation level for the
-    exact search; :data:`LABELS_PER_CELL_PAPER` per cell in ``"paper"``
-    mode, without landmarks and with a gap (``UncertaintyParams.gap``); at
-    most ``max_labels``;
+    exact search, :data:`LABELS_PER_CELL_GAP` per cell with a gap
+    (``UncertaintyParams.gap``), :data:`LABELS_PER_CELL_PAPER` per cell in
+    ``"paper"`` mode and without landmarks; at most ``max_labels``;
   - the trajectory search of one portion: 9 bytes per (cell, heading bin)
     of the portion's planning area and about 100 bytes per possible state
     (``max_expansions`` × controls, ``max_expansions`` capped at 2 000 000
@@ -104,22 +107,25 @@ __all__ = [
 
 #: Resident bytes of the process before any stage: the interpreter, numpy, scipy, numba and the kernels.
 BASE_BYTES = 200 * 2**20
-#: Bytes per cell of the cost map and its intermediate layers.
-COSTMAP_BYTES_PER_CELL = 160
-#: Bytes per cell of the propagation's layers other than Γ(P, I) (plus 8 per landmark: its distance layer).
-SEARCH_BYTES_PER_CELL = 130
+#: Bytes per cell of the cost map and its intermediate layers (146 measured at 2048²).
+COSTMAP_BYTES_PER_CELL = 150
+#: Bytes per cell of the propagation's layers other than Γ(P, I) (plus 1 per landmark: where it is visible);
+#: with the labels of a search with a gap, 73 per cell were measured at 4096² (bench_site).
+SEARCH_BYTES_PER_CELL = 100
 #: Resident bytes per propagation label: Π and I, cell, parent (24) and its heap entry (12); the label
 #: arrays double, but the pages beyond the last label are never touched.
 LABEL_BYTES = 40
 #: Labels per cell and dilation level of the exact search (measured on the site benchmark: 3.0 at 512²,
 #: 4.8 at 1024²; the count grows with the number of (Π, I) trade-offs, not with a bound).
 LABELS_PER_CELL_LEVEL = 3.5
-#: Labels per cell of the ``"paper"`` mode (one node per cell and its replacements); of either mode
-#: without landmarks (I = I_0 + k·Π along every path: one trade-off per cell); and of the exact search
-#: with a gap (``UncertaintyParams.gap`` > 0), whose largest label arrays are then those of the
-#: paper-mode run that gives the first incumbent (the gap drops the labels that cannot beat it by the
-#: factor 1 + gap: on the site benchmark, all of them).
+#: Labels per cell of the ``"paper"`` mode (one node per cell and its replacements), and of either mode
+#: without landmarks (I = I_0 + k·Π along every path: one trade-off per cell).
 LABELS_PER_CELL_PAPER = 2.0
+#: Labels per cell of the exact search with a gap (``UncertaintyParams.gap`` > 0): its largest label
+#: arrays are those of the paper-mode run that gives the first incumbent, whose budget is one label
+#: per cell (the gap drops the labels that cannot beat the incumbent by the factor 1 + gap: on the
+#: site benchmark, all of them).
+LABELS_PER_CELL_GAP = 1.0
 #: Bytes per possible lattice state (max_expansions × controls) of the trajectory search.
 STATE_BYTES = 100
 #: Bytes per (cell, heading bin) of a portion's state tables.
@@ -147,6 +153,8 @@ class MemoryEstimate:
         The process before any stage (:data:`BASE_BYTES`).
     search : int
         The propagation's per-cell layers besides Γ(P, I).
+    fixes : int
+        The landmarks' distance layers the fix layers are made from (freed before Γ(P, I) is made).
     """
 
     costmap: int
@@ -158,12 +166,13 @@ class MemoryEstimate:
     labels_bound: int
     base: int = 0
     search: int = 0
+    fixes: int = 0
     request: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def propagation(self) -> int:
-        """Bytes of the propagation: Γ(P, I), its layers and its labels."""
-        return self.dilation + self.search + self.labels
+        """Bytes of the propagation: Γ(P, I), its layers and its labels, or before them its distance layers."""
+        return max(self.fixes, self.dilation + self.search + self.labels)
 
     @property
     def total(self) -> int:
@@ -278,13 +287,15 @@ def estimate_memory(
     dilation = levels * cells * 8 if levels > 1 else 0
     window = _window_cells(shape, resolution, sensor_reach)
     visibility = int(n_landmarks * window * 8 + (window * 3 * 8 if n_landmarks else 0))  # + one window's sensor poses
-    if mode == "exact" and n_landmarks and not gap > 0:
+    if mode == "exact" and n_landmarks and gap > 0:
+        bound = int(math.ceil(LABELS_PER_CELL_GAP * cells))
+    elif mode == "exact" and n_landmarks:
         bound = int(math.ceil(LABELS_PER_CELL_LEVEL * cells * levels))
     else:
         bound = int(math.ceil(LABELS_PER_CELL_PAPER * cells))
     if max_labels is not None:
         bound = min(bound, int(max_labels))
-    search = cells * (SEARCH_BYTES_PER_CELL + 8 * n_landmarks)
+    search = cells * (SEARCH_BYTES_PER_CELL + n_landmarks)
     # the search sizes its state arrays for at most _MAX_STATES_EXPANDED expansions (trajplan)
     states = min(int(max_expansions), _MAX_STATES_EXPANDED) * controls
     if n_landmarks and k > 0 and math.isfinite(i_max):
@@ -303,6 +314,7 @@ def estimate_memory(
         bound,
         BASE_BYTES,
         search,
+        cells * 9 * n_landmarks,
         {
             "shape": (h, w),
             "resolution": float(resolution),

@@ -139,7 +139,6 @@ def propagate(
     (5.656854, 5)
     """
     c, res, shape, s, g = _checked_grid(cost, resolution, start, goal, mode)
-    radii, stack = _dilation(c, res, uncertainty, dilated)
     fac, lfac, lclr, d = _fix_layers(distances, d_max, shape, res, uncertainty)
     names = _landmark_names(landmark_names, d)
     budget = _label_budget(max_labels)
@@ -147,6 +146,11 @@ def propagate(
     # branch and bound pays only when the bounds can change the answer
     pruning = bool(prune) and mode == "exact" and m.k > 0.0 and math.isfinite(m.i_goal_max)
     region = _region_ids(d, shape) if mode == "paper" or pruning else np.zeros(1, dtype=np.int32)
+    # the path needs only where each landmark is visible: the float64 distances (n, H, W) go before
+    # the dilated stack and the search's arrays are made (freed when the caller kept no reference)
+    vis = None if d is None else np.isfinite(d)
+    del distances, d
+    radii, stack = _dilation(c, res, uncertainty, dilated)
     layers = StepLayers(stack, radii, fac, region, lfac, lclr)
     b = _search_bounds(c, layers, m, len(names), bool(heuristic), pruning, budget)
     if b.infeasible is not None:
@@ -161,7 +165,7 @@ def propagate(
         if out[0] == 1 and b.incumbent.size:  # the gap dropped every label that could beat the incumbent
             _, pot, unc, _ = _evaluate_kernel(stack, radii, m, b.incumbent, fac, lfac, lclr)
             out = (0, *out[1:3], b.incumbent, pot, unc, b.incumbent, *out[7:])
-    return _wavefront(out, c, s, g, stack, radii, m, origin, d, names, mode)
+    return _wavefront(out, c, s, g, stack, radii, m, origin, vis, names, mode)
 
 
 def _checked_grid(
@@ -222,7 +226,7 @@ def _wavefront(
     radii: NDArray[np.float64],
     m: StepModel,
     origin: tuple[float, float],
-    d: NDArray[np.float64] | None,
+    d: NDArray[np.bool_] | None,
     names: Sequence[str],
     mode: str,
 ) -> Wavefront:

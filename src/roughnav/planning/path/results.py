@@ -196,13 +196,13 @@ def _make_path(
     shape: tuple[int, int],
     res: float,
     origin: tuple[float, float],
-    d: NDArray[np.float64] | None,
+    d: NDArray[np.float64] | NDArray[np.bool_] | None,
     names: Sequence[str],
 ) -> Path:
     """The :class:`Path` of a chain of flat cell indices with Γ, Π and I along it.
 
     ``d`` is the (n, H, W) stack of sensor-landmark distances (NaN: not
-    visible) or None, ``names`` the landmarks' names.
+    visible), or of visibility flags, or None; ``names`` the landmarks' names.
     """
     rows, cols = np.divmod(flat, shape[1])
     cells = np.stack([rows, cols], axis=1).astype(np.int64)
@@ -223,13 +223,14 @@ def _make_path(
 
 
 def _landmark_sets(
-    d: NDArray[np.float64] | None, flat_cells: NDArray[np.int64], names: Sequence[str]
+    d: NDArray[np.float64] | NDArray[np.bool_] | None, flat_cells: NDArray[np.int64], names: Sequence[str]
 ) -> tuple[tuple[tuple[str, ...], ...], tuple[Portion, ...]]:
     """Landmarks visible at each path cell and the maximal runs of equal sets."""
     m = flat_cells.shape[0]
     if d is None or d.shape[0] == 0:
         return ((),) * m, (Portion(0, m, frozenset()),)
-    vis = np.isfinite(d.reshape(d.shape[0], -1)[:, flat_cells]).T  # (m, n_landmarks)
+    seen = d if d.dtype == np.bool_ else np.isfinite(d)  # the distances, or where they are finite
+    vis = seen.reshape(d.shape[0], -1)[:, flat_cells].T  # (m, n_landmarks)
     uniq, inv = np.unique(vis, axis=0, return_inverse=True)
     inv = np.asarray(inv).reshape(-1)
     sets = [tuple(name for name, v in zip(names, row) if v) for row in uniq]  # one per distinct set
