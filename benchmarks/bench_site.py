@@ -136,7 +136,7 @@ def main(quick: bool = False) -> str:
     sizes = (256, 512) if quick else (512, 1024, 2048, 4096)
     _run_child(128)  # compile every kernel once (numba's cache), so that no case times a compilation
     _run_child(128, GAP)
-    out = [f"Machine: {machine()}\n"]
+    out = [] if __name__ != "__main__" else [f"Machine: {machine()}\n"]  # run.py names the machine
     for gap in (0.0, GAP):
         rows = []
         for n in sizes:

@@ -77,7 +77,12 @@ def propagate(
         required with ``distances``.
     uncertainty : UncertaintyParams
         Drift, bounds, dilation and the localization rule (fixes per metre
-        or per cell, conservative or not).
+        or per cell, conservative or not); its ``gap`` ε makes the exact
+        mode's branch and bound drop every label that cannot beat the best
+        known path by the factor 1 + ε, so that the path has Π <= (1 + ε)·Π*
+        (``Wavefront.lower_bound`` <= Π* and ``certified_ratio`` <= 1 + ε
+        report it; when the gap drops every label the incumbent of the
+        bounds stage is the path).
     mode : {"exact", "paper"}
         Pareto labels per cell (optimal) or the paper's one node per cell.
     heuristic : bool
