@@ -30,7 +30,7 @@ from roughnav.errors import NoPathError
 from roughnav.planning.endpoints import validate_endpoints
 from roughnav.planning.path.bounds import LowestUncertainty, _search_bounds
 from roughnav.planning.path.dijkstra import _dijkstra_kernel
-from roughnav.planning.path.evaluate import _path_gamma
+from roughnav.planning.path.evaluate import _evaluate_kernel, _path_gamma
 from roughnav.planning.path.model import StepLayers, StepModel, _dilation, _fix_layers, _region_ids
 from roughnav.planning.path.results import FailureReason, Path, Wavefront, _make_path
 from roughnav.planning.path.wavefront import MODES, _propagate_kernel
@@ -77,7 +77,12 @@ def propagate(
         required with ``distances``.
     uncertainty : UncertaintyParams
         Drift, bounds, dilation and the localization rule (fixes per metre
-        or per cell, conservative or not).
+        or per cell, conservative or not); its ``gap`` ε makes the exact
+        mode's branch and bound drop every label that cannot beat the best
+        known path by the factor 1 + ε, so that the path has Π <= (1 + ε)·Π*
+        (``Wavefront.lower_bound`` <= Π* and ``certified_ratio`` <= 1 + ε
+        report it; when the gap drops every label the incumbent of the
+        bounds stage is the path).
     mode : {"exact", "paper"}
         Pareto labels per cell (optimal) or the paper's one node per cell.
     heuristic : bool
@@ -139,7 +144,6 @@ def propagate(
     (5.656854, 5)
     """
     c, res, shape, s, g = _checked_grid(cost, resolution, start, goal, mode)
-    radii, stack = _dilation(c, res, uncertainty, dilated)
     fac, lfac, lclr, d = _fix_layers(distances, d_max, shape, res, uncertainty)
     names = _landmark_names(landmark_names, d)
     budget = _label_budget(max_labels)
@@ -147,6 +151,11 @@ def propagate(
     # branch and bound pays only when the bounds can change the answer
     pruning = bool(prune) and mode == "exact" and m.k > 0.0 and math.isfinite(m.i_goal_max)
     region = _region_ids(d, shape) if mode == "paper" or pruning else np.zeros(1, dtype=np.int32)
+    # the path needs only where each landmark is visible: the float64 distances (n, H, W) go before
+    # the dilated stack and the search's arrays are made (freed when the caller kept no reference)
+    vis = None if d is None else np.isfinite(d)
+    del distances, d
+    radii, stack = _dilation(c, res, uncertainty, dilated)
     layers = StepLayers(stack, radii, fac, region, lfac, lclr)
     b = _search_bounds(c, layers, m, len(names), bool(heuristic), pruning, budget)
     if b.infeasible is not None:
@@ -158,7 +167,10 @@ def propagate(
         out = _dijkstra_kernel(stack, m, b.hg, bool(heuristic), budget)
     else:
         out = _propagate_kernel(*layers, m, MODES[mode], b.hg, b.hv, bool(heuristic), b.prune, b.ub0, budget)
-    return _wavefront(out, c, s, g, stack, radii, m, origin, d, names, mode)
+        if out[0] == 1 and b.incumbent.size:  # the gap dropped every label that could beat the incumbent
+            _, pot, unc, _ = _evaluate_kernel(stack, radii, m, b.incumbent, fac, lfac, lclr)
+            out = (0, *out[1:3], b.incumbent, pot, unc, b.incumbent, *out[7:])
+    return _wavefront(out, c, s, g, stack, radii, m, origin, vis, names, mode)
 
 
 def _checked_grid(
@@ -219,12 +231,13 @@ def _wavefront(
     radii: NDArray[np.float64],
     m: StepModel,
     origin: tuple[float, float],
-    d: NDArray[np.float64] | None,
+    d: NDArray[np.bool_] | None,
     names: Sequence[str],
     mode: str,
 ) -> Wavefront:
     """The :class:`Wavefront` of a search kernel's outputs ``out``."""
-    status, expanded, nl, _, ch_pi, ch_i, ch_cell, pot, low_i, min_i = out
+    status, expanded, nl, _, ch_pi, ch_i, ch_cell, pot, low_i, min_i = out[:10]
+    cut = float(out[10]) if len(out) > 10 else math.inf  # the lowest bound the gap dropped
     shape = (m.h, m.w)
     unc = np.where(np.isfinite(pot), low_i, np.nan)
     path = None
@@ -249,6 +262,8 @@ def _wavefront(
         reason=reason,
         best_goal_uncertainty=float(min_i[m.goal]),
         mode=mode,
+        gap=m.gap if mode == "exact" else math.nan,
+        lower_bound=min(path.total_potential, cut) if path is not None and mode == "exact" else math.nan,
     )
 
 

@@ -137,6 +137,15 @@ class Wavefront:
         i.e. the wavefront never reached it within ``I_max``).
     mode : str
         ``"exact"`` or ``"paper"``.
+    gap : float
+        ε of the certified bound ``Π <= (1 + ε)·Π*`` (``UncertaintyParams.gap``;
+        0: the exact optimum; NaN in ``"paper"`` mode, which certifies nothing).
+    lower_bound : float
+        A proven lower bound [m] of the optimum Π* (``"exact"`` mode, a path
+        found): Π itself without a gap; with one, the lowest Π + cost-to-go
+        bound of a label the gap dropped, when below Π, so that
+        ``Π / lower_bound <= 1 + gap`` is the bound this search certifies. NaN
+        otherwise.
     """
 
     potential: NDArray[np.float64]
@@ -149,6 +158,15 @@ class Wavefront:
     reason: FailureReason | None
     best_goal_uncertainty: float
     mode: str
+    gap: float = 0.0
+    lower_bound: float = float("nan")
+
+    @property
+    def certified_ratio(self) -> float:
+        """``Π / lower_bound`` [-]: the path's Π is within this factor of the optimum (NaN: not certified)."""
+        if self.path is None or not self.lower_bound > 0:
+            return float("nan")
+        return self.path.total_potential / self.lower_bound
 
 
 @dataclass(frozen=True, eq=False)
@@ -178,13 +196,13 @@ def _make_path(
     shape: tuple[int, int],
     res: float,
     origin: tuple[float, float],
-    d: NDArray[np.float64] | None,
+    d: NDArray[np.float64] | NDArray[np.bool_] | None,
     names: Sequence[str],
 ) -> Path:
     """The :class:`Path` of a chain of flat cell indices with Γ, Π and I along it.
 
     ``d`` is the (n, H, W) stack of sensor-landmark distances (NaN: not
-    visible) or None, ``names`` the landmarks' names.
+    visible), or of visibility flags, or None; ``names`` the landmarks' names.
     """
     rows, cols = np.divmod(flat, shape[1])
     cells = np.stack([rows, cols], axis=1).astype(np.int64)
@@ -205,13 +223,14 @@ def _make_path(
 
 
 def _landmark_sets(
-    d: NDArray[np.float64] | None, flat_cells: NDArray[np.int64], names: Sequence[str]
+    d: NDArray[np.float64] | NDArray[np.bool_] | None, flat_cells: NDArray[np.int64], names: Sequence[str]
 ) -> tuple[tuple[tuple[str, ...], ...], tuple[Portion, ...]]:
     """Landmarks visible at each path cell and the maximal runs of equal sets."""
     m = flat_cells.shape[0]
     if d is None or d.shape[0] == 0:
         return ((),) * m, (Portion(0, m, frozenset()),)
-    vis = np.isfinite(d.reshape(d.shape[0], -1)[:, flat_cells]).T  # (m, n_landmarks)
+    seen = d if d.dtype == np.bool_ else np.isfinite(d)  # the distances, or where they are finite
+    vis = seen.reshape(d.shape[0], -1)[:, flat_cells].T  # (m, n_landmarks)
     uniq, inv = np.unique(vis, axis=0, return_inverse=True)
     inv = np.asarray(inv).reshape(-1)
     sets = [tuple(name for name, v in zip(names, row) if v) for row in uniq]  # one per distinct set
