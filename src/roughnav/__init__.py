@@ -13,6 +13,7 @@ from roughnav import robot as _robot
 from roughnav import sensing as _sensing
 from roughnav import sim as _sim
 from roughnav import terrain as _terrain
+from roughnav.batch import BatchResult, Query, QueryResult, plan_many
 from roughnav.cost import *
 from roughnav.errors import *
 from roughnav.io.builtin import BUILTIN_NAMES, BuiltinExample, builtin, two_landmarks
@@ -45,6 +46,7 @@ _OWN = {
     "MemoryBudgetError", "MemoryEstimate", "check_memory", "estimate_memory", "estimate_problem_memory",
     "Endpoints", "validate_endpoints",
     "PathStages", "Plan", "plan", "plan_path_stages", "plan_problem",
+    "BatchResult", "Query", "QueryResult", "plan_many",
 }  # fmt: skip
 _STAGES = (_terrain, _cost, _sensing, _robot, _three_axle, _path, _trajectory, _sim, _errors)
 __all__ = sorted(_OWN.union(*(stage.__all__ for stage in _STAGES)))

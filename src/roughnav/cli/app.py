@@ -14,22 +14,29 @@ Commands (one module each in :mod:`roughnav.cli`, each thin over the library)
     Redraw the figures of a finished plan from its ``plan.json``.
 ``roughnav simulate PROBLEM.toml [--runs N]`` (:mod:`roughnav.cli.simulate`)
     Landmark-aware against landmark-blind execution.
+``roughnav batch PROBLEM.toml QUERIES.csv --out DIR [--workers N] [--scheduler ADDRESS]`` (:mod:`roughnav.cli.batch`)
+    Many starts and goals on one site, one Dask task each.
 
 Exit codes: 0 success; 1 no path (:class:`~roughnav.errors.NoPathError`, the
 reason is printed); 2 bad input (:class:`~roughnav.errors.InputError`, or an
 :class:`OSError` reading or writing a file); 3 internal error (anything else:
-a bug); 130 interrupted. Errors are one line on stderr
+a bug); 130 interrupted (SIGINT), 143 terminated (SIGTERM: raised as
+:class:`Terminated`, so that open files and worker processes are cleaned up
+as on an interruption). Errors are one line on stderr
 (``roughnav: error: ...``); ``--debug`` shows the traceback.
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import traceback
 from collections.abc import Sequence
+from types import FrameType
+from typing import Any
 
-from roughnav.cli import check, demo, figures, plan, simulate
+from roughnav.cli import batch, check, demo, figures, plan, simulate
 from roughnav.cli._shared import (
     EXIT_BAD_INPUT,
     EXIT_INTERNAL,
@@ -41,7 +48,28 @@ from roughnav.cli._shared import (
 )
 from roughnav.errors import InputError, NoPathError
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_NO_PATH", "EXIT_OK", "main"]
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_INTERNAL",
+    "EXIT_INTERRUPTED",
+    "EXIT_NO_PATH",
+    "EXIT_OK",
+    "EXIT_TERMINATED",
+    "Terminated",
+    "main",
+]
+
+#: Exit status: terminated (SIGTERM), as the shell reports it (128 + 15).
+EXIT_TERMINATED = 143
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread like an interruption (what cleans up after SIGINT runs for it too)."""
+
+
+def _terminate(signum: int, frame: FrameType | None) -> None:
+    raise Terminated()
+
 
 _DESCRIPTION = "Uncertainty-aware motion planning for an articulated rover on rough terrain."
 
@@ -50,8 +78,9 @@ _EPILOG = (
     "  roughnav check examples/two-landmarks/problem.toml\n"
     "  roughnav plan examples/two-landmarks/problem.toml --out results/two-landmarks\n"
     "  roughnav figures results/two-landmarks\n"
-    "  roughnav simulate examples/two-landmarks/problem.toml --runs 200\n\n"
-    "exit codes: 0 planned, 1 no path, 2 bad input, 3 internal error, 130 interrupted"
+    "  roughnav simulate examples/two-landmarks/problem.toml --runs 200\n"
+    "  roughnav batch examples/two-landmarks/problem.toml examples/two-landmarks/queries.csv --out results/batch\n\n"
+    "exit codes: 0 planned, 1 no path, 2 bad input, 3 internal error, 130 interrupted, 143 terminated"
 )
 
 
@@ -73,7 +102,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress messages on stderr")
     parser.add_argument("--version", action="version", version=f"roughnav {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for module in (demo, plan, check, figures, simulate):
+    for module in (demo, plan, check, figures, simulate, batch):
         name, summary, description, epilog = module.COMMAND
         p = sub.add_parser(
             name,
@@ -99,7 +128,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        Exit status: 0 done, 1 no path, 2 bad input, 3 internal error, 130 interrupted.
+        Exit status: 0 done, 1 no path, 2 bad input, 3 internal error, 130 interrupted,
+        143 terminated.
     """
     parser = _parser()
     try:
@@ -110,13 +140,48 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_BAD_INPUT
     progress = Progress(args.quiet)
+    previous = _on_sigterm(_terminate)
     try:
         return int(args.run(args, progress))
-    except KeyboardInterrupt:
-        print("roughnav: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except KeyboardInterrupt as exc:
+        return _interrupted(exc)
     except Exception as exc:
-        return _report(exc, args.debug)
+        # an interruption raised while a compiled kernel ran comes back wrapped (a SystemError caused by it)
+        cause = _interruption(exc)
+        return _report(exc, args.debug) if cause is None else _interrupted(cause)
+    finally:
+        _on_sigterm(previous)
+
+
+def _interruption(exc: BaseException) -> KeyboardInterrupt | None:
+    """The KeyboardInterrupt (or :class:`Terminated`) among the causes of ``exc``, if any."""
+    seen: set[int] = set()
+    e: BaseException | None = exc
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return e
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return None
+
+
+def _interrupted(exc: KeyboardInterrupt) -> int:
+    """One line for an interruption (SIGINT: 130) or a termination (SIGTERM: 143)."""
+    if isinstance(exc, Terminated):
+        print("roughnav: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
+    print("roughnav: interrupted", file=sys.stderr)
+    return EXIT_INTERRUPTED
+
+
+def _on_sigterm(handler: Any) -> Any:
+    """Install ``handler`` for SIGTERM and return the previous one (None: nothing installed or to restore)."""
+    if handler is None:
+        return None
+    try:
+        return signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread (e.g. main() called from a worker thread)
+        return None
 
 
 def _report(exc: BaseException, debug: bool) -> int:

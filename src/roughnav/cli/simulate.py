@@ -105,22 +105,27 @@ def simulate_command(
 
 
 def run(args: argparse.Namespace, progress: Progress) -> int:
-    """Run ``roughnav simulate`` from its arguments."""
+    """Run ``roughnav simulate`` from its arguments (``--workers`` > 1: one Dask cluster for both Monte Carlos)."""
+    from contextlib import nullcontext
+
+    from roughnav.batch.engine import open_client
+
     if args.runs < 1:
         raise InputError(f"--runs must be a positive number of runs, got {args.runs}")
     if args.workers < 1:
         raise InputError(f"--workers must be a positive number of processes, got {args.workers}")
     progress.stage(f"reading {args.problem}")
     problem = load_problem(args.problem)
-    return simulate_command(
-        problem,
-        args.runs,
-        args.out,
-        seed=args.seed,
-        workers=args.workers,
-        progress=progress.enabled,
-        figures=not args.no_figures,
-    )
+    with open_client(args.workers) if args.workers > 1 else nullcontext():  # stopped on SIGINT and SIGTERM too
+        return simulate_command(
+            problem,
+            args.runs,
+            args.out,
+            seed=args.seed,
+            workers=args.workers,
+            progress=progress.enabled,
+            figures=not args.no_figures,
+        )
 
 
 def arguments(p: argparse.ArgumentParser) -> None:
@@ -129,5 +134,10 @@ def arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--runs", type=int, default=200, metavar="N", help="runs per plan (default: 200)")
     p.add_argument("--out", default="results", metavar="DIR", help="output directory (default: results)")
     p.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (default: 0)")
-    p.add_argument("--workers", type=int, default=1, help="processes (default: 1)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="worker processes of a local Dask cluster, at most one per core (default: 1, in this process)",
+    )
     p.add_argument("--no-figures", action="store_true", help="write simulate.json only")

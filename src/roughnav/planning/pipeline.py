@@ -19,12 +19,17 @@ outputs and benchmarks, and is a pure function of its arguments.
 :func:`plan_problem` plans a :class:`~roughnav.io.problem.Problem` (what the
 command line, the simulator and the README use); :func:`plan_path_stages`
 runs stages 1–3 only and does not raise when no path exists (for figures of
-a failed plan).
+a failed plan). :func:`site_layers` computes what every plan on one map with
+one set of parameters shares (cost map, dilated cost, visibility regions),
+once; ``plan(..., site=...)`` plans one start and goal on them (what
+:func:`roughnav.batch.plan_many` runs per query), with the same result as
+without.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -49,7 +54,7 @@ from roughnav.sensing.uncertainty import UncertaintyParams
 from roughnav.sensing.visibility import Landmark, SensorParams, VisibilityRegion, visibility_regions
 from roughnav.terrain.grid import Terrain
 
-__all__ = ["PathStages", "Plan", "plan", "plan_path_stages", "plan_problem"]
+__all__ = ["PathStages", "Plan", "SiteLayers", "plan", "plan_path_stages", "plan_problem", "site_layers"]
 
 _T = TypeVar("_T")
 
@@ -132,6 +137,7 @@ def plan(
     memory_limit_mb: float | None = None,
     time_limit_s: float | None = None,
     replan_rounds: int = 3,
+    site: SiteLayers | None = None,
 ) -> Plan:
     """Plan a robust motion from q_start to q_goal: path, then trajectory (paper §2.2).
 
@@ -176,6 +182,11 @@ def plan(
         breaks I_max or I_goal_max: the path cells whose fix the placed
         sensor did not get stop localizing on that landmark, and the path and
         the trajectory are planned again (0: none).
+    site : SiteLayers, optional
+        Stages 1–2 and the dilated cost already computed by
+        :func:`site_layers` for this terrain, landmarks and parameters (then
+        ``timings`` has no ``"costmap"`` and ``"visibility"``); the plan is
+        the same as without.
 
     Returns
     -------
@@ -249,7 +260,7 @@ def plan(
     # 0) the chassis must stand at both ends
     ends.check_placement(robot)
     # 1)-3) cost map, visibility regions, path
-    stages = _path_stages(ends, landmarks, cost, model, uncertainty, mode, heuristic, max_labels, timings)
+    stages = _path_stages(ends, landmarks, cost, model, uncertainty, mode, heuristic, max_labels, timings, site)
     qs, qg = ends.start, ends.goal
     if stages.path is None:
         raise no_path_error(stages.wavefront, qs, qg, uncertainty, max_labels)
@@ -297,6 +308,7 @@ def plan(
             uncertainty=uncertainty,
             costmap=stages.costmap,
             regions=regions,
+            dilated=None if site is None else site.dilated,
             **search,
         )
         timings["propagation"] += time.perf_counter() - t0
@@ -389,20 +401,25 @@ def _path_stages(
     heuristic: bool,
     max_labels: int | None,
     timings: dict[str, float],
+    site: SiteLayers | None = None,
 ) -> PathStages:
-    """Stages 1–3 between checked endpoints, each timed into ``timings``; neither end on a forbidden cell."""
+    """Stages 1–3 between checked endpoints, each timed into ``timings``; neither end on a forbidden cell.
+
+    With ``site``, stages 1–2 (and the dilated cost) are its layers.
+    """
     terrain = ends.terrain
     # 1) cost map; neither end on a forbidden cell
-    cmap = _timed(timings, "costmap", lambda: cost_map(terrain, cost))
+    cmap = site.costmap if site is not None else _timed(timings, "costmap", lambda: cost_map(terrain, cost))
     ends.check_cost(cmap)
     # 2) visibility regions (none without landmarks)
-    regions: tuple[VisibilityRegion, ...] = _timed(
-        timings,
-        "visibility",
-        lambda: tuple(visibility_regions(terrain, cmap, landmarks, sensor)) if landmarks else (),
+    regions: tuple[VisibilityRegion, ...] = (
+        site.regions
+        if site is not None
+        else _timed(timings, "visibility", lambda: _regions(terrain, cmap, landmarks, sensor))
     )
     # 3) path: the uncertainty-aware propagation
     search: dict[str, Any] = {"mode": mode, "heuristic": heuristic, "max_labels": max_labels, "regions": regions}
+    search["dilated"] = None if site is None else site.dilated
     wf = _timed(
         timings,
         "propagation",
@@ -413,7 +430,97 @@ def _path_stages(
     return PathStages(cmap, regions, wf)
 
 
-def plan_problem(problem: Any, *, memory_limit_mb: float | None = None, time_limit_s: float | None = None) -> Plan:
+def _regions(
+    terrain: Terrain, cmap: CostMap, landmarks: tuple[Landmark, ...], sensor: SensorModel
+) -> tuple[VisibilityRegion, ...]:
+    """Stage 2: the landmarks' visibility regions, in order (none without landmarks)."""
+    return tuple(visibility_regions(terrain, cmap, landmarks, sensor)) if landmarks else ()
+
+
+@dataclass(frozen=True, eq=False)
+class SiteLayers:
+    """What every plan on one map with one set of parameters shares, computed once.
+
+    Attributes
+    ----------
+    costmap : CostMap
+        Stage 1: the cost map.
+    dilated : DilatedCost or None
+        The dilated cost Γ(P, I) of ``costmap`` up to I_max (None without
+        dilation or without a finite I_max: the search then does as without
+        a site).
+    regions : tuple of VisibilityRegion
+        Stage 2: the landmarks' visibility regions, in order.
+    timings : dict of str to float
+        Wall time [s] of ``"costmap"``, ``"dilation"`` and ``"visibility"``.
+    """
+
+    costmap: CostMap
+    dilated: Any
+    regions: tuple[VisibilityRegion, ...]
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def site_layers(
+    terrain: Terrain,
+    robot: Any,
+    landmarks: Sequence[Landmark],
+    *,
+    cost: CostParams = CostParams(),
+    sensor: SensorParams = SensorParams(),
+    uncertainty: UncertaintyParams = UncertaintyParams(),
+) -> SiteLayers:
+    """The cost map, the dilated cost and the visibility regions that every plan on a site shares.
+
+    Parameters
+    ----------
+    terrain : Terrain
+        The elevation map (cell size and elevations in m).
+    robot : Chassis
+        The chassis (its reference height places the sensor).
+    landmarks : sequence of Landmark
+        The landmarks, in the order :func:`plan` gets them.
+    cost, sensor, uncertainty : CostParams, SensorParams, UncertaintyParams
+        The parameters :func:`plan` gets (units on their fields).
+
+    Returns
+    -------
+    SiteLayers
+        For ``plan(terrain, robot, landmarks, ..., site=...)`` with the same
+        terrain, robot, landmarks and parameters. No budget is checked
+        (:func:`plan` checks its request).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from roughnav import Terrain, Robot
+    >>> t = Terrain(np.zeros((40, 80)), 0.1)
+    >>> site = site_layers(t, Robot(), ())
+    >>> a = plan(t, Robot(), (), (1.5, 2.0, 0.0), (6.5, 2.0, 0.0), site=site)
+    >>> b = plan(t, Robot(), (), (1.5, 2.0, 0.0), (6.5, 2.0, 0.0))
+    >>> bool(np.array_equal(a.trajectory.x, b.trajectory.x)), sorted(a.timings)
+    (True, ['propagation', 'total', 'trajectory'])
+    """
+    from roughnav.cost.costmap import dilate_cost
+
+    timings: dict[str, float] = {}
+    lms = tuple(landmarks)
+    cmap = _timed(timings, "costmap", lambda: cost_map(terrain, cost))
+    dilated = None
+    if uncertainty.dilate_cost and math.isfinite(uncertainty.max):  # as the search builds it (path.model._dilation)
+        dilated = _timed(timings, "dilation", lambda: dilate_cost(cmap.cost, terrain.resolution, uncertainty.max))
+    model = SensorModel.of(sensor, robot)
+    regions = _timed(timings, "visibility", lambda: _regions(terrain, cmap, lms, model))
+    return SiteLayers(cmap, dilated, regions, timings)
+
+
+def plan_problem(
+    problem: Any,
+    *,
+    memory_limit_mb: float | None = None,
+    time_limit_s: float | None = None,
+    site: SiteLayers | None = None,
+) -> Plan:
     """:func:`plan` of a :class:`~roughnav.io.problem.Problem`: its terrain, robot, landmarks and every setting.
 
     Parameters
@@ -425,6 +532,9 @@ def plan_problem(problem: Any, *, memory_limit_mb: float | None = None, time_lim
         Memory bound [MiB] (see :func:`plan`).
     time_limit_s : float, optional
         Time limit of one stage [s] (see :func:`plan`).
+    site : SiteLayers, optional
+        The problem's site layers (:func:`site_layers`), computed once for
+        many plans on its terrain with its parameters (see :func:`plan`).
 
     Returns
     -------
@@ -456,6 +566,7 @@ def plan_problem(problem: Any, *, memory_limit_mb: float | None = None, time_lim
         problem.q_goal,
         memory_limit_mb=memory_limit_mb,
         time_limit_s=time_limit_s,
+        site=site,
         **params,
         **settings,
     )

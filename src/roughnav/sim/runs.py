@@ -5,19 +5,19 @@ once on a prepared :class:`~roughnav.sim.scenario.Scenario` and checks the
 run: every true pose is placed (:func:`~roughnav.robot.three_axle.placement.place`,
 one batched call) and every fix is re-checked from the exact sensor pose
 (:meth:`~roughnav.sensing.sensor.SensorModel.confirms`).
-:func:`monte_carlo` repeats runs over processes, run i seeded with child i
-of ``np.random.SeedSequence(seed)``, so results do not depend on the number
-of processes.
+:func:`monte_carlo` repeats runs over the worker processes of a Dask
+cluster (:mod:`roughnav.batch.engine`, the engine ``roughnav batch`` plans
+on: the scenario sent once to every worker, chunks of runs as tasks), run i
+seeded with child i of ``np.random.SeedSequence(seed)``, so results do not
+depend on the number of processes.
 """
 
 from __future__ import annotations
 
 import math
-import multiprocessing
 import sys
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
 import numpy as np
@@ -228,23 +228,15 @@ def simulate_run(
     return _run(sc, 0, ss)
 
 
-_WORKER_SCENARIO: Scenario | None = None
-
-
-def _init_worker(sc: Scenario) -> None:
-    global _WORKER_SCENARIO
-    _WORKER_SCENARIO = sc
+def _worker_chunk(sc: Scenario, items: list[tuple[int, np.random.SeedSequence]]) -> list[RunResult]:
+    """The runs ``items`` (index, seed) of the scenario: one task on a worker process."""
     try:  # one process per core: no nested threads in the placement kernel
         import numba
 
         numba.set_num_threads(1)
     except Exception:  # pragma: no cover - numba without threading layer
         pass
-
-
-def _worker_chunk(items: list[tuple[int, np.random.SeedSequence]]) -> list[RunResult]:
-    assert _WORKER_SCENARIO is not None
-    return [_run(_WORKER_SCENARIO, i, ss) for i, ss in items]
+    return [_run(sc, i, ss) for i, ss in items]
 
 
 def _default_progress(done: int, total: int, label: str) -> None:
@@ -279,8 +271,10 @@ def monte_carlo(
         results do not depend on ``workers``.
     params : SimParams
     workers : int
-        Processes (``concurrent.futures.ProcessPoolExecutor``); 1 runs in
-        this process.
+        Worker processes [processes] of a local Dask cluster (capped at the
+        cores; the client of an enclosing
+        :func:`roughnav.batch.engine.open_client` block when one is open);
+        1 runs in this process.
     progress : bool or callable
         True: a counter on stderr; a callable gets ``(done, total, label)``.
     label : str
@@ -315,17 +309,14 @@ def monte_carlo(
             if report is not None and ((i + 1) % 10 == 0 or i + 1 == len(items)):
                 report(i + 1, len(items), label)
     else:
+        from roughnav.batch.engine import client_for, map_tasks
+
         nchunks = min(len(items), 8 * int(workers))
         chunks = [items[j::nchunks] for j in range(nchunks)]
-        # spawn, not fork: the compiled kernels may already run OpenMP threads in this process
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(
-            max_workers=int(workers), mp_context=ctx, initializer=_init_worker, initargs=(sc,)
-        ) as pool:
-            futures = [pool.submit(_worker_chunk, c) for c in chunks]
+        # worker processes started by spawn, not fork: the compiled kernels may run OpenMP threads here
+        with client_for(int(workers)) as client:
             done = 0
-            for fut in as_completed(futures):
-                part = fut.result()
+            for _, part in map_tasks(client, _worker_chunk, sc, chunks):
                 results.extend(part)
                 done += len(part)
                 if report is not None:

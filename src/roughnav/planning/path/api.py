@@ -294,11 +294,13 @@ def plan_wavefront(
     costmap: Any = None,
     regions: Sequence[Any] | None = None,
     max_labels: int | None = None,
+    dilated: Any = None,
 ) -> Wavefront:
     """Like :func:`plan_path`, but return the :class:`Wavefront` whether or not a path was found.
 
     For figures of the propagation (paper Fig. 6-b, 6-c). Parameters as in
-    :func:`plan_path`.
+    :func:`plan_path`; ``dilated`` is a prebuilt dilated cost of ``costmap``
+    (see :func:`propagate`), for many searches on one map.
 
     Returns
     -------
@@ -337,6 +339,7 @@ def plan_wavefront(
         mode=mode,
         heuristic=heuristic,
         max_labels=max_labels,
+        dilated=dilated,
         origin=terrain.origin,
         landmark_names=_region_names(landmarks, regions),
     )
