@@ -71,6 +71,52 @@ def _files(d: Path) -> dict[str, bytes]:
     return {str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
 
 
+def steady(n: int, rounds: int) -> str:
+    """In one process: ``plan_many`` serial against a started, warmed two-worker cluster, interleaved."""
+    from roughnav.batch import plan_many
+    from roughnav.batch.engine import open_client
+    from roughnav.io.problem import Problem
+
+    pr = Problem.load(PROBLEM)
+    with tempfile.TemporaryDirectory(prefix="bench-batch-") as tmp:
+        csv = Path(tmp) / "queries.csv"
+        csv.write_text(HEADER + "\n" + "\n".join(queries(n)) + "\n")
+        times: dict[str, list[float]] = {"serial": [], "cluster": []}
+        t0 = time.perf_counter()
+        with open_client(2) as client:
+            start = time.perf_counter() - t0
+            plan_many(pr, csv, workers=1, timings=False)  # warm-up: this process's kernels
+            t0 = time.perf_counter()
+            plan_many(pr, csv, client, timings=False)  # warm-up: the workers' imports and kernels
+            first = time.perf_counter() - t0
+            same = True
+            for _ in range(rounds):
+                t0 = time.perf_counter()
+                a = plan_many(pr, csv, workers=1, timings=False)
+                times["serial"].append(time.perf_counter() - t0)
+                t0 = time.perf_counter()
+                b = plan_many(pr, csv, client, timings=False)
+                times["cluster"].append(time.perf_counter() - t0)
+                same &= [r.files for r in a.results] == [r.files for r in b.results]
+    s, p = statistics.median(times["serial"]), statistics.median(times["cluster"])
+    load = os.getloadavg()
+    return "\n".join(
+        [
+            f"### plan_many in one process: {n} queries, serial against a started 2-worker cluster, {rounds} rounds",
+            "",
+            "| variant | wall per run [s] | median [s] | speed-up (medians) |",
+            "|---|---|---|---|",
+            f"| workers=1 (this process) | {', '.join(f'{t:.1f}' for t in times['serial'])} | {s:.1f} | 1 |",
+            f"| client of a LocalCluster(2) | {', '.join(f'{t:.1f}' for t in times['cluster'])} | {p:.1f} "
+            f"| {s / p:.2f} |",
+            "",
+            f"Cluster start {start:.1f} s, its first batch (the workers' imports and kernels) {first:.1f} s; "
+            f"the same files: {same}; load average after {load[0]:.1f}, {load[1]:.1f}, {load[2]:.1f}.",
+            "",
+        ]
+    )
+
+
 def main(quick: bool = False, n: int | None = None, rounds: int | None = None) -> str:
     """Time serial and two-worker batches, interleaved; the Markdown table."""
     n = n if n is not None else (20 if quick else 48)
@@ -107,6 +153,9 @@ def main(quick: bool = False, n: int | None = None, rounds: int | None = None) -
 
 if __name__ == "__main__":
     args = dict(a.lstrip("-").split("=", 1) for a in sys.argv[1:] if "=" in a)
+    if "--steady" in sys.argv:
+        print(steady(int(args.get("queries", 24)), int(args.get("rounds", 2))))
+        raise SystemExit(0)
     print(
         main(
             "--quick" in sys.argv,

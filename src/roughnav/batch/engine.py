@@ -112,11 +112,9 @@ def open_client(workers: int | None = None, scheduler: str | None = None) -> Ite
                 raise InputError(
                     f"the Dask scheduler at {scheduler!r} has no worker after {CONNECT_TIMEOUT_S:g} s"
                 ) from None
-            _OPEN.append(client)
-            yield client
+            with _registered(client):
+                yield client
         finally:
-            if client in _OPEN:
-                _OPEN.remove(client)
             client.close()
         return
     n = local_workers(workers)
@@ -144,14 +142,22 @@ def open_client(workers: int | None = None, scheduler: str | None = None) -> Ite
             signal.raise_signal(signum)
         client = Client(cluster)
         try:
-            _OPEN.append(client)
-            yield client
+            with _registered(client):
+                yield client
         finally:
-            if client in _OPEN:
-                _OPEN.remove(client)
             client.close()
     finally:
         cluster.close()
+
+
+@contextmanager
+def _registered(client: Any) -> Iterator[None]:
+    """``client`` is the open client of :func:`client_for` in the block."""
+    _OPEN.append(client)
+    try:
+        yield
+    finally:
+        _OPEN.remove(client)
 
 
 @contextmanager

@@ -48,16 +48,8 @@ from roughnav.cli._shared import (
 )
 from roughnav.errors import InputError, NoPathError
 
-__all__ = [
-    "EXIT_BAD_INPUT",
-    "EXIT_INTERNAL",
-    "EXIT_INTERRUPTED",
-    "EXIT_NO_PATH",
-    "EXIT_OK",
-    "EXIT_TERMINATED",
-    "Terminated",
-    "main",
-]
+__all__ = ["EXIT_BAD_INPUT", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_NO_PATH", "EXIT_OK"]
+__all__ += ["EXIT_TERMINATED", "Terminated", "main"]
 
 #: Exit status: terminated (SIGTERM), as the shell reports it (128 + 15).
 EXIT_TERMINATED = 143
