@@ -12,6 +12,7 @@ byte for byte. The machine's load average is printed with the table: the two cor
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import statistics
@@ -71,6 +72,19 @@ def _files(d: Path) -> dict[str, bytes]:
     return {str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
 
 
+def _cpu() -> tuple[float, float]:
+    """CPU time [s] of this process and of its child processes (the local cluster's workers), so far."""
+    import psutil
+
+    me = psutil.Process()
+    own = sum(me.cpu_times()[:2])
+    kids = 0.0
+    for c in me.children(recursive=True):
+        with contextlib.suppress(psutil.NoSuchProcess):
+            kids += sum(c.cpu_times()[:2])
+    return own, kids
+
+
 def steady(n: int, rounds: int) -> str:
     """In one process: ``plan_many`` serial against a started, warmed two-worker cluster, interleaved."""
     from roughnav.batch import plan_many
@@ -82,6 +96,7 @@ def steady(n: int, rounds: int) -> str:
         csv = Path(tmp) / "queries.csv"
         csv.write_text(HEADER + "\n" + "\n".join(queries(n)) + "\n")
         times: dict[str, list[float]] = {"serial": [], "cluster": []}
+        cpu: dict[str, list[float]] = {"serial": [], "cluster": []}
         t0 = time.perf_counter()
         with open_client(2) as client:
             start = time.perf_counter() - t0
@@ -91,12 +106,15 @@ def steady(n: int, rounds: int) -> str:
             first = time.perf_counter() - t0
             same = True
             for _ in range(rounds):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), _cpu()
                 a = plan_many(pr, csv, workers=1, timings=False)
                 times["serial"].append(time.perf_counter() - t0)
-                t0 = time.perf_counter()
+                cpu["serial"].append(_cpu()[0] - c0[0])
+                t0, c0 = time.perf_counter(), _cpu()
                 b = plan_many(pr, csv, client, timings=False)
                 times["cluster"].append(time.perf_counter() - t0)
+                c1 = _cpu()
+                cpu["cluster"].append(c1[0] - c0[0] + c1[1] - c0[1])
                 same &= [r.files for r in a.results] == [r.files for r in b.results]
     s, p = statistics.median(times["serial"]), statistics.median(times["cluster"])
     load = os.getloadavg()
@@ -104,11 +122,12 @@ def steady(n: int, rounds: int) -> str:
         [
             f"### plan_many in one process: {n} queries, serial against a started 2-worker cluster, {rounds} rounds",
             "",
-            "| variant | wall per run [s] | median [s] | speed-up (medians) |",
-            "|---|---|---|---|",
-            f"| workers=1 (this process) | {', '.join(f'{t:.1f}' for t in times['serial'])} | {s:.1f} | 1 |",
+            "| variant | wall per run [s] | median [s] | speed-up (medians) | CPU per run [s] (all processes) |",
+            "|---|---|---|---|---|",
+            f"| workers=1 (this process) | {', '.join(f'{t:.1f}' for t in times['serial'])} | {s:.1f} | 1 "
+            f"| {', '.join(f'{t:.1f}' for t in cpu['serial'])} |",
             f"| client of a LocalCluster(2) | {', '.join(f'{t:.1f}' for t in times['cluster'])} | {p:.1f} "
-            f"| {s / p:.2f} |",
+            f"| {s / p:.2f} | {', '.join(f'{t:.1f}' for t in cpu['cluster'])} |",
             "",
             f"Cluster start {start:.1f} s, its first batch (the workers' imports and kernels) {first:.1f} s; "
             f"the same files: {same}; load average after {load[0]:.1f}, {load[1]:.1f}, {load[2]:.1f}.",

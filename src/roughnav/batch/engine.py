@@ -26,6 +26,7 @@ import logging
 import os
 import signal
 import threading
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
@@ -121,6 +122,9 @@ def open_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     pending: list[int] = []
     with _deferred_signals(pending):  # a cluster half started cannot be closed: SIGINT/SIGTERM wait for it
         try:
+            # no dashboard; the scheduler's own HTTP routes (health, metrics) listen on loopback, at 8787 or,
+            # when another cluster has it, at a free port: not a reason to warn
+            warnings.filterwarnings("ignore", message="Port 8787 is already in use", category=UserWarning)
             cluster = LocalCluster(
                 n_workers=n,
                 threads_per_worker=1,
