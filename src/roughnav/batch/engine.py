@@ -99,6 +99,7 @@ def open_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     InputError
         If the scheduler cannot be reached or has no worker in time.
     """
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
@@ -125,15 +126,16 @@ def open_client(workers: int | None = None, scheduler: str | None = None) -> Ite
             # no dashboard; the scheduler's own HTTP routes (health, metrics) listen on loopback, at 8787 or,
             # when another cluster has it, at a free port: not a reason to warn
             warnings.filterwarnings("ignore", message="Port 8787 is already in use", category=UserWarning)
-            cluster = LocalCluster(
-                n_workers=n,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address=None,
-                silence_logs=logging.ERROR,
-                preload=["roughnav.batch._worker"],  # workers ignore SIGINT: this process stops them
-            )
+            with dask.config.set({"distributed.worker.profile.enabled": False}):  # no stack sampling every 10 ms
+                cluster = LocalCluster(
+                    n_workers=n,
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                    preload=["roughnav.batch._worker"],  # workers ignore SIGINT: this process stops them
+                )
         except Exception:
             if not pending:
                 raise
