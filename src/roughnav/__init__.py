@@ -55,10 +55,28 @@ _OWN = {
     "plan_path_stages": "roughnav.planning.pipeline",
     "plan_problem": "roughnav.planning.pipeline",
     "simulate": "roughnav.sim.problem",
+    "BatchResult": "roughnav.batch",
+    "Query": "roughnav.batch",
+    "QueryResult": "roughnav.batch",
+    "plan_many": "roughnav.batch",
 }  # fmt: skip
 #: The subpackages and modules reachable as attributes (``roughnav.terrain``...), imported on first use.
 _SUBMODULES = frozenset(
-    {"cost", "errors", "io", "ompl", "params", "planning", "plotting", "robot", "sensing", "sim", "terrain", "cli"}
+    {
+        "batch",
+        "cost",
+        "errors",
+        "io",
+        "ompl",
+        "params",
+        "planning",
+        "plotting",
+        "robot",
+        "sensing",
+        "sim",
+        "terrain",
+        "cli",
+    }
 )
 
 
@@ -90,6 +108,7 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # what type checkers and IDEs see: the same names, imported eagerly
+    from roughnav.batch import BatchResult, Query, QueryResult, plan_many
     from roughnav.cost import *
     from roughnav.errors import *
     from roughnav.io.builtin import BUILTIN_NAMES, BuiltinExample, builtin, two_landmarks

@@ -22,10 +22,12 @@ call unwinds normally (``finally`` blocks and context managers clean up).
 from __future__ import annotations
 
 import contextlib
+import os
+import signal
 import threading
 from collections.abc import Callable, Iterator
 
-__all__ = ["Terminated", "critical", "on_abort", "run_abort_actions"]
+__all__ = ["Terminated", "critical", "kill_descendants", "on_abort", "run_abort_actions"]
 
 
 class Terminated(BaseException):
@@ -94,3 +96,39 @@ def run_abort_actions() -> None:
     for action in actions:
         with contextlib.suppress(Exception):
             action()
+
+
+def kill_descendants() -> int:
+    """SIGKILL every process this one started, and theirs (Dask nannies and workers, process pools).
+
+    The command line calls it last when a signal stops it, so that no worker
+    outlives the command; it reads the process tree from ``/proc`` (Linux;
+    elsewhere it does nothing).
+
+    Returns
+    -------
+    int
+        How many processes were sent SIGKILL.
+    """
+    parents: dict[int, list[int]] = {}
+    try:
+        entries = os.listdir("/proc")
+    except OSError:
+        return 0
+    for entry in entries:
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat", "rb") as f:
+                ppid = int(f.read().rsplit(b")", 1)[1].split()[1])
+        except (OSError, ValueError, IndexError):
+            continue
+        parents.setdefault(ppid, []).append(int(entry))
+    todo, killed = list(parents.get(os.getpid(), [])), 0
+    while todo:
+        pid = todo.pop()
+        todo.extend(parents.get(pid, []))
+        with contextlib.suppress(OSError):
+            os.kill(pid, signal.SIGKILL)
+            killed += 1
+    return killed

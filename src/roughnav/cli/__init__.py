@@ -17,7 +17,7 @@ import sys
 import threading
 from collections.abc import Callable, Sequence
 
-from roughnav._abort import Terminated, run_abort_actions
+from roughnav._abort import Terminated, kill_descendants, run_abort_actions
 
 __all__ = ["console", "in_worker", "main"]
 
@@ -56,7 +56,7 @@ def in_worker(run: Callable[[], int]) -> int:
     SIGTERM raises there within a fraction of a second — never inside an
     import or a compiled kernel of the worker. The main thread then runs the
     registered clean-up actions (:mod:`roughnav._abort`: staging folders,
-    locks, worker processes), prints one line and ends the process (130 or
+    locks), kills the processes it started, prints one line and ends the process (130 or
     143) without waiting for the worker. An exception of ``run`` itself (a
     ``KeyboardInterrupt`` raised in it included) is re-raised here as if it
     had run in this thread. Off the main thread, ``run`` is simply called.
@@ -93,6 +93,7 @@ def in_worker(run: Callable[[], int]) -> int:
             worker.join(0.05)
     except (KeyboardInterrupt, Terminated) as exc:
         run_abort_actions()
+        kill_descendants()  # worker processes (Dask, pools) do not outlive the command
         interrupted = isinstance(exc, KeyboardInterrupt)
         print("roughnav: interrupted" if interrupted else "roughnav: terminated", file=sys.stderr, flush=True)
         with contextlib.suppress(Exception):
