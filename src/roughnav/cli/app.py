@@ -35,7 +35,7 @@ from collections.abc import Iterator, Sequence
 from typing import NoReturn
 
 from roughnav._abort import Terminated
-from roughnav.cli import check, demo, figures, plan, simulate
+from roughnav.cli import check, demo, figures, plan, simulate, view
 from roughnav.cli._shared import (
     EXIT_BAD_INPUT,
     EXIT_INTERNAL,
@@ -107,7 +107,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress messages on stderr")
     parser.add_argument("--version", action="version", version=f"roughnav {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for module in (demo, plan, check, figures, simulate):
+    for module in (demo, plan, check, figures, simulate, view):
         name, summary, description, epilog = module.COMMAND
         p = sub.add_parser(
             name,

@@ -1159,3 +1159,21 @@ def _fig_trajectory(o: PlanOutputs, p: FsPath) -> None:
 )
 def _fig_planning_areas(o: PlanOutputs, p: FsPath) -> None:
     _plotting().plot_planning_areas(o.trajectory, o.problem.terrain, p, path=o.path)
+
+
+@register_output("plan.html", kind="figure", applies=lambda o: o.trajectory is not None)
+def _fig_plan_html(o: PlanOutputs, p: FsPath) -> None:
+    from roughnav.plotting.viewer import write_plan_html
+
+    pr = o.problem
+    write_plan_html(
+        p,
+        pr.terrain,
+        o.trajectory,
+        path=o.path,
+        regions=o.regions,
+        landmarks=pr.landmarks,
+        robot=pr.robot,
+        uncertainty=pr.uncertainty,
+        title=_title(o),
+    )
