@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip
 OUT    ?= results
 
-.PHONY: demo docs lint typecheck test test-long bench bench-gdal examples simulate fuzz clean
+.PHONY: demo docs lint typecheck test test-long test-browser bench bench-gdal examples simulate fuzz clean
 
 # The Python trees ruff checks and formats (configured in pyproject.toml); mypy reads its files there too.
 LINT_PATHS := src tests benchmarks fuzz examples
@@ -21,6 +21,10 @@ $(VENV)/.stamp-base: pyproject.toml | $(PY)
 
 $(VENV)/.stamp-test: pyproject.toml | $(PY)
 	$(PIP) install --quiet -e ".[test]"
+	touch $@
+
+$(VENV)/.stamp-browser: pyproject.toml | $(PY)
+	$(PIP) install --quiet -e ".[test,browser]"
 	touch $@
 
 $(VENV)/.stamp-bench: pyproject.toml | $(PY)
@@ -47,6 +51,12 @@ test: lint typecheck
 
 test-long: lint typecheck
 	ROUGHNAV_LONG=1 $(PY) -m pytest -q --doctest-modules src/roughnav tests
+
+# plan.html in a real browser: Debian's chromium (apt-get when missing: needs root), driven headless by
+# playwright (the `browser` extra; it downloads no browser). Here a missing browser fails the test, not skips it.
+test-browser: $(VENV)/.stamp-browser
+	command -v chromium >/dev/null || (apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium)
+	ROUGHNAV_BROWSER_REQUIRED=1 $(PY) -m pytest -q tests/test_viewer_browser.py
 
 bench: $(VENV)/.stamp-bench
 	$(PY) benchmarks/run.py

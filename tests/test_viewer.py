@@ -84,7 +84,7 @@ def test_the_figure_holds_every_part_of_the_plan(small) -> None:
     if "trajectory tracking mast" in by_name:
         assert by_name["trajectory tracking mast"].line.color == REGION_COLOURS[0]
     # the path is coloured by its planned uncertainty
-    path = by_name["path (colour: planned I)"]
+    path = by_name["path"]
     assert np.allclose(path.line.color, plan.path.uncertainty, atol=1e-3)
     # one slider position per configuration (the small trajectory has fewer than MAX_STEPS), each a new pose
     (slider,) = fig.layout.sliders

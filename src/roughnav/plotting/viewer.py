@@ -213,7 +213,7 @@ def plan_figure(
                 y=_r(path.y),
                 z=_r(_ground(terrain, path.x, path.y, 2 * lift)),
                 mode="lines",
-                name="path (colour: planned I)",
+                name="path",
                 line={
                     "color": _r(path.uncertainty),
                     "colorscale": "Viridis",
@@ -222,6 +222,20 @@ def plan_figure(
                 },
                 customdata=_r(path.uncertainty),
                 hovertemplate="planned I %{customdata:.3f} m<extra>path</extra>",
+                legendgroup="path",
+                showlegend=False,  # plotly's legend cannot draw a line of many colours: the entry below
+            )
+        )
+        traces.append(
+            go.Scatter3d(
+                x=[None],
+                y=[None],
+                z=[None],
+                mode="lines",
+                name="path (colour: planned I)",
+                line={"color": "#21918c", "width": 6},
+                legendgroup="path",
+                hoverinfo="skip",
             )
         )
     m = len(trajectory.x)
@@ -367,6 +381,7 @@ def plan_figure(
             "xaxis": {"title": {"text": "x [m]"}},
             "yaxis": {"title": {"text": "y [m]"}},
             "zaxis": {"title": {"text": f"z [m] (vertical ×{exaggeration:g})"}},
+            "camera": {"eye": {"x": 0.35, "y": -1.35, "z": 0.95}},  # from the south-south-east, above
             "aspectmode": "manual",
             "aspectratio": {"x": wx / side, "y": wy / side, "z": zrange * exaggeration / side},
         },
