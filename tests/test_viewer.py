@@ -146,3 +146,30 @@ def test_roughnav_view_opens_or_prints_the_page(
     assert main(["view", str(tmp_path / "nowhere")]) == 2
     err = capsys.readouterr().err
     assert "nowhere/plan.html" in err and len(err.strip().splitlines()) == 1
+
+
+def test_roughnav_plan_writes_plan_html_with_the_figures_only(tmp_path: Path, capsys) -> None:
+    from test_problem import GOOD, _edit, _write_dem
+
+    _write_dem(tmp_path)
+    problem_file = tmp_path / "problem.toml"
+    problem_file.write_text(GOOD)
+    a, b, bare = tmp_path / "a", tmp_path / "b", tmp_path / "bare"
+    assert main(["plan", str(problem_file), "--out", str(a), "--no-timings"]) == 0
+    assert "plan.html" in capsys.readouterr().out  # listed with the files written
+    assert main(["plan", str(problem_file), "--out", str(b), "--no-timings"]) == 0
+    assert (a / "plan.html").read_bytes() == (b / "plan.html").read_bytes()  # same plan, same bytes
+    assert main(["plan", str(problem_file), "--out", str(bare), "--no-figures"]) == 0
+    assert not (bare / "plan.html").exists()
+    # no path: plan.json alone, no viewer
+    text = GOOD.replace('[[landmarks]]\nname = "mast"\nx_m = 4.0\ny_m = 3.0\nheight_m = 0.8\n', "")
+    problem_file.write_text(_edit(text, ("k_m_per_m = 0.05", "k_m_per_m = 0.2")))
+    none = tmp_path / "none"
+    assert main(["plan", str(problem_file), "--out", str(none)]) == 1
+    assert sorted(p.name for p in none.iterdir()) == ["plan.json"]
+
+
+def test_view_help_has_an_example(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["view", "--help"]) == 0
+    out = capsys.readouterr().out
+    assert "example" in out and "roughnav view" in out

@@ -14,6 +14,8 @@ Commands (one module each in :mod:`roughnav.cli`, each thin over the library)
     Redraw the figures of a finished plan from its ``plan.json``.
 ``roughnav simulate PROBLEM.toml [--runs N]`` (:mod:`roughnav.cli.simulate`)
     Landmark-aware against landmark-blind execution.
+``roughnav view DIR`` (:mod:`roughnav.cli.view`)
+    Open ``DIR/plan.html``, the interactive viewer, in the browser.
 
 Exit codes: 0 success; 1 no path (:class:`~roughnav.errors.NoPathError`, the
 reason is printed); 2 bad input (:class:`~roughnav.errors.InputError`, or an
@@ -57,6 +59,7 @@ _EPILOG = (
     "  roughnav check examples/two-landmarks/problem.toml\n"
     "  roughnav plan examples/two-landmarks/problem.toml --out results/two-landmarks\n"
     "  roughnav figures results/two-landmarks\n"
+    "  roughnav view results/two-landmarks\n"
     "  roughnav simulate examples/two-landmarks/problem.toml --runs 200\n\n"
     "exit codes: 0 planned, 1 no path, 2 bad input, 3 internal error, 130 interrupted"
 )
