@@ -13,7 +13,7 @@ import pytest
 from _outputs_fixture import small_plan
 from roughnav.cli import main
 from roughnav.io.outputs import PlanOutputs, write_figures
-from roughnav.plotting.viewer import DIV_ID, plan_figure, plan_html
+from roughnav.plotting.viewer import DIV_ID, outputs_html, plan_figure, plan_html
 from roughnav.plotting.visibility import REGION_COLOURS
 from roughnav.terrain.grid import Terrain
 
@@ -23,17 +23,8 @@ def small(tmp_path_factory: pytest.TempPathFactory):
     return small_plan(tmp_path_factory.mktemp("viewer"))
 
 
-def _html(problem, plan, terrain=None, regions=None) -> str:
-    return plan_html(
-        terrain if terrain is not None else problem.terrain,
-        plan.trajectory,
-        path=plan.path,
-        regions=plan.regions if regions is None else regions,
-        landmarks=problem.landmarks,
-        robot=problem.robot,
-        uncertainty=problem.uncertainty,
-        title="small",
-    )
+def _html(problem, plan) -> str:
+    return outputs_html(PlanOutputs.of_plan(problem, plan), title="small")
 
 
 def test_the_file_is_self_contained_and_deterministic(small) -> None:
@@ -55,15 +46,8 @@ def test_the_file_is_self_contained_and_deterministic(small) -> None:
 
 def test_the_figure_holds_every_part_of_the_plan(small) -> None:
     problem, plan = small
-    fig = plan_figure(
-        problem.terrain,
-        plan.trajectory,
-        path=plan.path,
-        regions=plan.regions,
-        landmarks=problem.landmarks,
-        robot=problem.robot,
-        uncertainty=problem.uncertainty,
-    )
+    kw = {"path": plan.path, "regions": plan.regions, "landmarks": problem.landmarks, "robot": problem.robot}
+    fig = plan_figure(problem.terrain, plan.trajectory, uncertainty=problem.uncertainty, **kw)
     by_name = {t.name: t for t in fig.data}
     assert fig.data[0].type == "surface" and fig.data[0].name == "terrain"
     for name in (
@@ -108,7 +92,7 @@ def test_size_is_bounded_on_a_2048_map(small) -> None:
     rng = np.random.default_rng(0)
     big = Terrain(rng.normal(0.0, 0.2, (2048, 2048)), t.resolution, t.origin)
     masks = [SimpleNamespace(landmark=r.landmark, mask=rng.random((2048, 2048)) < 0.5) for r in plan.regions]
-    text = _html(problem, plan, terrain=big, regions=masks)
+    text = plan_html(big, plan.trajectory, path=plan.path, regions=masks, landmarks=problem.landmarks)
     # the mesh is decimated to MAX_MESH a side: the random map (the worst case for the region outlines)
     # adds under 2.5 MB to the 4.7 MB of plotly.js
     assert len(text.encode()) < small_size + 2_500_000, len(text.encode())

@@ -1165,15 +1165,4 @@ def _fig_planning_areas(o: PlanOutputs, p: FsPath) -> None:
 def _fig_plan_html(o: PlanOutputs, p: FsPath) -> None:
     from roughnav.plotting.viewer import write_plan_html
 
-    pr = o.problem
-    write_plan_html(
-        p,
-        pr.terrain,
-        o.trajectory,
-        path=o.path,
-        regions=o.regions,
-        landmarks=pr.landmarks,
-        robot=pr.robot,
-        uncertainty=pr.uncertainty,
-        title=_title(o),
-    )
+    write_plan_html(p, o, title=_title(o))

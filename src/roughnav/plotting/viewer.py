@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from roughnav.plotting.visibility import REGION_COLOURS
 from roughnav.terrain.grid import Terrain
 
-__all__ = ["DIGITS", "DIV_ID", "MAX_MESH", "MAX_STEPS", "plan_figure", "plan_html", "write_plan_html"]
+__all__ = ["DIGITS", "DIV_ID", "MAX_MESH", "MAX_STEPS", "outputs_html", "plan_figure", "plan_html", "write_plan_html"]
 
 #: Largest number of surface vertices along a side of the terrain mesh (the map is decimated to it).
 MAX_MESH = 256
@@ -60,6 +60,14 @@ def _lines(pieces: Sequence[NDArray[np.float64]]) -> tuple[list[Any], list[Any],
     gap = np.full((1, 3), np.nan)
     xyz = np.concatenate([p for piece in pieces for p in (piece, gap)][:-1])
     return _r(xyz[:, 0]), _r(xyz[:, 1]), _r(xyz[:, 2])
+
+
+def _line(xyz: tuple[list[Any], list[Any], list[Any]], name: str, line: dict[str, Any], **extra: Any) -> Any:
+    """A plotly 3-D line trace through ``xyz`` (x, y, z lists as :func:`_lines` gives), without hover text."""
+    import plotly.graph_objects as go
+
+    x, y, z = xyz
+    return go.Scatter3d(x=x, y=y, z=z, mode="lines", name=name, line=line, **{"hoverinfo": "skip", **extra})
 
 
 def _ground(terrain: Terrain, x: Any, y: Any, lift: float) -> NDArray[np.float64]:
@@ -151,7 +159,41 @@ def plan_figure(
     max_mesh: int = MAX_MESH,
     max_steps: int = MAX_STEPS,
 ) -> Any:
-    """The viewer's plotly figure (see :func:`plan_html`)."""
+    """The viewer's plotly figure: the 3-D plan and its slider (what :func:`plan_html` writes).
+
+    Parameters
+    ----------
+    terrain : Terrain
+        The elevation map [m]; drawn decimated to at most ``max_mesh``
+        vertices a side.
+    trajectory : Trajectory
+        Drawn with its placement's body origins [m], footprints (the wheel
+        contacts of the three-axle chassis, else a circle of the robot's
+        ``bounding_radius`` [m]), tracked landmarks and realized
+        ``uncertainty`` [m].
+    path : Path, optional
+        Drawn coloured by its planned uncertainty [m].
+    regions : sequence of VisibilityRegion, optional
+        Their outlines are draped on the terrain; their order gives the
+        landmark colours.
+    landmarks : sequence of Landmark
+        Drawn as markers, and the targets of the line of sight.
+    robot : Chassis, optional
+        Only for the footprint of a chassis without wheel contacts.
+    uncertainty : UncertaintyParams, optional
+        ``max`` and ``goal_max`` [m], against which the realized
+        uncertainty is reported.
+    title : str
+        The page's title.
+    max_mesh : int
+        Largest number of terrain vertices along a side [-].
+    max_steps : int
+        Largest number of slider positions [-].
+
+    Returns
+    -------
+    plotly.graph_objects.Figure
+    """
     import plotly.graph_objects as go
 
     if max_mesh < 2 or max_steps < 1:
@@ -193,51 +235,23 @@ def plan_figure(
                 for r in poly
             ]
             pieces = [np.column_stack([r, _ground(terrain, r[:, 0], r[:, 1], lift)]) for r in rings]
-            x, y, z = _lines(pieces)
+            colour = colours.get(reg.landmark.name, _NONE_COLOUR)
+            line = {"color": colour, "width": 3}
             traces.append(
-                go.Scatter3d(
-                    x=x,
-                    y=y,
-                    z=z,
-                    mode="lines",
-                    name=f"visible from {reg.landmark.name}",
-                    line={"color": colours.get(reg.landmark.name, _NONE_COLOUR), "width": 3},
-                    hoverinfo="skip",
-                    legendgroup=f"lm-{reg.landmark.name}",
-                )
+                _line(_lines(pieces), f"visible from {reg.landmark.name}", line, legendgroup=f"lm-{reg.landmark.name}")
             )
     if path is not None and len(path) > 0:
-        traces.append(
-            go.Scatter3d(
-                x=_r(path.x),
-                y=_r(path.y),
-                z=_r(_ground(terrain, path.x, path.y, 2 * lift)),
-                mode="lines",
-                name="path",
-                line={
-                    "color": _r(path.uncertainty),
-                    "colorscale": "Viridis",
-                    "width": 6,
-                    "colorbar": {"title": {"text": "planned I [m]"}, "x": 1.0, "len": 0.6},
-                },
-                customdata=_r(path.uncertainty),
-                hovertemplate="planned I %{customdata:.3f} m<extra>path</extra>",
-                legendgroup="path",
-                showlegend=False,  # plotly's legend cannot draw a line of many colours: the entry below
-            )
-        )
-        traces.append(
-            go.Scatter3d(
-                x=[None],
-                y=[None],
-                z=[None],
-                mode="lines",
-                name="path (colour: planned I)",
-                line={"color": "#21918c", "width": 6},
-                legendgroup="path",
-                hoverinfo="skip",
-            )
-        )
+        xyz = (_r(path.x), _r(path.y), _r(_ground(terrain, path.x, path.y, 2 * lift)))
+        colour_bar = {"title": {"text": "planned I [m]"}, "x": 1.0, "len": 0.6}
+        line = {"color": _r(path.uncertainty), "colorscale": "Viridis", "width": 6, "colorbar": colour_bar}
+        hover = {
+            "customdata": _r(path.uncertainty),
+            "hovertemplate": "planned I %{customdata:.3f} m<extra>path</extra>",
+        }
+        # plotly's legend cannot draw a line of many colours: the legend entry is a second, empty trace
+        traces.append(_line(xyz, "path", line, legendgroup="path", showlegend=False, hoverinfo=None, **hover))
+        empty: tuple[list[Any], list[Any], list[Any]] = ([None], [None], [None])
+        traces.append(_line(empty, "path (colour: planned I)", {"color": "#21918c", "width": 6}, legendgroup="path"))
     m = len(trajectory.x)
     origin_xyz = np.asarray(trajectory.placement.origin, dtype=np.float64).reshape(m, 3)
     tracked = np.asarray([str(n) for n in trajectory.landmark])
@@ -252,33 +266,10 @@ def plan_figure(
         colour = colours.get(n, _NONE_COLOUR) if n else _NONE_COLOUR
         label = f"trajectory tracking {n}" if n else "trajectory, no landmark"
         runs = [origin_xyz[a : min(b, m)] for a, b in zip(starts, ends) if tracked[a] == n]
-        x, y, z = _lines(runs)
-        traces.append(
-            go.Scatter3d(
-                x=x,
-                y=y,
-                z=z,
-                mode="lines",
-                name=label,
-                line={"color": colour, "width": 5},
-                legendgroup=f"tr-{n}",
-                hoverinfo="skip",
-            )
-        )
-        x, y, z = _lines([o for o, k in zip(outlines, fidx) if tracked[k] == n])
-        traces.append(
-            go.Scatter3d(
-                x=x,
-                y=y,
-                z=z,
-                mode="lines",
-                name="chassis footprints",
-                showlegend=False,
-                line={"color": colour, "width": 2},
-                legendgroup=f"tr-{n}",
-                hoverinfo="skip",
-            )
-        )
+        traces.append(_line(_lines(runs), label, {"color": colour, "width": 5}, legendgroup=f"tr-{n}"))
+        feet = _lines([o for o, k in zip(outlines, fidx) if tracked[k] == n])
+        line = {"color": colour, "width": 2}
+        traces.append(_line(feet, "chassis footprints", line, legendgroup=f"tr-{n}", showlegend=False))
     lm_xyz = {lm.name: lm.position(terrain) for lm in landmarks}
     if lm_xyz:
         traces.append(
@@ -339,28 +330,8 @@ def plan_figure(
         sight_data.append(_lines([np.stack([origin_xyz[i], lm_xyz[n]])]) if n in lm_xyz else ([], [], []))
         texts.append(_readout(trajectory, i, float(driven[i]), float(planned[i]), float(realized[i])))
     i_pose = len(traces)
-    traces.append(
-        go.Scatter3d(
-            x=pose_data[0][0],
-            y=pose_data[0][1],
-            z=pose_data[0][2],
-            mode="lines",
-            name="pose (slider)",
-            line={"color": _POSE_COLOUR, "width": 8},
-            hoverinfo="skip",
-        )
-    )
-    traces.append(
-        go.Scatter3d(
-            x=sight_data[0][0],
-            y=sight_data[0][1],
-            z=sight_data[0][2],
-            mode="lines",
-            name="line of sight",
-            line={"color": _POSE_COLOUR, "width": 2, "dash": "dash"},
-            hoverinfo="skip",
-        )
-    )
+    traces.append(_line(pose_data[0], "pose (slider)", {"color": _POSE_COLOUR, "width": 8}))
+    traces.append(_line(sight_data[0], "line of sight", {"color": _POSE_COLOUR, "width": 2, "dash": "dash"}))
     steps = [
         {
             "label": str(i),
@@ -431,49 +402,18 @@ def _summary(trajectory: Any, realized: NDArray[np.float64], uncertainty: Any) -
     return text
 
 
-def plan_html(
-    terrain: Terrain,
-    trajectory: Any,
-    *,
-    path: Any = None,
-    regions: Sequence[Any] | None = None,
-    landmarks: Sequence[Any] = (),
-    robot: Any = None,
-    uncertainty: Any = None,
-    title: str = "plan",
-    max_mesh: int = MAX_MESH,
-    max_steps: int = MAX_STEPS,
-) -> str:
+def plan_html(terrain: Terrain, trajectory: Any, **kwargs: Any) -> str:
     """The text of ``plan.html``: a self-contained interactive 3-D view of a plan.
 
     Parameters
     ----------
     terrain : Terrain
-        The elevation map [m]; drawn decimated to at most ``max_mesh``
-        vertices a side.
+        The elevation map [m].
     trajectory : Trajectory
-        Drawn with its placement's body origins [m], footprints (the wheel
-        contacts of the three-axle chassis, else a circle of the robot's
-        ``bounding_radius`` [m]), tracked landmarks and realized
-        ``uncertainty`` [m].
-    path : Path, optional
-        Drawn coloured by its planned uncertainty [m].
-    regions : sequence of VisibilityRegion, optional
-        Their outlines are draped on the terrain; their order gives the
-        landmark colours.
-    landmarks : sequence of Landmark
-        Drawn as markers, and the targets of the line of sight.
-    robot : Chassis, optional
-        Only for the footprint of a chassis without wheel contacts.
-    uncertainty : UncertaintyParams, optional
-        ``max`` and ``goal_max`` [m], against which the realized
-        uncertainty is reported.
-    title : str
-        The page's title.
-    max_mesh : int
-        Largest number of terrain vertices along a side [-].
-    max_steps : int
-        Largest number of slider positions [-].
+        The trajectory [m, rad].
+    **kwargs
+        The keyword arguments of :func:`plan_figure` (path, regions,
+        landmarks, robot, uncertainty, title, max_mesh, max_steps).
 
     Returns
     -------
@@ -481,18 +421,8 @@ def plan_html(
         A complete HTML document (plotly.js inlined, no network needed), the
         same bytes for the same arguments.
     """
-    fig = plan_figure(
-        terrain,
-        trajectory,
-        path=path,
-        regions=regions,
-        landmarks=landmarks,
-        robot=robot,
-        uncertainty=uncertainty,
-        title=title,
-        max_mesh=max_mesh,
-        max_steps=max_steps,
-    )
+    fig = plan_figure(terrain, trajectory, **kwargs)
+    title = str(kwargs.get("title", "plan"))
     text = fig.to_html(
         include_plotlyjs=True,
         full_html=True,
@@ -505,7 +435,45 @@ def plan_html(
     return str(text).replace(meta, f"{meta}\n    <title>{html.escape(title)} - roughnav</title>", 1)
 
 
-def write_plan_html(path_html: str | PathLike[str], terrain: Terrain, trajectory: Any, **kwargs: Any) -> None:
-    """Write :func:`plan_html` into ``path_html`` (UTF-8); ``kwargs`` are :func:`plan_html`'s."""
+def outputs_html(outputs: Any, *, title: str = "plan") -> str:
+    """:func:`plan_html` of what an output writer has (:class:`roughnav.io.outputs.PlanOutputs`).
+
+    Parameters
+    ----------
+    outputs : PlanOutputs
+        Its problem (terrain, landmarks, robot, uncertainty bounds), regions,
+        path and trajectory (not None).
+    title : str
+        The page's title.
+
+    Returns
+    -------
+    str
+    """
+    pr = outputs.problem
+    return plan_html(
+        pr.terrain,
+        outputs.trajectory,
+        path=outputs.path,
+        regions=outputs.regions,
+        landmarks=pr.landmarks,
+        robot=pr.robot,
+        uncertainty=pr.uncertainty,
+        title=title,
+    )
+
+
+def write_plan_html(path_html: str | PathLike[str], outputs: Any, *, title: str = "plan") -> None:
+    """Write :func:`outputs_html` into ``path_html`` (UTF-8).
+
+    Parameters
+    ----------
+    path_html : path-like
+        The file to write.
+    outputs : PlanOutputs
+        What to draw (its trajectory not None).
+    title : str
+        The page's title.
+    """
     with open(path_html, "w", encoding="utf-8", newline="\n") as f:
-        f.write(plan_html(terrain, trajectory, **kwargs))
+        f.write(outputs_html(outputs, title=title))
