@@ -67,7 +67,7 @@ def _line(xyz: tuple[list[Any], list[Any], list[Any]], name: str, line: dict[str
     import plotly.graph_objects as go
 
     x, y, z = xyz
-    return go.Scatter3d(x=x, y=y, z=z, mode="lines", name=name, line=line, **{"hoverinfo": "skip", **extra})
+    return go.Scatter3d(x=x, y=y, z=z, name=name, line=line, **{"mode": "lines", "hoverinfo": "skip", **extra})
 
 
 def _ground(terrain: Terrain, x: Any, y: Any, lift: float) -> NDArray[np.float64]:
@@ -330,7 +330,8 @@ def plan_figure(
         sight_data.append(_lines([np.stack([origin_xyz[i], lm_xyz[n]])]) if n in lm_xyz else ([], [], []))
         texts.append(_readout(trajectory, i, float(driven[i]), float(planned[i]), float(realized[i])))
     i_pose = len(traces)
-    traces.append(_line(pose_data[0], "pose (slider)", {"color": _POSE_COLOUR, "width": 8}))
+    dots = {"mode": "lines+markers", "marker": {"size": 4, "color": _POSE_COLOUR}}  # visible on a large map too
+    traces.append(_line(pose_data[0], "pose (slider)", {"color": _POSE_COLOUR, "width": 8}, **dots))
     traces.append(_line(sight_data[0], "line of sight", {"color": _POSE_COLOUR, "width": 2, "dash": "dash"}))
     steps = [
         {
