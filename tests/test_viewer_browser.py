@@ -73,8 +73,9 @@ def _state(page) -> dict:
         f"""() => {{
             const gd = {_PLOT};
             const pose = gd.data.find(t => t.name === 'pose (slider)');
-            return {{active: gd.layout.sliders[0].active, text: gd.layout.annotations[0].text,
-                     x: Array.from(pose.x), y: Array.from(pose.y), steps: gd.layout.sliders[0].steps.length}};
+            const s = gd.layout.sliders[0];
+            return {{active: s.active, label: s.steps[s.active].label, text: gd.layout.annotations[0].text,
+                     x: Array.from(pose.x), y: Array.from(pose.y), steps: s.steps.length}};
         }}"""
     )
 
@@ -104,10 +105,15 @@ def test_plan_html_in_headless_chromium(page_file: Path, tmp_path: Path) -> None
             rail = page.locator(f"#{DIV_ID} .slider-rail-rect").bounding_box()
             assert rail is not None
             page.mouse.click(rail["x"] + 0.7 * rail["width"], rail["y"] + rail["height"] / 2)
-            page.wait_for_function(f"() => {_PLOT}.layout.sliders[0].active > 0")
+            # the slider's position changes first, the update it triggers (readout, pose) then
+            page.wait_for_function(
+                f"() => {{ const gd = {_PLOT}, s = gd.layout.sliders[0], k = s.active;"
+                f" const want = `configuration ${{s.steps[k].label}}</b>`;"
+                f" return k > 0 && gd.layout.annotations[0].text.includes(want); }}"
+            )
             after = _state(page)
             assert after["active"] > before["active"]
-            assert after["text"] != before["text"] and f"configuration {after['active']}</b>" in after["text"]
+            assert after["text"] != before["text"] and f"configuration {after['label']}</b>" in after["text"]
             assert (after["x"], after["y"]) != (before["x"], before["y"])  # the chassis outline moved
 
             png = page.screenshot()
