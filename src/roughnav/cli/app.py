@@ -14,6 +14,8 @@ Commands (one module each in :mod:`roughnav.cli`, each thin over the library)
     Redraw the figures of a finished plan from its ``plan.json``.
 ``roughnav simulate PROBLEM.toml [--runs N]`` (:mod:`roughnav.cli.simulate`)
     Landmark-aware against landmark-blind execution.
+``roughnav view DIR`` (:mod:`roughnav.cli.view`)
+    Open ``DIR/plan.html``, the interactive viewer, in the browser.
 
 Exit codes: 0 success; 1 no path (:class:`~roughnav.errors.NoPathError`, the
 reason is printed); 2 bad input (:class:`~roughnav.errors.InputError`, or an
@@ -35,7 +37,7 @@ from collections.abc import Iterator, Sequence
 from typing import NoReturn
 
 from roughnav._abort import Terminated
-from roughnav.cli import batch, check, demo, figures, plan, simulate
+from roughnav.cli import batch, check, demo, figures, plan, simulate, view
 from roughnav.cli._shared import (
     EXIT_BAD_INPUT,
     EXIT_INTERNAL,
@@ -57,6 +59,7 @@ _EPILOG = (
     "  roughnav check examples/two-landmarks/problem.toml\n"
     "  roughnav plan examples/two-landmarks/problem.toml --out results/two-landmarks\n"
     "  roughnav figures results/two-landmarks\n"
+    "  roughnav view results/two-landmarks\n"
     "  roughnav simulate examples/two-landmarks/problem.toml --runs 200\n\n"
     "exit codes: 0 planned, 1 no path, 2 bad input, 3 internal error, 130 interrupted"
 )
@@ -107,7 +110,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress messages on stderr")
     parser.add_argument("--version", action="version", version=f"roughnav {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for module in (demo, plan, check, figures, simulate, batch):
+    for module in (demo, plan, check, figures, simulate, batch, view):
         name, summary, description, epilog = module.COMMAND
         p = sub.add_parser(
             name,
