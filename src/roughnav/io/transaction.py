@@ -183,6 +183,11 @@ def _lock(parent: FsPath, name: str) -> Iterator[FsPath]:
         with contextlib.suppress(OSError):
             os.unlink(path)
 
+    def abandon() -> None:  # a signal stopped the command line: no staging folder of this output, no lock
+        for p in parent.glob(f".{name}.roughnav-new-*"):  # ours: the lock keeps every other run out
+            shutil.rmtree(p, ignore_errors=True)
+        remove()
+
     with contextlib.ExitStack() as stack:
         with critical():
             fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o600)
@@ -194,7 +199,7 @@ def _lock(parent: FsPath, name: str) -> Iterator[FsPath]:
                     f"--out {parent / name}: another roughnav run is writing it (lock {path}); "
                     "expected one run per output folder at a time"
                 ) from None
-            stack.enter_context(on_abort(remove))
+            stack.enter_context(on_abort(abandon))
         try:
             yield path
         finally:
