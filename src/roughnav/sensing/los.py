@@ -228,7 +228,7 @@ def _los_points(z, x0, y0, res, pts, target, margin, step):  # pragma: no cover 
 N_SETTINGS = 12
 #: The sweep's grazing band beyond its error bound, in units of the horizon field's change across
 #: the sensor's cell (see :mod:`roughnav.sensing.viewshed`).
-GRAZE = 1.0
+GRAZE = 0.75
 
 
 def region_settings(

@@ -633,11 +633,12 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
     # 1) unknown terrain in the window (and the patches of the block maxima): its shadow as hidden
     # directions (unknown terrain beyond F's disc casts none)
     kb = max(kmax, kr + 3)
-    bad = 0.0
+    j_a = max(0, jc - kb)
+    bad = np.zeros(min(w, jc + kb + 1) - j_a)
     for i in range(max(0, ic - kb), min(h, ic + kb + 1)):
-        for j in range(max(0, jc - kb), min(w, jc + kb + 1)):
-            bad += z[i, j] * 0.0  # NaN once a height is NaN or infinite
-    unknown = bad != 0.0
+        for j in range(bad.size):  # a sum per column: no chain of dependent additions, vectorized
+            bad[j] += z[i, j_a + j] * 0.0  # NaN once a height is NaN or infinite
+    unknown = bad.sum() != 0.0
     if unknown:
         th, dl = _shadow_field(z, rl, cl, margin_h / res, kmax, radius)
     else:
