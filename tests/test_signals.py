@@ -53,19 +53,17 @@ def _run_time(args: list[str], cwd: Path) -> float:
     return time.monotonic() - t0
 
 
-@pytest.mark.skipif(sys.platform != "linux", reason="reads /proc")
-def test_signals_at_random_moments_of_plan(tmp_path: Path) -> None:
-    _write_dem(tmp_path)
-    (tmp_path / "problem.toml").write_text(GOOD)
-    args = ["plan", "problem.toml", "--out", "out", "--no-figures"]
+def _signal_trials(tmp_path: Path, command: list[str], seed: int) -> None:
+    """TRIALS runs of ``roughnav COMMAND --out ...`` per signal, each stopped at a random moment."""
+    args = [*command, "--out", "out"]
     _run_time(args, tmp_path)  # compiles the kernels into the cache
     duration = min(_run_time(args, tmp_path) for _ in range(2))  # start-up included
-    rng = random.Random(16)
+    rng = random.Random(seed)
     for sig, code, word in ((signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")):
         for trial in range(TRIALS):
             out = f"out-{word}-{trial}"
             started = time.monotonic()
-            proc = _start(["plan", "problem.toml", "--out", out, "--no-figures"], tmp_path)
+            proc = _start([*command, "--out", out], tmp_path)
             time.sleep(rng.uniform(0.0, 0.9 * duration))  # from start-up to the writing of the outputs
             sent = time.monotonic()
             proc.send_signal(sig)
@@ -75,9 +73,9 @@ def test_signals_at_random_moments_of_plan(tmp_path: Path) -> None:
                 if proc.poll() is None:
                     proc.kill()
             waited = time.monotonic() - sent
-            where = f"{word} trial {trial}, signal {sent - started:.2f} s after the start"
+            where = f"{command[0]} {word} trial {trial}, signal {sent - started:.2f} s after the start"
             if proc.returncode == 0:  # finished before the signal arrived: the outputs are complete
-                assert (tmp_path / out / "plan.json").is_file(), where
+                assert (tmp_path / out).is_dir(), where
             elif proc.returncode == -sig:
                 # killed by the signal itself (the shell shows 130/143): only while the interpreter starts,
                 # before the console script's first line can install the handlers
@@ -86,7 +84,24 @@ def test_signals_at_random_moments_of_plan(tmp_path: Path) -> None:
             else:
                 assert proc.returncode == code, (where, proc.returncode, err)
                 assert err.strip().splitlines()[-1:] == [f"roughnav: {word}"], (where, err)
-                assert not (tmp_path / out).exists(), where
+                if (tmp_path / out).exists():  # stopped after its outputs were swapped in (workers closing)
+                    assert {"plan.json", "simulate.json"} & {p.name for p in (tmp_path / out).iterdir()}, where
             assert waited < 2.0, (where, waited)
             assert not [p.name for p in tmp_path.iterdir() if ".roughnav-" in p.name], where
+            time.sleep(0.2)  # a killed worker's exit is reaped by init
             assert _session_processes(proc.pid) == [], where
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="reads /proc")
+def test_signals_at_random_moments_of_plan(tmp_path: Path) -> None:
+    _write_dem(tmp_path)
+    (tmp_path / "problem.toml").write_text(GOOD)
+    _signal_trials(tmp_path, ["plan", "problem.toml", "--no-figures"], seed=16)
+
+
+@pytest.mark.slow  # about 40 x 10 s: make test-long
+@pytest.mark.skipif(sys.platform != "linux", reason="reads /proc")
+def test_signals_at_random_moments_of_simulate_on_two_workers(tmp_path: Path) -> None:
+    _write_dem(tmp_path)
+    (tmp_path / "problem.toml").write_text(GOOD)
+    _signal_trials(tmp_path, ["simulate", "problem.toml", "--runs", "8", "--workers", "2", "--no-figures"], seed=17)
