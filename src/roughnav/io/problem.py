@@ -272,13 +272,16 @@ _TERRAIN_KEYS = (
         "resolution",
         "cell size; required for files without one (.npy, .pgm, heightmaps), must equal a file's own, "
         "the target cell size of a file reprojected on load",
-        gt=0,
+        ge=1e-4,
+        le=1e5,
     ),
     _k(
         "origin_m",
         "origin",
         "world position [x, y] of the centre of cell (0, 0) of a file without CRS (a file with a CRS keeps its own)",
         kind="xy",
+        ge=-1e9,
+        le=1e9,
     ),
     _k(
         "z_scale",
@@ -286,8 +289,9 @@ _TERRAIN_KEYS = (
         "multiplies every elevation value (after the band's scale and offset)",
         "m per stored unit",
         gt=0,
+        le=1e4,
     ),
-    _k("band", "band", "band read from a multi-band raster (1 = the first)", "", "int", ge=1),
+    _k("band", "band", "band read from a multi-band raster (1 = the first)", "", "int", ge=1, le=65535),
     _k(
         "crs",
         "crs",
@@ -305,29 +309,29 @@ _TERRAIN_KEYS = (
         "str",
         choices=("south", "north"),
     ),
-    _k("crop_m", "crop", "[xmin, xmax, ymin, ymax]: keep the cells whose centres lie inside", kind="floats"),
-    _k("resample_m", "resample", "resample (bilinear) to this cell size after cropping", gt=0),
+    _k("crop_m", "crop", "[xmin, xmax, ymin, ymax]: keep the cells whose centres lie inside", kind="floats", ge=-1e9, le=1e9),
+    _k("resample_m", "resample", "resample (bilinear) to this cell size after cropping", ge=1e-4, le=1e5),
 )
 
 _LONLAT_KEYS = (
-    _k("lon_deg", "lon", "longitude on the terrain CRS's datum (instead of x_m, y_m)", "rad"),
-    _k("lat_deg", "lat", "latitude on the terrain CRS's datum (instead of x_m, y_m)", "rad"),
+    _k("lon_deg", "lon", "longitude on the terrain CRS's datum (instead of x_m, y_m)", "rad", ge=-180, le=360),
+    _k("lat_deg", "lat", "latitude on the terrain CRS's datum (instead of x_m, y_m)", "rad", ge=-90, le=90),
 )
 
 _LANDMARK_KEYS = (
     _k("name", "name", "name used in messages, figures and outputs (unique)", "", "str"),
-    _k("x_m", "x", "horizontal position (map coordinates of the terrain's CRS)"),
-    _k("y_m", "y", "horizontal position (map coordinates of the terrain's CRS)"),
+    _k("x_m", "x", "horizontal position (map coordinates of the terrain's CRS)", ge=-1e9, le=1e9),
+    _k("y_m", "y", "horizontal position (map coordinates of the terrain's CRS)", ge=-1e9, le=1e9),
     *_LONLAT_KEYS,
-    _k("z_m", "z", "absolute height (give z_m or height_m, not both)"),
-    _k("height_m", "height", "height above the terrain at (x, y) (default 0)", ge=0),
+    _k("z_m", "z", "absolute height (give z_m or height_m, not both)", ge=-1e6, le=1e6),
+    _k("height_m", "height", "height above the terrain at (x, y) (default 0)", ge=0, le=1e4),
 )
 
 _POSE_KEYS = (
-    _k("x_m", "x", "position (map coordinates of the terrain's CRS)"),
-    _k("y_m", "y", "position (map coordinates of the terrain's CRS)"),
+    _k("x_m", "x", "position (map coordinates of the terrain's CRS)", ge=-1e9, le=1e9),
+    _k("y_m", "y", "position (map coordinates of the terrain's CRS)", ge=-1e9, le=1e9),
     *_LONLAT_KEYS,
-    _k("theta_deg", "theta", "heading, counter-clockwise from +x (grid east; default 0)", "rad"),
+    _k("theta_deg", "theta", "heading, counter-clockwise from +x (grid east; default 0)", "rad", ge=-3600, le=3600),
 )
 
 _TOP_KEYS = (
@@ -363,7 +367,7 @@ class PlannerSettings:
     )
     heuristic: bool = param(True, unit="", doc="A* ordering of the propagation (same result in exact mode)")
     max_labels: int | None = param(
-        None, unit="", doc="label budget of the propagation (default: none)", kind="int", ge=1
+        None, unit="", doc="label budget of the propagation (default: none)", kind="int", ge=1, le=1e12
     )
     replan_rounds: int = param(
         3,
@@ -371,6 +375,7 @@ class PlannerSettings:
         doc="replanning rounds when the trajectory's realized uncertainty breaks the bounds",
         kind="int",
         ge=0,
+        le=100,
     )
 
     def __post_init__(self) -> None:
@@ -836,6 +841,8 @@ class _Reader:
             if not isinstance(v, list) or not v:
                 raise self.error("wrong type", table, k.name, v, _kind_text(k) + expect_unit)
             out = [self.number(table, k, x, whole=v) for x in v]
+            for x in out:
+                self.check_range(table, k, x, v)
             if k.kind == "xy" and len(out) != 2:
                 raise self.error("wrong length", table, k.name, v, "two numbers [x, y]" + expect_unit)
             if k.name == "crop_m" and len(out) != 4:

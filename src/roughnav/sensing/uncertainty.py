@@ -128,15 +128,15 @@ class UncertaintyParams:
     1.0
     """
 
-    k: float = param(0.05, unit="m/m", doc="drift: uncertainty growth per metre on Γ = 1 terrain", ge=0)
-    initial: float = param(0.1, unit="m", doc="uncertainty radius at the start", ge=0)
-    max: float = param(2.0, unit="m", doc="I_max: no search label with a larger uncertainty", ge=0)
-    goal_max: float = param(1.0, unit="m", doc="I_goal_max: largest admissible uncertainty at the goal", ge=0)
+    k: float = param(0.05, unit="m/m", doc="drift: uncertainty growth per metre on Γ = 1 terrain", ge=0, le=10)
+    initial: float = param(0.1, unit="m", doc="uncertainty radius at the start", ge=0, le=1000)
+    max: float = param(2.0, unit="m", doc="I_max: no search label with a larger uncertainty", ge=0, le=1000)
+    goal_max: float = param(1.0, unit="m", doc="I_goal_max: largest admissible uncertainty at the goal", ge=0, le=1000)
     floor: float = param(
-        0.0, unit="m", doc="I_floor: a localization never goes below this (nor lifts an I already below it)", ge=0
+        0.0, unit="m", doc="I_floor: a localization never goes below this (nor lifts an I already below it)", ge=0, le=1000
     )
     dilate_cost: bool = param(True, unit="", doc="Γ(P, I) = max of Γ within I of P (false: Γ(P))")
-    epsilon: float = param(1e-9, unit="", doc="relative tolerance of the label dominance test", ge=0)
+    epsilon: float = param(1e-9, unit="", doc="relative tolerance of the label dominance test", ge=0, le=1)
     localization: str = param(
         "distance",
         unit="",
@@ -144,7 +144,7 @@ class UncertaintyParams:
         choices=LOCALIZATION_RULES,
     )
     fix_spacing: float = param(
-        0.25, unit="m", doc="the sensor's fix rate over travel: metres between two independent fixes", gt=0
+        0.25, unit="m", doc="the sensor's fix rate over travel: metres between two independent fixes", gt=0, le=5000
     )
     conservative: bool = param(
         False, unit="", doc="a fix counts only where the region covers the whole uncertainty disc"

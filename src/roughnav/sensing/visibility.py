@@ -176,17 +176,18 @@ class SensorParams:
         (positive: looking up).
     """
 
-    mount_x: float = param(0.0, unit="m", doc="sensor mast foot forward of the chassis reference point")
-    mount_y: float = param(0.0, unit="m", doc="sensor mast foot left of the chassis reference point")
+    mount_x: float = param(0.0, unit="m", doc="sensor mast foot forward of the chassis reference point", ge=-20, le=20)
+    mount_y: float = param(0.0, unit="m", doc="sensor mast foot left of the chassis reference point", ge=-20, le=20)
     mount_height: float = param(
         1.0,
         unit="m",
         doc="sensor head above the chassis reference point (e.g. the middle axle), along its up axis",
         ge=0,
+        le=100,
     )
-    d_min: float = param(1.0, unit="m", doc="shortest detection range", ge=0)
-    d_max: float = param(12.0, unit="m", doc="longest detection range (D_max of the localization factor)", gt=0)
-    margin: float = param(0.3, unit="m", doc="occlusion margin next to the landmark", ge=0)
+    d_min: float = param(1.0, unit="m", doc="shortest detection range", ge=0, le=5000)
+    d_max: float = param(12.0, unit="m", doc="longest detection range (D_max of the localization factor)", gt=0, le=5000)
+    margin: float = param(0.3, unit="m", doc="occlusion margin next to the landmark", ge=0, le=100)
     pan_limit: float = param(math.pi, unit="rad", doc="the head pans within ±this of the forward axis", gt=0, le=180)
     tilt_min: float = param(-0.8, unit="rad", doc="lowest head tilt above the body plane (below: < 0)", ge=-90, le=90)
     tilt_max: float = param(0.5, unit="rad", doc="highest head tilt above the body plane", ge=-90, le=90)

@@ -47,8 +47,8 @@ def _tolerance(name: str, default: tuple[float, float, float], *, doc: str, x_do
         unit="m, m, rad",
         doc=doc,
         parts=(
-            part(f"{name}_x_m", unit="m", doc=x_doc, gt=0),
-            part(f"{name}_y_m", unit="m", doc="... and dy", gt=0),
+            part(f"{name}_x_m", unit="m", doc=x_doc, gt=0, le=1000),
+            part(f"{name}_y_m", unit="m", doc="... and dy", gt=0, le=1000),
             part(f"{name}_theta_deg", unit="rad", doc="... and dθ", gt=0, le=180),
         ),
     )
@@ -137,19 +137,19 @@ class LatticeParams:
     (0.0, 0.4, -0.4, 0.8, -0.8)
     """
 
-    step: float = param(0.4, unit="m", doc="arc length δ of one control", gt=0)
-    max_curvature: float = param(0.8, unit="1/m", doc="largest arc curvature κ_max", gt=0)
+    step: float = param(0.4, unit="m", doc="arc length δ of one control", ge=0.001, le=50)
+    max_curvature: float = param(0.8, unit="1/m", doc="largest arc curvature κ_max", gt=0, le=1000)
     curvatures: tuple[float, ...] | None = param(
-        None, unit="1/m", doc="explicit arc curvatures (default 0, ±κ_max/2, ±κ_max)", kind="floats"
+        None, unit="1/m", doc="explicit arc curvatures (default 0, ±κ_max/2, ±κ_max)", kind="floats", ge=-1000, le=1000
     )
     backward: bool = param(True, unit="", doc="allow backward arcs")
-    backward_penalty: float = param(2.0, unit="", doc="cost multiplier of a backward arc", ge=1)
+    backward_penalty: float = param(2.0, unit="", doc="cost multiplier of a backward arc", ge=1, le=1e6)
     spot_turn: bool = param(True, unit="", doc="allow turns on the spot")
     spot_turn_angle: float = param(
         math.radians(15.0), unit="rad", doc="heading change of one turn on the spot", gt=0, le=180
     )
-    spot_turn_penalty: float = param(0.5, unit="m/rad", doc="cost of turning on the spot per radian", ge=0)
-    heading_bins: int = param(72, unit="", doc="heading bins merging search states", ge=4, expected="an integer >= 4")
+    spot_turn_penalty: float = param(0.5, unit="m/rad", doc="cost of turning on the spot per radian", ge=0, le=1e6)
+    heading_bins: int = param(72, unit="", doc="heading bins merging search states", ge=4, le=3600, expected="an integer in [4, 3600]")
     portion_tolerance: tuple[float, float, float] = _tolerance(
         "portion_tolerance",
         (0.5, 0.5, math.radians(45.0)),
@@ -162,24 +162,24 @@ class LatticeParams:
         doc="tolerance (dx, dy, dθ) of the last portion at the goal",
         x_doc="the last portion stops within dx of the goal",
     )
-    visibility_weight: float = param(2.0, unit="", doc="penalty weight of hidden landmark samples", ge=0)
-    area_alpha: float = param(1.0, unit="", doc="planning-area width factor α", ge=0)
-    area_retry_factor: float = param(2.0, unit="", doc="area growth of the retry of a failed portion", ge=1)
-    join_length: float = param(1.0, unit="m", doc="neighbouring portions' path joined to an area", ge=0)
-    forbidden_cost: float = param(10.0, unit="", doc="Γ used where the cost map says inf", ge=1)
-    heuristic_weight: float = param(1.0, unit="", doc="weight of the potential in the A* priority", ge=0)
-    batch: int = param(4, unit="", doc="states expanded together", ge=1)
+    visibility_weight: float = param(2.0, unit="", doc="penalty weight of hidden landmark samples", ge=0, le=1e6)
+    area_alpha: float = param(1.0, unit="", doc="planning-area width factor α", ge=0, le=100)
+    area_retry_factor: float = param(2.0, unit="", doc="area growth of the retry of a failed portion", ge=1, le=100)
+    join_length: float = param(1.0, unit="m", doc="neighbouring portions' path joined to an area", ge=0, le=1000)
+    forbidden_cost: float = param(10.0, unit="", doc="Γ used where the cost map says inf", ge=1, le=1e6)
+    heuristic_weight: float = param(1.0, unit="", doc="weight of the potential in the A* priority", ge=0, le=100)
+    batch: int = param(4, unit="", doc="states expanded together", ge=1, le=4096)
     final_shot: bool = param(True, unit="", doc="try an analytic connection to the goal")
-    final_shot_radius: float = param(2.0, unit="m", doc="distance from the goal within which it is tried", gt=0)
-    max_expansions: int = param(20000, unit="", doc="expansion budget per portion attempt", ge=1)
+    final_shot_radius: float = param(2.0, unit="m", doc="distance from the goal within which it is tried", gt=0, le=1000)
+    max_expansions: int = param(20000, unit="", doc="expansion budget per portion attempt", ge=1, le=100_000_000)
     time_budget: float = param(
-        10.0, unit="s", doc="wall-time budget of the whole trajectory planning (all portions and retries)", gt=0
+        10.0, unit="s", doc="wall-time budget of the whole trajectory planning (all portions and retries)", gt=0, le=86400
     )
     bounds_precheck: bool = param(
         True, unit="", doc="certify placements with the conservative bounds first (same result, faster)"
     )
     search_threads: int = param(
-        1, unit="", doc="numba threads of the search's placements (0: numba's current setting)", ge=0
+        1, unit="", doc="numba threads of the search's placements (0: numba's current setting)", ge=0, le=1024
     )
 
     def __post_init__(self) -> None:

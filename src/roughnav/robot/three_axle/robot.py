@@ -109,17 +109,17 @@ class Robot:
     ValueError: body_width 0.5 m must not exceed track - wheel_width = 0.15 m (the body sits between the wheels)
     """
 
-    wheel_radius: float = param(0.2, unit="m", doc="wheel radius", gt=0)
-    wheel_width: float = param(0.15, unit="m", doc="wheel width", gt=0)
-    track: float = param(0.8, unit="m", doc="distance between the two wheel centres of an axle", gt=0)
-    front_spacing: float = param(0.6, unit="m", doc="middle axle to front axle", gt=0)
-    rear_spacing: float = param(0.6, unit="m", doc="rear axle to middle axle", gt=0)
-    body_length: float = param(0.6, unit="m", doc="length of each link's body footprint", gt=0)
-    body_width: float = param(0.5, unit="m", doc="width of each link's body footprint", gt=0)
-    body_clearance: float = param(0.05, unit="m", doc="underside of a body above its axle line")
-    mass_height: float = param(0.3, unit="m", doc="mass centre above the middle axle")
-    mass_offset: float = param(0.0, unit="m", doc="mass centre forward of the middle axle")
-    mass_lateral: float = param(0.0, unit="m", doc="mass centre left of the middle axle")
+    wheel_radius: float = param(0.2, unit="m", doc="wheel radius", gt=0, le=5)
+    wheel_width: float = param(0.15, unit="m", doc="wheel width", gt=0, le=5)
+    track: float = param(0.8, unit="m", doc="distance between the two wheel centres of an axle", gt=0, le=20)
+    front_spacing: float = param(0.6, unit="m", doc="middle axle to front axle", gt=0, le=20)
+    rear_spacing: float = param(0.6, unit="m", doc="rear axle to middle axle", gt=0, le=20)
+    body_length: float = param(0.6, unit="m", doc="length of each link's body footprint", gt=0, le=20)
+    body_width: float = param(0.5, unit="m", doc="width of each link's body footprint", gt=0, le=20)
+    body_clearance: float = param(0.05, unit="m", doc="underside of a body above its axle line", ge=-10, le=10)
+    mass_height: float = param(0.3, unit="m", doc="mass centre above the middle axle", ge=-10, le=10)
+    mass_offset: float = param(0.0, unit="m", doc="mass centre forward of the middle axle", ge=-20, le=20)
+    mass_lateral: float = param(0.0, unit="m", doc="mass centre left of the middle axle", ge=-20, le=20)
     roll_joint_limit: float = param(
         0.35, unit="rad", doc="largest roll of an outer axle relative to the middle one", gt=0, le=90
     )
