@@ -69,11 +69,13 @@ simulate: $(VENV)/.stamp-base
 	$(VENV)/bin/roughnav simulate examples/two-landmarks/problem.toml --runs 200 --out $(OUT)/simulate/two-landmarks
 	$(VENV)/bin/roughnav simulate examples/real-terrain/problem.toml --runs 200 --out $(OUT)/simulate/real-terrain
 
-# Fuzz the problem and raster loaders (atheris when it installs, seeded byte mutations otherwise).
+# Fuzz the problem and raster loaders (atheris when it installs, seeded byte mutations otherwise),
+# then the command line (extreme values in every problem key, damaged plan.json for figures).
 FUZZ_SECONDS ?= 600
 fuzz: $(VENV)/.stamp-test
 	$(PIP) install --quiet -e ".[test,fuzz]" || echo "atheris unavailable: fuzz/fuzz_loaders.py falls back to --engine random"
 	$(PY) fuzz/fuzz_loaders.py --seconds $(FUZZ_SECONDS)
+	$(PY) fuzz/fuzz_cli.py --seconds $(FUZZ_SECONDS)
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache .hypothesis

@@ -163,7 +163,9 @@ def figure_cases(plan: dict[str, Any]) -> list[Case]:
         if not path:
             continue
         for damage in _damages(value):
-            out.append(Case("figures", f"plan.json {'/'.join(map(str, path))} = {str(damage)[:40]}", (), (path, damage)))
+            out.append(
+                Case("figures", f"plan.json {'/'.join(map(str, path))} = {str(damage)[:40]}", (), (path, damage))
+            )
     return out
 
 

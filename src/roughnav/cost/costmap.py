@@ -81,7 +81,7 @@ class CostParams:
     20
     """
 
-    r_cd: float = param(0.8, unit="m", doc="radius of the disc CD of the plane fit", gt=0, le=100)
+    r_cd: float = param(0.8, unit="m", doc="radius of the disc CD of the plane fit", gt=0, le=1000)
     slope_max: float = param(math.radians(20.0), unit="rad", doc="largest admissible slope σ_max", gt=0, lt=90)
     roughness_max: float = param(0.25, unit="m", doc="largest admissible roughness ρ_max", gt=0, le=100)
     w_slope: float = param(1.0, unit="", doc="weight of the slope term of Γ", gt=0, le=1e6)

@@ -111,7 +111,7 @@ def rebuild_plan(
         return _rebuild(doc, out, progress or (lambda _step: None))
     except InputError:
         raise  # already names the file (problem table, terrain file)
-    except (KeyError, IndexError, TypeError, AttributeError, ValueError) as exc:
+    except (KeyError, IndexError, TypeError, AttributeError, ValueError, OverflowError) as exc:
         # a hand-edited or damaged document: bad input, not a bug of the planner
         what = f"missing {exc.args[0]!r}" if isinstance(exc, KeyError) and exc.args else f"{type(exc).__name__}: {exc}"
         raise InputError(

@@ -309,7 +309,14 @@ _TERRAIN_KEYS = (
         "str",
         choices=("south", "north"),
     ),
-    _k("crop_m", "crop", "[xmin, xmax, ymin, ymax]: keep the cells whose centres lie inside", kind="floats", ge=-1e9, le=1e9),
+    _k(
+        "crop_m",
+        "crop",
+        "[xmin, xmax, ymin, ymax]: keep the cells whose centres lie inside",
+        kind="floats",
+        ge=-1e9,
+        le=1e9,
+    ),
     _k("resample_m", "resample", "resample (bilinear) to this cell size after cropping", ge=1e-4, le=1e5),
 )
 
@@ -935,6 +942,15 @@ class _Reader:
         lattice = self.build(LatticeParams, "lattice", _LATTICE_KEYS, self.table(d, "lattice"))
         planner_t = self.table(d, "planner")
         planner = self.build(PlannerSettings, "planner", _PLANNER_KEYS, planner_t)
+        longest = max(terrain.size)
+        if lattice.step > longest:
+            raise self.error(
+                f"one arc is longer than the map ({terrain.size[0]:g} m x {terrain.size[1]:g} m)",
+                "lattice",
+                "step_m",
+                dict(d.get("lattice", {})).get("step_m", _MISSING),
+                f"a number in [0.001, {longest:g}] m (at most the longer side of the map)",
+            )
         landmarks = self.landmarks(d.get("landmarks", []), terrain)
         q_start = self.pose(self.table(d, "start", required=True), "start", terrain)
         q_goal = self.pose(self.table(d, "goal", required=True), "goal", terrain)
@@ -1058,6 +1074,16 @@ class _Reader:
                 ) from None
         resample = vals.get("resample_m")
         if resample is not None:
+            cells = (terrain.size[0] / resample + 1.0) * (terrain.size[1] / resample + 1.0)
+            if cells > _MAX_CELLS:
+                raise self.error(
+                    f"would make {cells:.3g} cells of the {terrain.size[0]:g} m x {terrain.size[1]:g} m map",
+                    table,
+                    "resample_m",
+                    t["resample_m"],
+                    f"a cell size >= {math.sqrt(terrain.size[0] * terrain.size[1] / _MAX_CELLS):.3g} m "
+                    f"(at most {_MAX_CELLS:.0e} cells)",
+                )
             try:
                 terrain = terrain.resample(resample)
             except ValueError as exc:
@@ -1065,6 +1091,16 @@ class _Reader:
         if not terrain.known.any():
             raise self.error(
                 "the terrain has no known cell (all NaN)", table, "source", source, "an elevation grid with known cells"
+            )
+        z_max = float(np.max(np.abs(terrain.elevation[terrain.known])))
+        if not z_max <= _MAX_ELEVATION:
+            key = "z_scale" if "z_scale" in t else "source"
+            raise self.error(
+                f"elevations reach {z_max:.3g} m",
+                table,
+                key,
+                t[key],
+                f"elevations within ±{_MAX_ELEVATION:g} m" + (" (a smaller z_scale)" if key == "z_scale" else ""),
             )
         spec = TerrainSpec(
             source,
@@ -1239,6 +1275,11 @@ class _Reader:
         th = math.remainder(th, 2.0 * math.pi)
         return (x, y, th)
 
+
+#: Most cells a ``[terrain]`` resample_m may make (1e9 cells: 8 GB of elevations, before any layer).
+_MAX_CELLS = 1e9
+#: Largest elevation magnitude of a terrain [m] (ten times the height of Olympus Mons above its datum).
+_MAX_ELEVATION = 2.5e5
 
 #: ``[terrain]`` key of each option of :func:`roughnav.terrain.rasters.read_raster` (its errors name it).
 _RASTER_KEYS = {

@@ -133,7 +133,11 @@ class UncertaintyParams:
     max: float = param(2.0, unit="m", doc="I_max: no search label with a larger uncertainty", ge=0, le=1000)
     goal_max: float = param(1.0, unit="m", doc="I_goal_max: largest admissible uncertainty at the goal", ge=0, le=1000)
     floor: float = param(
-        0.0, unit="m", doc="I_floor: a localization never goes below this (nor lifts an I already below it)", ge=0, le=1000
+        0.0,
+        unit="m",
+        doc="I_floor: a localization never goes below this (nor lifts an I already below it)",
+        ge=0,
+        le=1000,
     )
     dilate_cost: bool = param(True, unit="", doc="Γ(P, I) = max of Γ within I of P (false: Γ(P))")
     epsilon: float = param(1e-9, unit="", doc="relative tolerance of the label dominance test", ge=0, le=1)

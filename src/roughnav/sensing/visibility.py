@@ -186,7 +186,9 @@ class SensorParams:
         le=100,
     )
     d_min: float = param(1.0, unit="m", doc="shortest detection range", ge=0, le=5000)
-    d_max: float = param(12.0, unit="m", doc="longest detection range (D_max of the localization factor)", gt=0, le=5000)
+    d_max: float = param(
+        12.0, unit="m", doc="longest detection range (D_max of the localization factor)", gt=0, le=5000
+    )
     margin: float = param(0.3, unit="m", doc="occlusion margin next to the landmark", ge=0, le=100)
     pan_limit: float = param(math.pi, unit="rad", doc="the head pans within ±this of the forward axis", gt=0, le=180)
     tilt_min: float = param(-0.8, unit="rad", doc="lowest head tilt above the body plane (below: < 0)", ge=-90, le=90)

@@ -137,7 +137,7 @@ class LatticeParams:
     (0.0, 0.4, -0.4, 0.8, -0.8)
     """
 
-    step: float = param(0.4, unit="m", doc="arc length δ of one control", ge=0.001, le=50)
+    step: float = param(0.4, unit="m", doc="arc length δ of one control", ge=0.001, le=500)
     max_curvature: float = param(0.8, unit="1/m", doc="largest arc curvature κ_max", gt=0, le=1000)
     curvatures: tuple[float, ...] | None = param(
         None, unit="1/m", doc="explicit arc curvatures (default 0, ±κ_max/2, ±κ_max)", kind="floats", ge=-1000, le=1000
@@ -149,7 +149,9 @@ class LatticeParams:
         math.radians(15.0), unit="rad", doc="heading change of one turn on the spot", gt=0, le=180
     )
     spot_turn_penalty: float = param(0.5, unit="m/rad", doc="cost of turning on the spot per radian", ge=0, le=1e6)
-    heading_bins: int = param(72, unit="", doc="heading bins merging search states", ge=4, le=3600, expected="an integer in [4, 3600]")
+    heading_bins: int = param(
+        72, unit="", doc="heading bins merging search states", ge=4, le=3600, expected="an integer in [4, 3600]"
+    )
     portion_tolerance: tuple[float, float, float] = _tolerance(
         "portion_tolerance",
         (0.5, 0.5, math.radians(45.0)),
@@ -170,10 +172,16 @@ class LatticeParams:
     heuristic_weight: float = param(1.0, unit="", doc="weight of the potential in the A* priority", ge=0, le=100)
     batch: int = param(4, unit="", doc="states expanded together", ge=1, le=4096)
     final_shot: bool = param(True, unit="", doc="try an analytic connection to the goal")
-    final_shot_radius: float = param(2.0, unit="m", doc="distance from the goal within which it is tried", gt=0, le=1000)
+    final_shot_radius: float = param(
+        2.0, unit="m", doc="distance from the goal within which it is tried", gt=0, le=1000
+    )
     max_expansions: int = param(20000, unit="", doc="expansion budget per portion attempt", ge=1, le=100_000_000)
     time_budget: float = param(
-        10.0, unit="s", doc="wall-time budget of the whole trajectory planning (all portions and retries)", gt=0, le=86400
+        10.0,
+        unit="s",
+        doc="wall-time budget of the whole trajectory planning (all portions and retries)",
+        gt=0,
+        le=86400,
     )
     bounds_precheck: bool = param(
         True, unit="", doc="certify placements with the conservative bounds first (same result, faster)"

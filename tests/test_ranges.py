@@ -1,0 +1,112 @@
+"""Every range has a bound: the values of the reliability review that reached exit 3 are one-line refusals.
+
+Each case sets one key of a small valid problem (``fuzz/fuzz_cli.py``'s base problem) and
+checks the refusal names the file, the table, the key and the admissible range.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from roughnav.cli.app import main
+from roughnav.io.problem import Problem, ProblemError
+
+FUZZ = Path(__file__).resolve().parents[1] / "fuzz"
+sys.path.insert(0, str(FUZZ))
+import fuzz_cli  # noqa: E402
+
+#: (table, key, TOML value, text the refusal must contain: the admissible range or the reason)
+CASES = [
+    ("robot", "wheel_radius_m", "1e308", "(0, 5] m"),
+    ("sensor", "mount_height_m", "1e308", "[0, 100] m"),
+    ("sensor", "mast_height_m", "1e308", "moved; use [sensor] mount_height_m"),
+    ("sensor", "d_max_m", "1e308", "(0, 5000] m"),
+    ("uncertainty", "max_m", "1e308", "[0, 1000] m"),
+    ("lattice", "join_length_m", "1e308", "[0, 1000] m"),
+    ("planner", "max_labels", "1e30", "an integer"),
+    ("planner", "max_labels", "9223372036854775807", "[1, 1e+12]"),
+    ("sensor", "margin_m", "1e30", "[0, 100] m"),
+    ("lattice", "step_m", "1e308", "[0.001, 500] m"),
+    ("lattice", "step_m", "1e6", "[0.001, 500] m"),
+    ("uncertainty", "max_m", "1e6", "[0, 1000] m"),
+    ("cost", "r_cd_m", "1e6", "(0, 1000] m"),
+    ("terrain", "z_scale", "1e308", "(0, 10000] m per stored unit"),
+    ("terrain", "resample_m", "1e-308", "[0.0001, 100000] m"),
+    ("terrain", "crop_m", "[-1e308, 1e308, -1e308, 1e308]", "[-1e+09, 1e+09] m"),
+    ("sensor", "mount_x_m", "1e6", "[-20, 20] m"),
+    ("lattice", "area_alpha", "9.2e18", "[0, 100]"),
+    ("lattice", "heading_bins", "9223372036854775807", "[4, 3600]"),
+    ("lattice", "step_m", "20", "at most the longer side of the map"),
+    ("terrain", "resample_m", "0.0001", "at most 1e+09 cells"),
+]
+
+
+@pytest.mark.parametrize(("table", "key", "value", "expected"), CASES, ids=[f"{c[1]}={c[2]}" for c in CASES])
+def test_out_of_range_is_refused(tmp_path: Path, table: str, key: str, value: str, expected: str) -> None:
+    fuzz_cli.write_dem(tmp_path)
+    toml = tmp_path / "problem.toml"
+    toml.write_text(fuzz_cli.problem_text(((table, key, value),)))
+    with pytest.raises(ProblemError) as info:
+        Problem.load(toml)
+    msg = str(info.value)
+    assert str(toml) in msg and f"[{table}] {key}" in msg and expected in msg, msg
+
+
+@pytest.mark.parametrize(("table", "key", "value", "expected"), CASES[:3], ids=[c[1] for c in CASES[:3]])
+def test_cli_refuses_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], table: str, key: str, value: str, expected: str
+) -> None:
+    fuzz_cli.write_dem(tmp_path)
+    toml = tmp_path / "problem.toml"
+    toml.write_text(fuzz_cli.problem_text(((table, key, value),)))
+    assert main(["check", str(toml)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and expected in err[0], err
+
+
+def test_bounds_admit_the_defaults_and_the_examples() -> None:
+    for toml in sorted((Path(__file__).resolve().parents[1] / "examples").glob("*/problem.toml")):
+        Problem.load(toml)  # raises on a bound that refuses a shipped problem
+
+
+@pytest.fixture(scope="module")
+def plan_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    d = tmp_path_factory.mktemp("plan")
+    fuzz_cli.write_dem(d)
+    (d / "problem.toml").write_text(fuzz_cli.problem_text())
+    assert main(["plan", str(d / "problem.toml"), "--out", str(d / "out"), "--no-figures"]) == 0
+    return d / "out"
+
+
+@pytest.mark.parametrize(
+    ("where", "damage"),
+    [
+        (("path", "col", 0), 2**64),  # an index beyond int64
+        (("path", "col", 0), 10**9),  # an index out of the map
+        (("path", "row"), [0]),  # lengths that do not match
+        (("path", "col"), "DEEP"),  # a 200000-deep array
+        (("trajectory", "arcs", "control", 0), -1e308),
+        (("path", "row"), "x"),  # a wrong type
+    ],
+    ids=["int64", "out-of-map", "lengths", "deep", "huge-float", "type"],
+)
+def test_figures_refuse_an_inconsistent_plan(
+    tmp_path: Path, plan_dir: Path, capsys: pytest.CaptureFixture[str], where: tuple, damage: object
+) -> None:
+    plan = json.loads((plan_dir / "plan.json").read_text())
+    node = plan
+    for p in where[:-1]:
+        node = node[p]
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "plan.json").write_text(fuzz_cli.damaged(plan, where, damage))
+    for name in ("dem.npy", "problem.toml"):
+        (tmp_path / name).write_bytes((plan_dir.parent / name).read_bytes())
+    rc = main(["figures", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    # refused in one line; an index off the map that the figures do not read may also be drawn (exit 0)
+    assert rc == 2 and len(err) == 1 or rc == 0 and damage == 10**9, (rc, err)
