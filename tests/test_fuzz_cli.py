@@ -7,7 +7,7 @@ from pathlib import Path
 
 FUZZ = Path(__file__).resolve().parents[1] / "fuzz"
 sys.path.insert(0, str(FUZZ))
-import fuzz_cli  # noqa: E402
+import fuzz_cli
 
 
 def test_judge_counts_what_the_fuzzer_calls_a_finding() -> None:

@@ -17,7 +17,7 @@ from roughnav.io.problem import Problem, ProblemError
 
 FUZZ = Path(__file__).resolve().parents[1] / "fuzz"
 sys.path.insert(0, str(FUZZ))
-import fuzz_cli  # noqa: E402
+import fuzz_cli
 
 #: (table, key, TOML value, text the refusal must contain: the admissible range or the reason)
 CASES = [
@@ -109,4 +109,4 @@ def test_figures_refuse_an_inconsistent_plan(
     rc = main(["figures", str(out)])
     err = capsys.readouterr().err.strip().splitlines()
     # refused in one line; an index off the map that the figures do not read may also be drawn (exit 0)
-    assert rc == 2 and len(err) == 1 or rc == 0 and damage == 10**9, (rc, err)
+    assert (rc == 2 and len(err) == 1) or (rc == 0 and damage == 10**9), (rc, err)
