@@ -20,6 +20,7 @@ from typing import Any
 from roughnav.cli._shared import EXIT_OK, Command, Progress, load_problem
 from roughnav.errors import InputError
 from roughnav.io.transaction import output_folder, problem_reads
+from roughnav.planning.budget import check_simulation_memory
 from roughnav.sim.problem import simulate_problem
 
 __all__ = ["COMMAND", "arguments", "run", "simulate_command", "simulate_problem"]
@@ -119,6 +120,7 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
         raise InputError(f"--runs must be a positive number of runs, got {args.runs}")
     if args.workers < 1:
         raise InputError(f"--workers must be a positive number of processes, got {args.workers}")
+    check_simulation_memory(args.runs)  # before planning: a run count whose results cannot fit is refused at once
     progress.stage(f"reading {args.problem}")
     problem = load_problem(args.problem)
     return simulate_command(

@@ -339,6 +339,52 @@ def check_memory(estimate: MemoryEstimate, limit_mb: float | None = None, what: 
     return estimate
 
 
+#: Bytes one simulated run keeps at least (its result record, the per-run arrays of the summary),
+#: before its per-configuration errors (8 bytes each).
+SIM_RUN_BYTES = 4096
+
+
+def check_simulation_memory(runs: int, configurations: int = 2, plans: int = 2, limit_mb: float | None = None) -> int:
+    """Refuse a Monte Carlo simulation whose results alone would exceed the memory bound.
+
+    Parameters
+    ----------
+    runs : int
+        Runs per plan [runs].
+    configurations : int
+        Configurations of the largest plan (2 when not yet known: a lower bound).
+    plans : int
+        Plans simulated (``roughnav simulate``: the landmark-aware and the landmark-blind one).
+    limit_mb : float, optional
+        Memory bound [MiB] (default: :func:`memory_limit_mb`).
+
+    Returns
+    -------
+    int
+        The estimate [bytes], when the runs fit.
+
+    Raises
+    ------
+    InputError
+        Naming ``--runs``, the estimate and the most runs that would fit.
+
+    Examples
+    --------
+    >>> check_simulation_memory(200) < 10 * 2**20
+    True
+    """
+    limit = memory_limit_mb(limit_mb)
+    per_run = plans * (SIM_RUN_BYTES + 8 * max(int(configurations), 2))
+    est = int(runs) * per_run
+    if est > limit * 2**20:
+        fit = int(limit * 2**20 // per_run)
+        raise InputError(
+            f"--runs {runs}: the results of {runs} runs x {plans} plans would need about {est / 2**20:.0f} MiB, "
+            f"more than the memory limit of {limit:g} MiB; --runs <= {fit} would fit (or raise ROUGHNAV_MEMORY_LIMIT_MB)"
+        )
+    return est
+
+
 # ---------------------------------------------------------------------------- time
 
 #: Default time limit of one stage [s] when neither the caller nor ``ROUGHNAV_TIME_LIMIT_S`` gives one.
@@ -354,6 +400,7 @@ WORK_RATES: dict[str, float] = {
     "plane fit border": 8.1e8,
     "dilation": 5.3e9,
     "visibility": 8.7e7,
+    "planning area": 1.0e9,
 }
 _RADIUS_TOL = 1e-9  # the tolerance of cost.plane.disc_offsets on the squared radius
 
@@ -594,12 +641,74 @@ def estimate_plan_work(terrain: Any, landmarks: Any, cost: Any, sensor: Any, unc
     )
 
 
+def _area_ops(n_cells: float, rho: float, h: float) -> float:
+    """Cell tests of painting ``n_cells`` discs of ``rho`` cells into a map of ``h`` rows (rows off the map skipped)."""
+    side = 2.0 * math.floor(rho) + 1.0
+    return n_cells * min(side, h) * side
+
+
+def estimate_area_work(
+    shape: tuple[int, int], resolution: float, *, path_cells: float, radius: float, what: str = ""
+) -> StageWork:
+    """The work of painting the planning area of the trajectory step (a disc around every path cell).
+
+    Parameters
+    ----------
+    shape, resolution
+        Grid shape (H, W) [cells] and cell size [m].
+    path_cells : float
+        Path cells whose discs are painted [cells].
+    radius : float
+        Disc radius ``(r_robot + α·I)·widen`` [m].
+    what : str
+        Where the numbers come from (for the message).
+
+    Returns
+    -------
+    StageWork
+        The ``"planning area"`` stage.
+
+    Examples
+    --------
+    >>> w = estimate_area_work((100, 100), 0.1, path_cells=50, radius=1.0)
+    >>> w.stage, w.operations
+    ('planning area', 22050.0)
+    """
+    h, res = float(shape[0]), float(resolution)
+
+    def seconds(r: float) -> float:
+        return _area_ops(path_cells, r / res, h) / WORK_RATES["planning area"]
+
+    return StageWork(
+        "planning area",
+        _area_ops(path_cells, radius / res, h),
+        seconds(radius),
+        f"{path_cells:.0f} path cells x a disc of {radius:.3g} m at {res:g} m" + (f" ({what})" if what else ""),
+        lambda t: _either(("a planning-area radius (r_robot + α·I) <=", _edge(seconds, t, res, radius), " m")),
+    )
+
+
 def estimate_problem_work(problem: Any) -> tuple[StageWork, ...]:
-    """:func:`estimate_work` of a :class:`~roughnav.io.problem.Problem`."""
+    """:func:`estimate_work` of a :class:`~roughnav.io.problem.Problem`, and its planning area.
+
+    The planning area is counted at its least: the straight path from the
+    start to the goal, each cell's disc of radius ``r_robot + α·I_0`` (the
+    initial uncertainty, the first attempt): a problem refused for it would
+    take longer still.
+    """
     from roughnav.sensing.sensor import SensorModel
 
     sensor = SensorModel.of(problem.sensor, problem.robot)
-    return estimate_plan_work(problem.terrain, problem.landmarks, problem.cost, sensor, problem.uncertainty)
+    works = estimate_plan_work(problem.terrain, problem.landmarks, problem.cost, sensor, problem.uncertainty)
+    t = problem.terrain
+    (r0, c0), (r1, c1) = (t.nearest_cell(q[0], q[1]) for q in (problem.q_start, problem.q_goal))
+    cells = float(max(abs(int(r1) - int(r0)), abs(int(c1) - int(c0))) + 1)
+    i0 = min(problem.uncertainty.initial, problem.uncertainty.max)
+    radius = float(problem.robot.bounding_radius) + problem.lattice.area_alpha * i0
+    area = estimate_area_work(
+        t.shape, t.resolution, path_cells=cells, radius=radius, what="the straight path, I_0, area_alpha"
+    )
+    return (*works, area)
 
 
 def time_limit_s(limit_s: float | None = None) -> float:
