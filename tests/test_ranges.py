@@ -91,8 +91,11 @@ def plan_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
         (("path", "col"), "DEEP"),  # a 200000-deep array
         (("trajectory", "arcs", "control", 0), -1e308),
         (("path", "row"), "x"),  # a wrong type
+        (("portions", 0, "start"), 10**9),  # a portion beyond the path
+        (("portions", 0, "start"), None),
+        (("trajectory", "landmark"), []),  # a trajectory column cut short
     ],
-    ids=["int64", "out-of-map", "lengths", "deep", "huge-float", "type"],
+    ids=["int64", "out-of-map", "lengths", "deep", "huge-float", "type", "portion", "portion-null", "column"],
 )
 def test_figures_refuse_an_inconsistent_plan(
     tmp_path: Path, plan_dir: Path, capsys: pytest.CaptureFixture[str], where: tuple, damage: object
@@ -108,5 +111,4 @@ def test_figures_refuse_an_inconsistent_plan(
         (tmp_path / name).write_bytes((plan_dir.parent / name).read_bytes())
     rc = main(["figures", str(out)])
     err = capsys.readouterr().err.strip().splitlines()
-    # refused in one line; an index off the map that the figures do not read may also be drawn (exit 0)
-    assert (rc == 2 and len(err) == 1) or (rc == 0 and damage == 10**9), (rc, err)
+    assert rc == 2 and len(err) == 1, (rc, err)

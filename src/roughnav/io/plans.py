@@ -149,7 +149,29 @@ def _rebuild(doc: dict[str, Any], out: FsPath, progress: Callable[[str], None]) 
     # 3) path and trajectory from the document
     path = _path(doc, problem) if doc.get("path") else None
     trajectory = _trajectory(doc, problem) if doc.get("trajectory") else None
+    _check_lengths(path, trajectory, problem.terrain.shape)
     return PlanRecord(problem, cmap, tuple(regions), path, trajectory)
+
+
+def _check_lengths(path: Any, trajectory: Any, shape: tuple[int, int]) -> None:
+    """Raise ValueError when the path's or the trajectory's columns disagree in length or leave the map."""
+    if path is not None:
+        n = len(path.cells)
+        cols = (path.x, path.y, path.gamma, path.potential, path.uncertainty, path.landmarks)
+        if any(len(c) != n for c in cols) or n == 0:
+            raise ValueError("the path's columns differ in length")
+        if ((path.cells < 0) | (path.cells >= np.asarray(shape))).any():
+            raise ValueError("a path cell lies off the map")
+        if any(not (0 <= p.start <= p.end <= n) for p in path.portions):
+            raise ValueError("a portion's start or end is not a path index")
+    if trajectory is not None:
+        n = len(trajectory.x)
+        cols = (trajectory.y, trajectory.theta, trajectory.landmark, trajectory.pan, trajectory.tilt)
+        arcs = (trajectory.curvature, trajectory.length, trajectory.turn, trajectory.arc_cost)
+        if any(len(c) != n for c in (*cols, trajectory.distance, trajectory.portion)) or n == 0:
+            raise ValueError("the trajectory's columns differ in length")
+        if any(len(c) != len(trajectory.control) for c in (*arcs, trajectory.hidden_fraction)):
+            raise ValueError("the trajectory's arc columns differ in length")
 
 
 def _floats(values: list[Any]) -> np.ndarray:

@@ -380,7 +380,7 @@ def check_simulation_memory(runs: int, configurations: int = 2, plans: int = 2, 
         fit = int(limit * 2**20 // per_run)
         raise InputError(
             f"--runs {runs}: the results of {runs} runs x {plans} plans would need about {est / 2**20:.0f} MiB, "
-            f"more than the memory limit of {limit:g} MiB; --runs <= {fit} would fit (or raise ROUGHNAV_MEMORY_LIMIT_MB)"
+            f"more than the memory limit of {limit:g} MiB; --runs <= {fit} would fit (or raise the limit)"
         )
     return est
 
