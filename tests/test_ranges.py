@@ -94,8 +94,9 @@ def plan_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
         (("portions", 0, "start"), 10**9),  # a portion beyond the path
         (("portions", 0, "start"), None),
         (("trajectory", "landmark"), []),  # a trajectory column cut short
+        (("trajectory", "uncertainty_m"), [0.1] * 500),  # ... or lengthened
     ],
-    ids=["int64", "out-of-map", "lengths", "deep", "huge-float", "type", "portion", "portion-null", "column"],
+    ids=["int64", "out-of-map", "lengths", "deep", "huge-float", "type", "portion", "portion-null", "column", "long"],
 )
 def test_figures_refuse_an_inconsistent_plan(
     tmp_path: Path, plan_dir: Path, capsys: pytest.CaptureFixture[str], where: tuple, damage: object

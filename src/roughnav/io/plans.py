@@ -168,7 +168,8 @@ def _check_lengths(path: Any, trajectory: Any, shape: tuple[int, int]) -> None:
         n = len(trajectory.x)
         cols = (trajectory.y, trajectory.theta, trajectory.landmark, trajectory.pan, trajectory.tilt)
         arcs = (trajectory.curvature, trajectory.length, trajectory.turn, trajectory.arc_cost)
-        if any(len(c) != n for c in (*cols, trajectory.distance, trajectory.portion)) or n == 0:
+        extra = () if trajectory.uncertainty is None else (trajectory.uncertainty,)
+        if any(len(c) != n for c in (*cols, trajectory.distance, trajectory.portion, *extra)) or n == 0:
             raise ValueError("the trajectory's columns differ in length")
         if any(len(c) != len(trajectory.control) for c in (*arcs, trajectory.hidden_fraction)):
             raise ValueError("the trajectory's arc columns differ in length")
