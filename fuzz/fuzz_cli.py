@@ -316,6 +316,8 @@ def fuzz(
             if t_end is not None and time.monotonic() >= t_end:
                 break
             kind, err = fz.run(case)
+            if fz.n % 200 == 0:
+                print(f"fuzz_cli: {fz.n} cases, {len(findings)} findings", file=sys.stderr, flush=True)
             if kind is not None:
                 findings.append((kind, case.label, err.strip()[-400:]))
                 print(f"FINDING {kind}: {case.label}: {err.strip()[-300:]}", file=sys.stderr, flush=True)
