@@ -95,8 +95,23 @@ def plan_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
         (("portions", 0, "start"), None),
         (("trajectory", "landmark"), []),  # a trajectory column cut short
         (("trajectory", "uncertainty_m"), [0.1] * 500),  # ... or lengthened
+        (("portions", 0, "start"), True),  # a bool for an index
+        (("path", "y_m", 1), None),  # a position read as NaN
     ],
-    ids=["int64", "out-of-map", "lengths", "deep", "huge-float", "type", "portion", "portion-null", "column", "long"],
+    ids=[
+        "int64",
+        "out-of-map",
+        "lengths",
+        "deep",
+        "huge-float",
+        "type",
+        "portion",
+        "portion-null",
+        "column",
+        "long",
+        "bool",
+        "nan",
+    ],
 )
 def test_figures_refuse_an_inconsistent_plan(
     tmp_path: Path, plan_dir: Path, capsys: pytest.CaptureFixture[str], where: tuple, damage: object

@@ -162,7 +162,9 @@ def _check_lengths(path: Any, trajectory: Any, shape: tuple[int, int]) -> None:
             raise ValueError("the path's columns differ in length")
         if ((path.cells < 0) | (path.cells >= np.asarray(shape))).any():
             raise ValueError("a path cell lies off the map")
-        if any(not (0 <= p.start <= p.end <= n) for p in path.portions):
+        if not (np.isfinite(path.x).all() and np.isfinite(path.y).all()):
+            raise ValueError("a path position is not a finite number")
+        if any(not (_index(p.start) and _index(p.end) and 0 <= p.start <= p.end <= n) for p in path.portions):
             raise ValueError("a portion's start or end is not a path index")
     if trajectory is not None:
         n = len(trajectory.x)
@@ -173,6 +175,12 @@ def _check_lengths(path: Any, trajectory: Any, shape: tuple[int, int]) -> None:
             raise ValueError("the trajectory's columns differ in length")
         if any(len(c) != len(trajectory.control) for c in (*arcs, trajectory.hidden_fraction)):
             raise ValueError("the trajectory's arc columns differ in length")
+        if not all(np.isfinite(c).all() for c in (trajectory.x, trajectory.y, trajectory.theta)):
+            raise ValueError("a trajectory pose is not a finite number")
+
+
+def _index(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
 
 
 def _floats(values: list[Any]) -> np.ndarray:
