@@ -128,3 +128,38 @@ def test_figures_refuse_an_inconsistent_plan(
     rc = main(["figures", str(out)])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1, (rc, err)
+
+
+def test_simulate_refuses_runs_beyond_the_memory_bound(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    fuzz_cli.write_dem(tmp_path)
+    toml = tmp_path / "problem.toml"
+    toml.write_text(fuzz_cli.problem_text())
+    assert main(["simulate", str(toml), "--runs", "1000000000", "--out", str(tmp_path / "sim")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--runs 1000000000" in err[0] and "--runs <= " in err[0], err
+    assert not (tmp_path / "sim").exists()
+
+
+def test_planning_area_work_is_refused_before_the_cost_map(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A planning area whose discs take longer than the stage limit: check and plan refuse it first."""
+    from roughnav.planning.budget import estimate_area_work, estimate_problem_work
+
+    fuzz_cli.write_dem(tmp_path)
+    toml = tmp_path / "problem.toml"
+    edits = (
+        ("lattice", "area_alpha", "100"),
+        ("uncertainty", "initial_m", "1000"),
+        ("uncertainty", "max_m", "1000"),
+        ("uncertainty", "dilate_cost", "false"),  # the dilation up to I_max would be refused first
+    )
+    toml.write_text(fuzz_cli.problem_text(edits))
+    works = estimate_problem_work(Problem.load(toml))
+    assert works[-1].stage == "planning area"
+    # 51 path cells x 60 rows x a disc of (r_robot + 1e5 m) / 0.1 m: 6e9 cell tests
+    assert works[-1].operations > 6e9 and works[-1].seconds > 1
+    small = estimate_area_work((60, 80), 0.1, path_cells=51, radius=1.0)
+    assert small.seconds < 1e-3 and small.operations == 51 * 21 * 21
+    for cmd in (["check", str(toml)], ["plan", str(toml), "--out", str(tmp_path / "o")]):
+        assert main([*cmd, "--time-limit-s", "1"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "the planning area stage" in err[0] and "would fit" in err[0], err
