@@ -168,10 +168,10 @@ def _check_lengths(path: Any, trajectory: Any, shape: tuple[int, int]) -> None:
             raise ValueError("a portion's start or end is not a path index")
     if trajectory is not None:
         n = len(trajectory.x)
-        cols = (trajectory.y, trajectory.theta, trajectory.landmark, trajectory.pan, trajectory.tilt)
+        tcols = [trajectory.y, trajectory.theta, trajectory.landmark, trajectory.pan, trajectory.tilt]
+        tcols += [trajectory.distance, trajectory.portion] + [u for u in (trajectory.uncertainty,) if u is not None]
         arcs = (trajectory.curvature, trajectory.length, trajectory.turn, trajectory.arc_cost)
-        extra = () if trajectory.uncertainty is None else (trajectory.uncertainty,)
-        if any(len(c) != n for c in (*cols, trajectory.distance, trajectory.portion, *extra)) or n == 0:
+        if any(len(c) != n for c in tcols) or n == 0:
             raise ValueError("the trajectory's columns differ in length")
         if any(len(c) != len(trajectory.control) for c in (*arcs, trajectory.hidden_fraction)):
             raise ValueError("the trajectory's arc columns differ in length")
