@@ -33,6 +33,6 @@ def test_cases_cover_every_key_and_are_deterministic() -> None:
 
 
 def test_a_sample_of_cases_has_no_finding() -> None:
-    n, findings = fuzz_cli.fuzz(n_cases=12, seed=16)
-    assert n == 12
+    n, findings = fuzz_cli.fuzz(n_cases=30, seed=16)
+    assert n == 30
     assert findings == []
