@@ -42,6 +42,7 @@ CASES = [
     ("lattice", "heading_bins", "9223372036854775807", "[4, 3600]"),
     ("lattice", "step_m", "20", "at most the longer side of the map"),
     ("terrain", "resample_m", "0.0001", "at most 1e+09 cells"),
+    ("cost", "r_cd_m", "1e-308", "at least the terrain's cell size"),
 ]
 
 
@@ -97,6 +98,7 @@ def plan_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
         (("trajectory", "uncertainty_m"), [0.1] * 500),  # ... or lengthened
         (("portions", 0, "start"), True),  # a bool for an index
         (("path", "y_m", 1), None),  # a position read as NaN
+        (("path", "x_m", 2), -1e308),  # a position far off the map
     ],
     ids=[
         "int64",
@@ -111,6 +113,7 @@ def plan_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
         "long",
         "bool",
         "nan",
+        "off-map",
     ],
 )
 def test_figures_refuse_an_inconsistent_plan(

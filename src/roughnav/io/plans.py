@@ -149,11 +149,13 @@ def _rebuild(doc: dict[str, Any], out: FsPath, progress: Callable[[str], None]) 
     # 3) path and trajectory from the document
     path = _path(doc, problem) if doc.get("path") else None
     trajectory = _trajectory(doc, problem) if doc.get("trajectory") else None
-    _check_lengths(path, trajectory, problem.terrain.shape)
+    _check_lengths(path, trajectory, problem.terrain.shape, problem.terrain.extent)
     return PlanRecord(problem, cmap, tuple(regions), path, trajectory)
 
 
-def _check_lengths(path: Any, trajectory: Any, shape: tuple[int, int]) -> None:
+def _check_lengths(
+    path: Any, trajectory: Any, shape: tuple[int, int], extent: tuple[float, float, float, float]
+) -> None:
     """Raise ValueError when the path's or the trajectory's columns disagree in length or leave the map."""
     if path is not None:
         n = len(path.cells)
@@ -162,8 +164,8 @@ def _check_lengths(path: Any, trajectory: Any, shape: tuple[int, int]) -> None:
             raise ValueError("the path's columns differ in length")
         if ((path.cells < 0) | (path.cells >= np.asarray(shape))).any():
             raise ValueError("a path cell lies off the map")
-        if not (np.isfinite(path.x).all() and np.isfinite(path.y).all()):
-            raise ValueError("a path position is not a finite number")
+        if not (_on_map(path.x, path.y, extent)):
+            raise ValueError("a path position lies off the map")
         if any(not (_index(p.start) and _index(p.end) and 0 <= p.start <= p.end <= n) for p in path.portions):
             raise ValueError("a portion's start or end is not a path index")
     if trajectory is not None:
@@ -175,8 +177,15 @@ def _check_lengths(path: Any, trajectory: Any, shape: tuple[int, int]) -> None:
             raise ValueError("the trajectory's columns differ in length")
         if any(len(c) != len(trajectory.control) for c in (*arcs, trajectory.hidden_fraction)):
             raise ValueError("the trajectory's arc columns differ in length")
-        if not all(np.isfinite(c).all() for c in (trajectory.x, trajectory.y, trajectory.theta)):
-            raise ValueError("a trajectory pose is not a finite number")
+        if not (_on_map(trajectory.x, trajectory.y, extent) and np.isfinite(trajectory.theta).all()):
+            raise ValueError("a trajectory pose is off the map or not a finite number")
+
+
+def _on_map(x: np.ndarray, y: np.ndarray, extent: tuple[float, float, float, float]) -> bool:
+    """Whether every (x, y) [m] is finite and within the extent, widened by a tenth of its size."""
+    xmin, xmax, ymin, ymax = extent
+    mx, my = 0.1 * (xmax - xmin) + 1.0, 0.1 * (ymax - ymin) + 1.0
+    return bool(((x >= xmin - mx) & (x <= xmax + mx) & (y >= ymin - my) & (y <= ymax + my)).all())
 
 
 def _index(v: Any) -> bool:

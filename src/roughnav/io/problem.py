@@ -942,6 +942,14 @@ class _Reader:
         lattice = self.build(LatticeParams, "lattice", _LATTICE_KEYS, self.table(d, "lattice"))
         planner_t = self.table(d, "planner")
         planner = self.build(PlannerSettings, "planner", _PLANNER_KEYS, planner_t)
+        if cost.r_cd < terrain.resolution * (1.0 - 1e-9):  # the plane fit's disc needs a cell each side
+            raise self.error(
+                f"the disc CD is smaller than one cell ({terrain.resolution:g} m): no plane can be fitted",
+                "cost",
+                "r_cd_m",
+                dict(d.get("cost", {})).get("r_cd_m", _MISSING),
+                f"a number in [{terrain.resolution:g}, 1000] m (at least the terrain's cell size)",
+            )
         longest = max(terrain.size)
         if lattice.step > longest:
             raise self.error(
