@@ -240,7 +240,7 @@ def judge(rc: int | str, stderr: str, seconds: float, limit_s: float, left: list
         return f"exit {rc}"
     if rc != 0 and len(lines) > 1:
         return "stderr lines"
-    if rc != 0 and not lines:
+    if rc == 2 and not lines:  # (check's exit 1 is its summary on stdout)
         return "silent refusal"
     if left:
         return "file left"

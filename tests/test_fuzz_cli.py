@@ -19,6 +19,8 @@ def test_judge_counts_what_the_fuzzer_calls_a_finding() -> None:
     assert fuzz_cli.judge("hang", "", 40.0, 20.0, []) == "hang"
     assert fuzz_cli.judge(2, "x\n", 25.0, 20.0, []) == "hang"
     assert fuzz_cli.judge(0, "", 0.1, 20.0, [".out.staging"]) == "file left"
+    assert fuzz_cli.judge(2, "", 0.1, 20.0, []) == "silent refusal"
+    assert fuzz_cli.judge(1, "", 0.1, 20.0, []) is None  # check: the start cannot be used, said on stdout
 
 
 def test_cases_cover_every_key_and_are_deterministic() -> None:
