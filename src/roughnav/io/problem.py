@@ -942,23 +942,7 @@ class _Reader:
         lattice = self.build(LatticeParams, "lattice", _LATTICE_KEYS, self.table(d, "lattice"))
         planner_t = self.table(d, "planner")
         planner = self.build(PlannerSettings, "planner", _PLANNER_KEYS, planner_t)
-        if cost.r_cd < terrain.resolution * (1.0 - 1e-9):  # the plane fit's disc needs a cell each side
-            raise self.error(
-                f"the disc CD is smaller than one cell ({terrain.resolution:g} m): no plane can be fitted",
-                "cost",
-                "r_cd_m",
-                dict(d.get("cost", {})).get("r_cd_m", _MISSING),
-                f"a number in [{terrain.resolution:g}, 1000] m (at least the terrain's cell size)",
-            )
-        longest = max(terrain.size)
-        if lattice.step > longest:
-            raise self.error(
-                f"one arc is longer than the map ({terrain.size[0]:g} m x {terrain.size[1]:g} m)",
-                "lattice",
-                "step_m",
-                dict(d.get("lattice", {})).get("step_m", _MISSING),
-                f"a number in [0.001, {longest:g}] m (at most the longer side of the map)",
-            )
+        self.relative_checks(d, terrain, cost, lattice)
         landmarks = self.landmarks(d.get("landmarks", []), terrain)
         q_start = self.pose(self.table(d, "start", required=True), "start", terrain)
         q_goal = self.pose(self.table(d, "goal", required=True), "goal", terrain)
@@ -986,6 +970,30 @@ class _Reader:
             name,
             description,
         )
+
+    def relative_checks(self, d: Mapping[str, Any], terrain: Terrain, cost: Any, lattice: Any) -> None:
+        """The bounds relative to the map: the plane fit's disc at least a cell, one arc at most the map."""
+        res, (lx, ly) = terrain.resolution, terrain.size
+        checks = (
+            # (refused, table, key, message, expected)
+            (
+                cost.r_cd < res * (1.0 - 1e-9),
+                "cost",
+                "r_cd_m",
+                f"the disc CD is smaller than one cell ({res:g} m): no plane can be fitted",
+                f"a number in [{res:g}, 1000] m (at least the terrain's cell size)",
+            ),
+            (
+                lattice.step > max(lx, ly),
+                "lattice",
+                "step_m",
+                f"one arc is longer than the map ({lx:g} m x {ly:g} m)",
+                f"a number in [0.001, {max(lx, ly):g}] m (at most the longer side of the map)",
+            ),
+        )
+        for refused, table, key, message, expected in checks:
+            if refused:
+                raise self.error(message, table, key, dict(d.get(table, {})).get(key, _MISSING), expected)
 
     def top_string(self, d: Mapping[str, Any], key: str) -> str:
         if key not in d:
