@@ -99,6 +99,7 @@ def plan_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
         (("portions", 0, "start"), True),  # a bool for an index
         (("path", "y_m", 1), None),  # a position read as NaN
         (("path", "x_m", 2), -1e308),  # a position far off the map
+        (("portions", 0, "landmarks", 0), 10**9),  # a landmark name that is no string
     ],
     ids=[
         "int64",
@@ -114,6 +115,7 @@ def plan_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
         "bool",
         "nan",
         "off-map",
+        "name",
     ],
 )
 def test_figures_refuse_an_inconsistent_plan(

@@ -168,6 +168,9 @@ def _check_lengths(
             raise ValueError("a path position lies off the map")
         if any(not (_index(p.start) and _index(p.end) and 0 <= p.start <= p.end <= n) for p in path.portions):
             raise ValueError("a portion's start or end is not a path index")
+        names = [n for p in path.portions for n in p.landmarks] + [n for c in path.landmarks for n in c]
+        if not all(isinstance(n, str) for n in names):
+            raise ValueError("a landmark name is not a string")
     if trajectory is not None:
         n = len(trajectory.x)
         tcols = [trajectory.y, trajectory.theta, trajectory.landmark, trajectory.pan, trajectory.tilt]
