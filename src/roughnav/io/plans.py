@@ -111,7 +111,7 @@ def rebuild_plan(
         return _rebuild(doc, out, progress or (lambda _step: None))
     except InputError:
         raise  # already names the file (problem table, terrain file)
-    except (KeyError, IndexError, TypeError, AttributeError, ValueError) as exc:
+    except (KeyError, IndexError, TypeError, AttributeError, ValueError, OverflowError) as exc:
         # a hand-edited or damaged document: bad input, not a bug of the planner
         what = f"missing {exc.args[0]!r}" if isinstance(exc, KeyError) and exc.args else f"{type(exc).__name__}: {exc}"
         raise InputError(
@@ -149,7 +149,50 @@ def _rebuild(doc: dict[str, Any], out: FsPath, progress: Callable[[str], None]) 
     # 3) path and trajectory from the document
     path = _path(doc, problem) if doc.get("path") else None
     trajectory = _trajectory(doc, problem) if doc.get("trajectory") else None
+    _check_lengths(path, trajectory, problem.terrain.shape, problem.terrain.extent)
     return PlanRecord(problem, cmap, tuple(regions), path, trajectory)
+
+
+def _check_lengths(
+    path: Any, trajectory: Any, shape: tuple[int, int], extent: tuple[float, float, float, float]
+) -> None:
+    """Raise ValueError when the path's or the trajectory's columns disagree in length or leave the map."""
+    if path is not None:
+        n = len(path.cells)
+        cols = (path.x, path.y, path.gamma, path.potential, path.uncertainty, path.landmarks)
+        if any(len(c) != n for c in cols) or n == 0:
+            raise ValueError("the path's columns differ in length")
+        if ((path.cells < 0) | (path.cells >= np.asarray(shape))).any():
+            raise ValueError("a path cell lies off the map")
+        if not (_on_map(path.x, path.y, extent)):
+            raise ValueError("a path position lies off the map")
+        if any(not (_index(p.start) and _index(p.end) and 0 <= p.start <= p.end <= n) for p in path.portions):
+            raise ValueError("a portion's start or end is not a path index")
+        names = [n for p in path.portions for n in p.landmarks] + [n for c in path.landmarks for n in c]
+        if not all(isinstance(n, str) for n in names):
+            raise ValueError("a landmark name is not a string")
+    if trajectory is not None:
+        n = len(trajectory.x)
+        tcols = [trajectory.y, trajectory.theta, trajectory.landmark, trajectory.pan, trajectory.tilt]
+        tcols += [trajectory.distance, trajectory.portion] + [u for u in (trajectory.uncertainty,) if u is not None]
+        arcs = (trajectory.curvature, trajectory.length, trajectory.turn, trajectory.arc_cost)
+        if any(len(c) != n for c in tcols) or n == 0:
+            raise ValueError("the trajectory's columns differ in length")
+        if any(len(c) != len(trajectory.control) for c in (*arcs, trajectory.hidden_fraction)):
+            raise ValueError("the trajectory's arc columns differ in length")
+        if not (_on_map(trajectory.x, trajectory.y, extent) and np.isfinite(trajectory.theta).all()):
+            raise ValueError("a trajectory pose is off the map or not a finite number")
+
+
+def _on_map(x: np.ndarray, y: np.ndarray, extent: tuple[float, float, float, float]) -> bool:
+    """Whether every (x, y) [m] is finite and within the extent, widened by a tenth of its size."""
+    xmin, xmax, ymin, ymax = extent
+    mx, my = 0.1 * (xmax - xmin) + 1.0, 0.1 * (ymax - ymin) + 1.0
+    return bool(((x >= xmin - mx) & (x <= xmax + mx) & (y >= ymin - my) & (y <= ymax + my)).all())
+
+
+def _index(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
 
 
 def _floats(values: list[Any]) -> np.ndarray:

@@ -272,13 +272,16 @@ _TERRAIN_KEYS = (
         "resolution",
         "cell size; required for files without one (.npy, .pgm, heightmaps), must equal a file's own, "
         "the target cell size of a file reprojected on load",
-        gt=0,
+        ge=1e-4,
+        le=1e5,
     ),
     _k(
         "origin_m",
         "origin",
         "world position [x, y] of the centre of cell (0, 0) of a file without CRS (a file with a CRS keeps its own)",
         kind="xy",
+        ge=-1e9,
+        le=1e9,
     ),
     _k(
         "z_scale",
@@ -286,8 +289,9 @@ _TERRAIN_KEYS = (
         "multiplies every elevation value (after the band's scale and offset)",
         "m per stored unit",
         gt=0,
+        le=1e4,
     ),
-    _k("band", "band", "band read from a multi-band raster (1 = the first)", "", "int", ge=1),
+    _k("band", "band", "band read from a multi-band raster (1 = the first)", "", "int", ge=1, le=65535),
     _k(
         "crs",
         "crs",
@@ -305,29 +309,36 @@ _TERRAIN_KEYS = (
         "str",
         choices=("south", "north"),
     ),
-    _k("crop_m", "crop", "[xmin, xmax, ymin, ymax]: keep the cells whose centres lie inside", kind="floats"),
-    _k("resample_m", "resample", "resample (bilinear) to this cell size after cropping", gt=0),
+    _k(
+        "crop_m",
+        "crop",
+        "[xmin, xmax, ymin, ymax]: keep the cells whose centres lie inside",
+        kind="floats",
+        ge=-1e9,
+        le=1e9,
+    ),
+    _k("resample_m", "resample", "resample (bilinear) to this cell size after cropping", ge=1e-4, le=1e5),
 )
 
 _LONLAT_KEYS = (
-    _k("lon_deg", "lon", "longitude on the terrain CRS's datum (instead of x_m, y_m)", "rad"),
-    _k("lat_deg", "lat", "latitude on the terrain CRS's datum (instead of x_m, y_m)", "rad"),
+    _k("lon_deg", "lon", "longitude on the terrain CRS's datum (instead of x_m, y_m)", "rad", ge=-180, le=360),
+    _k("lat_deg", "lat", "latitude on the terrain CRS's datum (instead of x_m, y_m)", "rad", ge=-90, le=90),
 )
 
 _LANDMARK_KEYS = (
     _k("name", "name", "name used in messages, figures and outputs (unique)", "", "str"),
-    _k("x_m", "x", "horizontal position (map coordinates of the terrain's CRS)"),
-    _k("y_m", "y", "horizontal position (map coordinates of the terrain's CRS)"),
+    _k("x_m", "x", "horizontal position (map coordinates of the terrain's CRS)", ge=-1e9, le=1e9),
+    _k("y_m", "y", "horizontal position (map coordinates of the terrain's CRS)", ge=-1e9, le=1e9),
     *_LONLAT_KEYS,
-    _k("z_m", "z", "absolute height (give z_m or height_m, not both)"),
-    _k("height_m", "height", "height above the terrain at (x, y) (default 0)", ge=0),
+    _k("z_m", "z", "absolute height (give z_m or height_m, not both)", ge=-1e6, le=1e6),
+    _k("height_m", "height", "height above the terrain at (x, y) (default 0)", ge=0, le=1e4),
 )
 
 _POSE_KEYS = (
-    _k("x_m", "x", "position (map coordinates of the terrain's CRS)"),
-    _k("y_m", "y", "position (map coordinates of the terrain's CRS)"),
+    _k("x_m", "x", "position (map coordinates of the terrain's CRS)", ge=-1e9, le=1e9),
+    _k("y_m", "y", "position (map coordinates of the terrain's CRS)", ge=-1e9, le=1e9),
     *_LONLAT_KEYS,
-    _k("theta_deg", "theta", "heading, counter-clockwise from +x (grid east; default 0)", "rad"),
+    _k("theta_deg", "theta", "heading, counter-clockwise from +x (grid east; default 0)", "rad", ge=-3600, le=3600),
 )
 
 _TOP_KEYS = (
@@ -363,7 +374,7 @@ class PlannerSettings:
     )
     heuristic: bool = param(True, unit="", doc="A* ordering of the propagation (same result in exact mode)")
     max_labels: int | None = param(
-        None, unit="", doc="label budget of the propagation (default: none)", kind="int", ge=1
+        None, unit="", doc="label budget of the propagation (default: none)", kind="int", ge=1, le=1e12
     )
     replan_rounds: int = param(
         3,
@@ -371,6 +382,7 @@ class PlannerSettings:
         doc="replanning rounds when the trajectory's realized uncertainty breaks the bounds",
         kind="int",
         ge=0,
+        le=100,
     )
 
     def __post_init__(self) -> None:
@@ -836,6 +848,8 @@ class _Reader:
             if not isinstance(v, list) or not v:
                 raise self.error("wrong type", table, k.name, v, _kind_text(k) + expect_unit)
             out = [self.number(table, k, x, whole=v) for x in v]
+            for x in out:
+                self.check_range(table, k, x, v)
             if k.kind == "xy" and len(out) != 2:
                 raise self.error("wrong length", table, k.name, v, "two numbers [x, y]" + expect_unit)
             if k.name == "crop_m" and len(out) != 4:
@@ -928,6 +942,7 @@ class _Reader:
         lattice = self.build(LatticeParams, "lattice", _LATTICE_KEYS, self.table(d, "lattice"))
         planner_t = self.table(d, "planner")
         planner = self.build(PlannerSettings, "planner", _PLANNER_KEYS, planner_t)
+        self.relative_checks(d, terrain, cost, lattice)
         landmarks = self.landmarks(d.get("landmarks", []), terrain)
         q_start = self.pose(self.table(d, "start", required=True), "start", terrain)
         q_goal = self.pose(self.table(d, "goal", required=True), "goal", terrain)
@@ -955,6 +970,30 @@ class _Reader:
             name,
             description,
         )
+
+    def relative_checks(self, d: Mapping[str, Any], terrain: Terrain, cost: Any, lattice: Any) -> None:
+        """The bounds relative to the map: the plane fit's disc at least a cell, one arc at most the map."""
+        res, (lx, ly) = terrain.resolution, terrain.size
+        checks = (
+            # (refused, table, key, message, expected)
+            (
+                cost.r_cd < res * (1.0 - 1e-9),
+                "cost",
+                "r_cd_m",
+                f"the disc CD is smaller than one cell ({res:g} m): no plane can be fitted",
+                f"a number in [{res:g}, 1000] m (at least the terrain's cell size)",
+            ),
+            (
+                lattice.step > max(lx, ly),
+                "lattice",
+                "step_m",
+                f"one arc is longer than the map ({lx:g} m x {ly:g} m)",
+                f"a number in [0.001, {max(lx, ly):g}] m (at most the longer side of the map)",
+            ),
+        )
+        for refused, table, key, message, expected in checks:
+            if refused:
+                raise self.error(message, table, key, dict(d.get(table, {})).get(key, _MISSING), expected)
 
     def top_string(self, d: Mapping[str, Any], key: str) -> str:
         if key not in d:
@@ -1051,6 +1090,16 @@ class _Reader:
                 ) from None
         resample = vals.get("resample_m")
         if resample is not None:
+            cells = (terrain.size[0] / resample + 1.0) * (terrain.size[1] / resample + 1.0)
+            if cells > _MAX_CELLS:
+                raise self.error(
+                    f"would make {cells:.3g} cells of the {terrain.size[0]:g} m x {terrain.size[1]:g} m map",
+                    table,
+                    "resample_m",
+                    t["resample_m"],
+                    f"a cell size >= {math.sqrt(terrain.size[0] * terrain.size[1] / _MAX_CELLS):.3g} m "
+                    f"(at most {_MAX_CELLS:.0e} cells)",
+                )
             try:
                 terrain = terrain.resample(resample)
             except ValueError as exc:
@@ -1058,6 +1107,16 @@ class _Reader:
         if not terrain.known.any():
             raise self.error(
                 "the terrain has no known cell (all NaN)", table, "source", source, "an elevation grid with known cells"
+            )
+        z_max = float(np.max(np.abs(terrain.elevation[terrain.known])))
+        if not z_max <= _MAX_ELEVATION:
+            key = "z_scale" if "z_scale" in t else "source"
+            raise self.error(
+                f"elevations reach {z_max:.3g} m",
+                table,
+                key,
+                t[key],
+                f"elevations within ±{_MAX_ELEVATION:g} m" + (" (a smaller z_scale)" if key == "z_scale" else ""),
             )
         spec = TerrainSpec(
             source,
@@ -1232,6 +1291,11 @@ class _Reader:
         th = math.remainder(th, 2.0 * math.pi)
         return (x, y, th)
 
+
+#: Most cells a ``[terrain]`` resample_m may make (1e9 cells: 8 GB of elevations, before any layer).
+_MAX_CELLS = 1e9
+#: Largest elevation magnitude of a terrain [m] (ten times the height of Olympus Mons above its datum).
+_MAX_ELEVATION = 2.5e5
 
 #: ``[terrain]`` key of each option of :func:`roughnav.terrain.rasters.read_raster` (its errors name it).
 _RASTER_KEYS = {
