@@ -25,6 +25,7 @@ import contextlib
 import os
 import signal
 import threading
+import time
 from collections.abc import Callable, Iterator
 
 __all__ = ["Terminated", "critical", "kill_descendants", "on_abort", "run_abort_actions"]
@@ -93,9 +94,14 @@ def run_abort_actions() -> None:
     with _LOCK:  # waits for a critical step of another thread to end
         _ABORTING[0] = True
         actions = [_ACTIONS.pop(k) for k in sorted(_ACTIONS, reverse=True)]
-    for action in actions:
-        with contextlib.suppress(Exception):
-            action()
+    # the actions are idempotent (remove a folder, a file): a second pass, a moment later, also removes
+    # what a step still running in another thread made meanwhile
+    for attempt in range(2):
+        if attempt:
+            time.sleep(0.05)
+        for action in actions:
+            with contextlib.suppress(Exception):
+                action()
 
 
 def kill_descendants() -> int:
