@@ -304,6 +304,9 @@ height_m = 2.0
 [sensor]
 d_max_m = 400.0
 
+[cost]
+r_cd_m = 200.0    # a disc of several cells of an SRTM-like grid (the default 0.3 m is below one cell)
+
 [start]
 {start}
 
