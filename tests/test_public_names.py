@@ -8,22 +8,24 @@ import sys
 
 import roughnav
 
-STAGES = (
-    "roughnav.terrain",
-    "roughnav.cost",
-    "roughnav.sensing",
-    "roughnav.robot",
-    "roughnav.robot.three_axle",
-    "roughnav.planning.path",
-    "roughnav.planning.trajectory",
-    "roughnav.sim",
-    "roughnav.errors",
-)
+#: One name of each stage: the stages the root exposes (a stage dropped from ``roughnav._STAGES`` fails here).
+ONE_PER_STAGE = {
+    "Terrain": "roughnav.terrain",
+    "cost_map": "roughnav.cost",
+    "visibility_regions": "roughnav.sensing",
+    "Chassis": "roughnav.robot",
+    "place": "roughnav.robot.three_axle",
+    "plan_path": "roughnav.planning.path",
+    "plan_trajectory": "roughnav.planning.trajectory",
+    "monte_carlo": "roughnav.sim",
+    "InputError": "roughnav.errors",
+}
 
 
 def test_every_stage_name_is_public_and_resolves_to_the_stage_object() -> None:
-    assert tuple(STAGES) == roughnav._STAGES
-    for stage in STAGES:
+    for name, stage in ONE_PER_STAGE.items():
+        assert roughnav._where(name) == stage, name
+    for stage in roughnav._STAGES:
         mod = importlib.import_module(stage)
         assert set(mod.__all__) <= set(roughnav.__all__), stage
         for name in mod.__all__:

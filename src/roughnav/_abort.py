@@ -22,8 +22,6 @@ call unwinds normally (``finally`` blocks and context managers clean up).
 from __future__ import annotations
 
 import contextlib
-import os
-import signal
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -108,33 +106,18 @@ def kill_descendants() -> int:
     """SIGKILL every process this one started, and theirs (Dask nannies and workers, process pools).
 
     The command line calls it last when a signal stops it, so that no worker
-    outlives the command; it reads the process tree from ``/proc`` (Linux;
-    elsewhere it does nothing).
+    outlives the command.
 
     Returns
     -------
     int
         How many processes were sent SIGKILL.
     """
-    parents: dict[int, list[int]] = {}
-    try:
-        entries = os.listdir("/proc")
-    except OSError:
-        return 0
-    for entry in entries:
-        if not entry.isdigit():
-            continue
-        try:
-            with open(f"/proc/{entry}/stat", "rb") as f:
-                ppid = int(f.read().rsplit(b")", 1)[1].split()[1])
-        except (OSError, ValueError, IndexError):
-            continue
-        parents.setdefault(ppid, []).append(int(entry))
-    todo, killed = list(parents.get(os.getpid(), [])), 0
-    while todo:
-        pid = todo.pop()
-        todo.extend(parents.get(pid, []))
-        with contextlib.suppress(OSError):
-            os.kill(pid, signal.SIGKILL)
+    import psutil
+
+    killed = 0
+    for child in psutil.Process().children(recursive=True):
+        with contextlib.suppress(psutil.Error):
+            child.kill()
             killed += 1
     return killed

@@ -28,9 +28,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import signal
 import sys
-import threading
 import traceback
 import warnings
 from collections.abc import Iterator, Sequence
@@ -73,23 +71,12 @@ class _Parser(argparse.ArgumentParser):
 
 
 @contextlib.contextmanager
-def _signals_and_warnings(debug: bool) -> Iterator[None]:
-    """SIGTERM raised as :class:`Terminated`; warnings silenced unless ``--debug`` or ``python -W`` asks for them."""
-    previous = None
-    if threading.current_thread() is threading.main_thread():
-
-        def terminate(signum: int, frame: object) -> None:
-            raise Terminated
-
-        previous = signal.signal(signal.SIGTERM, terminate)
-    try:
-        with warnings.catch_warnings():
-            if not debug and not sys.warnoptions:
-                warnings.simplefilter("ignore")
-            yield
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+def _warnings(debug: bool) -> Iterator[None]:
+    """Warnings silenced unless ``--debug`` or ``python -W`` asks for them (signals: :func:`roughnav.cli.in_worker`)."""
+    with warnings.catch_warnings():
+        if not debug and not sys.warnoptions:
+            warnings.simplefilter("ignore")
+        yield
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -148,7 +135,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     progress = Progress(args.quiet)
     try:
-        with _signals_and_warnings(args.debug):
+        with _warnings(args.debug):
             return _run_in_worker(args, progress)
     except KeyboardInterrupt:
         print("roughnav: interrupted", file=sys.stderr)

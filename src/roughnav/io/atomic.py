@@ -32,7 +32,7 @@ from os import PathLike
 from pathlib import Path as FsPath
 from typing import IO
 
-__all__ = ["UMASK", "ByName", "Content", "atomic_path", "atomic_write", "file_mode", "write_files"]
+__all__ = ["UMASK", "ByName", "Content", "atomic_path", "atomic_write", "file_mode", "umask", "write_files"]
 
 
 @dataclass(frozen=True)
@@ -58,6 +58,19 @@ Content = str | bytes | Callable[[IO[bytes]], object] | ByName
 UMASK = -1
 
 
+def umask() -> int:
+    """The process's umask (read by setting it and putting it back: Python has no pure read).
+
+    Returns
+    -------
+    int
+        The umask bits, e.g. ``0o022``.
+    """
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def file_mode() -> int:
     """Permissions of a new file under the current umask (``mkstemp`` alone would leave 0600).
 
@@ -66,9 +79,7 @@ def file_mode() -> int:
     int
         ``0o666 & ~umask``.
     """
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return 0o666 & ~mask
+    return 0o666 & ~umask()
 
 
 def _temporary(dest: FsPath, suffix: str = ".tmp") -> tuple[int, FsPath]:

@@ -40,6 +40,7 @@ from pathlib import Path as FsPath
 
 from roughnav._abort import critical, on_abort
 from roughnav.errors import InputError
+from roughnav.io.atomic import umask
 
 __all__ = ["MARKERS", "check_output_folder", "output_folder", "problem_reads"]
 
@@ -172,10 +173,12 @@ def _exchange(a: FsPath, b: FsPath) -> bool:
 def _lock(parent: FsPath, name: str) -> Iterator[FsPath]:
     """An exclusive lock on ``parent/.name.roughnav-lock``, refused at once when another run holds it.
 
-    The file is created, locked and its removal registered for an abort in
-    one critical step (:func:`roughnav._abort.critical`), and removed at the
-    end while still locked (a run that opened it meanwhile finds it locked
-    and refuses).
+    The file is created, locked and its clean-up registered for an abort in
+    one critical step (:func:`roughnav._abort.critical`); it is removed at
+    the end while still locked (a run that opened it meanwhile finds it
+    locked and refuses). The clean-up after an abort also removes every
+    staging folder of this output: the lock keeps every other run out, so
+    they are this run's (or stale).
     """
     path = parent / f".{name}.roughnav-lock"
 
@@ -185,7 +188,12 @@ def _lock(parent: FsPath, name: str) -> Iterator[FsPath]:
 
     def abandon() -> None:  # a signal stopped the command line: no staging folder of this output, no lock
         for p in parent.glob(f".{name}.roughnav-new-*"):  # ours: the lock keeps every other run out
-            shutil.rmtree(p, ignore_errors=True)
+            # the writer may still be running: move the folder away first, so that its next file fails
+            # (the name is gone) instead of landing in a folder being removed
+            gone = p.with_name(p.name + "-abandoned") if not p.name.endswith("-abandoned") else p
+            with contextlib.suppress(OSError):
+                os.rename(p, gone)
+            shutil.rmtree(gone, ignore_errors=True)
         remove()
 
     with contextlib.ExitStack() as stack:
@@ -208,7 +216,7 @@ def _lock(parent: FsPath, name: str) -> Iterator[FsPath]:
 
 def _commit(stage: FsPath, out: FsPath) -> FsPath | None:
     """Put ``stage`` in the place of ``out`` (which may not exist); the folder left to remove (the previous set)."""
-    os.chmod(stage, 0o777 & ~_umask())
+    os.chmod(stage, 0o777 & ~umask())
     with critical():  # an abort waits for the renames: the folder is the previous set or the new one
         if not os.path.lexists(out):
             os.rename(stage, out)
@@ -224,12 +232,6 @@ def _commit(stage: FsPath, out: FsPath) -> FsPath | None:
             os.rename(old, out)
             raise
         return old
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def _clean_stale(parent: FsPath, name: str) -> None:
@@ -293,25 +295,11 @@ def output_folder(
     check_output_folder(out, reads=reads, known=known)
     target = FsPath(os.path.abspath(os.fspath(out)))
     target.parent.mkdir(parents=True, exist_ok=True)
-    with _lock(target.parent, target.name), contextlib.ExitStack() as stack:
+    with _lock(target.parent, target.name):
         _clean_stale(target.parent, target.name)
         check_output_folder(out, reads=reads, known=known)  # again, now that no other run can change it
-        with critical():
+        with critical():  # after an abort no staging folder is made (the lock's clean-up removes any made before)
             stage = FsPath(tempfile.mkdtemp(prefix=f".{target.name}.roughnav-new-", dir=target.parent))
-
-            def abandon() -> None:  # a signal stopped the command line: leave no staging folder
-                # the writer may still be running: move the folder away first, so that its next file fails
-                # (the name is gone) instead of landing in a folder being removed
-                gone = stage.with_name(stage.name + "-abandoned")
-                with contextlib.suppress(OSError):
-                    os.rename(stage, gone)
-                for _ in range(100):
-                    shutil.rmtree(gone, ignore_errors=True)
-                    if not os.path.lexists(gone):
-                        break
-                shutil.rmtree(stage, ignore_errors=True)
-
-            stack.enter_context(on_abort(abandon))
         try:
             yield stage
             previous = _commit(stage, target)

@@ -300,20 +300,7 @@ def plan(
                 replanning,
             )
         regions = without_fixes(stages.regions, failed)
-        t0 = time.perf_counter()
-        wf = plan_wavefront(
-            terrain,
-            qs[:2],
-            qg[:2],
-            landmarks,
-            sensor=model,
-            uncertainty=uncertainty,
-            costmap=stages.costmap,
-            regions=regions,
-            dilated=None if site is None else site.dilated,
-            **search,
-        )
-        timings["propagation"] += time.perf_counter() - t0
+        wf = _propagate(ends, landmarks, model, uncertainty, stages.costmap, regions, search, site, timings)
         stages = PathStages(stages.costmap, regions, wf)
         if wf.path is None:
             raise _with_rounds(
@@ -420,16 +407,40 @@ def _path_stages(
         else _timed(timings, "visibility", lambda: _regions(terrain, cmap, landmarks, sensor))
     )
     # 3) path: the uncertainty-aware propagation
-    search: dict[str, Any] = {"mode": mode, "heuristic": heuristic, "max_labels": max_labels, "regions": regions}
-    search["dilated"] = None if site is None else site.dilated
-    wf = _timed(
+    search: dict[str, Any] = {"mode": mode, "heuristic": heuristic, "max_labels": max_labels}
+    wf = _propagate(ends, landmarks, sensor, uncertainty, cmap, regions, search, site, timings)
+    return PathStages(cmap, regions, wf)
+
+
+def _propagate(
+    ends: Endpoints,
+    landmarks: tuple[Landmark, ...],
+    sensor: SensorModel,
+    uncertainty: UncertaintyParams,
+    cmap: CostMap,
+    regions: tuple[VisibilityRegion, ...],
+    search: dict[str, Any],
+    site: SiteLayers | None,
+    timings: dict[str, float],
+) -> Wavefront:
+    """Stage 3 on given regions (those of stage 2, or of a replanning round), timed into ``"propagation"``."""
+    dilated = None if site is None else site.dilated
+    return _timed(
         timings,
         "propagation",
         lambda: plan_wavefront(
-            terrain, ends.start, ends.goal, landmarks, sensor=sensor, uncertainty=uncertainty, costmap=cmap, **search
+            ends.terrain,
+            ends.start,
+            ends.goal,
+            landmarks,
+            sensor=sensor,
+            uncertainty=uncertainty,
+            costmap=cmap,
+            regions=regions,
+            dilated=dilated,
+            **search,
         ),
     )
-    return PathStages(cmap, regions, wf)
 
 
 def _regions(

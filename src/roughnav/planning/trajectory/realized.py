@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
 from roughnav.planning.trajectory.area import _gamma_tilde
 from roughnav.planning.trajectory.lattice import LatticeParams
@@ -191,7 +192,8 @@ def failed_fixes(path: Any, trajectory: Any, realized: RealizedUncertainty) -> d
         ``(row, col)`` of the failed cells per landmark name (only landmarks
         with at least one failed cell).
     """
-    near = np.argmin(np.hypot(path.x[:, None] - trajectory.x[None, :], path.y[:, None] - trajectory.y[None, :]), axis=1)
+    # the nearest configuration of each path cell (a k-d tree: no (cells x configurations) distance matrix)
+    _, near = cKDTree(np.column_stack([trajectory.x, trajectory.y])).query(np.column_stack([path.x, path.y]))
     out: dict[str, NDArray[np.int64]] = {}
     for i, name in enumerate(realized.names):
         counted = np.array([j > 0 and name in names for j, names in enumerate(path.landmarks)], dtype=bool)
