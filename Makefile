@@ -10,9 +10,10 @@ OUT    ?= results
 # The Python trees ruff checks and formats (configured in pyproject.toml); mypy reads its files there too.
 LINT_PATHS := src tests benchmarks fuzz examples
 
+# The venv's own pip (ensurepip's) installs everything here: no upgrade, which would cost a download and
+# ~5 s on every fresh clone.
 $(PY):
 	$(PYTHON) -m venv $(VENV)
-	$(PIP) install --quiet --upgrade pip
 
 # One stamp per extras set; redone when pyproject.toml changes.
 $(VENV)/.stamp-base: pyproject.toml | $(PY)
@@ -45,9 +46,13 @@ lint: $(VENV)/.stamp-test
 typecheck: $(VENV)/.stamp-test
 	$(VENV)/bin/mypy
 
+# Test processes (pytest-xdist): one per CPU this process may use, at most 4 (each compiles the numba kernels
+# it meets on a cold cache; the cache in __pycache__ is shared and safe across processes). TEST_JOBS=0: none.
+TEST_JOBS ?= $(shell $(PYTHON) -c "import os; a = getattr(os, 'sched_getaffinity', None); print(min(len(a(0)) if a else os.cpu_count() or 1, 4))")
+
 # Lint, format check and type check first, then the tests and the package's doctests.
 test: lint typecheck
-	$(PY) -m pytest -q -m "not slow" --doctest-modules src/roughnav tests
+	$(PY) -m pytest -q -m "not slow" -n $(TEST_JOBS) --dist loadfile --doctest-modules src/roughnav tests
 
 test-long: lint typecheck
 	ROUGHNAV_LONG=1 $(PY) -m pytest -q --doctest-modules src/roughnav tests
