@@ -3,7 +3,8 @@
 Runs one ``roughnav`` command in this process with an empty numba cache (``NUMBA_CACHE_DIR`` set to a new
 temporary folder before numba is imported, so the cache in ``__pycache__`` is not read) and records every
 ``numba:compile`` event (numba's event API): per kernel, the compile time with the kernels it compiles inside
-it excluded ("own" seconds of CPU time: compiling runs in the calling thread), the number of specialisations and their argument types.
+it excluded ("own" seconds of CPU time: compiling runs in the calling thread), the number of specialisations
+and their argument types.
 
     .venv/bin/python benchmarks/coldstart.py                  # roughnav demo
     .venv/bin/python benchmarks/coldstart.py plan examples/real-terrain/problem.toml --no-figures
@@ -67,8 +68,10 @@ def main(argv: list[str]) -> int:
 
     rows = sorted(own, key=lambda k: -own[k])
     print(f"\n### `roughnav {' '.join(argv)}` ({'warm' if warm else 'cold'} numba cache), exit {rc}\n")
-    print(f"wall {wall:.1f} s, CPU {cpu:.1f} s; import roughnav.cli {t_import:.2f} s wall; compile (own, summed) "
-          f"{sum(own.values()):.1f} s in {sum(len(s) for s in sigs.values())} specialisations of {len(own)} kernels\n")
+    print(
+        f"wall {wall:.1f} s, CPU {cpu:.1f} s; import roughnav.cli {t_import:.2f} s wall; compile (own, summed) "
+        f"{sum(own.values()):.1f} s in {sum(len(s) for s in sigs.values())} specialisations of {len(own)} kernels\n"
+    )
     print("| kernel | own compile s | incl. nested s | specialisations | argument types (distinct) |")
     print("|---|---|---|---|---|")
     for k in rows:

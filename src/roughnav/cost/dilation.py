@@ -241,7 +241,7 @@ def _dilate_stack(cost: NDArray[np.float64], rho: NDArray[np.float64]) -> NDArra
     return _dilate_kernel(cost, hw, tile_rows, tile_cols)
 
 
-@njit(cache=True, parallel=True, fastmath={"nnan", "nsz"})
+@njit(cache=True, fastmath={"nnan", "nsz"})
 def _dilate_kernel(cost, hw, tile_rows, tile_cols):  # pragma: no cover - compiled
     """stack[k] = max of ``cost`` over the disc whose row d has half-width hw[k, d + D].
 

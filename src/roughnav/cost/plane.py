@@ -362,7 +362,7 @@ def _known_at(known, ii, jj):  # pragma: no cover - compiled
     return 0 <= ii < h and 0 <= jj < w and known[ii, jj]
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def _fit_planes(
     zc, known, mask, complete, zmom, di, dj, run_di, run_hw, res, zref, compose, ws, smax, wr, rmax_, out
 ):  # pragma: no cover - compiled

@@ -91,7 +91,7 @@ __all__: list[str] = []
 MARGIN_COS = 0.95
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _nearest_cell(rl, cl):  # pragma: no cover - compiled
     """The cell (ic, jc) nearest to L at fractional index (rl, cl), and L's offset (lr, lc) from its centre."""
     ic = nearest_index(rl)
@@ -99,7 +99,7 @@ def _nearest_cell(rl, cl):  # pragma: no cover - compiled
     return ic, jc, rl - ic, cl - jc
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _lerp_horizon(fa, fb, u):  # pragma: no cover - compiled
     """Linear interpolation of two horizon heights; +inf (no data) wins, -inf (margin) yields."""
     if math.isfinite(fa) and math.isfinite(fb):
@@ -115,7 +115,7 @@ def _lerp_horizon(fa, fb, u):  # pragma: no cover - compiled
     return fa
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _q_cells(kmax, di, dj, lr, lc):  # pragma: no cover - compiled
     """Where the segment from cell (di, dj) of ring k to L enters ring k - 1, general geometry.
 
@@ -150,7 +150,7 @@ def _q_cells(kmax, di, dj, lr, lc):  # pragma: no cover - compiled
     return kmax + r0, aj, kmax + r0 + 1, aj, qr - r0, tc
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _extend(f, e, z, i, j, wi, wj, fa, fb, ea, eb, u, zl, s):  # pragma: no cover - compiled
     """F of cell (i, j) (window index (wi, wj)): F(Q) between fa and fb at u, extended by s, max'ed with z.
 
@@ -175,7 +175,7 @@ def _extend(f, e, z, i, j, wi, wj, fa, fb, ea, eb, u, zl, s):  # pragma: no cove
         e[wi, wj] = ec if math.isfinite(ec) else 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _horizon_cell(f, e, z, kmax, ic, jc, di, dj, lr, lc, zl, m2):  # pragma: no cover - compiled
     """F of cell (ic + di, jc + dj) in general geometry (small rings, corners)."""
     er = di - lr
@@ -191,7 +191,7 @@ def _horizon_cell(f, e, z, kmax, ic, jc, di, dj, lr, lc, zl, m2):  # pragma: no 
         _extend(f, e, z, ic + di, jc + dj, kmax + di, kmax + dj, -np.inf, -np.inf, 0.0, 0.0, 0.0, zl, 1.0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _near_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, margin_cells):  # pragma: no cover - compiled
     """F of cell (ic + di, jc + dj) next to L from the bilinear surface itself (the rings near L).
 
@@ -226,7 +226,7 @@ def _near_cell(f, z, kmax, ic, jc, di, dj, lr, lc, zl, margin_cells):  # pragma:
     f[kmax + di, kmax + dj] = best
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _side_span(lo, hi, base, centre, r2, offset, limit):  # pragma: no cover - compiled
     """Indices lo..hi of a ring side clipped to the disc (offset^2 + (s - centre)^2 <= r2) and the map."""
     rem = r2 - offset * offset
@@ -236,7 +236,7 @@ def _side_span(lo, hi, base, centre, r2, offset, limit):  # pragma: no cover - c
     return max(lo, -base, int(math.ceil(centre - half))), min(hi, limit - 1 - base, int(math.floor(centre + half)))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _ring_side(k, side, ic, jc, lr, lc, r2, h, w):  # pragma: no cover - compiled
     """Side ``side`` of ring k: rows ``di = -k, +k`` (sides 0, 1), columns ``dj = -k, +k`` (sides 2, 3).
 
@@ -257,7 +257,7 @@ def _ring_side(k, side, ic, jc, lr, lc, r2, h, w):  # pragma: no cover - compile
     return True, fixed, lo, hi
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _side_rule(f, e, z, kmax, ic, jc, k, fixed, lo, hi, centre, ea, zl, rows):  # pragma: no cover - compiled
     """F of the cells lo..hi of one side of ring k (a row ``di = fixed`` or, ``rows`` False, a column ``dj = fixed``).
 
@@ -451,7 +451,7 @@ def _block_maxima(z, r_lo, r_hi, c_lo, c_hi):  # pragma: no cover - compiled
     return fine, coarse
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _block_span(seg, size, bi, bj, g_r, g_c, r_lo, r_hi, c_lo, c_hi, ta, t_stop):  # pragma: no cover - compiled
     """Block (bi, bj) of ``size`` patches (grid from patch (g_r, g_c)) clipped to rows r_lo..r_hi, columns
     c_lo..c_hi, entered at ta: ``(br_lo, br_hi, bc_lo, bc_hi, tr, tc, tb, last, low)``, its patch ranges, the t
@@ -466,7 +466,7 @@ def _block_span(seg, size, bi, bj, g_r, g_c, r_lo, r_hi, c_lo, c_hi, ta, t_stop)
     return br_lo, br_hi, bc_lo, bc_hi, tr, tc, tb, last, sz + dz * (ta if dz >= 0.0 else tb)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _first_block(seg, ta, size, g_r, g_c, r_lo, r_hi, c_lo, c_hi):  # pragma: no cover - compiled
     """The block of ``size`` patches (grid from patch (g_r, g_c)) holding the segment at ta, within the patch
     rows r_lo..r_hi and columns c_lo..c_hi."""
@@ -476,7 +476,7 @@ def _first_block(seg, ta, size, g_r, g_c, r_lo, r_hi, c_lo, c_hi):  # pragma: no
     return bi, bj
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _walk_fine(z, fine, seg, ta, t_stop, stop_last, r_lo, r_hi, c_lo, c_hi, g_r, g_c):  # pragma: no cover - compiled
     """Whether the segment clears the surface over t in [ta, t_stop] in the patch rows r_lo..r_hi, columns
     c_lo..c_hi (one coarse block): fine block by fine block, those it does not clear at once patch by patch."""
@@ -498,7 +498,7 @@ def _walk_fine(z, fine, seg, ta, t_stop, stop_last, r_lo, r_hi, c_lo, c_hi, g_r,
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _next_block(bi, bj, tr, tc, dr, dc):  # pragma: no cover - compiled
     """The block after (bi, bj) along the segment (the row, the column or both crossed first)."""
     if tr <= tc:
@@ -508,7 +508,7 @@ def _next_block(bi, bj, tr, tc, dr, dc):  # pragma: no cover - compiled
     return bi, bj
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _field_at(f, kmax, ic, jc, r0, c0, fr, fc):  # pragma: no cover - compiled
     """F interpolated bilinearly at the fractional index (r0 + fr, c0 + fc) of cell (r0, c0)'s patch.
 
@@ -530,7 +530,7 @@ def _field_at(f, kmax, ic, jc, r0, c0, fr, fc):  # pragma: no cover - compiled
     return (f00 * (1.0 - fc) + f01 * fc) * (1.0 - fr) + (f10 * (1.0 - fc) + f11 * fc) * fr, a0, b0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _band_at(f, e, a0, b0, graze):  # pragma: no cover - compiled
     """The grazing band above F on the patch at window index (a0, b0): F's error bound (the largest of
     its four corners) plus ``graze`` times F's change across the patch."""
