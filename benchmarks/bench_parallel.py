@@ -1,9 +1,9 @@
 """Run time of the four kernels that were ``parallel=True`` (plane fit, dilation, placement, bounds) against
 their serial form, interleaved in one process, on synthetic terrains of 512² and 1024² cells.
 
-The kernels are compiled serially in the package (a parallel kernel compiles 2-5x slower, see
-benchmarks/results-2026-12-20-coldstart.md); the parallel form is rebuilt here from the same Python function
-with ``parallel=True`` and swapped in by module attribute, so both run the same code on the same input.
+A parallel kernel compiles 2-5x slower (benchmarks/results-2026-12-20-coldstart.md): the plane fit and the
+dilation ship serial, the placement and the bounds parallel. Both forms are built here from the same Python
+function and swapped in by module attribute, so they run the same code on the same input.
 
     .venv/bin/python benchmarks/bench_parallel.py
 """
@@ -42,9 +42,10 @@ def main() -> str:
         xs = rng.uniform(2.0, n * 0.1 - 2.0, m)
         ys = rng.uniform(2.0, n * 0.1 - 2.0, m)
         ths = rng.uniform(-np.pi, np.pi, m)
-        serial = {(owner, name): getattr(owner, name) for (owner, name), _, _ in _KERNELS.values()}
-        par = {}
+        shipped = {(owner, name): getattr(owner, name) for (owner, name), _, _ in _KERNELS.values()}
+        serial, par = {}, {}
         for (owner, name), disp, fm in _KERNELS.values():
+            serial[(owner, name)] = numba.njit(cache=False, fastmath=fm)(disp.py_func)
             par[(owner, name)] = numba.njit(cache=False, parallel=True, fastmath=fm)(disp.py_func)
 
         def use(table_: dict) -> None:
@@ -66,7 +67,7 @@ def main() -> str:
             "place parallel": lambda: run_place(par),
         }
         med = interleaved(cases, repeats=5, warmup=1)
-        use(serial)
+        use(shipped)
         rows = [
             {
                 "case": k,

@@ -439,7 +439,7 @@ def _bounds_one(z, g, x, y, th, cap_e, cap_r, out, i, sc):
     return True
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, parallel=True)
 def _bounds_kernel(z, g, xs, ys, ths, caps_e, caps_r, out):
     """Rows of the bounds table for ``(xs[i], ys[i], ths[i])``, settings ``g`` (``_G_*``), caps tried in order."""
     n = xs.shape[0]

@@ -657,7 +657,7 @@ def _place_one(z, g, soff, srise, x, y, th, early, geo, scal, hull, order, j, ro
     scal[row, 3] = reason
 
 
-@nb.njit(cache=True, fastmath=_FASTMATH)
+@nb.njit(cache=True, fastmath=_FASTMATH, parallel=True)
 def _place_kernel(
     z,
     g,
