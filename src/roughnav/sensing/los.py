@@ -35,7 +35,7 @@ from roughnav.terrain.grid import Terrain
 __all__ = ["line_of_sight"]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _tested_part(sx, sy, sz, tx, ty, tz, margin):  # pragma: no cover - compiled
     """``(dx, dy, dz, d, t_end)`` of the segment S -> T: its vector, length and the end ``1 - margin / d``
     of the tested part (0 when ``d <= margin``)."""
@@ -70,7 +70,7 @@ def _segment_clear(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin, step):  # pra
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cell_clear(z, r0, c0, rs, cs, hs, dr, dc, dz, ta, tb, last):  # pragma: no cover - compiled
     """True when the segment stays strictly above the bilinear patch of cell (r0, c0) for t in [ta, tb].
 
@@ -103,7 +103,7 @@ def _cell_clear(z, r0, c0, rs, cs, hs, dr, dc, dz, ta, tb, last):  # pragma: no 
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _segment_grid(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin):  # pragma: no cover - compiled
     """The segment S -> T in cell units: ``(state, rs, cs, dr, dc, dz, t_end)``.
 
@@ -131,19 +131,19 @@ def _segment_grid(z, x0, y0, res, sx, sy, sz, tx, ty, tz, margin):  # pragma: no
     return -1, rs, cs, dr, dc, dz, t_end
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _first_index(p, dp, lo, hi):  # pragma: no cover - compiled
     """The cell index of fractional position p, on the side the segment goes to when p is on a grid line."""
     return min(max(int(math.floor(p)) if dp >= 0.0 else int(math.ceil(p)) - 1, lo), hi)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _inverses(dr, dc):  # pragma: no cover - compiled
     """``1 / dr`` and ``1 / dc``, 0 for a zero (unused then: the segment never crosses those grid lines)."""
     return (1.0 / dr if dr != 0.0 else 0.0), (1.0 / dc if dc != 0.0 else 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _next_crossing(p, dp, inv_dp, lo, hi):  # pragma: no cover - compiled
     """The t at which the segment at ``p + t dp``, between the grid lines lo and hi, crosses the next one."""
     if dp > 0.0:
@@ -153,7 +153,7 @@ def _next_crossing(p, dp, inv_dp, lo, hi):  # pragma: no cover - compiled
     return np.inf
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _box_exit(rs, cs, dr, dc, ir, ic, r_a, r_b, c_a, c_b, t_stop):  # pragma: no cover - compiled
     """Where the segment leaves the box of grid lines ``r_a..r_b`` x ``c_a..c_b``: ``(tr, tc, tb, last)``, the t
     of its next row and column line, the smaller (at most t_stop) and whether that is t_stop."""
@@ -166,7 +166,7 @@ def _box_exit(rs, cs, dr, dc, ir, ic, r_a, r_b, c_a, c_b, t_stop):  # pragma: no
     return tr, tc, tb, last
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _walk_cells(z, rs, cs, sz, dr, dc, dz, ir, ic, ta, t_stop, stop_last, r_lo, r_hi, c_lo, c_hi):  # pragma: no cover
     """True when the segment clears the bilinear patches it crosses for t in [ta, t_stop], cell by cell.
 
@@ -271,7 +271,7 @@ def region_settings(
     return prm
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def settings(prm):  # pragma: no cover - compiled
     """The settings vector unpacked: (x0, y0, res, h_s, lx, ly, lz, d_min, d_max, margin, step)."""
     return (
@@ -280,7 +280,7 @@ def settings(prm):  # pragma: no cover - compiled
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sensor_in_range(normal, ph, i, j, x0, y0, res, h_s, lx, ly, lz, d_min, d_max):  # pragma: no cover - compiled
     """Sensor (sx, sy, sz) of cell (i, j), its distance d to L, and whether d is within [d_min, d_max].
 
