@@ -92,14 +92,14 @@ def recheck_count(terrain, cm, lm, sensor) -> int | None:
 
     from roughnav.sensing.los import region_settings
     from roughnav.sensing.viewshed import region_sweep
-    from roughnav.sensing.visibility import as_sensor_model
+    from roughnav.sensing.visibility import as_sensor_model, terrain_blocks
 
     region = visibility_region(terrain, cm, lm, sensor, "sweep")
     r0, r1, c0, c1 = region.window
     model = as_sensor_model(sensor)
     prm = region_settings(terrain, lm.position(terrain), model.h_s, model.d_min, model.d_max, model.margin)
     dist = np.full((r1 - r0, c1 - c0), np.nan)
-    n = region_sweep(terrain.elevation, cm.normal, cm.plane_height, prm, r0, c0, dist)
+    n = region_sweep(terrain.elevation, cm.normal, cm.plane_height, prm, r0, c0, dist, terrain_blocks(terrain))
     return None if n is None else int(n)
 
 

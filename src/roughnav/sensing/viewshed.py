@@ -596,13 +596,38 @@ def _recheck(
 
 
 @njit(cache=True)
-def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compiled
+def terrain_blocks(z):  # pragma: no cover - compiled
+    """The block maxima of the whole terrain for :func:`region_sweep`: ``(fine, coarse, known)``.
+
+    :func:`_block_maxima` of every patch of ``z``, blocks counted from patch
+    (0, 0), unknown heights taken as +inf (a block holding one is never
+    cleared at once: its patches are tested, and an unknown corner blocks
+    there); ``known``: whether every height of ``z`` is known. They depend on
+    the terrain alone, so one build serves every landmark and range
+    (:func:`~roughnav.sensing.visibility.visibility_region` keeps them per
+    terrain).
+    """
+    zk = z.copy()
+    known = True
+    for i in range(z.shape[0]):
+        for j in range(z.shape[1]):
+            if not math.isfinite(z[i, j]):
+                zk[i, j] = np.inf
+                known = False
+    fine, coarse = _block_maxima(zk, 0, z.shape[0] - 2, 0, z.shape[1] - 2)
+    return fine, coarse, known
+
+
+@njit(cache=True)
+def region_sweep(z, normal, ph, prm, i0, j0, dist, blocks):  # pragma: no cover - compiled
     """|SL| of the visible cells of the window starting at cell (i0, j0) into ``dist`` (NaN-filled).
 
     ``prm``: the settings vector of :func:`~roughnav.sensing.los.region_settings`
-    (``V_*``; the sample step is not used). Returns the number of grazing
-    sensors re-checked by the exact test (:func:`_recheck`).
+    (``V_*``; the sample step is not used); ``blocks``: :func:`terrain_blocks`
+    of ``z``. Returns the number of grazing sensors re-checked by the exact
+    test (:func:`_recheck`).
     """
+    fine, coarse, known = blocks
     x0, y0, res, h_s, lx, ly, lz, d_min, d_max, margin, _ = settings(prm)
     graze = prm[V_GRAZE]
     n_band = 0
@@ -620,25 +645,20 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
     margin_h = MARGIN_COS * margin
     steep2 = 1.0 - MARGIN_COS * MARGIN_COS
     f, e, ic, jc = _horizon_field(z, rl, cl, lz, margin_h / res, kmax, radius)
-    # the cells whose sensor may be in range: centre within d_max + h_s of L; the patches their
-    # segments to L can cross, for the block maxima of the re-check (built at the first one)
+    # the cells whose sensor may be in range: centre within d_max + h_s of L
     reach = (d_max + h_s) / res
     kr = int(math.ceil(reach))
-    pr_lo = max(0, ic - kr - 2)
-    pr_hi = min(h - 2, ic + kr + 2)
-    pc_lo = max(0, jc - kr - 2)
-    pc_hi = min(w - 2, jc + kr + 2)
-    fine = np.empty((0, 0))
-    coarse = fine
-    # 1) unknown terrain in the window (and the patches of the block maxima): its shadow as hidden
-    # directions (unknown terrain beyond F's disc casts none)
-    kb = max(kmax, kr + 3)
-    j_a = max(0, jc - kb)
-    bad = np.zeros(min(w, jc + kb + 1) - j_a)
-    for i in range(max(0, ic - kb), min(h, ic + kb + 1)):
-        for j in range(bad.size):  # a sum per column: no chain of dependent additions, vectorized
-            bad[j] += z[i, j_a + j] * 0.0  # NaN once a height is NaN or infinite
-    unknown = bad.sum() != 0.0
+    # 1) unknown terrain in the window (and the patches its segments can cross): its shadow as hidden
+    # directions (unknown terrain beyond F's disc casts none); none to look for on a known terrain
+    unknown = False
+    if not known:
+        kb = max(kmax, kr + 3)
+        j_a = max(0, jc - kb)
+        bad = np.zeros(min(w, jc + kb + 1) - j_a)
+        for i in range(max(0, ic - kb), min(h, ic + kb + 1)):
+            for j in range(bad.size):  # a sum per column: no chain of dependent additions, vectorized
+                bad[j] += z[i, j_a + j] * 0.0  # NaN once a height is NaN or infinite
+        unknown = bad.sum() != 0.0
     if unknown:
         th, dl = _shadow_field(z, rl, cl, margin_h / res, kmax, radius)
     else:
@@ -697,13 +717,11 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
             # test decides
             if sz <= acc + _band_at(f, e, a0, b0, graze):
                 n_band += 1
-                if fine.shape[0] == 0 and not unknown:
-                    fine, coarse = _block_maxima(z, pr_lo, pr_hi, pc_lo, pc_hi)
                 if unknown:
                     clear = segment_clear_exact(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin)
                 else:
                     clear = _recheck(
-                        z, fine, coarse, pr_lo, pr_hi, pc_lo, pc_hi, f, e, kmax, ic, jc, graze, x0, y0, res,
+                        z, fine, coarse, 0, h - 2, 0, w - 2, f, e, kmax, ic, jc, graze, x0, y0, res,
                         (sx, sy, sz), lx, ly, lz, margin,
                     )  # fmt: skip
                 if clear:

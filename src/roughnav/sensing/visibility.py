@@ -45,6 +45,7 @@ Paper §3.1.2 "Landmark visibility".
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -55,6 +56,7 @@ from numpy.typing import NDArray
 
 from roughnav.params import param
 from roughnav.sensing.los import line_of_sight, region_exact, region_settings
+from roughnav.sensing import viewshed
 from roughnav.sensing.viewshed import region_sweep
 from roughnav.terrain.grid import Terrain
 
@@ -382,6 +384,38 @@ def _apply_tilt_limits(
     dist[seen & ~((elev >= tmin) & (elev <= tmax))] = np.nan
 
 
+# the block maxima of each terrain the sweep has met (viewshed.terrain_blocks), kept while the terrain lives
+_BLOCKS: weakref.WeakKeyDictionary[Terrain, tuple[NDArray[np.float64], NDArray[np.float64], bool]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+def terrain_blocks(terrain: Terrain) -> tuple[NDArray[np.float64], NDArray[np.float64], bool]:
+    """The sweep's block maxima of ``terrain`` (:func:`~roughnav.sensing.viewshed.terrain_blocks`), built once.
+
+    They depend on the elevation alone (read-only), so every region of the
+    terrain, whatever its landmark and range, shares them: the first one
+    pays for them (about a quarter of a region's time over the region's
+    window, proportionally more on a large grid), the others not.
+
+    Parameters
+    ----------
+    terrain : Terrain
+        The elevation map [m].
+
+    Returns
+    -------
+    (fine, coarse, known)
+        The highest corner [m] of each block of 2 x 2 and 8 x 8 patches, and
+        whether the whole terrain is known.
+    """
+    blocks = _BLOCKS.get(terrain)
+    if blocks is None:
+        blocks = viewshed.terrain_blocks(terrain.elevation)
+        _BLOCKS[terrain] = blocks
+    return blocks
+
+
 # ---------------------------------------------------------------------- public API
 def visibility_region(
     terrain: Terrain,
@@ -462,8 +496,10 @@ def visibility_region(
     dist = np.full((r1 - r0, c1 - c0), np.nan)
     # 2) the compiled method writes |SL| of the visible cells
     prm = region_settings(terrain, (lx, ly, lz), h_s, model.d_min, model.d_max, model.margin)
-    kernel = region_exact if method == "exact" else region_sweep
-    kernel(terrain.elevation, normal, plane_height, prm, r0, c0, dist)
+    if method == "exact":
+        region_exact(terrain.elevation, normal, plane_height, prm, r0, c0, dist)
+    else:
+        region_sweep(terrain.elevation, normal, plane_height, prm, r0, c0, dist, terrain_blocks(terrain))
     # 3) the head's tilt limits, relative to the fitted plane (any heading: the pan is free)
     _apply_tilt_limits(terrain, normal, plane_height, (lx, ly, lz), model, (r0, r1, c0, c1), dist)
     dist.setflags(write=False)
