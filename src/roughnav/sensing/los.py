@@ -227,10 +227,11 @@ def _los_points(z, x0, y0, res, pts, target, margin, step):  # pragma: no cover 
 (V_X0, V_Y0, V_RES, V_HS, V_LX, V_LY, V_LZ, V_DMIN, V_DMAX, V_MARGIN, V_STEP, V_GRAZE) = range(12)
 N_SETTINGS = 12
 #: The sweep's grazing band beyond its error bound, in units of the horizon field's change across
-#: the sensor's cell (see :mod:`roughnav.sensing.viewshed`). 0.75 rather than 1: 15 % fewer exact
-#: re-checks on the Jacksboro 1 m tile, its region unchanged, 4 more false "visible" cells of ~60 000 on the
-#: roughest test tile (``benchmarks/results-2026-12-20-visibility.md``, second round).
-GRAZE = 0.75
+#: the sensor's cell (see :mod:`roughnav.sensing.viewshed`). 0.5 (with the error bound interpolated at
+#: the sensor rather than the largest of its cell's corners): 27 % fewer exact re-checks on the
+#: Jacksboro 1 m tile than 0.75 with the largest corner, and 0.10 % false "visible" on the roughest
+#: test tile, a fifth of the 0.5 % bound (``benchmarks/results-2026-12-20-visibility.md``, third round).
+GRAZE = 0.5
 
 
 def region_settings(

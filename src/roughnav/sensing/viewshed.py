@@ -27,9 +27,9 @@ method from claiming a line of sight that ``exact`` refuses:
    interpolation may miss up to ``4 u (1 - u) |F(b) - F(a)|`` (zero at the
    cells, largest half-way), extended outward like F, and reduced where a
    cell's own terrain is the horizon.
-3. A sensor whose height lies above F by less than ``E + GRAZE x`` (the
-   change of F across its cell; :data:`roughnav.sensing.los.GRAZE`) is
-   *grazing*: the exact test decides (:func:`_recheck`: the closed-form
+3. A sensor whose height lies above F by less than ``E + GRAZE x`` (E
+   interpolated at the sensor, x the change of F across its cell;
+   :data:`roughnav.sensing.los.GRAZE`) is *grazing*: the exact test decides (:func:`_recheck`: the closed-form
    patch test of :func:`~roughnav.sensing.los.segment_clear_exact`, walked
    from the sensor over blocks of COARSE x COARSE and FINE x FINE patches,
    skipping a block whose highest corner lies under the segment, and
@@ -523,24 +523,27 @@ def _field_at(f, kmax, ic, jc, r0, c0, fr, fc):  # pragma: no cover - compiled
     b0 = kmax + c0 - jc
     if a0 < 0 or a0 >= nf - 1 or b0 < 0 or b0 >= nf - 1:
         return np.inf, a0, b0
-    f00 = f[a0, b0]
-    f01 = f[a0, b0 + 1]
-    f10 = f[a0 + 1, b0]
-    f11 = f[a0 + 1, b0 + 1]
-    return (f00 * (1.0 - fc) + f01 * fc) * (1.0 - fr) + (f10 * (1.0 - fc) + f11 * fc) * fr, a0, b0
+    return _bilerp(f, a0, b0, fr, fc), a0, b0
 
 
 @njit(cache=True, inline="always")
-def _band_at(f, e, a0, b0, graze):  # pragma: no cover - compiled
-    """The grazing band above F on the patch at window index (a0, b0): F's error bound (the largest of
-    its four corners) plus ``graze`` times F's change across the patch."""
+def _bilerp(a, a0, b0, fr, fc):  # pragma: no cover - compiled
+    """``a`` interpolated bilinearly at (a0 + fr, b0 + fc), 0 <= fr, fc <= 1."""
+    return (a[a0, b0] * (1.0 - fc) + a[a0, b0 + 1] * fc) * (1.0 - fr) + (
+        a[a0 + 1, b0] * (1.0 - fc) + a[a0 + 1, b0 + 1] * fc
+    ) * fr
+
+
+@njit(cache=True, inline="always")
+def _band_at(f, e, a0, b0, graze, fr, fc):  # pragma: no cover - compiled
+    """The grazing band above F at the fractional position (fr, fc) of the patch at window index (a0, b0):
+    F's error bound there (bilinear between the patch's corners) plus ``graze`` times F's change across
+    the patch."""
     f00 = f[a0, b0]
     f01 = f[a0, b0 + 1]
     f10 = f[a0 + 1, b0]
     f11 = f[a0 + 1, b0 + 1]
-    return graze * (max(f00, f01, f10, f11) - min(f00, f01, f10, f11)) + max(
-        e[a0, b0], e[a0, b0 + 1], e[a0 + 1, b0], e[a0 + 1, b0 + 1]
-    )
+    return graze * (max(f00, f01, f10, f11) - min(f00, f01, f10, f11)) + _bilerp(e, a0, b0, fr, fc)
 
 
 @njit(cache=True)
@@ -588,7 +591,7 @@ def _recheck(
         cp0 = min(max(int(math.floor(cp)), 0), w - 2)
         zp = sz + tb * dz
         acc, a0, b0 = _field_at(f, kmax, ic, jc, rp0, cp0, rp - rp0, cp - cp0)
-        if zp > acc and zp > acc + _band_at(f, e, a0, b0, graze):
+        if zp > acc and zp > acc + _band_at(f, e, a0, b0, graze, rp - rp0, cp - cp0):
             return True  # clear of the grazing band: the sweep sees T from here
         bi, bj = _next_block(bi, bj, tr, tc, dr, dc)
         ta = tb
@@ -715,7 +718,7 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist, blocks):  # pragma: no cover 
                 continue  # below F (the safe side), beyond F's window or disc, or next to unknown terrain
             # grazing: within F's error bound plus its change across the cell above F, the exact
             # test decides
-            if sz <= acc + _band_at(f, e, a0, b0, graze):
+            if sz <= acc + _band_at(f, e, a0, b0, graze, rs - r0, cs - c0):
                 n_band += 1
                 if unknown:
                     clear = segment_clear_exact(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin)
