@@ -48,12 +48,13 @@ import math
 import weakref
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
+from roughnav._kernels.grid import EDGE, bilinear
 from roughnav.params import param
 from roughnav.sensing.los import line_of_sight, region_exact, region_settings
 from roughnav.sensing import viewshed
@@ -135,7 +136,9 @@ class Landmark:
         """
         if self.z is not None:
             return (float(self.x), float(self.y), float(self.z))
-        h = terrain.height(self.x, self.y)
+        # Terrain.height of one point, without its array handling (a region's time counts it)
+        x0, y0 = terrain.origin
+        h = float(bilinear(terrain.elevation, (self.y - y0) / terrain.resolution, (self.x - x0) / terrain.resolution))
         if not np.isfinite(h):
             where = "off the map" if not terrain.contains(self.x, self.y) else "on unknown terrain"
             raise ValueError(
@@ -350,7 +353,15 @@ def as_sensor_model(sensor: SensorModel | SensorParams) -> SensorModel:
     """
     from roughnav.sensing.sensor import SensorModel  # sensor.py builds on this module's SensorParams
 
-    return sensor if isinstance(sensor, SensorModel) else SensorModel(sensor)
+    return sensor if isinstance(sensor, SensorModel) else _model_of(sensor)
+
+
+@lru_cache(maxsize=64)
+def _model_of(params: SensorParams) -> SensorModel:
+    """The model of a :class:`SensorParams` alone (built once per distinct parameters: both are frozen)."""
+    from roughnav.sensing.sensor import SensorModel
+
+    return SensorModel(params)
 
 
 def _apply_tilt_limits(
@@ -481,13 +492,14 @@ def visibility_region(
     model = as_sensor_model(sensor)
     normal, plane_height = _costmap_fields(terrain, costmap)
     lx, ly, lz = landmark.position(terrain)
-    if not terrain.contains(lx, ly):
-        raise ValueError(f"landmark {landmark.name!r} at ({lx:g}, {ly:g}) m lies off the map")
-    h_s = model.h_s
-    # 1) the window of cells whose sensor can be within d_max of L (offset <= h_s from the centre)
     h, w = terrain.shape
     res = terrain.resolution
     x0, y0 = terrain.origin
+    # Terrain.contains of one point
+    if not (-EDGE <= (ly - y0) / res <= h - 1 + EDGE and -EDGE <= (lx - x0) / res <= w - 1 + EDGE):
+        raise ValueError(f"landmark {landmark.name!r} at ({lx:g}, {ly:g}) m lies off the map")
+    h_s = model.h_s
+    # 1) the window of cells whose sensor can be within d_max of L (offset <= h_s from the centre)
     reach = model.d_max + h_s
     r0 = max(0, int(np.floor((ly - y0 - reach) / res)))
     r1 = min(h, int(np.ceil((ly - y0 + reach) / res)) + 1)
