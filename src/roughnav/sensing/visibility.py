@@ -56,8 +56,8 @@ from numpy.typing import NDArray
 
 from roughnav._kernels.grid import EDGE, bilinear
 from roughnav.params import param
-from roughnav.sensing.los import line_of_sight, region_exact, region_settings
 from roughnav.sensing import viewshed
+from roughnav.sensing.los import line_of_sight, region_exact, region_settings
 from roughnav.sensing.viewshed import region_sweep
 from roughnav.terrain.grid import Terrain
 
