@@ -22,8 +22,11 @@ window of its range; the "full-grid distance" column adds building the
 
 Each row also gives the sweep / GDAL ratio on the thread's CPU clock
 (``time.thread_time``; GDAL runs in the calling thread), steadier than wall
-time on a loaded machine, the region's visible cells, and how many grazing
-sensors the sweep re-checked with the exact test.
+time on a loaded machine, the same for the first region of a terrain (the
+sweep keeps the block maxima of its exact re-check per terrain: the first
+region builds them over the whole grid, the others share them), the region's
+visible cells, and how many grazing sensors the sweep re-checked with the
+exact test.
 
 The accuracy table counts, on the real and synthetic cases of
 ``tests/test_visibility_real.py`` (several landmarks and ranges each), the
@@ -103,6 +106,14 @@ def recheck_count(terrain, cm, lm, sensor) -> int | None:
     return None if n is None else int(n)
 
 
+def first_region(terrain, cm, lm, sensor):
+    """The sweep's region as the first of its terrain: the block maxima the sweep keeps per terrain built anew."""
+    from roughnav.sensing import visibility
+
+    visibility._BLOCKS.pop(terrain, None)
+    return visibility_region(terrain, cm, lm, sensor, "sweep")
+
+
 def _gdal_case(terrain, xl: float, yl: float, radius: float):
     """A callable running GDAL's viewshed from (xl, yl), or None when GDAL is missing."""
     try:
@@ -163,7 +174,10 @@ def main(quick: bool = False) -> str:
         times = interleaved(cases, repeats=repeats_fast)
         # the same on the thread's CPU clock (GDAL runs in the calling thread too): steadier on a loaded machine
         cpu = interleaved(
-            {k: cases[k] for k in ("sweep", "gdal") if k in cases}, repeats=repeats_fast, clock=time.thread_time
+            {k: cases[k] for k in ("sweep", "gdal") if k in cases}
+            | {"sweep_first": lambda: first_region(t, cm, lm, sensor)},
+            repeats=repeats_fast,
+            clock=time.thread_time,
         )
         times.update(interleaved({"exact": lambda: visibility_region(t, cm, lm, sensor, "exact")}, repeats=repeats))
         row = {
@@ -180,6 +194,7 @@ def main(quick: bool = False) -> str:
             row["sweep + full grid / GDAL"] = times["sweep_full"] / times["gdal"]
             row["exact / GDAL"] = times["exact"] / times["gdal"]
             row["sweep / GDAL, CPU time"] = cpu["sweep"] / cpu["gdal"]
+            row["first region of the terrain / GDAL, CPU time"] = cpu["sweep_first"] / cpu["gdal"]
         else:
             row["GDAL ViewshedGenerate [s]"] = "not installed"
         rows.append(row)
@@ -210,6 +225,7 @@ def main(quick: bool = False) -> str:
             "sweep + full grid / GDAL",
             "exact / GDAL",
             "sweep / GDAL, CPU time",
+            "first region of the terrain / GDAL, CPU time",
             "visible cells",
             "re-checked",
         ],
