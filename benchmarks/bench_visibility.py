@@ -102,7 +102,9 @@ def recheck_count(terrain, cm, lm, sensor) -> int | None:
     model = as_sensor_model(sensor)
     prm = region_settings(terrain, lm.position(terrain), model.h_s, model.d_min, model.d_max, model.margin)
     dist = np.full((r1 - r0, c1 - c0), np.nan)
-    n = region_sweep(terrain.elevation, cm.normal, cm.plane_height, prm, r0, c0, dist, terrain_blocks(terrain))
+    n = region_sweep(
+        terrain.elevation, cm.normal, cm.plane_height, prm, r0, c0, dist, terrain_blocks(terrain, region.window)
+    )
     return None if n is None else int(n)
 
 

@@ -10,11 +10,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from _visibility_reference import gradient_planes, reference_clearance
+from _visibility_reference import gradient_planes, jacksboro_rover, landmarks_on, reference_clearance
 from conftest import plane
 from roughnav import Hill, Terrain, synthetic_terrain
 from roughnav.sensing import viewshed
-from roughnav.sensing.los import segment_clear_exact
+from roughnav.sensing.los import region_settings, segment_clear_exact
 from roughnav.sensing.sensor import SensorModel
 from roughnav.sensing.visibility import (
     Landmark,
@@ -329,6 +329,32 @@ def test_block_walk_answers_as_the_exact_segment_test():
         assert got == want, (sx, sy, hz[0], tx, ty, hz[1], margin)
         answers[bool(want)] += 1
     assert min(answers.values()) > 300, answers  # both answers, often
+
+
+def test_sweep_blocks_of_the_whole_grid_or_the_window_answer_alike():
+    # the block maxima kept per terrain (whole grid) and those built over a region's window (from a multiple
+    # of COARSE) are blocks of one grid: the re-checks, and so the regions, are the same (real terrain: grazing
+    # lines of sight, re-checked)
+    t = jacksboro_rover()
+    planes = gradient_planes(t)
+    free = {"tilt_min": -math.pi / 2, "tilt_max": math.pi / 2}
+    sensor = SensorParams(mount_height=1.2, d_min=1.0, d_max=30.0, margin=0.3, **free)
+    z = t.elevation
+    whole = (*viewshed.terrain_blocks(z, 0, z.shape[0] - 2, 0, z.shape[1] - 2), True)
+    window = (np.empty((0, 0)), np.empty((0, 0)), True)
+    rechecked = 0
+    for lm in landmarks_on(t, 3, 4, 0.3):
+        r = visibility_region(t, planes, lm, sensor, "sweep")
+        r0, r1, c0, c1 = r.window
+        prm = region_settings(t, lm.position(t), sensor.mount_height, sensor.d_min, sensor.d_max, sensor.margin)
+        out = []
+        for blocks in (whole, window):
+            dist = np.full((r1 - r0, c1 - c0), np.nan)
+            rechecked += viewshed.region_sweep(z, planes.normal, planes.plane_height, prm, r0, c0, dist, blocks)
+            out.append(dist)
+        np.testing.assert_array_equal(out[0], out[1])
+        np.testing.assert_array_equal(out[0], r.window_distance)  # the tilt limits do not bind here
+    assert rechecked > 100
 
 
 # ---------------------------------------------------------------------- several landmarks

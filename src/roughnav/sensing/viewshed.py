@@ -599,26 +599,23 @@ def _recheck(
 
 
 @njit(cache=True)
-def terrain_blocks(z):  # pragma: no cover - compiled
-    """The block maxima of the whole terrain for :func:`region_sweep`: ``(fine, coarse, known)``.
+def terrain_blocks(z, r_lo, r_hi, c_lo, c_hi):  # pragma: no cover - compiled
+    """The block maxima of the patch rows r_lo..r_hi, columns c_lo..c_hi for :func:`region_sweep`: ``(fine, coarse)``.
 
-    :func:`_block_maxima` of every patch of ``z``, blocks counted from patch
-    (0, 0), unknown heights taken as +inf (a block holding one is never
-    cleared at once: its patches are tested, and an unknown corner blocks
-    there); ``known``: whether every height of ``z`` is known. They depend on
-    the terrain alone, so one build serves every landmark and range
-    (:func:`~roughnav.sensing.visibility.visibility_region` keeps them per
-    terrain).
+    :func:`_block_maxima` with unknown heights taken as +inf (a block holding
+    one is never cleared at once: its patches are tested, and an unknown
+    corner blocks there). ``r_lo``, ``c_lo``: multiples of :data:`COARSE`,
+    so that the blocks are those of the whole terrain's grid of blocks
+    (counted from patch (0, 0)), whatever the window: a re-check walks the
+    same blocks, and answers the same, with any window that holds its
+    segment.
     """
-    zk = z.copy()
-    known = True
-    for i in range(z.shape[0]):
-        for j in range(z.shape[1]):
-            if not math.isfinite(z[i, j]):
+    zk = z[r_lo : r_hi + 2, c_lo : c_hi + 2].copy()
+    for i in range(zk.shape[0]):
+        for j in range(zk.shape[1]):
+            if not math.isfinite(zk[i, j]):
                 zk[i, j] = np.inf
-                known = False
-    fine, coarse = _block_maxima(zk, 0, z.shape[0] - 2, 0, z.shape[1] - 2)
-    return fine, coarse, known
+    return _block_maxima(zk, 0, r_hi - r_lo, 0, c_hi - c_lo)
 
 
 @njit(cache=True)
@@ -626,9 +623,11 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist, blocks):  # pragma: no cover 
     """|SL| of the visible cells of the window starting at cell (i0, j0) into ``dist`` (NaN-filled).
 
     ``prm``: the settings vector of :func:`~roughnav.sensing.los.region_settings`
-    (``V_*``; the sample step is not used); ``blocks``: :func:`terrain_blocks`
-    of ``z``. Returns the number of grazing sensors re-checked by the exact
-    test (:func:`_recheck`).
+    (``V_*``; the sample step is not used); ``blocks``: ``(fine, coarse,
+    known)``, :func:`terrain_blocks` of the whole of ``z`` (or empty arrays:
+    built over the region's window at its first re-check) and whether every
+    height of ``z`` is known. Returns the number of grazing sensors
+    re-checked by the exact test (:func:`_recheck`).
     """
     fine, coarse, known = blocks
     x0, y0, res, h_s, lx, ly, lz, d_min, d_max, margin, _ = settings(prm)
@@ -648,9 +647,16 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist, blocks):  # pragma: no cover 
     margin_h = MARGIN_COS * margin
     steep2 = 1.0 - MARGIN_COS * MARGIN_COS
     f, e, ic, jc = _horizon_field(z, rl, cl, lz, margin_h / res, kmax, radius)
-    # the cells whose sensor may be in range: centre within d_max + h_s of L
+    # the cells whose sensor may be in range: centre within d_max + h_s of L; the patches of the block
+    # maxima: the whole terrain's, or those their segments to L can cross (from a multiple of COARSE)
     reach = (d_max + h_s) / res
     kr = int(math.ceil(reach))
+    pr_lo, pr_hi, pc_lo, pc_hi = 0, h - 2, 0, w - 2
+    if fine.shape[0] == 0:
+        pr_lo = max(0, ic - kr - 2) // COARSE * COARSE
+        pr_hi = min(h - 2, ic + kr + 2)
+        pc_lo = max(0, jc - kr - 2) // COARSE * COARSE
+        pc_hi = min(w - 2, jc + kr + 2)
     # 1) unknown terrain in the window (and the patches its segments can cross): its shadow as hidden
     # directions (unknown terrain beyond F's disc casts none); none to look for on a known terrain
     unknown = False
@@ -723,8 +729,10 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist, blocks):  # pragma: no cover 
                 if unknown:
                     clear = segment_clear_exact(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin)
                 else:
+                    if fine.shape[0] == 0:
+                        fine, coarse = terrain_blocks(z, pr_lo, pr_hi, pc_lo, pc_hi)
                     clear = _recheck(
-                        z, fine, coarse, 0, h - 2, 0, w - 2, f, e, kmax, ic, jc, graze, x0, y0, res,
+                        z, fine, coarse, pr_lo, pr_hi, pc_lo, pc_hi, f, e, kmax, ic, jc, graze, x0, y0, res,
                         (sx, sy, sz), lx, ly, lz, margin,
                     )  # fmt: skip
                 if clear:

@@ -395,34 +395,53 @@ def _apply_tilt_limits(
     dist[seen & ~((elev >= tmin) & (elev <= tmax))] = np.nan
 
 
-# the block maxima of each terrain the sweep has met (viewshed.terrain_blocks), kept while the terrain lives
+# per terrain the sweep has met: whether it is wholly known, and the block maxima of its exact re-check
+# (viewshed.terrain_blocks) when they were built over the whole grid; kept while the terrain lives
 _BLOCKS: weakref.WeakKeyDictionary[Terrain, tuple[NDArray[np.float64], NDArray[np.float64], bool]] = (
     weakref.WeakKeyDictionary()
 )
+#: The sweep builds its block maxima once over the whole terrain, for every region, when the grid has at
+#: most this many times the patches of the region's window; on a larger grid, over each region's window.
+WHOLE_GRID_BLOCKS = 4.0
 
 
-def terrain_blocks(terrain: Terrain) -> tuple[NDArray[np.float64], NDArray[np.float64], bool]:
-    """The sweep's block maxima of ``terrain`` (:func:`~roughnav.sensing.viewshed.terrain_blocks`), built once.
+def terrain_blocks(
+    terrain: Terrain, window: tuple[int, int, int, int]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], bool]:
+    """The sweep's block maxima of ``terrain`` (:func:`~roughnav.sensing.viewshed.terrain_blocks`), and whether it is
+    wholly known.
 
     They depend on the elevation alone (read-only), so every region of the
-    terrain, whatever its landmark and range, shares them: the first one
-    pays for them (about a quarter of a region's time over the region's
-    window, proportionally more on a large grid), the others not.
+    terrain, whatever its landmark and range, can share them: on a grid of
+    at most :data:`WHOLE_GRID_BLOCKS` times the patches of ``window`` they
+    are built once over the whole grid (by the first region) and kept;
+    on a larger one (a few regions on a large map) empty arrays are
+    returned and the sweep builds them over its window at its first
+    re-check. The answer of a region is the same either way (the blocks
+    are those of one grid).
 
     Parameters
     ----------
     terrain : Terrain
         The elevation map [m].
+    window : (row0, row1, col0, col1)
+        The region's window of cells (half-open bounds).
 
     Returns
     -------
     (fine, coarse, known)
-        The highest corner [m] of each block of 2 x 2 and 8 x 8 patches, and
-        whether the whole terrain is known.
+        The highest corner [m] of each block of 2 x 2 and 8 x 8 patches
+        (or empty), and whether every height of the terrain is known.
     """
     blocks = _BLOCKS.get(terrain)
     if blocks is None:
-        blocks = viewshed.terrain_blocks(terrain.elevation)
+        h, w = terrain.shape
+        r0, r1, c0, c1 = window
+        known = bool(terrain.known.all())
+        if (h - 1) * (w - 1) <= WHOLE_GRID_BLOCKS * (r1 - r0 + 3) * (c1 - c0 + 3):
+            blocks = (*viewshed.terrain_blocks(terrain.elevation, 0, h - 2, 0, w - 2), known)
+        else:
+            blocks = (np.empty((0, 0)), np.empty((0, 0)), known)
         _BLOCKS[terrain] = blocks
     return blocks
 
@@ -511,7 +530,9 @@ def visibility_region(
     if method == "exact":
         region_exact(terrain.elevation, normal, plane_height, prm, r0, c0, dist)
     else:
-        region_sweep(terrain.elevation, normal, plane_height, prm, r0, c0, dist, terrain_blocks(terrain))
+        region_sweep(
+            terrain.elevation, normal, plane_height, prm, r0, c0, dist, terrain_blocks(terrain, (r0, r1, c0, c1))
+        )
     # 3) the head's tilt limits, relative to the fitted plane (any heading: the pan is free)
     _apply_tilt_limits(terrain, normal, plane_height, (lx, ly, lz), model, (r0, r1, c0, c1), dist)
     dist.setflags(write=False)
