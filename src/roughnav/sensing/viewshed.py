@@ -27,9 +27,9 @@ method from claiming a line of sight that ``exact`` refuses:
    interpolation may miss up to ``4 u (1 - u) |F(b) - F(a)|`` (zero at the
    cells, largest half-way), extended outward like F, and reduced where a
    cell's own terrain is the horizon.
-3. A sensor whose height lies above F by less than ``E + GRAZE x`` (the
-   change of F across its cell; :data:`roughnav.sensing.los.GRAZE`) is
-   *grazing*: the exact test decides (:func:`_recheck`: the closed-form
+3. A sensor whose height lies above F by less than ``E + GRAZE x`` (E
+   interpolated at the sensor, x the change of F across its cell;
+   :data:`roughnav.sensing.los.GRAZE`) is *grazing*: the exact test decides (:func:`_recheck`: the closed-form
    patch test of :func:`~roughnav.sensing.los.segment_clear_exact`, walked
    from the sensor over blocks of COARSE x COARSE and FINE x FINE patches,
    skipping a block whose highest corner lies under the segment, and
@@ -523,24 +523,27 @@ def _field_at(f, kmax, ic, jc, r0, c0, fr, fc):  # pragma: no cover - compiled
     b0 = kmax + c0 - jc
     if a0 < 0 or a0 >= nf - 1 or b0 < 0 or b0 >= nf - 1:
         return np.inf, a0, b0
-    f00 = f[a0, b0]
-    f01 = f[a0, b0 + 1]
-    f10 = f[a0 + 1, b0]
-    f11 = f[a0 + 1, b0 + 1]
-    return (f00 * (1.0 - fc) + f01 * fc) * (1.0 - fr) + (f10 * (1.0 - fc) + f11 * fc) * fr, a0, b0
+    return _bilerp(f, a0, b0, fr, fc), a0, b0
 
 
 @njit(cache=True)
-def _band_at(f, e, a0, b0, graze):  # pragma: no cover - compiled
-    """The grazing band above F on the patch at window index (a0, b0): F's error bound (the largest of
-    its four corners) plus ``graze`` times F's change across the patch."""
+def _bilerp(a, a0, b0, fr, fc):  # pragma: no cover - compiled
+    """``a`` interpolated bilinearly at (a0 + fr, b0 + fc), 0 <= fr, fc <= 1."""
+    return (a[a0, b0] * (1.0 - fc) + a[a0, b0 + 1] * fc) * (1.0 - fr) + (
+        a[a0 + 1, b0] * (1.0 - fc) + a[a0 + 1, b0 + 1] * fc
+    ) * fr
+
+
+@njit(cache=True)
+def _band_at(f, e, a0, b0, graze, fr, fc):  # pragma: no cover - compiled
+    """The grazing band above F at the fractional position (fr, fc) of the patch at window index (a0, b0):
+    F's error bound there (bilinear between the patch's corners) plus ``graze`` times F's change across
+    the patch."""
     f00 = f[a0, b0]
     f01 = f[a0, b0 + 1]
     f10 = f[a0 + 1, b0]
     f11 = f[a0 + 1, b0 + 1]
-    return graze * (max(f00, f01, f10, f11) - min(f00, f01, f10, f11)) + max(
-        e[a0, b0], e[a0, b0 + 1], e[a0 + 1, b0], e[a0 + 1, b0 + 1]
-    )
+    return graze * (max(f00, f01, f10, f11) - min(f00, f01, f10, f11)) + _bilerp(e, a0, b0, fr, fc)
 
 
 @njit(cache=True)
@@ -588,7 +591,7 @@ def _recheck(
         cp0 = min(max(int(math.floor(cp)), 0), w - 2)
         zp = sz + tb * dz
         acc, a0, b0 = _field_at(f, kmax, ic, jc, rp0, cp0, rp - rp0, cp - cp0)
-        if zp > acc and zp > acc + _band_at(f, e, a0, b0, graze):
+        if zp > acc and zp > acc + _band_at(f, e, a0, b0, graze, rp - rp0, cp - cp0):
             return True  # clear of the grazing band: the sweep sees T from here
         bi, bj = _next_block(bi, bj, tr, tc, dr, dc)
         ta = tb
@@ -596,13 +599,37 @@ def _recheck(
 
 
 @njit(cache=True)
-def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compiled
+def terrain_blocks(z, r_lo, r_hi, c_lo, c_hi):  # pragma: no cover - compiled
+    """The block maxima of the patch rows r_lo..r_hi, columns c_lo..c_hi for :func:`region_sweep`: ``(fine, coarse)``.
+
+    :func:`_block_maxima` with unknown heights taken as +inf (a block holding
+    one is never cleared at once: its patches are tested, and an unknown
+    corner blocks there). ``r_lo``, ``c_lo``: multiples of :data:`COARSE`,
+    so that the blocks are those of the whole terrain's grid of blocks
+    (counted from patch (0, 0)), whatever the window: a re-check walks the
+    same blocks, and answers the same, with any window that holds its
+    segment.
+    """
+    zk = z[r_lo : r_hi + 2, c_lo : c_hi + 2].copy()
+    for i in range(zk.shape[0]):
+        for j in range(zk.shape[1]):
+            if not math.isfinite(zk[i, j]):
+                zk[i, j] = np.inf
+    return _block_maxima(zk, 0, r_hi - r_lo, 0, c_hi - c_lo)
+
+
+@njit(cache=True)
+def region_sweep(z, normal, ph, prm, i0, j0, dist, blocks):  # pragma: no cover - compiled
     """|SL| of the visible cells of the window starting at cell (i0, j0) into ``dist`` (NaN-filled).
 
     ``prm``: the settings vector of :func:`~roughnav.sensing.los.region_settings`
-    (``V_*``; the sample step is not used). Returns the number of grazing
-    sensors re-checked by the exact test (:func:`_recheck`).
+    (``V_*``; the sample step is not used); ``blocks``: ``(fine, coarse,
+    known)``, :func:`terrain_blocks` of the whole of ``z`` (or empty arrays:
+    built over the region's window at its first re-check) and whether every
+    height of ``z`` is known. Returns the number of grazing sensors
+    re-checked by the exact test (:func:`_recheck`).
     """
+    fine, coarse, known = blocks
     x0, y0, res, h_s, lx, ly, lz, d_min, d_max, margin, _ = settings(prm)
     graze = prm[V_GRAZE]
     n_band = 0
@@ -620,25 +647,27 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
     margin_h = MARGIN_COS * margin
     steep2 = 1.0 - MARGIN_COS * MARGIN_COS
     f, e, ic, jc = _horizon_field(z, rl, cl, lz, margin_h / res, kmax, radius)
-    # the cells whose sensor may be in range: centre within d_max + h_s of L; the patches their
-    # segments to L can cross, for the block maxima of the re-check (built at the first one)
+    # the cells whose sensor may be in range: centre within d_max + h_s of L; the patches of the block
+    # maxima: the whole terrain's, or those their segments to L can cross (from a multiple of COARSE)
     reach = (d_max + h_s) / res
     kr = int(math.ceil(reach))
-    pr_lo = max(0, ic - kr - 2)
-    pr_hi = min(h - 2, ic + kr + 2)
-    pc_lo = max(0, jc - kr - 2)
-    pc_hi = min(w - 2, jc + kr + 2)
-    fine = np.empty((0, 0))
-    coarse = fine
-    # 1) unknown terrain in the window (and the patches of the block maxima): its shadow as hidden
-    # directions (unknown terrain beyond F's disc casts none)
-    kb = max(kmax, kr + 3)
-    j_a = max(0, jc - kb)
-    bad = np.zeros(min(w, jc + kb + 1) - j_a)
-    for i in range(max(0, ic - kb), min(h, ic + kb + 1)):
-        for j in range(bad.size):  # a sum per column: no chain of dependent additions, vectorized
-            bad[j] += z[i, j_a + j] * 0.0  # NaN once a height is NaN or infinite
-    unknown = bad.sum() != 0.0
+    pr_lo, pr_hi, pc_lo, pc_hi = 0, h - 2, 0, w - 2
+    if fine.shape[0] == 0:
+        pr_lo = max(0, ic - kr - 2) // COARSE * COARSE
+        pr_hi = min(h - 2, ic + kr + 2)
+        pc_lo = max(0, jc - kr - 2) // COARSE * COARSE
+        pc_hi = min(w - 2, jc + kr + 2)
+    # 1) unknown terrain in the window (and the patches its segments can cross): its shadow as hidden
+    # directions (unknown terrain beyond F's disc casts none); none to look for on a known terrain
+    unknown = False
+    if not known:
+        kb = max(kmax, kr + 3)
+        j_a = max(0, jc - kb)
+        bad = np.zeros(min(w, jc + kb + 1) - j_a)
+        for i in range(max(0, ic - kb), min(h, ic + kb + 1)):
+            for j in range(bad.size):  # a sum per column: no chain of dependent additions, vectorized
+                bad[j] += z[i, j_a + j] * 0.0  # NaN once a height is NaN or infinite
+        unknown = bad.sum() != 0.0
     if unknown:
         th, dl = _shadow_field(z, rl, cl, margin_h / res, kmax, radius)
     else:
@@ -695,13 +724,13 @@ def region_sweep(z, normal, ph, prm, i0, j0, dist):  # pragma: no cover - compil
                 continue  # below F (the safe side), beyond F's window or disc, or next to unknown terrain
             # grazing: within F's error bound plus its change across the cell above F, the exact
             # test decides
-            if sz <= acc + _band_at(f, e, a0, b0, graze):
+            if sz <= acc + _band_at(f, e, a0, b0, graze, rs - r0, cs - c0):
                 n_band += 1
-                if fine.shape[0] == 0 and not unknown:
-                    fine, coarse = _block_maxima(z, pr_lo, pr_hi, pc_lo, pc_hi)
                 if unknown:
                     clear = segment_clear_exact(z, x0, y0, res, sx, sy, sz, lx, ly, lz, margin)
                 else:
+                    if fine.shape[0] == 0:
+                        fine, coarse = terrain_blocks(z, pr_lo, pr_hi, pc_lo, pc_hi)
                     clear = _recheck(
                         z, fine, coarse, pr_lo, pr_hi, pc_lo, pc_hi, f, e, kmax, ic, jc, graze, x0, y0, res,
                         (sx, sy, sz), lx, ly, lz, margin,

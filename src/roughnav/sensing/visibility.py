@@ -45,15 +45,18 @@ Paper §3.1.2 "Landmark visibility".
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
+from roughnav._kernels.grid import EDGE, bilinear
 from roughnav.params import param
+from roughnav.sensing import viewshed
 from roughnav.sensing.los import line_of_sight, region_exact, region_settings
 from roughnav.sensing.viewshed import region_sweep
 from roughnav.terrain.grid import Terrain
@@ -133,7 +136,9 @@ class Landmark:
         """
         if self.z is not None:
             return (float(self.x), float(self.y), float(self.z))
-        h = terrain.height(self.x, self.y)
+        # Terrain.height of one point, without its array handling (a region's time counts it)
+        x0, y0 = terrain.origin
+        h = float(bilinear(terrain.elevation, (self.y - y0) / terrain.resolution, (self.x - x0) / terrain.resolution))
         if not np.isfinite(h):
             where = "off the map" if not terrain.contains(self.x, self.y) else "on unknown terrain"
             raise ValueError(
@@ -348,7 +353,15 @@ def as_sensor_model(sensor: SensorModel | SensorParams) -> SensorModel:
     """
     from roughnav.sensing.sensor import SensorModel  # sensor.py builds on this module's SensorParams
 
-    return sensor if isinstance(sensor, SensorModel) else SensorModel(sensor)
+    return sensor if isinstance(sensor, SensorModel) else _model_of(sensor)
+
+
+@lru_cache(maxsize=64)
+def _model_of(params: SensorParams) -> SensorModel:
+    """The model of a :class:`SensorParams` alone (built once per distinct parameters: both are frozen)."""
+    from roughnav.sensing.sensor import SensorModel
+
+    return SensorModel(params)
 
 
 def _apply_tilt_limits(
@@ -380,6 +393,57 @@ def _apply_tilt_limits(
         up = np.einsum("ijk,ijk->ij", v, n) / np.linalg.norm(v, axis=2)
         elev = np.arcsin(np.clip(up, -1.0, 1.0))
     dist[seen & ~((elev >= tmin) & (elev <= tmax))] = np.nan
+
+
+# per terrain the sweep has met: whether it is wholly known, and the block maxima of its exact re-check
+# (viewshed.terrain_blocks) when they were built over the whole grid; kept while the terrain lives
+_BLOCKS: weakref.WeakKeyDictionary[Terrain, tuple[NDArray[np.float64], NDArray[np.float64], bool]] = (
+    weakref.WeakKeyDictionary()
+)
+#: The sweep builds its block maxima once over the whole terrain, for every region, when the grid has at
+#: most this many times the patches of the region's window; on a larger grid, over each region's window.
+WHOLE_GRID_BLOCKS = 4.0
+
+
+def terrain_blocks(
+    terrain: Terrain, window: tuple[int, int, int, int]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], bool]:
+    """The sweep's block maxima of ``terrain`` (:func:`~roughnav.sensing.viewshed.terrain_blocks`), and whether it is
+    wholly known.
+
+    They depend on the elevation alone (read-only), so every region of the
+    terrain, whatever its landmark and range, can share them: on a grid of
+    at most :data:`WHOLE_GRID_BLOCKS` times the patches of ``window`` they
+    are built once over the whole grid (by the first region) and kept;
+    on a larger one (a few regions on a large map) empty arrays are
+    returned and the sweep builds them over its window at its first
+    re-check. The answer of a region is the same either way (the blocks
+    are those of one grid).
+
+    Parameters
+    ----------
+    terrain : Terrain
+        The elevation map [m].
+    window : (row0, row1, col0, col1)
+        The region's window of cells (half-open bounds).
+
+    Returns
+    -------
+    (fine, coarse, known)
+        The highest corner [m] of each block of 2 x 2 and 8 x 8 patches
+        (or empty), and whether every height of the terrain is known.
+    """
+    blocks = _BLOCKS.get(terrain)
+    if blocks is None:
+        h, w = terrain.shape
+        r0, r1, c0, c1 = window
+        known = bool(terrain.known.all())
+        if (h - 1) * (w - 1) <= WHOLE_GRID_BLOCKS * (r1 - r0 + 3) * (c1 - c0 + 3):
+            blocks = (*viewshed.terrain_blocks(terrain.elevation, 0, h - 2, 0, w - 2), known)
+        else:
+            blocks = (np.empty((0, 0)), np.empty((0, 0)), known)
+        _BLOCKS[terrain] = blocks
+    return blocks
 
 
 # ---------------------------------------------------------------------- public API
@@ -447,13 +511,14 @@ def visibility_region(
     model = as_sensor_model(sensor)
     normal, plane_height = _costmap_fields(terrain, costmap)
     lx, ly, lz = landmark.position(terrain)
-    if not terrain.contains(lx, ly):
-        raise ValueError(f"landmark {landmark.name!r} at ({lx:g}, {ly:g}) m lies off the map")
-    h_s = model.h_s
-    # 1) the window of cells whose sensor can be within d_max of L (offset <= h_s from the centre)
     h, w = terrain.shape
     res = terrain.resolution
     x0, y0 = terrain.origin
+    # Terrain.contains of one point
+    if not (-EDGE <= (ly - y0) / res <= h - 1 + EDGE and -EDGE <= (lx - x0) / res <= w - 1 + EDGE):
+        raise ValueError(f"landmark {landmark.name!r} at ({lx:g}, {ly:g}) m lies off the map")
+    h_s = model.h_s
+    # 1) the window of cells whose sensor can be within d_max of L (offset <= h_s from the centre)
     reach = model.d_max + h_s
     r0 = max(0, int(np.floor((ly - y0 - reach) / res)))
     r1 = min(h, int(np.ceil((ly - y0 + reach) / res)) + 1)
@@ -462,8 +527,12 @@ def visibility_region(
     dist = np.full((r1 - r0, c1 - c0), np.nan)
     # 2) the compiled method writes |SL| of the visible cells
     prm = region_settings(terrain, (lx, ly, lz), h_s, model.d_min, model.d_max, model.margin)
-    kernel = region_exact if method == "exact" else region_sweep
-    kernel(terrain.elevation, normal, plane_height, prm, r0, c0, dist)
+    if method == "exact":
+        region_exact(terrain.elevation, normal, plane_height, prm, r0, c0, dist)
+    else:
+        region_sweep(
+            terrain.elevation, normal, plane_height, prm, r0, c0, dist, terrain_blocks(terrain, (r0, r1, c0, c1))
+        )
     # 3) the head's tilt limits, relative to the fitted plane (any heading: the pan is free)
     _apply_tilt_limits(terrain, normal, plane_height, (lx, ly, lz), model, (r0, r1, c0, c1), dist)
     dist.setflags(write=False)
