@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
+import threading
 import time
+from collections.abc import Iterator
 from typing import Any, NamedTuple
 
 __all__ = [
@@ -47,22 +50,191 @@ class Command(NamedTuple):
 
 
 class Progress:
-    """Stage messages on stderr, only when stderr is a terminal and not ``--quiet``.
+    """Live progress on stderr (rich): one row per stage, only when stderr is a terminal and not ``--quiet``.
+
+    Each stage gets a row with a spinner and its elapsed time, replaced by a
+    tick and what it did when it ends; the trajectory's portions are a bar
+    ("portion 7/39"); a row "compiling kernels (first run only)" shows while
+    numba compiles (a cold cache). :meth:`stage` starts a row of the command
+    itself (reading, writing, figures); :meth:`event` is the library's
+    callback (``plan_problem(..., progress=progress.event)``, events of
+    :mod:`roughnav.progress`). Rows go to stderr only: stdout is untouched.
+    :meth:`close` ends the display (the command calls it before printing its
+    summary; the command runner calls it again when the command ends); a
+    signal ends it too (an abort action of :mod:`roughnav._abort`), so the
+    terminal is left with whole lines and a visible cursor.
 
     Parameters
     ----------
     quiet : bool
-        No messages at all.
+        No progress at all.
     """
 
     def __init__(self, quiet: bool) -> None:
         self.enabled = (not quiet) and _isatty(sys.stderr)
-        self._t0 = time.perf_counter()
+        self._lock = threading.RLock()
+        self._bars: Any = None  # rich.progress.Progress while shown
+        self._row: Any = None  # the row of the running stage
+        self._label = ""
+        self._compile_row: Any = None
+        self._compile_t0 = 0.0
+        self._compiled = 0.0  # [s] compiling kernels in the running stage
+        self._closed = False
+        self._abort = contextlib.ExitStack()
 
     def stage(self, name: str) -> None:
-        """Print ``name`` with the time [s] since the command started."""
-        if self.enabled:
-            print(f"roughnav: [{time.perf_counter() - self._t0:6.1f} s] {name}", file=sys.stderr, flush=True)
+        """End the running stage's row and start one for ``name`` (a step of the command)."""
+        with self._lock:
+            bars = self._open()
+            if bars is not None:
+                self._start(bars, name, None)
+
+    def event(self, ev: Any) -> None:
+        """Show one :class:`~roughnav.progress.ProgressEvent` of the library (its ``progress`` callback)."""
+        from roughnav.progress import STAGE_LABELS
+
+        with self._lock:
+            bars = self._open()
+            if bars is None:
+                return
+            if ev.kind == "start":
+                self._start(bars, STAGE_LABELS.get(ev.stage, ev.stage), ev.total)
+            elif ev.kind == "advance" and self._row is not None:
+                what = f"{self._label}: portion {ev.done}/{ev.total}" if ev.stage == "trajectory" else self._label
+                bars.update(self._row, completed=ev.done, description=what)
+            elif ev.kind == "compiling":
+                self._compile_t0 = time.perf_counter()
+                bars.reset(self._compile_row, visible=True)
+            elif ev.kind == "compiled":
+                self._compiled += time.perf_counter() - self._compile_t0
+                bars.update(self._compile_row, visible=False)
+            elif ev.kind == "end":
+                self._finish(bars, ev.note)
+
+    def __call__(self, done: int, total: int, label: str) -> None:
+        """The simulator's runs callback (:func:`roughnav.sim.runs.monte_carlo`): a bar of ``done``/``total`` runs."""
+        self.count(f"runs {label}".strip(), done, total, "runs")
+
+    def count(self, name: str, done: int, total: int, unit: str) -> None:
+        """A row ``name`` with a bar: ``done`` of ``total`` ``unit`` finished (ends at ``total``)."""
+        with self._lock:
+            bars = self._open()
+            if bars is None:
+                return
+            if self._label != name or self._row is None:
+                self._start(bars, name, total)
+            bars.update(self._row, completed=done, description=f"{name}: {done}/{total}")
+            if done >= total:
+                self._finish(bars, f"{total} {unit}")
+
+    def close(self) -> None:
+        """End the display (every row whole, the cursor shown); nothing more is shown after. Idempotent."""
+        with self._lock:
+            self._closed = True
+            bars, self._bars = self._bars, None
+            if bars is not None:
+                self._finish(bars, "")
+                bars.stop()
+            self._abort.close()
+
+    # -- the rows
+    def _open(self) -> Any:
+        """The live display, started on first use (None: disabled or closed)."""
+        if not self.enabled or self._closed:
+            return None
+        if self._bars is None:
+            from rich.console import Console
+            from rich.progress import Progress as Bars
+            from rich.progress import SpinnerColumn, TextColumn
+            from rich.table import Column
+
+            from roughnav._abort import on_abort
+
+            bar, seconds = _rich_columns()
+            self._bars = Bars(
+                SpinnerColumn(finished_text="[green]✓"),
+                TextColumn("{task.description}", table_column=Column(ratio=1, no_wrap=True, overflow="ellipsis")),
+                bar(bar_width=24),
+                seconds(),
+                console=Console(stderr=True),
+                redirect_stdout=False,
+                redirect_stderr=False,
+            )
+            self._compile_row = self._bars.add_task("  compiling kernels (first run only)", visible=False, total=None)
+            self._abort.enter_context(on_abort(self.close))  # a signal: the terminal left clean
+            self._abort.enter_context(_closed_by_stdout(self))
+            self._bars.start()
+        return self._bars
+
+    def _start(self, bars: Any, label: str, total: int | None) -> None:
+        self._finish(bars, "")
+        self._label, self._compiled = label, 0.0
+        self._row = bars.add_task(label, total=total, bar=total is not None)
+
+    def _finish(self, bars: Any, note: str) -> None:
+        if self._row is None:
+            return
+        bars.update(self._compile_row, visible=False)
+        text = self._label + (f": {note}" if note else "")
+        if self._compiled >= 0.05:
+            text += f" ({self._compiled:.1f} s compiling kernels)"
+        task = bars.tasks[[t.id for t in bars.tasks].index(self._row)]
+        done = task.total if task.total is not None else 1
+        bars.update(self._row, total=done, completed=done, description=text)
+        self._row = None
+
+
+class _StdoutGuard:
+    """``sys.stdout`` while the display is shown: the first write ends the display, then passes through.
+
+    The command's own output (a summary, ``--json``) goes to the real stdout
+    unchanged, never into the live rows of a terminal showing both.
+    """
+
+    def __init__(self, stream: Any, progress: Progress) -> None:
+        self._stream = stream
+        self._progress = progress
+
+    def write(self, text: str) -> int:
+        self._progress.close()
+        return int(self._stream.write(text))
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
+
+
+@contextlib.contextmanager
+def _closed_by_stdout(progress: Progress) -> Iterator[None]:
+    """Guard ``sys.stdout`` (:class:`_StdoutGuard`) while the block runs; restore it after."""
+    real = sys.stdout
+    guard = _StdoutGuard(real, progress)
+    sys.stdout = guard
+    try:
+        yield
+    finally:
+        if sys.stdout is guard:
+            sys.stdout = real
+
+
+def _rich_columns() -> tuple[type, type]:
+    """The two columns of :class:`Progress` (rich imported on first use)."""
+    from rich.progress import BarColumn, ProgressColumn
+    from rich.text import Text
+
+    class PortionBar(BarColumn):
+        """A bar only on the rows that count units (the trajectory's portions)."""
+
+        def render(self, task: Any) -> Any:
+            return super().render(task) if task.fields.get("bar") and not task.finished else Text("")
+
+    class Seconds(ProgressColumn):
+        """The row's elapsed time [s], e.g. ``"12.3 s"``."""
+
+        def render(self, task: Any) -> Any:
+            elapsed = task.finished_time if task.finished else task.elapsed
+            return Text("" if elapsed is None else f"{elapsed:7.1f} s", style="progress.elapsed")
+
+    return PortionBar, Seconds
 
 
 def _isatty(stream: Any) -> bool:

@@ -136,7 +136,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     progress = Progress(args.quiet)
     try:
         with _warnings(args.debug):
-            return _run_in_worker(args, progress)
+            try:
+                return _run_in_worker(args, progress)
+            finally:
+                progress.close()  # before any message: whole lines on stderr
     except KeyboardInterrupt:
         print("roughnav: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED

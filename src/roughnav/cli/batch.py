@@ -47,8 +47,10 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
     progress.stage(f"reading {args.problem}")
     problem = load_problem(args.problem)
 
+    progress.stage("site layers: cost map, dilated cost, visibility regions")
+
     def report(done: int, total: int, result: Any) -> None:
-        progress.stage(f"{done}/{total} {result.name}: {result.status}" + (f" ({result.reason})" * bool(result.reason)))
+        progress.count("queries", done, total, "queries")
 
     batch = plan_many(
         problem,
@@ -62,6 +64,7 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
         time_limit_s=args.time_limit_s,
         progress=report,
     )
+    progress.close()
     print(summary(batch, FsPath(args.out)))
     return EXIT_OK if batch.all_planned else EXIT_NO_PATH
 

@@ -45,6 +45,7 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
     lines += end_lines
     lines.append(_drift_line(problem))
     lines.append("result       " + ("ok" if status == EXIT_OK else "the start or the goal cannot be used (exit 1)"))
+    progress.close()
     print("\n".join(lines))
     return status
 

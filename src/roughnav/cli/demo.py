@@ -74,10 +74,10 @@ def _demo_into(progress: Progress, options: Any, out: FsPath, stage: FsPath) -> 
 
     progress.stage("building the built-in example two_landmarks")
     ex, problem = demo_problem()
-    progress.stage("planning with the landmarks: cost map, visibility regions, path, trajectory")
+    progress.stage("planning with the landmarks")
     result = failure = None
     try:
-        result = plan_problem(problem)
+        result = plan_problem(problem, progress=progress.event)
         stages: Any = result
     except NoPathError as exc:  # the trajectory failed (or worse): keep the path-planning figures
         failure = exc
@@ -122,6 +122,7 @@ def _demo_into(progress: Progress, options: Any, out: FsPath, stage: FsPath) -> 
                 uncertainty=ex.uncertainty,
             ),
         )
+    progress.close()
     lines = _summary(ex, problem, cmap, regions, blind, t_blind, path)
     lines += _outcome(result, failure)
     lines.append(f"  wrote        {out}/: {', '.join(written)}")

@@ -8,6 +8,7 @@ import time
 from pathlib import Path as FsPath
 from typing import Any
 
+from roughnav._kernels.clock import compile_seconds
 from roughnav.cli._shared import (
     EXIT_NO_PATH,
     EXIT_OK,
@@ -71,43 +72,32 @@ def _plan_into(
     from roughnav.io import outputs as rio
 
     t = problem.terrain
-    progress.stage(
-        f"planning on {t.shape[1]} x {t.shape[0]} cells ({problem.planner.mode} mode): cost map, "
-        "visibility regions, path, trajectory"
-    )
-    t0 = time.perf_counter()
+    progress.stage(f"planning on {t.shape[1]} x {t.shape[0]} cells ({problem.planner.mode} mode)")
+    t0, c0 = time.perf_counter(), compile_seconds()
     try:
-        result = plan_problem(problem, memory_limit_mb=args.memory_limit_mb, time_limit_s=args.time_limit_s)
+        result = plan_problem(
+            problem, memory_limit_mb=args.memory_limit_mb, time_limit_s=args.time_limit_s, progress=progress.event
+        )
     except NoPathError as exc:
-        doc = rio.failure_document(problem, exc, timings=not args.no_timings, elapsed=time.perf_counter() - t0)
+        elapsed, compiled = time.perf_counter() - t0, compile_seconds() - c0
+        doc = rio.failure_document(problem, exc, timings=not args.no_timings, elapsed=elapsed, compiled=compiled)
         rio.write_json(stage / "plan.json", doc)
+        progress.close()
         if args.json:
             sys.stdout.write(rio.dumps_json(doc))
         print(f"roughnav: no path: {no_path_text(exc)}: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_NO_PATH
-    _stage_report(progress, result)
     progress.stage(f"writing {out}/")
     written = rio.write_outputs(stage, problem, result, timings=not args.no_timings, options=options)
     if not args.no_figures:
         progress.stage("figures")
         written += plan_figures(stage, problem, result.costmap, result.regions, result.path, result.trajectory)
+    progress.close()
     if args.json:
         sys.stdout.write((stage / "plan.json").read_text(encoding="utf-8"))
     else:
         print(summary(problem, result, out, written))
     return EXIT_OK
-
-
-def _stage_report(progress: Progress, result: Any) -> None:
-    """One progress line per stage: its wall time and work."""
-    for stage in ("costmap", "visibility", "propagation", "trajectory"):
-        if stage in result.timings:
-            extra = ""
-            if stage == "propagation":
-                extra = f", {result.wavefront.expanded} labels expanded"
-            elif stage == "trajectory":
-                extra = f", {sum(p.expansions for p in result.trajectory.portions)} states expanded"
-            progress.stage(f"{stage}: {result.timings[stage]:.2f} s{extra}")
 
 
 def summary(problem: Any, result: Any, out: FsPath, written: list[str]) -> str:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 from os import PathLike
 from pathlib import Path as FsPath
 from typing import Any
@@ -49,7 +50,7 @@ def simulate_command(
     out_dir: str | PathLike[str],
     seed: int = 0,
     workers: int = 1,
-    progress: bool = True,
+    progress: bool | Callable[[int, int, str], None] = True,
     figures: bool = True,
 ) -> int:
     """Run ``roughnav simulate``: both Monte Carlos, ``simulate.json``, figures, a summary on stdout.
@@ -66,8 +67,9 @@ def simulate_command(
         Monte Carlo seed.
     workers : int
         Processes [processes].
-    progress : bool
-        Progress on stderr.
+    progress : bool or callable
+        Progress on stderr, or a callback ``(done, total, label)`` of the runs
+        (:func:`roughnav.sim.runs.monte_carlo`).
     figures : bool
         Write ``simulate_fans.png``, ``simulate_error.png`` and ``simulate_calibration.png``.
 
@@ -83,7 +85,7 @@ def simulate_command(
     out = FsPath(out_dir)
     # every output goes to a staging folder, swapped in for --out when all are written (io/transaction.py)
     with output_folder(out, reads=problem_reads(problem), known=rio.output_names()) as stage:
-        if progress:
+        if progress is True:
             print(
                 f"roughnav: planning the landmark-aware and the landmark-blind plan, then {runs} runs each",
                 file=sys.stderr,
@@ -104,6 +106,8 @@ def simulate_command(
             plot_error_growth(pairs, stage / "simulate_error.png")
             plot_calibration(calib, stage / "simulate_calibration.png")
             written += ["simulate_fans.png", "simulate_error.png", "simulate_calibration.png"]
+        if isinstance(progress, Progress):
+            progress.close()
         for (name, mc), (_, cal) in zip(pairs, calib):
             print(f"{name}: {mc.summary.line()}")
             print(f"{name}: {cal.line()}")
@@ -127,6 +131,7 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
     check_simulation_memory(args.runs)  # before planning: a run count whose results cannot fit is refused at once
     progress.stage(f"reading {args.problem}")
     problem = load_problem(args.problem)
+    progress.stage("planning the landmark-aware and the landmark-blind plan")
     with open_client(args.workers) if args.workers > 1 else nullcontext():  # stopped on SIGINT and SIGTERM too
         return simulate_command(
             problem,
@@ -134,7 +139,7 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
             args.out,
             seed=args.seed,
             workers=args.workers,
-            progress=progress.enabled,
+            progress=progress if progress.enabled else False,
             figures=not args.no_figures,
         )
 

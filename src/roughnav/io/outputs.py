@@ -60,6 +60,7 @@ __all__ = [
     "read_plan",
     "region_outlines",
     "register_output",
+    "timings_dict",
     "trajectory_csv",
     "write_figures",
     "write_json",
@@ -349,17 +350,61 @@ def plan_document(problem: Any, plan: Any, *, timings: bool = True) -> dict[str,
         doc["search"]["lower_bound_m"] = plan.wavefront.lower_bound
         doc["search"]["certified_ratio"] = plan.wavefront.certified_ratio
     if timings:
-        doc["timings"] = {f"{k}_s": v for k, v in plan.timings.items()}
+        doc["timings"] = timings_dict(plan.timings, getattr(plan, "compile_timings", None))
     return doc
 
 
-def failure_document(problem: Any, error: Any, *, timings: bool = True, elapsed: float | None = None) -> dict[str, Any]:
+def timings_dict(wall: dict[str, float], compiled: dict[str, float] | None = None) -> dict[str, Any]:
+    """The ``"timings"`` object of ``plan.json``: wall time per stage, and its compile and run parts.
+
+    Parameters
+    ----------
+    wall : dict of str to float
+        Wall time [s] of each stage (``Plan.timings``), ``"total"`` included.
+    compiled : dict of str to float, optional
+        Time [s] of each stage spent loading or compiling numba kernels
+        (``Plan.compile_timings``; None or empty: not measured, only the wall
+        times are written).
+
+    Returns
+    -------
+    dict
+        ``<stage>_s`` [s] for every stage of ``wall``, then, when measured,
+        ``compile_s`` and ``run_s``: objects with the same stages, the wall
+        time split into kernel loading and compiling and the rest
+        (``compile_s[k] + run_s[k] == <k>_s``).
+
+    Examples
+    --------
+    >>> d = timings_dict({"costmap": 2.5, "total": 3.0}, {"costmap": 2.0, "total": 2.0})
+    >>> d["costmap_s"], d["compile_s"], d["run_s"]
+    (2.5, {'costmap': 2.0, 'total': 2.0}, {'costmap': 0.5, 'total': 1.0})
+    """
+    out: dict[str, Any] = {f"{k}_s": v for k, v in wall.items()}
+    if compiled:
+        part = {k: min(float(compiled.get(k, 0.0)), v) for k, v in wall.items()}
+        out["compile_s"] = part
+        out["run_s"] = {k: v - part[k] for k, v in wall.items()}
+    return out
+
+
+def failure_document(
+    problem: Any,
+    error: Any,
+    *,
+    timings: bool = True,
+    elapsed: float | None = None,
+    compiled: float | None = None,
+) -> dict[str, Any]:
     """The ``plan.json`` document when there is no plan (:class:`~roughnav.errors.NoPathError`).
 
     Same header, ``problem`` and ``terrain`` as :func:`plan_document`;
     ``status`` is ``"no_path"``, ``reason`` the error's reason, and
     ``failure`` holds ``best_goal_uncertainty_m``, ``expanded`` and
-    ``portion``. ``path``, ``portions`` and ``trajectory`` are None.
+    ``portion``. ``path``, ``portions`` and ``trajectory`` are None. With
+    ``timings``, ``elapsed`` [s] is ``timings.total_s`` and ``compiled`` [s]
+    (the part of it spent loading or compiling kernels) its
+    ``compile_s.total`` (:func:`timings_dict`).
     """
     doc = _header(problem)
     doc["status"] = "no_path"
@@ -384,7 +429,7 @@ def failure_document(problem: Any, error: Any, *, timings: bool = True, elapsed:
         "portion": error.portion,
     }
     if timings and elapsed is not None:
-        doc["timings"] = {"total_s": elapsed}
+        doc["timings"] = timings_dict({"total": elapsed}, None if compiled is None else {"total": compiled})
     return doc
 
 

@@ -37,6 +37,8 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from roughnav import progress as _progress
+from roughnav._kernels.clock import compile_seconds
 from roughnav.cost.costmap import CostMap, CostParams, cost_map
 from roughnav.errors import InputError, NoPathError
 from roughnav.planning.endpoints import Endpoints, validate_endpoints
@@ -85,7 +87,8 @@ class Plan:
         Stage 4, with the realized uncertainty (``trajectory.uncertainty``).
     timings : dict of str to float
         Wall time [s] of each stage: ``"costmap"``, ``"visibility"``,
-        ``"propagation"``, ``"trajectory"``, and ``"total"``.
+        ``"propagation"``, ``"trajectory"``, and ``"total"`` (kernel
+        compilation included).
     cost, sensor, uncertainty, lattice : the parameters used
     mode : str
         Path-planning mode (``"exact"`` or ``"paper"``).
@@ -118,6 +121,17 @@ class Plan:
     mode: str = "exact"
     realized: RealizedUncertainty | None = None
     replanning: tuple[dict[str, Any], ...] = ()
+    compile_timings: dict[str, float] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        p, t = self.path, self.trajectory
+        h, w = self.terrain.shape
+        return (
+            f"Plan({self.mode}, {w}x{h} cells, {len(self.landmarks)} landmarks, path {len(p)} cells "
+            f"{p.length:.1f} m Π={p.total_potential:.1f} m I_goal={p.goal_uncertainty:.3f} m, "
+            f"{len(p.portions)} portions, trajectory {len(t)} configurations cost {t.cost:.1f} m, "
+            f"{len(self.replanning)} replanning rounds, total {self.timings.get('total', math.nan):.2f} s)"
+        )
 
 
 def plan(
@@ -138,6 +152,7 @@ def plan(
     time_limit_s: float | None = None,
     replan_rounds: int = 3,
     site: SiteLayers | None = None,
+    progress: _progress.ProgressCallback | None = None,
 ) -> Plan:
     """Plan a robust motion from q_start to q_goal: path, then trajectory (paper §2.2).
 
@@ -187,6 +202,10 @@ def plan(
         :func:`site_layers` for this terrain, landmarks and parameters (then
         ``timings`` has no ``"costmap"`` and ``"visibility"``); the plan is
         the same as without.
+    progress : callable, optional
+        Called with a :class:`~roughnav.progress.ProgressEvent` as each
+        stage starts, advances (the trajectory's portions), compiles
+        kernels and ends (:mod:`roughnav.progress`); from this thread.
 
     Returns
     -------
@@ -257,12 +276,12 @@ def plan(
         estimate_plan_memory(terrain, landmarks, uncertainty, lattice, mode, max_labels, model), memory_limit_mb
     )
     check_work(estimate_plan_work(terrain, landmarks, cost, model, uncertainty), time_limit_s)
-    timings: dict[str, float] = {}
-    t_all = time.perf_counter()
+    clock = _Clock({}, {}, progress)
+    t_all, c_all = time.perf_counter(), compile_seconds()
     # 0) the chassis must stand at both ends
     ends.check_placement(robot)
     # 1)-3) cost map, visibility regions, path
-    stages = _path_stages(ends, landmarks, cost, model, uncertainty, mode, heuristic, max_labels, timings, site)
+    stages = _path_stages(ends, landmarks, cost, model, uncertainty, mode, heuristic, max_labels, clock, site)
     qs, qg = ends.start, ends.goal
     if stages.path is None:
         raise no_path_error(stages.wavefront, qs, qg, uncertainty, max_labels)
@@ -273,7 +292,7 @@ def plan(
     for rnd in range(replan_rounds + 1):
         path = stages.path
         assert path is not None
-        traj, real = _trajectory_stage(ends, robot, stages, landmarks, sensor, uncertainty, lattice, timings)
+        traj, real = _trajectory_stage(ends, robot, stages, landmarks, sensor, uncertainty, lattice, clock)
         if real.ok:
             break
         failed = failed_fixes(path, traj, real)
@@ -300,7 +319,7 @@ def plan(
                 replanning,
             )
         regions = without_fixes(stages.regions, failed)
-        wf = _propagate(ends, landmarks, model, uncertainty, stages.costmap, regions, search, site, timings)
+        wf = _propagate(ends, landmarks, model, uncertainty, stages.costmap, regions, search, site, clock)
         stages = PathStages(stages.costmap, regions, wf)
         if wf.path is None:
             raise _with_rounds(
@@ -313,7 +332,8 @@ def plan(
                 ),
                 replanning,
             )
-    timings["total"] = time.perf_counter() - t_all
+    clock.wall["total"] = time.perf_counter() - t_all
+    clock.compiled["total"] = compile_seconds() - c_all
     q3 = (qs[0], qs[1], qs[2]), (qg[0], qg[1], qg[2])
     return Plan(
         terrain,
@@ -325,7 +345,7 @@ def plan(
         stages.wavefront,
         path,
         traj,
-        timings,
+        clock.wall,
         cost,
         sensor,
         uncertainty,
@@ -333,6 +353,7 @@ def plan(
         mode,
         real,
         tuple(replanning),
+        clock.compiled,
     )
 
 
@@ -350,34 +371,65 @@ def _trajectory_stage(
     sensor: SensorParams,
     uncertainty: UncertaintyParams,
     lattice: LatticeParams,
-    timings: dict[str, float],
+    clock: _Clock,
 ) -> tuple[Trajectory, RealizedUncertainty]:
     """Stage 4 along ``stages.path`` and the uncertainty it realizes (stage 5), timed together as ``"trajectory"``."""
     terrain, path = ends.terrain, stages.path
-    t0 = time.perf_counter()
-    traj = plan_trajectory(
-        terrain, stages.costmap, robot, path, ends.start, ends.goal, landmarks, sensor=sensor, params=lattice
-    )
-    real = realized_uncertainty(
-        terrain,
-        stages.costmap,
-        robot,
-        traj,
-        landmarks,
-        sensor=sensor,
-        uncertainty=uncertainty,
-        forbidden_cost=lattice.forbidden_cost,
-    )
-    timings["trajectory"] = timings.get("trajectory", 0.0) + time.perf_counter() - t0
+    assert path is not None
+    n = len(path.portions)
+
+    def run() -> tuple[Trajectory, RealizedUncertainty]:
+        traj = plan_trajectory(
+            terrain,
+            stages.costmap,
+            robot,
+            path,
+            ends.start,
+            ends.goal,
+            landmarks,
+            sensor=sensor,
+            params=lattice,
+            progress=lambda k: _progress.advance(clock.progress, "trajectory", k, n),
+        )
+        real = realized_uncertainty(
+            terrain,
+            stages.costmap,
+            robot,
+            traj,
+            landmarks,
+            sensor=sensor,
+            uncertainty=uncertainty,
+            forbidden_cost=lattice.forbidden_cost,
+        )
+        return traj, real
+
+    def note(out: tuple[Trajectory, RealizedUncertainty]) -> str:
+        return f"{n} portions, {sum(p.expansions for p in out[0].portions):,} states expanded"
+
+    traj, real = clock.run("trajectory", run, note, total=n)
     return dataclasses.replace(traj, uncertainty=real.uncertainty), real
 
 
-def _timed(timings: dict[str, float], stage: str, run: Callable[[], _T]) -> _T:
-    """``run()``, its wall time [s] recorded in ``timings[stage]``."""
-    t0 = time.perf_counter()
-    result = run()
-    timings[stage] = timings.get(stage, 0.0) + time.perf_counter() - t0
-    return result
+@dataclass(frozen=True)
+class _Clock:
+    """Wall time [s] and kernel compile time [s] of each stage, and the callback its progress goes to."""
+
+    wall: dict[str, float]
+    compiled: dict[str, float]
+    progress: _progress.ProgressCallback | None = None
+
+    def run(
+        self, stage: str, run: Callable[[], _T], note: Callable[[_T], str] | None = None, total: int | None = None
+    ) -> _T:
+        """``run()``, its wall and compile time added to ``wall[stage]`` and ``compiled[stage]``, reported."""
+        t0, c0 = time.perf_counter(), compile_seconds()
+        with _progress.stage(self.progress, stage, total) as say:
+            result = run()
+            if note is not None and self.progress is not None:
+                say(note(result))
+        self.wall[stage] = self.wall.get(stage, 0.0) + time.perf_counter() - t0
+        self.compiled[stage] = self.compiled.get(stage, 0.0) + compile_seconds() - c0
+        return result
 
 
 def _path_stages(
@@ -389,26 +441,26 @@ def _path_stages(
     mode: str,
     heuristic: bool,
     max_labels: int | None,
-    timings: dict[str, float],
+    clock: _Clock,
     site: SiteLayers | None = None,
 ) -> PathStages:
-    """Stages 1–3 between checked endpoints, each timed into ``timings``; neither end on a forbidden cell.
+    """Stages 1–3 between checked endpoints, each timed on ``clock``; neither end on a forbidden cell.
 
     With ``site``, stages 1–2 (and the dilated cost) are its layers.
     """
     terrain = ends.terrain
     # 1) cost map; neither end on a forbidden cell
-    cmap = site.costmap if site is not None else _timed(timings, "costmap", lambda: cost_map(terrain, cost))
+    cmap = site.costmap if site is not None else clock.run("costmap", lambda: cost_map(terrain, cost))
     ends.check_cost(cmap)
     # 2) visibility regions (none without landmarks)
     regions: tuple[VisibilityRegion, ...] = (
         site.regions
         if site is not None
-        else _timed(timings, "visibility", lambda: _regions(terrain, cmap, landmarks, sensor))
+        else clock.run("visibility", lambda: _regions(terrain, cmap, landmarks, sensor), _regions_note)
     )
     # 3) path: the uncertainty-aware propagation
     search: dict[str, Any] = {"mode": mode, "heuristic": heuristic, "max_labels": max_labels}
-    wf = _propagate(ends, landmarks, sensor, uncertainty, cmap, regions, search, site, timings)
+    wf = _propagate(ends, landmarks, sensor, uncertainty, cmap, regions, search, site, clock)
     return PathStages(cmap, regions, wf)
 
 
@@ -421,12 +473,11 @@ def _propagate(
     regions: tuple[VisibilityRegion, ...],
     search: dict[str, Any],
     site: SiteLayers | None,
-    timings: dict[str, float],
+    clock: _Clock,
 ) -> Wavefront:
-    """Stage 3 on given regions (those of stage 2, or of a replanning round), timed into ``"propagation"``."""
+    """Stage 3 on given regions (those of stage 2, or of a replanning round), timed as ``"propagation"``."""
     dilated = None if site is None else site.dilated
-    return _timed(
-        timings,
+    return clock.run(
         "propagation",
         lambda: plan_wavefront(
             ends.terrain,
@@ -440,6 +491,7 @@ def _propagate(
             dilated=dilated,
             **search,
         ),
+        lambda wf: f"{wf.expanded:,} labels expanded, {wf.labels:,} created",
     )
 
 
@@ -448,6 +500,12 @@ def _regions(
 ) -> tuple[VisibilityRegion, ...]:
     """Stage 2: the landmarks' visibility regions, in order (none without landmarks)."""
     return tuple(visibility_regions(terrain, cmap, landmarks, sensor)) if landmarks else ()
+
+
+def _regions_note(regions: tuple[VisibilityRegion, ...]) -> str:
+    """What stage 2 made, for its progress: the cells each landmark is visible from."""
+    seen = (f"{r.landmark.name}: {int(np.count_nonzero(np.isfinite(r.window_distance))):,} cells" for r in regions)
+    return ", ".join(seen) or "no landmarks"
 
 
 @dataclass(frozen=True, eq=False)
@@ -482,6 +540,7 @@ def site_layers(
     cost: CostParams = CostParams(),
     sensor: SensorParams = SensorParams(),
     uncertainty: UncertaintyParams = UncertaintyParams(),
+    progress: _progress.ProgressCallback | None = None,
 ) -> SiteLayers:
     """The cost map, the dilated cost and the visibility regions that every plan on a site shares.
 
@@ -495,6 +554,8 @@ def site_layers(
         The landmarks, in the order :func:`plan` gets them.
     cost, sensor, uncertainty : CostParams, SensorParams, UncertaintyParams
         The parameters :func:`plan` gets (units on their fields).
+    progress : callable, optional
+        The stages' :class:`~roughnav.progress.ProgressEvent` (see :func:`plan`).
 
     Returns
     -------
@@ -516,15 +577,15 @@ def site_layers(
     """
     from roughnav.cost.costmap import dilate_cost
 
-    timings: dict[str, float] = {}
+    clock = _Clock({}, {}, progress)
     lms = tuple(landmarks)
-    cmap = _timed(timings, "costmap", lambda: cost_map(terrain, cost))
+    cmap = clock.run("costmap", lambda: cost_map(terrain, cost))
     dilated = None
     if uncertainty.dilate_cost and math.isfinite(uncertainty.max):  # as the search builds it (path.model._dilation)
-        dilated = _timed(timings, "dilation", lambda: dilate_cost(cmap.cost, terrain.resolution, uncertainty.max))
+        dilated = clock.run("dilation", lambda: dilate_cost(cmap.cost, terrain.resolution, uncertainty.max))
     model = SensorModel.of(sensor, robot)
-    regions = _timed(timings, "visibility", lambda: _regions(terrain, cmap, lms, model))
-    return SiteLayers(cmap, dilated, regions, timings)
+    regions = clock.run("visibility", lambda: _regions(terrain, cmap, lms, model), _regions_note)
+    return SiteLayers(cmap, dilated, regions, clock.wall)
 
 
 def plan_problem(
@@ -533,6 +594,7 @@ def plan_problem(
     memory_limit_mb: float | None = None,
     time_limit_s: float | None = None,
     site: SiteLayers | None = None,
+    progress: _progress.ProgressCallback | None = None,
 ) -> Plan:
     """:func:`plan` of a :class:`~roughnav.io.problem.Problem`: its terrain, robot, landmarks and every setting.
 
@@ -548,6 +610,8 @@ def plan_problem(
     site : SiteLayers, optional
         The problem's site layers (:func:`site_layers`), computed once for
         many plans on its terrain with its parameters (see :func:`plan`).
+    progress : callable, optional
+        The stages' :class:`~roughnav.progress.ProgressEvent` (see :func:`plan`).
 
     Returns
     -------
@@ -580,6 +644,7 @@ def plan_problem(
         memory_limit_mb=memory_limit_mb,
         time_limit_s=time_limit_s,
         site=site,
+        progress=progress,
         **params,
         **settings,
     )
@@ -659,5 +724,5 @@ def plan_path_stages(problem: Any) -> PathStages:
         s["mode"],
         s["heuristic"],
         s["max_labels"],
-        {},
+        _Clock({}, {}),
     )

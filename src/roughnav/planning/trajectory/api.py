@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -224,6 +224,7 @@ def plan_trajectory(
     *,
     sensor: SensorParams = SensorParams(),
     params: LatticeParams = LatticeParams(),
+    progress: Callable[[int], None] | None = None,
 ) -> Trajectory:
     """Plan a trajectory of the chassis along a path (paper §4).
 
@@ -249,6 +250,9 @@ def plan_trajectory(
         limits [rad].
     params : LatticeParams
         Controls, tolerances [m, m, rad], budgets and weights of the search.
+    progress : callable, optional
+        Called with the number of portions followed so far [-] after each
+        portion (from this thread).
 
     Returns
     -------
@@ -297,7 +301,7 @@ def plan_trajectory(
     if params.search_threads:
         numba.set_num_threads(min(int(params.search_threads), numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
     try:
-        return _plan_trajectory(terrain, costmap, robot, path, qs, qg, landmarks, sensor, params)
+        return _plan_trajectory(terrain, costmap, robot, path, qs, qg, landmarks, sensor, params, progress)
     finally:
         numba.set_num_threads(threads)
 
@@ -422,6 +426,7 @@ def _plan_trajectory(
     landmarks: Sequence[Landmark],
     sensor: SensorParams,
     params: LatticeParams,
+    progress: Callable[[int], None] | None = None,
 ) -> Trajectory:
     """The portions followed one after the other from q_start, then joined (:func:`plan_trajectory`)."""
     by_name = _landmark_positions(terrain, landmarks, path)
@@ -442,6 +447,8 @@ def _plan_trajectory(
         stats.append(st)
         pieces.append(result)
         q = (float(result.x[-1]), float(result.y[-1]), float(result.th[-1]))
+        if progress is not None:
+            progress(k + 1)
     return _assemble(ctx, pieces, stats, areas, path)
 
 
