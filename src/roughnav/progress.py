@@ -43,7 +43,7 @@ STAGE_LABELS = {
     "costmap": "cost map",
     "dilation": "dilated cost",
     "visibility": "visibility regions",
-    "propagation": "path: dilated cost and propagation",
+    "propagation": "path (dilated cost, propagation)",
     "trajectory": "trajectory",
     "outputs": "writing the outputs",
     "figures": "figures",

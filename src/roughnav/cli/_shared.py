@@ -101,7 +101,7 @@ class Progress:
                 self._start(bars, STAGE_LABELS.get(ev.stage, ev.stage), ev.total)
             elif ev.kind == "advance" and self._row is not None:
                 what = f"{self._label}: portion {ev.done}/{ev.total}" if ev.stage == "trajectory" else self._label
-                bars.update(self._row, completed=ev.done, description=what)
+                bars.update(self._row, completed=ev.done, description=what, refresh=True)  # each portion shown
             elif ev.kind == "compiling":
                 self._compile_t0 = time.perf_counter()
                 bars.reset(self._compile_row, visible=True)
@@ -159,6 +159,7 @@ class Progress:
                 console=Console(stderr=True),
                 redirect_stdout=False,
                 redirect_stderr=False,
+                expand=True,  # the description takes what the other columns leave, cut with an ellipsis
             )
             self._compile_row = self._bars.add_task("  compiling kernels (first run only)", visible=False, total=None)
             self._abort.enter_context(on_abort(self.close))  # a signal: the terminal left clean

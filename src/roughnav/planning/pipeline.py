@@ -404,7 +404,7 @@ def _trajectory_stage(
         return traj, real
 
     def note(out: tuple[Trajectory, RealizedUncertainty]) -> str:
-        return f"{n} portions, {sum(p.expansions for p in out[0].portions):,} states expanded"
+        return f"{n} portion{'s' * (n != 1)}, {sum(p.expansions for p in out[0].portions):,} states expanded"
 
     traj, real = clock.run("trajectory", run, note, total=n)
     return dataclasses.replace(traj, uncertainty=real.uncertainty), real
@@ -491,7 +491,7 @@ def _propagate(
             dilated=dilated,
             **search,
         ),
-        lambda wf: f"{wf.expanded:,} labels expanded, {wf.labels:,} created",
+        lambda wf: f"{wf.expanded:,} labels expanded",
     )
 
 
