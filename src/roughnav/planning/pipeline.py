@@ -531,6 +531,11 @@ class SiteLayers:
     regions: tuple[VisibilityRegion, ...]
     timings: dict[str, float] = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        h, w = self.costmap.cost.shape
+        levels = "no dilation" if self.dilated is None else f"{len(self.dilated.radii)} dilation levels"
+        return f"SiteLayers({w}x{h} cells, {levels}, {len(self.regions)} visibility regions)"
+
 
 def site_layers(
     terrain: Terrain,
@@ -686,6 +691,9 @@ class PathStages:
     def path(self) -> Path | None:
         """The path found, or None."""
         return self.wavefront.path
+
+    def __repr__(self) -> str:
+        return f"PathStages({len(self.regions)} visibility regions, {self.wavefront!r})"
 
 
 def plan_path_stages(problem: Any) -> PathStages:

@@ -100,6 +100,12 @@ class Path:
     def __len__(self) -> int:
         return int(self.cells.shape[0])
 
+    def __repr__(self) -> str:
+        return (
+            f"Path({len(self)} cells, {self.length:.2f} m, Π={self.total_potential:.2f} m, "
+            f"I_goal={self.goal_uncertainty:.3f} m, {len(self.portions)} portions)"
+        )
+
     @property
     def length(self) -> float:
         """Path length along the cell centres [m]."""
@@ -161,6 +167,15 @@ class Wavefront:
     gap: float = 0.0
     lower_bound: float = float("nan")
 
+    def __repr__(self) -> str:
+        h, w = self.reached.shape
+        found = f"path {len(self.path)} cells" if self.path is not None else f"no path ({self.reason})"
+        return (
+            f"Wavefront({self.mode}, {w}x{h} cells, {int(np.count_nonzero(self.reached))} reached, "
+            f"{self.expanded} expanded, {self.labels} labels, {found}, "
+            f"best I_goal={self.best_goal_uncertainty:.3f} m)"
+        )
+
     @property
     def certified_ratio(self) -> float:
         """``Π / lower_bound`` [-]: the path's Π is within this factor of the optimum (NaN: not certified)."""
@@ -186,6 +201,11 @@ class PathEvaluation:
     potential: NDArray[np.float64]
     uncertainty: NDArray[np.float64]
     valid: bool
+
+    def __repr__(self) -> str:
+        n = int(self.gamma.shape[0])
+        end = f", Π={self.potential[-1]:.2f} m, I_goal={self.uncertainty[-1]:.3f} m" if n else ""
+        return f"PathEvaluation({n} cells{end}, {'valid' if self.valid else 'invalid'})"
 
 
 def _make_path(

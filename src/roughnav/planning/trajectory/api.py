@@ -181,6 +181,13 @@ class Trajectory:
     def __len__(self) -> int:
         return int(self.x.shape[0])
 
+    def __repr__(self) -> str:
+        real = "" if self.uncertainty is None else f", realized I_goal={float(self.uncertainty[-1]):.3f} m"
+        return (
+            f"Trajectory({len(self)} configurations, {self.distance_travelled:.2f} m driven, cost {self.cost:.2f} m, "
+            f"{len(self.portions)} portions{real})"
+        )
+
     @property
     def distance_travelled(self) -> float:
         """Length driven along the arcs [m]."""
@@ -210,6 +217,12 @@ class TrajectoryEvaluation:
     valid: NDArray[np.bool_]
     end_error: NDArray[np.float64]
     cost: float
+
+    def __repr__(self) -> str:
+        return (
+            f"TrajectoryEvaluation({self.valid.shape[0]} arcs, {int(np.count_nonzero(self.valid))} valid, "
+            f"cost {self.cost:.2f} m)"
+        )
 
 
 # ---------------------------------------------------------------------- front door

@@ -59,6 +59,10 @@ class PlanningArea:
     end_cell: tuple[int, int]
     radius: NDArray[np.float64]
 
+    def __repr__(self) -> str:
+        h, w = self.mask.shape
+        return f"PlanningArea({self.cells} cells in {w}x{h} at row {self.row0}, col {self.col0}, end {self.end_cell})"
+
     @property
     def cells(self) -> int:
         """Number of cells in the area."""

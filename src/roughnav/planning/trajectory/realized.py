@@ -84,6 +84,13 @@ class RealizedUncertainty:
     goal_uncertainty: float
     ok: bool
 
+    def __repr__(self) -> str:
+        return (
+            f"RealizedUncertainty({self.uncertainty.shape[0]} configurations, {len(self.names)} landmarks, "
+            f"max I={self.max_uncertainty:.3f} m, I_goal={self.goal_uncertainty:.3f} m, "
+            f"{'ok' if self.ok else 'over the bounds'})"
+        )
+
 
 def realized_uncertainty(
     terrain: Terrain,

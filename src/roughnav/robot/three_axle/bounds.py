@@ -117,6 +117,13 @@ class Bounds:
     tipover_margin_min: NDArray[np.float64]
     clearance_min: NDArray[np.float64]
 
+    def __repr__(self) -> str:
+        ok, bad = np.asarray(self.certain_valid), np.asarray(self.certain_invalid)
+        return (
+            f"Bounds(shape {ok.shape}, {int(np.count_nonzero(ok))} certainly valid, "
+            f"{int(np.count_nonzero(bad))} certainly invalid, {int(ok.size - np.count_nonzero(ok | bad))} undecided)"
+        )
+
     @property
     def decided(self) -> NDArray[np.bool_]:
         """Where the bounds certify a verdict."""

@@ -108,7 +108,16 @@ __all__ = ["Bounds", "Placement", "PlacementParams", "Reason", "is_valid", "plac
 
 
 class Reason(enum.IntFlag):
-    """Why a placement is invalid (flags combine; ``NONE``: valid)."""
+    """Why a placement is invalid (flags combine; ``NONE``: valid).
+
+    Printed by name, also inside f-strings: ``f"{Reason(48)}"`` is ``"TILT|STABILITY"``
+    (Python's own ``str`` of an ``IntFlag`` is the number).
+
+    Examples
+    --------
+    >>> f"{Reason.TILT | Reason.STABILITY}, {Reason(0)}, {Reason(128)}"
+    'TILT|STABILITY, NONE, 128'
+    """
 
     NONE = 0
     UNKNOWN_TERRAIN = 1
@@ -118,6 +127,12 @@ class Reason(enum.IntFlag):
     TILT = 16
     STABILITY = 32
     BODY_COLLISION = 64
+
+    def __str__(self) -> str:
+        return self.name or str(int(self))
+
+    def __format__(self, spec: str) -> str:
+        return format(str(self), spec)
 
 
 @dataclass(frozen=True)
@@ -239,6 +254,16 @@ class Placement:
     def reasons(self, index: tuple[int, ...] | int = ()) -> Reason:
         """The :class:`Reason` flags of one configuration (``()`` for 0-d)."""
         return Reason(int(np.asarray(self.reason)[index]))
+
+    def __repr__(self) -> str:
+        valid = np.asarray(self.valid)
+        every = Reason(int(np.bitwise_or.reduce(np.asarray(self.reason), axis=None)))
+        if valid.ndim == 0:
+            where = f"x={float(self.x):.2f} m, y={float(self.y):.2f} m, θ={float(self.theta):.3f} rad"
+            return f"Placement({where}, " + (f"tilt {float(self.tilt):.3f} rad, valid)" if valid else f"{every})")
+        bad = int(valid.size - np.count_nonzero(valid))
+        why = f": {every}" if bad else ""
+        return f"Placement(shape {valid.shape}, {valid.size - bad} valid, {bad} invalid{why})"
 
 
 def place(
