@@ -63,6 +63,66 @@ _EPILOG = (
 )
 
 
+class _Formatter(argparse.HelpFormatter):
+    r"""argparse's formatter, with descriptions and epilogs wrapped to the terminal by paragraph.
+
+    A description or epilog is read as blocks: a run of lines with the same
+    indentation is one paragraph, wrapped to the width at that indentation
+    (blank lines and indentation kept); a command line (``roughnav ...``)
+    is its own block and, when too long, continues on the next lines after a
+    ``\`` (as a shell reads it), indented 8 more (below the 4 of an explanation).
+
+    Examples
+    --------
+    >>> f = _Formatter("roughnav", width=40)
+    >>> print(f._fill_text("example:\n  roughnav plan PROBLEM.toml --out results/a --layers --nav2\n"
+    ...                    "      plans it and writes every output, the GeoTIFF layers too", 40, ""))
+    example:
+      roughnav plan PROBLEM.toml --out \
+              results/a --layers --nav2
+          plans it and writes every output,
+          the GeoTIFF layers too
+    """
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        out: list[str] = []
+        block: list[str] = []
+        margin = ""
+
+        def flush() -> None:
+            if block:
+                out.extend(_wrap(" ".join(block), width, indent + margin))
+                block.clear()
+
+        for line in text.splitlines():
+            body = line.lstrip(" ")
+            pad = line[: len(line) - len(body)]
+            if not body or pad != margin or body.startswith("roughnav "):
+                flush()
+            margin = pad
+            if not body:
+                out.append("")
+            elif body.startswith("roughnav "):
+                out.extend(_wrap(body, width, indent + pad, command=True))
+            else:
+                block.append(body)
+        flush()
+        return "\n".join(out)
+
+
+def _wrap(text: str, width: int, indent: str, command: bool = False) -> list[str]:
+    """``text`` in lines of at most ``width`` columns at ``indent`` (a command: continued with ``\\``)."""
+    import textwrap
+
+    if not command:
+        return textwrap.wrap(text, width, initial_indent=indent, subsequent_indent=indent, break_on_hyphens=False)
+    more = indent + " " * 8
+    lines = textwrap.wrap(
+        text, width - 2, initial_indent=indent, subsequent_indent=more, break_long_words=False, break_on_hyphens=False
+    )
+    return [line + " \\" for line in lines[:-1]] + lines[-1:]
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with a one-line error: ``roughnav plan: error: ... (roughnav plan --help)``, exit 2."""
 
@@ -90,9 +150,7 @@ def _parser() -> argparse.ArgumentParser:
     common.add_argument(
         "--quiet", "-q", action="store_true", default=argparse.SUPPRESS, help="no progress messages on stderr"
     )
-    parser = _Parser(
-        prog="roughnav", description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter, epilog=_EPILOG
-    )
+    parser = _Parser(prog="roughnav", description=_DESCRIPTION, formatter_class=_Formatter, epilog=_EPILOG)
     parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress messages on stderr")
     parser.add_argument("--version", action="version", version=f"roughnav {__version__}")
@@ -105,7 +163,7 @@ def _parser() -> argparse.ArgumentParser:
             help=summary,
             description=description,
             epilog=epilog,
-            formatter_class=argparse.RawDescriptionHelpFormatter,
+            formatter_class=_Formatter,
         )
         module.arguments(p)
         p.set_defaults(run=module.run)
