@@ -16,11 +16,12 @@ import numpy as np
 import pytest
 from numba import njit
 
+import test_problem
 from roughnav import Robot, Terrain, progress
 from roughnav.planning.pipeline import plan
-from test_problem import GOOD, _write_dem
 
 ROUGHNAV = str(Path(sys.executable).parent / "roughnav")
+problem_dir = test_problem.problem_dir  # the fixture: a problem file and its DEM in tmp_path
 
 
 def _small_plan(callback: progress.ProgressCallback | None = None):
@@ -85,13 +86,6 @@ def test_compile_time_apart_in_the_timings() -> None:
     for k in p.timings:
         assert d["compile_s"][k] + d["run_s"][k] == pytest.approx(d[f"{k}_s"])
     assert "compile_s" not in timings_dict(p.timings)  # not measured: the wall times only
-
-
-@pytest.fixture
-def problem_dir(tmp_path: Path) -> Path:
-    _write_dem(tmp_path)
-    (tmp_path / "problem.toml").write_text(GOOD)
-    return tmp_path
 
 
 def test_plan_json_has_compile_and_run_parts(problem_dir: Path) -> None:
