@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import pty
+import re
 import select
 import signal
 import subprocess
@@ -169,5 +170,6 @@ def test_sigint_leaves_the_terminal_clean(problem_dir: Path, moment: str) -> Non
     assert code == 130, text
     assert text.endswith("roughnav: interrupted\r\n"), text[-300:]
     before = text[: -len("roughnav: interrupted\r\n")]
-    assert before.endswith("\r\n\x1b[?25h"), before[-200:]  # the last row ended (no half line), the cursor shown
+    # the cursor at the start of an empty line (the last row ended, or the live row erased), and shown again
+    assert re.search(r"(\r\n|\r\x1b\[2K)\x1b\[\?25h$", before), before[-200:]
     assert not (problem_dir / "x").exists()

@@ -70,6 +70,9 @@ class Progress:
         No progress at all.
     """
 
+    #: Redraws a second [1/s] (rich's thread): the spinner and the elapsed time move between events.
+    refresh_per_second = 2.0
+
     def __init__(self, quiet: bool) -> None:
         self.enabled = (not quiet) and _isatty(sys.stderr)
         self._lock = threading.RLock()
@@ -160,6 +163,7 @@ class Progress:
                 redirect_stdout=False,
                 redirect_stderr=False,
                 expand=True,  # the description takes what the other columns leave, cut with an ellipsis
+                refresh_per_second=self.refresh_per_second,
             )
             self._compile_row = self._bars.add_task("  compiling kernels (first run only)", visible=False, total=None)
             self._abort.enter_context(on_abort(self.close))  # a signal: the terminal left clean
@@ -182,6 +186,10 @@ class Progress:
         task = bars.tasks[[t.id for t in bars.tasks].index(self._row)]
         done = task.total if task.total is not None else 1
         bars.update(self._row, total=done, completed=done, description=text)
+        # a finished row is printed once above the live rows and leaves them: each redraw draws the running
+        # stage only (a redraw of every row costs the planning thread time on a loaded machine)
+        bars.console.print(bars.make_tasks_table([task]))
+        bars.remove_task(self._row)
         self._row = None
 
 
