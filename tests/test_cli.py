@@ -154,7 +154,7 @@ def test_progress_only_on_a_terminal(
     monkeypatch.setattr(cli, "_isatty", lambda stream: True)
     assert main(["check", str(problem_file)]) == 0
     err = capsys.readouterr().err
-    assert "✓ cost map" in err and err.endswith("s\n")  # one row per stage, each ended with its time
+    assert "✓ cost map" in err and err.rstrip("\n").endswith(" s")  # one row per stage, each ended with its time
     assert main(["check", str(problem_file), "--quiet"]) == 0
     assert capsys.readouterr().err == ""
 
