@@ -190,6 +190,7 @@ class Progress:
         # stage only (a redraw of every row costs the planning thread time on a loaded machine)
         bars.console.print(bars.make_tasks_table([task]))
         bars.remove_task(self._row)
+        bars.refresh()  # the live rows without it at once
         self._row = None
 
 
