@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -181,6 +181,13 @@ class Trajectory:
     def __len__(self) -> int:
         return int(self.x.shape[0])
 
+    def __repr__(self) -> str:
+        real = "" if self.uncertainty is None else f", realized I_goal={float(self.uncertainty[-1]):.3f} m"
+        return (
+            f"Trajectory({len(self)} configurations, {self.distance_travelled:.2f} m driven, cost {self.cost:.2f} m, "
+            f"{len(self.portions)} portions{real})"
+        )
+
     @property
     def distance_travelled(self) -> float:
         """Length driven along the arcs [m]."""
@@ -211,6 +218,12 @@ class TrajectoryEvaluation:
     end_error: NDArray[np.float64]
     cost: float
 
+    def __repr__(self) -> str:
+        return (
+            f"TrajectoryEvaluation({self.valid.shape[0]} arcs, {int(np.count_nonzero(self.valid))} valid, "
+            f"cost {self.cost:.2f} m)"
+        )
+
 
 # ---------------------------------------------------------------------- front door
 def plan_trajectory(
@@ -224,6 +237,7 @@ def plan_trajectory(
     *,
     sensor: SensorParams = SensorParams(),
     params: LatticeParams = LatticeParams(),
+    progress: Callable[[int], None] | None = None,
 ) -> Trajectory:
     """Plan a trajectory of the chassis along a path (paper §4).
 
@@ -249,6 +263,9 @@ def plan_trajectory(
         limits [rad].
     params : LatticeParams
         Controls, tolerances [m, m, rad], budgets and weights of the search.
+    progress : callable, optional
+        Called with the number of portions followed so far [-] after each
+        portion (from this thread).
 
     Returns
     -------
@@ -297,7 +314,7 @@ def plan_trajectory(
     if params.search_threads:
         numba.set_num_threads(min(int(params.search_threads), numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
     try:
-        return _plan_trajectory(terrain, costmap, robot, path, qs, qg, landmarks, sensor, params)
+        return _plan_trajectory(terrain, costmap, robot, path, qs, qg, landmarks, sensor, params, progress)
     finally:
         numba.set_num_threads(threads)
 
@@ -422,6 +439,7 @@ def _plan_trajectory(
     landmarks: Sequence[Landmark],
     sensor: SensorParams,
     params: LatticeParams,
+    progress: Callable[[int], None] | None = None,
 ) -> Trajectory:
     """The portions followed one after the other from q_start, then joined (:func:`plan_trajectory`)."""
     by_name = _landmark_positions(terrain, landmarks, path)
@@ -442,6 +460,8 @@ def _plan_trajectory(
         stats.append(st)
         pieces.append(result)
         q = (float(result.x[-1]), float(result.y[-1]), float(result.th[-1]))
+        if progress is not None:
+            progress(k + 1)
     return _assemble(ctx, pieces, stats, areas, path)
 
 
