@@ -265,7 +265,7 @@ def plan(
     stages = _path_stages(ends, landmarks, cost, model, uncertainty, mode, heuristic, max_labels, timings, site)
     qs, qg = ends.start, ends.goal
     if stages.path is None:
-        raise no_path_error(stages.wavefront, qs, qg, uncertainty, max_labels)
+        raise no_path_error(stages.wavefront, qs, qg, uncertainty, max_labels, terrain)
     # 4)-5) trajectory along the path and the uncertainty it realizes; replanned without the fixes
     # the placed sensor did not get, a bounded number of rounds
     search: dict[str, Any] = {"mode": mode, "heuristic": heuristic, "max_labels": max_labels}

@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from roughnav.errors import NoPathError
 from roughnav.planning.endpoints import validate_endpoints
+from roughnav.planning.path.approach import closest_approach
 from roughnav.planning.path.bounds import LowestUncertainty, _search_bounds
 from roughnav.planning.path.dijkstra import _dijkstra_kernel
 from roughnav.planning.path.evaluate import _evaluate_kernel, _path_gamma
@@ -370,12 +371,21 @@ def _region_names(landmarks: Sequence[Any], regions: Sequence[Any]) -> list[str]
     return names
 
 
+def _approach_text(wf: Wavefront, terrain: Terrain | None, goal_xy: Sequence[float]) -> str:
+    """How near the wavefront came: the lowest I at the goal, else its closest approach (with a grid)."""
+    if np.isfinite(wf.best_goal_uncertainty):
+        return f"best uncertainty at the goal: {wf.best_goal_uncertainty:g} m"
+    near = closest_approach(wf, terrain, goal_xy) if terrain is not None else None
+    return near.describe() if near is not None else "the wavefront never reached the goal within I_max"
+
+
 def no_path_error(
     wf: Wavefront,
     start_xy: Sequence[float],
     goal_xy: Sequence[float],
     uncertainty: UncertaintyParams,
     max_labels: int | None,
+    terrain: Terrain | None = None,
 ) -> NoPathError:
     """The :class:`NoPathError` that explains a wavefront without a path.
 
@@ -389,6 +399,9 @@ def no_path_error(
         The bounds the propagation ran with.
     max_labels : int or None
         Its label budget.
+    terrain : Terrain, optional
+        The grid of ``wf``: with it, an uncertainty failure names the
+        wavefront's closest approach to the goal (where, and its lowest I [m]).
 
     Returns
     -------
@@ -401,8 +414,7 @@ def no_path_error(
         "blocked": "the goal is not connected to the start through traversable cells",
         "uncertainty": (
             f"no route reaches the goal within I_max = {uncertainty.max:g} m and "
-            f"I_goal_max = {uncertainty.goal_max:g} m (best uncertainty at the goal: "
-            f"{wf.best_goal_uncertainty:g} m)"
+            f"I_goal_max = {uncertainty.goal_max:g} m ({_approach_text(wf, terrain, goal_xy)})"
         ),
         "budget": f"the search exhausted its budget of {max_labels} labels",
     }.get(reason, reason)
@@ -492,5 +504,5 @@ def plan_path(
         max_labels=max_labels,
     )
     if wf.path is None:
-        raise no_path_error(wf, start_xy, goal_xy, uncertainty, max_labels)
+        raise no_path_error(wf, start_xy, goal_xy, uncertainty, max_labels, terrain)
     return wf.path
