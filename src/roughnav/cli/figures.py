@@ -13,11 +13,21 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from roughnav.cli._shared import EXIT_OK, Command, Progress
+from roughnav.errors import InputError
 from roughnav.io.atomic import atomic_path
 from roughnav.io.outputs import OutputOptions, PlanOutputs, write_figures
 from roughnav.io.ros import DEFAULT_FRAME_ID, DEFAULT_SPEED, DEFAULT_TURN_RATE
 
-__all__ = ["COMMAND", "arguments", "figure", "output_arguments", "output_options", "plan_figures", "run"]
+__all__ = [
+    "COMMAND",
+    "arguments",
+    "failure_figures",
+    "figure",
+    "output_arguments",
+    "output_options",
+    "plan_figures",
+    "run",
+]
 
 _DESCRIPTION = (
     "Redraw the figures of a finished plan from DIR/plan.json (the terrain is "
@@ -32,8 +42,16 @@ _EPILOG = """example:
 COMMAND = Command("figures", "redraw the figures of a finished plan", _DESCRIPTION, _EPILOG)
 
 
+def _agg() -> None:
+    """The command line writes figures to files only: matplotlib's Agg backend, for this process."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+
 def figure(out: FsPath, name: str, written: list[str], draw: Callable[[FsPath], None]) -> None:
     """Draw one figure into ``out / name`` atomically (temporary PNG, then rename), recording it in ``written``."""
+    _agg()
     with atomic_path(out / name) as tmp:
         draw(tmp)
     written.append(name)
@@ -41,7 +59,29 @@ def figure(out: FsPath, name: str, written: list[str], draw: Callable[[FsPath], 
 
 def plan_figures(out: FsPath, problem: Any, cmap: Any, regions: Any, path: Any, trajectory: Any) -> list[str]:
     """The registered figures of a plan (:data:`roughnav.io.outputs.FORMATS`) into ``out``; the names written."""
+    _agg()
     return write_figures(out, PlanOutputs(problem, None, cmap, regions, path, trajectory))
+
+
+def failure_figures(out: FsPath, problem: Any, error: Any) -> list[str]:
+    """The figures of a plan that found no path: the terrain and the wavefront with its closest approach.
+
+    Parameters
+    ----------
+    out : path
+        The output folder.
+    problem : Problem
+        The problem planned.
+    error : NoPathError
+        The failure (its ``wavefront``, when the path search ran).
+
+    Returns
+    -------
+    list of str
+        The names written.
+    """
+    _agg()
+    return write_figures(out, PlanOutputs(problem, wavefront=getattr(error, "wavefront", None)))
 
 
 def output_arguments(p: argparse.ArgumentParser) -> None:
@@ -89,6 +129,11 @@ def run(args: argparse.Namespace, progress: Progress) -> int:
     from roughnav.io.plans import read_plan
 
     out = FsPath(args.dir)
+    if not (out / "plan.json").exists() and (out / "simulate.json").is_file():
+        raise InputError(
+            f"{out}: a roughnav simulate folder (simulate.json, no plan.json); its figures are drawn by "
+            "roughnav simulate (run it again, or give the folder of a roughnav plan)"
+        )
     rec = read_plan(out, progress.stage)
     written = plan_figures(out, rec.problem, rec.costmap, rec.regions, rec.path, rec.trajectory)
     print(f"roughnav figures: redrew {out}/: {', '.join(written)}")

@@ -19,7 +19,7 @@ from roughnav.cli._shared import (
     no_path_text,
     one_line,
 )
-from roughnav.cli.figures import output_arguments, output_options, plan_figures
+from roughnav.cli.figures import failure_figures, output_arguments, output_options, plan_figures
 from roughnav.errors import NoPathError
 from roughnav.io.transaction import output_folder, problem_reads
 from roughnav.planning.pipeline import plan_problem
@@ -81,6 +81,8 @@ def _plan_into(
     except NoPathError as exc:
         doc = rio.failure_document(problem, exc, timings=not args.no_timings, elapsed=time.perf_counter() - t0)
         rio.write_json(stage / "plan.json", doc)
+        if not args.no_figures:
+            failure_figures(stage, problem, exc)
         if args.json:
             sys.stdout.write(rio.dumps_json(doc))
         print(f"roughnav: no path: {no_path_text(exc)}: {one_line(str(exc))}", file=sys.stderr)

@@ -840,6 +840,8 @@ class PlanOutputs:
         Include wall-clock timings in ``plan.json``.
     options : OutputOptions
         The optional outputs and the settings of the pose lists.
+    wavefront : Wavefront or None
+        The propagation of a plan that found no path (drawn in ``wavefront.png``).
     """
 
     problem: Any
@@ -850,6 +852,7 @@ class PlanOutputs:
     trajectory: Any = None
     timings: bool = True
     options: OutputOptions = OutputOptions()
+    wavefront: Any = None
 
     @classmethod
     def of_plan(
@@ -1121,7 +1124,7 @@ def _fig_terrain(o: PlanOutputs, p: FsPath) -> None:
     _plotting().plot_terrain(o.problem.terrain, p, title=f"{_title(o)}: terrain")
 
 
-@register_output("costmap.png", kind="figure")
+@register_output("costmap.png", kind="figure", applies=lambda o: o.costmap is not None)
 def _fig_costmap(o: PlanOutputs, p: FsPath) -> None:
     _plotting().plot_cost_map(o.costmap, o.problem.terrain, p)
 
@@ -1162,7 +1165,23 @@ def _fig_trajectory(o: PlanOutputs, p: FsPath) -> None:
     ),
 )
 def _fig_planning_areas(o: PlanOutputs, p: FsPath) -> None:
-    _plotting().plot_planning_areas(o.trajectory, o.problem.terrain, p, path=o.path)
+    _plotting().plot_planning_areas(o.trajectory, o.problem.terrain, p, path=o.path, regions=o.regions)
+
+
+@register_output("wavefront.png", kind="figure", applies=lambda o: o.path is None and o.wavefront is not None)
+def _fig_wavefront(o: PlanOutputs, p: FsPath) -> None:
+    pr = o.problem
+    _plotting().plot_wavefront(
+        o.wavefront,
+        pr.terrain,
+        p,
+        regions=o.regions or (),
+        landmarks=pr.landmarks,
+        start=pr.q_start,
+        goal=pr.q_goal,
+        uncertainty=pr.uncertainty,
+        title=f"{_title(o)}: no path ({o.wavefront.reason})",
+    )
 
 
 @register_output("plan.html", kind="figure", applies=lambda o: o.trajectory is not None)

@@ -1,15 +1,33 @@
-"""Figures (PNG via matplotlib's Agg backend). Nothing else in roughnav imports this package.
+"""Figures (matplotlib). Nothing else in roughnav imports this package but the outputs' figure writers.
 
-One module per family of figures; this file re-exports them by name.
+One module per family of figures; this file re-exports them by name. Every
+``plot_*`` function draws on a new figure, or on the caller's ``ax`` / ``fig``,
+and returns the :class:`~matplotlib.figure.Figure`; given a file name it also
+writes it as a PNG. Importing the package never chooses a matplotlib backend
+(figures only written to files need none; the command line picks Agg for itself).
+A landmark has one colour in every figure: :func:`landmark_colours`, by the
+problem's landmark order.
 """
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-from roughnav.plotting.path import draw_path, draw_wavefront, plot_path, plot_path_uncertainty, plot_wavefronts
+from roughnav.plotting.palette import LANDMARK_COLOURS, landmark_colour, landmark_colours, landmark_names
+from roughnav.plotting.path import (
+    draw_closest_approach,
+    draw_path,
+    draw_wavefront,
+    plot_path,
+    plot_path_uncertainty,
+    plot_wavefront,
+    plot_wavefronts,
+)
 from roughnav.plotting.placement import draw_placement_3d, plot_placement, plot_placements
-from roughnav.plotting.simulate import draw_error_growth, draw_execution_fan, plot_error_growth, plot_execution_fans
+from roughnav.plotting.simulate import (
+    draw_calibration,
+    draw_error_growth,
+    draw_execution_fan,
+    plot_calibration,
+    plot_error_growth,
+    plot_execution_fans,
+)
 from roughnav.plotting.terrain import (
     crs_label,
     draw_terrain,
@@ -29,7 +47,10 @@ from roughnav.plotting.trajectory import (
 from roughnav.plotting.visibility import draw_visibility, plot_visibility, plot_visibility_regions
 
 __all__: list[str] = [
+    "LANDMARK_COLOURS",
     "crs_label",
+    "draw_calibration",
+    "draw_closest_approach",
     "draw_error_growth",
     "draw_execution_fan",
     "draw_path",
@@ -40,7 +61,11 @@ __all__: list[str] = [
     "draw_visibility",
     "draw_wavefront",
     "hillshade",
+    "landmark_colour",
+    "landmark_colours",
+    "landmark_names",
     "map_axes",
+    "plot_calibration",
     "plot_cost_map",
     "plot_error_growth",
     "plot_execution_fans",
@@ -54,6 +79,7 @@ __all__: list[str] = [
     "plot_trajectory",
     "plot_visibility",
     "plot_visibility_regions",
+    "plot_wavefront",
     "plot_wavefronts",
     "terrain_extent",
 ]

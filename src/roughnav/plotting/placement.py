@@ -7,12 +7,11 @@ from collections.abc import Sequence
 from os import PathLike
 from typing import Any
 
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon
 
-from roughnav.plotting.terrain import map_axes
+from roughnav.plotting.terrain import map_axes, new_figure, saved_figure
 from roughnav.robot.three_axle.placement import Placement, Reason
 from roughnav.robot.three_axle.robot import Robot
 from roughnav.sensing.sensor import SensorModel
@@ -93,14 +92,15 @@ def plot_placement(
     robot: Robot,
     terrain: Terrain,
     placement: Placement,
-    path: str | PathLike[str],
+    path: str | PathLike[str] | None = None,
     index: tuple[int, ...] | int = (),
     *,
     span: float | None = None,
     dpi: int = 120,
     sensor: SensorParams | None = None,
-) -> None:
-    """Write a PNG with the side and top views of one placement.
+    fig: Figure | None = None,
+) -> Figure:
+    """The side and top views of one placement.
 
     Top view: the terrain around the robot (shaded heights), wheel footprints,
     both link bodies, the contacts, the support polygon (horizontal hull of the
@@ -116,23 +116,44 @@ def plot_placement(
     terrain : Terrain
     placement : Placement
         From :func:`roughnav.place`; ``index`` selects one configuration of a batch.
-    path : path-like
-        Output PNG.
+    path : path-like, optional
+        Write the figure there as a PNG.
     index : int or tuple of int
         Index of the configuration in ``placement`` (``()`` for a 0-d placement).
     span : float, optional
         Half-width of the views [m] (default: 1.5 x the robot's bounding radius).
     dpi : int
-        Resolution of the PNG.
+        Resolution of the PNG [dots per inch].
     sensor : SensorParams, optional
         The sensor whose head is drawn on its mount (default ``SensorParams()``).
+    fig : matplotlib Figure, optional
+        An empty figure to draw the two views on (default: a new one).
+
+    Returns
+    -------
+    matplotlib Figure
     """
     q = _pick(placement, index)
-    x, y, th = float(q["x"]), float(q["y"]), float(q["theta"])
     half = span if span is not None else 1.5 * robot.bounding_radius
+    with saved_figure(path, dpi, 1, 2, fig=fig, figsize=(12, 5.8), width_ratios=[1, 1.3]) as (fig, (ax_top, ax_side)):
+        _placement_views(fig, ax_top, ax_side, robot, terrain, q, half, sensor)
+    return fig
+
+
+def _placement_views(
+    fig: Figure,
+    ax_top: Any,
+    ax_side: Any,
+    robot: Robot,
+    terrain: Terrain,
+    q: dict[str, np.ndarray],
+    half: float,
+    sensor: SensorParams | None,
+) -> None:
+    """The top and the side view of one placement ``q`` [m, rad], and the figure's title."""
+    x, y, th = float(q["x"]), float(q["y"]), float(q["theta"])
     f = np.array([math.cos(th), math.sin(th)])
     left = np.array([-math.sin(th), math.cos(th)])
-    fig, (ax_top, ax_side) = plt.subplots(1, 2, figsize=(12, 5.5), gridspec_kw={"width_ratios": [1, 1.3]})
 
     # ---- top view
     xs = terrain.x
@@ -223,9 +244,6 @@ def plot_placement(
     ax_side.set_title("side view")
 
     fig.suptitle(_title(q, robot), fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
 
 
 def _wheel_rim(centre: np.ndarray, axle: np.ndarray, forward: np.ndarray, radius: float) -> np.ndarray:
@@ -300,8 +318,7 @@ def draw_placement_3d(
         If ``ax`` is not a 3-D axes.
     """
     if ax is None:
-        fig = plt.figure(figsize=(6.5, 5.5))
-        ax = fig.add_subplot(projection="3d")
+        ax = new_figure(None, (6.5, 5.5)).add_subplot(projection="3d")
     if getattr(ax, "name", "") != "3d":
         raise ValueError(f"draw_placement_3d needs a 3-D axes (projection='3d'), got a {getattr(ax, 'name', ax)!r} one")
     q = _pick(placement, index)
@@ -361,6 +378,7 @@ def plot_placements(
     sensor: SensorParams | None = None,
     span: float | None = None,
     dpi: int = 120,
+    fig: Figure | None = None,
 ) -> Figure:
     """A row of 3-D placements (paper Fig. 7: examples of the placement's constraints).
 
@@ -383,14 +401,18 @@ def plot_placements(
     span : float, optional
         Half-width of each terrain patch [m].
     dpi : int
-        Resolution of the PNG.
+        Resolution of the PNG [dots per inch].
+    fig : matplotlib Figure, optional
+        An empty figure to draw the panels on (default: a new one).
 
     Returns
     -------
     matplotlib.figure.Figure
     """
     n = len(indices)
-    fig = plt.figure(figsize=(5.2 * n, 5.4))
+    if fig is None:
+        fig = new_figure(path, (5.2 * n, 5.4))
+    fig.set_layout_engine("none")  # 3-D panels: the margins below are set by hand
     for k, i in enumerate(indices):
         ax = fig.add_subplot(1, n, k + 1, projection="3d")
         draw_placement_3d(

@@ -12,9 +12,20 @@ from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 
-from roughnav.plotting.terrain import draw_terrain, map_axes, saved_figure
+from roughnav.plotting.palette import landmark_colours, landmark_names
+from roughnav.plotting.terrain import (
+    draw_terrain,
+    end_marks,
+    landmark_marks,
+    map_axes,
+    map_figsize,
+    outside_legend,
+    saved_figure,
+)
 
 __all__ = [
     "draw_calibration",
@@ -28,7 +39,7 @@ __all__ = [
 _RUN_COLOURS = {True: "tab:blue", False: "tab:red"}
 
 
-def draw_execution_fan(ax: Axes, mc: Any, *, max_runs: int = 200, title: str | None = None) -> None:
+def draw_execution_fan(ax: Axes, mc: Any, *, max_runs: int = 200, title: str | None = None) -> list[Any]:
     """Draw the true trajectories of a Monte Carlo over its planned trajectory.
 
     Parameters
@@ -40,19 +51,30 @@ def draw_execution_fan(ax: Axes, mc: Any, *, max_runs: int = 200, title: str | N
     max_runs : int
         Draw at most this many runs (the first ones).
     title : str, optional
+
+    Returns
+    -------
+    list of Artist
+        Legend handles: runs (reached the goal / failed), plan, start, goal,
+        goal tolerance, landmarks.
     """
     sc = mc.scenario
     draw_terrain(ax, sc.terrain, shade=0.8, alpha=0.6)
-    for r in mc.runs[:max_runs]:
+    drawn = mc.runs[:max_runs]
+    for r in drawn:
         ax.plot(r.true[:, 0], r.true[:, 1], "-", color=_RUN_COLOURS[bool(r.success)], lw=0.5, alpha=0.35, zorder=3)
-    ax.plot(sc.dense[:, 0], sc.dense[:, 1], "-", color="black", lw=1.6, zorder=4, label="plan")
+    handles: list[Any] = [
+        Line2D([], [], color=_RUN_COLOURS[ok], lw=1.2, label=label)
+        for ok, label in ((True, "run that reached the goal"), (False, "run that failed"))
+        if any(bool(r.success) == ok for r in drawn)
+    ]
+    handles += ax.plot(sc.dense[:, 0], sc.dense[:, 1], "-", color="black", lw=1.6, zorder=4, label="plan")
     gx, gy = sc.q_goal[0], sc.q_goal[1]
-    ax.add_patch(Circle((gx, gy), sc.goal_tolerance, fill=False, ec="white", lw=1.5, ls="--", zorder=5))
-    ax.plot([sc.dense[0, 0]], [sc.dense[0, 1]], "o", color="white", mec="black", ms=8, zorder=6)
-    ax.plot([gx], [gy], "*", color="white", mec="black", ms=12, zorder=6)
-    for lm, xyz in zip(sc.landmarks, sc.landmark_xyz):
-        ax.plot([xyz[0]], [xyz[1]], "^", color="tab:orange", mec="black", ms=9, zorder=6)
-        ax.annotate(lm.name, (xyz[0], xyz[1]), xytext=(5, 5), textcoords="offset points", fontsize=8, zorder=6)
+    tol = Circle((gx, gy), sc.goal_tolerance, fill=False, ec="white", lw=1.5, ls="--", zorder=5, label="goal tolerance")
+    ax.add_patch(tol)
+    handles += end_marks(ax, sc.dense[0, :2], (gx, gy))
+    handles.append(tol)
+    handles += landmark_marks(ax, sc.landmarks, landmark_colours(landmark_names(sc.landmarks)))
     s = mc.summary
     lo, hi = s.success_interval
     ax.set_title(title if title is not None else "", fontsize=10)
@@ -67,29 +89,52 @@ def draw_execution_fan(ax: Axes, mc: Any, *, max_runs: int = 200, title: str | N
         bbox=dict(facecolor="white", alpha=0.8, lw=0),
     )
     map_axes(ax, sc.terrain)
+    return handles
+
+
+def _merged(groups: Sequence[Sequence[Any]]) -> list[Any]:
+    """Legend handles of several panels, each label once."""
+    seen: dict[str, Any] = {}
+    for group in groups:
+        for h in group:
+            seen.setdefault(h.get_label(), h)
+    return list(seen.values())
 
 
 def plot_execution_fans(
-    results: Sequence[tuple[str, Any]], path_png: str | PathLike[str], *, max_runs: int = 200
-) -> None:
-    """Write a PNG with one execution fan per Monte Carlo, side by side.
+    results: Sequence[tuple[str, Any]],
+    path_png: str | PathLike[str] | None = None,
+    *,
+    max_runs: int = 200,
+    fig: Figure | None = None,
+) -> Figure:
+    """One execution fan per Monte Carlo, side by side, one legend below.
 
     Parameters
     ----------
     results : sequence of (title, MonteCarlo)
         E.g. ``[("landmark-aware", cmp.aware), ("landmark-blind", cmp.blind)]``.
-    path_png : path-like
-        Output file.
+    path_png : path-like, optional
+        Write the figure there as a PNG.
     max_runs : int
         Runs drawn per panel.
+    fig : matplotlib Figure, optional
+        An empty figure to draw on (default: a new one).
+
+    Returns
+    -------
+    matplotlib Figure
     """
     n = len(results)
-    with saved_figure(path_png, 130, 1, n, figsize=(5.6 * n, 5.4), squeeze=False) as (
-        _fig,
-        axes,
-    ):
-        for ax, (title, mc) in zip(axes[0], results):
-            draw_execution_fan(ax, mc, max_runs=max_runs, title=title)
+    terrain = results[0][1].scenario.terrain
+    size = map_figsize(terrain, map_width=5.4, ncols=n, extra_width=0.6, extra_height=2.2)
+    with saved_figure(path_png, 130, 1, n, fig=fig, figsize=size, squeeze=False) as (fig, axes):
+        groups = [
+            draw_execution_fan(ax, mc, max_runs=max_runs, title=title) for ax, (title, mc) in zip(axes[0], results)
+        ]
+        handles = _merged(groups)
+        outside_legend(axes[0, 0], handles, figure=True, below=True)
+    return fig
 
 
 def draw_error_growth(
@@ -132,23 +177,38 @@ def draw_error_growth(
     ax.set_ylabel("position error |true - estimate| [m]")
 
 
-def plot_error_growth(results: Sequence[tuple[str, Any]], path_png: str | PathLike[str], *, max_runs: int = 40) -> None:
-    """Write a PNG of the estimation error against distance for each Monte Carlo, with I(s).
+def plot_error_growth(
+    results: Sequence[tuple[str, Any]],
+    path_png: str | PathLike[str] | None = None,
+    *,
+    max_runs: int = 40,
+    ax: Axes | None = None,
+) -> Figure:
+    """The estimation error against distance for each Monte Carlo, with the planner's I(s).
 
     Parameters
     ----------
     results : sequence of (label, MonteCarlo)
-    path_png : path-like
+    path_png : path-like, optional
+        Write the figure there as a PNG.
     max_runs : int
         Individual runs drawn per Monte Carlo.
+    ax : matplotlib Axes, optional
+        Draw on it (default: a new figure).
+
+    Returns
+    -------
+    matplotlib Figure
     """
-    with saved_figure(path_png, 130, figsize=(7.5, 4.6)) as (_fig, ax):
+    with saved_figure(path_png, 130, ax=ax, figsize=(7.5, 4.6)) as (fig, ax):
         colours = ("tab:blue", "tab:red", "tab:green", "tab:purple")
         for i, (label, mc) in enumerate(results):
             draw_error_growth(ax, mc, colour=colours[i % len(colours)], label=label, max_runs=max_runs)
         ax.set_ylim(bottom=0.0)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper left")
+        ax.set_title("Position error against distance driven", fontsize=10)
+    return fig
 
 
 def draw_calibration(ax: Axes, cal: Any, *, title: str = "") -> None:
@@ -181,17 +241,27 @@ def draw_calibration(ax: Axes, cal: Any, *, title: str = "") -> None:
     ax.grid(alpha=0.3)
 
 
-def plot_calibration(results: Sequence[tuple[str, Any]], path_png: str | PathLike[str]) -> None:
-    """Write a PNG with one calibration panel per plan (:func:`draw_calibration`), side by side.
+def plot_calibration(
+    results: Sequence[tuple[str, Any]], path_png: str | PathLike[str] | None = None, *, fig: Figure | None = None
+) -> Figure:
+    """One calibration panel per plan (:func:`draw_calibration`), side by side, one legend below.
 
     Parameters
     ----------
     results : sequence of (title, Calibration)
-    path_png : path-like
-        Output file.
+    path_png : path-like, optional
+        Write the figure there as a PNG.
+    fig : matplotlib Figure, optional
+        An empty figure to draw on (default: a new one).
+
+    Returns
+    -------
+    matplotlib Figure
     """
     n = len(results)
-    with saved_figure(path_png, 130, 1, n, figsize=(6.2 * n, 4.6), squeeze=False) as (_fig, axes):
+    with saved_figure(path_png, 130, 1, n, fig=fig, figsize=(6.2 * n, 5.0), squeeze=False) as (fig, axes):
         for ax, (title, cal) in zip(axes[0], results):
             draw_calibration(ax, cal, title=title)
-        axes[0, 0].legend(fontsize=8, loc="upper left")
+        handles, _ = axes[0, 0].get_legend_handles_labels()
+        outside_legend(axes[0, 0], handles, figure=True, below=True)
+    return fig

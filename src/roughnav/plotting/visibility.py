@@ -1,7 +1,8 @@
 """Landmark visibility region figures (paper Fig. 4).
 
 Axes are world coordinates in metres, x to the right and y up, over the
-hillshaded terrain of :func:`roughnav.plotting.terrain.draw_terrain`.
+hillshaded terrain of :func:`roughnav.plotting.terrain.draw_terrain`. Each
+landmark has its colour of :func:`roughnav.plotting.palette.landmark_colours`.
 """
 
 from __future__ import annotations
@@ -12,25 +13,40 @@ from os import PathLike
 import numpy as np
 from matplotlib import colors
 from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from roughnav.plotting.terrain import draw_terrain, saved_figure, terrain_extent
+from roughnav.plotting.palette import LANDMARK_COLOURS, landmark_colours, landmark_names
+from roughnav.plotting.terrain import (
+    draw_terrain,
+    landmark_marks,
+    map_figsize,
+    outside_legend,
+    saved_figure,
+    terrain_extent,
+)
 from roughnav.sensing.visibility import VisibilityRegion
 from roughnav.terrain.grid import Terrain
 
-__all__ = ["draw_visibility", "plot_visibility", "plot_visibility_regions"]
+__all__ = ["REGION_COLOURS", "draw_visibility", "plot_visibility", "plot_visibility_regions"]
 
-#: One colour per landmark, in order (cycled).
-REGION_COLOURS = ("#1f77b4", "#ff7f0e", "#9467bd", "#d62728", "#17becf", "#e377c2", "#8c564b", "#bcbd22")
+#: One colour per landmark, in the problem's order (cycled): :data:`roughnav.plotting.palette.LANDMARK_COLOURS`.
+REGION_COLOURS = LANDMARK_COLOURS
 
 
 def draw_visibility(
-    ax: Axes, terrain: Terrain, regions: Sequence[VisibilityRegion], *, alpha: float = 0.35
+    ax: Axes,
+    terrain: Terrain,
+    regions: Sequence[VisibilityRegion],
+    *,
+    alpha: float = 0.35,
+    colours: dict[str, str] | None = None,
+    marks: bool = True,
 ) -> list[Patch]:
     """Draw visibility regions over an axes in world coordinates.
 
-    Each region is filled in its own translucent colour with its outline;
-    its landmark is marked with a triangle and named.
+    Each region is filled in its landmark's translucent colour with its
+    outline; its landmark is marked with a triangle and named.
 
     Parameters
     ----------
@@ -38,18 +54,27 @@ def draw_visibility(
     terrain : Terrain
         The grid of the regions.
     regions : sequence of VisibilityRegion
+        In the problem's landmark order.
     alpha : float
-        Opacity of the fill.
+        Opacity of the fill, in [0, 1].
+    colours : dict of str to str, optional
+        Colour per landmark name (default: :func:`~roughnav.plotting.palette.landmark_colours`
+        of the regions' landmarks, in their order).
+    marks : bool
+        Also mark and name the landmarks (their triangles join the returned handles).
 
     Returns
     -------
-    list of Patch
-        Legend handles, one per region.
+    list of Artist
+        Legend handles: one patch per region (``gid`` ``"region:<name>"``),
+        then the landmark triangles.
     """
-    handles = []
+    names = landmark_names(regions)
+    colours = colours if colours is not None else landmark_colours(names)
+    handles: list[Patch] = []
     extent = terrain_extent(terrain)
-    for k, reg in enumerate(regions):
-        colour = REGION_COLOURS[k % len(REGION_COLOURS)]
+    for reg, name in zip(regions, names):
+        colour = colours[name]
         rgba = np.zeros((*terrain.shape, 4))
         rgba[reg.mask] = colors.to_rgba(colour, alpha)
         ax.imshow(rgba, origin="lower", extent=extent, interpolation="nearest", zorder=2)
@@ -57,62 +82,55 @@ def draw_visibility(
             ax.contour(
                 terrain.x, terrain.y, reg.mask.astype(float), levels=[0.5], colors=[colour], linewidths=0.8, zorder=3
             )
-        lm = reg.landmark
-        name = lm.name or f"L{k + 1}"
-        ax.plot([lm.x], [lm.y], "^", color=colour, mec="black", ms=10, zorder=5)
-        ax.annotate(
-            name,
-            (lm.x, lm.y),
-            xytext=(6, 6),
-            textcoords="offset points",
-            fontsize=9,
-            weight="bold",
-            color="black",
-            zorder=5,
-            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.7},
-        )
         share = np.count_nonzero(reg.mask) / reg.mask.size
-        handles.append(
-            Patch(
-                facecolor=colors.to_rgba(colour, alpha),
-                edgecolor=colour,
-                label=f"{name} ({reg.method}, {100 * share:.1f} % of the map)",
-            )
+        patch = Patch(
+            facecolor=colors.to_rgba(colour, alpha),
+            edgecolor=colour,
+            label=f"seen from {name} ({100 * share:.1f} % of the map)",
         )
+        patch.set_gid(f"region:{name}")
+        handles.append(patch)
+    if marks:
+        handles += landmark_marks(ax, regions, colours)  # type: ignore[arg-type]
     return handles
 
 
 def plot_visibility(
     terrain: Terrain,
     regions: Sequence[VisibilityRegion],
-    path_png: str | PathLike[str],
+    path_png: str | PathLike[str] | None = None,
     *,
     title: str | None = "Landmark visibility regions",
     dpi: int = 120,
-) -> None:
-    """Write a PNG of landmark visibility regions over the hillshaded terrain (paper Fig. 4).
+    ax: Axes | None = None,
+) -> Figure:
+    """Landmark visibility regions over the hillshaded terrain (paper Fig. 4), a legend beside.
 
     Parameters
     ----------
     terrain : Terrain
     regions : sequence of VisibilityRegion
         As returned by :func:`roughnav.visibility_regions`.
-    path_png : path
-        Output file.
+    path_png : path-like, optional
+        Write the figure there as a PNG.
     title : str or None
         Figure title.
     dpi : int
-        Resolution of the PNG.
+        Resolution of the PNG [dots per inch].
+    ax : matplotlib Axes, optional
+        Draw on it (default: a new figure).
+
+    Returns
+    -------
+    matplotlib Figure
     """
-    h, w = terrain.shape
-    aspect = h / w
-    with saved_figure(path_png, dpi, figsize=(7.5, max(3.0, 7.5 * aspect))) as (_fig, ax):
+    own = ax is None  # a figure drawn here: its legend goes in the layout's margin
+    with saved_figure(path_png, dpi, ax=ax, figsize=map_figsize(terrain, extra_width=3.0)) as (fig, ax):
         draw_terrain(ax, terrain, shade=0.7, alpha=0.9)
-        handles = draw_visibility(ax, terrain, regions)
-        if handles:
-            ax.legend(handles=handles, loc="upper right", fontsize=8, framealpha=0.85)
+        outside_legend(ax, draw_visibility(ax, terrain, regions), figure=own)
         if title:
             ax.set_title(title)
+    return fig
 
 
 #: The name the command line looks for.
