@@ -49,7 +49,7 @@ def _agg() -> None:
     matplotlib.use("Agg")
 
 
-def figure(out: FsPath, name: str, written: list[str], draw: Callable[[FsPath], None]) -> None:
+def figure(out: FsPath, name: str, written: list[str], draw: Callable[[FsPath], object]) -> None:
     """Draw one figure into ``out / name`` atomically (temporary PNG, then rename), recording it in ``written``."""
     _agg()
     with atomic_path(out / name) as tmp:

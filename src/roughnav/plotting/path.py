@@ -36,6 +36,7 @@ from roughnav.plotting.terrain import (
     outside_legend,
     saved_figure,
     terrain_extent,
+    unique_handles,
 )
 from roughnav.plotting.visibility import draw_visibility
 from roughnav.sensing.uncertainty import UncertaintyParams
@@ -208,7 +209,7 @@ def _wavefront_panel(
     handles: list[Any] = []
     for reg, name in zip(regions, names):
         if np.asarray(reg.mask).any():
-            ax.contour(
+            outline = ax.contour(
                 terrain.x,
                 terrain.y,
                 np.asarray(reg.mask, dtype=float),
@@ -217,6 +218,7 @@ def _wavefront_panel(
                 linewidths=1.0,
                 zorder=2,
             )
+            outline.set_gid(f"region:{name}")
     if regions:
         handles.append(Line2D([], [], color="0.4", lw=1.0, label="visibility region outline"))
     if landmarks or regions:
@@ -239,15 +241,6 @@ def _vmax(wavefronts: Sequence[Wavefront], uncertainty: UncertaintyParams | None
 
 def _verdict(wf: Wavefront) -> str:
     return "goal reached" if wf.path is not None else f"no path ({wf.reason})"
-
-
-def _merged(*groups: Sequence[Any]) -> list[Any]:
-    """Legend handles of several panels, each label once (first occurrence)."""
-    seen: dict[str, Any] = {}
-    for group in groups:
-        for h in group:
-            seen.setdefault(h.get_label(), h)
-    return list(seen.values())
 
 
 def plot_wavefront(
@@ -343,7 +336,7 @@ def plot_wavefronts(
             groups.append(handles)
             ax.set_title(f"{what} localization: {_verdict(wf)}", fontsize=10)
         fig.colorbar(im, ax=axes, label="lowest uncertainty I reached [m]", shrink=0.85)
-        handles = _merged(*groups)
+        handles = unique_handles(*groups)
         outside_legend(axes[0], handles, figure=True, below=True)
         fig.suptitle("Wavefront of the path search")
     return fig

@@ -25,6 +25,8 @@ from roughnav.plotting.terrain import (
     map_figsize,
     outside_legend,
     saved_figure,
+    terrain_extent,
+    unique_handles,
 )
 
 __all__ = [
@@ -70,7 +72,16 @@ def draw_execution_fan(ax: Axes, mc: Any, *, max_runs: int = 200, title: str | N
     ]
     handles += ax.plot(sc.dense[:, 0], sc.dense[:, 1], "-", color="black", lw=1.6, zorder=4, label="plan")
     gx, gy = sc.q_goal[0], sc.q_goal[1]
-    tol = Circle((gx, gy), sc.goal_tolerance, fill=False, ec="white", lw=1.5, ls="--", zorder=5, label="goal tolerance")
+    tol = Circle(
+        (gx, gy),
+        sc.goal_tolerance,
+        fill=False,
+        ec="black",
+        lw=1.3,
+        ls="--",
+        zorder=5,
+        label=f"goal tolerance ({sc.goal_tolerance:g} m)",
+    )
     ax.add_patch(tol)
     handles += end_marks(ax, sc.dense[0, :2], (gx, gy))
     handles.append(tol)
@@ -88,17 +99,11 @@ def draw_execution_fan(ax: Axes, mc: Any, *, max_runs: int = 200, title: str | N
         fontsize=9,
         bbox=dict(facecolor="white", alpha=0.8, lw=0),
     )
+    x0, x1, y0, y1 = terrain_extent(sc.terrain)
+    ax.set_xlim(x0, x1)  # the map, not the runs that left it
+    ax.set_ylim(y0, y1)
     map_axes(ax, sc.terrain)
     return handles
-
-
-def _merged(groups: Sequence[Sequence[Any]]) -> list[Any]:
-    """Legend handles of several panels, each label once."""
-    seen: dict[str, Any] = {}
-    for group in groups:
-        for h in group:
-            seen.setdefault(h.get_label(), h)
-    return list(seen.values())
 
 
 def plot_execution_fans(
@@ -132,7 +137,7 @@ def plot_execution_fans(
         groups = [
             draw_execution_fan(ax, mc, max_runs=max_runs, title=title) for ax, (title, mc) in zip(axes[0], results)
         ]
-        handles = _merged(groups)
+        handles = unique_handles(*groups)
         outside_legend(axes[0, 0], handles, figure=True, below=True)
     return fig
 

@@ -42,6 +42,7 @@ __all__ = [
     "plot_terrain",
     "saved_figure",
     "terrain_extent",
+    "unique_handles",
 ]
 
 #: Colour of unknown terrain.
@@ -232,6 +233,21 @@ def outside_legend(
             return fig.legend(handles=handles, loc="outside lower center", **opts)
         return fig.legend(handles=handles, loc="outside right upper", **opts)
     return ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, **opts)
+
+
+def unique_handles(*groups: Sequence[Any]) -> list[Any]:
+    """Legend handles of several panels, each label once (its first handle), in order.
+
+    Parameters
+    ----------
+    *groups : sequence of Artist
+        The handles of each panel.
+    """
+    seen: dict[str, Any] = {}
+    for group in groups:
+        for h in group:
+            seen.setdefault(str(h.get_label()), h)
+    return list(seen.values())
 
 
 def end_marks(ax: Axes, start: Sequence[float] | None, goal: Sequence[float] | None) -> list[Line2D]:

@@ -29,6 +29,7 @@ from roughnav.plotting.terrain import (
     outside_legend,
     saved_figure,
     terrain_extent,
+    unique_handles,
 )
 from roughnav.plotting.visibility import draw_visibility
 from roughnav.terrain.grid import Terrain
@@ -185,14 +186,6 @@ def _ends(ax: Axes, trajectory: Trajectory) -> list[Line2D]:
     return end_marks(ax, (trajectory.x[0], trajectory.y[0]), (trajectory.x[-1], trajectory.y[-1]))
 
 
-def _merged(handles: Sequence[Any]) -> list[Any]:
-    """Legend handles with each label once."""
-    seen: dict[str, Any] = {}
-    for h in handles:
-        seen.setdefault(h.get_label(), h)
-    return list(seen.values())
-
-
 def _map_panels(
     trajectory: Trajectory,
     terrain: Terrain,
@@ -221,7 +214,7 @@ def _map_panels(
             axes[0, 0].add_patch(
                 Rectangle((box[0], box[2]), box[1] - box[0], box[3] - box[2], fill=False, ec="white", lw=1.2, zorder=9)
             )
-        handles = _merged(handles)
+        handles = unique_handles(handles)
         outside_legend(axes[0, 0], handles, figure=True, below=True)
         fig.suptitle(title)
     return fig
@@ -369,6 +362,6 @@ def plot_fig9(
             _zoom(ax, box, terrain)
         a.set_title("(a) planning areas and their potential")
         b.set_title(f"(b) trajectory: {len(trajectory)} configurations, cost {trajectory.cost:.1f} m")
-        handles = _merged(handles)
+        handles = unique_handles(handles)
         outside_legend(a, handles, figure=True, below=True)
     return fig

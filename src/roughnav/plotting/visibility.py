@@ -66,8 +66,8 @@ def draw_visibility(
     Returns
     -------
     list of Artist
-        Legend handles: one patch per region (``gid`` ``"region:<name>"``),
-        then the landmark triangles.
+        Legend handles: one patch per region, then the landmark triangles
+        (the regions' outlines drawn have the ``gid`` ``"region:<name>"``).
     """
     names = landmark_names(regions)
     colours = colours if colours is not None else landmark_colours(names)
@@ -79,16 +79,16 @@ def draw_visibility(
         rgba[reg.mask] = colors.to_rgba(colour, alpha)
         ax.imshow(rgba, origin="lower", extent=extent, interpolation="nearest", zorder=2)
         if reg.mask.any():
-            ax.contour(
+            outline = ax.contour(
                 terrain.x, terrain.y, reg.mask.astype(float), levels=[0.5], colors=[colour], linewidths=0.8, zorder=3
             )
+            outline.set_gid(f"region:{name}")
         share = np.count_nonzero(reg.mask) / reg.mask.size
         patch = Patch(
             facecolor=colors.to_rgba(colour, alpha),
             edgecolor=colour,
             label=f"seen from {name} ({100 * share:.1f} % of the map)",
         )
-        patch.set_gid(f"region:{name}")
         handles.append(patch)
     if marks:
         handles += landmark_marks(ax, regions, colours)  # type: ignore[arg-type]
