@@ -411,8 +411,7 @@ def plot_placements(
     """
     n = len(indices)
     if fig is None:
-        fig = new_figure(path, (5.2 * n, 5.4))
-    fig.set_layout_engine("none")  # 3-D panels: the margins below are set by hand
+        fig = new_figure(path, (5.2 * n, 5.4), layout=None)  # 3-D panels: the margins below are set by hand
     for k, i in enumerate(indices):
         ax = fig.add_subplot(1, n, k + 1, projection="3d")
         draw_placement_3d(

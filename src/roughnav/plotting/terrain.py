@@ -10,7 +10,7 @@ import math
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from os import PathLike
-from typing import Any
+from typing import Any, Literal
 
 import matplotlib
 import numpy as np
@@ -51,8 +51,13 @@ UNKNOWN_COLOUR = (0.85, 0.85, 0.85, 1.0)
 FORBIDDEN_COLOUR = (0.75, 0.05, 0.1, 1.0)
 
 
-def new_figure(path_png: str | PathLike[str] | None, figsize: tuple[float, float]) -> Figure:
-    """A new empty figure (constrained layout) of ``figsize`` [inches].
+def new_figure(
+    path_png: str | PathLike[str] | None,
+    figsize: tuple[float, float],
+    *,
+    layout: Literal["constrained"] | None = "constrained",
+) -> Figure:
+    """A new empty figure of ``figsize`` [inches] with its ``layout`` engine (None: margins set by hand).
 
     A figure only written to a file is a plain :class:`~matplotlib.figure.Figure`
     (no pyplot state, no backend needed: a PNG is drawn by Agg); one not
@@ -62,8 +67,8 @@ def new_figure(path_png: str | PathLike[str] | None, figsize: tuple[float, float
     if path_png is None:
         import matplotlib.pyplot as plt  # only for a figure shown, not written
 
-        return plt.figure(figsize=figsize, layout="constrained")
-    return Figure(figsize=figsize, layout="constrained")
+        return plt.figure(figsize=figsize, layout=layout)
+    return Figure(figsize=figsize, layout=layout)
 
 
 @contextmanager
