@@ -29,6 +29,7 @@ def test_demo_then_figures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     assert main(["demo", "--out", str(out)]) == 0
     assert (out / "wavefronts.png").is_file()
     assert main(["figures", str(out)]) == 0, capsys.readouterr().err
+    assert main(["demo", "--out", str(out)]) == 0, capsys.readouterr().err  # its own folder again
 
 
 def test_a_failed_plan_draws_its_wavefront(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

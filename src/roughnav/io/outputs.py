@@ -1071,9 +1071,9 @@ def output_names() -> tuple[str, ...]:
     Returns
     -------
     tuple of str
-        The registered documents and figures, and ``roughnav simulate``'s files.
+        The registered documents and figures, ``roughnav demo``'s ``wavefronts.png`` and ``roughnav simulate``'s files.
     """
-    return (*(f.name for f in FORMATS), "simulate.json", "simulate_*.png")
+    return (*(f.name for f in FORMATS), "wavefronts.png", "simulate.json", "simulate_*.png")
 
 
 def write_figures(out_dir: str | PathLike[str], outputs: PlanOutputs) -> list[str]:
