@@ -145,12 +145,12 @@ def test_roughnav_plan_writes_plan_html_with_the_figures_only(tmp_path: Path, ca
     assert (a / "plan.html").read_bytes() == (b / "plan.html").read_bytes()  # same plan, same bytes
     assert main(["plan", str(problem_file), "--out", str(bare), "--no-figures"]) == 0
     assert not (bare / "plan.html").exists()
-    # no path: plan.json alone, no viewer
+    # no path: no viewer; plan.json and the failure's figures (the terrain, the wavefront and its closest approach)
     text = GOOD.replace('[[landmarks]]\nname = "mast"\nx_m = 4.0\ny_m = 3.0\nheight_m = 0.8\n', "")
     problem_file.write_text(_edit(text, ("k_m_per_m = 0.05", "k_m_per_m = 0.2")))
     none = tmp_path / "none"
     assert main(["plan", str(problem_file), "--out", str(none)]) == 1
-    assert sorted(p.name for p in none.iterdir()) == ["plan.json"]
+    assert sorted(p.name for p in none.iterdir()) == ["plan.json", "terrain.png", "wavefront.png"]
 
 
 def test_view_help_has_an_example(capsys: pytest.CaptureFixture[str]) -> None:
