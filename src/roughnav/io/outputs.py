@@ -1180,7 +1180,8 @@ def _fig_wavefront(o: PlanOutputs, p: FsPath) -> None:
         start=pr.q_start,
         goal=pr.q_goal,
         uncertainty=pr.uncertainty,
-        title=f"{_title(o)}: no path ({o.wavefront.reason})",
+        title=f"{_title(o)}: "
+        + (f"no path ({o.wavefront.reason})" if o.wavefront.path is None else "a path, but no trajectory along it"),
     )
 
 
