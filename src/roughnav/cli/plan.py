@@ -20,7 +20,7 @@ from roughnav.cli._shared import (
     no_path_text,
     one_line,
 )
-from roughnav.cli.figures import output_arguments, output_options, plan_figures
+from roughnav.cli.figures import failure_figures, output_arguments, output_options, plan_figures
 from roughnav.errors import NoPathError
 from roughnav.io.transaction import output_folder, problem_reads
 from roughnav.planning.pipeline import plan_problem
@@ -82,6 +82,8 @@ def _plan_into(
         elapsed, compiled = time.perf_counter() - t0, compile_seconds() - c0
         doc = rio.failure_document(problem, exc, timings=not args.no_timings, elapsed=elapsed, compiled=compiled)
         rio.write_json(stage / "plan.json", doc)
+        if not args.no_figures:
+            failure_figures(stage, problem, exc)
         progress.close()
         if args.json:
             sys.stdout.write(rio.dumps_json(doc))
