@@ -699,7 +699,13 @@ def test_timings_are_the_only_difference(det_problem: Path, tmp_path: Path, caps
     with_t = json.loads(_plan_json(det_problem, tmp_path / "t"))
     without = json.loads(_plan_json(det_problem, tmp_path / "n", "--no-timings"))
     assert set(with_t["timings"]) >= {"costmap_s", "visibility_s", "propagation_s", "trajectory_s", "total_s"}
-    assert all(isinstance(v, float) and v >= 0 for v in with_t["timings"].values())
+    timings = with_t["timings"]
+    stages = {k: v for k, v in timings.items() if k not in ("compile_s", "run_s")}
+    assert all(isinstance(v, float) and v >= 0 for v in stages.values())
+    # each stage's wall time is its compile part plus its run part
+    for k, v in timings["compile_s"].items():
+        assert isinstance(v, float) and v >= 0 and timings["run_s"][k] >= 0
+        assert timings["compile_s"][k] + timings["run_s"][k] == pytest.approx(timings[f"{k}_s"], abs=2e-3), k
     del with_t["timings"]
     assert with_t == without
 
