@@ -105,3 +105,39 @@ def test_signals_at_random_moments_of_simulate_on_two_workers(tmp_path: Path) ->
     _write_dem(tmp_path)
     (tmp_path / "problem.toml").write_text(GOOD)
     _signal_trials(tmp_path, ["simulate", "problem.toml", "--runs", "8", "--workers", "2", "--no-figures"], seed=17)
+
+
+_LATE_WRITER = """
+import os, signal, sys, threading, time
+from pathlib import Path
+from roughnav._abort import make_folder, on_abort
+from roughnav.cli import in_worker
+from roughnav.io.transaction import output_folder
+
+calls = [0]
+def slow_tail():  # the end of the abort made slow (a loaded machine): after both passes of the actions
+    calls[0] += 1
+    if calls[0] == 2:
+        time.sleep(0.4)
+
+def run():
+    with on_abort(slow_tail), output_folder(Path(sys.argv[1]) / "out") as stage:
+        aborting = threading.Event()
+        with on_abort(aborting.set):
+            os.kill(os.getpid(), signal.SIGTERM)
+            aborting.wait()
+            time.sleep(0.15)  # a kernel of this thread returns after the clean-up has run twice
+            make_folder(stage)  # as write_outputs makes sure of its folder
+            (stage / "plan.json").write_text("{}")
+    return 0
+
+in_worker(run)
+"""
+
+
+def test_a_writer_running_late_cannot_bring_back_the_staging_folder(tmp_path: Path) -> None:
+    # the flake of the full suite: a kernel of the command's thread returned after the abort's clean-up,
+    # and write_outputs' mkdir(exist_ok=True) made the removed staging folder again before os._exit
+    proc = subprocess.run([sys.executable, "-c", _LATE_WRITER, str(tmp_path)], capture_output=True, text=True)
+    assert proc.returncode == 143, proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == []

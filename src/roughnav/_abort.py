@@ -22,11 +22,12 @@ call unwinds normally (``finally`` blocks and context managers clean up).
 from __future__ import annotations
 
 import contextlib
+import os
 import threading
 import time
 from collections.abc import Callable, Iterator
 
-__all__ = ["Terminated", "critical", "kill_descendants", "on_abort", "run_abort_actions"]
+__all__ = ["Terminated", "critical", "kill_descendants", "make_folder", "on_abort", "run_abort_actions"]
 
 
 class Terminated(BaseException):
@@ -60,6 +61,24 @@ def critical() -> Iterator[None]:
         yield
     finally:
         _LOCK.release()
+
+
+def make_folder(path: str | os.PathLike[str]) -> None:
+    """Create a folder and its parents (none if it exists) in a :func:`critical` step.
+
+    A writer that makes sure of its folder (``mkdir(exist_ok=True)``) would
+    otherwise bring back a staging folder that an abort's clean-up has just
+    removed, if it ran late enough (a kernel of the command's thread returning
+    after the clean-up, before the process ends): after an abort this call
+    never returns, so nothing is written into a folder nobody will remove.
+
+    Parameters
+    ----------
+    path : path-like
+        The folder.
+    """
+    with critical():
+        os.makedirs(path, exist_ok=True)
 
 
 @contextlib.contextmanager

@@ -35,6 +35,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from roughnav._abort import make_folder
 from roughnav.errors import InputError
 from roughnav.io.atomic import ByName, atomic_path, atomic_write, write_files
 from roughnav.io.files import read_regular
@@ -1054,7 +1055,7 @@ def write_outputs(
     (SIGINT) before that leaves the folder as it was.
     """
     out = FsPath(os.fspath(out_dir))
-    out.mkdir(parents=True, exist_ok=True)
+    make_folder(out)  # not after an abort: a staging folder removed by its clean-up stays removed
     outputs = PlanOutputs.of_plan(problem, plan, timings=timings, options=options)
     docs = [(f.name, f.write(outputs)) for f in FORMATS if f.kind == "document" and f.applies(outputs)]
     docs.sort(key=lambda doc: doc[0] == "plan.json")  # the file that says the set is complete goes last

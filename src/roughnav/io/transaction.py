@@ -187,13 +187,7 @@ def _lock(parent: FsPath, name: str) -> Iterator[FsPath]:
             os.unlink(path)
 
     def abandon() -> None:  # a signal stopped the command line: no staging folder of this output, no lock
-        for p in parent.glob(f".{name}.roughnav-new-*"):  # ours: the lock keeps every other run out
-            # the writer may still be running: move the folder away first, so that its next file fails
-            # (the name is gone) instead of landing in a folder being removed
-            gone = p.with_name(p.name + "-abandoned") if not p.name.endswith("-abandoned") else p
-            with contextlib.suppress(OSError):
-                os.rename(p, gone)
-            shutil.rmtree(gone, ignore_errors=True)
+        _clean_stale(parent, name)  # ours: the lock keeps every other run out
         remove()
 
     with contextlib.ExitStack() as stack:
@@ -239,15 +233,30 @@ def _clean_stale(parent: FsPath, name: str) -> None:
 
     Staging folders of new sets are removed; a previous set moved aside is
     put back when the folder is missing (the run died between its two
-    renames), removed otherwise.
+    renames), removed otherwise. The same clean-up runs on an abort, for the
+    run's own folders.
     """
     for p in sorted(parent.glob(f".{name}.roughnav-new-*")):
-        shutil.rmtree(p, ignore_errors=True)
+        _remove_tree(p)
     for p in sorted(parent.glob(f".{name}.roughnav-old-*")):
-        if not os.path.lexists(parent / name):  # stopped between the two renames: the previous set comes back
+        whole = not p.name.endswith("-abandoned")  # not one half removed
+        if whole and not os.path.lexists(parent / name):  # stopped between the two renames: the previous set back
             os.rename(p, parent / name)
         else:
-            shutil.rmtree(p, ignore_errors=True)
+            _remove_tree(p)
+
+
+def _remove_tree(p: FsPath) -> None:
+    """Remove a staging folder a writer may still be writing into (the command's thread, after an abort).
+
+    The folder is moved away first, so that the writer's next file fails
+    (the name is gone) instead of landing in a folder being removed; a
+    writer never makes the folder again (:func:`roughnav._abort.make_folder`).
+    """
+    gone = p if p.name.endswith("-abandoned") else p.with_name(p.name + "-abandoned")
+    with contextlib.suppress(OSError):
+        os.rename(p, gone)
+    shutil.rmtree(gone, ignore_errors=True)
 
 
 @contextlib.contextmanager
