@@ -279,3 +279,56 @@ def test_simulate_workers_stop_on_signal(site: Path, signum: int, code: int) -> 
     time.sleep(1.0)
     alive = [k for k in kids if psutil.pid_exists(k) and psutil.Process(k).status() != psutil.STATUS_ZOMBIE]
     assert alive == []
+
+
+# ---------------------------------------------------------------------- the output folder as a transaction
+
+
+def test_a_second_batch_replaces_the_first_whole(site: Path) -> None:
+    out = site / "out"
+    assert _batch(site, out, "--workers", "1", "--no-timings") == 0
+    first = _files(out)
+    assert {"summary.csv", "summary.geojson", "east/plan.json"} <= set(first)
+    _queries(site, ROWS[:1] + [EDGE])  # one query kept, one new without a path
+    assert _batch(site, out, "--workers", "1", "--no-timings") == 1
+    second = _files(out)
+    assert sorted({k.split("/")[0] for k in second}) == ["east", "edge", "summary.csv", "summary.geojson"]
+    assert second["east/plan.json"] == first["east/plan.json"]
+    assert set(second) & {k for k in first if k.startswith(("back/", "cross/", "level/"))} == set()
+    assert [p.name for p in site.iterdir() if ".roughnav-" in p.name] == []
+
+
+@pytest.mark.parametrize(
+    "make, words",
+    [
+        (lambda out: (out / "notes.txt").write_text("mine"), ["notes.txt", "did not write"]),
+        (lambda out: (out / "mine").mkdir(), ["mine", "did not write"]),
+        (lambda out: (out / "summary.csv").write_text("a,b\n1,2\n"), ["no roughnav summary.csv"]),
+    ],
+    ids=["foreign file", "foreign folder", "foreign summary.csv"],
+)
+def test_a_folder_roughnav_did_not_write_is_refused(
+    site: Path, make: object, words: list[str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = site / "out"
+    assert _batch(site, out, "--workers", "1", "--no-timings") == 0
+    make(out)  # type: ignore[operator]
+    before = _files(out)
+    capsys.readouterr()
+    assert _batch(site, out, "--workers", "1") == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--out" in err and all(w in err for w in words), err
+    assert _files(out) == before  # left as it was
+
+
+def test_a_folder_holding_the_queries_is_refused(site: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert _batch(site, site / "queries.csv" / "..", "--workers", "1") == 2
+    assert "holds" in capsys.readouterr().err
+    (site / "in").mkdir()
+    (site / "queries.csv").rename(site / "in" / "queries.csv")
+    code = main(
+        ["--quiet", "batch", str(site / "problem.toml"), str(site / "in" / "queries.csv"), "--out", str(site / "in")]
+    )
+    assert code == 2
+    assert "holds queries.csv, which this run reads" in capsys.readouterr().err
+    assert sorted(p.name for p in (site / "in").iterdir()) == ["queries.csv"]

@@ -53,14 +53,14 @@ def _run_time(args: list[str], cwd: Path) -> float:
     return time.monotonic() - t0
 
 
-def _signal_trials(tmp_path: Path, command: list[str], seed: int) -> None:
-    """TRIALS runs of ``roughnav COMMAND --out ...`` per signal, each stopped at a random moment."""
+def _signal_trials(tmp_path: Path, command: list[str], seed: int, trials: int = TRIALS) -> None:
+    """``trials`` runs of ``roughnav COMMAND --out ...`` per signal, each stopped at a random moment."""
     args = [*command, "--out", "out"]
     _run_time(args, tmp_path)  # compiles the kernels into the cache
     duration = min(_run_time(args, tmp_path) for _ in range(2))  # start-up included
     rng = random.Random(seed)
     for sig, code, word in ((signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")):
-        for trial in range(TRIALS):
+        for trial in range(trials):
             out = f"out-{word}-{trial}"
             started = time.monotonic()
             proc = _start([*command, "--out", out], tmp_path)
@@ -85,7 +85,9 @@ def _signal_trials(tmp_path: Path, command: list[str], seed: int) -> None:
                 assert proc.returncode == code, (where, proc.returncode, err)
                 assert err.strip().splitlines()[-1:] == [f"roughnav: {word}"], (where, err)
                 if (tmp_path / out).exists():  # stopped after its outputs were swapped in (workers closing)
-                    assert {"plan.json", "simulate.json"} & {p.name for p in (tmp_path / out).iterdir()}, where
+                    assert {"plan.json", "simulate.json", "summary.csv"} & {
+                        p.name for p in (tmp_path / out).iterdir()
+                    }, where
             assert waited < 2.0, (where, waited)
             assert not [p.name for p in tmp_path.iterdir() if ".roughnav-" in p.name], where
             time.sleep(0.2)  # a killed worker's exit is reaped by init
@@ -105,6 +107,18 @@ def test_signals_at_random_moments_of_simulate_on_two_workers(tmp_path: Path) ->
     _write_dem(tmp_path)
     (tmp_path / "problem.toml").write_text(GOOD)
     _signal_trials(tmp_path, ["simulate", "problem.toml", "--runs", "8", "--workers", "2", "--no-figures"], seed=17)
+
+
+@pytest.mark.slow  # about 10 x 15 s: make test-long
+@pytest.mark.skipif(sys.platform != "linux", reason="reads /proc")
+def test_signals_at_random_moments_of_batch_on_two_workers(tmp_path: Path) -> None:
+    from test_batch import ROWS, _queries
+
+    _write_dem(tmp_path)
+    (tmp_path / "problem.toml").write_text(GOOD)
+    _queries(tmp_path, ROWS)
+    command = ["batch", "problem.toml", "queries.csv", "--workers", "2"]
+    _signal_trials(tmp_path, command, seed=18, trials=4)  # Dask's scheduler, nanny and workers: none left
 
 
 _LATE_WRITER = """

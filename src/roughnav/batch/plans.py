@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from roughnav.batch.queries import Query, check_queries, queries_of, read_queries
+from roughnav.batch.queries import RESERVED, Query, check_queries, queries_of, read_queries
 from roughnav.errors import NoPathError
 
 __all__ = ["SUMMARY_COLUMNS", "BatchResult", "QueryResult", "plan_many", "write_summary"]
@@ -48,6 +48,7 @@ SUMMARY_COLUMNS = (
     "trajectory_cost_m",
     "seconds",
 )
+_SUMMARY_HEADER = ",".join(SUMMARY_COLUMNS).encode("ascii")
 
 
 @dataclass(frozen=True, eq=False)
@@ -227,7 +228,6 @@ def plan_many(
     [('east', 'planned', 5.0), ('west', 'planned', 5.0)]
     """
     from roughnav.planning.budget import check_memory, check_work, estimate_problem_memory, estimate_problem_work
-    from roughnav.planning.pipeline import site_layers
 
     t_all = time.perf_counter()
     if isinstance(problem, (str, PathLike)):
@@ -241,6 +241,37 @@ def plan_many(
     check_memory(estimate_problem_memory(problem), memory_limit_mb)
     check_work(estimate_problem_work(problem), time_limit_s)
     n_local = 0 if client is not None else _local(workers)
+
+    def site_of(layers: Any) -> _Site:
+        return _Site(problem, layers, timings, options, memory_limit_mb, time_limit_s)
+
+    if out is None:
+        return _run_batch(problem, qs, client, n_local, t_all, site_of, None, progress)
+    from roughnav.io.outputs import output_names
+    from roughnav.io.transaction import output_folder, problem_reads
+
+    reads = (*problem_reads(problem), source if isinstance(queries, (str, PathLike)) else None)
+    # refused before any work: a DIR holding an input or files roughnav did not write (io/transaction.py);
+    # every file goes to a staging folder, swapped in for ``out`` whole when the summary is written
+    with output_folder(
+        out, reads=reads, known=RESERVED, folders=output_names(), markers={"summary.csv": _is_summary}
+    ) as stage:
+        return _run_batch(problem, qs, client, n_local, t_all, site_of, stage, progress)
+
+
+def _run_batch(
+    problem: Any,
+    qs: Sequence[Query],
+    client: Any,
+    n_local: int,
+    t_all: float,
+    site_of: Callable[[Any], _Site],
+    out: FsPath | None,
+    progress: Callable[[int, int, QueryResult], None] | None,
+) -> BatchResult:
+    """:func:`plan_many` once its inputs are checked: the site's layers, every query, the files into ``out``."""
+    from roughnav.planning.pipeline import site_layers
+
     layers = site_layers(
         problem.terrain,
         problem.robot,
@@ -249,14 +280,14 @@ def plan_many(
         sensor=problem.sensor,
         uncertainty=problem.uncertainty,
     )
-    site = _Site(problem, layers, timings, options, memory_limit_mb, time_limit_s)
+    site = site_of(layers)
     results: list[QueryResult | None] = [None] * len(qs)
     done = 0
 
     def finish(i: int, result: QueryResult) -> None:
         nonlocal done
         if out is not None:
-            _write_query(FsPath(os.fspath(out)), result)
+            _write_query(out, result)
             result = dataclasses.replace(result, files=())
         results[i] = result
         done += 1
@@ -283,8 +314,18 @@ def plan_many(
     final = tuple(r for r in results if r is not None)
     batch = BatchResult(problem, final, dict(layers.timings), n_workers, time.perf_counter() - t_all)
     if out is not None:
-        write_summary(out, batch, timings=timings)
+        write_summary(out, batch, timings=site.timings)
     return batch
+
+
+def _is_summary(path: FsPath) -> bool:
+    """Whether ``path`` is a ``summary.csv`` roughnav wrote: its first line is :data:`SUMMARY_COLUMNS`."""
+    try:
+        with open(path, "rb") as f:
+            first = f.read(len(_SUMMARY_HEADER) + 2)
+    except OSError:
+        return False
+    return first.split(b"\n", 1)[0].rstrip(b"\r") == _SUMMARY_HEADER
 
 
 def _local(workers: int | None) -> int:
@@ -344,10 +385,11 @@ def _plan_query(site: _Site, query: Query) -> QueryResult:
 
 def _write_query(out: FsPath, result: QueryResult) -> None:
     """The query's files into ``out/<name>/``, atomically as one group (``plan.json`` last)."""
+    from roughnav._abort import make_folder
     from roughnav.io.atomic import write_files
 
     folder = out / result.name
-    folder.mkdir(parents=True, exist_ok=True)
+    make_folder(folder)  # not after an abort (the staging folder it would be in is removed)
     write_files([(folder / n, content) for n, content in result.files])
 
 
@@ -392,11 +434,12 @@ def write_summary(out: str | PathLike[str], batch: BatchResult, *, timings: bool
     list of str
         The file names written.
     """
+    from roughnav._abort import make_folder
     from roughnav.io.atomic import write_files
     from roughnav.io.outputs import _csv, dumps_json
 
     folder = FsPath(os.fspath(out))
-    folder.mkdir(parents=True, exist_ok=True)
+    make_folder(folder)
     csv_text = _csv(SUMMARY_COLUMNS, (r.row(timings) for r in batch.results))
     files: Sequence[tuple[FsPath, str]] = [
         (folder / "summary.csv", csv_text),

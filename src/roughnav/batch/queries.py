@@ -85,14 +85,11 @@ def read_queries(path: str | PathLike[str]) -> tuple[Query, ...]:
         not a finite number, a bad or repeated name, or no query; the
         message names the file, the line and the column.
     """
+    from roughnav.io.files import read_regular
+
     shown = os.fspath(path)
-    try:
-        with open(path, "rb") as f:
-            raw = f.read(MAX_BYTES + 1)
-    except OSError as exc:
-        raise InputError(f"{shown}: cannot read: {exc.strerror or exc} (expected a queries CSV file)") from None
-    if len(raw) > MAX_BYTES:
-        raise InputError(f"{shown}: larger than {MAX_BYTES // 2**20} MiB (expected a queries CSV file)")
+    # a regular file only (not a FIFO, a device, a name with a NUL byte), of at most MAX_BYTES
+    raw = read_regular(path, MAX_BYTES, "a queries CSV file")
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:

@@ -34,7 +34,7 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from os import PathLike
 from pathlib import Path as FsPath
 
@@ -73,7 +73,12 @@ def _is_roughnav_marker(path: FsPath) -> bool:
 
 
 def check_output_folder(
-    out: str | PathLike[str], *, reads: Iterable[str | PathLike[str] | None], known: Iterable[str]
+    out: str | PathLike[str],
+    *,
+    reads: Iterable[str | PathLike[str] | None],
+    known: Iterable[str],
+    folders: Iterable[str] | None = None,
+    markers: Mapping[str, Callable[[FsPath], bool]] | None = None,
 ) -> None:
     """Refuse an output folder whose replacement could lose a file the user still needs.
 
@@ -87,8 +92,14 @@ def check_output_folder(
     known : iterable of str
         File names (or ``fnmatch`` patterns, e.g. ``simulate_*.png``)
         roughnav writes into such a folder: a folder that exists must be
-        empty or hold one of :data:`MARKERS` with a roughnav schema and
-        nothing but such files.
+        empty or hold one of the markers and nothing but such files.
+    folders : iterable of str, optional
+        When given, ``out`` may also hold folders (``roughnav batch``'s one
+        per query), each a roughnav output of these file names (a
+        :data:`MARKERS` file with a roughnav schema and nothing else).
+    markers : mapping of str to callable, optional
+        The files that mark ``out`` as roughnav's, each with the test of its
+        content; default: :data:`MARKERS` naming a ``roughnav.`` schema.
 
     Raises
     ------
@@ -111,26 +122,40 @@ def check_output_folder(
         return
     if shown.is_symlink() or not shown.is_dir():
         raise _refuse(shown, "is not a folder", "a new folder or one roughnav wrote")
+    own = dict.fromkeys(MARKERS, _is_roughnav_marker) if markers is None else dict(markers)
+    inner = None if folders is None else tuple(folders)
     try:
         names = sorted(os.listdir(shown))
     except OSError as exc:
         raise _refuse(shown, f"cannot be read ({exc.strerror})", "a readable folder") from None
     if not names:
         return
-    allowed = (*known, *MARKERS)
-
-    def ours(n: str) -> bool:
-        p = shown / n
-        return any(fnmatch.fnmatchcase(n, pat) for pat in allowed) and p.is_file() and not p.is_symlink()
-
-    foreign = [n for n in names if not ours(n)]
+    foreign = [n for n in names if not _ours(shown / n, (*known, *own), inner)]
     if foreign:
         listed = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
         raise _refuse(shown, f"holds {listed}, which roughnav did not write", "a new or empty folder")
-    if not any(_is_roughnav_marker(shown / m) for m in MARKERS if m in names):
-        raise _refuse(
-            shown, "holds files but no roughnav plan.json or simulate.json", "a new, empty or roughnav output folder"
-        )
+    if not any(test(shown / m) for m, test in own.items() if m in names):
+        expected = "a new, empty or roughnav output folder"
+        raise _refuse(shown, f"holds files but no roughnav {' or '.join(own)}", expected)
+
+
+def _ours(p: FsPath, allowed: Sequence[str], inner: Sequence[str] | None) -> bool:
+    """Whether ``p`` is a file roughnav writes (a name of ``allowed``) or, with ``inner``, a folder of its output."""
+    if p.is_symlink():
+        return False
+    if p.is_dir():
+        return inner is not None and _is_output(p, inner)
+    return any(fnmatch.fnmatchcase(p.name, pat) for pat in allowed) and p.is_file()
+
+
+def _is_output(folder: FsPath, known: Sequence[str]) -> bool:
+    """A folder of roughnav's output: a :data:`MARKERS` file with a roughnav schema, otherwise files of ``known``."""
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return False
+    mine = all(_ours(folder / n, (*known, *MARKERS), None) for n in names)
+    return mine and any(_is_roughnav_marker(folder / m) for m in MARKERS if m in names)
 
 
 def problem_reads(problem: object) -> tuple[str | None, ...]:
@@ -261,7 +286,12 @@ def _remove_tree(p: FsPath) -> None:
 
 @contextlib.contextmanager
 def output_folder(
-    out: str | PathLike[str], *, reads: Iterable[str | PathLike[str] | None] = (), known: Iterable[str] = ()
+    out: str | PathLike[str],
+    *,
+    reads: Iterable[str | PathLike[str] | None] = (),
+    known: Iterable[str] = (),
+    folders: Iterable[str] | None = None,
+    markers: Mapping[str, Callable[[FsPath], bool]] | None = None,
 ) -> Iterator[FsPath]:
     """A staging folder for a run's outputs, swapped in for ``out`` when the block succeeds.
 
@@ -273,6 +303,9 @@ def output_folder(
         Files the run reads (see :func:`check_output_folder`).
     known : iterable of str
         File names roughnav writes (see :func:`check_output_folder`).
+    folders, markers : optional
+        The folders ``out`` may hold and the files that mark it as
+        roughnav's (see :func:`check_output_folder`).
 
     Yields
     ------
@@ -301,12 +334,17 @@ def output_folder(
     """
     known = tuple(known)
     reads = tuple(reads)
-    check_output_folder(out, reads=reads, known=known)
+    folders = None if folders is None else tuple(folders)
+
+    def check() -> None:
+        check_output_folder(out, reads=reads, known=known, folders=folders, markers=markers)
+
+    check()
     target = FsPath(os.path.abspath(os.fspath(out)))
     target.parent.mkdir(parents=True, exist_ok=True)
     with _lock(target.parent, target.name):
         _clean_stale(target.parent, target.name)
-        check_output_folder(out, reads=reads, known=known)  # again, now that no other run can change it
+        check()  # again, now that no other run can change it
         with critical():  # after an abort no staging folder is made (the lock's clean-up removes any made before)
             stage = FsPath(tempfile.mkdtemp(prefix=f".{target.name}.roughnav-new-", dir=target.parent))
         try:
