@@ -121,11 +121,20 @@ def run_abort_actions() -> None:
                 action()
 
 
-def kill_descendants() -> int:
+def kill_descendants(rounds: int = 3) -> int:
     """SIGKILL every process this one started, and theirs (Dask nannies and workers, process pools).
 
     The command line calls it last when a signal stops it, so that no worker
-    outlives the command.
+    outlives the command. Every process is stopped (SIGSTOP) before any is
+    killed: a helper still running (multiprocessing's resource tracker) cannot
+    react to the death of another (print a traceback about its semaphores);
+    and what a thread of this process starts meanwhile (a Dask nanny
+    restarting its worker) is killed in a next round.
+
+    Parameters
+    ----------
+    rounds : int
+        Rounds of stopping and killing, while new processes appear [rounds].
 
     Returns
     -------
@@ -135,8 +144,14 @@ def kill_descendants() -> int:
     import psutil
 
     killed = 0
-    for child in psutil.Process().children(recursive=True):
-        with contextlib.suppress(psutil.Error):
-            child.kill()
-            killed += 1
+    for _ in range(rounds):
+        children = psutil.Process().children(recursive=True)
+        if not children:
+            break
+        for step in (psutil.Process.suspend, psutil.Process.kill):
+            for child in children:
+                with contextlib.suppress(psutil.Error):
+                    step(child)
+        killed += len(children)
+        psutil.wait_procs(children, timeout=0.2)
     return killed
