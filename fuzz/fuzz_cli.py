@@ -10,10 +10,16 @@ libraries are imported and the kernels compiled once), in a fresh folder:
   ``roughnav plan --no-figures``;
 * ``figures``: the ``plan.json`` of that problem's plan with one value
   replaced (an index out of range, a list cut short or lengthened, a
-  200000-deep array, a wrong type...), run as ``roughnav figures``.
+  200000-deep array, a wrong type...), run as ``roughnav figures``;
+* ``terrain``: that problem on an elevation file whose header declares an
+  impossible grid (negative, huge or overflowing shapes in ``.npy``,
+  ``.npz``, ``.asc`` and ``.pgm``) or named oddly (a NUL byte, a device),
+  run as ``roughnav check``.
 
 A finding is exit 3 (internal error), a traceback on stderr, more than one
-line on stderr on a refusal (exit 1 or 2), a case slower than the time limit,
+line on stderr on a refusal (exit 1 or 2), a refusal in numpy's or the
+operating system's words (:data:`LIBRARY_TEXTS`: "negative dimensions are
+not allowed", "embedded null byte"...), a case slower than the time limit,
 or a file left beside the outputs (a staging folder, a lock, a temporary
 file). The cases are listed deterministically (``--seed``): first every key
 with every extreme value, then random pairs of them; ``--cases N`` runs the
@@ -96,12 +102,12 @@ class Hang(BaseException):
 
 @dataclass(frozen=True)
 class Case:
-    """One fuzz case: ``kind`` (``"key"`` or ``"figures"``), a label, and its edits."""
+    """One fuzz case: ``kind`` (``"key"``, ``"figures"`` or ``"terrain"``), a label, and its edits."""
 
     kind: str
     label: str
-    edits: tuple[tuple[str, str, str], ...] = ()  # (table, key, TOML value) for "key"
-    damage: tuple[Any, ...] = ()  # (json path, replacement) for "figures"
+    edits: tuple[tuple[str, str, str], ...] = ()  # (table, key, TOML value) for "key" and "terrain"
+    damage: tuple[Any, ...] = ()  # (json path, replacement) for "figures"; (file name, bytes) for "terrain"
 
 
 def write_dem(d: Path) -> None:
@@ -131,6 +137,57 @@ def key_cases() -> list[Case]:
         for k in keys:
             for value in EXTREMES:
                 out.append(Case("key", f"[{table}] {k.name} = {value}", ((table, k.name, value),)))
+    return out
+
+
+def _npy(shape: Any, descr: str = "<f8", payload: bytes = b"") -> bytes:
+    """An ``.npy`` file of a (possibly impossible) declared ``shape`` and ``payload`` bytes of data."""
+    header = f"{{'descr': {descr!r}, 'fortran_order': False, 'shape': {shape!r}, }}"
+    header += " " * (117 - len(header)) + "\n"
+    return b"\x93NUMPY\x01\x00" + len(header).to_bytes(2, "little") + header.encode() + payload
+
+
+def _npz(members: dict[str, bytes]) -> bytes:
+    import zipfile
+
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as z:
+        for name, content in members.items():
+            z.writestr(name, content)
+    return buf.getvalue()
+
+
+def _asc(ncols: str, nrows: str, cells: str = "1 2 3 4") -> bytes:
+    return f"ncols {ncols}\nnrows {nrows}\nxllcorner 0\nyllcorner 0\ncellsize 0.1\n{cells}\n".encode()
+
+
+#: Shapes an elevation file's header may declare: negative, zero, huge, overflowing, of another rank.
+_SHAPES: tuple[Any, ...] = ((-3, 4), (3, -4), (-1,), (0, 4), (10**10, 10**10), (2**62, 4), (2**40, 2**40), (3, 4, 5))
+
+
+def terrain_cases() -> list[Case]:
+    """The base problem on elevation files whose headers declare impossible grids, and on odd file names."""
+    files: list[tuple[str, str, bytes]] = []  # (file name, what its header says, content)
+    for shape in _SHAPES:
+        for descr in ("<f8", "|u1", "|V0"):
+            files.append(("t.npy", f"shape {shape} of {descr}", _npy(shape, descr, b"\0" * 64)))
+            member = _npy(shape, descr, b"\0" * 64)
+            files.append(("t.npz", f"elevation.npy shape {shape} of {descr}", _npz({"elevation.npy": member})))
+    files.append(
+        ("t.npz", "resolution.npy shape (-1,)", _npz({"elevation.npy": _npy((60, 80)), "resolution.npy": _npy((-1,))}))
+    )
+    for n in ("-3", "0", "1e12", "100000000000", "inf", "nan", "3.5", "x"):
+        files.append(("t.asc", f"ncols {n}", _asc(n, "2")))
+        files.append(("t.asc", f"nrows {n}", _asc("2", n)))
+    for header in (b"P5\n-3 3\n255\n", b"P5\n100000000000 100000000000\n255\n", b"P2\n3 3\n65536\n", b"P5\n3 3\n0\n"):
+        files.append(("t.pgm", repr(header), header + b"\0" * 9))
+    source = ("terrain", "source")
+    out = [
+        Case("terrain", f"terrain {name}: {what}", ((*source, json.dumps(name)),), (name, content))
+        for name, what, content in files
+    ]
+    for name in ("dem\u0000.npy", "dem.npy\u0000", "\u0000", "dem/../dem.npy", "/dev/null", "/proc/self/mem", "."):
+        out.append(Case("terrain", f"terrain source {name!r}", ((*source, json.dumps(name)),)))
     return out
 
 
@@ -188,10 +245,11 @@ def cases(seed: int, plan: dict[str, Any]) -> Iterator[Case]:
     rng = random.Random(seed)
     singles = key_cases()
     damages = figure_cases(plan)
-    rng.shuffle(singles)
-    rng.shuffle(damages)
-    for i in range(max(len(singles), len(damages))):
-        for pool in (singles, damages):
+    terrains = terrain_cases()
+    for pool in (singles, damages, terrains):
+        rng.shuffle(pool)
+    for i in range(max(len(singles), len(damages), len(terrains))):
+        for pool in (singles, damages, terrains):
             if i < len(pool):
                 yield pool[i]
     while True:
@@ -227,6 +285,24 @@ def run_cli(argv: list[str], limit_s: float) -> tuple[int | str, str, float]:
     return rc, err.getvalue(), time.perf_counter() - t0
 
 
+#: Texts of numpy and of the operating system that mean a check is missing when they reach a refusal: the
+#: message should name the file, table and key and say what is expected instead.
+LIBRARY_TEXTS = (
+    "negative dimensions",
+    "Maximum allowed size exceeded",
+    "array is too big",
+    "embedded null byte",
+    "cannot reshape",
+    "could not broadcast",
+    "Unable to allocate",
+    "invalid literal for int()",
+    "could not convert string to float",
+    "index out of bounds",
+    "object of type",
+    "not supported between instances",
+)
+
+
 def judge(rc: int | str, stderr: str, seconds: float, limit_s: float, left: list[str]) -> str | None:
     """The kind of finding of one run, or None when it was handled well."""
     lines = [ln for ln in stderr.splitlines() if ln.strip()]
@@ -242,6 +318,8 @@ def judge(rc: int | str, stderr: str, seconds: float, limit_s: float, left: list
         return "stderr lines"
     if rc == 2 and not lines:  # (check's exit 1 is its summary on stdout)
         return "silent refusal"
+    if rc in (1, 2) and any(t in stderr for t in LIBRARY_TEXTS):
+        return "library text"
     if left:
         return "file left"
     return None
@@ -269,12 +347,15 @@ class Fuzzer:
         d = self.root / f"case{self.n}"
         d.mkdir()
         write_dem(d)
-        if case.kind == "key":
+        if case.kind in ("key", "terrain"):
+            if case.damage:  # a terrain file
+                name, content = case.damage
+                (d / name).write_bytes(content)
             (d / "problem.toml").write_text(problem_text(case.edits))
             plans = any(t in PLAN_TABLES for t, _, _ in case.edits)
             argv = ["plan", str(d / "problem.toml"), "--out", str(d / "out"), "--no-figures"] if plans else []
             argv = argv or ["check", str(d / "problem.toml")]
-            expected = {"dem.npy", "problem.toml", "out"}
+            expected = {"dem.npy", "problem.toml", "out", *(case.damage[:1])}
         else:
             (d / "problem.toml").write_text(problem_text())
             out = d / "out"

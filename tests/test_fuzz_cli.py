@@ -21,6 +21,16 @@ def test_judge_counts_what_the_fuzzer_calls_a_finding() -> None:
     assert fuzz_cli.judge(0, "", 0.1, 20.0, [".out.staging"]) == "file left"
     assert fuzz_cli.judge(2, "", 0.1, 20.0, []) == "silent refusal"
     assert fuzz_cli.judge(1, "", 0.1, 20.0, []) is None  # check: the start cannot be used, said on stdout
+    numpy_words = "roughnav: error: t.npz: negative dimensions are not allowed\n"
+    assert fuzz_cli.judge(2, numpy_words, 0.1, 20.0, []) == "library text"
+    assert fuzz_cli.judge(2, "roughnav: error: x: embedded null byte\n", 0.1, 20.0, []) == "library text"
+
+
+def test_terrain_cases_declare_impossible_grids() -> None:
+    labels = [c.label for c in fuzz_cli.terrain_cases()]
+    assert len(labels) == len(set(labels))
+    assert any("-3, 4" in label and "t.npz" in label for label in labels)
+    assert any("\\x00" in label for label in labels)  # a NUL byte in the terrain's name
 
 
 def test_cases_cover_every_key_and_are_deterministic() -> None:

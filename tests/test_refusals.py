@@ -113,3 +113,43 @@ def test_plan_json_refusals_name_the_file(tmp_path: Path) -> None:
         read_plan(tmp_path)
     with pytest.raises(InputError, match="no such file"):
         read_plan(tmp_path / "nothing")
+
+
+# ---------------------------------------------------------------------- refusals in numpy's words (item 7)
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fuzz"))
+from fuzz_cli import LIBRARY_TEXTS, _npy, _npz
+
+
+def _refusal(capsys: pytest.CaptureFixture[str], argv: list[str], *words: str) -> None:
+    assert main(argv) == 2
+    line = _one_line(capsys, *words)
+    assert [t for t in LIBRARY_TEXTS if t in line] == [], line
+
+
+@pytest.mark.parametrize(
+    "name, content, words",
+    [
+        ("t.npy", _npy((-3, 4)), ["t.npy", "shape (-3, 4)", "dimensions >= 0"]),  # "negative dimensions ..."
+        ("t.npz", _npz({"elevation.npy": _npy((3, -4))}), ["t.npz", "'elevation.npy'", "dimensions >= 0"]),
+        ("t.npz", _npz({"elevation.npy": _npy((10**10, 10**10))}), ["t.npz", "cells roughnav reads"]),  # too big
+        ("t.npz", _npz({"elevation.npy": _npy((2**62, 4))}), ["t.npz", "cells roughnav reads"]),  # cannot reshape
+        ("t.npz", _npz({"elevation.npy": _npy((30, 40), payload=b"\0" * 10)}), ["t.npz", "truncated"]),
+    ],
+    ids=["npy negative", "npz negative", "npz array too big", "npz cannot reshape", "npz truncated"],
+)
+def test_impossible_array_headers_are_refused_in_words(
+    tmp_path: Path, name: str, content: bytes, words: list[str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / name).write_bytes(content)
+    f = tmp_path / "problem.toml"
+    f.write_text(GOOD.replace('source = "dem.npy"', f'source = "{name}"'))
+    _refusal(capsys, ["check", str(f)], "problem.toml", "[terrain] source", *words)
+
+
+def test_a_nul_byte_in_a_file_name_is_refused_in_words(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    _write_dem(tmp_path)
+    f = tmp_path / "problem.toml"
+    f.write_text(GOOD.replace('source = "dem.npy"', 'source = "dem\\u0000.npy"'))
+    _refusal(capsys, ["check", str(f)], "problem.toml", "[terrain] source", "NUL byte")  # "embedded null byte"
+    f.write_text(GOOD)
+    _refusal(capsys, ["batch", str(f), "q\0.csv", "--out", str(tmp_path / "o")], "q", "NUL byte", "queries CSV")

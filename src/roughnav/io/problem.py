@@ -1046,6 +1046,8 @@ class _Reader:
         else:
             if not source.strip():
                 raise self.error("empty path", table, "source", source, "an elevation file path")
+            if "\0" in source:  # os.stat's "embedded null byte" otherwise
+                raise self.error("a name with a NUL byte", table, "source", source, "an elevation file path")
             p = FsPath(source)
             if not p.is_absolute():
                 p = self.base_dir / p

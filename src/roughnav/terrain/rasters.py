@@ -737,26 +737,39 @@ def _read_npy(p: Path) -> _Own:
         # np.load would take a zip for an .npz archive and text for nothing at all
         raise ValueError(f"{p}: not a .npy file (magic {raw[:6]!r}; expected {_NPY_MAGIC!r}, a 2-D numeric array)")
     try:
-        f = io.BytesIO(raw)
-        major, _ = np.lib.format.read_magic(f)
-        read_header = np.lib.format.read_array_header_1_0 if major == 1 else np.lib.format.read_array_header_2_0
-        shape, _, dtype = read_header(f)
-        cells = int(np.prod(shape, dtype=np.float64)) if shape else 1
-        _check_budget(str(p), tuple(shape))
-        if dtype.itemsize and cells * dtype.itemsize > len(raw) - f.tell():
-            raise ValueError(
-                f"truncated: the header declares {shape} of {dtype} ({cells * dtype.itemsize} bytes), "
-                f"the file holds {len(raw) - f.tell()}"
-            )
-        a = np.load(io.BytesIO(raw), allow_pickle=False)
-    except Exception as exc:
-        if isinstance(exc, MemoryError):
-            raise ValueError(f"{p}: the .npy header declares an array too large to allocate") from None
-        raise ValueError(
-            f"{p}: not a readable .npy array of numbers (expected a 2-D numeric array; "
-            f"pickled object arrays are refused): {exc}"
-        ) from exc
+        with _npz_errors(p, _NPY_UNREADABLE, _NPY_UNREADABLE):
+            _check_npy_header(str(p), io.BytesIO(raw), len(raw))
+            a = np.load(io.BytesIO(raw), allow_pickle=False)
+    except MemoryError:
+        raise ValueError(f"{p}: the .npy header declares an array too large to allocate") from None
     return _numeric_2d(p, a, ".npy array"), None, (0.0, 0.0), None
+
+
+_NPY_UNREADABLE = (
+    "not a readable .npy array of numbers (expected a 2-D numeric array; pickled object arrays are refused)"
+)
+
+
+def _check_npy_header(where: str, f: IO[bytes], size: int) -> None:
+    """Refuse what numpy would allocate or fail on with its own words, from the header of a ``.npy`` stream.
+
+    ``f`` is at the start of the stream (an ``.npy`` file, or a member of
+    an ``.npz`` archive) of ``size`` bytes; refused with ``where`` first: a
+    negative dimension, more cells than roughnav reads, a payload shorter
+    than the declared shape.
+    """
+    major, _ = np.lib.format.read_magic(f)
+    read_header = np.lib.format.read_array_header_1_0 if major == 1 else np.lib.format.read_array_header_2_0
+    shape, _, dtype = read_header(f)
+    if any(int(n) < 0 for n in shape):
+        raise ValueError(f"{where}: the header declares the shape {tuple(shape)}; expected dimensions >= 0")
+    _check_budget(where, tuple(shape))
+    cells = int(np.prod(shape, dtype=np.float64)) if shape else 1
+    if dtype.itemsize and cells * dtype.itemsize > size - f.tell():
+        raise ValueError(
+            f"{where}: truncated: the header declares {shape} of {dtype} ({cells * dtype.itemsize} bytes), "
+            f"the file holds {size - f.tell()}"
+        )
 
 
 def _numeric_2d(p: Path, a: Any, what: str) -> NDArray[Any]:
@@ -784,6 +797,7 @@ def _npz_errors(p: Path, unreadable: str, other: str) -> Iterator[None]:
 
 
 _NPZ_UNREADABLE = "not a readable .npz archive of numeric arrays"
+_NPZ_MEMBERS = ("elevation.npy", "resolution.npy", "origin.npy", "crs.npy")
 
 
 def _read_npz(p: Path) -> _Own:
@@ -794,11 +808,15 @@ def _read_npz(p: Path) -> _Own:
             with zipfile.ZipFile(io.BytesIO(raw)) as archive:
                 # the inflated sizes bound what numpy will allocate (zipfile stops at file_size)
                 inflated = sum(i.file_size for i in archive.infolist())
-            if inflated > 8 * MAX_CELLS + 2**20:
-                raise ValueError(
-                    f"{p}: the .npz archive inflates to {inflated} bytes, more than the {MAX_CELLS} "
-                    "float64 cells roughnav reads"
-                )
+                if inflated > 8 * MAX_CELLS + 2**20:
+                    raise ValueError(
+                        f"{p}: the .npz archive inflates to {inflated} bytes, more than the {MAX_CELLS} "
+                        "float64 cells roughnav reads"
+                    )
+                for info in archive.infolist():  # the members read below: their headers before numpy's allocation
+                    if info.filename in _NPZ_MEMBERS:
+                        with archive.open(info) as stream:
+                            _check_npy_header(f"{p}: .npz member {info.filename!r}", stream, info.file_size)
         f = np.load(io.BytesIO(raw), allow_pickle=False)
     if not isinstance(f, np.lib.npyio.NpzFile):
         raise ValueError(
