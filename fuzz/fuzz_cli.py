@@ -19,7 +19,8 @@ libraries are imported and the kernels compiled once), in a fresh folder:
 A finding is exit 3 (internal error), a traceback on stderr, more than one
 line on stderr on a refusal (exit 1 or 2), a refusal in numpy's or the
 operating system's words (:data:`LIBRARY_TEXTS`: "negative dimensions are
-not allowed", "embedded null byte"...), a case slower than the time limit,
+not allowed", "embedded null byte"...), a case using more CPU time than the
+time limit or still running after :data:`WALL_FACTOR` times it (blocked),
 or a file left beside the outputs (a staging folder, a lock, a temporary
 file). The cases are listed deterministically (``--seed``): first every key
 with every extreme value, then random pairs of them; ``--cases N`` runs the
@@ -271,18 +272,27 @@ def _alarm(seconds: float) -> Iterator[None]:
         signal.signal(signal.SIGALRM, previous)
 
 
+#: A case still running after this many times the time limit of wall-clock time is a hang (it may be blocked,
+#: burning no CPU); the limit itself is on CPU time, which a loaded machine does not stretch.
+WALL_FACTOR = 10.0
+
+
 def run_cli(argv: list[str], limit_s: float) -> tuple[int | str, str, float]:
-    """``roughnav argv`` in this process: (exit status or ``"hang"``, stderr, seconds)."""
+    """``roughnav argv`` in this process: (exit status or ``"hang"``, stderr, CPU seconds of this process)."""
     from roughnav.cli.app import main
 
     err = io.StringIO()
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     try:
-        with _alarm(2.0 * limit_s), contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        with (
+            _alarm(WALL_FACTOR * limit_s),
+            contextlib.redirect_stderr(err),
+            contextlib.redirect_stdout(io.StringIO()),
+        ):
             rc: int | str = main(argv)
     except Hang:
         rc = "hang"
-    return rc, err.getvalue(), time.perf_counter() - t0
+    return rc, err.getvalue(), time.process_time() - t0
 
 
 #: Texts of numpy and of the operating system that mean a check is missing when they reach a refusal: the
@@ -411,7 +421,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seconds", type=float, default=None, help="run for this long [s]")
     p.add_argument("--cases", type=int, default=None, help="run this many cases")
     p.add_argument("--seed", type=int, default=0, help="order of the cases")
-    p.add_argument("--limit-s", type=float, default=DEFAULT_TIME_LIMIT_S, help="a slower case is a finding [s]")
+    p.add_argument(
+        "--limit-s", type=float, default=DEFAULT_TIME_LIMIT_S, help="a case using more CPU time is a finding [s]"
+    )
     a = p.parse_args(argv)
     if a.seconds is None and a.cases is None:
         a.seconds = 60.0
