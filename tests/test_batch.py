@@ -332,3 +332,20 @@ def test_a_folder_holding_the_queries_is_refused(site: Path, capsys: pytest.Capt
     assert code == 2
     assert "holds queries.csv, which this run reads" in capsys.readouterr().err
     assert sorted(p.name for p in (site / "in").iterdir()) == ["queries.csv"]
+
+
+# ---------------------------------------------------------------------- the cluster's start and warm-up
+
+
+def test_a_worker_warms_up_by_planning_a_small_query() -> None:
+    from roughnav.batch._worker import warm_up
+
+    assert warm_up() > 0.0  # 0.0: the warm-up failed (and a batch's first tasks would pay for the loading)
+
+
+def test_an_unreachable_scheduler_is_reported_by_the_background_start(monkeypatch: pytest.MonkeyPatch) -> None:
+    from roughnav.batch import engine
+
+    monkeypatch.setattr(engine, "CONNECT_TIMEOUT_S", 2.0)
+    with engine.opening_client(scheduler=f"tcp://127.0.0.1:{_free_port()}") as client, pytest.raises(InputError):
+        client()

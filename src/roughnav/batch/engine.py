@@ -30,12 +30,12 @@ import signal
 import threading
 import warnings
 from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from typing import Any
 
 from roughnav.errors import InputError
 
-__all__ = ["client_for", "cpu_count", "local_workers", "map_tasks", "open_client"]
+__all__ = ["client_for", "cpu_count", "local_workers", "map_tasks", "open_client", "opening_client"]
 
 #: Seconds to wait for the scheduler of ``--scheduler`` and for its first worker.
 CONNECT_TIMEOUT_S = 30.0
@@ -156,6 +156,51 @@ def open_client(workers: int | None = None, scheduler: str | None = None) -> Ite
             client.close()
     finally:
         cluster.close()
+
+
+@contextmanager
+def opening_client(workers: int | None = None, scheduler: str | None = None) -> Iterator[Callable[[], Any]]:
+    """:func:`open_client` started in a background thread, so that the caller works while the cluster starts.
+
+    The local cluster's processes start (import roughnav and load its
+    kernels: :mod:`roughnav.batch._worker`) while the caller computes what
+    its tasks share (``plan_many``: the site's layers).
+
+    Parameters
+    ----------
+    workers, scheduler : optional
+        As for :func:`open_client`.
+
+    Yields
+    ------
+    callable
+        ``client()``: the client, once started (an error of the start,
+        e.g. an unreachable scheduler, is raised here). Leaving the block
+        waits for the start to end and closes the client and its cluster.
+    """
+    stack = ExitStack()
+    started: dict[str, Any] = {}
+
+    def start() -> None:
+        try:
+            started["client"] = stack.enter_context(open_client(workers, scheduler))
+        except BaseException as exc:  # handed to the caller
+            started["error"] = exc
+
+    thread = threading.Thread(target=start, name="roughnav-cluster-start", daemon=True)
+    thread.start()
+
+    def client() -> Any:
+        thread.join()
+        if "error" in started:
+            raise started["error"]
+        return started["client"]
+
+    try:
+        yield client
+    finally:
+        thread.join()
+        stack.close()
 
 
 @contextmanager

@@ -20,7 +20,9 @@ one).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import functools
 import os
 import tempfile
 import time
@@ -270,6 +272,33 @@ def _run_batch(
     progress: Callable[[int, int, QueryResult], None] | None,
 ) -> BatchResult:
     """:func:`plan_many` once its inputs are checked: the site's layers, every query, the files into ``out``."""
+    cluster: Callable[[], Any] | None = None  # None: in this process
+    with contextlib.ExitStack() as stack:
+        if client is None and n_local == 1:
+            pass
+        elif client is not None and not isinstance(client, str):
+            cluster = functools.partial(_given, client)  # left open
+        else:  # the cluster starts (its workers warm up) while this process computes the site's layers
+            from roughnav.batch.engine import opening_client
+
+            cluster = stack.enter_context(opening_client(n_local or None, scheduler=client))
+        return _plan_site(problem, qs, cluster, t_all, site_of, out, progress)
+
+
+def _given(client: Any) -> Any:
+    return client
+
+
+def _plan_site(
+    problem: Any,
+    qs: Sequence[Query],
+    cluster: Callable[[], Any] | None,
+    t_all: float,
+    site_of: Callable[[Any], _Site],
+    out: FsPath | None,
+    progress: Callable[[int, int, QueryResult], None] | None,
+) -> BatchResult:
+    """The site's layers, then every query: in this process (``cluster`` None) or on ``cluster()``'s workers."""
     from roughnav.planning.pipeline import site_layers
 
     layers = site_layers(
@@ -294,23 +323,17 @@ def _run_batch(
         if progress is not None:
             progress(done, len(qs), result)
 
-    if client is None and n_local == 1:
+    if cluster is None:
         for i, q in enumerate(qs):
             finish(i, _plan_query(site, q))
         n_workers = 1
     else:
-        from roughnav.batch.engine import map_tasks, open_client
+        from roughnav.batch.engine import map_tasks
 
-        def run(c: Any) -> int:
-            for i, result in map_tasks(c, _plan_query_task, site, qs):
-                finish(i, result)
-            return sum(int(w.get("nthreads", 1)) for w in c.scheduler_info()["workers"].values())
-
-        if client is not None and not isinstance(client, str):
-            n_workers = run(client)
-        else:
-            with open_client(n_local or None, scheduler=client) as c:
-                n_workers = run(c)
+        c = cluster()
+        for i, result in map_tasks(c, _plan_query_task, site, qs):
+            finish(i, result)
+        n_workers = sum(int(w.get("nthreads", 1)) for w in c.scheduler_info()["workers"].values())
     final = tuple(r for r in results if r is not None)
     batch = BatchResult(problem, final, dict(layers.timings), n_workers, time.perf_counter() - t_all)
     if out is not None:
@@ -335,7 +358,14 @@ def _local(workers: int | None) -> int:
 
 
 def _plan_query_task(site: _Site, query: Query) -> QueryResult:
-    """:func:`_plan_query` in a worker process: one thread for the compiled kernels (one process per core)."""
+    """:func:`_plan_query` in a worker process: one thread for the compiled kernels (one process per core).
+
+    The worker's warm-up (:func:`roughnav.batch._worker.warm_up`) is waited
+    for first: no two threads of a worker run kernels at once.
+    """
+    from roughnav.batch._worker import wait_for_warm_up
+
+    wait_for_warm_up()
     try:
         import numba
 
