@@ -305,11 +305,7 @@ LIBRARY_TEXTS = (
     "cannot reshape",
     "could not broadcast",
     "Unable to allocate",
-    "invalid literal for int()",
-    "could not convert string to float",
-    "index out of bounds",
-    "object of type",
-    "not supported between instances",
+    "is out of bounds for axis",
 )
 
 
