@@ -190,8 +190,12 @@ def plan_many(
         process, without Dask. Ignored with ``client``.
     out : path-like, optional
         Write each query's files into ``out/<name>/`` as it completes, then
-        ``summary.csv`` and ``summary.geojson`` (:func:`write_summary`);
-        without it the files stay in the results (``QueryResult.files``).
+        ``summary.csv`` and ``summary.geojson`` (:func:`write_summary`),
+        all into a staging folder swapped in for ``out`` whole at the end
+        (:func:`roughnav.io.transaction.output_folder`: an error or an
+        interruption leaves ``out`` as it was; an ``out`` holding the
+        inputs or files roughnav did not write is refused before any
+        work); without it the files stay in the results (``QueryResult.files``).
     timings : bool
         Wall-clock timings in ``plan.json`` and ``summary.csv`` (False: the
         same bytes on every run).
@@ -215,7 +219,8 @@ def plan_many(
     InputError
         Before any planning: a bad query (naming its line and column), a
         start or goal off the map or on unknown terrain, a problem over
-        the memory bound or the time limit, an unreachable scheduler.
+        the memory bound or the time limit, a refused ``out``; an
+        unreachable scheduler (once the site's layers are computed).
 
     Examples
     --------

@@ -18,8 +18,9 @@ _DESCRIPTION = (
     "regions are computed once and shared; each query is one task on Dask (a local cluster of one worker "
     "process per core, or the scheduler of --scheduler). Writes DIR/<name>/ (plan.json, path.csv, "
     "trajectory.csv, plan.geojson, ... as roughnav plan without figures), DIR/summary.csv and "
-    "DIR/summary.geojson. QUERIES.csv columns: name,start_x_m,start_y_m,start_theta_deg,goal_x_m,goal_y_m,"
-    "goal_theta_deg (thetas optional, default 0)."
+    "DIR/summary.geojson, all at once when every query is done (DIR is replaced whole; one that holds the "
+    "inputs or files roughnav did not write is refused). QUERIES.csv columns: name,start_x_m,start_y_m,"
+    "start_theta_deg,goal_x_m,goal_y_m,goal_theta_deg (thetas optional, default 0)."
 )
 
 _EPILOG = """example:
