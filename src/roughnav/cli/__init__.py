@@ -93,9 +93,18 @@ def in_worker(run: Callable[[], int]) -> int:
             worker.join(0.05)
     except (KeyboardInterrupt, Terminated) as exc:
         run_abort_actions()
-        kill_descendants()  # worker processes (Dask, pools) do not outlive the command
         interrupted = isinstance(exc, KeyboardInterrupt)
-        print("roughnav: interrupted" if interrupted else "roughnav: terminated", file=sys.stderr, flush=True)
+        # fd 2 to /dev/null before the processes are killed: a process started meanwhile by a thread of this one
+        # (multiprocessing's resource tracker, started again by a Dask nanny seeing its worker die) inherits it
+        # and cannot print after the last line
+        last = _quiet_stderr()
+        kill_descendants()  # worker processes (Dask, pools) do not outlive the command
+        text = "roughnav: interrupted" if interrupted else "roughnav: terminated"
+        if last is None:
+            print(text, file=sys.stderr, flush=True)
+        else:
+            with contextlib.suppress(OSError):
+                os.write(last, (text + "\n").encode())
         with contextlib.suppress(Exception):
             sys.stdout.flush()
         os._exit(130 if interrupted else 143)  # the worker is not waited for
@@ -104,6 +113,21 @@ def in_worker(run: Callable[[], int]) -> int:
     if failure:
         raise failure[0]
     return result[0]
+
+
+def _quiet_stderr() -> int | None:
+    """Point file descriptor 2 at /dev/null; a duplicate of the previous one (None when ``sys.stderr`` is not fd 2)."""
+    try:
+        if sys.stderr is None or sys.stderr.fileno() != 2:
+            return None
+        sys.stderr.flush()
+        saved = os.dup(2)
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, 2)
+        os.close(null)
+    except (OSError, ValueError, AttributeError):  # no real stderr (captured, closed)
+        return None
+    return saved
 
 
 def console() -> int:
