@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -125,11 +126,12 @@ def kill_descendants(rounds: int = 3) -> int:
     """SIGKILL every process this one started, and theirs (Dask nannies and workers, process pools).
 
     The command line calls it last when a signal stops it, so that no worker
-    outlives the command. Every process is stopped (SIGSTOP) before any is
-    killed: a helper still running (multiprocessing's resource tracker) cannot
-    react to the death of another (print a traceback about its semaphores);
-    and what a thread of this process starts meanwhile (a Dask nanny
-    restarting its worker) is killed in a next round.
+    outlives the command. No thread of this process starts a process through
+    :mod:`multiprocessing` any more (a Dask nanny restarting the worker it
+    saw die, a resource tracker started again: the thread waits for the
+    process to end); every process is stopped (SIGSTOP) before any is
+    killed, so that a helper still running cannot react to the death of
+    another; and what was started meanwhile is killed in a next round.
 
     Parameters
     ----------
@@ -143,6 +145,7 @@ def kill_descendants(rounds: int = 3) -> int:
     """
     import psutil
 
+    _no_new_processes()
     killed = 0
     for _ in range(rounds):
         children = psutil.Process().children(recursive=True)
@@ -155,3 +158,15 @@ def kill_descendants(rounds: int = 3) -> int:
         killed += len(children)
         psutil.wait_procs(children, timeout=0.2)
     return killed
+
+
+def _no_new_processes() -> None:
+    """From now on a thread of this process that starts a process with :mod:`multiprocessing` waits for the end."""
+    util = sys.modules.get("multiprocessing.util")
+    if util is not None:  # popen_spawn_posix, forkserver and resource_tracker call util.spawnv_passfds
+        setattr(util, "spawnv_passfds", _wait_for_the_end)  # noqa: B010 - the stub is not typed
+
+
+def _wait_for_the_end(*args: object, **kwargs: object) -> int:
+    threading.Event().wait()  # the process is ending (os._exit): start nothing new
+    return -1  # pragma: no cover - never reached
