@@ -212,7 +212,8 @@ def _lock(parent: FsPath, name: str) -> Iterator[FsPath]:
             os.unlink(path)
 
     def abandon() -> None:  # a signal stopped the command line: no staging folder of this output, no lock
-        _clean_stale(parent, name)  # ours: the lock keeps every other run out
+        with contextlib.suppress(OSError):
+            _clean_stale(parent, name)  # ours: the lock keeps every other run out
         remove()
 
     with contextlib.ExitStack() as stack:
