@@ -22,11 +22,13 @@ call unwinds normally (``finally`` blocks and context managers clean up).
 from __future__ import annotations
 
 import contextlib
+import os
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
 
-__all__ = ["Terminated", "critical", "kill_descendants", "on_abort", "run_abort_actions"]
+__all__ = ["Terminated", "critical", "kill_descendants", "make_folder", "on_abort", "run_abort_actions"]
 
 
 class Terminated(BaseException):
@@ -60,6 +62,24 @@ def critical() -> Iterator[None]:
         yield
     finally:
         _LOCK.release()
+
+
+def make_folder(path: str | os.PathLike[str]) -> None:
+    """Create a folder and its parents (none if it exists) in a :func:`critical` step.
+
+    A writer that makes sure of its folder (``mkdir(exist_ok=True)``) would
+    otherwise bring back a staging folder that an abort's clean-up has just
+    removed, if it ran late enough (a kernel of the command's thread returning
+    after the clean-up, before the process ends): after an abort this call
+    never returns, so nothing is written into a folder nobody will remove.
+
+    Parameters
+    ----------
+    path : path-like
+        The folder.
+    """
+    with critical():
+        os.makedirs(path, exist_ok=True)
 
 
 @contextlib.contextmanager
@@ -102,11 +122,21 @@ def run_abort_actions() -> None:
                 action()
 
 
-def kill_descendants() -> int:
+def kill_descendants(rounds: int = 3) -> int:
     """SIGKILL every process this one started, and theirs (Dask nannies and workers, process pools).
 
     The command line calls it last when a signal stops it, so that no worker
-    outlives the command.
+    outlives the command. No thread of this process starts a process through
+    :mod:`multiprocessing` any more (a Dask nanny restarting the worker it
+    saw die, a resource tracker started again: the thread waits for the
+    process to end); every process is stopped (SIGSTOP) before any is
+    killed, so that a helper still running cannot react to the death of
+    another; and what was started meanwhile is killed in a next round.
+
+    Parameters
+    ----------
+    rounds : int
+        Rounds of stopping and killing, while new processes appear [rounds].
 
     Returns
     -------
@@ -115,9 +145,28 @@ def kill_descendants() -> int:
     """
     import psutil
 
+    _no_new_processes()
     killed = 0
-    for child in psutil.Process().children(recursive=True):
-        with contextlib.suppress(psutil.Error):
-            child.kill()
-            killed += 1
+    for _ in range(rounds):
+        children = psutil.Process().children(recursive=True)
+        if not children:
+            break
+        for step in (psutil.Process.suspend, psutil.Process.kill):
+            for child in children:
+                with contextlib.suppress(psutil.Error):
+                    step(child)
+        killed += len(children)
+        psutil.wait_procs(children, timeout=0.2)
     return killed
+
+
+def _no_new_processes() -> None:
+    """From now on a thread of this process that starts a process with :mod:`multiprocessing` waits for the end."""
+    util = sys.modules.get("multiprocessing.util")
+    if util is not None:  # popen_spawn_posix, forkserver and resource_tracker call util.spawnv_passfds
+        setattr(util, "spawnv_passfds", _wait_for_the_end)  # noqa: B010 - the stub is not typed
+
+
+def _wait_for_the_end(*args: object, **kwargs: object) -> int:
+    threading.Event().wait()  # the process is ending (os._exit): start nothing new
+    return -1  # pragma: no cover - never reached

@@ -20,7 +20,9 @@ one).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import functools
 import os
 import tempfile
 import time
@@ -32,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from roughnav.batch.queries import Query, check_queries, queries_of, read_queries
+from roughnav.batch.queries import RESERVED, Query, check_queries, queries_of, read_queries
 from roughnav.errors import NoPathError
 
 __all__ = ["SUMMARY_COLUMNS", "BatchResult", "QueryResult", "plan_many", "write_summary"]
@@ -48,6 +50,7 @@ SUMMARY_COLUMNS = (
     "trajectory_cost_m",
     "seconds",
 )
+_SUMMARY_HEADER = ",".join(SUMMARY_COLUMNS).encode("ascii")
 
 
 @dataclass(frozen=True, eq=False)
@@ -187,8 +190,12 @@ def plan_many(
         process, without Dask. Ignored with ``client``.
     out : path-like, optional
         Write each query's files into ``out/<name>/`` as it completes, then
-        ``summary.csv`` and ``summary.geojson`` (:func:`write_summary`);
-        without it the files stay in the results (``QueryResult.files``).
+        ``summary.csv`` and ``summary.geojson`` (:func:`write_summary`),
+        all into a staging folder swapped in for ``out`` whole at the end
+        (:func:`roughnav.io.transaction.output_folder`: an error or an
+        interruption leaves ``out`` as it was; an ``out`` holding the
+        inputs or files roughnav did not write is refused before any
+        work); without it the files stay in the results (``QueryResult.files``).
     timings : bool
         Wall-clock timings in ``plan.json`` and ``summary.csv`` (False: the
         same bytes on every run).
@@ -212,7 +219,8 @@ def plan_many(
     InputError
         Before any planning: a bad query (naming its line and column), a
         start or goal off the map or on unknown terrain, a problem over
-        the memory bound or the time limit, an unreachable scheduler.
+        the memory bound or the time limit, a refused ``out``; an
+        unreachable scheduler (once the site's layers are computed).
 
     Examples
     --------
@@ -227,7 +235,6 @@ def plan_many(
     [('east', 'planned', 5.0), ('west', 'planned', 5.0)]
     """
     from roughnav.planning.budget import check_memory, check_work, estimate_problem_memory, estimate_problem_work
-    from roughnav.planning.pipeline import site_layers
 
     t_all = time.perf_counter()
     if isinstance(problem, (str, PathLike)):
@@ -241,6 +248,64 @@ def plan_many(
     check_memory(estimate_problem_memory(problem), memory_limit_mb)
     check_work(estimate_problem_work(problem), time_limit_s)
     n_local = 0 if client is not None else _local(workers)
+
+    def site_of(layers: Any) -> _Site:
+        return _Site(problem, layers, timings, options, memory_limit_mb, time_limit_s)
+
+    if out is None:
+        return _run_batch(problem, qs, client, n_local, t_all, site_of, None, progress)
+    from roughnav.io.outputs import output_names
+    from roughnav.io.transaction import output_folder, problem_reads
+
+    reads = (*problem_reads(problem), source if isinstance(queries, (str, PathLike)) else None)
+    # refused before any work: a DIR holding an input or files roughnav did not write (io/transaction.py);
+    # every file goes to a staging folder, swapped in for ``out`` whole when the summary is written
+    with output_folder(
+        out, reads=reads, known=RESERVED, folders=output_names(), markers={"summary.csv": _is_summary}
+    ) as stage:
+        return _run_batch(problem, qs, client, n_local, t_all, site_of, stage, progress)
+
+
+def _run_batch(
+    problem: Any,
+    qs: Sequence[Query],
+    client: Any,
+    n_local: int,
+    t_all: float,
+    site_of: Callable[[Any], _Site],
+    out: FsPath | None,
+    progress: Callable[[int, int, QueryResult], None] | None,
+) -> BatchResult:
+    """:func:`plan_many` once its inputs are checked: the site's layers, every query, the files into ``out``."""
+    cluster: Callable[[], Any] | None = None  # None: in this process
+    with contextlib.ExitStack() as stack:
+        if client is None and n_local == 1:
+            pass
+        elif client is not None and not isinstance(client, str):
+            cluster = functools.partial(_given, client)  # left open
+        else:  # the cluster starts (its workers warm up) while this process computes the site's layers
+            from roughnav.batch.engine import opening_client
+
+            cluster = stack.enter_context(opening_client(n_local or None, scheduler=client))
+        return _plan_site(problem, qs, cluster, t_all, site_of, out, progress)
+
+
+def _given(client: Any) -> Any:
+    return client
+
+
+def _plan_site(
+    problem: Any,
+    qs: Sequence[Query],
+    cluster: Callable[[], Any] | None,
+    t_all: float,
+    site_of: Callable[[Any], _Site],
+    out: FsPath | None,
+    progress: Callable[[int, int, QueryResult], None] | None,
+) -> BatchResult:
+    """The site's layers, then every query: in this process (``cluster`` None) or on ``cluster()``'s workers."""
+    from roughnav.planning.pipeline import site_layers
+
     layers = site_layers(
         problem.terrain,
         problem.robot,
@@ -249,42 +314,46 @@ def plan_many(
         sensor=problem.sensor,
         uncertainty=problem.uncertainty,
     )
-    site = _Site(problem, layers, timings, options, memory_limit_mb, time_limit_s)
+    site = site_of(layers)
     results: list[QueryResult | None] = [None] * len(qs)
     done = 0
 
     def finish(i: int, result: QueryResult) -> None:
         nonlocal done
         if out is not None:
-            _write_query(FsPath(os.fspath(out)), result)
+            _write_query(out, result)
             result = dataclasses.replace(result, files=())
         results[i] = result
         done += 1
         if progress is not None:
             progress(done, len(qs), result)
 
-    if client is None and n_local == 1:
+    if cluster is None:
         for i, q in enumerate(qs):
             finish(i, _plan_query(site, q))
         n_workers = 1
     else:
-        from roughnav.batch.engine import map_tasks, open_client
+        from roughnav.batch.engine import map_tasks
 
-        def run(c: Any) -> int:
-            for i, result in map_tasks(c, _plan_query_task, site, qs):
-                finish(i, result)
-            return sum(int(w.get("nthreads", 1)) for w in c.scheduler_info()["workers"].values())
-
-        if client is not None and not isinstance(client, str):
-            n_workers = run(client)
-        else:
-            with open_client(n_local or None, scheduler=client) as c:
-                n_workers = run(c)
+        c = cluster()
+        for i, result in map_tasks(c, _plan_query_task, site, qs):
+            finish(i, result)
+        n_workers = sum(int(w.get("nthreads", 1)) for w in c.scheduler_info()["workers"].values())
     final = tuple(r for r in results if r is not None)
     batch = BatchResult(problem, final, dict(layers.timings), n_workers, time.perf_counter() - t_all)
     if out is not None:
-        write_summary(out, batch, timings=timings)
+        write_summary(out, batch, timings=site.timings)
     return batch
+
+
+def _is_summary(path: FsPath) -> bool:
+    """Whether ``path`` is a ``summary.csv`` roughnav wrote: its first line is :data:`SUMMARY_COLUMNS`."""
+    try:
+        with open(path, "rb") as f:
+            first = f.read(len(_SUMMARY_HEADER) + 2)
+    except OSError:
+        return False
+    return first.split(b"\n", 1)[0].rstrip(b"\r") == _SUMMARY_HEADER
 
 
 def _local(workers: int | None) -> int:
@@ -294,7 +363,14 @@ def _local(workers: int | None) -> int:
 
 
 def _plan_query_task(site: _Site, query: Query) -> QueryResult:
-    """:func:`_plan_query` in a worker process: one thread for the compiled kernels (one process per core)."""
+    """:func:`_plan_query` in a worker process: one thread for the compiled kernels (one process per core).
+
+    The worker's warm-up (:func:`roughnav.batch._worker.warm_up`) is waited
+    for first: no two threads of a worker run kernels at once.
+    """
+    from roughnav.batch._worker import wait_for_warm_up
+
+    wait_for_warm_up()
     try:
         import numba
 
@@ -344,10 +420,11 @@ def _plan_query(site: _Site, query: Query) -> QueryResult:
 
 def _write_query(out: FsPath, result: QueryResult) -> None:
     """The query's files into ``out/<name>/``, atomically as one group (``plan.json`` last)."""
+    from roughnav._abort import make_folder
     from roughnav.io.atomic import write_files
 
     folder = out / result.name
-    folder.mkdir(parents=True, exist_ok=True)
+    make_folder(folder)  # not after an abort (the staging folder it would be in is removed)
     write_files([(folder / n, content) for n, content in result.files])
 
 
@@ -392,11 +469,12 @@ def write_summary(out: str | PathLike[str], batch: BatchResult, *, timings: bool
     list of str
         The file names written.
     """
+    from roughnav._abort import make_folder
     from roughnav.io.atomic import write_files
     from roughnav.io.outputs import _csv, dumps_json
 
     folder = FsPath(os.fspath(out))
-    folder.mkdir(parents=True, exist_ok=True)
+    make_folder(folder)
     csv_text = _csv(SUMMARY_COLUMNS, (r.row(timings) for r in batch.results))
     files: Sequence[tuple[FsPath, str]] = [
         (folder / "summary.csv", csv_text),
