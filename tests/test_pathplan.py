@@ -193,6 +193,7 @@ def small_case(seed, rule="per_cell"):
         goal_max=goal_max,
         floor=float(rng.choice([0.0, 0.02])),
         dilate_cost=False,
+        gap=0.0,
         **RULES[rule],
     )
     return cost, 0.1, start, goal, distances, d_max, u
@@ -267,14 +268,18 @@ def test_exact_matches_exhaustive_label_search(rule):
     )
 
 
+@pytest.mark.parametrize("exact_labels", [0, 40])
 @pytest.mark.parametrize("gap", [0.02, 0.3])
 @pytest.mark.parametrize("rule", list(RULES))
-def test_gap_is_certified_against_the_exhaustive_search(rule, gap):
-    """With a gap: a path iff one exists, valid, Π <= (1 + gap)·Π* and lower_bound <= Π* (the oracle's)."""
-    n_feasible = n_worse = 0
+def test_gap_is_certified_against_the_exhaustive_search(rule, gap, exact_labels):
+    """With a gap: a path iff one exists, valid, Π <= (1 + gap)·Π* and lower_bound <= Π* (the oracle's).
+
+    The gap applies from the first label, or past the first 40 (exact before them).
+    """
+    n_feasible = n_worse = labels_gap = labels_exact = 0
     for cost, res, start, goal, distances, d_max, u in CASES[rule][:90]:
         want = oracle_best_first(cost, res, start, goal, distances, d_max, u)
-        ug = UncertaintyParams(**{**u.__dict__, "gap": gap})
+        ug = UncertaintyParams(**{**u.__dict__, "gap": gap, "exact_labels": exact_labels, "exact_labels_per_cell": 0})
         kw = dict(distances=distances, d_max=d_max, uncertainty=ug)
         wf = propagate(cost, res, start, goal, heuristic=True, **kw)
         exact = propagate(cost, res, start, goal, heuristic=True, distances=distances, d_max=d_max, uncertainty=u)
@@ -289,11 +294,33 @@ def test_gap_is_certified_against_the_exhaustive_search(rule, gap):
         assert wf.lower_bound <= want * (1 + 1e-9) and wf.certified_ratio <= 1 + gap + 1e-9
         ev = evaluate_path(wf.path.cells, cost, res, distances, d_max, ug)
         assert ev.valid and ev.uncertainty[-1] <= u.goal_max and ev.potential[-1] == pytest.approx(pi, rel=1e-9)
-        assert wf.labels <= exact.labels
+        labels_gap += wf.labels
+        labels_exact += exact.labels
         n_worse += pi > want * (1 + 1e-9)
     assert n_feasible >= 15
+    # fewer labels in all (not on every case: the incumbent's search is weighted by 1 + gap, so the
+    # first incumbent differs, and with it what the branch and bound drops)
+    assert labels_gap <= labels_exact
     if gap > 0.1:
         assert n_worse > 0  # the gap is used: some answers are not the optimum
+
+
+@pytest.mark.parametrize("rule", list(RULES))
+def test_default_is_exact_within_its_exact_labels_and_certifies_it(rule):
+    """The default parameters (gap 0.05 past max(262 144, 0.1 per cell) labels): exact on a small grid, ratio 1."""
+    n_feasible = 0
+    for cost, res, start, goal, distances, d_max, u in CASES[rule][:60]:
+        want = oracle_best_first(cost, res, start, goal, distances, d_max, u)
+        ud = UncertaintyParams(**{k: v for k, v in u.__dict__.items() if k not in ("gap",)})
+        assert ud.gap == 0.05 and ud.exact_label_count(cost.size) == 262144
+        wf = propagate(cost, res, start, goal, heuristic=True, distances=distances, d_max=d_max, uncertainty=ud)
+        if want is None:
+            assert wf.path is None
+            continue
+        n_feasible += 1
+        assert wf.path.total_potential == pytest.approx(want, rel=1e-9)
+        assert wf.gap == 0.05 and wf.lower_bound == wf.path.total_potential and wf.certified_ratio == 1.0
+    assert n_feasible >= 10
 
 
 @pytest.mark.parametrize("rule", list(RULES))

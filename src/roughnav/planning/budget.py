@@ -239,6 +239,7 @@ def estimate_memory(
     gap: float = 0.0,
     k: float = 0.05,
     sensor_reach: float = 13.0,
+    exact_labels: float = 0.0,
 ) -> MemoryEstimate:
     """Estimate the peak memory of planning on a grid.
 
@@ -270,6 +271,9 @@ def estimate_memory(
         ``UncertaintyParams.k`` [m/m] (bounds a portion's length).
     sensor_reach : float
         ``d_max + h_s`` [m], the half-width of a visibility window.
+    exact_labels : float
+        With a gap, the labels of the exact search before the gap applies
+        (``UncertaintyParams.exact_label_count``; 0: the gap from the first label, inf: the exact search's estimate).
 
     Returns
     -------
@@ -290,8 +294,8 @@ def estimate_memory(
     dilation = levels * cells * 8 if levels > 1 else 0
     window = _window_cells(shape, resolution, sensor_reach)
     visibility = int(n_landmarks * window * 8 + (window * 3 * 8 if n_landmarks else 0))  # + one window's sensor poses
-    if mode == "exact" and n_landmarks and gap > 0:
-        bound = int(math.ceil(LABELS_PER_CELL_GAP * cells))
+    if mode == "exact" and n_landmarks and gap > 0 and exact_labels < LABELS_PER_CELL_LEVEL * levels * cells:
+        bound = int(math.ceil(max(LABELS_PER_CELL_GAP * cells, exact_labels)))
     elif mode == "exact" and n_landmarks:
         bound = int(math.ceil(LABELS_PER_CELL_LEVEL * cells * levels))
     else:
@@ -332,6 +336,7 @@ def estimate_memory(
             "gap": gap,
             "k": k,
             "sensor_reach": sensor_reach,
+            "exact_labels": exact_labels,
         },
     )
 
@@ -420,6 +425,7 @@ def estimate_plan_memory(
         gap=getattr(uncertainty, "gap", 0.0),
         k=uncertainty.k,
         sensor_reach=model.d_max + model.h_s,
+        exact_labels=uncertainty.exact_label_count(terrain.shape[0] * terrain.shape[1]),
     )
 
 

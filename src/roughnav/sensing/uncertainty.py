@@ -115,11 +115,24 @@ class UncertaintyParams:
         Count a landmark's fix at a cell only where its visibility region
         covers the whole uncertainty disc (radius I' after drift) around it.
     gap : float
-        ε of the ``"exact"`` search's certified bound [-]: the branch and bound
-        drops a label that cannot beat the best known path by more than the
-        factor 1 + ε, so the path found has Π <= (1 + ε)·Π*, Π* the optimum
-        (``Wavefront.gap`` and ``Wavefront.lower_bound`` report the bound). 0
-        (default): the optimum itself.
+        ε of the ``"exact"`` search's certified bound [-]: past its first
+        ``exact_labels_per_cell`` labels per cell, the branch and bound drops a
+        label that cannot beat the best known path by more than the factor
+        1 + ε, so the path found has Π <= (1 + ε)·Π*, Π* the optimum
+        (``Wavefront.lower_bound`` and ``Wavefront.certified_ratio`` report the
+        ratio reached: 1.0 when the search ended within its exact labels).
+        Default 0.05. 0: the optimum itself, whatever the labels it takes.
+    exact_labels : float
+        Labels the ``"exact"`` search creates with no gap, at least [-]: the
+        gap applies only past ``max(exact_labels, exact_labels_per_cell ×
+        cells)`` labels. The default, 262 144 (about a second of search),
+        lets a small problem end exact (the built-in single-landmark example
+        takes 0.1 M labels). ``inf``: the gap never applies (as ``gap = 0``).
+    exact_labels_per_cell : float
+        Labels per cell of the map [-] the exact phase may create beyond
+        ``exact_labels``. The default, 0.1, keeps it to a small part of the
+        time of one pass over the map at site scale. Both 0: the gap applies
+        from the first label.
 
     Raises
     ------
@@ -160,9 +173,22 @@ class UncertaintyParams:
         False, unit="", doc="a fix counts only where the region covers the whole uncertainty disc"
     )
     gap: float = param(
-        0.0,
+        0.05,
         unit="",
-        doc="ε of the certified bound Π <= (1 + ε)·Π* of the exact search (0: the optimum itself)",
+        doc="ε of the certified bound Π <= (1 + ε)·Π* of the exact search past its exact labels (0: the optimum)",
+        ge=0,
+        le=10,
+    )
+    exact_labels: float = param(
+        262144.0,
+        unit="",
+        doc="labels the exact search creates at least before the gap applies (inf: never)",
+        ge=0,
+    )
+    exact_labels_per_cell: float = param(
+        0.1,
+        unit="",
+        doc="labels per map cell the exact search creates before the gap applies, when more than exact_labels",
         ge=0,
     )
 
@@ -193,6 +219,11 @@ class UncertaintyParams:
             raise ValueError(
                 f"UncertaintyParams.localization must be one of {LOCALIZATION_RULES}, got {self.localization!r}"
             )
+        for name in ("exact_labels", "exact_labels_per_cell"):
+            v = float(getattr(self, name))
+            if math.isnan(v) or v < 0.0:
+                raise ValueError(f"UncertaintyParams.{name} must be >= 0 (inf allowed), got {v!r}")
+            object.__setattr__(self, name, v)
         sp = float(self.fix_spacing)
         if not (math.isfinite(sp) and sp > 0.0):
             raise ValueError(f"UncertaintyParams.fix_spacing must be a finite distance > 0 in metres, got {sp!r}")
@@ -203,6 +234,22 @@ class UncertaintyParams:
                 "UncertaintyParams.max must be finite when dilate_cost is True (the dilated cost "
                 "Γ(P, I) is precomputed up to I_max); set dilate_cost=False for an unbounded I_max"
             )
+
+    def exact_label_count(self, cells: int) -> float:
+        """Labels the exact search creates before the gap applies on a map of ``cells`` cells [-].
+
+        ``max(exact_labels, exact_labels_per_cell × cells)``; inf when there is no gap.
+
+        Examples
+        --------
+        >>> UncertaintyParams().exact_label_count(4096 * 4096)
+        1677721.6
+        >>> UncertaintyParams(gap=0.0).exact_label_count(100)
+        inf
+        """
+        if self.gap <= 0.0:
+            return math.inf
+        return max(self.exact_labels, self.exact_labels_per_cell * cells)
 
     @property
     def spacing(self) -> float:

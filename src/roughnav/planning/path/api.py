@@ -107,18 +107,17 @@ def propagate(
         bound. A label whose Π plus the landmark-free cost-to-go of its cell
         exceeds the Π of a path already known to meet both bounds is not
         created (same optimum, far fewer labels). The first such path comes
-        from a ``"paper"``-mode A* run (cheap), later ones from goal labels.
-        Before it, a search for the lowest I reachable per cell decides
-        feasibility: when no arrival at the goal is within ``I_goal_max``
-        the propagation stops there, and the Wavefront's maps are those of
-        that search (``potential`` and ``uncertainty``: of each cell's
-        lowest-I arrival; ``reached``, ``min_uncertainty`` and
-        ``best_goal_uncertainty`` as for the full search); otherwise the
-        path of the goal's lowest-I arrival is a first incumbent.
-        These fixed passes run two at a time on two threads (the lowest-I
-        search beside the reverse Dijkstra run for the cost-to-go, then the
-        second reverse run beside the incumbent); the result does not depend
-        on their timing.
+        from a ``"paper"``-mode A* run (cheap; its key weighted by 1 + gap),
+        later ones from goal labels. When that run finds none, a search for
+        the lowest I reachable per cell decides feasibility: when no arrival
+        at the goal is within ``I_goal_max`` the propagation stops there, and
+        the Wavefront's maps are those of that search (``potential`` and
+        ``uncertainty``: of each cell's lowest-I arrival; ``reached``,
+        ``min_uncertainty`` and ``best_goal_uncertainty`` as for the full
+        search); otherwise the path of the goal's lowest-I arrival is the
+        first incumbent. The second reverse Dijkstra run (the via-region
+        bound) runs on a second thread beside the incumbent's search; the
+        result does not depend on their timing.
 
     Returns
     -------

@@ -10,14 +10,14 @@ optimum. All are derived here, by :func:`_search_bounds`:
   and bounds a label in the branch and bound.
 * ``hv``, the via-region bound (:func:`_via_bound`): the cost-to-go of a
   label that must localize again before the goal.
-* feasibility and a first incumbent, from the lowest-uncertainty pass
-  (:func:`_min_uncertainty_kernel`): when no arrival at the goal is within
-  ``I_goal_max`` nothing can be, and the search need not run; otherwise the
-  path of the goal's lowest-I arrival meets both bounds, and so does the
-  path of a cheap ``"paper"``-mode A* run. The lower of their Π is the
-  first incumbent ``ub0``.
+* feasibility and a first incumbent ``ub0``: the path of a cheap
+  ``"paper"``-mode A* run (weighted by 1 + gap) meets both bounds; when it
+  finds none, the lowest-uncertainty pass (:func:`_min_uncertainty_kernel`)
+  decides: when no arrival at the goal is within ``I_goal_max`` nothing can
+  be, and the search need not run; otherwise the path of the goal's lowest-I
+  arrival meets both bounds and is the incumbent.
 
-The fixed passes of the branch and bound run two at a time on two threads
+The via-region bound runs on a second thread beside the incumbent's search
 (the kernels release the GIL; each result is independent of the timing).
 The argument that makes the bounds safe is in :func:`_cost_bound`.
 
@@ -110,34 +110,41 @@ def _search_bounds(
 def _branch_and_bound(layers: StepLayers, m: StepModel, budget: int) -> SearchBounds:
     """The fixed passes of the branch and bound, two at a time on two threads.
 
-    The lowest-I search beside the reverse Dijkstra run for hg, then the one
-    for hv beside the paper-mode incumbent, which needs hg only.
+    The reverse Dijkstra run for hg, then the one for hv beside the
+    paper-mode A* run that gives the first incumbent (it needs hg only). Its
+    key is Π + (1 + gap)·hg (weighted A*, hg alone without a gap): a path it
+    finds meets both bounds, whatever its key, and the weight makes it run
+    nearly straight to the goal instead of over every cell within the slack
+    of hg. A path so found proves the problem feasible; otherwise the
+    lowest-uncertainty pass decides, and the path of the goal's lowest-I
+    arrival (when within ``I_goal_max``) is the incumbent.
     """
     stack, radii, fac, _, lfac, lclr = layers
     lb = _bound_layer(radii, stack, (m.h, m.w))
+    hg_raw = _goal_cost_to_go(lb, m)
+    hg = hg_raw * _SHRINK
     with ThreadPoolExecutor(max_workers=1) as pool:
-        # 1) feasibility: the lowest I reachable at the goal decides whether any path meets
-        # the bounds, and the path of that arrival (when within I_goal_max) is an incumbent
-        mi_job = pool.submit(_min_uncertainty_kernel, stack, radii, fac, lfac, lclr, m)
-        hg_raw = _goal_cost_to_go(lb, m)
-        lowest = LowestUncertainty(*mi_job.result())
-        if not lowest.unc[m.goal] <= m.i_goal_max:
-            return SearchBounds(np.zeros(1), np.zeros(1), math.inf, True, lowest)
-        # 2) the via-region bound beside the paper mode's A* run: cheap, and any path it
-        # finds meets both bounds, so its Π bounds the optimum from above
+        # 1) the via-region bound beside the paper mode's A* run: any path it finds meets
+        # both bounds, so its Π bounds the optimum from above
         hv_job = pool.submit(_via_bound, lb, m, fac, hg_raw)
-        hg = hg_raw * _SHRINK
-        inc = _propagate_kernel(*layers, m, PAPER, hg, np.zeros(1), True, False, np.inf, min(budget, m.h * m.w))
+        h_inc = hg * (1.0 + m.gap) if m.gap > 0.0 else hg
+        inc = _propagate_kernel(*layers, m, PAPER, h_inc, np.zeros(1), True, False, np.inf, min(budget, m.h * m.w))
+        ub0 = np.inf
+        cells = np.empty(0, dtype=np.int64)
+        if inc[0] == 0:
+            ub0, cells = float(inc[4][-1]), inc[6]
+        else:
+            # 2) feasibility: the lowest I reachable at the goal decides whether any path meets
+            # the bounds, and the path of that arrival (when within I_goal_max) is an incumbent
+            lowest = LowestUncertainty(*_min_uncertainty_kernel(stack, radii, fac, lfac, lclr, m))
+            if not lowest.unc[m.goal] <= m.i_goal_max:
+                hv_job.result()
+                return SearchBounds(np.zeros(1), np.zeros(1), math.inf, True, lowest)
+            if lowest.chain.size:
+                _, pot, unc, neighbours_ok = _evaluate_kernel(stack, radii, m, lowest.chain, fac, lfac, lclr)
+                if neighbours_ok and np.all(unc <= m.i_max) and unc[-1] <= m.i_goal_max and np.isfinite(pot[-1]):
+                    ub0, cells = float(pot[-1]), lowest.chain
         hv = hv_job.result()
-    # 3) the first incumbent: the lower Π of the two paths
-    ub0 = np.inf
-    cells = np.empty(0, dtype=np.int64)
-    if lowest.chain.size:
-        _, pot, unc, neighbours_ok = _evaluate_kernel(stack, radii, m, lowest.chain, fac, lfac, lclr)
-        if neighbours_ok and np.all(unc <= m.i_max) and unc[-1] <= m.i_goal_max and np.isfinite(pot[-1]):
-            ub0, cells = float(pot[-1]), lowest.chain
-    if inc[0] == 0 and float(inc[4][-1]) < ub0:
-        ub0, cells = float(inc[4][-1]), inc[6]
     return SearchBounds(hg, hv, ub0, True, None, cells)
 
 

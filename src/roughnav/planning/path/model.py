@@ -61,6 +61,7 @@ class StepModel(NamedTuple):
     epsilon: float  # relative tolerance of the dominance tests [-]
     spacing: float  # fix spacing [m]; <= 0: one fix per cell (the paper's rule)
     gap: float  # ε of the certified bound Π <= (1 + ε)·Π* of the exact search [-]; 0: exact
+    exact_labels: float  # labels the exact search creates before the gap applies (UncertaintyParams.exact_label_count)
 
     @classmethod
     def of(
@@ -87,6 +88,7 @@ class StepModel(NamedTuple):
             float(u.epsilon),
             float(u.spacing),
             float(u.gap),
+            min(u.exact_label_count(h * w), float(np.iinfo(np.int32).max)),
         )
 
 

@@ -115,8 +115,15 @@ def _propagate_kernel(
     ``ub0``: the first incumbent. Returns ``(status, expanded, labels,
     chain, Π, I and cell along the chain, per cell: lowest Π created, its
     I, lowest I created, the lowest Π + bound of a label dropped by the gap
-    m.gap (inf: none))``; status 0 found, 1 exhausted, 2 budget. With a
-    gap the search may exhaust the queue while the incumbent stands.
+    m.gap (inf: none))``; status 0 found, 1 exhausted, 2 budget.
+
+    The gap applies once ``m.exact_labels`` labels exist (before: the exact
+    search): from then on a label is not created when it cannot beat the
+    incumbent by the factor 1 + gap, and the search stops at the first pop
+    whose key (a lower bound of every path through the queue) times
+    1 + gap exceeds the incumbent: the best goal label created is then the
+    path (chained as found), or, when none was, the caller's incumbent
+    (status 1, the queue left as if exhausted).
     """
     h = m.h
     w = m.w
@@ -129,6 +136,7 @@ def _propagate_kernel(
     spacing = m.spacing
     eps = m.epsilon
     gap = m.gap if mode == EXACT else 0.0
+    exact_labels = m.exact_labels  # labels created before the gap applies
     n = h * w
     cap = max(1024, n + n // 2)
     lab_f = np.empty((cap, 2), dtype=np.float64)  # (Π, I) side by side: one cache line per label
@@ -147,6 +155,7 @@ def _propagate_kernel(
 
     dr, dc, dd = neighbours(m.resolution)
     ub = ub0  # incumbent: lowest Π of a goal label created within I_goal_max
+    ub_label = -1  # the goal label of ub when one was created (-1: ub0, the caller's)
     cut = np.inf  # lowest Π + bound of a label the gap dropped
 
     # 1) the start label
@@ -171,7 +180,16 @@ def _propagate_kernel(
     status = 1  # 0 found, 1 exhausted, 2 budget
 
     while hsize > 0:
-        # 2) pop the best label; skip discarded ones
+        # 2) pop the best label; skip discarded ones. Past the exact labels, stop once the
+        # incumbent is within the gap of the lowest key (no queued label can beat it by more)
+        key_a = hk[0]
+        if prune and gap > 0.0 and nl >= exact_labels and key_a * (1.0 + gap) > ub:
+            if key_a < cut:
+                cut = key_a
+            if ub_label >= 0:
+                found = ub_label
+                status = 0
+            break
         a = heap_pop(hk, hv, hsize)
         hsize -= 1
         if mode == PAPER and lab_alive[a] == 0:
@@ -220,7 +238,7 @@ def _propagate_kernel(
                 hb = hg[b]
                 if ib + k * hb > i_goal_max:
                     hb = hvia[b]  # must localize again before the goal
-                if gap > 0.0:
+                if gap > 0.0 and nl >= exact_labels:
                     if (pb + hb) * (1.0 + gap) > ub:
                         if pb + hb < cut:
                             cut = pb + hb
@@ -278,6 +296,7 @@ def _propagate_kernel(
                 cs[b, 4] = pb
             if b == goal and ib <= i_goal_max and pb < ub:
                 ub = pb
+                ub_label = nl
             key = pb + hg[b] if order_h else pb
             if hsize == hcap:
                 hcap2 = hcap * 2
