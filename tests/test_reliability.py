@@ -778,20 +778,21 @@ def test_time_budget_is_honoured_within_ten_percent() -> None:
 
     t, cm, path, base = _unreachable_heading()
     q0, q1 = (2.0, 3.0, 0.0), (10.0, 3.0, math.pi)
-    # the fixed part (set-up, first batch) measured on its own: a one-expansion budget
-    t0 = time.perf_counter()
+    # the fixed part (set-up, first batch) measured on its own: a one-expansion budget; the budget
+    # is CPU time of the planning thread (not wall time: a loaded machine does not shorten it)
+    t0 = time.thread_time()
     with pytest.raises(NoPathError):
         plan_trajectory(t, cm, Robot(), path, q0, q1, params=LatticeParams(**base, max_expansions=1))
-    fixed = time.perf_counter() - t0
+    fixed = time.thread_time() - t0
     budget = 0.5
-    t0 = time.perf_counter()
+    t0 = time.thread_time()
     with pytest.raises(NoPathError) as info:
         plan_trajectory(
             t, cm, Robot(), path, q0, q1, params=LatticeParams(**base, max_expansions=10**8, time_budget=budget)
         )
-    elapsed = time.perf_counter() - t0
+    elapsed = time.thread_time() - t0
     assert "time budget of 0.5 s" in str(info.value) and info.value.reason == "budget"
-    # one budget for the whole trajectory: the retry of the portion starts past the deadline
+    # one budget for the portion and its retry: the retry starts past the deadline
     assert budget <= elapsed <= budget * 1.1 + fixed, (elapsed, fixed)
 
 

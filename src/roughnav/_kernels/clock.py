@@ -1,4 +1,4 @@
-"""A wall clock that stops while numba loads or compiles kernels.
+"""Budget clocks that stop while numba loads or compiles kernels.
 
 A wall-time budget (the trajectory search's ``time_budget``) must not depend
 on whether the kernels were already compiled: on a cold cache the first call
@@ -7,7 +7,11 @@ counted that time would give up on one run and succeed on the next, so the
 same input would give different plans. :func:`budget_clock` is
 ``time.perf_counter()`` minus the time spent holding numba's compiler lock
 (compiling, or loading a kernel from the on-disk cache) since this module was
-imported; :func:`compile_seconds` is that time.
+imported; :func:`compile_seconds` is that time. :func:`budget_cpu_clock` is
+the CPU time of the calling thread (``time.thread_time()``) minus the CPU
+time that thread spent holding the lock: it does not advance while the
+thread waits for a core, so a budget on it does not depend on the machine's
+load either.
 
 numba broadcasts ``"numba:compiler_lock"`` events around every acquisition of
 its global compiler lock (nested acquisitions included); the listener below
@@ -21,7 +25,7 @@ import time
 
 from numba.core import event as _ev
 
-__all__ = ["budget_clock", "compile_seconds"]
+__all__ = ["budget_clock", "budget_cpu_clock", "compile_seconds"]
 
 
 class _CompileClock(_ev.Listener):
@@ -32,18 +36,33 @@ class _CompileClock(_ev.Listener):
         self._depth = 0
         self._t0 = 0.0
         self.total = 0.0
+        self._cpu = threading.local()  # per thread: depth, CPU time at the outermost start, CPU total
 
     def on_start(self, event: object) -> None:
+        cpu = self._cpu
+        if getattr(cpu, "depth", 0) == 0:
+            cpu.t0 = time.thread_time()
+        cpu.depth = getattr(cpu, "depth", 0) + 1
         with self._lock:
             if self._depth == 0:
                 self._t0 = time.perf_counter()
             self._depth += 1
 
     def on_end(self, event: object) -> None:
+        cpu = self._cpu
+        cpu.depth = getattr(cpu, "depth", 1) - 1
+        if cpu.depth == 0:
+            cpu.total = getattr(cpu, "total", 0.0) + time.thread_time() - cpu.t0
         with self._lock:
             self._depth -= 1
             if self._depth == 0:
                 self.total += time.perf_counter() - self._t0
+
+    def thread_cpu_seconds(self) -> float:
+        """CPU time [s] the calling thread spent so far, the compilation in progress included."""
+        cpu = self._cpu
+        running = time.thread_time() - cpu.t0 if getattr(cpu, "depth", 0) > 0 else 0.0
+        return getattr(cpu, "total", 0.0) + running
 
     def seconds(self) -> float:
         """Time [s] spent so far, the compilation in progress included."""
@@ -77,3 +96,16 @@ def budget_clock() -> float:
         readings do not count time spent compiling kernels.
     """
     return time.perf_counter() - _CLOCK.seconds()
+
+
+def budget_cpu_clock() -> float:
+    """``time.thread_time()`` [s] of the calling thread with its kernel loading and compiling time taken out.
+
+    Returns
+    -------
+    float
+        A clock [s] for CPU-time budgets of work done in one thread:
+        differences of two readings in that thread count neither the time
+        spent compiling kernels nor the time the thread waited for a core.
+    """
+    return time.thread_time() - _CLOCK.thread_cpu_seconds()

@@ -42,7 +42,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from roughnav._kernels.clock import budget_clock
+from roughnav._kernels.clock import budget_cpu_clock
 from roughnav.errors import NoPathError
 from roughnav.planning.endpoints import validate_endpoints
 from roughnav.planning.trajectory.area import PlanningArea, planning_area
@@ -358,9 +358,12 @@ def _follow_portion(
     qg: tuple[float, float, float],
     controls: Controls,
     r_robot: float,
-    deadline: float,
 ) -> tuple[_PortionResult, PortionStats, PlanningArea]:
-    """Plan portion k from q: its area, its search, and once more with a wider area if that fails."""
+    """Plan portion k from q: its area, its search, and once more with a wider area if that fails.
+
+    Both attempts share one budget of ``time_budget`` seconds of this thread's CPU time, kernel
+    compilation not counted (:func:`~roughnav._kernels.clock.budget_cpu_clock`).
+    """
     params = ctx.params
     nport = len(path.portions)
     final = k == nport - 1
@@ -368,6 +371,7 @@ def _follow_portion(
     next_names = () if final else tuple(sorted(path.portions[k + 1].landmarks))
     target, tol, end_xy = _portion_target(ctx, path, k, qg, next_names)
     t0 = time.perf_counter()
+    deadline = budget_cpu_clock() + params.time_budget
     placed0, checked0 = ctx.placements, ctx.checks
     expansions = 0
     result = None
@@ -427,8 +431,6 @@ def _plan_trajectory(
     by_name = _landmark_positions(terrain, landmarks, path)
     validate_endpoints(terrain, qs, qg, robot=chassis, known=False, portions=(0, len(path.portions) - 1))
     cost = np.asarray(getattr(costmap, "cost", costmap), dtype=np.float64)
-    # one wall-time budget for every portion and retry of this trajectory, kernel compilation not counted
-    deadline = budget_clock() + params.time_budget
     ctx = _Context.of(terrain, cost, chassis, sensor, params, by_name)
     r_robot = float(chassis.bounding_radius)
     controls = control_set(params, terrain.resolution, r_robot)
@@ -437,7 +439,7 @@ def _plan_trajectory(
     areas: list[PlanningArea] = []
     q = qs
     for k in range(len(path.portions)):
-        result, st, area = _follow_portion(ctx, cost, path, k, q, qg, controls, r_robot, deadline)
+        result, st, area = _follow_portion(ctx, cost, path, k, q, qg, controls, r_robot)
         areas.append(area)
         stats.append(st)
         pieces.append(result)

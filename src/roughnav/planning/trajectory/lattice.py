@@ -122,8 +122,12 @@ class LatticeParams:
     max_expansions : int
         Expansion budget per portion (each attempt).
     time_budget : float
-        Wall-time budget [s] of one trajectory planning call: all portions
-        and their retries together (checked once per expansion batch).
+        CPU-time budget [s] of one portion's search, its retry with a wider
+        area included (checked once per expansion batch): the CPU time of
+        the planning thread, not the wall time, so that a loaded machine
+        does not make a search give up (the time waiting for a core is not
+        counted), and per portion, so that a long path of easy portions is
+        not refused for its length.
 
     Raises
     ------
@@ -179,7 +183,7 @@ class LatticeParams:
     time_budget: float = param(
         10.0,
         unit="s",
-        doc="wall-time budget of the whole trajectory planning (all portions and retries)",
+        doc="CPU-time budget of one portion's search (its retry included)",
         gt=0,
         le=86400,
     )

@@ -56,7 +56,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from roughnav._kernels.clock import budget_clock
+from roughnav._kernels.clock import budget_cpu_clock
 from roughnav._kernels.grid import cell_of
 from roughnav._kernels.heap import heap_pop, heap_push
 from roughnav.planning.trajectory.area import PlanningArea, _gamma_tilde
@@ -782,7 +782,7 @@ def _search_portion(
     final: bool,
     deadline: float = math.inf,
 ) -> _PortionResult:
-    """Lazy A* over (x, y, θ) merged by (cell, heading bin), until ``deadline`` (on ``budget_clock``).
+    """Lazy A* over (x, y, θ) merged by (cell, heading bin), until ``deadline`` (on ``budget_cpu_clock``).
 
     A successor is created when the end of its arc is valid; the rest of
     the arc (inner samples, landmark visibility) is checked when the state
@@ -827,9 +827,9 @@ def _search_portion(
             raise _SearchFailed(
                 f"the lattice search hit its budget of {p.max_expansions} expansions", expansions, budget=True
             )
-        if budget_clock() > deadline:
+        if budget_cpu_clock() > deadline:
             raise _SearchFailed(
-                f"trajectory planning hit its time budget of {p.time_budget:g} s", expansions, budget=True
+                f"the portion's search hit its time budget of {p.time_budget:g} s of CPU", expansions, budget=True
             )
         # 6) successors of the confirmed states whose arc end is valid
         _successors(s, batch, keep, next_names)
