@@ -18,10 +18,13 @@ own peak resident set (``resource.getrusage(RUSAGE_SELF).ru_maxrss``, the
 peak of the whole process: terrain, plan and the interpreter, before MCP
 runs), then times one ``skimage.graph.MCP_Geometric`` pass (construction,
 ``find_costs`` to the goal and traceback) on the same cost map (the
-undilated Γ of the plan's cost map, forbidden cells impassable). Two variants: the
-default model (exact), and the same with ``UncertaintyParams(gap=0.05)``
-(the certified Π <= 1.05·Π*; the column "Π / lower bound" is the ratio the
-search certifies). A refused case reports the refusal's message. One run per case (a 4096² case takes
+undilated Γ of the plan's cost map, forbidden cells impassable). The default
+model (``UncertaintyParams()``: exact for its first
+``max(exact_labels, exact_labels_per_cell × cells)`` labels, then the gap
+0.05, certified Π <= 1.05·Π*; the column "Π / lower bound" is the ratio the
+search certifies, 1.0 when it ended exact); ``--exact`` adds the exact
+search (``gap = 0``), which the memory limit refuses from 2048² on. A
+refused case reports the refusal's message. One run per case (a 4096² case takes
 minutes); the child compiles nothing new after the first case (numba's
 cache), and the first, smallest case is run once before to warm it.
 """
@@ -44,7 +47,7 @@ from _timing import machine, table
 RES = 0.1
 HILL_SPACING = 30.0  # [m] along the diagonal
 ROCK_DENSITY = 0.005  # rocks per m²
-GAP = 0.05  # the second variant's UncertaintyParams.gap: Π <= 1.05·Π*, certified
+DEFAULT = -1.0  # the gap argument of a child that runs UncertaintyParams() as it is
 HILL_OFFSET = 5.0  # [m] to alternate sides of the diagonal
 
 
@@ -80,10 +83,10 @@ def _mcp_seconds(cost: np.ndarray, start: tuple[int, int], goal: tuple[int, int]
     return time.perf_counter() - t0
 
 
-def child(n: int, gap: float = 0.0) -> dict[str, object]:
+def child(n: int, gap: float = DEFAULT) -> dict[str, object]:
     """One case, in this process: the numbers of one row (see the module docstring).
 
-    ``gap``: ``UncertaintyParams.gap`` (0: the default, exact model).
+    ``gap``: ``UncertaintyParams.gap`` (0: the exact search; :data:`DEFAULT`: the default model).
     """
     from roughnav import Robot, plan
     from roughnav.errors import InputError, NoPathError
@@ -94,7 +97,7 @@ def child(n: int, gap: float = 0.0) -> dict[str, object]:
     t0 = time.perf_counter()
     terrain, landmarks, qs, qg = site_problem(n)
     row: dict[str, object] = {"n": n, "gap": gap, "landmarks": len(landmarks), "synthetic_s": time.perf_counter() - t0}
-    unc = UncertaintyParams(gap=gap)
+    unc = UncertaintyParams() if gap == DEFAULT else UncertaintyParams(gap=gap)
     est = estimate_plan_memory(terrain, landmarks, unc, LatticeParams())
     row["estimate_mb"] = est.total_mb
     row["estimate"] = est.describe()
@@ -122,7 +125,7 @@ def child(n: int, gap: float = 0.0) -> dict[str, object]:
     return row
 
 
-def _run_child(n: int, gap: float = 0.0) -> dict[str, object]:
+def _run_child(n: int, gap: float = DEFAULT) -> dict[str, object]:
     out = subprocess.run(
         [sys.executable, __file__, "--child", str(n), str(gap)], capture_output=True, text=True, check=False
     )
@@ -132,12 +135,11 @@ def _run_child(n: int, gap: float = 0.0) -> dict[str, object]:
     return {"n": n, "result": f"child failed (exit {out.returncode}): {out.stderr.strip().splitlines()[-1:]}"}
 
 
-def main(quick: bool = False) -> str:
+def main(quick: bool = False, exact: bool = False) -> str:
     sizes = (256, 512) if quick else (512, 1024, 2048, 4096)
     _run_child(128)  # compile every kernel once (numba's cache), so that no case times a compilation
-    _run_child(128, GAP)
     out = [] if __name__ != "__main__" else [f"Machine: {machine()}\n"]  # run.py names the machine
-    for gap in (0.0, GAP):
+    for gap in (DEFAULT, 0.0) if exact else (DEFAULT,):
         rows = []
         for n in sizes:
             r = _run_child(n, gap)
@@ -182,7 +184,7 @@ def _report(rows: list[dict[str, object]], gap: float) -> str:
         )
     cols = list(table_rows[0])
     slope = float(np.polyfit(np.log(ok_n), np.log(ok_t), 1)[0]) if len(ok_n) >= 2 else math.nan
-    title = "default model" if gap == 0 else f"default model with UncertaintyParams(gap={gap:g})"
+    title = "default model" if gap == DEFAULT else f"exact search, UncertaintyParams(gap={gap:g})"
     return "\n".join(
         [
             table(f"Site scale: {title} end to end (plan()) beside one MCP_Geometric pass", table_rows, cols),
@@ -196,6 +198,6 @@ def _report(rows: list[dict[str, object]], gap: float) -> str:
 if __name__ == "__main__":
     if "--child" in sys.argv:
         i = sys.argv.index("--child")
-        print(json.dumps(child(int(sys.argv[i + 1]), float(sys.argv[i + 2]) if len(sys.argv) > i + 2 else 0.0)))
+        print(json.dumps(child(int(sys.argv[i + 1]), float(sys.argv[i + 2]) if len(sys.argv) > i + 2 else DEFAULT)))
     else:
-        print(main("--quick" in sys.argv))
+        print(main("--quick" in sys.argv, "--exact" in sys.argv))

@@ -307,12 +307,12 @@ def test_gap_is_certified_against_the_exhaustive_search(rule, gap, exact_labels)
 
 @pytest.mark.parametrize("rule", list(RULES))
 def test_default_is_exact_within_its_exact_labels_and_certifies_it(rule):
-    """The default parameters (gap 0.05 past max(262 144, 0.1 per cell) labels): exact on a small grid, ratio 1."""
+    """The default parameters (gap 0.05 past max(131 072, 0.02 per cell) labels): exact on a small grid, ratio 1."""
     n_feasible = 0
     for cost, res, start, goal, distances, d_max, u in CASES[rule][:60]:
         want = oracle_best_first(cost, res, start, goal, distances, d_max, u)
         ud = UncertaintyParams(**{k: v for k, v in u.__dict__.items() if k not in ("gap",)})
-        assert ud.gap == 0.05 and ud.exact_label_count(cost.size) == 262144
+        assert ud.gap == 0.05 and ud.exact_label_count(cost.size) == 131072
         wf = propagate(cost, res, start, goal, heuristic=True, distances=distances, d_max=d_max, uncertainty=ud)
         if want is None:
             assert wf.path is None

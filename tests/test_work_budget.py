@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import re
 import subprocess
 import sys
@@ -230,6 +232,12 @@ def test_memory_estimate_takes_the_larger_search_and_the_gap() -> None:
     assert e.propagation == max(e.fixes, e.dilation + e.search + e.labels)
     g = estimate_memory((1024, 1024), 0.1, i_max=2.0, n_landmarks=5, gap=0.05)
     assert g.labels < e.labels and g.dilation == e.dilation
+    # the exact labels before the gap applies: counted when more than the incumbent's, the exact
+    # search's estimate when they are unbounded
+    kw = dict(i_max=2.0, n_landmarks=5, gap=0.05)
+    assert estimate_memory((1024, 1024), 0.1, **kw, exact_labels=3e6).labels_bound == 3_000_000
+    assert estimate_memory((1024, 1024), 0.1, **kw, exact_labels=10.0).labels_bound == g.labels_bound
+    assert estimate_memory((1024, 1024), 0.1, **kw, exact_labels=math.inf).labels_bound == e.labels_bound
     # no landmarks: I = I_0 + k·Π on every path, a label or two per cell whatever the levels
     free = estimate_memory((1024, 1024), 0.1, i_max=2.0)
     assert free.labels_bound <= 2 * 1024 * 1024 < e.labels_bound

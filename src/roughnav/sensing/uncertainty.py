@@ -125,14 +125,15 @@ class UncertaintyParams:
     exact_labels : float
         Labels the ``"exact"`` search creates with no gap, at least [-]: the
         gap applies only past ``max(exact_labels, exact_labels_per_cell ×
-        cells)`` labels. The default, 262 144 (about a second of search),
+        cells)`` labels. The default, 131 072 (a second or two of search),
         lets a small problem end exact (the built-in single-landmark example
         takes 0.1 M labels). ``inf``: the gap never applies (as ``gap = 0``).
     exact_labels_per_cell : float
         Labels per cell of the map [-] the exact phase may create beyond
-        ``exact_labels``. The default, 0.1, keeps it to a small part of the
-        time of one pass over the map at site scale. Both 0: the gap applies
-        from the first label.
+        ``exact_labels``. The default, 0.02, keeps it to a small part of the
+        time of one pass over the map at site scale (a label costs several
+        times a cell of a Dijkstra pass). Both 0: the gap applies from the
+        first label.
 
     Raises
     ------
@@ -180,13 +181,13 @@ class UncertaintyParams:
         le=10,
     )
     exact_labels: float = param(
-        262144.0,
+        131072.0,
         unit="",
         doc="labels the exact search creates at least before the gap applies (inf: never)",
         ge=0,
     )
     exact_labels_per_cell: float = param(
-        0.1,
+        0.02,
         unit="",
         doc="labels per map cell the exact search creates before the gap applies, when more than exact_labels",
         ge=0,
@@ -243,7 +244,7 @@ class UncertaintyParams:
         Examples
         --------
         >>> UncertaintyParams().exact_label_count(4096 * 4096)
-        1677721.6
+        335544.32
         >>> UncertaintyParams(gap=0.0).exact_label_count(100)
         inf
         """
