@@ -91,7 +91,7 @@ TRAJECTORY_FIELDS = [
     "arcs",
 ]
 ARC_FIELDS = ["control", "curvature_per_m", "length_m", "turn_rad", "cost_m", "hidden_fraction"]
-SEARCH_FIELDS = ["mode", "expanded", "labels", "trajectory_expansions"]
+SEARCH_FIELDS = ["mode", "expanded", "labels", "trajectory_expansions", "gap", "lower_bound_m", "certified_ratio"]
 TIMING_FIELDS = ["costmap_s", "visibility_s", "propagation_s", "trajectory_s", "total_s"]
 
 

@@ -142,10 +142,11 @@ class Wavefront:
         0: the exact optimum; NaN in ``"paper"`` mode, which certifies nothing).
     lower_bound : float
         A proven lower bound [m] of the optimum Π* (``"exact"`` mode, a path
-        found): Π itself without a gap; with one, the lowest Π + cost-to-go
-        bound of a label the gap dropped, when below Π, so that
-        ``Π / lower_bound <= 1 + gap`` is the bound this search certifies. NaN
-        otherwise.
+        found): Π itself without a gap or when the search ended within its
+        exact labels (``UncertaintyParams.exact_label_count``); past them, the
+        lowest Π + cost-to-go bound of a label the gap dropped or left in the
+        queue, when below Π, so that ``Π / lower_bound <= 1 + gap`` is the
+        bound this search certifies. NaN otherwise.
     """
 
     potential: NDArray[np.float64]
