@@ -178,7 +178,6 @@ class UncertaintyParams:
         unit="",
         doc="ε of the certified bound Π <= (1 + ε)·Π* of the exact search past its exact labels (0: the optimum)",
         ge=0,
-        le=10,
     )
     exact_labels: float = param(
         131072.0,
