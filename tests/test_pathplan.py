@@ -276,7 +276,7 @@ def test_gap_is_certified_against_the_exhaustive_search(rule, gap, exact_labels)
 
     The gap applies from the first label, or past the first 40 (exact before them).
     """
-    n_feasible = n_worse = labels_gap = labels_exact = 0
+    n_feasible = n_worse = n_within = labels_gap = labels_exact = 0
     for cost, res, start, goal, distances, d_max, u in CASES[rule][:90]:
         want = oracle_best_first(cost, res, start, goal, distances, d_max, u)
         ug = UncertaintyParams(**{**u.__dict__, "gap": gap, "exact_labels": exact_labels, "exact_labels_per_cell": 0})
@@ -297,10 +297,16 @@ def test_gap_is_certified_against_the_exhaustive_search(rule, gap, exact_labels)
         labels_gap += wf.labels
         labels_exact += exact.labels
         n_worse += pi > want * (1 + 1e-9)
+        if wf.labels < exact_labels:  # ended within its exact labels: the optimum, certified 1.0
+            n_within += 1
+            assert pi == pytest.approx(want, rel=1e-9) and wf.certified_ratio == 1.0
     assert n_feasible >= 15
-    # fewer labels in all (not on every case: the incumbent's search is weighted by 1 + gap, so the
-    # first incumbent differs, and with it what the branch and bound drops)
-    assert labels_gap <= labels_exact
+    if exact_labels:
+        assert n_within > 0
+    else:
+        # fewer labels in all (not on every case: the incumbent's search is weighted by 1 + gap,
+        # so the first incumbent differs, and with it what the branch and bound drops)
+        assert labels_gap <= labels_exact
     if gap > 0.1:
         assert n_worse > 0  # the gap is used: some answers are not the optimum
 
