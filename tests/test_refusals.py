@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from roughnav.cli.app import main
@@ -153,3 +154,36 @@ def test_a_nul_byte_in_a_file_name_is_refused_in_words(tmp_path: Path, capsys: p
     _refusal(capsys, ["check", str(f)], "problem.toml", "[terrain] source", "NUL byte")  # "embedded null byte"
     f.write_text(GOOD)
     _refusal(capsys, ["batch", str(f), "q\0.csv", "--out", str(tmp_path / "o")], "q", "NUL byte", "queries CSV")
+
+
+def test_a_multi_page_tiff_is_refused_not_read_as_its_first_page(tmp_path: Path) -> None:
+    from PIL import Image
+
+    from roughnav.terrain.rasters import RasterError, read_raster
+
+    a = np.arange(400, dtype=np.float32).reshape(20, 20)
+    pages = tmp_path / "pages.tif"
+    Image.fromarray(a).save(pages, save_all=True, append_images=[Image.fromarray(2 * a)])
+    with pytest.raises(RasterError, match=r"pages\.tif: holds 2 rasters .*GTIFF_DIR"):
+        read_raster(pages, resolution=0.1)
+    one = tmp_path / "one.tif"
+    Image.fromarray(a).save(one)
+    assert read_raster(one, resolution=0.1).shape == (20, 20)
+
+
+@pytest.mark.parametrize("name", ["A;B", "two\nlines", "tab\there"])
+def test_a_landmark_name_that_path_csv_cannot_hold_is_refused(name: str) -> None:
+    from roughnav.sensing.visibility import Landmark
+
+    with pytest.raises(ValueError, match="must not hold"):
+        Landmark(1.0, 1.0, name=name)
+    with pytest.raises(TypeError, match="string"):
+        Landmark(1.0, 1.0, name=3)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("runs", [2.7, True, "3"])
+def test_monte_carlo_refuses_a_run_count_that_is_not_a_whole_number(runs: object) -> None:
+    from roughnav.sim.runs import monte_carlo
+
+    with pytest.raises(TypeError, match="runs must be a whole number"):
+        monte_carlo(None, runs=runs)  # type: ignore[arg-type]

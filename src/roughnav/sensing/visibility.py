@@ -113,6 +113,11 @@ class Landmark:
     height: float = 0.0
 
     def __post_init__(self) -> None:
+        if not isinstance(self.name, str):
+            raise TypeError(f"landmark name must be a string, got {type(self.name).__name__}")
+        if any(c in self.name for c in ";\n\r\t"):
+            # path.csv lists a portion's landmarks separated by ';', one record per line
+            raise ValueError(f"landmark {self.name!r}: a name must not hold ';', a tab or a line break")
         for key in ("x", "y", "height", "z"):
             v = getattr(self, key)
             if key == "z" and v is None:

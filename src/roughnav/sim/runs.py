@@ -294,13 +294,16 @@ def monte_carlo(
 
     Raises
     ------
+    TypeError
+        If ``runs`` or ``workers`` is not a whole number (``runs=2.7`` is refused, not run twice).
     ValueError
         If ``runs`` or ``workers`` is below 1.
     """
-    if int(runs) < 1:
-        raise ValueError(f"runs must be >= 1, got {runs!r}")
-    if int(workers) < 1:
-        raise ValueError(f"workers must be >= 1, got {workers!r}")
+    for key, v in (("runs", runs), ("workers", workers)):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+            raise TypeError(f"{key} must be a whole number, got {v!r}")
+        if v < 1:
+            raise ValueError(f"{key} must be >= 1, got {v!r}")
     t_start = time.perf_counter()
     sc = _scenario_of(plan_or_scenario, params, landmarks, goal_tolerance, sensor)
     seeds = np.random.SeedSequence(int(seed)).spawn(int(runs))

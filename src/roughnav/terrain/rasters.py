@@ -623,6 +623,12 @@ def _read_gdal(p: Path, band: int) -> _Raw:
             warnings.simplefilter("ignore", NotGeoreferencedWarning)
             with rasterio.open(p, driver=driver) as src:
                 h, w, count = int(src.height), int(src.width), int(src.count)
+                if src.subdatasets:
+                    # a multi-page TIFF (or a container of several rasters): GDAL opens the first only
+                    raise RasterError(
+                        f"{p}: holds {len(src.subdatasets)} rasters (pages or subdatasets); roughnav reads "
+                        "one: extract the one to plan on (e.g. gdal_translate GTIFF_DIR:2:FILE out.tif)"
+                    )
                 _check_budget(str(p), (h, w))
                 if band > count:
                     raise RasterError(
