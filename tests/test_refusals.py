@@ -187,3 +187,20 @@ def test_monte_carlo_refuses_a_run_count_that_is_not_a_whole_number(runs: object
 
     with pytest.raises(TypeError, match="runs must be a whole number"):
         monte_carlo(None, runs=runs)  # type: ignore[arg-type]
+
+
+def test_the_api_raises_type_error_for_wrong_argument_types() -> None:
+    import roughnav as rn
+    from roughnav import Robot, Terrain
+
+    t = Terrain(np.zeros((60, 60)), 0.1)
+    with pytest.raises(TypeError, match="terrain must be a roughnav.Terrain"):
+        rn.plan(np.zeros((60, 60)), Robot(), [], (1, 1, 0), (5, 5, 0))  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="landmarks must be a sequence of roughnav.Landmark, got a dict"):
+        rn.plan(t, Robot(), {"a": (1, 2)}, (1, 1, 0), (5, 5, 0))  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="got an item tuple"):
+        rn.plan(t, Robot(), [(1.0, 2.0)], (1, 1, 0), (5, 5, 0))  # type: ignore[list-item]
+    with pytest.raises(TypeError, match="robot must be a roughnav.Robot"):
+        rn.place(None, t, 3.0, 3.0, 0.0)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="terrain must be a roughnav.Terrain"):
+        rn.place(Robot(), np.zeros((60, 60)), 3.0, 3.0, 0.0)  # type: ignore[arg-type]

@@ -215,7 +215,9 @@ def plan(
     ------
     TypeError
         If ``robot`` is not a :class:`~roughnav.robot.chassis.Chassis` (e.g. a
-        :class:`~roughnav.robot.three_axle.robot.Robot`).
+        :class:`~roughnav.robot.three_axle.robot.Robot`), ``terrain`` not a
+        :class:`~roughnav.terrain.grid.Terrain`, or ``landmarks`` not a
+        sequence of :class:`~roughnav.sensing.visibility.Landmark`.
     InputError
         (a ValueError) If q_start or q_goal is malformed, off the map, on
         unknown terrain, or both in the same cell; if ``mode`` is unknown or
@@ -269,8 +271,17 @@ def plan(
         isinstance(max_labels, bool) or not isinstance(max_labels, (int, np.integer)) or max_labels < 1
     ):
         raise InputError(f"max_labels must be a positive whole number of labels or None, got {max_labels!r}")
-    ends = validate_endpoints(terrain, q_start, q_goal)
+    if not isinstance(terrain, Terrain):
+        raise TypeError(
+            f"terrain must be a roughnav.Terrain (e.g. Terrain(heights, resolution_m)), got {type(terrain).__name__}"
+        )
+    if isinstance(landmarks, (str, bytes, dict)):
+        raise TypeError(f"landmarks must be a sequence of roughnav.Landmark, got a {type(landmarks).__name__}")
     landmarks = tuple(landmarks)
+    for lm in landmarks:
+        if not isinstance(lm, Landmark):
+            raise TypeError(f"landmarks must be a sequence of roughnav.Landmark, got an item {type(lm).__name__}")
+    ends = validate_endpoints(terrain, q_start, q_goal)
     model = SensorModel.of(sensor, robot)  # one sensor height for the path and trajectory steps
     check_memory(
         estimate_plan_memory(terrain, landmarks, uncertainty, lattice, mode, max_labels, model), memory_limit_mb

@@ -296,6 +296,12 @@ def place(
         Arrays of the broadcast shape (scalars give 0-d arrays); see the
         module docstring for the model and :class:`Placement` for the fields.
 
+    Raises
+    ------
+    TypeError
+        If ``robot`` is not a :class:`~roughnav.robot.three_axle.robot.Robot`
+        or ``terrain`` not a :class:`~roughnav.terrain.grid.Terrain`.
+
     References
     ----------
     Paper §2.1 (placement ``r(q)`` of the articulations), §4 (Fig. 7).
@@ -309,6 +315,12 @@ def place(
     >>> bool(p.valid), float(p.z), abs(float(p.pitch))
     (True, 0.2, 0.0)
     """
+    from roughnav.robot.three_axle.robot import Robot
+
+    if not isinstance(robot, Robot):
+        raise TypeError(f"robot must be a roughnav.Robot, got {type(robot).__name__}")
+    if not isinstance(terrain, Terrain):
+        raise TypeError(f"terrain must be a roughnav.Terrain, got {type(terrain).__name__}")
     shape, xs, ys, ts, xa, ya, ta = _flat_configs(x, y, theta)
     contacts, centres, axle_z, axle_roll, link_pitch, body, joints, origin, axes, com, scal, reason = _run(
         robot, terrain, xs, ys, ts, params, full=True
