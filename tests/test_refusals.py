@@ -204,3 +204,14 @@ def test_the_api_raises_type_error_for_wrong_argument_types() -> None:
         rn.place(None, t, 3.0, 3.0, 0.0)  # type: ignore[arg-type]
     with pytest.raises(TypeError, match="terrain must be a roughnav.Terrain"):
         rn.place(Robot(), np.zeros((60, 60)), 3.0, 3.0, 0.0)  # type: ignore[arg-type]
+
+
+def test_a_crs_with_a_line_break_is_refused_in_one_line_in_words(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _write_dem(tmp_path)
+    f = tmp_path / "problem.toml"
+    f.write_text(GOOD.replace("resolution_m = 0.1\n", 'resolution_m = 0.1\ncrs = "EPSG:4326\\nsecond line"\n', 1))
+    assert main(["check", str(f)]) == 2
+    line = _one_line(capsys, "problem.toml", "[terrain] crs", "unknown CRS", "expected e.g. 'EPSG:32617'")
+    assert "invalid literal" not in line

@@ -83,9 +83,10 @@ def parse_crs(value: Any) -> Any:
     try:
         with rasterio.Env():  # GDAL's errors reach Python (and the one-line message), not stderr
             crs = CRS.from_user_input(text)
-    except CRSError as exc:
+    except (CRSError, ValueError) as exc:  # rasterio parses "EPSG:..." with int(): a ValueError of Python's
         shown = text if len(text) <= 60 else text[:57] + "..."
-        raise ValueError(f"unknown CRS {shown!r} ({exc}); expected e.g. 'EPSG:32617', a PROJ string or WKT") from None
+        why = f" ({exc})" if isinstance(exc, CRSError) else ""
+        raise ValueError(f"unknown CRS {shown!r}{why}; expected e.g. 'EPSG:32617', a PROJ string or WKT") from None
     return crs
 
 
