@@ -155,3 +155,49 @@ def test_a_writer_running_late_cannot_bring_back_the_staging_folder(tmp_path: Pa
     proc = subprocess.run([sys.executable, "-c", _LATE_WRITER, str(tmp_path)], capture_output=True, text=True)
     assert proc.returncode == 143, proc.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+_WRITER = """
+import sys, time
+from pathlib import Path
+from roughnav.cli import in_worker
+from roughnav.io.atomic import atomic_path, write_files
+
+def run():
+    out = Path(sys.argv[1])
+    def slow(f):
+        f.write(b"x")
+        time.sleep(60)
+    if sys.argv[2] == "path":
+        with atomic_path(out / "figure.png") as tmp:
+            tmp.write_bytes(b"x")  # a writer that chooses its file by name (matplotlib's savefig)
+            print("writing", flush=True)
+            time.sleep(60)
+    else:
+        print("writing", flush=True)
+        write_files([(out / "a.json", b"{}"), (out / "b.csv", slow)])
+    return 0
+
+sys.exit(in_worker(run))
+"""
+
+
+@pytest.mark.parametrize("kind", ["path", "files"])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_while_a_file_is_written_leaves_no_temporary_file(tmp_path: Path, kind: str, sig: int) -> None:
+    # `roughnav figures` writes into the plan's folder file by file (no staging folder): a signal
+    # while a figure is written must not leave its temporary file (".plan.html.XXXX.tmp.html")
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _WRITER, str(tmp_path), kind],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    assert proc.stdout is not None
+    assert proc.stdout.readline().strip() == "writing"
+    time.sleep(0.3)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=10)
+    assert proc.returncode == (130 if sig == signal.SIGINT else 143), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == [], err

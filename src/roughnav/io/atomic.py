@@ -32,6 +32,8 @@ from os import PathLike
 from pathlib import Path as FsPath
 from typing import IO
 
+from roughnav._abort import critical, on_abort
+
 __all__ = ["UMASK", "ByName", "Content", "atomic_path", "atomic_write", "file_mode", "umask", "write_files"]
 
 
@@ -140,25 +142,30 @@ def write_files(files: Sequence[tuple[str | PathLike[str], Content]], *, mode: i
     """
     temps: list[tuple[FsPath, FsPath]] = []
     perm = file_mode() if mode == UMASK else mode
-    try:
-        for path, content in files:
-            dest = FsPath(os.fspath(path))
-            if isinstance(content, ByName):
-                tmp = _named_temporary(dest)
-                temps.append((dest, tmp))
-                content.write(tmp)
-                _sync(tmp)
-            else:
-                fd, tmp = _temporary(dest)
-                temps.append((dest, tmp))
-                _fill(fd, content)
-            if perm is not None:
-                os.chmod(tmp, perm)
-        for dest, tmp in temps:
-            os.replace(tmp, dest)
-    except BaseException:
-        _discard([tmp for _, tmp in temps])
-        raise
+    # a signal ends the process from the main thread, past this thread's except clause: the abort's
+    # clean-up removes the temporary files (each made and registered in one critical step)
+    with on_abort(lambda: _discard([tmp for _, tmp in temps])):
+        try:
+            for path, content in files:
+                dest = FsPath(os.fspath(path))
+                if isinstance(content, ByName):
+                    with critical():
+                        tmp = _named_temporary(dest)
+                        temps.append((dest, tmp))
+                    content.write(tmp)
+                    _sync(tmp)
+                else:
+                    with critical():
+                        fd, tmp = _temporary(dest)
+                        temps.append((dest, tmp))
+                    _fill(fd, content)
+                if perm is not None:
+                    os.chmod(tmp, perm)
+            for dest, tmp in temps:
+                os.replace(tmp, dest)
+        except BaseException:
+            _discard([tmp for _, tmp in temps])
+            raise
 
 
 def atomic_write(path: str | PathLike[str], data: Content, *, mode: int | None = UMASK) -> None:
@@ -203,12 +210,14 @@ def atomic_path(path: str | PathLike[str]) -> Iterator[FsPath]:
         The temporary file to write.
     """
     dest = FsPath(os.fspath(path))
-    tmp = _named_temporary(dest)
-    try:
-        yield tmp
-        _sync(tmp)
-        os.chmod(tmp, file_mode())
-        os.replace(tmp, dest)
-    except BaseException:
-        _discard([tmp])
-        raise
+    with critical():
+        tmp = _named_temporary(dest)
+    with on_abort(lambda: _discard([tmp])):  # a signal: removed by the abort's clean-up (see write_files)
+        try:
+            yield tmp
+            _sync(tmp)
+            os.chmod(tmp, file_mode())
+            os.replace(tmp, dest)
+        except BaseException:
+            _discard([tmp])
+            raise
