@@ -215,3 +215,19 @@ def test_a_crs_with_a_line_break_is_refused_in_one_line_in_words(
     assert main(["check", str(f)]) == 2
     line = _one_line(capsys, "problem.toml", "[terrain] crs", "unknown CRS", "expected e.g. 'EPSG:32617'")
     assert "invalid literal" not in line
+
+
+def test_figures_refuses_a_plan_json_with_a_null_uncertainty(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # a finding of fuzz_cli: a null in path.uncertainty_m reached the viewer's colour scale (exit 3)
+    _write_dem(tmp_path)
+    (tmp_path / "problem.toml").write_text(GOOD)
+    out = tmp_path / "out"
+    assert main(["plan", str(tmp_path / "problem.toml"), "--out", str(out), "--no-figures", "--quiet"]) == 0
+    doc = json.loads((out / "plan.json").read_text())
+    doc["path"]["uncertainty_m"][2] = None
+    (out / "plan.json").write_text(json.dumps(doc))
+    capsys.readouterr()
+    assert main(["figures", str(out)]) == 2
+    _one_line(capsys, "plan.json", "not a finite number")

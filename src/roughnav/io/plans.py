@@ -166,6 +166,8 @@ def _check_lengths(
             raise ValueError("a path cell lies off the map")
         if not (_on_map(path.x, path.y, extent)):
             raise ValueError("a path position lies off the map")
+        if not all(np.isfinite(c).all() for c in (path.gamma, path.potential, path.uncertainty)):
+            raise ValueError("a path cost, potential or uncertainty is not a finite number")
         if any(not (_index(p.start) and _index(p.end) and 0 <= p.start <= p.end <= n) for p in path.portions):
             raise ValueError("a portion's start or end is not a path index")
         names = [n for p in path.portions for n in p.landmarks] + [n for c in path.landmarks for n in c]
@@ -182,6 +184,8 @@ def _check_lengths(
             raise ValueError("the trajectory's arc columns differ in length")
         if not (_on_map(trajectory.x, trajectory.y, extent) and np.isfinite(trajectory.theta).all()):
             raise ValueError("a trajectory pose is off the map or not a finite number")
+        if trajectory.uncertainty is not None and not np.isfinite(trajectory.uncertainty).all():
+            raise ValueError("a trajectory uncertainty is not a finite number")
 
 
 def _on_map(x: np.ndarray, y: np.ndarray, extent: tuple[float, float, float, float]) -> bool:
