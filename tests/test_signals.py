@@ -78,8 +78,9 @@ def _signal_trials(tmp_path: Path, command: list[str], seed: int, trials: int = 
                 assert (tmp_path / out).is_dir(), where
             elif proc.returncode == -sig:
                 # killed by the signal itself (the shell shows 130/143): only while the interpreter starts,
-                # before the console script's first line can install the handlers
-                assert sent - started < 0.3, (where, err)
+                # before the console script's first line can install the handlers (~30 ms on a quiet
+                # machine; 0.31 s seen on two loaded cores)
+                assert sent - started < 1.0, (where, err)
                 assert not (tmp_path / out).exists(), where
             else:
                 assert proc.returncode == code, (where, proc.returncode, err)
