@@ -267,15 +267,16 @@ def test_budget_clock_leaves_out_kernel_compilation() -> None:
 
     import numba
 
-    from roughnav._kernels.clock import budget_clock, compile_seconds
+    from roughnav._kernels.clock import budget_cpu_clock, compile_seconds
 
     @numba.njit  # a new function: compiled on its first call, never cached
     def fresh(x: float) -> float:
         return x * 2.0 + 1.0
 
-    c0, t0, b0 = compile_seconds(), time.perf_counter(), budget_clock()
+    c0, t0, b0 = compile_seconds(), time.thread_time(), budget_cpu_clock()
     assert fresh(1.0) == 3.0
-    dc, dt, db = compile_seconds() - c0, time.perf_counter() - t0, budget_clock() - b0
+    dc, dt, db = compile_seconds() - c0, time.thread_time() - t0, budget_cpu_clock() - b0
     assert dc > 0.0  # the compilation was seen
     assert db < dt  # and taken out of the budget clock
-    assert abs((dt - db) - dc) < 0.05 * dt + 1e-3
+    # what was taken out is the thread's CPU time while it compiled: at most the compile's wall time
+    assert 0.0 < dt - db <= dc + 1e-3

@@ -1,17 +1,16 @@
-"""Budget clocks that stop while numba loads or compiles kernels.
+"""A budget clock that stops while numba loads or compiles kernels.
 
-A wall-time budget (the trajectory search's ``time_budget``) must not depend
-on whether the kernels were already compiled: on a cold cache the first call
+A time budget (the trajectory search's ``time_budget``) must not depend on
+whether the kernels were already compiled: on a cold cache the first call
 of a kernel spends seconds in numba's compiler, and a search whose budget
 counted that time would give up on one run and succeed on the next, so the
-same input would give different plans. :func:`budget_clock` is
-``time.perf_counter()`` minus the time spent holding numba's compiler lock
-(compiling, or loading a kernel from the on-disk cache) since this module was
-imported; :func:`compile_seconds` is that time. :func:`budget_cpu_clock` is
-the CPU time of the calling thread (``time.thread_time()``) minus the CPU
-time that thread spent holding the lock: it does not advance while the
-thread waits for a core, so a budget on it does not depend on the machine's
-load either.
+same input would give different plans. Nor may it depend on the machine's
+load. :func:`budget_cpu_clock` is the CPU time of the calling thread
+(``time.thread_time()``) minus the CPU time that thread spent holding
+numba's compiler lock (compiling, or loading a kernel from the on-disk
+cache): it advances neither while numba compiles nor while the thread waits
+for a core. :func:`compile_seconds` is the wall time spent holding the lock
+since this module was imported (the ``compile_s`` of ``plan.json``'s timings).
 
 numba broadcasts ``"numba:compiler_lock"`` events around every acquisition of
 its global compiler lock (nested acquisitions included); the listener below
@@ -25,7 +24,7 @@ import time
 
 from numba.core import event as _ev
 
-__all__ = ["budget_clock", "budget_cpu_clock", "compile_seconds"]
+__all__ = ["budget_cpu_clock", "compile_seconds"]
 
 
 class _CompileClock(_ev.Listener):
@@ -84,18 +83,6 @@ def compile_seconds() -> float:
         Seconds inside numba's compiler lock since :mod:`roughnav` was imported.
     """
     return _CLOCK.seconds()
-
-
-def budget_clock() -> float:
-    """``time.perf_counter()`` [s] with the kernel loading and compiling time taken out.
-
-    Returns
-    -------
-    float
-        A monotonic clock [s] for wall-time budgets: differences of two
-        readings do not count time spent compiling kernels.
-    """
-    return time.perf_counter() - _CLOCK.seconds()
 
 
 def budget_cpu_clock() -> float:

@@ -9,7 +9,7 @@ chassis outline (and its line of sight to the tracked landmark) and updates
 a readout of roll, pitch, joint angles, the planned and the realized
 uncertainty at that configuration.
 
-The landmark colours are the figures' (:data:`roughnav.plotting.visibility.REGION_COLOURS`,
+The landmark colours are the figures' (:func:`roughnav.plotting.palette.landmark_colours`,
 in the order of the regions). The file needs no network (plotly.js is
 inlined: about 4.7 MB, the bulk of the file) and its bytes are the same for
 the same plan (fixed div id, coordinates rounded to :data:`DIGITS` decimals).
@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from roughnav.plotting.visibility import REGION_COLOURS
+from roughnav.plotting.palette import landmark_colours
 from roughnav.terrain.grid import Terrain
 
 __all__ = ["DIGITS", "DIV_ID", "MAX_MESH", "MAX_STEPS", "outputs_html", "plan_figure", "plan_html", "write_plan_html"]
@@ -91,10 +91,6 @@ def _footprints(trajectory: Any, robot: Any, idx: NDArray[np.int64]) -> NDArray[
     origin = np.asarray(pl.origin, dtype=np.float64)[idx]
     ring = np.cos(a)[None, :, None] * axes[:, None, 0, :] + np.sin(a)[None, :, None] * axes[:, None, 1, :]
     return origin[:, None, :] + radius * ring
-
-
-def _colours(names: Sequence[str]) -> dict[str, str]:
-    return {n: REGION_COLOURS[k % len(REGION_COLOURS)] for k, n in enumerate(names)}
 
 
 def _deg(a: Any, i: int) -> str:
@@ -211,7 +207,7 @@ def plan_figure(
     exaggeration = float(min(10.0, max(1.0, round(0.25 * side / zrange, 1))))
 
     names = [r.landmark.name for r in regions] if regions else [lm.name for lm in landmarks]
-    colours = _colours(names)
+    colours = landmark_colours(names)
     traces: list[Any] = [
         go.Surface(
             x=np.round(terrain.x[::s], DIGITS),

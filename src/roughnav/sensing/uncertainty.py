@@ -126,7 +126,7 @@ class UncertaintyParams:
         Labels the ``"exact"`` search creates with no gap, at least [-]: the
         gap applies only past ``max(exact_labels, exact_labels_per_cell ×
         cells)`` labels. The default, 131 072 (a second or two of search),
-        lets a small problem end exact (the built-in single-landmark example
+        lets a small problem end exact (the single-landmark example
         takes 0.1 M labels). ``inf``: the gap never applies (as ``gap = 0``).
     exact_labels_per_cell : float
         Labels per cell of the map [-] the exact phase may create beyond
@@ -198,7 +198,7 @@ class UncertaintyParams:
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"UncertaintyParams.{name} must be a finite number >= 0, got {v!r}")
             object.__setattr__(self, name, v)
-        for name in ("max", "goal_max"):
+        for name in ("max", "goal_max", "exact_labels", "exact_labels_per_cell"):
             v = float(getattr(self, name))
             if math.isnan(v) or v < 0.0:
                 raise ValueError(f"UncertaintyParams.{name} must be >= 0 (inf allowed), got {v!r}")
@@ -219,11 +219,6 @@ class UncertaintyParams:
             raise ValueError(
                 f"UncertaintyParams.localization must be one of {LOCALIZATION_RULES}, got {self.localization!r}"
             )
-        for name in ("exact_labels", "exact_labels_per_cell"):
-            v = float(getattr(self, name))
-            if math.isnan(v) or v < 0.0:
-                raise ValueError(f"UncertaintyParams.{name} must be >= 0 (inf allowed), got {v!r}")
-            object.__setattr__(self, name, v)
         sp = float(self.fix_spacing)
         if not (math.isfinite(sp) and sp > 0.0):
             raise ValueError(f"UncertaintyParams.fix_spacing must be a finite distance > 0 in metres, got {sp!r}")

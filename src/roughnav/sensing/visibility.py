@@ -54,7 +54,6 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from roughnav._kernels.grid import EDGE, bilinear
 from roughnav.params import param
 from roughnav.sensing import viewshed
 from roughnav.sensing.los import line_of_sight, region_exact, region_settings
@@ -141,9 +140,7 @@ class Landmark:
         """
         if self.z is not None:
             return (float(self.x), float(self.y), float(self.z))
-        # Terrain.height of one point, without its array handling (a region's time counts it)
-        x0, y0 = terrain.origin
-        h = float(bilinear(terrain.elevation, (self.y - y0) / terrain.resolution, (self.x - x0) / terrain.resolution))
+        h = terrain.height(float(self.x), float(self.y))
         if not np.isfinite(h):
             where = "off the map" if not terrain.contains(self.x, self.y) else "on unknown terrain"
             raise ValueError(
@@ -519,8 +516,7 @@ def visibility_region(
     h, w = terrain.shape
     res = terrain.resolution
     x0, y0 = terrain.origin
-    # Terrain.contains of one point
-    if not (-EDGE <= (ly - y0) / res <= h - 1 + EDGE and -EDGE <= (lx - x0) / res <= w - 1 + EDGE):
+    if not terrain.contains(lx, ly):
         raise ValueError(f"landmark {landmark.name!r} at ({lx:g}, {ly:g}) m lies off the map")
     h_s = model.h_s
     # 1) the window of cells whose sensor can be within d_max of L (offset <= h_s from the centre)

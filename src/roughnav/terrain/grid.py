@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any, Unpack
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from roughnav._kernels.grid import EDGE, bilinear_many, cells_of
+from roughnav._kernels.grid import EDGE, bilinear, bilinear_many, cells_of
 
 if TYPE_CHECKING:
     from roughnav.terrain.rasters import RasterOptions
@@ -255,8 +255,11 @@ class Terrain:
         bool or ndarray of bool
             Broadcast over ``x`` and ``y``.
         """
-        r, c = self.world_to_index(x, y)
         h, w = self.shape
+        if (pt := _point(x, y)) is not None:  # one point: no array round trip (a landmark's check per region)
+            rp, cp = (pt[1] - self.origin[1]) / self.resolution, (pt[0] - self.origin[0]) / self.resolution
+            return bool(-EDGE <= rp <= h - 1 + EDGE and -EDGE <= cp <= w - 1 + EDGE)
+        r, c = self.world_to_index(x, y)
         r = np.asarray(r)
         c = np.asarray(c)
         e = EDGE
@@ -277,6 +280,9 @@ class Terrain:
             Height [m]; NaN outside the grid or where any of the four
             surrounding cells is unknown.
         """
+        if (pt := _point(x, y)) is not None:  # one point: the compiled lookup itself (a landmark's height per region)
+            rp, cp = (pt[1] - self.origin[1]) / self.resolution, (pt[0] - self.origin[0]) / self.resolution
+            return float(bilinear(self.elevation, rp, cp))
         r, c = self.world_to_index(x, y)
         r, c = np.broadcast_arrays(np.asarray(r, dtype=np.float64), np.asarray(c, dtype=np.float64))
         out = _bilinear(self.elevation, r, c)
@@ -504,6 +510,13 @@ class Terrain:
 def _flat(a: NDArray[np.float64]) -> NDArray[np.float64]:
     """``a`` as a contiguous 1-D array (a copy only when needed)."""
     return np.ascontiguousarray(a).reshape(-1)
+
+
+def _point(x: object, y: object) -> tuple[float, float] | None:
+    """``(x, y)`` as floats when both are plain numbers (not arrays), else None."""
+    if isinstance(x, (int, float)) and isinstance(y, (int, float)):
+        return float(x), float(y)
+    return None
 
 
 def _bilinear(z: NDArray[np.float64], r: NDArray[np.float64], c: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -61,11 +61,8 @@ def closest_approach(wf: Wavefront, terrain: Terrain, goal_xy: Sequence[float]) 
     if not reached.any():
         return None
     rows, cols = np.nonzero(reached)
-    x0, y0 = terrain.origin
-    xs = x0 + cols * terrain.resolution
-    ys = y0 + rows * terrain.resolution
-    gc = np.rint((float(goal_xy[0]) - x0) / terrain.resolution)
-    gr = np.rint((float(goal_xy[1]) - y0) / terrain.resolution)
+    xs, ys = terrain.index_to_world(rows, cols)
+    gr, gc = terrain.nearest_cell(float(goal_xy[0]), float(goal_xy[1]))
     d_cells = np.hypot(cols - gc, rows - gr)
     unc = wf.min_uncertainty[rows, cols]
     best = int(np.lexsort((unc, d_cells))[0])
